@@ -1,0 +1,150 @@
+"""Gradient descent with adaptive step that hands over to Newton's method (§3.3.2, Thesis II),
+and the thesis' plain gradient descent (§3.3.1) — both for the constraint-free "embedded" NLP.
+
+Derivatives are exact (CasADi AD): one Function returns J, ∇J and ∇²J, built once per NLP.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..formulations.base import NLP
+from .base import SOLVERS, Solver, SolveResult, Timer, finish
+
+
+def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
+    if nlp.n_g:
+        return False, "needs an unconstrained NLP (the embedded formulation)"
+    if nlp.has_bounds:
+        return False, "does not handle bounds (use a dead-zone force penalty, eq. 3.31)"
+    return True, ""
+
+
+def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[ca.Function, ca.Function, ca.Function]:
+    """(J), (J, ∇J) and (J, ∇J, ∇²J) as CasADi Functions of (w, p), cached on the NLP."""
+    def build():
+        opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}} if jit else {}
+        grad = ca.gradient(nlp.f, nlp.w)
+        hess = ca.hessian(nlp.f, nlp.w)[0]
+        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f], opts)
+        fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad], opts)
+        fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess], opts)
+        return f, fg, fgh
+    return nlp.function(f"derivatives:jit={jit}", build)
+
+
+@SOLVERS.register("gradient-newton")
+class GradientNewton(Solver):
+    """Adaptive-step gradient descent (α ×1.2 on decrease, ÷1.2 on increase, within
+    [α_min, α_max]) that switches to Newton's method with the exact Hessian wherever ∇²J is
+    positive definite; Newton steps use Armijo backtracking. Converged when ‖∇J‖∞ ≤ gtol or
+    the Newton step is below xtol·(1 + ‖w‖)."""
+
+    options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
+               "xtol": 1e-12, "armijo": 1e-4, "backtracks": 30, "jit": False}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        return _unconstrained_only(nlp)
+
+    def prepare(self, nlp: NLP) -> None:
+        self._f, _, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]))
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        o = self.opts
+        f, fgh = self._f, self._fgh
+        w = w0.copy()
+        alpha = float(o["alpha0"])
+        newton_steps = gd_steps = 0
+        status, ok = "max_iter", False
+        with Timer() as t:
+            for it in range(int(o["max_iter"])):
+                J, g, H = fgh(w, p)
+                J = float(J)
+                g = np.asarray(g).reshape(-1)
+                if not np.isfinite(J) or not np.all(np.isfinite(g)):
+                    status = "non_finite"
+                    break
+                if np.max(np.abs(g), initial=0.0) <= o["gtol"]:
+                    status, ok = "converged", True
+                    break
+                try:
+                    L = np.linalg.cholesky(np.asarray(H))
+                    d = -np.linalg.solve(L.T, np.linalg.solve(L, g))
+                except np.linalg.LinAlgError:
+                    d = None
+                if d is not None:
+                    if np.linalg.norm(d) <= o["xtol"] * (1 + np.linalg.norm(w)):
+                        w = w + d
+                        status, ok = "converged", True
+                        break
+                    slope = float(g @ d)
+                    step = 1.0
+                    for _ in range(int(o["backtracks"])):
+                        Jn = float(f(w + step * d, p))
+                        if Jn <= J + o["armijo"] * step * slope:
+                            break
+                        step *= 0.5
+                    else:
+                        d = None  # no decrease along the Newton direction: fall back to a gradient step
+                    if d is not None:
+                        w = w + step * d
+                        newton_steps += 1
+                        continue
+                wn = w - alpha * g
+                if float(f(wn, p)) < J:
+                    w = wn
+                    alpha = min(alpha * 1.2, o["alpha_max"])
+                else:
+                    alpha = max(alpha / 1.2, o["alpha_min"])
+                gd_steps += 1
+            else:
+                it = int(o["max_iter"])
+        msg = {"converged": "converged", "max_iter": f"not converged within {o['max_iter']} iterations",
+               "non_finite": "non-finite cost or gradient"}[status]
+        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=it,
+                      wall_time=t.elapsed, newton_steps=newton_steps, gradient_steps=gd_steps)
+
+
+@SOLVERS.register("gradient-descent")
+class GradientDescent(Solver):
+    """The thesis' gradient descent (§3.3.1): F ← F − α∇Φ with α = α_max = 1e-8 at most 1000
+    steps; where a step does not decrease Φ, α is halved, down to α_max/100. Exact gradients
+    (the thesis used finite differences). Converged when ‖∇Φ‖∞ ≤ gtol."""
+
+    options = {"alpha_max": 1e-8, "alpha_floor_ratio": 1e-2, "max_iter": 1000, "gtol": 1e-9, "jit": False}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        return _unconstrained_only(nlp)
+
+    def prepare(self, nlp: NLP) -> None:
+        self._f, self._fg, _ = derivative_functions(nlp, bool(self.opts["jit"]))
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        o = self.opts
+        w = w0.copy()
+        alpha, floor = o["alpha_max"], o["alpha_max"] * o["alpha_floor_ratio"]
+        status, ok = "max_iter", False
+        with Timer() as t:
+            J, g = self._fg(w, p)
+            J, g = float(J), np.asarray(g).reshape(-1)
+            for it in range(int(o["max_iter"])):
+                if not np.isfinite(J):
+                    status = "non_finite"
+                    break
+                if np.max(np.abs(g), initial=0.0) <= o["gtol"]:
+                    status, ok = "converged", True
+                    break
+                wn = w - alpha * g
+                Jn, gn = self._fg(wn, p)
+                Jn = float(Jn)
+                if Jn <= J:
+                    w, J, g = wn, Jn, np.asarray(gn).reshape(-1)
+                else:
+                    alpha = max(alpha / 2, floor)
+            else:
+                it = int(o["max_iter"])
+        msg = "converged" if ok else ("non-finite cost" if status == "non_finite" else f"not converged within {o['max_iter']} steps")
+        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=it,
+                      wall_time=t.elapsed, cost=J)

@@ -1,0 +1,56 @@
+"""IPOPT through CasADi ``nlpsol`` — Lagrange multipliers, interior point, exact Hessian."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..formulations.base import NLP
+from .base import SOLVERS, Solver, SolveResult, Timer, finish
+
+
+def nlpsol_stats_result(nlp: NLP, name: str, sol: dict, stats: dict, w0, p, wall: float) -> SolveResult:
+    w = np.asarray(sol["x"]).reshape(-1)
+    status = str(stats.get("return_status", "unknown"))
+    ok = bool(stats.get("success", False))
+    return finish(nlp, name, w, p, success=ok, status=status, message=status,
+                  iterations=int(stats.get("iter_count", 0)), wall_time=wall,
+                  solver_time=float(stats.get("t_wall_total", wall)), cost=float(sol["f"]))
+
+
+@SOLVERS.register("ipopt")
+class Ipopt(Solver):
+    """IPOPT (CasADi ``nlpsol('ipopt')``) on the constrained or the embedded NLP.
+
+    Not offered for "single-constraint": at every feasible point ∇G = 0 (β = 2) or is
+    undefined (β < 2), so the constraint qualification an interior-point method needs fails.
+    """
+
+    options = {"tol": 1e-10, "max_iter": 3000, "acceptable_tol": 1e-8, "print_level": 0,
+               "hessian_approximation": "exact", "jit": False}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        if nlp.formulation == "single-constraint":
+            return False, "G = Σ|g|^β has a vanishing gradient on its zero set (no constraint qualification)"
+        return True, ""
+
+    def key(self) -> str:
+        return f"ipopt:{sorted(self.opts.items())}"
+
+    def prepare(self, nlp: NLP) -> None:
+        def build():
+            o = self.opts
+            ipopt = {"tol": o["tol"], "max_iter": int(o["max_iter"]), "acceptable_tol": o["acceptable_tol"],
+                     "print_level": int(o["print_level"]), "hessian_approximation": o["hessian_approximation"],
+                     "sb": "yes"}
+            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+            if o["jit"]:
+                opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
+            return ca.nlpsol("ipopt_solver", "ipopt", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
+        self._solver = nlp.function(self.key(), build)
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        zeros = np.zeros(nlp.n_g)
+        with Timer() as t:
+            sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=zeros, ubg=zeros)
+        return nlpsol_stats_result(nlp, self.name, sol, self._solver.stats(), w0, p, t.elapsed)
