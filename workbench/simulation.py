@@ -1,0 +1,217 @@
+"""Fixed-step closed loop: plant → sensor hook → filter → controller → log.
+
+One step k (t_k = t0 + k·Δt) of :func:`simulate`:
+
+1. read the plant state (q, q̇) at t_k and the realized acceleration q̈^Real of the last step
+   (the response to the previous control, fed back by the FPI deformations);
+2. ``sensor(k, q)`` → q_o (e.g. :class:`workbench.sensors.Sensor`, or a callable; default q_o = q);
+3. ``filter.step(q_o)`` → (q, q̇, q̈) estimates (e.g. :class:`~workbench.filters.ThirdOrderLowPass`);
+   without a filter the controller gets q_o, the exact q̇ and the last q̈^Real;
+4. ``controller.step(t_k, Measurement) -> (Q, signals)``;
+5. ``plant.step(Q)``; every signal is logged against t_k.
+
+A controller is any object with ``reset()`` and ``step(t, measurement) -> (Q, dict of signals)``
+(e.g. :class:`workbench.control.ReferenceTracking`, :class:`workbench.rhc.RHCTracking`).
+
+Failures: if a controller signal, the force or the new plant state is non-finite (or exceeds
+``divergence_limit``) or the controller raises, the run stops and :class:`RunLog` records the
+step, the time, the signal and the reason; the log keeps every step before it.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+__all__ = ["Measurement", "RunLog", "simulate"]
+
+
+@dataclass
+class Measurement:
+    """What the controller sees at t_k: q, q̇ and the response q̈ of the previous cycle (None at k = 0)."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray | None
+    q_measured: np.ndarray | None = None
+
+
+@dataclass
+class RunLog:
+    """A closed-loop log: ``time`` (s) and ``signals`` name → array (steps × …), plus metadata.
+
+    coordinates: joint names (the ``joint`` dimension of every nq-sized signal);
+    status: "completed" | "stopped"; stop: {"step", "time", "signal", "reason"} when stopped;
+    config: the full configuration of the run (saved alongside by :mod:`workbench.results`).
+    """
+
+    time: np.ndarray
+    signals: dict[str, np.ndarray]
+    coordinates: tuple[str, ...]
+    dt: float
+    status: str = "completed"
+    stop: dict[str, Any] | None = None
+    config: dict[str, Any] = field(default_factory=dict)
+    wall_time: float = 0.0
+    step_time: np.ndarray | None = None
+
+    @property
+    def steps(self) -> int:
+        return int(self.time.size)
+
+    @property
+    def finite(self) -> bool:
+        return self.status == "completed"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.signals:
+            raise KeyError(f"signal {name!r} not in the log; logged: {sorted(self.signals)}")
+        return self.signals[name]
+
+    def to_dataset(self):
+        """The log as an ``xarray.Dataset`` with labelled dimensions (time × joint)."""
+        import xarray as xr
+
+        nq = len(self.coordinates)
+        data_vars = {}
+        for name, arr in self.signals.items():
+            if arr.ndim == 1:
+                data_vars[name] = (("time",), arr)
+            elif arr.ndim == 2 and arr.shape[1] == nq:
+                data_vars[name] = (("time", "joint"), arr)
+            else:
+                dims = ("time",) + tuple(f"{name}_dim{i}" for i in range(1, arr.ndim))
+                data_vars[name] = (dims, arr)
+        if self.step_time is not None:
+            data_vars["step_wall_time"] = (("time",), self.step_time)
+        ds = xr.Dataset(data_vars, coords={"time": self.time, "joint": list(self.coordinates)})
+        ds["time"].attrs["units"] = "s"
+        ds.attrs.update({"dt": self.dt, "status": self.status, "wall_time_s": self.wall_time})
+        if self.stop:
+            ds.attrs.update({f"stop_{k}": str(v) for k, v in self.stop.items()})
+        return ds
+
+    def summary(self) -> str:
+        s = f"{self.steps} steps, dt = {self.dt:g} s, {self.status}"
+        if self.stop:
+            s += (f": stopped at step {self.stop['step']} (t = {self.stop['time']:.6g} s), "
+                  f"signal {self.stop['signal']!r}: {self.stop['reason']}")
+        return s
+
+
+def _call_sensor(sensor, k: int, q: np.ndarray) -> np.ndarray:
+    if sensor is None:
+        return q
+    fn = getattr(sensor, "measure", sensor)
+    return np.asarray(fn(k, q), dtype=float).reshape(-1)
+
+
+def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *, sensor=None, filter=None,
+             t0: float = 0.0, divergence_limit: float = 1e12, progress: bool | str = True,
+             config: dict | None = None, callback: Callable[[int, dict], None] | None = None) -> RunLog:
+    """Run the fixed-step closed loop for ``steps`` steps of ``plant.dt``; see the module docstring.
+
+    plant: a :class:`workbench.plant.Plant` (reset to x0 when given); controller: see module doc;
+    sensor: ``sensor.measure(k, q)`` or ``sensor(k, q)`` (None: exact q); filter: object with
+    ``reset()`` and ``step(q_o) -> (q, q̇, q̈)`` (None: no filter); progress: show a tqdm bar
+    (a string is used as its label); config: stored in the log; callback(k, row) after each step.
+    """
+    if isinstance(steps, bool) or int(steps) != steps or steps < 1:
+        raise ValueError(f"steps: must be a positive integer, got {steps!r}")
+    steps = int(steps)
+    if not (math.isfinite(divergence_limit) and divergence_limit > 0):
+        raise ValueError(f"divergence_limit: must be a finite number > 0, got {divergence_limit}")
+    dt = float(plant.dt)
+    nq = plant.model.nq
+    if x0 is not None:
+        plant.reset(x0)
+    else:
+        plant.reset(plant.x)
+    controller.reset()
+    if filter is not None:
+        filter.reset()
+    arrays: dict[str, np.ndarray] = {}
+    times = t0 + dt * np.arange(steps)
+    step_time = np.full(steps, np.nan)
+    status, stop = "completed", None
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=steps, desc=progress if isinstance(progress, str) else "simulate", leave=False,
+                   mininterval=0.5)
+    start = time.perf_counter()
+    done = 0
+
+    def record(k: int, row: dict) -> None:
+        for name, value in row.items():
+            val = np.asarray(value, dtype=float)
+            if name not in arrays:
+                arrays[name] = np.full((steps,) + val.shape, np.nan)
+            arrays[name][k] = val
+
+    def bad(row: dict) -> tuple[str, str] | None:
+        for name, value in row.items():
+            val = np.asarray(value, dtype=float)
+            if not np.all(np.isfinite(val)):
+                return name, "non-finite value"
+            if np.any(np.abs(val) > divergence_limit):
+                return name, f"diverged (|value| > {divergence_limit:g})"
+        return None
+
+    for k in range(steps):
+        t = times[k]
+        tic = time.perf_counter()
+        q, qd = plant.q.copy(), plant.qd.copy()
+        qdd_prev = plant.qdd_real.copy() if k > 0 else None
+        try:
+            q_o = _call_sensor(sensor, k, q)
+            if filter is not None:
+                qs, qds, qdds = filter.step(q_o)
+                meas = Measurement(np.asarray(qs, float), np.asarray(qds, float),
+                                   np.asarray(qdds, float) if k > 0 else None, q_o)
+            else:
+                meas = Measurement(q_o, qd, qdd_prev, q_o)
+            Q, signals = controller.step(t, meas)
+            Q = np.asarray(Q, dtype=float).reshape(-1)
+        except Exception as exc:  # a controller failure stops the run but keeps the log
+            status, stop = "stopped", {"step": k, "time": float(t), "signal": "controller",
+                                       "reason": f"{type(exc).__name__}: {exc}"}
+            break
+        row = {"q": q, "qd": qd, "q_measured": q_o, "q_estimated": meas.q, "qd_estimated": meas.qd}
+        row.update({f"ctrl_{n}" if n in row else n: v for n, v in signals.items()})
+        row["force_command"] = Q
+        problem = bad(row)
+        if problem is None:
+            try:
+                plant.step(Q)
+            except Exception as exc:
+                status, stop = "stopped", {"step": k, "time": float(t), "signal": "plant",
+                                           "reason": f"{type(exc).__name__}: {exc}"}
+                break
+            row.update({"force_applied": plant.applied_force, "qdd_real": plant.qdd_real,
+                        "disturbance_force": plant.disturbance_force})
+            row.update(plant.hidden_state())
+            problem = bad(row) or bad({"x_next": plant.x})
+        if problem is not None:
+            status, stop = "stopped", {"step": k, "time": float(t), "signal": problem[0], "reason": problem[1]}
+            break
+        record(k, row)
+        step_time[k] = time.perf_counter() - tic
+        done = k + 1
+        if callback is not None:
+            callback(k, row)
+        if bar is not None:
+            bar.update(1)
+    wall = time.perf_counter() - start
+    if bar is not None:
+        bar.close()
+    signals = {n: a[:done] for n, a in arrays.items()}
+    log = RunLog(times[:done], signals, tuple(plant.model.coordinates), dt, status, stop,
+                 dict(config or {}), wall, step_time[:done])
+    if stop is not None:
+        import warnings
+        warnings.warn(f"simulation stopped: {log.summary()}", RuntimeWarning, stacklevel=2)
+    return log
