@@ -134,17 +134,18 @@ class Model:
         uin = ca.SX.sym("u", n)
         qdd_fwd = ca.solve(H, uin - h)
         x = ca.vertcat(q, qd)
+        fn = _ident(name)
         model = cls(
             name=name,
             coordinates=coords,
             controls=ctrls,
             parameters=pars,
             order=2,
-            _xdot=ca.Function(f"{name}_xdot", [x, uin, p], [ca.vertcat(qd, qdd_fwd)], ["x", "u", "p"], ["xdot"]),
-            _inverse=ca.Function(f"{name}_inverse", [q, qd, qdd, p], [u], ["q", "qd", "qdd", "p"], ["u"]),
-            _mass=ca.Function(f"{name}_H", [q, qd, p], [H], ["q", "qd", "p"], ["H"]),
-            _bias=ca.Function(f"{name}_h", [q, qd, p], [h], ["q", "qd", "p"], ["h"]),
-            _qdd=ca.Function(f"{name}_qdd", [q, qd, uin, p], [qdd_fwd], ["q", "qd", "u", "p"], ["qdd"]),
+            _xdot=ca.Function(f"{fn}_xdot", [x, uin, p], [ca.vertcat(qd, qdd_fwd)], ["x", "u", "p"], ["xdot"]),
+            _inverse=ca.Function(f"{fn}_inverse", [q, qd, qdd, p], [u], ["q", "qd", "qdd", "p"], ["u"]),
+            _mass=ca.Function(f"{fn}_H", [q, qd, p], [H], ["q", "qd", "p"], ["H"]),
+            _bias=ca.Function(f"{fn}_h", [q, qd, p], [h], ["q", "qd", "p"], ["h"]),
+            _qdd=ca.Function(f"{fn}_qdd", [q, qd, uin, p], [qdd_fwd], ["q", "qd", "u", "p"], ["qdd"]),
         )
         model._set_variants(variants or {})
         return model
@@ -171,7 +172,7 @@ class Model:
             raise ValueError(f"rhs: expected {len(sts)} state derivatives, got shape {xdot.shape}")
         model = cls(
             name=name, coordinates=sts, controls=ctrls, parameters=pars, order=1,
-            _xdot=ca.Function(f"{name}_xdot", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"]),
+            _xdot=ca.Function(f"{_ident(name)}_xdot", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"]),
         )
         model._set_variants(variants or {})
         return model
@@ -301,6 +302,13 @@ class Model:
             lines.append(f"  {k:10s} = {par.value:<12.6g} {par.description}")
         lines.append(f"  variants: {', '.join(self.variants)}")
         return "\n".join(lines)
+
+
+def _ident(name: str) -> str:
+    """A CasADi-valid Function name prefix from a free-form model name."""
+    import re
+    out = re.sub(r"[^0-9A-Za-z]+", "_", name).strip("_") or "model"
+    return out if out[0].isalpha() else f"m_{out}"
 
 
 def _to_list(expr) -> list:

@@ -5,8 +5,10 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
+from ..fastcall import BufferedFunction
 from ..formulations.base import NLP
 from ..registry import Registry
 
@@ -84,10 +86,10 @@ def finish(nlp: NLP, solver: str, w: np.ndarray, p: np.ndarray, *, success: bool
            cost: float | None = None, history: dict | None = None, **extra: Any) -> SolveResult:
     """Assemble a SolveResult: true violation and trajectories evaluated the same way for all."""
     w = np.asarray(w, dtype=float).reshape(-1)
-    fv = nlp.function("_cost_violation", lambda: _cost_violation(nlp))
-    c, v = fv(w, p)
-    cost = float(c) if cost is None else float(cost)
-    viol = float(v)
+    post = nlp.function("_post", lambda: BufferedFunction(_post_function(nlp)))
+    outs = post(w, p)
+    cost = float(outs[0][0]) if cost is None else float(cost)
+    viol = float(outs[1][0])
     res = SolveResult(
         success=bool(success) and np.isfinite(cost) and bool(np.all(np.isfinite(w))),
         status=status, message=message, cost=cost, max_violation=viol, iterations=int(iterations),
@@ -98,18 +100,20 @@ def finish(nlp: NLP, solver: str, w: np.ndarray, p: np.ndarray, *, success: bool
     if not np.all(np.isfinite(w)) and success:
         res.status, res.message = "non_finite", "solver returned non-finite values"
     if nlp.is_horizon:
-        q, qd, u = nlp.decode(w, p)
-        res.q, res.qd, res.u = np.asarray(q), np.asarray(qd), np.asarray(u)
+        res.q, res.qd, res.u = (np.array(o, copy=True) for o in outs[2:])
     else:
         res.x = w.copy()
     return res
 
 
-def _cost_violation(nlp: NLP):
-    import casadi as ca
+def _post_function(nlp: NLP) -> ca.Function:
+    """One Function for everything a result needs: (w, p) -> (J, max|defect|[, q, qd, u])."""
     d = nlp.defects(nlp.w, nlp.p)
     viol = ca.mmax(ca.fabs(d)) if d.numel() else ca.SX(0)
-    return ca.Function("cost_violation", [nlp.w, nlp.p], [nlp.f, viol])
+    outs = [nlp.f, viol]
+    if nlp.is_horizon:
+        outs += list(nlp.decode(nlp.w, nlp.p))
+    return ca.Function("post", [nlp.w, nlp.p], outs)
 
 
 def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.ndarray | None = None,

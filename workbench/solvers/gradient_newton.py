@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
+from ..fastcall import BufferedFunction, jit_options
 from .base import SOLVERS, Solver, SolveResult, Timer, finish
 
 
@@ -20,16 +21,16 @@ def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
     return True, ""
 
 
-def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[ca.Function, ca.Function, ca.Function]:
-    """(J), (J, ∇J) and (J, ∇J, ∇²J) as CasADi Functions of (w, p), cached on the NLP."""
+def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction, BufferedFunction, BufferedFunction]:
+    """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP."""
     def build():
-        opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}} if jit else {}
+        opts = jit_options(jit)
         grad = ca.gradient(nlp.f, nlp.w)
-        hess = ca.hessian(nlp.f, nlp.w)[0]
+        hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
         f = ca.Function("J", [nlp.w, nlp.p], [nlp.f], opts)
         fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad], opts)
         fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess], opts)
-        return f, fg, fgh
+        return BufferedFunction(f), BufferedFunction(fg), BufferedFunction(fgh)
     return nlp.function(f"derivatives:jit={jit}", build)
 
 
@@ -48,31 +49,31 @@ class GradientNewton(Solver):
         return _unconstrained_only(nlp)
 
     def prepare(self, nlp: NLP) -> None:
-        self._f, _, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]))
+        self._f, self._fg, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]))
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         o = self.opts
-        f, fgh = self._f, self._fgh
+        f, fg, fgh = self._f, self._fg, self._fgh
         w = w0.copy()
         alpha = float(o["alpha0"])
         newton_steps = gd_steps = 0
-        status, ok = "max_iter", False
+        status, ok, it = "max_iter", False, 0
         with Timer() as t:
-            for it in range(int(o["max_iter"])):
-                J, g, H = fgh(w, p)
-                J = float(J)
-                g = np.asarray(g).reshape(-1)
+            J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
+            while it < int(o["max_iter"]):
                 if not np.isfinite(J) or not np.all(np.isfinite(g)):
                     status = "non_finite"
                     break
                 if np.max(np.abs(g), initial=0.0) <= o["gtol"]:
                     status, ok = "converged", True
                     break
+                it += 1
+                H = fgh(w, p)[2]
                 try:
-                    L = np.linalg.cholesky(np.asarray(H))
-                    d = -np.linalg.solve(L.T, np.linalg.solve(L, g))
+                    np.linalg.cholesky(H)  # raises where ∇²J is not positive definite
+                    d = -np.linalg.solve(H, g)
                 except np.linalg.LinAlgError:
-                    d = None
+                    d = None  # ∇²J not positive definite here: gradient phase
                 if d is not None:
                     if np.linalg.norm(d) <= o["xtol"] * (1 + np.linalg.norm(w)):
                         w = w + d
@@ -81,29 +82,28 @@ class GradientNewton(Solver):
                     slope = float(g @ d)
                     step = 1.0
                     for _ in range(int(o["backtracks"])):
-                        Jn = float(f(w + step * d, p))
-                        if Jn <= J + o["armijo"] * step * slope:
+                        Jn, gn = fg(w + step * d, p)
+                        if float(Jn[0]) <= J + o["armijo"] * step * slope:
+                            w, J, g = w + step * d, float(Jn[0]), gn.copy()
+                            newton_steps += 1
                             break
                         step *= 0.5
                     else:
-                        d = None  # no decrease along the Newton direction: fall back to a gradient step
+                        d = None  # no decrease along the Newton direction: take a gradient step
                     if d is not None:
-                        w = w + step * d
-                        newton_steps += 1
                         continue
                 wn = w - alpha * g
-                if float(f(wn, p)) < J:
-                    w = wn
+                Jn, gn = fg(wn, p)
+                if float(Jn[0]) < J:
+                    w, J, g = wn, float(Jn[0]), gn.copy()
                     alpha = min(alpha * 1.2, o["alpha_max"])
                 else:
                     alpha = max(alpha / 1.2, o["alpha_min"])
                 gd_steps += 1
-            else:
-                it = int(o["max_iter"])
         msg = {"converged": "converged", "max_iter": f"not converged within {o['max_iter']} iterations",
                "non_finite": "non-finite cost or gradient"}[status]
         return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=it,
-                      wall_time=t.elapsed, newton_steps=newton_steps, gradient_steps=gd_steps)
+                      wall_time=t.elapsed, cost=J, newton_steps=newton_steps, gradient_steps=gd_steps)
 
 
 @SOLVERS.register("gradient-descent")
@@ -128,7 +128,7 @@ class GradientDescent(Solver):
         status, ok = "max_iter", False
         with Timer() as t:
             J, g = self._fg(w, p)
-            J, g = float(J), np.asarray(g).reshape(-1)
+            J, g = float(J[0]), g.copy()
             for it in range(int(o["max_iter"])):
                 if not np.isfinite(J):
                     status = "non_finite"
@@ -138,9 +138,9 @@ class GradientDescent(Solver):
                     break
                 wn = w - alpha * g
                 Jn, gn = self._fg(wn, p)
-                Jn = float(Jn)
+                Jn = float(Jn[0])
                 if Jn <= J:
-                    w, J, g = wn, Jn, np.asarray(gn).reshape(-1)
+                    w, J, g = wn, Jn, gn.copy()
                 else:
                     alpha = max(alpha / 2, floor)
             else:

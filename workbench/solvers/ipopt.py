@@ -5,6 +5,7 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
+from ..fastcall import jit_options
 from .base import SOLVERS, Solver, SolveResult, Timer, finish
 
 
@@ -44,8 +45,7 @@ class Ipopt(Solver):
                      "print_level": int(o["print_level"]), "hessian_approximation": o["hessian_approximation"],
                      "sb": "yes"}
             opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
-            if o["jit"]:
-                opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
+            opts.update(jit_options(bool(o["jit"])))
             return ca.nlpsol("ipopt_solver", "ipopt", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
         self._solver = nlp.function(self.key(), build)
 

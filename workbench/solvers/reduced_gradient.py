@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
+from ..fastcall import BufferedFunction, jit_options
 from .base import SOLVERS, Solver, SolveResult, finish
 
 
@@ -53,7 +54,7 @@ class ReducedGradient(Solver):
     """Newton–Raphson + Gram–Schmidt reduced gradient (§2.1); Table 2.1 defaults."""
 
     options = {"a1": 0.5, "a2": 1e-3, "eps": 1e-2, "gtol": 1e-6, "max_iter": 20000,
-               "max_corrections": 1000, "adaptive_step": False, "a2_min": 1e-6, "a2_max": 1e-4}
+               "max_corrections": 1000, "adaptive_step": False, "a2_min": 1e-6, "a2_max": 1e-4, "jit": False}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -67,9 +68,10 @@ class ReducedGradient(Solver):
         def build():
             grad = ca.gradient(nlp.f, nlp.w)
             jac = ca.jacobian(nlp.g, nlp.w)
-            return (ca.Function("f_grad", [nlp.w, nlp.p], [nlp.f, grad]),
-                    ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, jac]))
-        self._fg, self._gj = nlp.function("reduced-gradient", build)
+            opts = jit_options(bool(self.opts["jit"]))
+            return (BufferedFunction(ca.Function("f_grad", [nlp.w, nlp.p], [nlp.f, grad], opts)),
+                    BufferedFunction(ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, jac], opts)))
+        self._fg, self._gj = nlp.function(f"reduced-gradient:jit={self.opts['jit']}", build)
 
     def _measure(self, c: np.ndarray, single: bool) -> float:
         return float(abs(c[0])) if single else float(np.max(np.abs(c)))
@@ -80,10 +82,8 @@ class ReducedGradient(Solver):
         steps = 0
         while steps < budget:
             c, J = self._gj(w, p)
-            c = np.asarray(c).reshape(-1)
             if self._measure(c, single) <= eps:
                 return w, steps, True
-            J = np.asarray(J)
             if single:
                 gn = J.reshape(-1)
                 nn = gn @ gn
@@ -94,7 +94,7 @@ class ReducedGradient(Solver):
                 w = w - a1 * np.linalg.lstsq(J, c, rcond=None)[0]
             steps += 1
         c, _ = self._gj(w, p)
-        return w, steps, self._measure(np.asarray(c).reshape(-1), single) <= eps
+        return w, steps, self._measure(c, single) <= eps
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         o = self.opts
@@ -102,7 +102,7 @@ class ReducedGradient(Solver):
         hist = {"cost": [], "reduced_gradient_norm": [], "iteration_time": [], "corrections": []}
         t0 = time.perf_counter()
         w, nr_steps, ok_proj = self._project(w0.copy(), p, single, int(o["max_corrections"]))
-        f_after_projection = float(self._fg(w, p)[0])
+        f_after_projection = float(self._fg(w, p)[0][0])
         a2 = float(o["a2"])
         status, ok = "max_iter", False
         it = 0
@@ -115,11 +115,11 @@ class ReducedGradient(Solver):
                 ti = time.perf_counter()
                 f, gf = self._fg(w, p)
                 c, J = self._gj(w, p)
-                cols = np.asarray(J).T  # n × K (or n × 1)
-                r = gram_schmidt_reduce(cols, -np.asarray(gf).reshape(-1))
+                cols = J.reshape(nlp.n_g, -1).T  # n × K (or n × 1)
+                r = gram_schmidt_reduce(cols, -gf)
                 rn = float(np.linalg.norm(r))
                 t_red = time.perf_counter() - ti
-                hist["cost"].append(float(f))
+                hist["cost"].append(float(f[0]))
                 hist["reduced_gradient_norm"].append(rn)
                 hist["iteration_time"].append(t_red)
                 if not np.isfinite(rn):
@@ -136,7 +136,7 @@ class ReducedGradient(Solver):
                     status = "projection_failed"
                     break
                 if o["adaptive_step"]:
-                    f_new = float(self._fg(w_try, p)[0])
+                    f_new = float(self._fg(w_try, p)[0][0])
                     if f_new < f_prev:
                         a2 = min(a2 * 1.2, o["a2_max"])
                     else:

@@ -5,6 +5,7 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
+from ..fastcall import jit_options
 from .base import SOLVERS, Solver, SolveResult, Timer
 from .ipopt import nlpsol_stats_result
 
@@ -18,7 +19,7 @@ class SqpOsqp(Solver):
     """
 
     options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "osqp_eps": 1e-10, "osqp_max_iter": 20000,
-               "convexify": True}
+               "convexify": True, "jit": False}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -36,6 +37,7 @@ class SqpOsqp(Solver):
                 "qpsol_options": {"error_on_fail": False, "osqp": {"verbose": False, "eps_abs": o["osqp_eps"],
                                   "eps_rel": o["osqp_eps"], "max_iter": int(o["osqp_max_iter"]), "polish": False}},
             }
+            opts.update(jit_options(bool(o["jit"])))
             if o["convexify"]:
                 opts["convexify_strategy"] = "eigen-clip"
             return ca.nlpsol("sqp_osqp_solver", "sqpmethod", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)

@@ -1,0 +1,79 @@
+"""Head-to-head comparison, its JSON, the CLI and the report folder."""
+import json
+import textwrap
+
+import pytest
+
+from workbench.catalog import load_problem
+from workbench.cli import main
+from workbench.compare import compare
+from workbench.report import render, save_comparison
+
+KEYS = {"formulation", "solver", "success_rate", "solve_time_median_s", "solve_time_p95_s", "iterations_median",
+        "cost_median", "cost_gap_median", "max_violation"}
+
+
+def test_compare_furuta_embedded_newton_matches_ipopt():
+    comp = compare(load_problem("furuta"), scenario="penalized", steps=4,
+                   methods=["constrained/ipopt", "embedded/gradient-newton", "embedded/ipopt"], progress=False)
+    out = comp.to_json()
+    assert out["problem"] == "furuta" and out["steps"] == 4
+    by = {r["method"]: r for r in out["results"]}
+    assert set(by) == {"constrained/ipopt", "embedded/gradient-newton", "embedded/ipopt"}
+    for r in out["results"]:
+        assert KEYS <= set(r)
+        assert r["success_rate"] == 1.0
+        assert r["cost_gap_median"] < 1e-6
+    # every method solved exactly the same instances
+    assert set(comp.records.groupby("method")["step"].apply(tuple)) == {(0, 1, 2, 3)}
+
+
+def test_compare_toy_lists_embedded_as_not_applicable(tmp_path):
+    comp = compare(load_problem("toy"), steps=2, progress=False)
+    methods = {r["method"] for r in comp.summary}
+    assert "constrained/ipopt" in methods and len(methods) == 5
+    folder = save_comparison(comp, tmp_path / "toy")
+    text = (folder / "report.md").read_text()
+    assert "constrained/ipopt" in text and (folder / "solve_time.png").stat().st_size > 1000
+    # regenerate from disk alone
+    (folder / "report.md").unlink()
+    render(folder)
+    assert "Head-to-head comparison: toy" in (folder / "report.md").read_text()
+
+
+def test_cli_compare_writes_json_and_reports_unknown_names(tmp_path, capsys):
+    js = tmp_path / "out.json"
+    assert main(["compare", "toy", "--steps", "2", "--no-report", "--quiet", "--no-jit", "--json", str(js)]) == 0
+    data = json.loads(js.read_text())
+    assert data["problem"] == "toy" and all(KEYS <= set(r) for r in data["results"])
+    assert main(["compare", "no-such-problem"]) == 2
+    assert "unknown problem 'no-such-problem'" in capsys.readouterr().err
+    assert main(["compare", "toy", "--methods", "embedded/nothing", "--no-report"]) == 2
+    assert main(["list"]) == 0
+    assert "furuta" in capsys.readouterr().out
+
+
+def test_a_user_problem_file_is_compared_by_path(tmp_path):
+    path = tmp_path / "my_problem.py"
+    path.write_text(textwrap.dedent('''
+        import casadi as ca
+        from workbench import Model, HorizonProblem, costs
+        from workbench.catalog import ProblemDefinition, Scenario, Method
+
+        model = Model.from_inverse_dynamics("cart", ["x"], {"m": (2.0, "mass [kg]"), "c": (0.1, "drag [N·s/m]")},
+                                            lambda q, qd, qdd, p: [p["m"] * qdd[0] + p["c"] * qd[0]])
+
+        def build():
+            return HorizonProblem(model, 5, 0.01, lambda q, qr: costs.quadratic(qr - q, 1e-2),
+                                  lambda u: costs.quadratic(u, 10.0), reference=lambda t: [ca.sin(t).__float__()])
+
+        PROBLEM = ProblemDefinition("cart", "a cart", {"default": Scenario("default", "sine", build, steps=3)},
+                                    methods=[Method("constrained", "ipopt"), Method("embedded", "gradient-newton")])
+    '''))
+    js = tmp_path / "cart.json"
+    assert main(["compare", str(path), "--no-report", "--quiet", "--no-jit", "--json", str(js)]) == 0
+    res = json.loads(js.read_text())["results"]
+    assert {r["method"] for r in res} == {"constrained/ipopt", "embedded/gradient-newton"}
+    assert all(r["cost_gap_median"] < 1e-8 for r in res)
+    with pytest.raises(ValueError, match="no such file"):
+        load_problem(str(tmp_path / "missing.py"))

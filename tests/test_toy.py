@@ -1,0 +1,62 @@
+"""Toy problem (2.4), Table 2.1: every applicable method reaches the same local optimum."""
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+import workbench as wb
+from problems.toy import PROBLEM, RG, build
+
+
+def independent_optimum():
+    """SciPy SLSQP from the same start, as an independent check of IPOPT's f*."""
+    R = 5.0
+    f = lambda x: (0.2 * R - x[0]) ** 2 + 2 * (0.3 * R - x[1]) ** 4 + 3 * (0.4 * R - x[2]) ** 6  # noqa: E731
+    cons = [{"type": "eq", "fun": lambda x: x @ x - R**2},
+            {"type": "eq", "fun": lambda x: (x[0] - 0.5 * R) ** 2 + x[1] ** 2 + x[2] ** 2 - R**2}]
+    res = minimize(f, [1.0, 1.5, 2.0], constraints=cons, method="SLSQP", options={"ftol": 1e-14, "maxiter": 500})
+    return res.fun, res.x
+
+
+def test_ipopt_and_sqp_reach_the_independent_optimum():
+    prob = build()
+    f_star, x_star = independent_optimum()
+    for solver in ("ipopt", "sqp-osqp"):
+        r = wb.solve(wb.build_nlp(prob, "constrained"), solver)
+        assert r.success, r.message
+        assert r.cost == pytest.approx(f_star, rel=1e-8)
+        np.testing.assert_allclose(r.x, x_star, atol=1e-6)
+        assert r.max_violation < 1e-8
+
+
+@pytest.mark.parametrize("formulation,options", [("constrained", {}), ("single-constraint", {}),
+                                                  ("single-constraint", {"beta": 1.1})])
+def test_reduced_gradient_with_table_2_1_settings(formulation, options):
+    prob = build()
+    f_star, _ = independent_optimum()
+    nlp = wb.build_nlp(prob, formulation, **options)
+    r = wb.solve(nlp, "reduced-gradient", **RG)
+    assert r.success, r.message
+    # Newton–Raphson from the unconstrained minimum raises f from 0 to ≈ 137 (thesis: ≈ 140) …
+    assert 120 < r.extra["cost_after_projection"] < 160
+    # … the reduced gradient then brings it to the constrained optimum (thesis: ≈ 50), within
+    # what the stopping tolerance eps = 1e-2 on the constraint measure allows.
+    assert r.cost == pytest.approx(f_star, rel=0.02)
+    # The reported violation is the true max |g_k|, recomputed here independently.
+    x = r.x
+    g = [x @ x - 25.0, (x[0] - 2.5) ** 2 + x[1] ** 2 + x[2] ** 2 - 25.0]
+    assert r.max_violation == pytest.approx(max(abs(v) for v in g), rel=1e-9)
+    assert r.max_violation > 1e-4  # it stops at |G| <= eps, not at feasibility (the documented trap)
+
+
+def test_gram_schmidt_column_is_the_projected_gradient():
+    from workbench.solvers.reduced_gradient import gram_schmidt_reduce
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(6, 3))
+    b = rng.normal(size=6)
+    r = gram_schmidt_reduce(A, b)
+    P = np.eye(6) - A @ np.linalg.pinv(A)
+    np.testing.assert_allclose(r, P @ b, atol=1e-12)
+    np.testing.assert_allclose(A.T @ r, 0, atol=1e-12)
+    # a dependent column is skipped instead of blowing up
+    r2 = gram_schmidt_reduce(np.column_stack([A, A[:, 0] * 2]), b)
+    np.testing.assert_allclose(r2, r, atol=1e-12)

@@ -1,0 +1,1 @@
+"""CLI plug-in sub-commands: each module defines register(subparsers)."""
