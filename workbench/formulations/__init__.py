@@ -1,5 +1,12 @@
-"""Formulations: problem → symbolic NLP. Importing this package registers the built-ins."""
+"""Formulations: problem → symbolic NLP. Every module of this package is imported, so a new
+formulation is one file that registers itself with ``@FORMULATIONS.register(name)``."""
+import importlib as _importlib
+import pkgutil as _pkgutil
+
 from .base import FORMULATIONS, NLP, Formulation, build_nlp
-from . import constrained, single_constraint, embedded  # noqa: F401  (register plug-ins)
+
+for _m in sorted(_pkgutil.iter_modules(__path__), key=lambda m: m.name):
+    if _m.name != "base":
+        _importlib.import_module(f"{__name__}.{_m.name}")
 
 __all__ = ["FORMULATIONS", "NLP", "Formulation", "build_nlp"]
