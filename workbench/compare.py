@@ -176,6 +176,7 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
                 traj.append({"method": r["method"].name, "step": k, "t": scen.t0 + (k + 1) * problem.dt,
                              **{f"q{j + 1}": float(res.q[j, 1]) for j in range(problem.model.nq)}})
             rows.append({"method": r["method"].name, "step": k, "success": res.success, "status": res.status,
+                         "max_abs_control": float(np.max(np.abs(res.u))) if res.u is not None else float("nan"),
                          "cost": res.cost, "max_violation": res.max_violation, "iterations": res.iterations,
                          "wall_time_s": res.wall_time, "solver_time_s": res.solver_time})
             bar.update()
@@ -192,6 +193,7 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
     summary = summarise(records, runners)
     config = {
         "problem": definition.name, "scenario": scen.name, "scenario_description": scen.description,
+        "scenario_notes": scen.notes,
         "problem_kind": "horizon" if horizon else "static", "steps": n_steps, "feasibility_tol": feasibility_tol,
         "jit": jit,
         "instance_generation": (f"{scen.reference_method.name}, hypothetical-model mode, {gen_time:.2f} s" if horizon
@@ -236,6 +238,7 @@ def summarise(records: pd.DataFrame, runners: list[dict]) -> list[dict[str, Any]
             "cost_gap_max": float(d["cost_gap"].max()) if d["cost_gap"].notna().any() else float("nan"),
             "max_violation": float(d["max_violation"].max()),
             "build_time_s": float(r["build_time"]),
+            "max_abs_control_median": float(d["max_abs_control"].median()),
         })
     return out
 

@@ -104,20 +104,21 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     figs = _figures(folder, records, traj) if figures else []
 
     lines = [f"# Head-to-head comparison: {cfg['problem']} / {cfg['scenario']}", "",
-             f"{cfg.get('scenario_description', '')}", "",
+             f"{cfg.get('scenario_description', '')}", "", *([cfg["scenario_notes"], ""] if cfg.get("scenario_notes") else []),
              f"- steps: {cfg['steps']} ({cfg['instance_generation']}); every method solves exactly these instances",
              "- warm start: each method shifts its own previous controls (states by Euler roll-out)",
              f"- cost gap: (J − J_best)/max(|J_best|, 1), J_best = lowest cost with violation ≤ {cfg['feasibility_tol']:g}",
              "- times: end-to-end solve call (build time apart); solver's own time where it reports one", "",
-             "| method | success | median [µs] | p95 [µs] | min [µs] | solver's own median [µs] | iterations | cost median | gap median | gap max | max violation | build [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| method | success | median [µs] | p95 [µs] | min [µs] | solver's own median [µs] | iterations | cost median | gap median | gap max | max violation | median max\\|u\\| | build [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summary:
         lines.append("| " + " | ".join([
             s["method"], _fmt(s["success_rate"], "{:.0%}"), _fmt(s["solve_time_median_s"] * 1e6, "{:.1f}"),
             _fmt(s["solve_time_p95_s"] * 1e6, "{:.1f}"), _fmt(s["solve_time_min_s"] * 1e6, "{:.1f}"),
             _fmt(s["solver_time_median_s"] * 1e6, "{:.1f}"), _fmt(s["iterations_median"], "{:.0f}"),
             _fmt(s["cost_median"], "{:.6g}"), _fmt(s["cost_gap_median"], "{:.2g}"), _fmt(s["cost_gap_max"], "{:.2g}"),
-            _fmt(s["max_violation"], "{:.2g}"), _fmt(s["build_time_s"], "{:.2f}")]) + " |")
+            _fmt(s["max_violation"], "{:.2g}"), _fmt(s.get("max_abs_control_median"), "{:.3g}"),
+            _fmt(s["build_time_s"], "{:.2f}")]) + " |")
     ref = next((s for s in summary if s["method"] in ("constrained/ipopt",)), None)
     if ref and ref["solve_time_median_s"] > 0:
         lines += ["", "Median solve time relative to constrained/ipopt (measured in this run, one process):", ""]

@@ -12,7 +12,7 @@ x ← x − a₁·Jᵀ(JJᵀ)⁻¹c until the constraint measure is within ε (f
 K-constraint version: max_k |g_k| ≤ ε). The first phase is the same projection from the start
 point (the thesis starts the toy problem at the unconstrained minimum). Defaults are Table 2.1;
 ``adaptive_step`` multiplies a₂ by 1.2 after a decrease of f and divides by 1.2 after an
-increase, within [a2_min, a2_max] (§3.4).
+increase (§3.4), within [a2_min, a2_max]; a step that increases f is then also rejected.
 
 Trap (EXPERIMENTS.md): for G = Σg², ∇G → 0 on the surface, so the projection reaches only
 |G| ≤ ε; the true violation max|g_k| is what the result reports.
@@ -140,7 +140,10 @@ class ReducedGradient(Solver):
                     if f_new < f_prev:
                         a2 = min(a2 * 1.2, o["a2_max"])
                     else:
+                        # an increase: the step is rejected (w stays) and a2 shrinks, so the
+                        # adaptive variant cannot climb; the fixed-step thesis variant has no such guard
                         a2 = max(a2 / 1.2, o["a2_min"])
+                        continue
                     f_prev = f_new
                 w = w_try
             else:
