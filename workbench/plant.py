@@ -24,6 +24,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .fastcall import BufferedFunction
 from .model import Model
 
 __all__ = ["LuGreFriction", "ActuatorLimit", "Plant", "TABLE_3_3", "TABLE_3_8"]
@@ -173,7 +174,7 @@ class Plant:
         if actuator_limit is not None and not isinstance(actuator_limit, ActuatorLimit):
             actuator_limit = ActuatorLimit(actuator_limit)
         self.actuator_limit = actuator_limit
-        self._qdd = model.forward_dynamics
+        self._qdd = BufferedFunction(model.forward_dynamics)  # ≈1 µs per call in the loop
         self.reset(x0 if x0 is not None else np.zeros(model.nx))
 
     def set_parameters(self, parameters: "str | Mapping[str, float] | np.ndarray") -> None:
@@ -217,7 +218,7 @@ class Plant:
         F = np.zeros(nq)
         for d in self.disturbances:
             F = F + d.evaluate(qd)
-        qdd = np.asarray(self._qdd(q, qd, Q - F, self.parameters)).reshape(-1)
+        qdd = self._qdd(q, qd, Q - F, self.parameters)[0].copy()
         for d in self.disturbances:
             d.advance(qd, self.dt)
         self.applied_force, self.disturbance_force, self.qdd_real = Q, F, qdd

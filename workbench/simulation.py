@@ -153,6 +153,12 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
             arrays[name][k] = val
 
     def bad(row: dict) -> tuple[str, str] | None:
+        # one vectorised check per step; the per-signal search only runs when something is wrong
+        flat = np.concatenate([np.ravel(np.asarray(v, dtype=float)) for v in row.values()])
+        with np.errstate(invalid="ignore"):
+            peak = float(np.max(np.abs(flat))) if flat.size else 0.0
+        if peak <= divergence_limit:  # False for NaN
+            return None
         for name, value in row.items():
             val = np.asarray(value, dtype=float)
             if not np.all(np.isfinite(val)):

@@ -14,6 +14,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from ..fastcall import BufferedFunction
 from ..model import Model
 
 __all__ = ["ComputedTorque"]
@@ -26,7 +27,7 @@ class ComputedTorque:
         if not isinstance(model, Model) or model.order != 2:
             raise ValueError("model: computed torque control needs a second-order workbench Model")
         self.model = model
-        self._inverse = model.inverse_dynamics
+        self._inverse = BufferedFunction(model.inverse_dynamics)  # built once, ≈1 µs per call
         self.set_parameters(parameters)
 
     def _vector(self, parameters) -> np.ndarray:
@@ -49,7 +50,7 @@ class ComputedTorque:
               parameters: "np.ndarray | None" = None) -> np.ndarray:
         """Q = Ĥ(q) q̈ + ĥ(q, q̇) for the (deformed) acceleration ``qdd``."""
         p = self.parameters if parameters is None else self._vector(parameters)
-        return np.asarray(self._inverse(q, qd, qdd, p)).reshape(-1)
+        return self._inverse(q, qd, qdd, p)[0].copy()
 
     step = force
 
