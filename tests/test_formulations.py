@@ -55,10 +55,12 @@ def test_single_constraint_reduced_gradient_reaches_the_same_optimum_on_a_small_
     assert seq.cost == pytest.approx(ref.cost, rel=1e-6)
     assert seq.max_violation < 1e-10
     single = wb.solve(wb.build_nlp(prob, "single-constraint"), "reduced-gradient", p=p,
-                      **{**opts, "eps": 1e-14, "gtol": 1e-5})
+                      **{**opts, "eps": 1e-20, "gtol": 1e-5})
     assert single.extra["mode"] == "single"
     # G = Σ g² only reaches |G| ≤ eps: the true violation is about sqrt(eps), and reported as such.
-    assert single.max_violation < 1e-6
+    # (With eps = 1e-14, |g| ≈ 1e-7 and the infeasibility noise in f stalls the descent 24 % above
+    # the optimum — the documented trap; eps = 1e-20 is needed on this problem.)
+    assert 1e-12 < single.max_violation < 1e-9
     assert single.cost == pytest.approx(ref.cost, rel=1e-3)
 
 

@@ -140,8 +140,8 @@ class ReducedGradient(Solver):
                     if f_new < f_prev:
                         a2 = min(a2 * 1.2, o["a2_max"])
                     else:
-                        # an increase: the step is rejected (w stays) and a2 shrinks, so the
-                        # adaptive variant cannot climb; the fixed-step thesis variant has no such guard
+                        # an increase: the step is rejected (w stays) and a2 shrinks, so the adaptive
+                        # variant cannot climb. The fixed-step thesis variant has no such guard.
                         a2 = max(a2 / 1.2, o["a2_min"])
                         continue
                     f_prev = f_new
