@@ -34,15 +34,16 @@ import numpy as np
 
 from . import costs
 from .formulations import build_nlp
-from .kinematics import SerialChain, orientation_error, twist_to_goal
+from .kinematics import SerialChain, orientation_error, skew_part_components, twist_to_goal
 from .model import Model
 from .problem import HorizonProblem, StaticProblem
+from .fastcall import compiler_available
 from .solvers import prepared
 from .solvers.gradient_newton import derivative_functions
 
 __all__ = ["JointLimitCost", "ReducedGradientSettings", "RHCSettings", "NominalTrajectory",
            "PseudoinverseIK", "ReducedGradientIK", "RecedingHorizonIK", "run_ik", "detect_jumps",
-           "summarize", "plot_run", "TABLE_2_2", "TABLE_3_6_RHC"]
+           "summarize", "diagnostics", "plot_run", "TABLE_2_2", "TABLE_3_6_RHC"]
 
 # Table 2.2: reduced-gradient and cost-function parameters.
 TABLE_2_2 = {"mu": 5e-4, "a1": 1e-1, "a2": 1e-4, "max_steps": 500, "fd_step": 1e-3,
@@ -236,17 +237,21 @@ class ReducedGradientSettings:
     adaptive_step: bool = False
     a2_min: float = 1e-6
     a2_max: float = 1e-4
+    jit: bool | None = None  # None: JIT-compile where a C compiler exists (speed only, same numbers)
 
     def solver_options(self) -> dict:
+        jit = compiler_available() if self.jit is None else bool(self.jit)
         return {"a1": self.a1, "a2": self.a2, "eps": self.mu, "gtol": self.mu, "max_iter": int(self.max_steps),
                 "max_corrections": int(self.max_steps), "adaptive_step": self.adaptive_step,
-                "a2_min": self.a2_min, "a2_max": self.a2_max}
+                "a2_min": self.a2_min, "a2_max": self.a2_max, "jit": jit}
 
 
-def reduced_gradient_step_problem(chain: SerialChain, cost: JointLimitCost) -> StaticProblem:
+def reduced_gradient_step_problem(chain: SerialChain, cost: JointLimitCost, q=None, xdot=None) -> StaticProblem:
     """One §2.2 step as a static problem: variables ξ̇, parameters θ = [ξ (n); ẋ (6)];
-    minimise C(ξ, ξ̇) (§2.2.2) s.t. J(ξ)ξ̇ − ẋ = 0 (2.11)."""
+    minimise C(ξ, ξ̇) (§2.2.2) s.t. J(ξ)ξ̇ − ẋ = 0 (2.11). ``q``/``xdot`` set the default θ."""
     n = chain.n
+    q = np.zeros(n) if q is None else chain.check_q(q)
+    xdot = np.zeros(6) if xdot is None else np.asarray(xdot, float).reshape(6)
     J_fun = chain.jacobian_function
 
     def objective(x, th):
@@ -257,7 +262,7 @@ def reduced_gradient_step_problem(chain: SerialChain, cost: JointLimitCost) -> S
 
     names = [f"q{i + 1}" for i in range(n)] + [f"xdot{k + 1}" for k in range(6)]
     return StaticProblem(f"{chain.name}-ik-step", [f"qd{i + 1}" for i in range(n)], objective, constraints,
-                         x0=np.zeros(n), parameters={k: 0.0 for k in names},
+                         x0=np.zeros(n), parameters=dict(zip(names, np.concatenate([q, xdot]))),
                          description="differential IK step, §2.2.2 cost, constraint (2.11)")
 
 
@@ -267,10 +272,16 @@ class ReducedGradientIK:
     Warm start: the previous step's ξ̇ (zero at the first step, the arm starts at rest). A step
     whose solver returns non-finite values falls back to the pseudoinverse solution and is logged
     (status ``fallback:<solver status>``); ``max_iter`` (500 steps without meeting μ) is the
-    normal, thesis-conform stop and keeps the solution.
+    normal, thesis-conform stop and keeps the solution. A result whose constraint measure G
+    exceeds ``fallback_factor``·μ (the Newton–Raphson projection lost the surface) also falls back.
+
+    Stability (derived, stated): the fixed step α2 = 1e-4 on the Ṗ = 4 rate term is stable only
+    while α2·12·C_i·ξ̇_i²/Δ̇⁴ < 2, i.e. |ξ̇_i| ≲ 0.036 rad/s for C_i = 8 and ≲ 0.1 for C_i = 1
+    (Δ̇ = 0.05); faster motions make the iteration diverge along the null space of J.
     """
 
     name = "reduced-gradient"
+    fallback_factor = 100.0
 
     def __init__(self, chain: SerialChain, trajectory, dt: float, cost: JointLimitCost | None = None,
                  settings: ReducedGradientSettings | None = None, target: str = "next-pose"):
@@ -298,7 +309,7 @@ class ReducedGradientIK:
         elapsed = time.perf_counter() - t0
         qdot, status = res.x, res.status
         G = float(np.sum((self.chain.jacobian(q) @ qdot - xdot) ** 2)) if np.all(np.isfinite(qdot)) else float("nan")
-        if not (np.all(np.isfinite(qdot)) and np.isfinite(G)):
+        if not (np.all(np.isfinite(qdot)) and np.isfinite(G) and G <= self.fallback_factor * self.settings.mu):
             qdot = np.linalg.pinv(self.chain.jacobian(q)) @ xdot
             status = f"fallback:{res.status}"
             G = float(np.sum((self.chain.jacobian(q) @ qdot - xdot) ** 2))
@@ -324,6 +335,14 @@ class RHCSettings:
     a2_max: float = TABLE_3_6_RHC["a2_max"]
     a2_factor: float = TABLE_3_6_RHC["a2_factor"]
     a2_start: float = TABLE_3_6_RHC["a2_min"]
+    orientation: str = "absolute"
+    jit: bool | None = None  # None: JIT-compile where a C compiler exists (speed only, same numbers)
+
+    def __post_init__(self) -> None:
+        if self.orientation not in ("absolute", "relative"):
+            raise ValueError(f"orientation: expected 'absolute' (3.37) or 'relative' (2.14), got {self.orientation!r}")
+        if int(self.horizon) < 2:
+            raise ValueError(f"horizon: HL must be >= 2, got {self.horizon}")
 
     @classmethod
     def relaxed(cls, **overrides) -> "RHCSettings":
@@ -349,12 +368,25 @@ def rhc_horizon_problem(chain: SerialChain, settings: RHCSettings, dt: float) ->
 
     Φ^X_j(i) acts on X^N(i) − X^O(i) = F(ξ^N(i)) − F(ξ(i)) (3.37): the reference window passed
     to the problem is the *nominal joint* motion ξ^N, whose image F(ξ^N) is the Cartesian
-    reference (the thesis builds X^N that way)."""
-    F = chain.model_function
+    reference (the thesis builds X^N that way).
+
+    ``orientation="absolute"`` (default, the thesis) compares the skew parts O^A of the two
+    orientations (3.37). Trap (measured, stated): O^A = sin θ·(axis entries) loses sensitivity
+    when the tool is rotated by ≈ 90° from the home orientation, so Φ^X stops seeing orientation
+    errors there; ``"relative"`` uses the skew part of O^N·Oᵀ (2.14) instead, which is
+    sensitive at any orientation."""
+    F, pose = chain.model_function, chain.pose_function
     s = settings
 
     def state_cost(q, q_nominal):
-        return power_in_out((F(q_nominal) - F(q)) / s.delta_x, 2.0, s.P_X)
+        if s.orientation == "absolute":  # X^N − X^O with X = F(q) of (3.37)
+            error = F(q_nominal) - F(q)
+        else:  # (2.14): skew part of O^N·Oᵀ, and r^N − r
+            r, O = pose(q)
+            rn, On = pose(q_nominal)
+            M = ca.mtimes(On, O.T)
+            error = ca.vertcat(*skew_part_components(M), rn - r)
+        return power_in_out(error / s.delta_x, 2.0, s.P_X)
 
     def control_cost(qdot):
         return power_in_out(qdot / s.delta_qd, s.P_qd_in, s.P_qd_out)
@@ -379,7 +411,8 @@ class RecedingHorizonIK:
         self.settings = settings or RHCSettings()
         self.problem = rhc_horizon_problem(chain, self.settings, self.dt)
         self.nlp = build_nlp(self.problem, "embedded")
-        _, self._fg, _ = derivative_functions(self.nlp)
+        jit = compiler_available() if self.settings.jit is None else bool(self.settings.jit)
+        _, self._fg, _ = derivative_functions(self.nlp, jit)
         self.M = self.problem.n_controls
         self.reset()
 
@@ -486,11 +519,13 @@ def run_ik(method, chain: SerialChain, trajectory: Callable[[float], np.ndarray]
     return out
 
 
-def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, merge: int = 5) -> list[dict]:
+def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, merge: int = 5,
+                 skip: int = 2) -> list[dict]:
     """Jumps in the joint rates: step k (1-based, the thesis counts steps from 1) and joint j
     (1-based) where |ξ̇_j(k) − ξ̇_j(k−1)| > max(factor × median_k |Δξ̇_j|, floor).
     Reading (stated): the thesis names the jumps but no criterion; this robust threshold is ours.
-    Flags of one joint within ``merge`` steps are merged into the first."""
+    Flags of one joint within ``merge`` steps are merged into the first. The first ``skip``
+    changes (the start from rest, warm start ξ̇ = 0) are not flagged."""
     qdot = np.asarray(qdot, float)
     if qdot.ndim != 2 or qdot.shape[0] < 3:
         return []
@@ -500,6 +535,8 @@ def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, me
         threshold = max(factor * float(np.median(d[:, j])), floor)
         last = -10 ** 9
         for k in np.nonzero(d[:, j] > threshold)[0]:
+            if k < skip:
+                continue
             if k - last > merge:
                 jumps.append({"step": int(k) + 2, "joint": j + 1, "size": float(qdot[k + 1, j] - qdot[k, j])})
             last = k
@@ -508,7 +545,19 @@ def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, me
 
 
 def summarize(log: dict, scenario: str, method: str, jump_factor: float = 10.0) -> dict:
-    """The --json summary of one run (keys fixed by the issue) plus ``extra`` diagnostics."""
+    """The --json summary of one run: exactly the keys fixed by the issue. Diagnostics
+    (status counts, iterations, singularity minima, jump sizes) are in :func:`diagnostics`."""
+    s = _summary(log, scenario, method, jump_factor)
+    s.pop("extra")
+    return s
+
+
+def diagnostics(log: dict, jump_factor: float = 10.0) -> dict:
+    """Run diagnostics beyond the --json keys."""
+    return _summary(log, "", "", jump_factor)["extra"]
+
+
+def _summary(log: dict, scenario: str, method: str, jump_factor: float) -> dict:
     pe = np.asarray(log["position_error"])
     oe = np.asarray(log["orientation_error"])
     qd = np.asarray(log["qdot"])
