@@ -478,8 +478,8 @@ def figures(results: list[dict], out: Path) -> list[str]:
 
 
 # ====================================================================== study and experiments
-MAIN_METHODS = ("fpi-1", "fpi-1-warmup", "fpi-2", "ukf-thesis", "ukf-thesis-2z", "ukf-standard",
-                "ukf-thesis-L12", "ukf-thesis-2z-L12", "ukf-standard-L12")
+# default grid (≈ 4 min on 2 cores); the other equal-gain variants via --methods
+MAIN_METHODS = ("fpi-1", "fpi-1-warmup", "fpi-2", "ukf-thesis", "ukf-thesis-2z", "ukf-standard", "ukf-thesis-2z-L12")
 
 
 def add_loop_arguments(parser: argparse.ArgumentParser, scale_default: str = "std") -> None:

@@ -251,13 +251,14 @@ def _fmt(value: float | None) -> str:
 
 
 def markdown_tables(study: StudyDefinition, summary: dict) -> str:
-    """One table per error measure × metric: rows = conditions, columns = methods (mean ± std over
-    seeds, [min…max]) and the thesis' value beside each method that has one."""
+    """One table per error measure × metric: rows = methods, columns = conditions; each cell the
+    mean ± std over seeds and the thesis' value of the method's family beside it."""
     lines = [f"# Study `{study.name}`", "", study.description, ""]
     lines.append(f"Runs: {len(summary['rows']) // max(1, len(study.error_measures))}; computed "
                  f"{summary.get('computed', '?')}, reused {summary.get('reused', '?')}; "
                  f"wall time {summary.get('wall_time_s', float('nan')):.1f} s on {summary.get('workers', '?')} workers.")
-    lines.append("Cells: mean ± standard deviation over seeds [min … max]; 'thesis' = Tables 4.4/4.5 value.")
+    lines.append("Cells: mean ± standard deviation over seeds (min/max in study.json); in brackets the thesis' "
+                 "value for the method's family.")
     lines.append("")
     methods, conditions = summary["methods"], summary["conditions"]
     agg = summary["aggregate"]
@@ -265,32 +266,28 @@ def markdown_tables(study: StudyDefinition, summary: dict) -> str:
         for metric in study.metrics:
             lines.append(f"## {metric}, error measured on the {err} {'plant state' if err == 'true' else 'signal'}")
             lines.append("")
-            header = ["condition"]
+            lines.append("| method | " + " | ".join(conditions) + " |")
+            lines.append("|---|" + "---|" * len(conditions))
             for m in methods:
-                header.append(m)
-                if summary["thesis_keys"].get(m):
-                    header.append(f"thesis ({summary['thesis_keys'][m]})")
-            lines.append("| " + " | ".join(header) + " |")
-            lines.append("|" + "---|" * len(header))
-            for cond in conditions:
-                row = [cond]
-                for m in methods:
+                key = summary["thesis_keys"].get(m)
+                row = [m]
+                for cond in conditions:
                     cell = agg.get(err, {}).get(cond, {}).get(m)
                     if cell is None:
                         row.append("—")
-                    else:
-                        st = cell[metric]
-                        txt = _fmt(st["mean"])
-                        if st["n"] > 1:
-                            txt += f" ± {_fmt(st['std'])} [{_fmt(st['min'])} … {_fmt(st['max'])}]"
-                        if cell["diverged"]:
-                            txt += f" ({cell['diverged']}/{cell['runs']} diverged)"
-                        if cell["filter_failures"]:
-                            txt += f" ({cell['filter_failures']} filter failures)"
-                        row.append(txt)
-                    key = summary["thesis_keys"].get(m)
-                    if key:
-                        row.append(_fmt(study.thesis.get(cond, {}).get(key, {}).get(metric)))
+                        continue
+                    st = cell[metric]
+                    txt = _fmt(st["mean"])
+                    if st["n"] > 1:
+                        txt += f" ± {_fmt(st['std'])}"
+                    if cell["diverged"]:
+                        txt += f" ({cell['diverged']}/{cell['runs']} diverged)"
+                    if cell["filter_failures"]:
+                        txt += f" ({cell['filter_failures']} filter failures)"
+                    thesis = study.thesis.get(cond, {}).get(key, {}).get(metric) if key else None
+                    if thesis is not None:
+                        txt += f" (thesis {_fmt(thesis)})"
+                    row.append(txt)
                 lines.append("| " + " | ".join(row) + " |")
             lines.append("")
     if summary.get("verdicts"):
