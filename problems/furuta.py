@@ -107,7 +107,10 @@ PROBLEM = ProblemDefinition(
     scenarios={
         "default": Scenario("default", "§3.3.1 without force penalty (C_F = 0)", build),
         "penalized": Scenario("penalized", "§3.3.1 with the force penalty C_F = 1000 on every decision force",
-                              lambda: build(penalty=COST_3_3_1["C_F"])),
+                              lambda: build(penalty=COST_3_3_1["C_F"]),
+                              notes="With C_F = 1000, ΔF = 1e-3 N·m, P_F = 1 over a 5 ms horizon, a converged "
+                                    "optimiser applies almost no force (see the max|u| column): the tracking "
+                                    "error costs less than any force, so q^o drifts away from q^N."),
         "penalized-literal": Scenario(
             "penalized-literal", "C_F = 1000 read literally from (3.27): Φ^F only on F(ℓ), ℓ ≥ 3",
             lambda: build(penalty=COST_3_3_1["C_F"], control_points="paired")),

@@ -67,6 +67,12 @@ class Comparison:
             lines.append(" ".join(cells))
         for sk in self.skipped:
             lines.append(f"{sk['method']:<46} not applicable: {sk['reason']}")
+        lines.append("")
+        lines.append(f"tolerances (feasible: max violation <= {self.config['feasibility_tol']:g}):")
+        for m in self.config["methods"]:
+            tol = {k: v for k, v in m["effective_solver_options"].items()
+                   if any(t in k for t in ("tol", "eps", "max_iter"))}
+            lines.append(f"  {m['name']}: " + ", ".join(f"{k}={v:g}" for k, v in tol.items()))
         return "\n".join(lines)
 
     def to_json(self) -> dict[str, Any]:
