@@ -77,3 +77,15 @@ def test_a_user_problem_file_is_compared_by_path(tmp_path):
     assert all(r["cost_gap_median"] < 1e-8 for r in res)
     with pytest.raises(ValueError, match="no such file"):
         load_problem(str(tmp_path / "missing.py"))
+
+
+def test_same_configuration_gives_the_same_numbers():
+    a = compare(load_problem("toy"), steps=1, progress=False, methods=["constrained/ipopt", "single-constraint"])
+    b = compare(load_problem("toy"), steps=1, progress=False, methods=["constrained/ipopt", "single-constraint"])
+    cols = ["method", "cost", "max_violation", "iterations", "status"]
+    assert a.records[cols].equals(b.records[cols])
+
+
+def test_simulate_unknown_experiment_is_a_clear_error(capsys):
+    assert main(["simulate", "no-such-experiment"]) == 2
+    assert "unknown experiment 'no-such-experiment'" in capsys.readouterr().err
