@@ -122,3 +122,170 @@ def teaching_trajectory(kind: str = "two-sines", duration: float = 10.0) -> Call
         return q, qd, qdd
 
     return nominal
+
+
+# ---------------------------------------------------------------------------------------------
+# Experiment robot3-pso-offline (§5.2)
+# ---------------------------------------------------------------------------------------------
+def _add_arguments(parser) -> None:
+    g = parser.add_argument_group("system and trajectory")
+    g.add_argument("--reading", choices=READINGS, default="as-printed", help="(5.6)-(5.8) reading (module docstring)")
+    g.add_argument("--trajectory", choices=("two-sines", "sine"), default="two-sines", help="teaching trajectory")
+    g.add_argument("--duration", type=float, default=10.0, help="length of each run [s] (reading; default 10)")
+    g.add_argument("--dt", type=float, default=1e-3, help="time resolution δt [s] (§5.2.1: 1e-3)")
+    g.add_argument("--start", choices=("nominal", "rest"), default="nominal",
+                   help="initial state: on the nominal trajectory, or at rest at q^N(0) (reading)")
+    g = parser.add_argument_group("controller (Algorithm 1, PID kinematic block)")
+    g.add_argument("--Lambda", type=float, default=6.0, help="Λ of (3.3) [1/s] (reading: §5.1's value)")
+    g.add_argument("--R-a", dest="R_a", type=float, default=1e6, help="R_a of Algorithm 1 (Table 3.5)")
+    g.add_argument("--lambda-a", dest="lambda_a", type=float, default=1.0, help="λ_a of Algorithm 1 (Table 3.5)")
+    g.add_argument("--qdd-max", dest="qdd_max", type=float, default=1e4, help="q̈_max of Algorithm 1 (Table 3.5)")
+    g = parser.add_argument_group("PSO (5.2)")
+    g.add_argument("--particles", type=int, default=32, help="swarm size (§5.2.2: 32 = 2^5)")
+    g.add_argument("--iterations", type=int, default=2000, help="PSO iterations (reading)")
+    g.add_argument("--samples", type=int, default=500, help="evenly spaced log samples in the cost (reading)")
+    g.add_argument("--c1", type=float, default=1.0)
+    g.add_argument("--c2", type=float, default=0.2)
+    g.add_argument("--c3", type=float, default=2.1)
+    g.add_argument("--c4", type=float, default=2.0, help="random term of (5.2) (reading: 2; 0 switches it off)")
+    g.add_argument("--init", choices=("vertices", "uniform"), default="vertices", help="Fig. 5.23 vertices or uniform")
+    g.add_argument("--spread", type=float, default=0.5, help="relative half-width limit of the Fig. 5.23 box")
+    g.add_argument("--rand", choices=("per-particle", "per-component"), default="per-particle")
+    g.add_argument("--boundary", choices=("clip", "reflect"), default="clip")
+    g.add_argument("--bounds", type=float, nargs=2, default=list(IDENTIFICATION["bounds_factors"]),
+                   metavar=("LOW", "HIGH"), help="search box as factors of the approximate model")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--no-baselines", dest="baselines", action="store_false",
+                   help="skip pyswarms / differential_evolution / least_squares")
+    g.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _figures(out, logs: dict, pso_result, names, truth) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    fig, axes = plt.subplots(len(logs), 1, figsize=(10, 2.6 * len(logs)), sharex=True)
+    for ax, (label, log) in zip(np.atleast_1d(axes), logs.items()):
+        e = log["q_nominal"] - log["q"]
+        for j in range(e.shape[1]):
+            ax.plot(log.time, e[:, j], lw=0.8, label=f"e{j + 1}")
+        ax.set(title=label, ylabel="q^N − q [rad]")
+        ax.legend(loc="upper right", fontsize=7)
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    files.append(str(out / "tracking_errors.png"))
+    fig.savefig(files[-1], dpi=90)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    axes[0].semilogy(np.maximum(pso_result.history_cost, 1e-300))
+    axes[0].set(title="PSO (5.2): best cost (cf. Fig. 5.28)", xlabel="iteration", ylabel="Σ|q̈^pred − q̈^obs|")
+    rel = (pso_result.history_x - truth) / truth
+    for i, n in enumerate(names):
+        axes[1].plot(rel[:, i] * 100, label=n)
+    axes[1].set(title="best estimate vs original (cf. Fig. 5.29)", xlabel="iteration", ylabel="relative error [%]",
+                ylim=(-30, 30))
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    files.append(str(out / "pso_convergence.png"))
+    fig.savefig(files[-1], dpi=90)
+    plt.close(fig)
+    return files
+
+
+def run_offline(args) -> dict:
+    """§5.2: teaching run (Algorithm 1, approximate model) → PSO on the log → CTC runs."""
+    from pathlib import Path
+
+    from workbench.control import AbstractRotation
+    from workbench.identification import IdentificationCost, identifiability
+    from workbench.identification.baselines import run_baselines
+    from workbench.identification.offline import data_from_log, error_ranges, identify, save_log, track
+    from workbench.io import atomic_write_json
+
+    if args.duration <= 0 or args.dt <= 0:
+        raise ValueError(f"duration, dt: must be > 0, got {args.duration}, {args.dt}")
+    lo_f, hi_f = args.bounds
+    if not 0 < lo_f < 1 < hi_f:
+        raise ValueError(f"bounds: expected 0 < LOW < 1 < HIGH, got {args.bounds}")
+    out = Path(args.out)
+    model = build_model(args.reading)
+    reference = teaching_trajectory(args.trajectory)
+    q0, qd0, _ = reference(0.0)
+    x0 = np.concatenate([q0, qd0 if args.start == "nominal" else np.zeros_like(qd0)])
+    steps = int(round(args.duration / args.dt))
+    progress = not args.quiet
+
+    def rotation():
+        return AbstractRotation(args.R_a, args.lambda_a, qdd_max=args.qdd_max)
+
+    common = dict(steps=steps, dt=args.dt, x0=x0, Lambda=args.Lambda)
+    teaching = track(model, reference, "approximate", rotation(), progress=progress and "teaching (Alg. 1)",
+                     label="teaching: abstract rotation, approximate model", **common)
+    if not teaching.finite:
+        raise ValueError(f"teaching run stopped: {teaching.summary()}")
+    cost = IdentificationCost(model, IDENTIFIED, base="approximate")
+    theta_hat, truth = cost.theta_of("approximate"), cost.theta_of("exact")
+    lower, upper = theta_hat * lo_f, theta_hat * hi_f
+    data = data_from_log(teaching).subsample(args.samples)
+    result = identify(cost, data, lower=lower, upper=upper, estimate=theta_hat, n_particles=args.particles,
+                      iterations=args.iterations, c1=args.c1, c2=args.c2, c3=args.c3, c4=args.c4, seed=args.seed,
+                      init=args.init, spread=args.spread, rand=args.rand, boundary=args.boundary, progress=progress)
+    p_identified = cost.full_parameters(result.x)
+    ctc = track(model, reference, p_identified, None, progress=progress and "CTC (identified)",
+                label="non-adaptive CTC, identified model", **common)
+    adaptive = track(model, reference, p_identified, rotation(), progress=progress and "adaptive CTC (identified)",
+                     label="adaptive CTC (Alg. 1), identified model", **common)
+    ctc_original = track(model, reference, "approximate", None, progress=progress and "CTC (original)",
+                         label="non-adaptive CTC, original approximate model", **common)
+    logs = {"teaching (adaptive, original model)": teaching, "non-adaptive CTC, identified": ctc,
+            "adaptive CTC, identified": adaptive, "non-adaptive CTC, original model": ctc_original}
+    stopped = {k: v.summary() for k, v in logs.items() if not v.finite}
+
+    summary = {
+        "scenario": f"robot3-pso-offline: {args.trajectory} teaching trajectory, {args.duration:g} s, "
+                    f"reading {args.reading}, c4 = {args.c4:g}, seed {args.seed}",
+        "true_parameters": dict(zip(IDENTIFIED, truth.tolist())),
+        "identified": dict(zip(IDENTIFIED, result.x.tolist())),
+        "relative_errors": dict(zip(IDENTIFIED, ((result.x - truth) / truth).tolist())),
+        "tracking_error_range": {"identification": error_ranges(teaching), "ctc_identified": error_ranges(ctc),
+                                 "adaptive_ctc_identified": error_ranges(adaptive)},
+    }
+    ident = identifiability(cost, result.x, data)
+    details = {
+        "summary": summary, "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+        "pso": {"cost": result.cost, "cost_at_truth": cost(truth, data), "cost_at_initial_model": cost(theta_hat, data),
+                "iterations": result.iterations, "evaluations": result.n_evaluations,
+                "non_finite": result.non_finite, "wall_time": result.wall_time, "samples": data.n_samples},
+        "tracking_error_range_ctc_original_model": error_ranges(ctc_original),
+        "tracking_error_rms": {k: np.sqrt(np.mean((v["q_nominal"] - v["q"]) ** 2, axis=0)).tolist()
+                               for k, v in logs.items()},
+        "identifiability": ident.as_dict(), "stopped_runs": stopped,
+    }
+    if args.baselines:
+        details["baselines"] = run_baselines(cost, data, lower, upper, theta_hat, seed=args.seed,
+                                             n_particles=args.particles, truth=truth)
+    for name, log in (("log_teaching", teaching), ("log_ctc", ctc), ("log_adaptive_ctc", adaptive),
+                      ("log_ctc_original", ctc_original)):
+        save_log(log, out / name)
+    details["figures"] = _figures(out, logs, result, IDENTIFIED, truth)
+    atomic_write_json(out / "details.json", details)
+    atomic_write_json(out / "summary.json", summary)
+    if not args.quiet:
+        print(ident.text())
+        if args.baselines:
+            for k, v in details["baselines"].items():
+                print(f"baseline {k:24s} cost {v['cost']:.3g}  max |rel. error| "
+                      f"{max(abs(x) for x in v['relative_errors'].values()):.2e}  {v['wall_time']:.1f} s")
+    return summary
+
+
+def _experiments():
+    from workbench.catalog import Experiment
+    return [Experiment("robot3-pso-offline",
+                       "§5.2: abstract-rotation FPI teaching run, offline PSO (5.2) of Θ1, L2, L3, m2, m3, "
+                       "then non-adaptive vs adaptive CTC with the identified model", run_offline, _add_arguments)]
+
+
+EXPERIMENTS = _experiments()

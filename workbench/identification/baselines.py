@@ -6,8 +6,8 @@ The cost is the same :class:`~.cost.IdentificationCost` object (one CasADi call 
   inertia weight). Reading: Clerc's constriction-equivalent coefficients w = 0.7298,
   c1 = c2 = 1.49618 (pyswarms has no defaults); bounds as for the thesis PSO; seeded through
   NumPy's global generator (what pyswarms draws from), restored afterwards. pyswarms' Reporter
-  would reconfigure the root logger and write ``report.log`` into the working directory on
-  construction; that set-up is suppressed while the optimiser is built.
+  would reconfigure the root logger and write ``report.log`` into the working directory at
+  import and construction; that set-up is suppressed (see ``_quiet_pyswarms``).
 * :func:`differential_evolution` — ``scipy.optimize.differential_evolution`` with
   ``vectorized=True`` (the whole population in one call), ``polish=False`` (the L1 cost is not
   smooth), seeded.
@@ -46,20 +46,23 @@ def _numpy_seed(seed: int | None):
 
 @contextlib.contextmanager
 def _quiet_pyswarms():
-    from pyswarms.utils.reporter import reporter as rep
-    original = rep.Reporter._setup_logger
-    rep.Reporter._setup_logger = lambda self, path=None: None  # no root-logger config, no report.log
+    """pyswarms' Reporter calls ``logging.config.dictConfig`` (root logger + ``report.log`` in
+    the working directory) at import and on every optimiser; make that a no-op meanwhile."""
+    import logging.config
+    original = logging.config.dictConfig
+    logging.config.dictConfig = lambda config: None
     try:
         yield
     finally:
-        rep.Reporter._setup_logger = original
+        logging.config.dictConfig = original
 
 
 def pyswarms_gbest(cost: IdentificationCost, data: IdentificationData, lower: Sequence[float],
                    upper: Sequence[float], *, n_particles: int = 32, iterations: int = 300, seed: int | None = 0,
                    w: float = 0.7298, c1: float = 1.49618, c2: float = 1.49618) -> PSOResult:
     """pyswarms ``GlobalBestPSO`` on C(θ); costs evaluated for the whole swarm per call."""
-    from pyswarms.single import GlobalBestPSO
+    with _quiet_pyswarms():
+        from pyswarms.single import GlobalBestPSO
 
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     f = cost.swarm_callable(data)

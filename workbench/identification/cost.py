@@ -26,6 +26,7 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
+from workbench.fastcall import BufferedFunction
 from workbench.model import Model
 
 __all__ = ["IdentificationData", "IdentificationCost"]
@@ -133,6 +134,7 @@ class IdentificationCost:
         self._sample_cost = ca.Function("qdd_mismatch", [q, qd, u, qdd, theta], [ca.sum1(ca.fabs(residual))],
                                         ["q", "qd", "u", "qdd_obs", "theta"], ["cost"])
         self._swarm_cache: dict[tuple[int, int], ca.Function] = {}
+        self._buffered: dict[tuple[int, int], BufferedFunction] = {}
         self._jac_cache: dict[int, ca.Function] = {}
 
     # ------------------------------------------------------------------ parameters
@@ -184,23 +186,27 @@ class IdentificationCost:
             self._jac_cache[N] = ca.Function(f"residual_jac_{N}", ins + [theta], [r, ca.jacobian(r, theta)])
         return self._jac_cache[N]
 
+    def _evaluate(self, cols, thetas: np.ndarray) -> np.ndarray:
+        """One call of the (buffered: no per-call argument conversion) swarm Function."""
+        key = (cols[0].shape[1], thetas.shape[0])
+        if key not in self._buffered:
+            self._buffered[key] = BufferedFunction(self.swarm_function(*key))
+        return self._buffered[key](*cols, thetas.T)[0].reshape(-1).copy()
+
     # ------------------------------------------------------------------ evaluation
     def swarm(self, thetas: np.ndarray, data: IdentificationData) -> np.ndarray:
         """Costs of a whole swarm; ``thetas`` has one particle per row (P × n) -> (P,)."""
         th = np.asarray(thetas, dtype=float)
         if th.ndim != 2 or th.shape[1] != self.n:
             raise ValueError(f"thetas: expected shape (particles, {self.n}), got {th.shape}")
-        out = self.swarm_function(data.n_samples, th.shape[0])(*data.columns(), th.T)
-        return np.asarray(out, dtype=float).reshape(-1)
+        return self._evaluate(data.columns(), th)
 
     def swarm_callable(self, data: IdentificationData) -> Callable[[np.ndarray], np.ndarray]:
         """A (P × n) -> (P,) callable bound to ``data`` (what the optimisers call)."""
         cols = data.columns()
-        N = data.n_samples
 
         def costs(thetas: np.ndarray) -> np.ndarray:
-            th = np.asarray(thetas, dtype=float)
-            return np.asarray(self.swarm_function(N, th.shape[0])(*cols, th.T), dtype=float).reshape(-1)
+            return self._evaluate(cols, np.atleast_2d(np.asarray(thetas, dtype=float)))
 
         return costs
 
