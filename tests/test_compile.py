@@ -1,0 +1,146 @@
+"""workbench.compile (on-disk cache, VM fallback) and the "newton-compiled" whole-solve solver.
+
+Compilation here uses -O0 on small Functions only, so the file stays fast. Timings are never tested.
+"""
+from __future__ import annotations
+
+import os
+import warnings
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from workbench import compile as wc
+from workbench.fastcall import BufferedFunction
+from workbench.formulations import build_nlp
+from workbench.problem import StaticProblem
+from workbench.solvers import prepared, solve
+
+needs_cc = pytest.mark.skipif(wc.find_compiler() is None, reason="no C compiler on this machine")
+
+
+@pytest.fixture()
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+def _tiny(name: str = "tiny", c: float = 2.0) -> ca.Function:
+    x, p = ca.SX.sym("x", 3), ca.SX.sym("p", 2)
+    return ca.Function(name, [x, p], [ca.sin(x) * p[0] + c, ca.dot(x, x) * p[1]])
+
+
+@needs_cc
+def test_second_build_hits_the_disk_cache_and_matches_the_vm(cache, monkeypatch):
+    fn = _tiny()
+    compiled, info = wc.compile_function(fn, ("-O0",))
+    assert info.mode == "compiled" and os.path.exists(info.path)
+    assert os.path.dirname(info.path) == str(cache)
+    mtime = os.path.getmtime(info.path)
+    # a "second run": forget what this process loaded, build again
+    monkeypatch.setattr(wc, "_LOADED", {})
+    again, info2 = wc.compile_function(_tiny(), ("-O0",))
+    assert info2.mode == "cached" and info2.key == info.key and info2.compile_time == 0.0
+    assert os.path.getmtime(info2.path) == mtime
+    x, p = np.array([0.3, -1.2, 2.0]), np.array([1.5, -0.7])
+    for a, b, c in zip(fn(x, p), compiled(x, p), again(x, p)):
+        np.testing.assert_allclose(np.array(b), np.array(a), rtol=1e-15, atol=0)
+        np.testing.assert_allclose(np.array(c), np.array(a), rtol=1e-15, atol=0)
+    buffered = BufferedFunction(again)(x, p)
+    np.testing.assert_allclose(buffered[0], np.array(fn(x, p)[0]).ravel(), rtol=1e-15)
+    assert not list(cache.glob("*.tmp")), "temporary files must be renamed or removed"
+
+
+@needs_cc
+def test_key_changes_with_the_expression_and_the_flags(cache):
+    _, a = wc.compile_function(_tiny(c=2.0), ("-O0",))
+    _, b = wc.compile_function(_tiny(c=3.0), ("-O0",))
+    _, c = wc.compile_function(_tiny(c=2.0), ("-O1",))
+    assert len({a.key, b.key, c.key}) == 3
+
+
+def test_no_compiler_falls_back_to_the_vm_with_a_warning(cache, monkeypatch):
+    monkeypatch.setattr(wc, "find_compiler", lambda: None)
+    fn = _tiny()
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        out, info = wc.compile_function(fn, ("-O0",))
+    assert out is fn and info.mode == "vm"
+    assert not cache.exists() or not list(cache.iterdir())
+
+
+def test_bad_input_raises_value_error(cache):
+    with pytest.raises(ValueError, match="fn"):
+        wc.compile_function("not a function")
+    with pytest.raises(ValueError, match="flags"):
+        wc.compile_function(_tiny(), ("O2",))
+
+
+@needs_cc
+def test_compiler_errors_are_raised_not_hidden(cache, monkeypatch):
+    monkeypatch.setattr(wc, "find_compiler", lambda: "gcc")
+    with pytest.raises(RuntimeError, match="failed"):
+        wc.compile_function(_tiny(), ("-fno-such-flag-exists",))
+
+
+# ---------------------------------------------------------------------- newton-compiled
+@pytest.fixture(scope="module")
+def furuta_penalized():
+    from problems.furuta import build
+    problem = build(penalty=1000.0)
+    nlp = build_nlp(problem, "embedded")
+    ps, x1 = [], problem.initial_state(None, 0.0)
+    for k in range(3):  # three RHC instances along the reference
+        ps.append(problem.pack(x1, problem.reference_window(None, 0.01 * k)))
+    return problem, nlp, ps
+
+
+@needs_cc
+def test_newton_compiled_reaches_the_gradient_newton_optimum(furuta_penalized, tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path_factory.mktemp("cache")))
+    problem, nlp, ps = furuta_penalized
+    compiled = prepared(nlp, "newton-compiled", flags=("-O0",))
+    vm = prepared(nlp, "newton-compiled", jit=False)
+    reference = prepared(nlp, "gradient-newton")
+    U = None
+    for p in ps:
+        w0 = nlp.default_guess(p) if U is None else nlp.guess_from_controls(np.concatenate([U[:, 1:], U[:, -1:]], 1), p)
+        a, b, r = compiled(w0, p), vm(w0, p), reference(w0, p)
+        assert a.success and a.status == "converged" and r.success
+        assert abs(a.cost - r.cost) <= 1e-9 * max(abs(r.cost), 1e-300)
+        np.testing.assert_allclose(a.w, r.w, rtol=1e-7, atol=1e-12)
+        assert b.cost == pytest.approx(a.cost, rel=1e-12) and b.iterations == a.iterations
+        assert a.extra["compile"]["mode"] in ("compiled", "cached", "memory")
+        assert a.iterations >= 1 and a.extra["criterion"] in ("gtol", "xtol")
+        assert a.extra["criterion"] == "xtol" or a.extra["gradient_norm"] <= 1e-9
+        U = a.u
+
+
+def test_non_convergence_is_reported(furuta_penalized):
+    problem, nlp, ps = furuta_penalized
+    far = np.full(nlp.n_w, 50.0)  # far out on the |F| penalty: one step cannot converge
+    res = solve(nlp, "newton-compiled", w0=far, p=ps[0], jit=False, max_iter=1)
+    assert not res.success and res.status == "max_iter" and res.iterations == 1
+    start_cost = float(ca.Function("J", [nlp.w, nlp.p], [nlp.f])(far, ps[0]))
+    assert "not converged" in res.message and res.cost < start_cost  # progress, but reported as failure
+
+
+def test_indefinite_hessian_takes_the_cauchy_fallback():
+    # f = x⁴ − x²: ∇²f < 0 at x = 0.1, so the first steps are Cauchy/gradient steps.
+    prob = StaticProblem("double-well", ["x"], lambda x, th: x[0] ** 4 - x[0] ** 2, lambda x, th: [], [0.1])
+    nlp = build_nlp(prob, "constrained")
+    res = solve(nlp, "newton-compiled", jit=False)
+    assert res.success and res.x[0] == pytest.approx(1 / np.sqrt(2), rel=1e-12)
+    assert res.cost == pytest.approx(-0.25, rel=1e-12)
+
+
+def test_newton_compiled_refuses_constraints_and_bad_options(furuta_penalized):
+    from problems.furuta import build
+    nlp_c = build_nlp(build(), "constrained")
+    with pytest.raises(ValueError, match="unconstrained"):
+        prepared(nlp_c, "newton-compiled")
+    _, nlp, _ = furuta_penalized
+    with pytest.raises(ValueError, match="max_iter"):
+        prepared(nlp, "newton-compiled", max_iter=0)
+    with pytest.raises(ValueError, match="unknown option"):
+        prepared(nlp, "newton-compiled", steps=3)

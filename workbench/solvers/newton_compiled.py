@@ -1,0 +1,224 @@
+"""Solver "newton-compiled": the whole Newton solve of the embedded NLP as ONE compiled Function.
+
+The constraint-free formulation (eq. 3.27) leaves min_U J(U; p) with the Euler roll-out inside
+J, so a solve is a fixed, branch-light sequence of gradient/Hessian evaluations — exactly what
+can live in C. This solver expresses ``max_iter`` = K safeguarded Newton steps as one CasADi
+Function ``(w0, p) -> (w*, J*, converged, steps, code, ‖∇J(w*)‖∞)``, code-generates and
+compiles it (:mod:`workbench.compile`, cached on disk) and calls it through a
+:class:`~workbench.fastcall.BufferedFunction`, so a solve is one ≈1 µs Python→C crossing plus
+the mathematics.
+
+One step k (skipped — a ``Switch`` that costs nothing — once the solve has finished):
+
+1. J, g = ∇J, H = ∇²J at w_k (exact AD); finished ("converged") if ‖g‖∞ ≤ gtol;
+2. Cholesky of H, unrolled in C; where a pivot is ≤ pd_tol·max|diag H| the Hessian is taken as
+   not positive definite (the thesis' reason for its gradient phase, §3.3.2);
+3. Newton direction d_N = −H⁻¹g (H positive definite), Armijo backtracking
+   t = 1, ½, … (``backtracks`` trials, each trial evaluated only if the previous failed);
+4. otherwise — or if no Newton trial decreases J — the Cauchy step d_C = −(gᵀg / gᵀHg)·g
+   (the minimiser of the quadratic model along −g), its length capped at
+   cauchy_radius·(1 + ‖w‖) (also where gᵀHg ≤ 0), with the same backtracking;
+5. finished ("converged") when the Newton step is below xtol·(1 + ‖w‖); finished ("stalled")
+   when neither direction decreases J.
+
+``converged`` is true only if ‖∇J(w*)‖∞ ≤ gtol or the Newton step criterion held; otherwise
+the result has success=False (status "max_iter" or "stalled") — never hidden. With the same
+gtol/xtol the optimum is the one "gradient-newton" reaches by its Python loop.
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..compile import FAST_FLAGS, compile_function
+from ..fastcall import BufferedFunction
+from ..formulations.base import NLP
+from .base import SOLVERS, Solver, SolveResult, finish
+from .gradient_newton import _unconstrained_only
+
+__all__ = ["NewtonCompiled", "whole_solve_function"]
+
+_STATUS = {0: "max_iter", 1: "converged", 2: "converged", 3: "stalled"}
+
+
+def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Function:
+    """(g, H, w) -> (d_newton, positive_definite, d_cauchy), all in SX (unrolled Cholesky)."""
+    g = ca.SX.sym("g", n)
+    H = ca.SX.sym("H", n, n)
+    w = ca.SX.sym("w", n)
+    scale = ca.SX(0)
+    for i in range(n):
+        scale = ca.fmax(scale, ca.fabs(H[i, i]))
+    tol = pd_tol * scale + 1e-300
+    L = [[ca.SX(0)] * n for _ in range(n)]
+    pd = ca.SX(1)
+    for j in range(n):
+        s = H[j, j]
+        for k in range(j):
+            s = s - L[j][k] * L[j][k]
+        ok = s > tol
+        pd = ca.logic_and(pd, ok)
+        L[j][j] = ca.sqrt(ca.if_else(ok, s, 1))  # guarded: no NaN on an indefinite pivot
+        for i in range(j + 1, n):
+            s_ij = H[i, j]
+            for k in range(j):
+                s_ij = s_ij - L[i][k] * L[j][k]
+            L[i][j] = s_ij / L[j][j]
+    y = [ca.SX(0)] * n  # L y = −g
+    for i in range(n):
+        acc = -g[i]
+        for k in range(i):
+            acc = acc - L[i][k] * y[k]
+        y[i] = acc / L[i][i]
+    d = [ca.SX(0)] * n  # Lᵀ d = y
+    for i in reversed(range(n)):
+        acc = y[i]
+        for k in range(i + 1, n):
+            acc = acc - L[k][i] * d[k]
+        d[i] = acc / L[i][i]
+    d_newton = ca.vertcat(*d)
+    gg = ca.dot(g, g)
+    gHg = ca.dot(g, ca.mtimes(H, g))
+    radius = cauchy_radius * (1 + ca.norm_2(w))
+    capped = radius / ca.fmax(ca.sqrt(gg), 1e-300)  # a step of length ≤ radius along −g
+    along = ca.if_else(gHg > 0, ca.fmin(gg / ca.fmax(gHg, 1e-300), capped), capped)
+    d_cauchy = -along * g
+    return ca.Function("newton_directions", [g, H, w], [d_newton, pd, d_cauchy])
+
+
+def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
+                         armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 1e-12,
+                         cauchy_radius: float = 1.0, name: str = "newton_solve") -> ca.Function:
+    """The K-step safeguarded Newton solve of an unconstrained NLP as one MX Function
+    ``(w0, p) -> (w, J, converged, steps, code, gnorm)`` (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled)."""
+    ok, why = _unconstrained_only(nlp)
+    if not ok:
+        raise ValueError(f"nlp: newton-compiled {why}")
+    n, n_p = nlp.n_w, int(nlp.p.numel())
+    grad = ca.gradient(nlp.f, nlp.w)
+    hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
+    f_J = ca.Function("cost", [nlp.w, nlp.p], [nlp.f])
+    f_Jg = ca.Function("cost_grad", [nlp.w, nlp.p], [nlp.f, grad])
+    f_Jgh = ca.Function("cost_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess])
+    directions = _cholesky_directions(n, pd_tol, cauchy_radius)
+
+    # One backtracking trial on the state s = [w; J; accepted]: evaluated only while not accepted.
+    s = ca.SX.sym("s", n + 2)
+    w0s, ds = ca.SX.sym("w0", n), ca.SX.sym("d", n)
+    ts, J0s, slope, ps = ca.SX.sym("t"), ca.SX.sym("J0"), ca.SX.sym("slope"), ca.SX.sym("p", n_p)
+    wt = w0s + ts * ds
+    Jt = f_J(wt, ps)
+    accept = ca.logic_and(Jt <= J0s + armijo * ts * slope, Jt == Jt)  # Jt == Jt: not NaN
+    trial_eval = ca.Function("trial", [s, w0s, ds, ts, J0s, slope, ps],
+                             [ca.if_else(accept, ca.vertcat(wt, Jt, 1), ca.vertcat(w0s, J0s, 0))])
+    trial_skip = ca.Function("trial_skip", [s, w0s, ds, ts, J0s, slope, ps], [s])
+    trial = ca.Function.conditional("trial_if", [trial_eval], trial_skip)
+
+    # One Newton step on the state z = [w; done; steps; code]: evaluated only while not done.
+    z, pm = ca.MX.sym("z", n + 3), ca.MX.sym("p", n_p)
+    w = z[:n]
+    J0, g, H = f_Jgh(w, pm)
+    conv = ca.mmax(ca.fabs(g)) <= gtol
+    dN, pd, dC = directions(g, H, w)
+    st = ca.vertcat(w, J0, 0)
+    for i in range(int(backtracks)):  # Newton trials (skipped when not positive definite)
+        st = trial(ca.fmax(ca.fmax(st[n + 1], 1 - pd), conv), st, w, dN, 0.5 ** i, J0, ca.dot(g, dN), pm)
+    newton_ok = st[n + 1]
+    for i in range(int(backtracks)):  # Cauchy / gradient trials where Newton gave no decrease
+        st = trial(ca.fmax(st[n + 1], conv), st, w, dC, 0.5 ** i, J0, ca.dot(g, dC), pm)
+    accepted = st[n + 1]
+    small = ca.logic_and(ca.logic_and(pd, newton_ok), ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
+    stalled = ca.logic_and(1 - conv, 1 - accepted)
+    code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(stalled, 3, 0)))
+    w_next = ca.if_else(conv, w, st[:n])
+    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code)
+    step_eval = ca.Function("newton_step", [z, pm], [z_next])
+    step_skip = ca.Function("newton_skip", [z, pm], [z])
+    step = ca.Function.conditional("newton_step_if", [step_eval], step_skip)
+
+    w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
+    zk = ca.vertcat(w_in, 0, 0, 0)
+    for _ in range(int(max_iter)):  # K unrolled steps; finished steps cost one branch each
+        zk = step(zk[n], zk, p_in)
+    w_out = zk[:n]
+    J_out, g_out = f_Jg(w_out, p_in)
+    gnorm = ca.mmax(ca.fabs(g_out))
+    code_out = zk[n + 2]
+    converged = ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), gnorm <= gtol)
+    return ca.Function(name, [w_in, p_in], [w_out, J_out, converged, zk[n + 1], code_out, gnorm],
+                       ["w0", "p"], ["w", "J", "converged", "steps", "code", "gnorm"])
+
+
+@SOLVERS.register("newton-compiled")
+class NewtonCompiled(Solver):
+    """K = max_iter safeguarded Newton steps (Cauchy fallback where ∇²J is not positive
+    definite, Armijo backtracking) on the embedded NLP, as one compiled CasADi Function.
+
+    Options: max_iter (K), gtol (‖∇J‖∞), xtol (Newton step), armijo, backtracks, pd_tol,
+    cauchy_radius; jit (True: compile to C with ``flags`` and cache on disk; False: the same
+    Function in CasADi's virtual machine). Compile time is kept in ``extra["compile"]`` of each
+    result and never counted in a solve; ``solver_time`` is the compiled call alone,
+    ``wall_time`` the whole run up to result assembly.
+    """
+
+    options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "armijo": 1e-4, "backtracks": 20, "pd_tol": 1e-12,
+               "cauchy_radius": 1.0, "jit": True, "flags": FAST_FLAGS}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        return _unconstrained_only(nlp)
+
+    def __init__(self, **options) -> None:
+        super().__init__(**options)
+        o = self.opts
+        for key in ("max_iter", "backtracks"):
+            if isinstance(o[key], bool) or int(o[key]) != o[key] or o[key] < 1:
+                raise ValueError(f"{key}: must be a positive integer, got {o[key]!r}")
+        for key in ("gtol", "xtol", "armijo", "pd_tol", "cauchy_radius"):
+            if not (np.isfinite(o[key]) and o[key] > 0):
+                raise ValueError(f"{key}: must be a finite number > 0, got {o[key]!r}")
+
+    def key(self) -> str:
+        return f"newton-compiled:{sorted((k, str(v)) for k, v in self.opts.items())}"
+
+    def prepare(self, nlp: NLP) -> None:
+        def build():
+            o = self.opts
+            t0 = time.perf_counter()
+            fn = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"],
+                                      int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"])
+            build_time = time.perf_counter() - t0
+            info = {"mode": "vm", "symbolic_time": build_time}
+            if o["jit"]:
+                fn, ci = compile_function(fn, tuple(o["flags"]))
+                info.update(mode=ci.mode, key=ci.key, codegen_time=ci.codegen_time, compile_time=ci.compile_time,
+                            load_time=ci.load_time)
+            return BufferedFunction(fn), info
+        self._fn, self.compile_info = nlp.function(self.key(), build)
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        tic = time.perf_counter()
+        fn = self._fn
+        fn.args[0][:] = w0
+        fn.args[1][:] = p
+        t_call = time.perf_counter()
+        fn._eval()
+        solver_time = time.perf_counter() - t_call
+        w_out, J_out, conv, steps, code, gnorm = fn.outputs
+        w = w_out.copy()
+        J, converged, it, code, gn = float(J_out[0]), bool(conv[0]), int(steps[0]), int(code[0]), float(gnorm[0])
+        wall = time.perf_counter() - tic
+        if not (np.isfinite(J) and np.all(np.isfinite(w))):
+            status, msg = "non_finite", "non-finite cost or controls"
+        elif converged:
+            status, msg = "converged", "converged"
+        else:
+            status = _STATUS.get(code, "max_iter")
+            msg = (f"not converged within {self.opts['max_iter']} Newton steps (‖∇J‖∞ = {gn:.3g})" if status == "max_iter"
+                   else f"stalled: no decrease along the Newton or Cauchy direction (‖∇J‖∞ = {gn:.3g})")
+        return finish(nlp, self.name, w, p, success=converged, status=status, message=msg, iterations=it,
+                      wall_time=wall, solver_time=solver_time, cost=J, gradient_norm=gn,
+                      criterion={1: "gtol", 2: "xtol"}.get(code, "gtol" if converged else "none"),
+                      compile=self.compile_info)
