@@ -1,0 +1,226 @@
+"""Chapter 4: noise models, the three filters, the UKF wrapper, the closed loop and the study runner."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from problems.vdp_noise import METHODS, build_drag_model, build_vdp_model, run_case
+from workbench.filters import ThirdOrderLowPass
+from workbench.filters.affine import AffineWindowCascade, line_end_weights
+from workbench.filters.ukf import UKF_CONFIGS, UKFEstimator
+from workbench.sensors import NoiseModel, Sensor, noise_sequence
+
+
+# ---------------------------------------------------------------- noise models
+@pytest.mark.parametrize("kind", ["uniform", "gaussian", "logistic"])
+def test_noise_has_zero_mean_and_the_amplitude_as_standard_deviation(kind):
+    noise = NoiseModel(kind, 1e-4)
+    seq = noise_sequence(noise, 200_000, seed=1)
+    assert abs(seq.mean()) < 5 * 1e-4 / math.sqrt(seq.size)
+    assert seq.std() == pytest.approx(1e-4, rel=0.01)
+    assert noise.std == pytest.approx(1e-4)
+
+
+def test_parameter_reading_uses_the_distributions_own_parameter():
+    uniform = noise_sequence(NoiseModel("uniform", 6e-3, "parameter"), 100_000, seed=2)
+    assert uniform.max() <= 3e-3 and uniform.min() >= -3e-3  # N_A·(0.5 − U[0,1]) ∈ ±N_A/2
+    assert uniform.std() == pytest.approx(6e-3 / math.sqrt(12), rel=0.01)
+    logistic = NoiseModel("logistic", 1e-4, "parameter")
+    assert logistic.std == pytest.approx(1e-4 * math.pi / math.sqrt(3))
+    assert noise_sequence(logistic, 200_000, seed=3).std() == pytest.approx(logistic.std, rel=0.02)
+
+
+def test_same_seed_same_noise_other_seed_other_noise():
+    noise = NoiseModel("gaussian", 1e-5)
+    a, b, c = (Sensor(noise, 500, seed=s).sequence for s in (7, 7, 8))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert np.allclose(Sensor(noise, 500, 7).measure(3, [0.25]), 0.25 + a[3])
+
+
+def test_bad_noise_input_names_the_field():
+    with pytest.raises(ValueError, match="noise"):
+        NoiseModel("pink", 1.0)
+    with pytest.raises(ValueError, match="amplitude"):
+        NoiseModel("gaussian", -1.0)
+    with pytest.raises(ValueError, match="scale_reading"):
+        NoiseModel("gaussian", 1.0, "variance")
+
+
+# ---------------------------------------------------------------- third-order low pass (4.1)
+def _sine_gain(filt, omega: float, dt: float, periods: int = 200) -> float:
+    n = int(periods * 2 * math.pi / omega / dt)
+    t = np.arange(n) * dt
+    y = np.array([filt.step(math.sin(omega * ti))[0][0] for ti in t])
+    tail = y[3 * n // 4:]  # the onset transient ∝ (λt)² e^(−λt) has died out
+    return 0.5 * (tail.max() - tail.min())
+
+
+def test_lowpass_unit_dc_gain_third_order_rolloff_and_lag():
+    lam, dt = 250.0, 1e-4
+    filt = ThirdOrderLowPass(lam, dt, method="exact")
+    for _ in range(5000):
+        y, _, _ = filt.step(0.3)
+    assert y[0] == pytest.approx(0.3, rel=1e-9)
+    g10 = _sine_gain(ThirdOrderLowPass(lam, dt, method="exact"), 10 * lam, dt)
+    g20 = _sine_gain(ThirdOrderLowPass(lam, dt, method="exact"), 20 * lam, dt)
+    assert g10 == pytest.approx(1 / (1 + 10**2) ** 1.5, rel=0.05)   # |H| = (1 + (ω/λ)²)^(−3/2)
+    assert g10 / g20 == pytest.approx(8.0, rel=0.05)                # ∝ ω⁻³
+    # a ramp comes out delayed by 3/λ (= 12 ms at λ = 250), plus the zero-order hold's half step
+    filt = ThirdOrderLowPass(lam, dt, method="exact")
+    t = np.arange(20000) * dt
+    out = np.array([filt.step(ti)[0][0] for ti in t])
+    assert t[-1] + dt - out[-1] == pytest.approx(3 / lam + dt / 2, rel=1e-6)
+
+
+# ---------------------------------------------------------------- affine moving window (§4.2)
+def test_affine_window_is_exact_on_a_straight_line():
+    dt = 1e-3
+    filt = AffineWindowCascade(30, dt, prefill=False)
+    for k in range(200):
+        q, qd, qdd = filt.step(0.1 + 0.7 * k * dt)
+    assert q[0] == pytest.approx(0.1 + 0.7 * 199 * dt, abs=1e-12)
+    assert qd[0] == pytest.approx(0.7, abs=1e-9)
+    assert qdd[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_affine_window_unit_dc_gain_noise_reduction_and_high_frequency_attenuation():
+    filt = AffineWindowCascade(30, 1e-3)
+    for _ in range(200):
+        q, qd, _ = filt.step(0.42)
+    assert q[0] == pytest.approx(0.42) and qd[0] == pytest.approx(0.0, abs=1e-9)
+    # white noise: the end-point variance of a least-squares line over n samples is σ²·Σw²
+    n = 31
+    w = line_end_weights(n)
+    assert np.sum(w**2) == pytest.approx((4 * n - 2) / (n * (n + 1)))
+    noise = np.random.default_rng(0).normal(0, 1e-3, 20000)
+    filt = AffineWindowCascade(30, 1e-3)
+    out = np.array([filt.step(v)[0][0] for v in noise])[100:]
+    assert out.std() == pytest.approx(1e-3 * math.sqrt(np.sum(w**2)), rel=0.05)
+    # a sine with 5 periods in the window is attenuated to below a quarter
+    omega = 5 * 2 * math.pi / (n * 1e-3)
+    filt = AffineWindowCascade(30, 1e-3)
+    y = np.array([filt.step(math.sin(omega * k * 1e-3))[0][0] for k in range(3000)])[500:]
+    assert 0.5 * (y.max() - y.min()) < 0.25
+
+
+def test_affine_window_rejects_bad_input():
+    with pytest.raises(ValueError, match="window"):
+        AffineWindowCascade(0)
+    with pytest.raises(ValueError, match="levels"):
+        AffineWindowCascade(30, levels=4)
+
+
+# ---------------------------------------------------------------- UKF (FilterPy) wrapper
+def _open_loop(model, steps=3000, dt=1e-3):
+    """Exact-model Euler roll-out under the exact inverse dynamics of 0.5 sin 2t + 0.08."""
+    p = model.parameter_values("exact")
+    x, xs, us = np.array([0.08, 1.0]), [], []
+    for k in range(steps):
+        t = k * dt
+        u = float(model.inverse_dynamics(0.5 * math.sin(2 * t) + 0.08, math.cos(2 * t), -2 * math.sin(2 * t), p))
+        xs.append(x.copy())
+        us.append(u)
+        x = np.asarray(model.euler_step(x, u, p, dt)).reshape(2)
+    return np.array(xs), np.array(us)
+
+
+def test_ukf_recovers_a_noise_free_trajectory():
+    model = build_vdp_model()
+    xs, us = _open_loop(model)
+    est = UKFEstimator(model, "ukf-standard", 1e-3, variant="exact", noise_std=0.0, sigma_a=1.0)
+    est.reset(xs[0, 0], xs[0, 1])
+    out = np.array([np.concatenate(est.step(xs[k, 0], us[k - 1] if k else 0.0)[:2]) for k in range(len(xs))])
+    assert np.max(np.abs(out[500:, 0] - xs[500:, 0])) < 1e-6
+    assert np.max(np.abs(out[500:, 1] - xs[500:, 1])) < 1e-2
+    assert est.failures == 0 and est.resets == 0
+    # the thesis' 2-vector reading also tracks the state with its approximate model
+    est = UKFEstimator(model, "ukf-thesis-2z", 1e-3, variant="approximate")
+    est.reset(xs[0, 0], xs[0, 1])
+    out = np.array([est.step(xs[k, 0], us[k - 1] if k else 0.0)[0][0] for k in range(len(xs))])
+    assert np.max(np.abs(out[500:] - xs[500:, 0])) < 1e-3
+
+
+def test_ukf_cholesky_failures_are_caught_counted_and_repaired():
+    model = build_vdp_model()
+    for repair in (False, True):
+        est = UKFEstimator(model, "ukf-thesis", 1e-3, repair=repair)
+        est.reset(0.1, 0.0)
+        est.ukf.P = np.array([[1e-6, 2e-6], [2e-6, 1e-6]])  # symmetric, indefinite
+        q, qd, qdd = est.step(0.1, 0.0)
+        assert est.failures >= 1
+        assert np.all(np.isfinite(np.concatenate([q, qd, qdd])))
+        rep = est.report()
+        assert rep["cholesky_failures"] == est.failures
+        assert (rep["resets"] >= 1) if not repair else (rep["cholesky_repairs"] >= 1 or rep["resets"] >= 1)
+
+
+def test_ukf_configurations_follow_table_4_2_and_its_two_readings():
+    assert UKF_CONFIGS["ukf-thesis"].alpha == 1e-2 and UKF_CONFIGS["ukf-thesis"].beta == 1e-3
+    model = build_vdp_model()
+    scalar = UKFEstimator(model, "ukf-thesis")
+    two = UKFEstimator(model, "ukf-thesis-2z")
+    standard = UKFEstimator(model, "ukf-standard", noise_std=1e-4, sigma_a=2.0)
+    assert scalar.ukf.R.shape == (1, 1) and scalar.ukf.R[0, 0] == 1e-2
+    assert np.allclose(np.diag(two.ukf.R), [1e-2, 1e-3])           # z = [q̇, q]
+    assert np.allclose(np.diag(scalar.ukf.Q), [1e-3, 1e-1])        # x = [q, q̇] ← thesis [q̇, q]
+    assert standard.ukf.R[0, 0] == pytest.approx(1e-8)            # the actual noise variance
+    with pytest.raises(ValueError, match="config"):
+        UKFEstimator(model, "ukf-nonsense")
+
+
+# ---------------------------------------------------------------- models
+def test_models_of_chapter_4():
+    vdp = build_vdp_model()
+    p = vdp.parameter_values("exact")
+    # (4.21): m q̈ + b(q² − a²) q̇ + k q = u
+    assert float(vdp.inverse_dynamics(0.2, 0.3, 0.4, p)) == pytest.approx(1.0 * 0.4 + 0.6 * (0.04 - 2.25) * 0.3 + 100 * 0.2)
+    assert vdp.parameter_dict("approximate") == {"m": 1.3, "k": 120.0, "b": 0.8, "a": 1.7}
+    drag = build_drag_model("units")
+    pd = drag.parameter_values("exact")
+    expected = 20 * 0.4 + 100 * 0.2 + 3.0 * (-0.3) + 2.5 * (0.04 - 2.25) * (-0.3) - 6.0 * 0.09
+    assert float(drag.inverse_dynamics(0.2, -0.3, 0.4, pd)) == pytest.approx(expected)
+    printed = build_drag_model("as-printed")
+    expected = 20 * 0.4 + 100 * 0.2 + 3.0 * (0.04 - 2.5) * (-0.3) - 6.0 * 0.09
+    assert float(printed.inverse_dynamics(0.2, -0.3, 0.4, printed.parameter_values("exact"))) == pytest.approx(expected)
+
+
+# ---------------------------------------------------------------- closed loop and study
+SHORT = {"system": "vdp", "t_end": 1.0, "transient": 0.5}
+
+
+def test_same_seed_same_result_and_paired_noise():
+    case = {**SHORT, "method": "fpi-2", "noise": "logistic", "amplitude": 1e-4, "seed": 4}
+    a, b = run_case(case, keep_log=True), run_case(case, keep_log=True)
+    assert a["metrics"] == b["metrics"] and not a["diverged"]
+    c = run_case({**case, "seed": 5})
+    assert c["metrics"]["estimate"]["mae_qd"] != a["metrics"]["estimate"]["mae_qd"]
+    # a different method under the same seed sees the identical noise realisation
+    u = run_case({**case, "method": "ukf-thesis-2z"}, keep_log=True)
+    na = a["log"]["q_measured"] - a["log"]["q"]
+    nu = u["log"]["q_measured"] - u["log"]["q"]
+    assert np.allclose(na, nu, atol=1e-15)
+
+
+def test_fpi1_divergence_from_rest_is_reported_and_warmup_avoids_it():
+    case = {**SHORT, "t_end": 1.6, "method": "fpi-1", "noise": "none", "amplitude": 0.0, "seed": 0}
+    res = run_case(case)
+    assert res["diverged"] and "stopped" in res["divergence"]
+    warm = run_case({**case, "method": "fpi-1-warmup"})
+    assert not warm["diverged"] and warm["metrics"]["true"]["max_abs_q"] < 0.05
+
+
+def test_study_resumes_without_recomputing(tmp_path):
+    from workbench.study import find_study, run_study
+    study = find_study("vdp-filters-vs-ukf")
+    opts = {"t_end": 0.6, "transient": 0.3, "trace_every": 50}
+    kw = dict(methods=["fpi-2", "ukf-thesis-2z"], conditions=["gaussian 1e-5"], seeds=2, workers=1,
+              options=opts, progress=False)
+    first = run_study(study, tmp_path, **kw)
+    again = run_study(study, tmp_path, **kw)
+    assert first["computed"] == 4 and again["computed"] == 0 and again["reused"] == 4
+    assert first["rows"] == again["rows"]
+    assert {r["error_on"] for r in first["rows"]} == {"true", "estimate"}
+    assert (tmp_path / "study.md").exists() and (tmp_path / "study.json").exists()
+    assert set(METHODS) >= set(study.methods)
