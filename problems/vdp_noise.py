@@ -92,6 +92,7 @@ def build_drag_model(reading: str = "units") -> Model:
 # ====================================================================== methods (named scenarios)
 import argparse
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -470,7 +471,7 @@ def figures(results: list[dict], out: Path) -> list[str]:
                 ax.set_ylim(-1.2 * max(peaks), 1.2 * max(peaks))
         axes[0, 0].legend(fontsize=7)
         fig.tight_layout()
-        path = out / f"errors-{cond.replace(' ', '_')}.png"
+        path = out / f"errors-{re.sub(r'[^A-Za-z0-9.+-]+', '_', cond)}.png"
         fig.savefig(path, dpi=90)
         plt.close(fig)
         files.append(str(path))
@@ -562,6 +563,26 @@ def _affine_options(args: argparse.Namespace) -> dict:
     return {**loop_options(args), "drag_reading": args.drag_reading}
 
 
+def affine_verdicts(summary: dict) -> list[dict]:
+    """§4.4's outcome: adaptivity helps for fast and slow motion (also with noise); for very slow
+    motion the plain PID is better (with noise). Judged on MAE and MSE of the position error."""
+    out = []
+    expectations = {"fast": "affine-adaptive", "slow": "affine-adaptive", "very-slow": "affine-pid"}
+    for err in ("true", "estimate"):
+        for cond in summary["conditions"]:
+            motion = cond.split(",")[0]
+            better = expectations.get(motion)
+            other = "affine-pid" if better == "affine-adaptive" else "affine-adaptive"
+            vals = {m: [_mean(summary, err, cond, m, k) for k in ("mae_q", "mse_q")] for m in (better, other)}
+            if any(v is None for vs in vals.values() for v in vs):
+                out.append({"claim": f"{cond}: {better} better", "error_on": err, "holds": None, "reason": "missing runs"})
+                continue
+            holds = all(vals[better][i] < vals[other][i] for i in range(2))
+            out.append({"claim": f"{cond}: {better} better", "error_on": err, "holds": holds,
+                        "reason": "; ".join(f"{m}: MAE {vals[m][0]:.3g}, MSE {vals[m][1]:.3g}" for m in (better, other))})
+    return out
+
+
 NOISE_AFFINE = StudyDefinition(
     name="vdp-noise-affine",
     description=("Thesis §4.2–4.4: continuous FPI (4.4) (A = −1, w = 6, τ = 1e-3, Λ = 6) with the affine "
@@ -577,6 +598,7 @@ NOISE_AFFINE = StudyDefinition(
     deterministic_conditions=tuple(c for c in _affine_conditions() if c.endswith("no noise")),
     base_case={"system": "drag", "shift": 0.0, "trace_every": 10},
     figures=figures,
+    verdicts=affine_verdicts,
     add_arguments=_add_affine_arguments,
     case_options=_affine_options,
 )
@@ -677,7 +699,7 @@ def _run_noise_affine(args: argparse.Namespace) -> dict:
     NOISE_AFFINE._module = __name__  # type: ignore[attr-defined]
     summary = run_study(NOISE_AFFINE, Path(args.out), seeds=args.seeds, workers=args.workers,
                         options=_affine_options(args), progress=True)
-    return {k: summary[k] for k in ("study", "aggregate", "figures", "wall_time_s", "out")}
+    return {k: summary[k] for k in ("study", "aggregate", "verdicts", "figures", "wall_time_s", "out")}
 
 
 EXPERIMENTS = [

@@ -23,6 +23,7 @@ import importlib
 import json
 import math
 import os
+import re
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -96,7 +97,8 @@ def find_study(name: str) -> StudyDefinition:
 def case_key(case: dict) -> str:
     """A file-name-safe key: method, condition, seed and a hash of the whole case."""
     digest = hashlib.sha1(json.dumps(to_jsonable(case), sort_keys=True).encode()).hexdigest()[:10]
-    return f"{case['method']}__{case['condition'].replace(' ', '_')}__s{case['seed']}__{digest}"
+    condition = re.sub(r"[^A-Za-z0-9.+-]+", "_", str(case["condition"]))
+    return f"{case['method']}__{condition}__s{case['seed']}__{digest}"
 
 
 def _run_in_worker(module: str, study: str, case: dict, path: str) -> dict:
