@@ -27,6 +27,7 @@ gtol/xtol the optimum is the one "gradient-newton" reaches by its Python loop.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import casadi as ca
@@ -35,7 +36,7 @@ import numpy as np
 from ..compile import FAST_FLAGS, compile_function
 from ..fastcall import BufferedFunction
 from ..formulations.base import NLP
-from .base import SOLVERS, Solver, SolveResult, finish
+from .base import SOLVERS, Solver, SolveResult
 from .gradient_newton import _unconstrained_only
 
 __all__ = ["NewtonCompiled", "whole_solve_function"]
@@ -90,9 +91,12 @@ def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Func
 
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 1e-12,
-                         cauchy_radius: float = 1.0, name: str = "newton_solve") -> ca.Function:
+                         cauchy_radius: float = 1.0, name: str = "newton_solve",
+                         with_trajectories: bool = True) -> ca.Function:
     """The K-step safeguarded Newton solve of an unconstrained NLP as one MX Function
-    ``(w0, p) -> (w, J, converged, steps, code, gnorm)`` (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled)."""
+    ``(w0, p) -> (w, J, converged, steps, code, gnorm[, max_violation, q, qd, u])``
+    (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled); with ``with_trajectories`` the result's
+    violation and trajectories (``nlp.defects``, ``nlp.decode`` at w*) come out of the same call."""
     ok, why = _unconstrained_only(nlp)
     if not ok:
         raise ValueError(f"nlp: newton-compiled {why}")
@@ -116,11 +120,13 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     trial_skip = ca.Function("trial_skip", [s, w0s, ds, ts, J0s, slope, ps], [s])
     trial = ca.Function.conditional("trial_if", [trial_eval], trial_skip)
 
-    # One Newton step on the state z = [w; done; steps; code]: evaluated only while not done.
-    z, pm = ca.MX.sym("z", n + 3), ca.MX.sym("p", n_p)
+    # One Newton step on the state z = [w; done; steps; code; J(w); ‖∇J(w)‖∞ or NaN if unknown],
+    # evaluated only while not done.
+    z, pm = ca.MX.sym("z", n + 5), ca.MX.sym("p", n_p)
     w = z[:n]
     J0, g, H = f_Jgh(w, pm)
-    conv = ca.mmax(ca.fabs(g)) <= gtol
+    gn0 = ca.mmax(ca.fabs(g))
+    conv = gn0 <= gtol
     dN, pd, dC = directions(g, H, w)
     st = ca.vertcat(w, J0, 0)
     for i in range(int(backtracks)):  # Newton trials (skipped when not positive definite)
@@ -133,22 +139,37 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     stalled = ca.logic_and(1 - conv, 1 - accepted)
     code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(stalled, 3, 0)))
     w_next = ca.if_else(conv, w, st[:n])
-    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code)
+    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code,
+                        ca.if_else(conv, J0, st[n]), ca.if_else(conv, gn0, ca.if_else(accepted, np.nan, gn0)))
     step_eval = ca.Function("newton_step", [z, pm], [z_next])
     step_skip = ca.Function("newton_skip", [z, pm], [z])
     step = ca.Function.conditional("newton_step_if", [step_eval], step_skip)
 
+    # J and ‖∇J‖∞ at the result: already known when the last step found ‖∇J‖∞ ≤ gtol.
+    wf, Jf, gf = ca.SX.sym("w", n), ca.SX.sym("J"), ca.SX.sym("gn")
+    pf = ca.SX.sym("p", n_p)
+    Jv, gv = f_Jg(wf, pf)
+    final = ca.Function.conditional("final_if", [ca.Function("final", [wf, pf, Jf, gf], [Jv, ca.mmax(ca.fabs(gv))])],
+                                    ca.Function("final_known", [wf, pf, Jf, gf], [Jf, gf]))
+
     w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
-    zk = ca.vertcat(w_in, 0, 0, 0)
+    zk = ca.vertcat(w_in, 0, 0, 0, np.nan, np.nan)
     for _ in range(int(max_iter)):  # K unrolled steps; finished steps cost one branch each
         zk = step(zk[n], zk, p_in)
     w_out = zk[:n]
-    J_out, g_out = f_Jg(w_out, p_in)
-    gnorm = ca.mmax(ca.fabs(g_out))
     code_out = zk[n + 2]
+    J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
     converged = ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), gnorm <= gtol)
-    return ca.Function(name, [w_in, p_in], [w_out, J_out, converged, zk[n + 1], code_out, gnorm],
-                       ["w0", "p"], ["w", "J", "converged", "steps", "code", "gnorm"])
+    outs = [w_out, J_out, converged, zk[n + 1], code_out, gnorm]
+    names = ["w", "J", "converged", "steps", "code", "gnorm"]
+    if with_trajectories:  # what a SolveResult needs, evaluated in C with the solve (cf. solvers.base.finish)
+        d = nlp.defects(w_out, p_in)
+        outs.append(ca.mmax(ca.fabs(d)) if d.numel() else ca.MX(0))
+        names.append("max_violation")
+        if nlp.is_horizon:
+            outs += [ca.densify(o) for o in nlp.decode(w_out, p_in)]
+            names += ["q", "qd", "u"]
+    return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
 
 
 @SOLVERS.register("newton-compiled")
@@ -160,7 +181,8 @@ class NewtonCompiled(Solver):
     cauchy_radius; jit (True: compile to C with ``flags`` and cache on disk; False: the same
     Function in CasADi's virtual machine). Compile time is kept in ``extra["compile"]`` of each
     result and never counted in a solve; ``solver_time`` is the compiled call alone,
-    ``wall_time`` the whole run up to result assembly.
+    ``wall_time`` the whole run up to result assembly. The violation and trajectories of the
+    result come out of the same compiled call (no second Function call as in ``finish``).
     """
 
     options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "armijo": 1e-4, "backtracks": 20, "pd_tol": 1e-12,
@@ -197,6 +219,7 @@ class NewtonCompiled(Solver):
                             load_time=ci.load_time)
             return BufferedFunction(fn), info
         self._fn, self.compile_info = nlp.function(self.key(), build)
+        self._label = nlp.label()
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         tic = time.perf_counter()
@@ -206,11 +229,12 @@ class NewtonCompiled(Solver):
         t_call = time.perf_counter()
         fn._eval()
         solver_time = time.perf_counter() - t_call
-        w_out, J_out, conv, steps, code, gnorm = fn.outputs
-        w = w_out.copy()
-        J, converged, it, code, gn = float(J_out[0]), bool(conv[0]), int(steps[0]), int(code[0]), float(gnorm[0])
+        out = fn.outputs
+        w = out[0].copy()
+        J, converged, it, code, gn = float(out[1][0]), bool(out[2][0]), int(out[3][0]), int(out[4][0]), float(out[5][0])
+        finite = math.isfinite(J) and bool(np.isfinite(w).all())
         wall = time.perf_counter() - tic
-        if not (np.isfinite(J) and np.all(np.isfinite(w))):
+        if not finite:
             status, msg = "non_finite", "non-finite cost or controls"
         elif converged:
             status, msg = "converged", "converged"
@@ -218,7 +242,16 @@ class NewtonCompiled(Solver):
             status = _STATUS.get(code, "max_iter")
             msg = (f"not converged within {self.opts['max_iter']} Newton steps (‖∇J‖∞ = {gn:.3g})" if status == "max_iter"
                    else f"stalled: no decrease along the Newton or Cauchy direction (‖∇J‖∞ = {gn:.3g})")
-        return finish(nlp, self.name, w, p, success=converged, status=status, message=msg, iterations=it,
-                      wall_time=wall, solver_time=solver_time, cost=J, gradient_norm=gn,
-                      criterion={1: "gtol", 2: "xtol"}.get(code, "gtol" if converged else "none"),
-                      compile=self.compile_info)
+        # The result is assembled from the same call's outputs (violation and trajectories were
+        # evaluated in C by nlp.defects / nlp.decode at w*), the same quantities solvers.base.finish
+        # computes with a second Function call.
+        res = SolveResult(success=converged and finite, status=status, message=msg, cost=J,
+                          max_violation=float(out[6][0]), iterations=it, wall_time=wall, w=w,
+                          formulation=self._label, solver=self.name, solver_time=solver_time,
+                          extra={"gradient_norm": gn, "criterion": {1: "gtol", 2: "xtol"}.get(code, "gtol" if converged else "none"),
+                                 "compile": self.compile_info})
+        if nlp.is_horizon:
+            res.q, res.qd, res.u = out[7].copy(), out[8].copy(), out[9].copy()
+        else:
+            res.x = w.copy()
+        return res
