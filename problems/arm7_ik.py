@@ -89,13 +89,16 @@ def trajectory(name: str) -> tuple[NominalTrajectory, float, int]:
 
 def make_method(name: str, chain: SerialChain, traj: NominalTrajectory, dt: float, *, target: str = "next-pose",
                 limit_width: float | None = None, rhc: RHCSettings | None = None,
-                rg: ReducedGradientSettings | None = None):
+                rg: ReducedGradientSettings | None = None, jit: bool | None = None):
+    """One of METHODS with its thesis settings; ``jit`` (None: where a compiler exists) only
+    changes the speed of the CasADi functions, never the numbers."""
     if name == "pseudoinverse":
         return PseudoinverseIK(chain, traj, dt, target=target)
     if name == "reduced-gradient":
-        return ReducedGradientIK(chain, traj, dt, JointLimitCost(limit_width=limit_width), rg, target=target)
+        return ReducedGradientIK(chain, traj, dt, JointLimitCost(limit_width=limit_width),
+                                 rg or ReducedGradientSettings(jit=jit), target=target)
     if name == "receding-horizon":
-        return RecedingHorizonIK(chain, traj, dt, rhc)
+        return RecedingHorizonIK(chain, traj, dt, rhc or RHCSettings(jit=jit))
     raise ValueError(f"methods: unknown IK method {name!r}; known: {', '.join(METHODS)}")
 
 
@@ -130,6 +133,13 @@ def _steps_dt(args, default_dt: float, default_steps: int) -> tuple[int, float]:
 
 
 # ---------------------------------------------------------------------- experiment: §2.2
+def _jit_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--jit", dest="jit", action="store_true", default=None,
+                        help="JIT-compile the CasADi functions (default: where a C compiler exists)")
+    parser.add_argument("--no-jit", dest="jit", action="store_false", help="CasADi virtual machine only")
+
+
 def _rg_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trajectory", choices=["simple", "complex"], default="simple",
                         help="§2.2.3 simple (Ampl·t) or complex (10·Ampl·sin Ωt) trajectory")
@@ -141,7 +151,7 @@ def _rg_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--limit-width", type=float, default=None,
                         help="δ in the joint-limit factor (1 + (|ξ|−Δ)/δ)^P (default δ = Δ = 0.8)")
     parser.add_argument("--no-baseline", action="store_true", help="skip the Moore–Penrose baseline run")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    _jit_arguments(parser)
 
 
 def run_reduced_gradient(args: argparse.Namespace) -> dict:
@@ -154,7 +164,8 @@ def run_reduced_gradient(args: argparse.Namespace) -> dict:
     names = ["reduced-gradient"] + ([] if getattr(args, "no_baseline", False) else ["pseudoinverse"])
     logs, summaries, diags, configs = {}, {}, {}, {}
     for name in names:
-        m = make_method(name, chain, traj, dt, target=args.target, limit_width=args.limit_width)
+        m = make_method(name, chain, traj, dt, target=args.target, limit_width=args.limit_width,
+                        jit=getattr(args, "jit", None))
         configs[name] = m.config()
         logs[name], summaries[name], diags[name] = _run_and_save(m, chain, traj, steps, dt, out, name,
                                                                  args.trajectory, progress)
@@ -179,7 +190,7 @@ def _rhc_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dt", type=float, default=None, help="time resolution [s] (default 1e-3)")
     parser.add_argument("--orientation", choices=["absolute", "relative"], default="absolute",
                         help="Φ^X orientation part: skew part of O (3.37, thesis) or of O^N·Oᵀ (2.14)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    _jit_arguments(parser)
 
 
 def run_rhc(args: argparse.Namespace) -> dict:
@@ -189,7 +200,9 @@ def run_rhc(args: argparse.Namespace) -> dict:
     out = Path(args.out)
     chain = make_chain()
     orientation = getattr(args, "orientation", "absolute")
-    settings = RHCSettings.relaxed(orientation=orientation) if args.relaxed else RHCSettings(orientation=orientation)
+    jit = getattr(args, "jit", None)
+    settings = (RHCSettings.relaxed(orientation=orientation, jit=jit) if args.relaxed
+                else RHCSettings(orientation=orientation, jit=jit))
     scenario = f"{args.motion}{'-relaxed' if args.relaxed else ''}"
     m = RecedingHorizonIK(chain, traj, dt, settings)
     log, summary, diag = _run_and_save(m, chain, traj, steps, dt, out, "receding-horizon", scenario,
@@ -225,7 +238,7 @@ def compare(args: argparse.Namespace) -> dict:
     progress = not getattr(args, "quiet", False)
     logs, summaries, diags, configs = {}, {}, {}, {}
     for mname in methods:
-        m = make_method(mname, chain, traj, dt)
+        m = make_method(mname, chain, traj, dt, jit=getattr(args, "jit", None))
         configs[mname] = m.config()
         t0 = time.perf_counter()
         logs[mname], summaries[mname], diags[mname] = _run_and_save(m, chain, traj, steps, dt, out, mname, name,

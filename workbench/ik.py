@@ -520,9 +520,11 @@ def run_ik(method, chain: SerialChain, trajectory: Callable[[float], np.ndarray]
 
 
 def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, merge: int = 5,
-                 skip: int = 2) -> list[dict]:
+                 skip: int = 5, relative: float = 0.1) -> list[dict]:
     """Jumps in the joint rates: step k (1-based, the thesis counts steps from 1) and joint j
-    (1-based) where |ξ̇_j(k) − ξ̇_j(k−1)| > max(factor × median_k |Δξ̇_j|, floor).
+    (1-based) where |ξ̇_j(k) − ξ̇_j(k−1)| > max(factor × median_k |Δξ̇_j|, relative × max_k |ξ̇_j|, floor)
+    — large against the joint's usual step-to-step change *and* against its own rate scale, so
+    the small fluctuation the reduced gradient leaves inside the G ≤ μ band is not a "jump".
     Reading (stated): the thesis names the jumps but no criterion; this robust threshold is ours.
     Flags of one joint within ``merge`` steps are merged into the first. The first ``skip``
     changes (the start from rest, warm start ξ̇ = 0) are not flagged."""
@@ -532,7 +534,7 @@ def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, me
     d = np.abs(np.diff(qdot, axis=0))
     jumps: list[dict] = []
     for j in range(qdot.shape[1]):
-        threshold = max(factor * float(np.median(d[:, j])), floor)
+        threshold = max(factor * float(np.median(d[:, j])), relative * float(np.abs(qdot[:, j]).max()), floor)
         last = -10 ** 9
         for k in np.nonzero(d[:, j] > threshold)[0]:
             if k < skip:

@@ -1,0 +1,154 @@
+"""The three per-step IK methods on the 7-DOF arm (workbench.ik, problems/arm7_ik.py)."""
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from problems.arm7_ik import PROBLEM, TRAJECTORIES, compare, make_chain, run_reduced_gradient, run_rhc
+from workbench.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
+                          ReducedGradientIK, ReducedGradientSettings, RHCSettings, detect_jumps, run_ik, summarize)
+
+NO_JIT_RG = ReducedGradientSettings(jit=False)
+KEYS = {"scenario", "method", "steps", "position_error_range_m", "orientation_error_max", "max_joint_rate",
+        "jumps", "solve_time_median_s"}
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return make_chain()
+
+
+def test_reduced_gradient_goes_through_the_core_with_table_2_2(arm):
+    traj, dt, _ = TRAJECTORIES["simple"]
+    m = ReducedGradientIK(arm, traj, dt, settings=NO_JIT_RG)
+    assert m.nlp.formulation == "single-constraint" and m.nlp.n_g == 1
+    opts = m.settings.solver_options()
+    assert (opts["a1"], opts["a2"], opts["eps"], opts["gtol"], opts["max_iter"]) == (0.1, 1e-4, 5e-4, 5e-4, 500)
+
+
+def test_all_methods_realise_the_commanded_tcp_velocity_away_from_singularities(arm):
+    """One step at a non-singular pose: the pseudoinverse exactly, the reduced gradient within its
+    constraint tolerance G ≤ μ; the RHC (no hard constraint) over a short run to 1 %."""
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-0.4, 0.4, 7)
+    assert arm.smallest_singular_value(q) > 0.3
+    qdot_ref = rng.uniform(-0.02, 0.02, 7)
+    xdot = arm.twist(q, qdot_ref)
+    traj = NominalTrajectory("simple", tuple(qdot_ref), q_start=tuple(q))
+    pinv = PseudoinverseIK(arm, traj, 1e-3, target="feedforward").step(q, 0.0)  # ẋ = J(q)ξ̇_ref
+    np.testing.assert_allclose(arm.twist(q, pinv.qdot), arm.twist(q, qdot_ref), atol=1e-9)
+    rg = ReducedGradientIK(arm, traj, 1e-3, settings=NO_JIT_RG, target="feedforward")
+    res = rg.step(q, 0.0)
+    assert not res.status.startswith("fallback")
+    G = float(np.sum((arm.twist(q, res.qdot) - xdot) ** 2))
+    assert G <= TABLE_2_2["mu"] * (1 + 1e-9)
+    v_err = np.linalg.norm(arm.tcp_velocity(q, res.qdot) - arm.tcp_velocity(q, qdot_ref))
+    assert v_err <= np.sqrt(TABLE_2_2["mu"]) * (1 + np.linalg.norm(arm.position(q)))
+    # the minimum-norm property of the baseline (2.5), among rates that realise ẋ exactly
+    other = pinv.qdot + 0.01 * np.linalg.svd(arm.jacobian(q))[2][-1]  # plus a null-space motion
+    np.testing.assert_allclose(arm.twist(q, other), xdot, atol=1e-9)
+    assert np.linalg.norm(pinv.qdot) < np.linalg.norm(other)
+    # RHC: mean TCP velocity over 100 steps of the simple trajectory
+    traj, dt, _ = TRAJECTORIES["simple"]
+    log = run_ik(RecedingHorizonIK(arm, traj, dt, RHCSettings(jit=False)), arm, traj, 100, dt, progress=False)
+    T = log["t"][-1] - log["t"][0]
+    v = (log["r"][-1] - log["r"][0]) / T
+    vn = (log["r_nominal"][-1] - log["r_nominal"][0]) / T
+    assert np.linalg.norm(v - vn) <= 0.01 * np.linalg.norm(vn)
+    assert np.abs(log["position_error"]).max() < 1e-3
+
+
+def test_simple_trajectory_error_small_and_seeded_runs_equal(arm):
+    traj, dt, _ = TRAJECTORIES["simple"]
+    logs = [run_ik(ReducedGradientIK(arm, traj, dt, settings=NO_JIT_RG), arm, traj, 60, dt, progress=False)
+            for _ in range(2)]
+    np.testing.assert_array_equal(logs[0]["q"], logs[1]["q"])
+    s = summarize(logs[0], "simple", "reduced-gradient")
+    assert set(s) == KEYS
+    lo, hi = s["position_error_range_m"]
+    assert -5e-4 <= lo <= hi <= 5e-4  # the issue's ±0.5 mm
+    assert not logs[0]["stopped"]
+
+
+def test_reduced_gradient_respects_the_safe_range_better_than_pseudoinverse(arm):
+    """Joint 6 (C6 = 8) starts at 0.78 and is driven past the safe range Δ = 0.8 by the nominal
+    motion; the §2.2.2 cost keeps it closer to the range than the minimum-norm solution.
+    (Measured, stated: for the cheap joint 3, C3 = 1, the order is the opposite.)"""
+    q0 = np.zeros(7)
+    q0[5] = 0.78
+    rate = np.zeros(7)
+    rate[5] = 0.02
+    traj = NominalTrajectory("simple", tuple(rate), q_start=tuple(q0))
+    dt, steps = 0.05, 120
+    excursion = {}
+    for m in (PseudoinverseIK(arm, traj, dt), ReducedGradientIK(arm, traj, dt, settings=NO_JIT_RG)):
+        log = run_ik(m, arm, traj, steps, dt, progress=False)
+        excursion[m.name] = float(np.clip(np.abs(log["q"]) - TABLE_2_2["safe_range"], 0, None).max())
+    assert excursion["pseudoinverse"] > 0.05  # the trajectory really leaves the safe range
+    assert excursion["reduced-gradient"] < 0.8 * excursion["pseudoinverse"]
+
+
+def test_rhc_relaxed_has_smaller_rates_and_larger_error(arm):
+    traj, dt, _ = TRAJECTORIES["slow"]
+    out = {}
+    for name, s in (("basic", RHCSettings(jit=False)), ("relaxed", RHCSettings.relaxed(jit=False))):
+        log = run_ik(RecedingHorizonIK(arm, traj, dt, s), arm, traj, 250, dt, progress=False)
+        out[name] = (np.abs(log["qdot"]).max(), np.abs(log["position_error"]).max())
+    assert out["relaxed"][0] < out["basic"][0]
+    assert out["relaxed"][1] > out["basic"][1]
+
+
+def test_jump_detection_reports_step_and_joint():
+    t = np.arange(400)
+    qdot = 0.01 * np.sin(0.02 * t)[:, None] * np.ones((1, 7))
+    qdot[172:, 1] += 0.5  # a jump of joint 2 at (1-based) step 173
+    qdot[664:, 5] -= 0.3
+    jumps = detect_jumps(qdot)
+    assert [(j["step"], j["joint"]) for j in jumps] == [(173, 2), (665, 6)][: len(jumps)] or \
+        [(j["step"], j["joint"]) for j in jumps] == [(173, 2)]
+    assert (173, 2) in [(j["step"], j["joint"]) for j in jumps]
+
+
+def test_bad_inputs_raise_value_errors(arm):
+    with pytest.raises(ValueError, match="kind"):
+        NominalTrajectory("zigzag", (0.0,) * 7)
+    with pytest.raises(ValueError, match="omega"):
+        NominalTrajectory("complex", (0.1,) * 7)
+    with pytest.raises(ValueError, match="orientation"):
+        RHCSettings(orientation="sideways")
+    with pytest.raises(ValueError, match="rate_scale"):
+        JointLimitCost(rate_scale=0.0)
+    traj, dt, _ = TRAJECTORIES["simple"]
+    with pytest.raises(ValueError, match="steps"):
+        run_ik(PseudoinverseIK(arm, traj, dt), arm, traj, 0, dt)
+    with pytest.raises(ValueError, match="target"):
+        PseudoinverseIK(arm, traj, dt, target="backwards")
+
+
+def test_experiments_and_compare_write_outputs(tmp_path):
+    assert set(PROBLEM.experiments) == {"arm-ik-reduced-gradient", "arm-ik-rhc"}
+    a = argparse.Namespace(trajectory="simple", steps=5, dt=None, target="next-pose", limit_width=None,
+                           no_baseline=False, quiet=True, jit=False, out=tmp_path / "rg", json=None)
+    a.out.mkdir()
+    s = run_reduced_gradient(a)
+    assert set(s) == KEYS and s["steps"] == 5
+    assert (a.out / "arm-ik-reduced-gradient-simple.png").is_file()
+    b = argparse.Namespace(motion="stopping", relaxed=True, steps=5, dt=None, orientation="absolute", quiet=True, jit=False,
+                           out=tmp_path / "rhc", json=None)
+    b.out.mkdir()
+    s = run_rhc(b)
+    assert set(s) == KEYS and s["scenario"] == "stopping-relaxed"
+    c = argparse.Namespace(steps=5, json=None, out=tmp_path / "cmp", methods=None, quiet=True, jit=False)
+    c.out.mkdir()
+    summary = PROBLEM.compare(c)
+    assert set(summary["methods"]) == {"pseudoinverse", "reduced-gradient", "receding-horizon"}
+    for m in summary["methods"].values():
+        assert set(m) == KEYS
+        assert m["solve_time_median_s"] > 0
+    assert (c.out / "compare.md").is_file()
+    json.dumps(summary)
+    with pytest.raises(ValueError, match="methods"):
+        compare(argparse.Namespace(steps=2, json=None, out=tmp_path, methods=["newton"], quiet=True))
