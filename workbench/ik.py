@@ -633,6 +633,11 @@ def plot_run(logs: dict[str, dict], path, title: str = "", jumps: dict[str, list
         ax[4].plot(t, log["sigma_min"], label="σ_min(J)")
         ax[4].set_ylabel("singularity indicator")
         ax[4].set_xlabel("t [s]")
+        a2 = np.asarray(log.get("a2", []), float)
+        if a2.size == t.size and np.any(np.isfinite(a2)):  # RHC: the adaptive α2 (Fig. 3.31, RHS)
+            tw = ax[4].twinx()
+            tw.semilogy(t, a2, color="grey", lw=0.7, label="α2")
+            tw.set_ylabel("α2", color="grey")
         ax[4].legend(fontsize=7)
         ax[0].set_title(name)
     if title:
