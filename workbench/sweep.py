@@ -590,8 +590,8 @@ def load_sweep(folder: str | os.PathLike, level: str = "run") -> pd.DataFrame:
         tol = step_table["feasibility_tol"] if "feasibility_tol" in step_table.columns else 1e-6
         tol = pd.Series(tol, index=step_table.index).fillna(1e-6)
         feasible = (step_table["max_violation"] <= tol) & np.isfinite(step_table["cost"])
-        keyed = step_table[group].astype(str).agg("|".join, axis=1)
-        best = step_table["cost"].where(feasible).groupby(keyed).transform("min")
+        keyed = step_table[group].apply(lambda col: col.map(repr))  # None/NaN axes are keys too
+        best = step_table["cost"].where(feasible).groupby([keyed[c] for c in group]).transform("min")
         step_table["cost_gap"] = (step_table["cost"] - best) / np.maximum(best.abs(), 1.0)
         if not table.empty:
             gaps = step_table.groupby("id")["cost_gap"].agg(cost_gap_median="median", cost_gap_max="max")

@@ -1,0 +1,193 @@
+"""Sweeps: validation naming the bad key, serial == LocalCluster, resume after a kill, load_sweep."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from workbench.cli import main
+from workbench.sweep import load_spec, load_sweep, run_id, run_sweep, sweep_dataset
+
+SMALL = """
+[sweep]
+name = "small"
+jit = false
+[grid]
+problem = ["furuta"]
+method = ["constrained/ipopt", "embedded/gradient-newton"]
+horizon = [4, 6]
+steps = [{steps}]
+"""
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted((folder / "runs").glob("*.json")) if not p.name.startswith(".")}
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[sweep]\nname='x'\n[grid]\nproblem=['furuta']\nhorizn=[4]", "grid.horizn"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['furuta']\nhorizon=[2]", "grid.horizon"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['furuta']\nhorizon=['six']", "grid.horizon"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['furuta']\ndt=[-1e-3]", "grid.dt"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['furuta']\nsteps=[0]", "grid.steps"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['nosuch']", "grid.problem"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['furuta']\nscenario=['nosuch']", "grid.scenario"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['furuta']\nmethod=['embedded/nothing']", "grid.methods"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['toy']\nhorizon=[6]", "grid.horizon"),
+    ("[sweep]\nname='x'\nkind='nope'\n[grid]\nproblem=['toy']", "sweep.kind"),
+    ("[sweep]\nname='x'\njit='yes'\n[grid]\nproblem=['toy']", "sweep.jit"),
+    ("[sweep]\nname='x'\ncolour=1\n[grid]\nproblem=['toy']", "sweep.colour"),
+    ("[sweep]\n[grid]\nproblem=['toy']", "sweep.name"),
+    ("[sweep]\nname='x'", "grid"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=['toy']\n[extra]\na=1", "extra"),
+    ("[sweep]\nname='x'\n[grid]\nproblem=[]", "grid.problem"),
+    ("[sweep]\nname='x'\nkind='experiment'\n[grid]\nexperiment=['furuta-adaptive-rhc']\nstepz=[10]", "grid.stepz"),
+    ("[sweep]\nname='x'\nkind='experiment'\n[grid]\nexperiment=['furuta-adaptive-rhc']\n[args]\nsteps='many'",
+     "args.steps"),
+    ("[sweep\nname='x'", "sweep: not valid TOML"),
+])
+def test_malformed_sweep_names_the_key(text, key):
+    with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+        load_spec(text + "\n")
+
+
+def test_cli_reports_malformed_file_and_dry_run(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[sweep]\nname='x'\n[grid]\nproblem=['furuta']\nhorizon=[0]\n")
+    assert main(["sweep", str(bad)]) == 2
+    assert "grid.horizon" in capsys.readouterr().err
+    good = tmp_path / "good.toml"
+    good.write_text(SMALL.format(steps=2))
+    assert main(["sweep", str(good), "--dry-run", "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert "4 runs, 0 already" in out and out.count("[todo]") == 4
+    assert not (tmp_path / "o").exists()  # a dry run writes nothing
+
+
+def test_grid_union_and_method_expansion():
+    spec = load_spec(textwrap.dedent("""
+        [sweep]
+        name = "u"
+        [[grid]]
+        problem = "toy"
+        method = ["single-constraint"]
+        [[grid]]
+        problem = "furuta"
+        method = "embedded/gradient-newton"
+        horizon = [4, 8]
+        dt = 2e-3
+        seed = [0, 1]
+    """))
+    toy = [r for r in spec.runs if r["problem"] == "toy"]
+    assert {r["method"] for r in toy} == {"single-constraint(β=2)/reduced-gradient",
+                                          "single-constraint(β=1.1)/reduced-gradient"}
+    assert all(r["horizon"] is None for r in toy)
+    assert len([r for r in spec.runs if r["problem"] == "furuta"]) == 4
+    assert len({run_id(r) for r in spec.runs}) == len(spec.runs)
+
+
+def test_serial_and_two_worker_cluster_give_the_same_results(tmp_path):
+    spec = load_spec(SMALL.format(steps=3))
+    a = run_sweep(spec, out=tmp_path / "serial", serial=True, progress=False)
+    b = run_sweep(spec, out=tmp_path / "cluster", workers=2, progress=False)
+    assert (a.computed, b.computed, a.errors, b.errors, b.lost) == (4, 4, 0, 0, 0)
+    sa, sb = load_sweep(tmp_path / "serial", "step"), load_sweep(tmp_path / "cluster", "step")
+    key = ["id", "step"]
+    sa, sb = sa.sort_values(key).reset_index(drop=True), sb.sort_values(key).reset_index(drop=True)
+    assert list(sa["id"]) == list(sb["id"]) and len(sa) == 4 * 3
+    for col in ("success", "iterations", "status"):
+        assert list(sa[col]) == list(sb[col])
+    np.testing.assert_allclose(sa["cost"], sb["cost"], rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(sa["max_violation"], sb["max_violation"], rtol=1e-9, atol=1e-14)
+    workers = {json.loads(p.read_text())["worker"] for p in (tmp_path / "cluster" / "runs").glob("*.json")}
+    assert len(workers) >= 1 and all(not w.endswith(f":{os.getpid()}") for w in workers)
+    # one table; the cross-method gap: both methods reach the same optimum on these instances
+    t = load_sweep(tmp_path / "cluster")
+    assert len(t) == 4 and set(t["horizon"]) == {4, 6} and (t["status"] == "ok").all()
+    assert (t["cost_gap_max"] < 1e-6).all()
+    ds = sweep_dataset(tmp_path / "cluster", ["solve_time_median_s", "cost_gap_median"])
+    assert ds["solve_time_median_s"].sizes["horizon"] == 2
+    # the sweep report is rendered from disk
+    html = (tmp_path / "cluster" / "report.html").read_text()
+    assert "data:image/png;base64," in html and "embedded/gradient-newton" in html
+
+
+def test_interrupted_sweep_resumes_every_run_exactly_once(tmp_path):
+    spec = load_spec(SMALL.format(steps=2))
+    first = run_sweep(spec, out=tmp_path, serial=True, progress=False, stop_after=3)
+    assert first.computed == 3
+    before = _files(tmp_path)
+    index = json.loads((tmp_path / "index.json").read_text())
+    assert index["finished"] == 3 and index["total"] == 4
+    seen = []
+    second = run_sweep(spec, out=tmp_path, workers=2, progress=False, on_result=lambda r: seen.append(r["id"]))
+    assert (second.skipped, second.computed) == (3, 1)
+    after = _files(tmp_path)
+    assert len(after) == 4 and all(after[k] == v for k, v in before.items())  # nothing recomputed
+    assert seen == [i for i in map(run_id, spec.runs) if f"{i}.json" not in before]
+    third = run_sweep(spec, out=tmp_path, serial=True, progress=False)
+    assert (third.skipped, third.computed) == (4, 0)
+
+
+def test_sweep_killed_with_sigkill_resumes(tmp_path):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(SMALL.format(steps=40).replace('horizon = [4, 6]', 'horizon = [4, 6, 8]'))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli", "sweep", str(sweep), "--serial", "--quiet",
+                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and len(_files(out) if (out / "runs").is_dir() else {}) < 1:
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait()
+    before = _files(out)
+    assert 1 <= len(before) < 6, "the sweep was not interrupted midway"
+    for rec in map(json.loads, before.values()):
+        assert rec["status"] == "ok" and rec["run"]["steps"] == 40  # complete files only
+    res = run_sweep(load_spec(sweep), out=out, serial=True, progress=False)
+    assert res.skipped == len(before) and res.computed == 6 - len(before)
+    after = _files(out)
+    assert len(after) == 6 and all(after[k] == v for k, v in before.items())
+
+
+def test_a_run_that_raises_is_stored_as_error_and_retried_on_request(tmp_path):
+    prob = tmp_path / "flaky.py"
+    prob.write_text(textwrap.dedent('''
+        import os
+        from workbench import Model, HorizonProblem, costs
+        from workbench.catalog import ProblemDefinition, Scenario, Method
+
+        model = Model.from_inverse_dynamics("cart", ["x"], {"m": (2.0, "mass [kg]")},
+                                            lambda q, qd, qdd, p: [p["m"] * qdd[0]])
+
+        def build():
+            if os.environ.get("FLAKY_FAIL"):
+                raise RuntimeError("scenario build failed on purpose")
+            return HorizonProblem(model, 5, 0.01, lambda q, qr: costs.quadratic(qr - q, 1e-2),
+                                  lambda u: costs.quadratic(u, 10.0), reference=lambda t: [0.1 * t])
+
+        PROBLEM = ProblemDefinition("cart", "a cart", {"default": Scenario("default", "ramp", build, steps=2)},
+                                    methods=[Method("embedded", "gradient-newton")])
+    '''))
+    text = f"[sweep]\nname='f'\n[grid]\nproblem=['{prob}']\nhorizon=[4, 5]\n"
+    spec = load_spec(text)
+    os.environ["FLAKY_FAIL"] = "1"
+    try:
+        res = run_sweep(spec, out=tmp_path / "o", serial=True, progress=False)
+    finally:
+        del os.environ["FLAKY_FAIL"]
+    assert (res.computed, res.errors) == (2, 2)
+    t = load_sweep(tmp_path / "o")
+    assert (t["status"] == "error").all() and t["error"].str.contains("on purpose").all()
+    assert run_sweep(spec, out=tmp_path / "o", serial=True, progress=False).computed == 0
+    again = run_sweep(spec, out=tmp_path / "o", serial=True, progress=False, retry_failed=True)
+    assert (again.computed, again.errors) == (2, 0)
+    assert (load_sweep(tmp_path / "o")["status"] == "ok").all()
