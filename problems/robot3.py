@@ -201,7 +201,7 @@ def run_offline(args) -> dict:
     from workbench.control import AbstractRotation
     from workbench.identification import IdentificationCost, identifiability
     from workbench.identification.baselines import run_baselines
-    from workbench.identification.offline import data_from_log, error_ranges, identify, save_log, track
+    from workbench.identification.offline import data_from_log, error_ranges_or_none, identify, save_log, track
     from workbench.io import atomic_write_json
 
     if args.duration <= 0 or args.dt <= 0:
@@ -241,7 +241,7 @@ def run_offline(args) -> dict:
                          label="non-adaptive CTC, original approximate model", **common)
     logs = {"teaching (adaptive, original model)": teaching, "non-adaptive CTC, identified": ctc,
             "adaptive CTC, identified": adaptive, "non-adaptive CTC, original model": ctc_original}
-    stopped = {k: v.summary() for k, v in logs.items() if not v.finite}
+    stopped: dict[str, str] = {}
 
     summary = {
         "scenario": f"robot3-pso-offline: {args.trajectory} teaching trajectory, {args.duration:g} s, "
@@ -249,8 +249,9 @@ def run_offline(args) -> dict:
         "true_parameters": dict(zip(IDENTIFIED, truth.tolist())),
         "identified": dict(zip(IDENTIFIED, result.x.tolist())),
         "relative_errors": dict(zip(IDENTIFIED, ((result.x - truth) / truth).tolist())),
-        "tracking_error_range": {"identification": error_ranges(teaching), "ctc_identified": error_ranges(ctc),
-                                 "adaptive_ctc_identified": error_ranges(adaptive)},
+        "tracking_error_range": {key: error_ranges_or_none(lg, 0.0, stopped, key) for key, lg in
+                                 (("identification", teaching), ("ctc_identified", ctc),
+                                  ("adaptive_ctc_identified", adaptive))},
     }
     ident = identifiability(cost, result.x, data)
     details = {
@@ -258,14 +259,16 @@ def run_offline(args) -> dict:
         "pso": {"cost": result.cost, "cost_at_truth": cost(truth, data), "cost_at_initial_model": cost(theta_hat, data),
                 "iterations": result.iterations, "evaluations": result.n_evaluations,
                 "non_finite": result.non_finite, "wall_time": result.wall_time, "samples": data.n_samples},
-        "tracking_error_range_ctc_original_model": error_ranges(ctc_original),
+        "tracking_error_range_ctc_original_model": error_ranges_or_none(ctc_original, 0.0, stopped, "ctc_original"),
         "tracking_error_rms": {k: np.sqrt(np.mean((v["q_nominal"] - v["q"]) ** 2, axis=0)).tolist()
                                for k, v in logs.items()},
         "identifiability": ident.as_dict(), "stopped_runs": stopped,
+        "note": "tracking_error_range: per joint [min, max] of q^N − q over the whole run [rad]",
     }
     if args.baselines:
         details["baselines"] = run_baselines(cost, data, lower, upper, theta_hat, seed=args.seed,
-                                             n_particles=args.particles, truth=truth)
+                                             n_particles=args.particles, iterations=args.iterations,
+                                             truth=truth)  # the same iteration budget as (5.2)
     for name, log in (("log_teaching", teaching), ("log_ctc", ctc), ("log_adaptive_ctc", adaptive),
                       ("log_ctc_original", ctc_original)):
         save_log(log, out / name)

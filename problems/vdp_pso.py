@@ -21,7 +21,14 @@ Where the thesis is silent (named readings, all selectable)
   A(t) sin(φ(t)), A = A0(1 + α t), φ = ω0 (t + β t²/2) (so the instantaneous frequency is
   ω0(1 + β t)), A0 = 1 m, ω0 = 2.5 rad/s, α = β = 0.1 s⁻¹.
 * Duration 10 s; swarm size 16 (= 2⁴, the vertex rule of Fig. 5.23 for n = 4); one PSO
-  iteration per control step; bounds [p̂/5, 5 p̂]; see :mod:`workbench.identification.online`.
+  iteration per control step; bounds [p̂/5, 5 p̂]; a stored best keeps the cost it was found
+  with (``--rescore`` re-evaluates on each window); see :mod:`workbench.identification.online`.
+* The error ranges of the summary are taken after ``--settle`` = 2 s (the thesis: "following
+  the greater transient error, the tracking error was stabilized approximately in [−0.05,
+  0.05]"); the whole-run range is in details.json.
+* ``ctc_identified`` / ``adaptive_ctc_identified``: the same trajectory tracked by the
+  non-adaptive CTC and by the RFPT controller with the *final* online model (the thesis runs
+  these only in §5.2; here for the same JSON keys).
 """
 from __future__ import annotations
 
@@ -131,8 +138,9 @@ def _add_arguments(parser) -> None:
     g.add_argument("--boundary", choices=("clip", "reflect"), default="clip")
     g.add_argument("--bounds", type=float, nargs=2, default=list(IDENTIFICATION["bounds_factors"]),
                    metavar=("LOW", "HIGH"), help="search box as factors of the initial approximate model")
-    g.add_argument("--no-rescore", dest="rescore", action="store_false",
-                   help="keep the stale costs of the stored bests when the window moves")
+    g.add_argument("--rescore", action="store_true",
+                   help="re-evaluate the stored bests on every new window (default: keep the cost stored "
+                        "with each best, the thesis' [k_bl, m_bl, b_bl, a_bl, cost_bl] rows)")
     g.add_argument("--replace", choices=("always", "if-better"), default="always")
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--no-baselines", dest="baselines", action="store_false",
@@ -190,7 +198,8 @@ def run_online_experiment(args) -> dict:
     from workbench.control import RFPT
     from workbench.identification import IdentificationCost, identifiability
     from workbench.identification.baselines import run_baselines
-    from workbench.identification.offline import data_from_log, error_ranges, identify, save_log, track
+    from workbench.identification.offline import (data_from_log, error_ranges, error_ranges_or_none, identify,
+                                                  save_log, track)
     from workbench.identification.online import run_online
     from workbench.io import atomic_write_json
 
@@ -233,10 +242,12 @@ def run_online_experiment(args) -> dict:
         "true_parameters": dict(zip(IDENTIFIED, truth.tolist())),
         "identified": dict(zip(IDENTIFIED, identified.tolist())),
         "relative_errors": dict(zip(IDENTIFIED, ((identified - truth) / truth).tolist())),
-        "tracking_error_range": {"identification": error_ranges(log, settle)[0],
-                                 "ctc_identified": error_ranges(ctc, settle)[0],
-                                 "adaptive_ctc_identified": error_ranges(adaptive, settle)[0]},
+        "tracking_error_range": {},
     }
+    stopped: dict[str, str] = {}
+    for key, lg in (("identification", log), ("ctc_identified", ctc), ("adaptive_ctc_identified", adaptive)):
+        rng = error_ranges_or_none(lg, settle, stopped, key)
+        summary["tracking_error_range"][key] = None if rng is None else rng[0]
     # Identifiability: the last window the swarm saw vs the whole log, both at the truth.
     data_all = data_from_log(log)
     last_window = data_all.window(length=args.window)
@@ -247,7 +258,7 @@ def run_online_experiment(args) -> dict:
     comb_true, comb_id = combinations(truth), combinations(identified)
     details = {
         "summary": summary, "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
-        "c4": c4, "replacements": len(controller.replacements),
+        "stopped_runs": stopped, "c4": c4, "replacements": len(controller.replacements),
         "combinations": {n: {"exact": comb_true[n], "identified": comb_id[n],
                              "relative_error": comb_id[n] / comb_true[n] - 1} for n in comb_true},
         "cost_of_identified_on_last_window": cost(identified, last_window),
@@ -266,7 +277,7 @@ def run_online_experiment(args) -> dict:
                                 "relative_errors": dict(zip(IDENTIFIED, ((offline.x - truth) / truth).tolist())),
                                 "wall_time": offline.wall_time},
             **run_baselines(cost, whole, lower, upper, theta_hat, seed=args.seed, n_particles=args.particles,
-                            truth=truth)}
+                            iterations=1000, truth=truth)}
     save_log(log, out / "log")
     save_log(ctc, out / "log_ctc")
     save_log(adaptive, out / "log_adaptive_ctc")

@@ -30,7 +30,7 @@ from ..simulation import RunLog, simulate
 from .cost import IdentificationCost, IdentificationData
 from .pso import PSOResult, pso
 
-__all__ = ["track", "data_from_log", "identify", "error_ranges", "save_log", "load_data"]
+__all__ = ["track", "data_from_log", "identify", "error_ranges", "error_ranges_or_none", "save_log", "load_data"]
 
 # The signals of a run log that make a visited point (simulation.py's names).
 LOG_SIGNALS = {"q": "q", "qd": "qd", "u": "force_applied", "qdd": "qdd_real"}
@@ -81,6 +81,19 @@ def error_ranges(log: RunLog, t_from: float = 0.0) -> list[list[float]]:
     if not np.any(sel):
         raise ValueError(f"t_from: no samples at or after t = {t_from} (run ends at {log.time[-1] if log.steps else 0})")
     return [[float(e[sel, j].min()), float(e[sel, j].max())] for j in range(e.shape[1])]
+
+
+def error_ranges_or_none(log: RunLog, t_from: float = 0.0, stopped: dict | None = None,
+                         label: str = "") -> list[list[float]] | None:
+    """:func:`error_ranges`, or None for a run that stopped (diverged / non-finite) — its reason
+    is recorded in ``stopped[label]`` and printed, never hidden behind a partial range."""
+    if not log.finite:
+        import sys
+        if stopped is not None:
+            stopped[label] = log.summary()
+        print(f"warning: run {label!r} stopped: {log.summary()}", file=sys.stderr)
+        return None
+    return error_ranges(log, t_from)
 
 
 def save_log(log: RunLog, path: Path) -> Path:

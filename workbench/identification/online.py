@@ -11,8 +11,12 @@ Readings where the thesis is silent (selectable):
 
 * ``iterations_per_step`` = 1: one PSO iteration per control cycle (the swarm runs "while the
   controller is in operation"), started once ``window`` points have been visited.
-* ``rescore`` = True: the window moves every cycle, so the stored best points BL_i, BG are
-  re-evaluated on the current window before the iteration (False keeps their stale costs).
+* ``rescore`` = False (default, literal): the thesis stores each best *with its cost*
+  ("rows [k_bl, m_bl, b_bl, a_bl, cost_bl]"), so a best keeps the cost it had on the window
+  where it was found and new positions (costed on the current window) must beat that.
+  ``rescore=True`` re-evaluates BL_i and BG on the current window before every iteration
+  (the window moves every cycle); measured: with it the bests drift to the corners of the
+  box (a 12-point window determines only ~2 of the 4 combinations).
 * ``replace`` = ``"always"``: every ``period`` steps the model is replaced by BG
   unconditionally; ``"if-better"`` only when BG has a lower cost than the controller's
   current model on the current window.
@@ -48,7 +52,7 @@ class OnlineIdentification:
                  upper: Sequence[float], *, window: int = 12, period: int = 30, iterations_per_step: int = 1,
                  n_particles: int = 16, c1: float = 1.0, c2: float = 0.2, c3: float = 2.1, c4: float = 0.0,
                  seed: int | None = 0, init: str = "vertices", spread: float = 0.5, rand: str = "per-particle",
-                 boundary: str = "clip", rescore: bool = True, replace: str = "always") -> None:
+                 boundary: str = "clip", rescore: bool = False, replace: str = "always") -> None:
         if int(window) < 1:
             raise ValueError(f"window: expected a positive number of visited points, got {window}")
         if int(period) < 1:
