@@ -363,6 +363,13 @@ CLAIMS = {
 }
 
 
+MARGIN = 1.05  # "a better than b" needs a < b / MARGIN: differences under 5 % are ties, not verdicts
+
+
+def _better(a: float, b: float) -> bool:
+    return a * MARGIN < b
+
+
 def _mean(summary: dict, err: str, cond: str, method: str, metric: str) -> float | None:
     cell = summary["aggregate"].get(err, {}).get(cond, {}).get(method)
     if cell is None or cell["diverged"] == cell["runs"]:
@@ -373,7 +380,9 @@ def _mean(summary: dict, err: str, cond: str, method: str, metric: str) -> float
 def verdicts(summary: dict) -> list[dict]:
     """Each claim × UKF configuration × error measure: holds / does not hold / n/a, with the numbers.
 
-    FPI-1 is represented by ``fpi-1`` if it completed, else by ``fpi-1-warmup``."""
+    FPI-1 is represented by ``fpi-1`` if it completed, else by ``fpi-1-warmup``. A comparison
+    counts only if the difference exceeds 5 % (:data:`MARGIN`); claim 3 compares the growth
+    factors MAE_q̇(noisy)/MAE_q̇(no noise)."""
     methods = summary["methods"]
     out = []
     ukfs = [m for m in methods if m in UKF_METHODS]
@@ -388,7 +397,7 @@ def verdicts(summary: dict) -> list[dict]:
             if "no noise" not in summary["conditions"] or any(v is None for vs in vals.values() for v in vs) or not fpis:
                 out.append({"claim": CLAIMS[1], "ukf": ukf, "error_on": err, "holds": None, "reason": "missing runs"})
             else:
-                holds = all(vals[ukf][i] < vals[f][i] for f in fpis for i in range(2))
+                holds = all(_better(vals[ukf][i], vals[f][i]) for f in fpis for i in range(2))
                 reason = "; ".join(f"{m}: MAE {vals[m][0]:.3g}, MSE {vals[m][1]:.3g}" for m in [ukf] + fpis)
                 out.append({"claim": CLAIMS[1], "ukf": ukf, "error_on": err, "holds": holds, "reason": reason})
             # claim 2
@@ -403,8 +412,8 @@ def verdicts(summary: dict) -> list[dict]:
                         theirs = _mean(summary, err, c, r, k)
                         if mine is None or theirs is None:
                             missing = True
-                        elif not mine < theirs:
-                            failures.append(f"{c} {k}: fpi-2 {mine:.3g} ≥ {r} {theirs:.3g}")
+                        elif not _better(mine, theirs):
+                            failures.append(f"{c} {k}: fpi-2 {mine:.3g} vs {r} {theirs:.3g}")
             if missing or not conds or "fpi-2" not in methods:
                 out.append({"claim": CLAIMS[2], "ukf": ukf, "error_on": err, "holds": None, "reason": "missing runs"})
             else:
@@ -424,7 +433,7 @@ def verdicts(summary: dict) -> list[dict]:
             if missing or not conds or not fpis:
                 out.append({"claim": CLAIMS[3], "ukf": ukf, "error_on": err, "holds": None, "reason": "missing runs"})
             else:
-                holds = all(growth[(ukf, c)] > growth[(f, c)] for f in fpis for c in conds)
+                holds = all(_better(growth[(f, c)], growth[(ukf, c)]) for f in fpis for c in conds)
                 reason = "; ".join(f"{c}: " + ", ".join(f"{m} ×{growth[(m, c)]:.3g}" for m in [ukf] + fpis) for c in conds)
                 out.append({"claim": CLAIMS[3], "ukf": ukf, "error_on": err, "holds": holds,
                             "reason": "MAE(q̇ error) relative to no noise — " + reason})
@@ -577,7 +586,7 @@ def affine_verdicts(summary: dict) -> list[dict]:
             if any(v is None for vs in vals.values() for v in vs):
                 out.append({"claim": f"{cond}: {better} better", "error_on": err, "holds": None, "reason": "missing runs"})
                 continue
-            holds = all(vals[better][i] < vals[other][i] for i in range(2))
+            holds = all(_better(vals[better][i], vals[other][i]) for i in range(2))
             out.append({"claim": f"{cond}: {better} better", "error_on": err, "holds": holds,
                         "reason": "; ".join(f"{m}: MAE {vals[m][0]:.3g}, MSE {vals[m][1]:.3g}" for m in (better, other))})
     return out
