@@ -464,6 +464,9 @@ def figures(results: list[dict], out: Path) -> list[str]:
             axes[1, 0].plot(tr["t"], tr["q_nominal"] - tr["q_estimated"], label=lab, lw=0.8)
             axes[1, 1].plot(tr["q"], tr["qd"], label=lab, lw=0.8)
         axes[1, 1].plot(tr["q_nominal"], tr["qd_nominal"], "k--", lw=0.8, label="nominal")
+        for lim, key in ((axes[1, 1].set_xlim, "q_nominal"), (axes[1, 1].set_ylim, "qd_nominal")):
+            lo, hi = float(np.min(tr[key])), float(np.max(tr[key]))
+            lim(lo - 0.3 * (hi - lo), hi + 0.3 * (hi - lo))  # the nominal range: diverged runs leave it
         axes[0, 0].set(title=f"{cond}: position error q^N − q (true)", xlabel="t [s]", ylabel="[m]")
         axes[0, 1].set(title="velocity error q̇^N − q̇ (true)", xlabel="t [s]", ylabel="[m/s]")
         axes[1, 0].set(title="position error on the method's estimate q^N − q̂", xlabel="t [s]", ylabel="[m]")
