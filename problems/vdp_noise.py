@@ -561,8 +561,8 @@ NA_4_4 = 6e-3
 def _affine_conditions(amplitude: float = NA_4_4) -> dict:
     out = {}
     for motion, omega in MOTIONS.items():
-        out[f"{motion}, no noise"] = {"noise": "none", "amplitude": 0.0, "omega": omega, "motion": motion}
-        out[f"{motion}, uniform"] = {"noise": "uniform", "amplitude": amplitude, "omega": omega, "motion": motion}
+        out[f"{motion}: no noise"] = {"noise": "none", "amplitude": 0.0, "omega": omega, "motion": motion}
+        out[f"{motion}: uniform"] = {"noise": "uniform", "amplitude": amplitude, "omega": omega, "motion": motion}
     return out
 
 
@@ -582,7 +582,7 @@ def affine_verdicts(summary: dict) -> list[dict]:
     expectations = {"fast": "affine-adaptive", "slow": "affine-adaptive", "very-slow": "affine-pid"}
     for err in ("true", "estimate"):
         for cond in summary["conditions"]:
-            motion = cond.split(",")[0]
+            motion = cond.split(":")[0]
             better = expectations.get(motion)
             other = "affine-pid" if better == "affine-adaptive" else "affine-adaptive"
             vals = {m: [_mean(summary, err, cond, m, k) for k in ("mae_q", "mse_q")] for m in (better, other)}
@@ -608,7 +608,7 @@ NOISE_AFFINE = StudyDefinition(
     run_case=run_case,
     seeds=3,
     deterministic_conditions=tuple(c for c in _affine_conditions() if c.endswith("no noise")),
-    base_case={"system": "drag", "shift": 0.0, "trace_every": 10},
+    base_case={"system": "drag", "shift": 0.0, "trace_every": 10, "scale_reading": "parameter"},
     figures=figures,
     verdicts=affine_verdicts,
     add_arguments=_add_affine_arguments,

@@ -35,7 +35,8 @@ def cmd_study(args: argparse.Namespace) -> int:
     parser.add_argument("--json", type=Path, default=None, help="write the summary JSON here as well")
     parser.add_argument("--out", type=Path, default=None, help="study folder (default results/study-NAME)")
     parser.add_argument("--methods", default=None, help=f"comma-separated subset (default: {','.join(study.methods)})")
-    parser.add_argument("--conditions", default=None, help=f"comma-separated subset of: {'; '.join(study.conditions)}")
+    parser.add_argument("--conditions", default=None,
+                        help=f"comma- (or ';'-) separated subset of: {'; '.join(study.conditions)}")
     parser.add_argument("--seeds", type=int, default=study.seeds, help="seeds per noisy condition (0, 1, …)")
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all local cores)")
     parser.add_argument("--fresh", action="store_true", help="recompute runs already stored in OUT/runs")
