@@ -144,3 +144,16 @@ def test_newton_compiled_refuses_constraints_and_bad_options(furuta_penalized):
         prepared(nlp, "newton-compiled", max_iter=0)
     with pytest.raises(ValueError, match="unknown option"):
         prepared(nlp, "newton-compiled", steps=3)
+
+
+def test_newton_decrement_certifies_an_optimum_on_the_force_kink():
+    # Far from the reference the C_F = 1000 |F| penalty holds the forces on its smoothed kink,
+    # where ‖∇J‖∞ cannot reach gtol in floating point; the Newton decrement certifies it.
+    from problems.furuta import build
+    problem = build(penalty=1000.0)
+    nlp = build_nlp(problem, "embedded")
+    p = problem.pack(np.array([1.0, 1.0, 0.0, 0.0]), problem.reference_window(None, 0.0))
+    res = solve(nlp, "newton-compiled", p=p, jit=False)
+    ref = solve(nlp, "ipopt", p=p)
+    assert res.success and res.extra["criterion"] == "decrement" and res.extra["gradient_norm"] > 1e-9
+    assert ref.success and res.cost == pytest.approx(ref.cost, rel=1e-12)

@@ -18,8 +18,12 @@ One step k (skipped — a ``Switch`` that costs nothing — once the solve has f
 4. otherwise — or if no Newton trial decreases J — the Cauchy step d_C = −(gᵀg / gᵀHg)·g
    (the minimiser of the quadratic model along −g), its length capped at
    cauchy_radius·(1 + ‖w‖) (also where gᵀHg ≤ 0), with the same backtracking;
-5. finished ("converged") when the Newton step is below xtol·(1 + ‖w‖); finished ("stalled")
-   when neither direction decreases J.
+5. finished ("converged") when the Newton step is below xtol·(1 + ‖w‖), or when the Newton
+   decrement λ²/2 = gᵀH⁻¹g/2 — the decrease the quadratic model still promises — is below
+   ftol·max(|J|, 1), i.e. below the rounding of J itself (ftol = 1e-14). The latter is what
+   certifies optima on the smoothed kink of the |F| penalty (eq. 3.29 with P_F = 1), where
+   ‖∇J‖∞ stays ≈ 1e3 at the minimiser because ∇²J ≈ 1e15 there; ``criterion`` in the result's
+   ``extra`` says which test held. Finished ("stalled") when neither direction decreases J.
 
 ``converged`` is true only if ‖∇J(w*)‖∞ ≤ gtol or the Newton step criterion held; otherwise
 the result has success=False (status "max_iter" or "stalled") — never hidden. With the same
@@ -41,7 +45,8 @@ from .gradient_newton import _unconstrained_only
 
 __all__ = ["NewtonCompiled", "whole_solve_function"]
 
-_STATUS = {0: "max_iter", 1: "converged", 2: "converged", 3: "stalled"}
+_STATUS = {0: "max_iter", 1: "converged", 2: "converged", 3: "stalled", 4: "converged"}
+_CRITERION = {1: "gtol", 2: "xtol", 4: "decrement"}
 
 
 def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Function:
@@ -91,11 +96,11 @@ def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Func
 
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 1e-12,
-                         cauchy_radius: float = 1.0, name: str = "newton_solve",
+                         cauchy_radius: float = 1.0, ftol: float = 1e-14, name: str = "newton_solve",
                          with_trajectories: bool = True) -> ca.Function:
     """The K-step safeguarded Newton solve of an unconstrained NLP as one MX Function
     ``(w0, p) -> (w, J, converged, steps, code, gnorm[, max_violation, q, qd, u])``
-    (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled); with ``with_trajectories`` the result's
+    (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled, 4 Newton decrement); with ``with_trajectories`` the result's
     violation and trajectories (``nlp.defects``, ``nlp.decode`` at w*) come out of the same call."""
     ok, why = _unconstrained_only(nlp)
     if not ok:
@@ -136,8 +141,10 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         st = trial(ca.fmax(st[n + 1], conv), st, w, dC, 0.5 ** i, J0, ca.dot(g, dC), pm)
     accepted = st[n + 1]
     small = ca.logic_and(ca.logic_and(pd, newton_ok), ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
+    # Newton decrement λ² = gᵀH⁻¹g: the decrease the quadratic model still promises.
+    flat = ca.logic_and(pd, -ca.dot(g, dN) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
     stalled = ca.logic_and(1 - conv, 1 - accepted)
-    code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(stalled, 3, 0)))
+    code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
     w_next = ca.if_else(conv, w, st[:n])
     z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code,
                         ca.if_else(conv, J0, st[n]), ca.if_else(conv, gn0, ca.if_else(accepted, np.nan, gn0)))
@@ -159,7 +166,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     w_out = zk[:n]
     code_out = zk[n + 2]
     J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
-    converged = ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), gnorm <= gtol)
+    converged = ca.logic_or(ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), code_out == 4), gnorm <= gtol)
     outs = [w_out, J_out, converged, zk[n + 1], code_out, gnorm]
     names = ["w", "J", "converged", "steps", "code", "gnorm"]
     if with_trajectories:  # what a SolveResult needs, evaluated in C with the solve (cf. solvers.base.finish)
@@ -177,7 +184,8 @@ class NewtonCompiled(Solver):
     """K = max_iter safeguarded Newton steps (Cauchy fallback where ∇²J is not positive
     definite, Armijo backtracking) on the embedded NLP, as one compiled CasADi Function.
 
-    Options: max_iter (K), gtol (‖∇J‖∞), xtol (Newton step), armijo, backtracks, pd_tol,
+    Options: max_iter (K), gtol (‖∇J‖∞), xtol (Newton step), ftol (Newton decrement relative
+    to |J|), armijo, backtracks, pd_tol,
     cauchy_radius; jit (True: compile to C with ``flags`` and cache on disk; False: the same
     Function in CasADi's virtual machine). Compile time is kept in ``extra["compile"]`` of each
     result and never counted in a solve; ``solver_time`` is the compiled call alone,
@@ -185,8 +193,8 @@ class NewtonCompiled(Solver):
     result come out of the same compiled call (no second Function call as in ``finish``).
     """
 
-    options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "armijo": 1e-4, "backtracks": 20, "pd_tol": 1e-12,
-               "cauchy_radius": 1.0, "jit": True, "flags": FAST_FLAGS}
+    options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,
+               "pd_tol": 1e-12, "cauchy_radius": 1.0, "jit": True, "flags": FAST_FLAGS}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -198,7 +206,7 @@ class NewtonCompiled(Solver):
         for key in ("max_iter", "backtracks"):
             if isinstance(o[key], bool) or int(o[key]) != o[key] or o[key] < 1:
                 raise ValueError(f"{key}: must be a positive integer, got {o[key]!r}")
-        for key in ("gtol", "xtol", "armijo", "pd_tol", "cauchy_radius"):
+        for key in ("gtol", "xtol", "ftol", "armijo", "pd_tol", "cauchy_radius"):
             if not (np.isfinite(o[key]) and o[key] > 0):
                 raise ValueError(f"{key}: must be a finite number > 0, got {o[key]!r}")
 
@@ -210,7 +218,7 @@ class NewtonCompiled(Solver):
             o = self.opts
             t0 = time.perf_counter()
             fn = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"],
-                                      int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"])
+                                      int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"])
             build_time = time.perf_counter() - t0
             info = {"mode": "vm", "symbolic_time": build_time}
             if o["jit"]:
@@ -248,7 +256,7 @@ class NewtonCompiled(Solver):
         res = SolveResult(success=converged and finite, status=status, message=msg, cost=J,
                           max_violation=float(out[6][0]), iterations=it, wall_time=wall, w=w,
                           formulation=self._label, solver=self.name, solver_time=solver_time,
-                          extra={"gradient_norm": gn, "criterion": {1: "gtol", 2: "xtol"}.get(code, "gtol" if converged else "none"),
+                          extra={"gradient_norm": gn, "criterion": _CRITERION.get(code, "gtol" if converged else "none"),
                                  "compile": self.compile_info})
         if nlp.is_horizon:
             res.q, res.qd, res.u = out[7].copy(), out[8].copy(), out[9].copy()

@@ -1,0 +1,253 @@
+"""Closed-loop real-time factor of the RHC experiments, and where each control cycle's time goes.
+
+Not a test. Run:  python benchmarks/closed_loop.py [--solver newton-compiled] [--json PATH]
+
+Each case runs a named experiment (``workbench simulate NAME``) exactly as the CLI does — same
+parser, same defaults, no figures, no saved logs — with the RHC solver chosen here:
+
+* ``furuta-adaptive-rhc`` (4000 steps, dt = 1e-3): C_F = 0 and C_F = 1000;
+* ``scara-heavy-rhc`` set 1 (4000 steps, dt = 1e-4): without and with the force limitation
+  (Δ_u = 500), once ``problems/scara.py`` provides the experiment.
+
+Real-time factor = simulated time (steps·dt) / wall time of the closed loop
+(:attr:`RunLog.wall_time`: the loop only; building the NLP and compiling happen before it and
+are reported apart as ``build_time_s``). The first cycle (cold start) is reported apart from
+the median cycle.
+
+A second, instrumented run of each case times the parts of every cycle — RHC solve
+(``rhc._solve``), the rest of the RHC step (packing p, reference window, warm-start shift,
+decode, q̈^O), smoothing, the adaptive tracker (FPI + CTC), the plant step, and the loop itself
+(sensor, finiteness checks, logging) — by wrapping those methods with perf_counter timers in
+this process only (≈0.3 µs per wrapper; the uninstrumented run is the one that gives the
+real-time factor). The shares answer the issue's question whether the per-cycle work outside
+the solver dominates.
+
+JSON (``--json``): {"runs": [{"scenario", "steps", "wall_time_s", "simulated_time_s",
+"real_time_factor", "cycle_median_s", ...breakdown...}], "machine": {...}}
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import workbench.closed_loop as _closed_loop  # noqa: E402
+from workbench.catalog import all_experiments, find_experiment  # noqa: E402
+from workbench.compare import machine_info  # noqa: E402
+from workbench.io import atomic_write_json  # noqa: E402
+
+#: (label, experiment, extra CLI arguments). SCARA cases run only where the experiment exists.
+CASES = [
+    ("furuta-adaptive-rhc C_F=0", "furuta-adaptive-rhc", []),
+    ("furuta-adaptive-rhc C_F=1000", "furuta-adaptive-rhc", ["--penalty", "1000"]),
+    ("scara-heavy-rhc set 1", "scara-heavy-rhc", ["--set", "1"]),
+    ("scara-heavy-rhc set 1, Δu=500", "scara-heavy-rhc", ["--set", "1", "--force-limit", "500"]),
+]
+
+PARTS = ("solve", "rhc_other", "smoother", "tracker", "controller_other", "plant", "loop")
+
+
+class _Clock:
+    """Per-step accumulators for the instrumented run."""
+
+    def __init__(self) -> None:
+        self.t = {k: [] for k in ("solve", "rhc", "smoother", "tracker", "controller", "plant")}
+
+    def wrap(self, obj, attr: str, key: str) -> None:
+        if obj is None or not hasattr(obj, attr):
+            return
+        inner = getattr(obj, attr)
+        bucket = self.t[key]
+        perf = time.perf_counter
+
+        def timed(*a, **k):
+            t0 = perf()
+            try:
+                return inner(*a, **k)
+            finally:
+                bucket.append(perf() - t0)
+        setattr(obj, attr, timed)
+
+
+@contextlib.contextmanager
+def capture_simulations(instrument: bool):
+    """Patch :func:`workbench.closed_loop.simulate` (this process only) to keep each RunLog and,
+    with ``instrument``, to time the parts of every cycle."""
+    real = _closed_loop.simulate
+    captured: list[tuple] = []
+
+    def wrapper(plant, controller, steps, x0=None, **kw):
+        clock = _Clock() if instrument else None
+        if clock is not None:
+            rhc = getattr(controller, "rhc", None)
+            clock.wrap(rhc, "_solve", "solve")
+            clock.wrap(rhc, "step", "rhc")
+            clock.wrap(getattr(controller, "smoother", None), "step", "smoother")
+            clock.wrap(getattr(controller, "tracker", None), "step", "tracker")
+            clock.wrap(controller, "step", "controller")
+            clock.wrap(plant, "step", "plant")
+        log = real(plant, controller, steps, x0, **kw)
+        captured.append((log, clock, controller))
+        return log
+
+    _closed_loop.simulate = wrapper
+    try:
+        yield captured
+    finally:
+        _closed_loop.simulate = real
+
+
+def _parse(experiment: str, extra: list[str], solver: str, steps: int | None, solver_options: str | None):
+    exp = find_experiment(experiment)
+    parser = argparse.ArgumentParser(prog=experiment)
+    exp.add_arguments(parser)
+    argv = list(extra) + ["--no-figures", "--no-progress"]
+    known = {a.dest for a in parser._actions}
+    if "solver" in known:
+        argv += ["--solver", solver]
+    if steps is not None:
+        argv += ["--steps", str(steps)]
+    if solver_options is not None and "solver_options" in known:
+        argv += ["--solver-options", solver_options]
+    args = parser.parse_args(argv)
+    args.out, args.json = None, None
+    return exp, args
+
+
+def _median(values) -> float:
+    return float(np.median(values)) if len(values) else float("nan")
+
+
+def run_case(label: str, experiment: str, extra: list[str], solver: str, steps: int | None,
+             solver_options: str | None, breakdown: bool) -> dict:
+    exp, args = _parse(experiment, extra, solver, steps, solver_options)
+    t0 = time.perf_counter()
+    with capture_simulations(False) as logs, contextlib.redirect_stdout(io.StringIO()):
+        exp.run(args)
+    total = time.perf_counter() - t0
+    log, _, controller = logs[-1]
+    n = log.steps
+    cycles = np.asarray(log.step_time, float)
+    solve = np.asarray(log.signals.get("solve_time", np.full(n, np.nan)), float)
+    wall = float(log.wall_time)
+    sim_time = n * float(log.dt)
+    row = {
+        "scenario": label, "experiment": experiment, "arguments": extra, "solver": solver,
+        "status": log.status, "stop": log.stop,
+        "steps": n, "dt": float(log.dt), "wall_time_s": wall, "simulated_time_s": sim_time,
+        "real_time_factor": sim_time / wall if wall > 0 else float("nan"),
+        "cycle_median_s": _median(cycles[1:]) if n > 1 else _median(cycles),
+        "cycle_p95_s": float(np.percentile(cycles[1:], 95)) if n > 1 else float("nan"),
+        "cycle_max_s": float(np.max(cycles)) if n else float("nan"),
+        "first_cycle_s": float(cycles[0]) if n else float("nan"),
+        "real_time_factor_from_median_cycle": float(log.dt) / _median(cycles[1:]) if n > 1 else float("nan"),
+        "solve_median_s": _median(solve[1:]), "solve_p95_s": float(np.nanpercentile(solve[1:], 95)) if n > 1 else float("nan"),
+        "solve_share_of_wall": float(np.nansum(solve) / wall) if wall > 0 else float("nan"),
+        "failed_solves": int(np.nansum(log.signals.get("solve_failed", [0]))),
+        "not_converged_solves": int(n - np.nansum(log.signals.get("solve_converged", np.ones(n)))),
+        "solve_iterations_median": _median(log.signals.get("solve_iterations", [])),
+        "build_time_s": total - wall,
+    }
+    if breakdown:
+        exp, args = _parse(experiment, extra, solver, steps, solver_options)
+        with capture_simulations(True) as logs, contextlib.redirect_stdout(io.StringIO()):
+            exp.run(args)
+        log2, clock, _ = logs[-1]
+        row["breakdown_median_s"] = _breakdown(log2, clock)
+    return row
+
+
+def _breakdown(log, clock: _Clock) -> dict:
+    """Median seconds per cycle of each part (warm cycles k ≥ 1) and the parts' shares of the
+    summed cycle time."""
+    n = log.steps
+    arr = {k: np.asarray(v[:n], float) for k, v in clock.t.items()}
+
+    def col(k):
+        a = arr.get(k, np.zeros(0))
+        return a if a.size == n else np.zeros(n)
+    cycle = np.asarray(log.step_time, float)
+    parts = {
+        "solve": col("solve"),
+        "rhc_other": col("rhc") - col("solve"),
+        "smoother": col("smoother"),
+        "tracker": col("tracker"),
+        "controller_other": col("controller") - col("rhc") - col("smoother") - col("tracker"),
+        "plant": col("plant"),
+    }
+    parts["loop"] = cycle - col("controller") - col("plant")
+    sl = slice(1, None) if n > 1 else slice(None)
+    med = {k: float(np.median(v[sl])) for k, v in parts.items()}
+    total = float(np.sum(cycle[sl]))
+    share = {k: float(np.sum(v[sl]) / total) if total > 0 else float("nan") for k, v in parts.items()}
+    return {"median_s": med, "share": share, "cycle_median_s": float(np.median(cycle[sl])),
+            "outside_solver_share": 1.0 - share["solve"]}
+
+
+def print_row(r: dict) -> None:
+    print(f"\n{r['scenario']}  ({r['steps']} steps, dt = {r['dt']:g} s, solver {r['solver']}, {r['status']})")
+    print(f"  wall {r['wall_time_s']:.3f} s for {r['simulated_time_s']:.3f} s simulated → real-time factor "
+          f"{r['real_time_factor']:.2f} (from the median cycle: {r['real_time_factor_from_median_cycle']:.2f})")
+    print(f"  cycle median {r['cycle_median_s'] * 1e6:.1f} µs, p95 {r['cycle_p95_s'] * 1e6:.1f} µs, max "
+          f"{r['cycle_max_s'] * 1e6:.1f} µs, first (cold) {r['first_cycle_s'] * 1e6:.1f} µs; build/compile "
+          f"{r['build_time_s']:.2f} s (not in the loop)")
+    print(f"  RHC solve median {r['solve_median_s'] * 1e6:.1f} µs (p95 {r['solve_p95_s'] * 1e6:.1f}), "
+          f"{r['solve_share_of_wall']:.0%} of the wall time; failed {r['failed_solves']}, "
+          f"not converged {r['not_converged_solves']}, iterations median {r['solve_iterations_median']:.0f}")
+    b = r.get("breakdown_median_s")
+    if b:
+        print("  per-cycle breakdown (instrumented run; median µs / share of cycle time):")
+        for k in PARTS:
+            print(f"    {k:17s} {b['median_s'][k] * 1e6:8.1f} µs  {b['share'][k]:6.1%}")
+        print(f"    outside the solver: {b['outside_solver_share']:.0%} of the cycle time")
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--solver", default="newton-compiled", help="RHC solver of every case (default newton-compiled)")
+    ap.add_argument("--solver-options", default=None, help="JSON dict passed to the experiments' --solver-options")
+    ap.add_argument("--steps", type=int, default=None, help="override the experiments' step counts (default: theirs)")
+    ap.add_argument("--cases", default=None, help="comma-separated experiment names to run (default: all present)")
+    ap.add_argument("--no-breakdown", action="store_true", help="skip the instrumented second run")
+    ap.add_argument("--json", default=None, help="write the runs as JSON here")
+    args = ap.parse_args(argv)
+    if args.solver_options is not None:
+        json.loads(args.solver_options)  # fail early on bad JSON
+    present = set(all_experiments())
+    wanted = set(c.strip() for c in args.cases.split(",")) if args.cases else None
+    load0 = os.getloadavg()
+    print(f"load average at start {load0} on {os.cpu_count()} cores")
+    runs = []
+    for label, experiment, extra in CASES:
+        if wanted is not None and experiment not in wanted:
+            continue
+        if experiment not in present:
+            print(f"\n{label}: experiment {experiment!r} not present — skipped")
+            continue
+        try:
+            row = run_case(label, experiment, extra, args.solver, args.steps, args.solver_options,
+                           not args.no_breakdown)
+        except SystemExit as exc:  # argparse rejected the case's arguments: say so, go on
+            print(f"\n{label}: arguments {extra} rejected by {experiment} ({exc}) — skipped")
+            continue
+        print_row(row)
+        runs.append(row)
+    out = {"runs": runs, "machine": {**machine_info(), "load_average_start": list(load0),
+                                     "load_average_end": list(os.getloadavg())}}
+    if args.json:
+        atomic_write_json(args.json, out)
+        print(f"\nwrote {args.json}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
