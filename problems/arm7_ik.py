@@ -20,6 +20,16 @@ Readings where the thesis gives no value (all selectable on the command line):
   slow the same with Ω = (1, 1.25, …, 2.5) rad/s; stopping ξ^N = 0.5·s·(1 − e^(−t/0.3 s)) with
   signs s = (1, −1, 1, 1, −1, 1, −1).
 * the §2.2 per-step target ẋ: "next-pose" feedback (see :mod:`workbench.ik`).
+
+Measured behaviour worth knowing (details in the run folders' diagnostics.json):
+
+* G = Σg² ≤ μ = 5e-4 lets the realised twist miss the commanded one by up to √μ ≈ 0.022 (rad/s,
+  m/s) — as large as a slow motion's whole twist. With ``--target feedforward`` this error
+  integrates (tens of mm over 1 s on the simple trajectory); the next-pose feedback keeps it
+  below 0.1 mm.
+* The (3.37) orientation measure O^A = (O − Oᵀ)/2 goes blind near a 90° tool rotation; on the
+  slow motion the RHC then loses the orientation (error ≈ 1 rad). ``--orientation relative``
+  (2.14) tracks the same motion to ≈ 1 mm / 2e-3.
 """
 from __future__ import annotations
 
