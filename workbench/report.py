@@ -8,8 +8,10 @@ recomputes a run. The renderer is chosen by the ``kind`` in ``config.json``:
   max of the end-to-end solve call beside the solver's own time), iterations, cost gaps,
   violations, solver options and tolerances, machine and library versions, figures;
 * ``"sweep"`` (``workbench sweep``): one row per run, timing and cost gap against the grid axes;
-* ``"simulation"`` (a ``workbench simulate`` folder: ``log_*.nc`` + ``log_*.config.json``, no
-  config.json needed): summaries, error metrics, solve-time distribution, the closed-loop figures.
+* ``"simulation"`` (a ``workbench simulate`` folder of RunLogs: ``NAME.nc`` [+ ``NAME.config.json``],
+  no config.json needed): summaries, error metrics, solve-time distribution, the closed-loop figures;
+* ``"experiment"`` (any other folder of JSON results, e.g. the IK experiments' NumPy logs): the JSON
+  files as tables, the configuration, and the experiment's own figures embedded.
 
 Other modules add theirs with ``@register_renderer("kind")``; a folder may also name its
 renderer in config.json as ``"renderer": "package.module:function"``.
@@ -36,7 +38,7 @@ import pandas as pd
 
 from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
-__all__ = ["save_comparison", "render_comparison", "render_sweep", "render_simulation", "render",
+__all__ = ["save_comparison", "render_comparison", "render_sweep", "render_simulation", "render_experiment", "render",
            "register_renderer", "renderers", "detect_kind", "Document", "timing_table"]
 
 GENERATED_PREFIX = "generated "
@@ -520,8 +522,8 @@ register_renderer("sweep")(render_sweep)
 
 # ----------------------------------------------------------------------------- simulation
 def _simulation_logs(folder: Path) -> list[str]:
-    return sorted(p.name[:-len(".config.json")] for p in folder.glob("*.config.json")
-                  if (folder / (p.name[:-len(".config.json")] + ".nc")).is_file())
+    """Names of the RunLogs in a folder: every NAME.nc (NAME.config.json beside it is optional)."""
+    return sorted(p.stem for p in folder.glob("*.nc") if not p.name.startswith("."))
 
 
 def render_simulation(folder: str | Path) -> Path:
@@ -544,8 +546,11 @@ def render_simulation(folder: str | Path) -> Path:
                  f"dt = {lg.dt:g} s, status {lg.status}" + (f" — stopped: {lg.stop}" if lg.stop else "")
                  + f", wall time {lg.wall_time:.2f} s" for n, lg in logs.items()])
 
-    summaries = summary if summary and all(isinstance(v, dict) for v in summary.values()) else (
-        {names[0].removeprefix("log_"): summary} if summary else {})
+    labels = {n.removeprefix("log_") for n in names}
+    if summary and all(isinstance(v, dict) for v in summary.values()) and set(summary) <= labels:
+        summaries = {k: _flatten(v) for k, v in summary.items()}  # one column per variant (adaptive, …)
+    else:
+        summaries = {"value": _flatten(summary)} if summary else {}
     if summaries:
         doc.heading("Summary")
         keys = list(dict.fromkeys(k for s in summaries.values() for k in s))
@@ -623,6 +628,38 @@ def _dist_row(label: str, v: np.ndarray) -> list[str]:
 register_renderer("simulation")(render_simulation)
 
 
+def render_experiment(folder: str | Path) -> Path:
+    """Generic report of an experiment folder without RunLogs (e.g. inverse kinematics, which saves
+    NumPy archives): every JSON file as a table of its scalar and short-list entries, the configuration
+    as JSON, and the figures the experiment saved (embedded)."""
+    folder = Path(folder)
+    files = sorted(p for p in folder.glob("*.json") if not p.name.startswith(".") and p.name != "config.json")
+    cfg = json.loads((folder / "config.json").read_text()) if (folder / "config.json").is_file() else {}
+    doc = Document(f"Experiment: {cfg.get('experiment') or folder.name}")
+    for p in files:
+        data = json.loads(p.read_text())
+        flat = _flatten(data) if isinstance(data, dict) else {"value": data}
+        doc.heading(p.stem.replace("_", " ").capitalize())
+        doc.table(["quantity", "value"], [[k, _cell(v)] for k, v in flat.items()])
+    timing = {k: v for k, v in _flatten(cfg).items() if TOLERANCE_KEYS.search(k)}
+    if timing:
+        doc.heading("Solver options and tolerances")
+        doc.table(["option", "value"], [[k, _cell(v)] for k, v in timing.items()])
+    if cfg:
+        doc.heading("Configuration")
+        doc.code(json.dumps(cfg, indent=2, default=str), "json")
+    _machine_table(doc, cfg.get("machine"))
+    pngs = sorted(folder.glob("*.png"))
+    if pngs:
+        doc.heading("Figures")
+        for p in pngs:
+            doc.figure(p.name, p.stem.replace("_", " ").replace("-", " "), p.read_bytes())
+    return doc.write(folder)
+
+
+register_renderer("experiment")(render_experiment)
+
+
 # ----------------------------------------------------------------------------- dispatch
 def detect_kind(folder: str | Path) -> str:
     """The kind of a saved folder: config.json's ``kind``, else "simulation" for a folder of logs."""
@@ -635,7 +672,10 @@ def detect_kind(folder: str | Path) -> str:
             return kind
     if _simulation_logs(folder):
         return "simulation"
-    raise ValueError(f"report: {folder} has no config.json with a 'kind' and no simulation logs (not a saved run)")
+    if any(folder.glob("*.json")):
+        return "experiment"
+    raise ValueError(f"report: {folder} has no config.json with a 'kind', no simulation logs and no JSON results "
+                     "(not a saved run)")
 
 
 def render(folder: str | Path) -> Path:
