@@ -295,7 +295,7 @@ def markdown_tables(study: StudyDefinition, summary: dict) -> str:
     if summary.get("verdicts"):
         lines.append("## Verdicts on the thesis' claims")
         lines.append("")
-        lines.append("| claim | UKF configuration | error on | verdict | reason |")
+        lines.append("| claim | configuration | error on | verdict | reason |")
         lines.append("|---|---|---|---|---|")
         for v in summary["verdicts"]:
             lines.append(f"| {v['claim']} | {v.get('ukf', '')} | {v['error_on']} | "
