@@ -10,7 +10,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-__all__ = ["BufferedFunction", "jit_options", "compiler_available"]
+__all__ = ["BufferedFunction", "jit_options", "compiler_available", "in_jit_directory"]
 
 
 def compiler_available() -> bool:
@@ -29,7 +29,42 @@ def jit_options(jit: bool) -> dict:
         warnings.warn("no C compiler found: CasADi functions run in the virtual machine (jit ignored)")
         return {}
     return {"jit": True, "compiler": "shell", "jit_cleanup": True,
-            "jit_options": {"flags": ["-O1"], "verbose": False}}
+            "jit_options": {"flags": ["-O1"], "verbose": False, "directory": _jit_directory()}}
+
+
+_JIT_DIR: str | None = None
+
+
+class in_jit_directory:
+    """Context manager: run a construction (nlpsol with jit) inside the JIT scratch folder,
+    because nlpsol writes its generated C source to the working directory."""
+
+    def __init__(self, active: bool = True) -> None:
+        self.active = active
+
+    def __enter__(self) -> None:
+        import os
+        if self.active:
+            self._cwd = os.getcwd()
+            os.chdir(_jit_directory())
+
+    def __exit__(self, *exc) -> None:
+        import os
+        if self.active:
+            os.chdir(self._cwd)
+
+
+def _jit_directory() -> str:
+    """One scratch folder per process for CasADi's JIT sources and objects (they would otherwise
+    land in the user's working directory); removed when the process exits."""
+    global _JIT_DIR
+    if _JIT_DIR is None:
+        import atexit
+        import shutil
+        import tempfile
+        _JIT_DIR = tempfile.mkdtemp(prefix="workbench-jit-")
+        atexit.register(shutil.rmtree, _JIT_DIR, True)
+    return _JIT_DIR
 
 
 class BufferedFunction:

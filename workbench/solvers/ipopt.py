@@ -5,7 +5,7 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
-from ..fastcall import jit_options
+from ..fastcall import in_jit_directory, jit_options
 from .base import SOLVERS, Solver, SolveResult, Timer, finish
 
 
@@ -46,7 +46,8 @@ class Ipopt(Solver):
                      "sb": "yes"}
             opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
             opts.update(jit_options(bool(o["jit"])))
-            return ca.nlpsol("ipopt_solver", "ipopt", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
+            with in_jit_directory(bool(opts.get("jit"))):
+                return ca.nlpsol("ipopt_solver", "ipopt", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
         self._solver = nlp.function(self.key(), build)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:

@@ -5,7 +5,7 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
-from ..fastcall import jit_options
+from ..fastcall import in_jit_directory, jit_options
 from .base import SOLVERS, Solver, SolveResult, Timer
 from .ipopt import nlpsol_stats_result
 
@@ -40,7 +40,8 @@ class SqpOsqp(Solver):
             opts.update(jit_options(bool(o["jit"])))
             if o["convexify"]:
                 opts["convexify_strategy"] = "eigen-clip"
-            return ca.nlpsol("sqp_osqp_solver", "sqpmethod", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
+            with in_jit_directory(bool(opts.get("jit"))):
+                return ca.nlpsol("sqp_osqp_solver", "sqpmethod", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
         self._solver = nlp.function(f"sqp:{sorted(self.opts.items())}", build)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
