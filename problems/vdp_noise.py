@@ -99,7 +99,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.catalog import Experiment
-from workbench.io import atomic_write_json, atomic_write_text
+from workbench.io import atomic_write_json
 from workbench.sensors import NOISE_KINDS, SCALE_READINGS, NoiseModel, Sensor
 from workbench.study import StudyDefinition
 
@@ -262,16 +262,19 @@ def build_loop(case: dict):
 
 
 def tracking_metrics(log, transient: float = TRANSIENT) -> dict:
-    """MAE and MSE of e = q^N − q and ė = q̇^N − q̇ for t ≥ ``transient``, on the true plant state
-    (``true``) and on the method's own estimate (``estimate``: filtered signal / UKF state)."""
-    sel = log.time >= transient - 1e-12
+    """MAE and MSE of e = q^N − q and ė = q̇^N − q̇ for t ≥ ``transient`` (workbench.results), on the
+    true plant state (``true``) and on the method's own estimate (``estimate``: filtered signal /
+    UKF state)."""
+    from workbench.results import mae, mse, tracking_error
+
     out = {}
     for err, (qk, qdk) in {"true": ("q", "qd"), "estimate": ("q_estimated", "qd_estimated")}.items():
-        e = (log["q_nominal"] - log[qk])[sel].reshape(-1)
-        ed = (log["qd_nominal"] - log[qdk])[sel].reshape(-1)
-        out[err] = {"mae_q": float(np.mean(np.abs(e))), "mse_q": float(np.mean(e**2)),
-                    "mae_qd": float(np.mean(np.abs(ed))), "mse_qd": float(np.mean(ed**2)),
-                    "max_abs_q": float(np.max(np.abs(e))), "max_abs_qd": float(np.max(np.abs(ed)))}
+        e = tracking_error(log, "q_nominal", qk)
+        ed = tracking_error(log, "qd_nominal", qdk)
+        sel = log.time >= log.time[0] + transient
+        out[err] = {"mae_q": float(mae(e, log.time, transient)[0]), "mse_q": float(mse(e, log.time, transient)[0]),
+                    "mae_qd": float(mae(ed, log.time, transient)[0]), "mse_qd": float(mse(ed, log.time, transient)[0]),
+                    "max_abs_q": float(np.max(np.abs(e[sel]))), "max_abs_qd": float(np.max(np.abs(ed[sel])))}
     return out
 
 
@@ -618,28 +621,14 @@ STUDIES = [FILTERS_VS_UKF, NOISE_AFFINE]
 
 
 def _save_run(out: Path, result: dict, case: dict) -> list[str]:
-    """Log (netCDF via xarray, else .npz), config and the §4.5.2-style figure of one run."""
-    import io as _io
-
+    """Log and configuration (workbench.results.save_log) and the §4.5.2-style figure of one run."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from workbench.io import atomic_write_bytes
+    from workbench.results import save_log
     log = result.pop("log")
-    files = []
-    try:
-        ds = log.to_dataset()
-        ds.attrs.update({k: str(v) for k, v in case.items()})
-        path = out / "log.nc"
-        atomic_write_bytes(path, ds.to_netcdf())
-    except Exception:  # netCDF backend unavailable: plain arrays
-        buf = _io.BytesIO()
-        np.savez_compressed(buf, time=log.time, **log.signals)
-        path = out / "log.npz"
-        atomic_write_bytes(path, buf.getvalue())
-    files.append(str(path))
-    atomic_write_json(out / "config.json", {"case": case, "config": log.config})
+    files = [str(save_log(log, out, "log", config={"case": case}))]
     fig, axes = plt.subplots(2, 2, figsize=(12, 8))
     t = log.time
     axes[0, 0].plot(t, log["q_nominal"][:, 0], "k--", lw=0.8, label="q^N")
