@@ -102,9 +102,14 @@ def capture_simulations(instrument: bool = False, lean: bool = False, slide: boo
             ok, why = lean_applicable(controller, kw.get("sensor"), kw.get("filter"))
             if not ok:
                 raise RuntimeError(f"lean loop not applicable: {why}")
+            clock = _Clock() if instrument else None
+            if clock is not None:
+                clock.wrap(getattr(controller, "smoother", None), "step", "smoother")
+                clock.wrap(getattr(controller, "tracker", None), "step", "tracker")
+                clock.wrap(plant, "step", "plant")
             log = lean_simulate(plant, controller, steps, x0, t0=kw.get("t0", 0.0), config=kw.get("config"),
                                 slide=slide)
-            captured.append((log, None, controller))
+            captured.append((log, clock, controller))
             return log
         clock = _Clock() if instrument else None
         if clock is not None:
@@ -350,15 +355,20 @@ def run_case(label: str, experiment: str, extra: list[str], solver: str, steps: 
             float(np.max(np.abs(lg["force_applied"][:n] - log["force_applied"][:n]))) if n else None)
         dev = np.max(np.abs(lg["q"][:n] - log["q"][:n]), axis=1) if n else np.zeros(0)
         lrow["first_step_deviation_above_1e-9"] = int(np.argmax(dev > 1e-9)) if np.any(dev > 1e-9) else None
+        if breakdown:
+            (lg2, clock, _), _ = _run_experiment(experiment, extra, solver, steps, solver_options, lean=True,
+                                                 slide=slide, instrument=True)
+            lrow["breakdown_median_s"] = _breakdown(lg2, clock, lean=True)
         rows.append(lrow)
     elif lean:
         print(f"  ({label}: lean loop not run — {why})")
     return rows
 
 
-def _breakdown(log, clock: _Clock) -> dict:
+def _breakdown(log, clock: _Clock, lean: bool = False) -> dict:
     """Median seconds per cycle of each part (warm cycles k ≥ 1) and the parts' shares of the
-    summed cycle time."""
+    summed cycle time. In the lean loop the solve is the logged compiled call, and everything
+    not in solve/smoother/tracker/plant counts as "rhc_other" + "loop" together ("loop")."""
     n = log.steps
     arr = {k: np.asarray(v[:n], float) for k, v in clock.t.items()}
 
@@ -366,15 +376,21 @@ def _breakdown(log, clock: _Clock) -> dict:
         a = arr.get(k, np.zeros(0))
         return a if a.size == n else np.zeros(n)
     cycle = np.asarray(log.step_time, float)
-    parts = {
-        "solve": col("solve"),
-        "rhc_other": col("rhc") - col("solve"),
-        "smoother": col("smoother"),
-        "tracker": col("tracker"),
-        "controller_other": col("controller") - col("rhc") - col("smoother") - col("tracker"),
-        "plant": col("plant"),
-    }
-    parts["loop"] = cycle - col("controller") - col("plant")
+    if lean:
+        solve = np.asarray(log["solve_time"], float)
+        parts = {"solve": solve, "rhc_other": np.zeros(n), "smoother": col("smoother"), "tracker": col("tracker"),
+                 "controller_other": np.zeros(n), "plant": col("plant")}
+        parts["loop"] = cycle - solve - col("smoother") - col("tracker") - col("plant")
+    else:
+        parts = {
+            "solve": col("solve"),
+            "rhc_other": col("rhc") - col("solve"),
+            "smoother": col("smoother"),
+            "tracker": col("tracker"),
+            "controller_other": col("controller") - col("rhc") - col("smoother") - col("tracker"),
+            "plant": col("plant"),
+        }
+        parts["loop"] = cycle - col("controller") - col("plant")
     sl = slice(1, None) if n > 1 else slice(None)
     med = {k: float(np.median(v[sl])) for k, v in parts.items()}
     total = float(np.sum(cycle[sl]))
