@@ -21,10 +21,14 @@ Where the thesis is silent (named readings, selectable in the experiment)
   two sines with incommensurate frequencies, so that the phase space of each joint is visited
   "more or less well balanced" (§5.2.3 I), see :func:`teaching_trajectory`.
 * Kinematic block: PID (3.3) with Λ = 6 s⁻¹ (the value of §5.1; none is given for §5.2).
-* Algorithm 1: R_a, λ_a, ε, q̈_max are not given in §5.2; defaults are those of the control
-  package (the closed-loop helper's defaults, R_a of Table 3.x = 1e6 where applicable).
-* PSO bounds, iteration count and the initial "random box" of Fig. 5.23: see
-  ``IDENTIFICATION`` below and :mod:`workbench.identification.offline`.
+* Algorithm 1: R_a, λ_a, q̈_max are not given in §5.2; the values of Table 3.5 (the thesis'
+  other use of Algorithm 1) are taken: R_a = 1e6, λ_a = 1, q̈_max = 1e4; ε and the A⊥B
+  reading are the control package's defaults (1e-10, orthogonal component).
+* Every run starts on the nominal trajectory (``--start rest`` selectable), lasts 10 s, and
+  the error ranges are over the whole run.
+* PSO: search box [0.5, 2]× the approximate model (``IDENTIFICATION``), the Fig. 5.23 vertex
+  initialisation with relative half-widths uniform in (0, 0.5), 2000 iterations on 500
+  evenly spaced log samples, c4 = 2 — see :mod:`workbench.identification.offline`.
 """
 from __future__ import annotations
 

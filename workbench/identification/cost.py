@@ -91,7 +91,7 @@ class IdentificationData:
 
 
 def _compiler_available() -> bool:
-    return shutil.which("gcc") is not None or shutil.which("cc") is not None
+    return any(shutil.which(c) for c in ("gcc", "cc", "clang"))
 
 
 class IdentificationCost:
@@ -171,7 +171,8 @@ class IdentificationCost:
                 nq = self.model.nq
                 ins = [ca.MX.sym(s, nq, N) for s in ("Q", "Qd", "U", "Qdd")] + [ca.MX.sym("Theta", self.n, P)]
                 swarm = ca.Function(f"swarm_cost_{N}x{P}", ins, [swarm(*ins)],
-                                    {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
+                                    {"jit": True, "compiler": "shell", "jit_cleanup": True,
+                                     "jit_options": {"flags": ["-O2"], "verbose": False}})
             self._swarm_cache[key] = swarm
         return self._swarm_cache[key]
 
