@@ -32,6 +32,11 @@ from workbench.plant import TABLE_3_3, LuGreFriction, Plant
 from workbench.problem import HorizonProblem
 from workbench.rhc import RecedingHorizon, RHCTracking
 
+# Per-cycle iteration budget of the gradient→Newton solver. With the |F|-type penalty (P_F = 1) the
+# optimum has forces at the smoothed kink of |F| where Newton steps stall; the core default (200)
+# then costs ~50 ms per cycle for no measurable change of the trajectory (checked on 400 steps of
+# furuta-lugre: RMS q^O − q equal to 3 digits with 30 and 200). The thesis capped its GD at 1000 steps.
+NEWTON_BUDGET = 30
 COST_LUGRE = {"C_q": 5.0, "delta_q": 1e-5, "P_q": 4.0, "C_F": 2.0, "delta_F": 0.01, "P_F": 1.0}
 
 
@@ -40,6 +45,9 @@ def _arguments(lugre: bool):
         add_common_arguments(parser, 4000)
         add_rhc_arguments(parser)
         parser.add_argument("--solver-options", default="{}", help="JSON dict of solver options")
+        parser.add_argument("--max-iter", type=int, default=None,
+                            help=f"per-cycle iteration budget (default: {NEWTON_BUDGET} for gradient-newton, "
+                                 "the solver's own default otherwise, e.g. 1000 for gradient-descent)")
         parser.add_argument("--horizon", type=int, default=HORIZON, help=f"HL (default {HORIZON})")
         parser.add_argument("--dt", type=float, default=DT, help=f"Δt [s] (default {DT:g})")
         parser.add_argument("--reading", choices=["energy-consistent", "as-printed"], default="energy-consistent",
@@ -87,6 +95,10 @@ def _make_run(lugre: bool):
             solver_options = json.loads(args.solver_options)
         except json.JSONDecodeError as exc:
             raise ValueError(f"--solver-options: not valid JSON ({exc})") from None
+        if args.max_iter is not None:
+            solver_options["max_iter"] = args.max_iter
+        elif args.solver == "gradient-newton":
+            solver_options.setdefault("max_iter", NEWTON_BUDGET)
         model = problem.model
         x0 = problem.initial_state(nominal, 0.0)
         rhc = RecedingHorizon(problem, args.formulation, args.solver, solver_options, mode=args.mode)

@@ -26,11 +26,13 @@ class ThirdOrderLowPass:
     """(Λ + d/dt)³ y = Λ³ u for ``n`` independent channels (3.32/4.1).
 
     Lambda: Λ_filt > 0 [1/s]; dt: step [s]; n: number of channels; method: "euler" | "exact";
-    initial: y(t0) used by :meth:`reset` without argument (None: zero, as in 3.32).
+    initial: y(t0) used by :meth:`reset` without argument (None: zero, as in 3.32);
+    initial_rate: ẏ(t0) likewise (None: zero) — to start on a moving trajectory.
     """
 
     def __init__(self, Lambda: float, dt: float, n: int = 1, method: str = "euler",
-                 initial: Sequence[float] | float | None = None) -> None:
+                 initial: Sequence[float] | float | None = None,
+                 initial_rate: Sequence[float] | float | None = None) -> None:
         Lambda, dt = float(Lambda), float(dt)
         if not (math.isfinite(Lambda) and Lambda > 0):
             raise ValueError(f"Lambda: must be a finite number > 0, got {Lambda}")
@@ -44,6 +46,7 @@ class ThirdOrderLowPass:
             raise ValueError(f"Lambda: explicit Euler is unstable for Λ·Δt = {Lambda * dt:g} >= 2; use method='exact'")
         self.Lambda, self.dt, self.n, self.method = Lambda, dt, int(n), method
         self.initial = initial
+        self.initial_rate = initial_rate
         L = Lambda
         A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-L**3, -3 * L**2, -3 * L]])
         b = np.array([0.0, 0.0, L**3])
@@ -65,6 +68,8 @@ class ThirdOrderLowPass:
             if not np.all(np.isfinite(y0)):
                 raise ValueError("initial: values must be finite")
             self.state[0] = y0
+        if self.initial_rate is not None:
+            self.state[1] = np.broadcast_to(np.asarray(self.initial_rate, float).reshape(-1), (self.n,))
 
     def step(self, u: Sequence[float] | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Feed u(t_k); returns (y, ẏ, ÿ) at t_{k+1}, each of length n."""
@@ -78,5 +83,6 @@ class ThirdOrderLowPass:
 
     def config(self) -> dict:
         init = None if self.initial is None else np.asarray(self.initial, float).reshape(-1).tolist()
+        rate = None if self.initial_rate is None else np.asarray(self.initial_rate, float).reshape(-1).tolist()
         return {"type": "lowpass3", "Lambda": self.Lambda, "dt": self.dt, "n": self.n, "method": self.method,
-                "initial": init}
+                "initial": init, "initial_rate": rate}
