@@ -10,12 +10,15 @@ For a candidate parameter vector θ and logged samples (q_k, q̇_k, u_k, q̈_k^o
 window's samples are *summed* too (the thesis does not say sum or mean; the minimiser is
 the same).
 
-The whole swarm is evaluated by ONE CasADi call: the per-sample cost is ``map``-ped over the
-window with the parameters shared (``reduce_in``) and the sum taken inside (``reduce_out``),
-and that window cost is ``map``-ped over the particles with the data shared. The resulting
-Function is JIT-compiled to C when a compiler is available (``jit="auto"``); the C loop is
-what brings 32 particles × 1000 samples of the 3-DOF robot to a few milliseconds.
-Functions are built once per (window length, swarm size) and cached.
+The whole swarm is evaluated by ONE call of a CasADi ``map``: per sample, the cost of all P
+particles is the per-sample cost ``map``-ped over the particle columns, inlined into SX with
+common subexpressions merged (``ca.cse``: the data-only terms such as the trigonometry of q
+are shared by the particles); that function is ``map``-ped over the window with Θ shared
+(``reduce_in``) and the costs summed inside (``reduce_out``). Swarms larger than
+``PARTICLE_BLOCK_MAX`` use nested maps instead (window inside, particles outside). The
+Function is JIT-compiled to C when a compiler is available (``jit="auto"``); measured for the
+3-DOF robot, 32 particles × 1000 samples: ≈0.8 ms JIT at -O1 (≈4–6 ms without the CSE, ≈20–40 ms in
+the virtual machine). Functions are built once per (window length, swarm size) and cached.
 """
 from __future__ import annotations
 
@@ -107,6 +110,8 @@ class IdentificationCost:
     jit: ``"auto"`` (JIT-compile the swarm Function if a C compiler is found), True or False.
     """
 
+    PARTICLE_BLOCK_MAX = 64  # swarms up to this size get the inlined, CSE-merged per-sample function
+
     def __init__(self, model: Model, identified: Sequence[str] | None = None,
                  base: "str | Mapping[str, float]" = "exact", jit: "bool | str" = "auto") -> None:
         if model.order != 2:
@@ -164,15 +169,27 @@ class IdentificationCost:
         key = (int(n_samples), int(n_particles))
         if key not in self._swarm_cache:
             N, P = key
-            # samples: theta shared (input 4), output summed over the window
-            window = self._sample_cost.map("window_cost", "serial", N, [4], [0])
-            swarm = window.map("swarm_cost", "serial", P, [0, 1, 2, 3], [])
+            if P <= self.PARTICLE_BLOCK_MAX:
+                # One sample, all particles: the particle map is inlined into SX and common
+                # subexpressions are merged (ca.cse), so what depends on the data only (the
+                # trigonometry of q) is computed once per sample instead of once per particle.
+                nq = self.model.nq
+                q, qd, u, qdd = (ca.SX.sym(s, nq) for s in ("q", "qd", "u", "qdd_obs"))
+                thetas = ca.SX.sym("Theta", self.n, P)
+                per_particle = self._sample_cost.map("particles", "serial", P, [0, 1, 2, 3], [])
+                sample = ca.Function("sample_swarm_cost", [q, qd, u, qdd, thetas],
+                                     [ca.cse(per_particle(q, qd, u, qdd, thetas))])
+                # samples: Θ shared (input 4), the 1 × P costs summed over the window
+                swarm = sample.map("swarm_cost", "serial", N, [4], [0])
+            else:  # large populations (e.g. differential evolution): nested maps, no inlining
+                window = self._sample_cost.map("window_cost", "serial", N, [4], [0])
+                swarm = window.map("swarm_cost", "serial", P, [0, 1, 2, 3], [])
             if self.jit:
                 nq = self.model.nq
                 ins = [ca.MX.sym(s, nq, N) for s in ("Q", "Qd", "U", "Qdd")] + [ca.MX.sym("Theta", self.n, P)]
                 swarm = ca.Function(f"swarm_cost_{N}x{P}", ins, [swarm(*ins)],
                                     {"jit": True, "compiler": "shell", "jit_cleanup": True,
-                                     "jit_options": {"flags": ["-O2"], "verbose": False}})
+                                     "jit_options": {"flags": ["-O1"], "verbose": False}})
             self._swarm_cache[key] = swarm
         return self._swarm_cache[key]
 
