@@ -147,10 +147,12 @@ def test_identifiability_short_window_is_rank_deficient():
     assert all(v > 0 for v in full.combination_sensitivity.values())
 
 
-def test_online_replacement_every_n_steps_and_reproducible():
+@pytest.mark.parametrize("rescore", [False, True])
+def test_online_replacement_every_n_steps_and_reproducible(rescore):
     model = vdp.build_model()
     ref = vdp.nominal_trajectory("sinusoid", -0.5)
-    kw = dict(steps=200, dt=1e-3, x0=[0.0, 0.0], Lambda=6.0, progress=False, window=12, period=30, seed=4)
+    kw = dict(steps=200, dt=1e-3, x0=[0.0, 0.0], Lambda=6.0, progress=False, window=12, period=30, seed=4,
+              rescore=rescore)
     log, ctl = run_online(model, ref, RFPT(1e6, -1.0, 0.1 / 1e6), **kw)
     assert log.finite
     replaced = np.flatnonzero(log["model_replaced"] > 0)
