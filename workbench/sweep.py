@@ -541,9 +541,12 @@ def _machine() -> dict[str, Any]:
 
 # ----------------------------------------------------------------------------- loading
 def _flat(prefix: str, d: Mapping[str, Any]) -> dict[str, Any]:
+    """Scalars of a nested summary as dotted columns (``metrics.true.mae_q``); lists are left out."""
     out = {}
     for k, v in d.items():
-        if isinstance(v, (str, int, float, bool)) or v is None:
+        if isinstance(v, Mapping):
+            out.update(_flat(f"{prefix}{k}.", v))
+        elif isinstance(v, (str, int, float, bool)) or v is None:
             out[f"{prefix}{k}"] = v
     return out
 
@@ -574,7 +577,12 @@ def load_sweep(folder: str | os.PathLike, level: str = "run") -> pd.DataFrame:
             base["dt"] = setup.get("dt", base.get("dt"))
         row = {**base, "status": rec.get("status"), "elapsed_s": rec.get("elapsed_s"), "error": rec.get("error"),
                "reason": rec.get("reason")}
-        row.update(_flat("", rec.get("summary", {}) or {}))
+        for k, v in _flat("", rec.get("summary", {}) or {}).items():
+            # the run's own columns win; a summary entry of the same name that differs keeps a prefix
+            if k in row and row[k] != v:
+                row[f"summary.{k}"] = v
+            elif k not in row:
+                row[k] = v
         rows.append(row)
         if rec.get("records"):
             df = pd.DataFrame(rec["records"])
