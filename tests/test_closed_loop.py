@@ -1,0 +1,160 @@
+"""Short closed-loop runs of every scenario (adaptive beats non-adaptive), the anti-windup
+scheme under saturation, the simulation loop's failure handling, RHC fallback, logs on disk."""
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from workbench.catalog import find_experiment
+from workbench.closed_loop import SUMMARY_KEYS
+from workbench.results import error_metrics, load_log, rms, save_log
+from workbench.simulation import simulate
+
+
+def parse(name: str, argv: list[str], out=None) -> argparse.Namespace:
+    exp = find_experiment(name)
+    parser = argparse.ArgumentParser()
+    exp.add_arguments(parser)
+    args = parser.parse_args(argv)
+    args.out, args.json = out, None
+    return args
+
+
+def run(name: str, argv: list[str], out=None) -> dict:
+    return find_experiment(name).run(parse(name, argv, out))
+
+
+def test_furuta_adaptive_rhc_short(tmp_path):
+    summary = run("furuta-adaptive-rhc", ["--steps", "400", "--compare-adaptive", "--no-progress", "--no-figures"], tmp_path)
+    assert set(summary) == {"adaptive", "non_adaptive"}
+    for s in summary.values():
+        assert tuple(s) == SUMMARY_KEYS
+        assert s["finite"] and s["steps"] == 400 and s["failed_solves"] == 0
+    a, n = summary["adaptive"], summary["non_adaptive"]
+    assert all(x * 5 < y for x, y in zip(a["rms_error_optimized"], n["rms_error_optimized"]))
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    # tracking forces smaller than the heavy model's optimized forces (Fig. 3.8)
+    assert all(x < y for x, y in zip(a["max_abs_force"], metrics["adaptive"]["max_abs_force_optimized"]))
+    assert json.loads((tmp_path / "summary.json").read_text()) == json.loads(json.dumps(summary))
+    log = load_log(tmp_path, "log_adaptive")
+    assert log.steps == 400 and log.config["experiment"] == "furuta-adaptive-rhc"
+    np.testing.assert_allclose(rms(log["q_optimized"] - log["q"]), a["rms_error_optimized"])
+
+
+def test_furuta_lugre_short():
+    summary = run("furuta-lugre", ["--steps", "150", "--compare-adaptive", "--no-progress", "--max-iter", "10"])
+    a, n = summary["adaptive"], summary["non_adaptive"]
+    assert a["finite"] and n["finite"]
+    assert all(x < y for x, y in zip(a["rms_error_optimized"], n["rms_error_optimized"]))
+
+
+def test_scara_short_adaptive_tracks_the_smoothed_trajectory_better():
+    from problems.scara import make_run
+    errors = {}
+    for adaptive in (True, False):
+        r = make_run(parse("scara-heavy-rhc", ["--steps", "200", "--no-progress"]), adaptive)
+        log = simulate(r.plant, r.controller, r.steps, r.x0, progress=False)
+        assert log.finite and log["solve_failed"].sum() == 0
+        errors[adaptive] = rms(log["q_smoothed"] - log["q"])
+    assert np.all(errors[True] < errors[False])
+
+
+def test_vdp_short_adaptive_beats_ctc():
+    summary = run("vdp-saturation", ["--steps", "3000", "--no-limit", "--compare-adaptive", "--no-progress"])
+    assert summary["adaptive"]["rms_error_nominal"][0] < summary["non_adaptive"]["rms_error_nominal"][0]
+
+
+def test_vdp_antiwindup_keeps_signals_bounded_and_windup_without(tmp_path):
+    out = {}
+    for flag in ([], ["--no-antiwindup"]):
+        folder = tmp_path / ("off" if flag else "on")
+        run("vdp-saturation", ["--steps", "4000", "--amplitude", "big", "--no-progress", "--no-figures"] + flag, folder)
+        out["off" if flag else "on"] = json.loads((folder / "metrics.json").read_text())["adaptive"]
+    on, off = out["on"], out["off"]
+    assert on["max_abs_error_integral"][0] <= 0.05 + 1e-12
+    assert on["max_abs_qdd_model_input"][0] < 1e3
+    assert off["max_abs_qdd_deformed"][0] > 10 * on["max_abs_qdd_deformed"][0]
+    assert off["max_abs_error_integral"][0] > 5 * on["max_abs_error_integral"][0]
+
+
+class _NaNController:
+    def __init__(self, at: int):
+        self.at = at
+
+    def reset(self):
+        self.k = 0
+
+    def step(self, t, m):
+        self.k += 1
+        value = np.nan if self.k > self.at else 0.0
+        return np.array([0.0]), {"probe": value}
+
+
+def test_non_finite_signal_stops_and_keeps_the_log():
+    from problems.vdp import make_model
+    from workbench.plant import Plant
+    plant = Plant(make_model(), 1e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        log = simulate(plant, _NaNController(7), 20, [0.1, 0.0], progress=False)
+    assert log.status == "stopped" and log.steps == 7
+    assert log.stop["step"] == 7 and log.stop["signal"] == "probe"
+    assert np.isclose(log.stop["time"], 7e-3)
+    assert np.all(np.isfinite(log["q"]))
+
+
+def test_rhc_failed_solve_is_logged_and_replaced_by_shifted_solution():
+    from problems.furuta import build, nominal
+    from workbench.rhc import RecedingHorizon
+    prob = build()
+    rhc = RecedingHorizon(prob)
+    rhc.reset(prob.initial_state(nominal, 0.0))
+    first = rhc.step(0.0)
+    U_prev = rhc.U.copy()
+    real_solve = rhc._solve
+
+    def broken(w0, p):
+        raise RuntimeError("solver crashed")
+
+    rhc._solve = broken
+    second = rhc.step(prob.dt)
+    assert second.failed and "solver crashed" in second.message and rhc.failed_solves == 1
+    np.testing.assert_allclose(rhc.U, np.concatenate([U_prev[:, 1:], U_prev[:, -1:]], axis=1))
+    np.testing.assert_allclose(second.q_opt, first.x_next[:2])
+    rhc._solve = real_solve
+    assert not rhc.step(2 * prob.dt).failed
+
+
+def test_same_seed_same_log(tmp_path):
+    from problems.vdp import make_run
+    from workbench.sensors import NoiseModel, Sensor
+    logs = []
+    for _ in range(2):
+        r = make_run(parse("vdp-saturation", ["--steps", "300", "--no-limit"]), True)
+        sensor = Sensor(NoiseModel("uniform", 1e-3), r.steps, seed=3)
+        logs.append(simulate(r.plant, r.controller, r.steps, r.x0, sensor=sensor, progress=False))
+    for name in logs[0].signals:
+        np.testing.assert_array_equal(logs[0][name], logs[1][name])
+    assert not np.array_equal(logs[0]["q_measured"], logs[0]["q"])
+    save_log(logs[0], tmp_path, "noisy")
+    back = load_log(tmp_path, "noisy")
+    np.testing.assert_array_equal(back["q"], logs[0]["q"])
+    assert back.coordinates == ("q",)
+    m = error_metrics(back["q_nominal"] - back["q"], back.time, skip=0.1)
+    assert set(m) == {"rms", "mae", "mse", "min", "max"}
+
+
+def test_bad_input_raises_value_error():
+    from problems.vdp import make_model
+    from workbench.plant import Plant
+    plant = Plant(make_model(), 1e-3)
+    with pytest.raises(ValueError, match="steps"):
+        simulate(plant, _NaNController(1), 0, [0.0, 0.0], progress=False)
+    with pytest.raises(ValueError, match="x0"):
+        plant.reset([0.0])
+    with pytest.raises(ValueError, match="amplitude"):
+        run("vdp-saturation", ["--amplitude", "huge", "--steps", "5", "--no-progress"])
