@@ -191,3 +191,52 @@ def test_a_run_that_raises_is_stored_as_error_and_retried_on_request(tmp_path):
     again = run_sweep(spec, out=tmp_path / "o", serial=True, progress=False, retry_failed=True)
     assert (again.computed, again.errors) == (2, 0)
     assert (load_sweep(tmp_path / "o")["status"] == "ok").all()
+
+
+def test_a_killed_worker_loses_nothing_and_an_existing_scheduler_is_used(tmp_path):
+    """A worker process dies in the middle of a run (os._exit): Dask reruns it elsewhere, the
+    driver stores every run exactly once. The same grid then runs on an existing scheduler."""
+    from dask.distributed import LocalCluster
+
+    marker = tmp_path / "killed-once"
+    prob = tmp_path / "killer.py"
+    prob.write_text(textwrap.dedent(f'''
+        import os
+        from pathlib import Path
+        from workbench import Model, HorizonProblem, costs
+        from workbench.catalog import ProblemDefinition, Scenario, Method
+
+        model = Model.from_inverse_dynamics("cart", ["x"], {{"m": (2.0, "mass [kg]")}},
+                                            lambda q, qd, qdd, p: [p["m"] * qdd[0]])
+
+        def build():
+            marker = Path({str(marker)!r})
+            if os.environ.get("SWEEP_KILL") and not marker.exists() and "dask" in " ".join(
+                    __import__("sys").modules):
+                marker.write_text(str(os.getpid()))
+                os._exit(1)  # the worker process dies mid-run
+            return HorizonProblem(model, 5, 0.01, lambda q, qr: costs.quadratic(qr - q, 1e-2),
+                                  lambda u: costs.quadratic(u, 10.0), reference=lambda t: [0.1 * t])
+
+        PROBLEM = ProblemDefinition("cart", "a cart", {{"default": Scenario("default", "ramp", build, steps=2)}},
+                                    methods=[Method("embedded", "gradient-newton"), Method("constrained", "ipopt")])
+    '''))
+    spec = load_spec(f"[sweep]\nname='k'\n[grid]\nproblem=['{prob}']\nhorizon=[4, 5, 6]\n")
+    os.environ["SWEEP_KILL"] = "1"
+    try:
+        res = run_sweep(spec, out=tmp_path / "o", workers=2, progress=False, report=False)
+    finally:
+        del os.environ["SWEEP_KILL"]
+    assert marker.exists(), "no worker was killed"
+    assert (res.computed, res.errors, res.lost) == (6, 0, 0)
+    assert len(_files(tmp_path / "o")) == 6 and (load_sweep(tmp_path / "o")["status"] == "ok").all()
+
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as cluster:
+        other = run_sweep(spec, out=tmp_path / "s", scheduler=cluster.scheduler_address, progress=False,
+                          report=False)
+    assert other.computed == 6
+    cfg = json.loads((tmp_path / "s" / "config.json").read_text())
+    assert cfg["execution"] == {"mode": "scheduler", "scheduler": cluster.scheduler_address}
+    a = load_sweep(tmp_path / "o", "step").sort_values(["id", "step"])
+    b = load_sweep(tmp_path / "s", "step").sort_values(["id", "step"])
+    np.testing.assert_allclose(a["cost"].to_numpy(), b["cost"].to_numpy(), rtol=1e-12)

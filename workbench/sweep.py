@@ -411,7 +411,8 @@ def _write_index(folder: Path, spec: SweepSpec, done: dict[str, dict]) -> None:
 def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | None = None,
               workers: int | None = None, serial: bool = False, progress: bool = True,
               retry_failed: bool = False, stop_after: int | None = None,
-              on_result: Callable[[dict], None] | None = None, start_method: str | None = None) -> SweepOutcome:
+              on_result: Callable[[dict], None] | None = None, start_method: str | None = None,
+              report: bool = True) -> SweepOutcome:
     """Run (or resume) a sweep; every finished run is written at once to ``OUT/runs/<id>.json``.
 
     scheduler: address of an existing ``dask.distributed`` scheduler; otherwise a LocalCluster
@@ -419,6 +420,7 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
     process (the reference path; same function, same records). ``start_method``: how
     LocalCluster workers start (default :func:`default_start_method`). ``stop_after`` stops after that
     many runs of this invocation (a controlled interruption, for tests and for chunked work).
+    ``report``: render the sweep report (report.md/.html) once every run has finished.
     """
     spec = source if isinstance(source, SweepSpec) else load_spec(source)
     folder = Path(out or spec.out or Path("results") / f"sweep-{spec.name}")
@@ -470,7 +472,7 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
         bar.close()
         outcome.wall_time_s = time.perf_counter() - t_start
         _write_index(folder, spec, done)
-    if not outcome.interrupted and len(done) >= len(ids):
+    if report and not outcome.interrupted and all(i in done for i in ids):
         try:
             from .report import render
             render(folder)
@@ -508,7 +510,7 @@ def _run_dask(pending, scheduler, workers, store, outcome: SweepOutcome, run_dir
             if n < 1:
                 raise ValueError(f"workers: expected >= 1, got {workers!r}")
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.CRITICAL)
             client = Client(cluster)
         try:
             futures = {client.submit(run_one, run, run_dir(rid), key=f"run-{rid}", pure=False): rid
@@ -524,10 +526,10 @@ def _run_dask(pending, scheduler, workers, store, outcome: SweepOutcome, run_dir
                         exc = e
                     print(f"sweep: run {futures[fut]} lost ({type(exc).__name__}: {exc}); it reruns on resume")
                 fut.release()
-        finally:
-            client.close()
+        finally:  # the cluster first: its workers stop before the client's connections go away
             if cluster is not None:
                 cluster.close()
+            client.close()
 
 
 def _machine() -> dict[str, Any]:
