@@ -22,14 +22,13 @@ the virtual machine). Functions are built once per (window length, swarm size) a
 """
 from __future__ import annotations
 
-import shutil
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
 
-from workbench.fastcall import BufferedFunction
+from workbench.fastcall import BufferedFunction, compiler_available, jit_options
 from workbench.model import Model
 
 __all__ = ["IdentificationData", "IdentificationCost"]
@@ -93,10 +92,6 @@ class IdentificationData:
         return self.q.T, self.qd.T, self.u.T, self.qdd.T
 
 
-def _compiler_available() -> bool:
-    return any(shutil.which(c) for c in ("gcc", "cc", "clang"))
-
-
 class IdentificationCost:
     """C(θ) of §5.1.2/§5.2.2 for a model, a subset θ of its parameters and logged data.
 
@@ -126,7 +121,7 @@ class IdentificationCost:
         self.names = names
         self.index = [model.parameter_names.index(n) for n in names]
         self.base = model.parameter_values(base)
-        self.jit = _compiler_available() if jit == "auto" else bool(jit)
+        self.jit = compiler_available() if jit == "auto" else bool(jit)
         nq, n = model.nq, len(names)
         q, qd, u, qdd = (ca.SX.sym(s, nq) for s in ("q", "qd", "u", "qdd_obs"))
         theta = ca.SX.sym("theta", n)
@@ -187,9 +182,8 @@ class IdentificationCost:
             if self.jit:
                 nq = self.model.nq
                 ins = [ca.MX.sym(s, nq, N) for s in ("Q", "Qd", "U", "Qdd")] + [ca.MX.sym("Theta", self.n, P)]
-                swarm = ca.Function(f"swarm_cost_{N}x{P}", ins, [swarm(*ins)],
-                                    {"jit": True, "compiler": "shell", "jit_cleanup": True,
-                                     "jit_options": {"flags": ["-O1"], "verbose": False}})
+                # the workbench's JIT options: -O1, scratch files in a per-process temp folder
+                swarm = ca.Function(f"swarm_cost_{N}x{P}", ins, [swarm(*ins)], jit_options(True))
             self._swarm_cache[key] = swarm
         return self._swarm_cache[key]
 

@@ -97,11 +97,13 @@ def error_ranges_or_none(log: RunLog, t_from: float = 0.0, stopped: dict | None 
 
 
 def save_log(log: RunLog, path: Path) -> Path:
-    """The run log as netCDF (xarray) — or .npz if no netCDF backend — written atomically."""
+    """The run log as ``PATH.nc`` + ``PATH.config.json`` (:func:`workbench.results.save_log`,
+    readable by ``workbench.results.load_log``) — or ``PATH.npz`` if no netCDF backend exists."""
     from ..io import atomic_write_bytes
+    from ..results import save_log as save_run_log
     path = Path(path)
     try:
-        return atomic_write_bytes(path.with_suffix(".nc"), log.to_dataset().to_netcdf())
+        return save_run_log(log, path.parent, path.name)
     except Exception:  # no netCDF backend: plain arrays
         buf = _io.BytesIO()
         np.savez_compressed(buf, time=log.time, **log.signals)
