@@ -115,3 +115,26 @@ def test_sweep_report_regenerates_byte_identically(tmp_path):
     (tmp_path / "report.md").unlink()
     render(tmp_path)
     assert _snapshot(tmp_path) == first
+
+
+def test_study_folder_report_carries_its_tables_times_and_figures(tmp_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0])
+    fig.savefig(tmp_path / "errors.png")
+    plt.close(fig)
+    (tmp_path / "study.json").write_text(json.dumps({"study": "s1"}))
+    (tmp_path / "study.md").write_text("# Study s1\n\nTwo methods.\n\n## mae_q\n\n| method | no noise |\n|---|---|\n"
+                                       "| a | 0.1 |\n| b | 0.2 |\n\n- verdict one\n- verdict two\n\n![errors](errors.png)\n")
+    (tmp_path / "runs").mkdir()
+    for i, (m, w) in enumerate([("a", 1.0), ("a", 3.0), ("b", 2.0)]):
+        (tmp_path / "runs" / f"{i}.json").write_text(json.dumps({"case": {"method": m}, "wall_time": w,
+                                                                 "sim_wall_time": w / 2}))
+    assert detect_kind(tmp_path) == "study"
+    md = render(tmp_path).read_text()
+    assert "| a | 0.1 |" in md and "- verdict two" in md and "![errors](errors.png)" in md
+    assert "| a | 2 | 2.000 |" in md  # the median of a's two cases
+    html = (tmp_path / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 1 and "<td>0.2</td>" in html

@@ -10,6 +10,7 @@ recomputes a run. The renderer is chosen by the ``kind`` in ``config.json``:
 * ``"sweep"`` (``workbench sweep``): one row per run, timing and cost gap against the grid axes;
 * ``"simulation"`` (a ``workbench simulate`` folder of RunLogs: ``NAME.nc`` [+ ``NAME.config.json``],
   no config.json needed): summaries, error metrics, solve-time distribution, the closed-loop figures;
+* ``"study"`` (a :mod:`workbench.study` folder with study.json): its tables, per-case times, figures;
 * ``"experiment"`` (any other folder of JSON results, e.g. the IK experiments' NumPy logs): the JSON
   files as tables, the configuration, and the experiment's own figures embedded.
 
@@ -38,7 +39,8 @@ import pandas as pd
 
 from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
-__all__ = ["save_comparison", "render_comparison", "render_sweep", "render_simulation", "render_experiment", "render",
+__all__ = ["save_comparison", "render_comparison", "render_sweep", "render_simulation", "render_experiment",
+           "render_study", "render",
            "register_renderer", "renderers", "detect_kind", "Document", "timing_table"]
 
 GENERATED_PREFIX = "generated "
@@ -85,6 +87,60 @@ class Document:
 
     def figure(self, name: str, caption: str, png: bytes) -> None:
         self.blocks.append(("fig", name, caption, png))
+
+    def add_markdown(self, text: str, folder: Path | None = None, skip_title: bool = True) -> None:
+        """Append a Markdown text written by someone else (headings, tables, lists, code, images,
+        paragraphs), so its content appears in both formats; images are read from ``folder``."""
+        lines = text.splitlines()
+        i, para = 0, []
+
+        def flush() -> None:
+            if para:
+                self.para(" ".join(para))
+                para.clear()
+        while i < len(lines):
+            line = lines[i].rstrip()
+            if not line.strip():
+                flush()
+            elif line.startswith("```"):
+                flush()
+                j = i + 1
+                while j < len(lines) and not lines[j].startswith("```"):
+                    j += 1
+                self.code("\n".join(lines[i + 1:j]), line[3:].strip())
+                i = j
+            elif line.startswith("#"):
+                flush()
+                level = len(line) - len(line.lstrip("#"))
+                if not (skip_title and level == 1):
+                    self.heading(line[level:].strip(), min(level + 1, 6))
+            elif line.startswith("|"):
+                flush()
+                rows = []
+                while i < len(lines) and lines[i].startswith("|"):
+                    cells = [c.strip() for c in lines[i].strip().strip("|").split("|")]
+                    if not all(re.fullmatch(r":?-{2,}:?", c) for c in cells):
+                        rows.append(cells)
+                    i += 1
+                i -= 1
+                if rows:
+                    self.table(rows[0], rows[1:])
+            elif re.match(r"\s*[-*] ", line):
+                flush()
+                items = []
+                while i < len(lines) and re.match(r"\s*[-*] ", lines[i]):
+                    items.append(re.sub(r"^\s*[-*] ", "", lines[i]).strip())
+                    i += 1
+                i -= 1
+                self.bullets(items)
+            elif (m := re.fullmatch(r"!\[(.*)\]\((.+)\)", line.strip())) and folder is not None \
+                    and (folder / m.group(2)).is_file():
+                flush()
+                self.figure(Path(m.group(2)).name, m.group(1), (folder / m.group(2)).read_bytes())
+            else:
+                para.append(line.strip())
+            i += 1
+        flush()
 
     def markdown(self, footer: str) -> str:
         out = [f"# {self.title}", ""]
@@ -660,6 +716,47 @@ def render_experiment(folder: str | Path) -> Path:
 register_renderer("experiment")(render_experiment)
 
 
+def render_study(folder: str | Path) -> Path:
+    """Report of a study folder (:mod:`workbench.study`: study.md, study.json, runs/*.json,
+    figures): the study's own tables, the per-case wall-time distribution per method, every
+    figure embedded, and the versions."""
+    folder = Path(folder)
+    summary = json.loads((folder / "study.json").read_text())
+    doc = Document(f"Study: {summary.get('study') or summary.get('name') or folder.name}")
+    if (folder / "study.md").is_file():
+        doc.add_markdown((folder / "study.md").read_text(), folder)
+    cases = []
+    for p in sorted((folder / "runs").glob("*.json")) if (folder / "runs").is_dir() else []:
+        if not p.name.startswith("."):
+            rec = json.loads(p.read_text())
+            case = rec.get("case", {})
+            cases.append({"method": case.get("method", "?"), "wall_time_s": rec.get("wall_time"),
+                          "solver_time_s": rec.get("sim_wall_time")})
+    if cases:
+        table = pd.DataFrame(cases).dropna(subset=["wall_time_s"]).sort_values("method", kind="stable")
+        if not table.empty:
+            doc.heading("Wall time per case")
+            doc.para("One row per method over its cases: the whole case (end to end) beside the closed-loop "
+                     "simulation alone, as the study recorded them.")
+            tt = timing_table(table)
+            doc.table(["method", "cases", "case median [s]", "p95", "min", "simulation median [s]", "p95", "min"],
+                      [[r["method"], r["n"], _fmt(r["wall_median_s"], "{:.3f}"), _fmt(r["wall_p95_s"], "{:.3f}"),
+                        _fmt(r["wall_min_s"], "{:.3f}"), _fmt(r["solver_median_s"], "{:.3f}"),
+                        _fmt(r["solver_p95_s"], "{:.3f}"), _fmt(r["solver_min_s"], "{:.3f}")]
+                       for r in tt.to_dict("records")])
+    shown = {b[1] for b in doc.blocks if b[0] == "fig"}
+    extra = [p for p in sorted(folder.glob("*.png")) if p.name not in shown]
+    if extra:
+        doc.heading("Figures")
+        for p in extra:
+            doc.figure(p.name, p.stem.replace("_", " ").replace("-", " "), p.read_bytes())
+    _machine_table(doc, summary.get("machine"))
+    return doc.write(folder)
+
+
+register_renderer("study")(render_study)
+
+
 # ----------------------------------------------------------------------------- dispatch
 def detect_kind(folder: str | Path) -> str:
     """The kind of a saved folder: config.json's ``kind``, else "simulation" for a folder of logs."""
@@ -670,6 +767,8 @@ def detect_kind(folder: str | Path) -> str:
         kind = json.loads((folder / "config.json").read_text()).get("kind")
         if kind:
             return kind
+    if (folder / "study.json").is_file():
+        return "study"
     if _simulation_logs(folder):
         return "simulation"
     if any(folder.glob("*.json")):
