@@ -397,7 +397,7 @@ Julia; compare ratios between methods, not absolute microseconds across machines
 # ----------------------------------------------------------------------------- 02
 NB02 = [
     md("""
-# 02 — Adaptive receding-horizon control
+# 02 — Adaptive receding-horizon control: Furuta and SCARA
 
 Thesis §3.3: a receding-horizon optimiser plans on a **heavy** model (masses and inertias ×2, Table 3.2)
 with the embedded-dynamics formulation; the optimised trajectory $q^O$ is then tracked on the *exact*
@@ -477,6 +477,29 @@ axes[1].set_title("$q^O_1 - q_1$ (adaptive) [rad]"); axes[1].set_xlabel("t [s]")
 plt.tight_layout(); plt.show()
 """),
     md("""
+## SCARA (3.33)–(3.36) on the heavy model (§3.3.2)
+
+A 4-DOF SCARA arm (q1 prismatic): embedded RHC with the gradient-descent → Newton transition on the
+heavy model (Table 3.4), third-order smoothing (3.32, Λ_filt = 800) of the optimised trajectory, and
+abstract-rotation FPI tracking (Algorithm 1, Table 3.5). Set 1: Δt = 1e-4 s, HL = 12.
+"""),
+    code("""
+scara = simulate("scara-heavy-rhc", OUT / "scara", "--set", "1")
+for label in ("adaptive", "non_adaptive"):
+    s = scara[label]
+    print(f"{label:13s} RMS(q^O - q) = {np.array(s['rms_error_optimized'])}  "
+          f"median RHC solve {s['solve_time_median_s'] * 1e3:.2f} ms, failed solves {s['failed_solves']}")
+log = load_log(OUT / "scara", "log_adaptive")
+fig, axes = plt.subplots(len(log.coordinates), 1, figsize=(8, 7), sharex=True)
+for j, ax in enumerate(axes):
+    ax.plot(log.time, log["q_nominal"][:, j], "k--", lw=1, label="$q^N$")
+    ax.plot(log.time, log["q_smoothed"][:, j], lw=1, label="$q^{Os}$ smoothed optimum")
+    ax.plot(log.time, log["q"][:, j], lw=1, label="$q$")
+    ax.set_ylabel(log.coordinates[j])
+axes[0].legend(fontsize=7); axes[-1].set_xlabel("t [s]")
+plt.show()
+"""),
+    md("""
 ## The report
 
 `workbench report FOLDER` regenerates a Markdown + self-contained HTML report from the saved logs: the
@@ -488,6 +511,84 @@ from workbench.report import render
 path = render(OUT / "furuta")
 text = path.read_text()
 display(Markdown(text.split("## Error metrics")[0]))
+"""),
+]
+
+# ----------------------------------------------------------------------------- 03
+NB03 = [
+    md("""
+# 03 — Actuator saturation and the anti-windup scheme
+
+Thesis §3.5: an RFPT-adapted PID controller (Λ = 2.5, K_c = 2e3, B_c = −1, A_c = 0.125/K_c) drives the
+modified van der Pol oscillator with quadratic drag (3.38) while it only knows the approximate model
+(3.39). The actuator saturates at Q_max = 300 N. With a **big** nominal amplitude the integral of the
+PID block winds up while the force is saturated; the thesis reports that the §3.5 scheme (integral clamp
+e_int,max = 0.05, deformed-value limit q̈_max = 1e3, and a weight λ interpolating the integral feedback)
+prevents that, and that with a **small** amplitude the scheme leaves the tracking unaffected. The cells
+below measure both claims on this implementation (the quick size simulates 3 s, the full size 10 s).
+"""),
+    code(SIZE_CELL),
+    code("""
+import contextlib, io, json
+import numpy as np
+from workbench.cli import main
+from workbench.results import load_log
+
+STEPS = 3000 if QUICK else 10000
+def run(tag, *options):
+    folder = OUT / tag
+    with contextlib.redirect_stdout(io.StringIO()):   # the CLI prints its JSON summary; we read the file
+        assert main(["simulate", "vdp-saturation", "--steps", str(STEPS), "--no-figures", "--no-progress",
+                     "--out", str(folder), *options]) == 0
+    return load_log(folder, "log_adaptive"), json.loads((folder / "summary.json").read_text())
+
+runs = {
+    "big, no limit": run("big-nolimit", "--amplitude", "big", "--no-limit"),
+    "big, Q_max, no anti-windup": run("big-windup", "--amplitude", "big", "--no-antiwindup"),
+    "big, Q_max, anti-windup": run("big-aw", "--amplitude", "big"),
+    "small, Q_max, no anti-windup": run("small-windup", "--amplitude", "small", "--no-antiwindup"),
+    "small, Q_max, anti-windup": run("small-aw", "--amplitude", "small"),
+}
+for name, (log, s) in runs.items():
+    print(f"{name:30s} RMS(q^N - q) = {s['rms_error_nominal'][0]:.3e} m   max|F| = {s['max_abs_force'][0]:7.1f} N   "
+          f"max|e_int| = {np.abs(log['error_integral']).max():.3g}")
+"""),
+    code("""
+fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
+for name in ("big, no limit", "big, Q_max, no anti-windup", "big, Q_max, anti-windup"):
+    log, _ = runs[name]
+    axes[0].plot(log.time, log["q_nominal"][:, 0] - log["q"][:, 0], lw=0.8, label=name)
+    axes[1].plot(log.time, log["force_applied"][:, 0], lw=0.8, label=name)
+    axes[2].plot(log.time, log["error_integral"][:, 0], lw=0.8, label=name)
+axes[0].set_ylabel("$q^N - q$ [m]"); axes[1].set_ylabel("force exerted [N]"); axes[2].set_ylabel("$e_{Int}$ [m·s]")
+axes[1].axhline(300, color="k", lw=0.5, ls=":"); axes[1].axhline(-300, color="k", lw=0.5, ls=":")
+axes[0].legend(fontsize=7); axes[-1].set_xlabel("t [s]"); axes[0].set_title("Big amplitude")
+plt.show()
+"""),
+    code("""
+fig, ax = plt.subplots(figsize=(9, 3))
+for name in ("small, Q_max, no anti-windup", "small, Q_max, anti-windup"):
+    log, _ = runs[name]
+    ax.plot(log.time, log["q_nominal"][:, 0] - log["q"][:, 0], lw=0.8, label=name)
+ax.set_ylabel("$q^N - q$ [m]"); ax.set_xlabel("t [s]"); ax.legend(fontsize=7); ax.set_title("Small amplitude")
+plt.show()
+"""),
+    code("""
+rms = {name: s["rms_error_nominal"][0] for name, (_, s) in runs.items()}
+peak = {name: np.abs(log["error_integral"]).max() for name, (log, _) in runs.items()}
+print("measured here:")
+print(f"  big amplitude: the integral peaks at {peak['big, Q_max, no anti-windup']:.3g} m·s without the scheme, "
+      f"{peak['big, Q_max, anti-windup']:.3g} with it (clamp 0.05)")
+print(f"  big amplitude: RMS error {rms['big, Q_max, no anti-windup']:.3g} m without, {rms['big, Q_max, anti-windup']:.3g} m "
+      f"with the scheme, {rms['big, no limit']:.3g} m without any force limit")
+ratio = rms["small, Q_max, anti-windup"] / rms["small, Q_max, no anti-windup"]
+print(f"  small amplitude: RMS error with / without the scheme = {ratio:.2f} "
+      f"({'unaffected' if 0.8 < ratio < 1.25 else 'NOT unaffected, unlike the thesis reports'})")
+"""),
+    md("""
+With LuGre friction in the plant (Table 3.8, A_c = 5/K_c) the same comparison runs with `--lugre`;
+`workbench simulate vdp-saturation --help` lists every option, and `workbench report FOLDER` renders
+any of these runs with all its figures.
 """),
 ]
 
@@ -637,9 +738,11 @@ ax.set_xlabel("t [s]"); ax.set_ylabel("$q^N - q$ [m]"); ax.set_title("RFPT track
 plt.show()
 """),
     md("""
-Individual parameters far from the truth, tracking nonetheless precise: the log excites only some
-directions of parameter space (see `details.json`, the identifiability analysis of the last window
-against the whole log).
+The thesis' reading: the individual parameters need not come out right, because the log excites only
+some directions of parameter space, yet the tracking with the identified model is precise. Compare the
+relative errors and the error ranges above (the quick size runs 1 s, inside the initial transient; the
+full size runs the thesis' duration); `details.json` holds the identifiability analysis of the last
+window against the whole log.
 """),
 ]
 
@@ -713,6 +816,7 @@ NOTEBOOKS = {
     "00-define-your-own-problem": NB00,
     "01-formulations-head-to-head": NB01,
     "02-adaptive-rhc": NB02,
+    "03-actuator-saturation": NB03,
     "04-noise-filters-vs-ukf": NB04,
     "05-pso-identification": NB05,
     "06-redundant-arm-ik": NB06,
