@@ -240,3 +240,33 @@ def test_a_killed_worker_loses_nothing_and_an_existing_scheduler_is_used(tmp_pat
     a = load_sweep(tmp_path / "o", "step").sort_values(["id", "step"])
     b = load_sweep(tmp_path / "s", "step").sort_values(["id", "step"])
     np.testing.assert_allclose(a["cost"].to_numpy(), b["cost"].to_numpy(), rtol=1e-12)
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[1] / "sweeps").glob("*.toml")),
+                         ids=lambda p: p.stem)
+def test_shipped_sweep_files_are_valid(path):
+    spec = load_spec(path)
+    assert spec.runs and len({run_id(r) for r in spec.runs}) == len(spec.runs)
+
+
+def test_experiment_sweep_runs_each_experiment_into_its_own_folder(tmp_path):
+    text = textwrap.dedent("""
+        [sweep]
+        name = "sat"
+        kind = "experiment"
+        [args]
+        steps = 50
+        no_figures = true
+        no_progress = true
+        [grid]
+        experiment = ["vdp-saturation"]
+        amplitude = ["small", "big"]
+    """)
+    res = run_sweep(text, out=tmp_path, serial=True, progress=False)
+    assert (res.computed, res.errors) == (2, 0)
+    t = load_sweep(tmp_path)
+    assert set(t["amplitude"]) == {"small", "big"} and (t["status"] == "ok").all()
+    assert t["steps"].tolist() == [50, 50] and t["finite"].all()
+    for rid in t["id"]:
+        assert (tmp_path / "runs" / rid / "log_adaptive.nc").is_file()
+    assert "Sweep: sat" in (tmp_path / "report.md").read_text()
