@@ -55,6 +55,10 @@ APPROXIMATE = {"M": 12.0, "m1": 21.0, "m2": 12.0, "M_load": 52.0, "g": 9.0, "The
 TABLE_3_5 = {"dt": 1e-4, "Lambda": 36.0, "Lambda_filt": 800.0, "C_q": (1.0, 2e6, 1.0, 1.0), "delta": 1e-5,
              "Delta": 2000 * 1e-5, "C_u": 1e4, "p": 1.1, "p_u": 1.5, "R_a": 1e6, "horizon": 12,
              "qdd_max_a": 1e4, "qdd_max_k": 1e7, "alpha_min": 1e-2, "lambda_a": 1.0}
+# Per-cycle budget of the gradient→Newton solver: without force penalty it converges in ~2
+# iterations; with the dead-zone penalty (p_u = 1.5, curvature jumps at ±Δ_u) Newton steps stall and
+# the core default of 200 iterations costs ~1 s per cycle (measured) for little change of q^O.
+NEWTON_BUDGET = 30
 SETS = {1: {"dt": 1e-4, "steps": 4000, "horizon": 12}, 2: {"dt": 0.5e-4, "steps": 8000, "horizon": 24}}
 
 
@@ -115,6 +119,10 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--alpha-min", type=float, default=c["alpha_min"], help="α_min of the solver (1e-2; 1e-1 in §3.3.2 II/III)")
     parser.add_argument("--delta-u", type=float, default=None, help="Δ_u of the force penalty (495 or 500; default none)")
     parser.add_argument("--solver-options", default="{}", help="JSON dict of further solver options")
+    parser.add_argument("--max-iter", type=int, default=NEWTON_BUDGET,
+                        help=f"per-cycle iteration budget of gradient-newton (default {NEWTON_BUDGET})")
+    parser.add_argument("--no-jit", action="store_true",
+                        help="evaluate J, ∇J, ∇²J in CasADi's virtual machine instead of JIT-compiled C")
     parser.add_argument("--Lambda", type=float, default=c["Lambda"], help="Λ of the PID block (Table 3.5)")
     parser.add_argument("--Lambda-filt", type=float, default=c["Lambda_filt"], help="Λ_filt of the smoother (3.32)")
     parser.add_argument("--R-a", type=float, default=c["R_a"], help="R_a of the abstract rotation")
@@ -138,6 +146,9 @@ def make_run(args: argparse.Namespace, adaptive: bool) -> ClosedLoopRun:
         raise ValueError(f"--solver-options: not valid JSON ({exc})") from None
     if args.solver == "gradient-newton":
         options.setdefault("alpha_min", args.alpha_min)
+        options.setdefault("max_iter", args.max_iter)
+    if args.solver in ("gradient-newton", "gradient-descent"):
+        options.setdefault("jit", not args.no_jit)
     rhc = RecedingHorizon(problem, args.formulation, args.solver, options, mode=args.mode)
     kin = KinematicBlock(args.Lambda, dt, 4, "PID", qdd_max=c["qdd_max_k"])
     deformation = AbstractRotation(args.R_a, args.lambda_a, qdd_max=c["qdd_max_a"], perp=args.perp) if adaptive else None

@@ -56,7 +56,7 @@ def test_scara_short_adaptive_tracks_the_smoothed_trajectory_better():
     from problems.scara import make_run
     errors = {}
     for adaptive in (True, False):
-        r = make_run(parse("scara-heavy-rhc", ["--steps", "200", "--no-progress"]), adaptive)
+        r = make_run(parse("scara-heavy-rhc", ["--steps", "200", "--no-progress", "--no-jit"]), adaptive)
         log = simulate(r.plant, r.controller, r.steps, r.x0, progress=False)
         assert log.finite and log["solve_failed"].sum() == 0
         errors[adaptive] = rms(log["q_smoothed"] - log["q"])

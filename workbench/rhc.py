@@ -195,7 +195,10 @@ class RHCTracking:
         sig = {"q_nominal": np.asarray(self.nominal(t), float), "q_optimized": h.q_opt, "qd_optimized": h.qd_opt,
                "qdd_optimized": h.qdd_opt, "force_optimized": h.force_opt, "solve_time": h.solve_time,
                "solve_failed": float(h.failed), "solve_converged": float(h.converged),
-               "solve_iterations": float(h.iterations), "solve_cost": h.cost if np.isfinite(h.cost) else -1.0}
+               "solve_iterations": float(h.iterations),
+               # log10(1 + J): costs of 1e12 and more are normal here (C_u = 1e4 penalties) and must not
+               # trip the simulation's divergence check; 0 where the solve failed (see solve_failed)
+               "solve_cost_log10": float(np.log10(1.0 + h.cost)) if np.isfinite(h.cost) and h.cost >= 0 else 0.0}
         if self.smoother is not None:
             qs, qds, qdds = self.smoother.output
             self.smoother.step(h.q_opt)
