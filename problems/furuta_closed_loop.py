@@ -110,7 +110,7 @@ def _make_run(lugre: bool):
             joints = [int(j) for j in str(args.lugre_joints).split(",") if j.strip()]
             disturbances.append(LuGreFriction.from_table(TABLE_3_3, joints=joints))
         plant = Plant(model, args.dt, "exact", disturbances=disturbances)
-        controller = RHCTracking(rhc, tracker, smoother=None, x0=x0, nominal=nominal)
+        controller = RHCTracking(rhc, tracker, smoother=None, x0=x0, nominal=nominal, apply=args.apply)
         cost = COST_LUGRE if lugre else {**COST_3_3_1, "C_F": getattr(args, "penalty", 0.0)}
         return ClosedLoopRun(scenario, plant, controller, x0, args.steps,
                              {"cost": cost, "nominal": "q1 = 0.5 sin 2t, q2 = 0.3 sin 3t"})

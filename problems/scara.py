@@ -160,7 +160,7 @@ def make_run(args: argparse.Namespace, adaptive: bool) -> ClosedLoopRun:
     smoother.initial, smoother.initial_rate = x0[:4].copy(), x0[4:].copy()
     plant = Plant(model, dt, "exact")
     scenario = f"set{args.set}-alpha_min{args.alpha_min:g}" + (f"-delta_u{args.delta_u:g}" if args.delta_u is not None else "")
-    return ClosedLoopRun(scenario, plant, RHCTracking(rhc, tracker, smoother, x0=x0, nominal=nominal), x0, steps,
+    return ClosedLoopRun(scenario, plant, RHCTracking(rhc, tracker, smoother, x0=x0, nominal=nominal, apply=args.apply), x0, steps,
                          {"set": s, "nominal": "(0.05 sin 4t, 0.1 sin 3t, 0.1 sin 4t, 0.2 sin 5t)"})
 
 

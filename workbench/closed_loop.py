@@ -66,6 +66,9 @@ def add_rhc_arguments(parser: argparse.ArgumentParser, solver: str = "gradient-n
     parser.add_argument("--formulation", default="embedded", help="RHC formulation (default embedded)")
     parser.add_argument("--mode", choices=["hypothetical", "classic"], default="hypothetical",
                         help="hypothetical model (§3.3: next x(1) = optimized x(2)) or classic (measured state)")
+    parser.add_argument("--apply", choices=["tracker", "optimized-force"], default="tracker",
+                        help="drive the plant by the adaptive tracker along q^O (default) or exert the optimized "
+                             "force u(1) directly (classic RHC; pair with --mode classic)")
 
 
 def _error(log: RunLog, target: str) -> np.ndarray:

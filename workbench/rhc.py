@@ -168,6 +168,8 @@ class RHCTracking:
     ``apply="optimized-force"``); smoother: e.g. ``ThirdOrderLowPass(800, dt, nq)`` giving
     (q^Os, q̇^Os, q̈^Os) (None: track (q^O, q̇^O, q̈^O) directly, as for the Furuta pendulum);
     x0: the optimized model's initial state; nominal: q^N(t) for the logs (default: rhc's reference).
+    In classic mode x^O(t) = x(1) is the measured state, so the tracker's position/velocity errors
+    vanish and it only feeds q̈^O forward; ``apply="optimized-force"`` is the classic RHC.
     """
 
     def __init__(self, rhc: RecedingHorizon, tracker=None, smoother=None, x0: Sequence[float] | None = None,
