@@ -310,8 +310,12 @@ def _timing_figure(records: pd.DataFrame, methods: list[str], unit: str = "RHC s
     pos, data, colors = [], [], []
     for i, m in enumerate(methods):
         d = records[records["method"] == m]
-        for off, col, c in ((-0.18, "wall_time_s", "C0"), (0.18, "solver_time_s", "C1")):
-            v = d[col].to_numpy(dtype=float) * 1e6 if col in d else np.array([])
+        w = d["wall_time_s"].to_numpy(dtype=float)
+        own = "solver_time_s" in d and bool(np.any(np.isfinite(d["solver_time_s"]) & (d["solver_time_s"] != w)))
+        for off, col, c in ((-0.18 if own else 0.0, "wall_time_s", "C0"), (0.18, "solver_time_s", "C1")):
+            if col == "solver_time_s" and not own:
+                continue  # the solver has no clock of its own: its "own" time is the end-to-end time
+            v = d[col].to_numpy(dtype=float) * 1e6
             v = v[np.isfinite(v) & (v > 0)]
             if v.size:
                 pos.append(i + 1 + off)
@@ -323,10 +327,11 @@ def _timing_figure(records: pd.DataFrame, methods: list[str], unit: str = "RHC s
             patch.set_facecolor(c)
             patch.set_alpha(0.5)
     ax.set_yticks(range(1, len(methods) + 1), methods)
-    ax.set_ylim(0.4, len(methods) + 0.6)
+    ax.set_ylim(len(methods) + 0.6, 0.4)  # first method on top, as in the tables
     ax.set_xscale("log")
     ax.set_xlabel(f"time per {unit} [µs] (log scale)")
-    ax.set_title("Solve time per method: end-to-end call (blue) beside the solver's own time (orange)")
+    ax.set_title("Solve time per method: end-to-end call (blue), the solver's own time (orange) where it reports one",
+                 fontsize=10)
     return _fig_bytes(fig)
 
 
@@ -392,11 +397,14 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
         "times: end-to-end solve call (build time apart); the solver's own time where it reports one",
         f"JIT: {cfg.get('jit')!s} for every method whose solver offers it"])
 
+    tt = timing_table(records)
+    own = dict(zip(tt["method"], tt["solver_reports_own_time"]))
     doc.heading("Summary")
     doc.table(["method", "success", "median [µs]", "p95 [µs]", "min [µs]", "solver's own median [µs]", "iterations",
                "cost median", "gap median", "gap max", "max violation", "build [s]"],
               [[s["method"], _fmt(s["success_rate"], "{:.0%}"), _us(s["solve_time_median_s"]),
-                _us(s["solve_time_p95_s"]), _us(s.get("solve_time_min_s")), _us(s["solver_time_median_s"]),
+                _us(s["solve_time_p95_s"]), _us(s.get("solve_time_min_s")),
+                _us(s["solver_time_median_s"]) if own.get(s["method"], True) else "= end-to-end*",
                 _fmt(s["iterations_median"], "{:.0f}"), _fmt(s["cost_median"], "{:.6g}"),
                 _fmt(s["cost_gap_median"], "{:.2g}"), _fmt(s.get("cost_gap_max"), "{:.2g}"),
                 _fmt(s["max_violation"], "{:.2g}"), _fmt(s["build_time_s"], "{:.2f}")] for s in summary])
@@ -410,7 +418,6 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     doc.para(f"Per {unit}, over all {cfg['steps']} instances. End-to-end = the whole solve call from Python "
              "(argument conversion, solver, result decoding); solver's own = the time the solver reports for "
              "itself (n/a where it reports none); share = median of own/end-to-end.")
-    tt = timing_table(records)
     doc.table(["method", "n", "end-to-end median [µs]", "p95", "min", "max", "solver's own median [µs]", "p95",
                "min", "share"],
               [[r["method"], r["n"], _us(r["wall_median_s"]), _us(r["wall_p95_s"]), _us(r["wall_min_s"]),
@@ -512,7 +519,7 @@ def render_sweep(folder: str | Path) -> Path:
             doc.figure("sweep_time.png", f"Median solve time (bars: min…p95) against {axis}",
                        _sweep_figure(ok, axis, "solve_time", "median solve time [µs]"))
             doc.figure("sweep_gap.png", f"Median cost gap and max violation against {axis}",
-                       _sweep_figure(ok, axis, "gap", "|cost gap| median / max violation"))
+                       _sweep_figure(ok, axis, "gap", "|cost gap| median / max violation (floored at 1e-18)"))
         first = next((r for r in _iter_run_files(folder) if r.get("config", {}).get("methods")), None)
         if first is not None:
             methods = {}
