@@ -26,7 +26,7 @@ import argparse
 import casadi as ca
 import numpy as np
 
-from workbench.catalog import Experiment, ProblemDefinition
+from workbench.catalog import Experiment
 from workbench.closed_loop import ClosedLoopRun, add_common_arguments, run_experiment
 from workbench.control import (AdaptiveTracker, AntiWindup, ComputedTorque, KinematicBlock, ReferenceTracking, RFPT)
 from workbench.model import Model
@@ -117,17 +117,11 @@ def make_run(args: argparse.Namespace, adaptive: bool) -> ClosedLoopRun:
                          {"nominal": f"q^N = {amp:g} sin({args.omega:g} t)", "A_c": A_c})
 
 
-EXPERIMENTS_VDP = {
-    "vdp-saturation": Experiment(
+# Module-level EXPERIMENTS (no PROBLEM): the oscillator has no horizon problem to compare here.
+EXPERIMENTS = [
+    Experiment(
         "vdp-saturation",
         "§3.5: RFPT adaptive PID on the modified van der Pol (3.38) with the approximate model (3.39), "
         "Q_max = 300, anti-windup scheme (--no-antiwindup to see the windup), small/big amplitude, --lugre",
         lambda args: run_experiment(args, "vdp-saturation", make_run), _arguments),
-}
-
-PROBLEM = ProblemDefinition(
-    name="vdp",
-    description="modified van der Pol oscillator with quadratic drag (3.38), approximate model (3.39), Table 3.7",
-    scenarios={},
-    experiments=EXPERIMENTS_VDP,
-)
+]
