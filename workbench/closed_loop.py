@@ -170,6 +170,8 @@ def plot_log(log: RunLog, folder: Path, prefix: str, title: str) -> list[Path]:
         if "q_optimized" in S:
             ax.plot(t, S["q_nominal"][:, j] - S["q_optimized"][:, j], lw=1, label="$q^N - q^O$")
             ax.plot(t, S["q_optimized"][:, j] - S["q"][:, j], lw=1, label="$q^O - q$")
+            if "q_smoothed" in S:
+                ax.plot(t, S["q_smoothed"][:, j] - S["q"][:, j], lw=1, label="$q^{Os} - q$ (tracked)")
         else:
             ax.plot(t, S["q_nominal"][:, j] - S["q"][:, j], lw=1, label="$q^N - q$")
         ax.set_ylabel(names[j])
@@ -300,6 +302,10 @@ def format_table(summaries: dict[str, dict], metrics: dict[str, dict]) -> str:
                      f"solve_median={1e3 * s['solve_time_median_s']:.3f}ms")
         lines.append(f"   RMS q^O - q : {_fmt(s['rms_error_optimized'])}")
         lines.append(f"   RMS q^N - q : {_fmt(s['rms_error_nominal'])}")
+        if "error_smoothed" in m:
+            lines.append(f"   RMS q^Os - q: {_fmt(m['error_smoothed']['rms'])}  (the smoothed trajectory the tracker follows)")
+        if "error_nominal_vs_optimized" in m:
+            lines.append(f"   RMS q^N - q^O: {_fmt(m['error_nominal_vs_optimized']['rms'])}")
         if "error_optimized" in m:
             lines.append(f"   range q^O-q : min {_fmt(m['error_optimized']['min'])} | max {_fmt(m['error_optimized']['max'])}")
         if "error_nominal" in m:
