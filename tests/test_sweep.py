@@ -270,3 +270,23 @@ def test_experiment_sweep_runs_each_experiment_into_its_own_folder(tmp_path):
     for rid in t["id"]:
         assert (tmp_path / "runs" / rid / "log_adaptive.nc").is_file()
     assert "Sweep: sat" in (tmp_path / "report.md").read_text()
+
+
+def test_ctrl_c_on_the_cluster_stops_cleanly_and_resumes(tmp_path):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(SMALL.format(steps=60).replace('horizon = [4, 6]', 'horizon = [4, 6, 8]'))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli", "sweep", str(sweep), "--workers", "2", "--quiet",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and len(_files(out) if (out / "runs").is_dir() else {}) < 1:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    stdout, _ = proc.communicate(timeout=60)
+    before = _files(out)
+    assert 1 <= len(before) < 6, "the sweep was not interrupted midway"
+    assert proc.returncode == 130 and "interrupted" in stdout
+    res = run_sweep(load_spec(sweep), out=out, workers=2, progress=False, report=False)
+    assert res.skipped == len(before) and res.computed == 6 - len(before)
+    after = _files(out)
+    assert len(after) == 6 and all(after[k] == v for k, v in before.items())
