@@ -147,7 +147,8 @@ def fused_rhc_function(rhc, solver_options: dict) -> "ca.Function":
     solve = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"], int(o["backtracks"]),
                                  o["pd_tol"], o["cauchy_radius"], o["ftol"])
     w0, p = ca.MX.sym("w0", nlp.n_w), ca.MX.sym("p", int(nlp.p.numel()))
-    w, J, conv, steps, _code, _gn, _viol, Q, QD, U = solve(w0, p)
+    w, info, Q, QD, U = solve(w0, p)
+    J, conv, steps = info[0], info[1], info[2]
     nx, nq = m.nx, m.nq
     x1, pm = p[:nx], p[nx + nq * prob.horizon:]
     x_next = ca.vertcat(Q[:, 1], QD[:, 1])

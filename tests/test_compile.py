@@ -157,3 +157,10 @@ def test_newton_decrement_certifies_an_optimum_on_the_force_kink():
     ref = solve(nlp, "ipopt", p=p)
     assert res.success and res.extra["criterion"] == "decrement" and res.extra["gradient_norm"] > 1e-9
     assert ref.success and res.cost == pytest.approx(ref.cost, rel=1e-12)
+
+
+def test_non_finite_solve_is_reported():
+    # log(x) at x = -1 is NaN: the solve must say so, not return a number.
+    prob = StaticProblem("nan", ["x"], lambda x, th: ca.log(x[0]) + x[0] ** 2, lambda x, th: [], [-1.0])
+    res = solve(build_nlp(prob, "constrained"), "newton-compiled", jit=False)
+    assert not res.success and res.status == "non_finite"

@@ -31,7 +31,6 @@ gtol/xtol the optimum is the one "gradient-newton" reaches by its Python loop.
 """
 from __future__ import annotations
 
-import math
 import time
 
 import casadi as ca
@@ -99,9 +98,12 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
                          cauchy_radius: float = 1.0, ftol: float = 1e-14, name: str = "newton_solve",
                          with_trajectories: bool = True) -> ca.Function:
     """The K-step safeguarded Newton solve of an unconstrained NLP as one MX Function
-    ``(w0, p) -> (w, J, converged, steps, code, gnorm[, max_violation, q, qd, u])``
-    (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled, 4 Newton decrement); with ``with_trajectories`` the result's
-    violation and trajectories (``nlp.defects``, ``nlp.decode`` at w*) come out of the same call."""
+    ``(w0, p) -> (w, info[, q, qd, u])`` with info = [J, converged, steps, code, ‖∇J‖∞,
+    max_violation, finite] (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled, 4 Newton decrement): the
+    scalars in one vector, so reading them costs one conversion. With ``with_trajectories`` the
+    trajectories (``nlp.decode`` at w*) come out of the same call; the violation is that of
+    ``nlp.defects`` (0 for the embedded formulation) — what ``solvers.base.finish`` would compute
+    with a second Function call."""
     ok, why = _unconstrained_only(nlp)
     if not ok:
         raise ValueError(f"nlp: newton-compiled {why}")
@@ -167,17 +169,16 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     code_out = zk[n + 2]
     J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
     converged = ca.logic_or(ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), code_out == 4), gnorm <= gtol)
-    outs = [w_out, J_out, converged, zk[n + 1], code_out, gnorm]
-    names = ["w", "J", "converged", "steps", "code", "gnorm"]
-    if with_trajectories:  # what a SolveResult needs, evaluated in C with the solve (cf. solvers.base.finish)
-        d = nlp.defects(w_out, p_in)
-        outs.append(ca.mmax(ca.fabs(d)) if d.numel() else ca.MX(0))
-        names.append("max_violation")
-        if nlp.is_horizon:
-            outs += [ca.densify(o) for o in nlp.decode(w_out, p_in)]
-            names += ["q", "qd", "u"]
+    d = nlp.defects(w_out, p_in)
+    violation = ca.mmax(ca.fabs(d)) if d.numel() else ca.MX(0)
+    # NaN/inf anywhere → 0 (a sum propagates both; fmax-based reductions would skip NaN)
+    finite = ca.fabs(J_out) + ca.sum1(ca.fabs(w_out)) < np.inf
+    info = ca.vertcat(J_out, converged, zk[n + 1], code_out, gnorm, violation, finite)
+    outs, names = [w_out, info], ["w", "info"]
+    if with_trajectories and nlp.is_horizon:  # what a SolveResult needs, from the same call
+        outs += [ca.densify(o) for o in nlp.decode(w_out, p_in)]
+        names += ["q", "qd", "u"]
     return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
-
 
 @SOLVERS.register("newton-compiled")
 class NewtonCompiled(Solver):
@@ -239,8 +240,8 @@ class NewtonCompiled(Solver):
         solver_time = time.perf_counter() - t_call
         out = fn.outputs
         w = out[0].copy()
-        J, converged, it, code, gn = float(out[1][0]), bool(out[2][0]), int(out[3][0]), int(out[4][0]), float(out[5][0])
-        finite = math.isfinite(J) and bool(np.isfinite(w).all())
+        J, conv, steps, code, gn, viol, finite = out[1].tolist()
+        converged, it, code, finite = conv != 0.0, int(steps), int(code), finite != 0.0
         wall = time.perf_counter() - tic
         if not finite:
             status, msg = "non_finite", "non-finite cost or controls"
@@ -254,12 +255,12 @@ class NewtonCompiled(Solver):
         # evaluated in C by nlp.defects / nlp.decode at w*), the same quantities solvers.base.finish
         # computes with a second Function call.
         res = SolveResult(success=converged and finite, status=status, message=msg, cost=J,
-                          max_violation=float(out[6][0]), iterations=it, wall_time=wall, w=w,
+                          max_violation=viol, iterations=it, wall_time=wall, w=w,
                           formulation=self._label, solver=self.name, solver_time=solver_time,
                           extra={"gradient_norm": gn, "criterion": _CRITERION.get(code, "gtol" if converged else "none"),
                                  "compile": self.compile_info})
         if nlp.is_horizon:
-            res.q, res.qd, res.u = out[7].copy(), out[8].copy(), out[9].copy()
+            res.q, res.qd, res.u = out[2].copy(), out[3].copy(), out[4].copy()
         else:
             res.x = w.copy()
         return res
