@@ -112,7 +112,7 @@ def build(set_id: int = 1, delta_u: float | None = None, horizon: int | None = N
 
 
 def _arguments(parser: argparse.ArgumentParser) -> None:
-    add_common_arguments(parser, 0)
+    add_common_arguments(parser, None)
     add_rhc_arguments(parser)
     c = TABLE_3_5
     parser.add_argument("--set", type=int, choices=[1, 2], default=1, help="set 1 {dt 1e-4, 4000, HL 12} or 2 {dt/2, 2x, 2x}")

@@ -48,9 +48,10 @@ class ClosedLoopRun:
     filter: Any = None
 
 
-def add_common_arguments(parser: argparse.ArgumentParser, steps: int) -> None:
-    """Options every closed-loop experiment shares."""
-    parser.add_argument("--steps", type=int, default=steps, help=f"number of control steps (default {steps})")
+def add_common_arguments(parser: argparse.ArgumentParser, steps: int | None) -> None:
+    """Options every closed-loop experiment shares (``steps`` None: the scenario decides)."""
+    parser.add_argument("--steps", type=int, default=steps,
+                        help=f"number of control steps (default {steps if steps else 'that of the scenario'})")
     parser.add_argument("--compare-adaptive", action="store_true",
                         help="run adaptive and non-adaptive side by side (summary holds both)")
     parser.add_argument("--non-adaptive", action="store_true", help="run only the non-adaptive controller (CTC)")
