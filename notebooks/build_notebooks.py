@@ -484,7 +484,8 @@ heavy model (Table 3.4), third-order smoothing (3.32, Λ_filt = 800) of the opti
 abstract-rotation FPI tracking (Algorithm 1, Table 3.5). Set 1: Δt = 1e-4 s, HL = 12.
 """),
     code("""
-scara = simulate("scara-heavy-rhc", OUT / "scara", "--set", "1")
+# JIT-compiling the SCARA's HL = 12 derivatives takes longer than the quick run itself
+scara = simulate("scara-heavy-rhc", OUT / "scara", "--set", "1", *(["--no-jit"] if QUICK else []))
 for label in ("adaptive", "non_adaptive"):
     s = scara[label]
     print(f"{label:13s} RMS(q^O - q) = {np.array(s['rms_error_optimized'])}  "
