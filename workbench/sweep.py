@@ -24,7 +24,9 @@ scheduler::
 For ``kind = "experiment"`` the grid holds ``experiment = [NAME, ...]`` and any of that
 experiment's own options as axes (e.g. ``noise``, ``amplitude``, ``seed``, ``method``); an
 ``[args]`` table gives fixed options. Each run writes its files into ``OUT/runs/<id>/``
-(for a remote cluster that folder must be on a filesystem the workers share).
+(for a remote cluster that folder must be on a filesystem the workers share). On a remote
+cluster the workers need the workbench installed, and a problem given by path must exist at
+that path on every worker.
 
 Results: ``OUT/runs/<id>.json`` holds one finished run with its full configuration (the run
 dict, the comparison config with solver options and machine, per-step records), written

@@ -27,7 +27,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if res.interrupted:
         print("interrupted: run the same command again to resume")
         return 130
-    return 0 if res.lost == 0 else 1
+    if res.errors:
+        print(f"{res.errors} run(s) raised: see 'error' in load_sweep(...) or runs/<id>.json; "
+              "--retry-failed reruns them")
+    return 0 if res.lost == 0 and res.errors == 0 else 1
 
 
 def register(subparsers) -> None:
