@@ -48,6 +48,9 @@ def _arguments(lugre: bool):
         parser.add_argument("--max-iter", type=int, default=None,
                             help=f"per-cycle iteration budget (default: {NEWTON_BUDGET} for gradient-newton, "
                                  "the solver's own default otherwise, e.g. 1000 for gradient-descent)")
+        parser.add_argument("--no-jit", action="store_true",
+                            help="no JIT compilation of J, ∇J, ∇²J (by default they are compiled when the cost "
+                                 "has a force penalty, where the solver needs many iterations per cycle)")
         parser.add_argument("--horizon", type=int, default=HORIZON, help=f"HL (default {HORIZON})")
         parser.add_argument("--dt", type=float, default=DT, help=f"Δt [s] (default {DT:g})")
         parser.add_argument("--reading", choices=["energy-consistent", "as-printed"], default="energy-consistent",
@@ -99,6 +102,9 @@ def _make_run(lugre: bool):
             solver_options["max_iter"] = args.max_iter
         elif args.solver == "gradient-newton":
             solver_options.setdefault("max_iter", NEWTON_BUDGET)
+        penalized = lugre or bool(getattr(args, "penalty", 0.0))
+        if args.solver in ("gradient-newton", "gradient-descent") and penalized and not args.no_jit:
+            solver_options.setdefault("jit", True)
         model = problem.model
         x0 = problem.initial_state(nominal, 0.0)
         rhc = RecedingHorizon(problem, args.formulation, args.solver, solver_options, mode=args.mode)

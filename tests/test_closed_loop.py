@@ -46,7 +46,7 @@ def test_furuta_adaptive_rhc_short(tmp_path):
 
 
 def test_furuta_lugre_short():
-    summary = run("furuta-lugre", ["--steps", "150", "--compare-adaptive", "--no-progress", "--max-iter", "10"])
+    summary = run("furuta-lugre", ["--steps", "150", "--compare-adaptive", "--no-progress", "--max-iter", "10", "--no-jit"])
     a, n = summary["adaptive"], summary["non_adaptive"]
     assert a["finite"] and n["finite"]
     assert all(x < y for x, y in zip(a["rms_error_optimized"], n["rms_error_optimized"]))
