@@ -11,8 +11,10 @@ the mathematics.
 One step k (skipped — a ``Switch`` that costs nothing — once the solve has finished):
 
 1. J, g = ∇J, H = ∇²J at w_k (exact AD); finished ("converged") if ‖g‖∞ ≤ gtol;
-2. Cholesky of H, unrolled in C; where a pivot is ≤ pd_tol·max|diag H| the Hessian is taken as
-   not positive definite (the thesis' reason for its gradient phase, §3.3.2);
+2. Cholesky of H, unrolled in C; where a pivot is ≤ pd_tol·max|diag H| (default pd_tol = 0:
+   any non-positive pivot, as LAPACK's potrf and so "gradient-newton") the Hessian is taken as
+   not positive definite (the thesis' reason for its gradient phase, §3.3.2). A relative
+   tolerance would misfire on badly scaled costs such as (3.31) with C_q = (1, 2e6, 1, 1);
 3. Newton direction d_N = −H⁻¹g (H positive definite), Armijo backtracking
    t = 1, ½, … (``backtracks`` trials, each trial evaluated only if the previous failed);
 4. otherwise — or if no Newton trial decreases J — the Cauchy step d_C = −(gᵀg / gᵀHg)·g
@@ -56,7 +58,7 @@ def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Func
     scale = ca.SX(0)
     for i in range(n):
         scale = ca.fmax(scale, ca.fabs(H[i, i]))
-    tol = pd_tol * scale + 1e-300
+    tol = pd_tol * scale  # pd_tol = 0: strictly positive pivots, as LAPACK's potrf
     L = [[ca.SX(0)] * n for _ in range(n)]
     pd = ca.SX(1)
     for j in range(n):
@@ -94,7 +96,7 @@ def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Func
 
 
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
-                         armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 1e-12,
+                         armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
                          cauchy_radius: float = 1.0, ftol: float = 1e-14, name: str = "newton_solve",
                          with_trajectories: bool = True) -> ca.Function:
     """The K-step safeguarded Newton solve of an unconstrained NLP as one MX Function
@@ -195,7 +197,7 @@ class NewtonCompiled(Solver):
     """
 
     options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,
-               "pd_tol": 1e-12, "cauchy_radius": 1.0, "jit": True, "flags": FAST_FLAGS}
+               "pd_tol": 0.0, "cauchy_radius": 1.0, "jit": True, "flags": FAST_FLAGS}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -207,9 +209,11 @@ class NewtonCompiled(Solver):
         for key in ("max_iter", "backtracks"):
             if isinstance(o[key], bool) or int(o[key]) != o[key] or o[key] < 1:
                 raise ValueError(f"{key}: must be a positive integer, got {o[key]!r}")
-        for key in ("gtol", "xtol", "ftol", "armijo", "pd_tol", "cauchy_radius"):
+        for key in ("gtol", "xtol", "ftol", "armijo", "cauchy_radius"):
             if not (np.isfinite(o[key]) and o[key] > 0):
                 raise ValueError(f"{key}: must be a finite number > 0, got {o[key]!r}")
+        if not (np.isfinite(o["pd_tol"]) and o["pd_tol"] >= 0):
+            raise ValueError(f"pd_tol: must be a finite number >= 0, got {o['pd_tol']!r}")
 
     def key(self) -> str:
         return f"newton-compiled:{sorted((k, str(v)) for k, v in self.opts.items())}"
