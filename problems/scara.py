@@ -121,8 +121,10 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--solver-options", default="{}", help="JSON dict of further solver options")
     parser.add_argument("--max-iter", type=int, default=NEWTON_BUDGET,
                         help=f"per-cycle iteration budget of gradient-newton (default {NEWTON_BUDGET})")
-    parser.add_argument("--no-jit", action="store_true",
-                        help="evaluate J, ∇J, ∇²J in CasADi's virtual machine instead of JIT-compiled C")
+    parser.add_argument("--jit", choices=["auto", "on", "off"], default="auto",
+                        help="JIT-compile J, ∇J, ∇²J (auto: on for set 1; off for set 2, whose HL = 24 Hessian "
+                             "is ~15 MB of C that gcc needs more than ten minutes for)")
+    parser.add_argument("--no-jit", dest="jit", action="store_const", const="off", help="same as --jit off")
     parser.add_argument("--Lambda", type=float, default=c["Lambda"], help="Λ of the PID block (Table 3.5)")
     parser.add_argument("--Lambda-filt", type=float, default=c["Lambda_filt"], help="Λ_filt of the smoother (3.32)")
     parser.add_argument("--R-a", type=float, default=c["R_a"], help="R_a of the abstract rotation")
@@ -148,7 +150,7 @@ def make_run(args: argparse.Namespace, adaptive: bool) -> ClosedLoopRun:
         options.setdefault("alpha_min", args.alpha_min)
         options.setdefault("max_iter", args.max_iter)
     if args.solver in ("gradient-newton", "gradient-descent"):
-        options.setdefault("jit", not args.no_jit)
+        options.setdefault("jit", args.jit == "on" or (args.jit == "auto" and problem.horizon <= 12))
     rhc = RecedingHorizon(problem, args.formulation, args.solver, options, mode=args.mode)
     kin = KinematicBlock(args.Lambda, dt, 4, "PID", qdd_max=c["qdd_max_k"])
     deformation = AbstractRotation(args.R_a, args.lambda_a, qdd_max=c["qdd_max_a"], perp=args.perp) if adaptive else None
