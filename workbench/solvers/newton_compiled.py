@@ -10,7 +10,8 @@ the mathematics.
 
 One step k (skipped — a ``Switch`` that costs nothing — once the solve has finished):
 
-1. J, g = ∇J, H = ∇²J at w_k (exact AD); finished ("converged") if ‖g‖∞ ≤ gtol;
+1. J, g = ∇J at w_k (exact AD); finished ("converged") if ‖g‖∞ ≤ gtol; otherwise H = ∇²J
+   (exact AD; evaluated only here, so a converged step costs a gradient, not a Hessian);
 2. Cholesky of H, unrolled in C; where a pivot is ≤ pd_tol·max|diag H| (default pd_tol = 0:
    any non-positive pivot, as LAPACK's potrf and so "gradient-newton") the Hessian is taken as
    not positive definite (the thesis' reason for its gradient phase, §3.3.2). A relative
@@ -114,8 +115,14 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
     f_J = ca.Function("cost", [nlp.w, nlp.p], [nlp.f])
     f_Jg = ca.Function("cost_grad", [nlp.w, nlp.p], [nlp.f, grad])
-    f_Jgh = ca.Function("cost_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess])
-    directions = _cholesky_directions(n, pd_tol, cauchy_radius)
+    # ∇²J is by far the costliest piece (SCARA HL = 12: ≈125k SX nodes against ≈5k for ∇J), so
+    # it is evaluated only in steps that will use it, i.e. when ‖∇J‖∞ > gtol.
+    f_H = ca.Function.conditional("hess_if", [ca.Function("cost_hess", [nlp.w, nlp.p], [hess])],
+                                  ca.Function("cost_hess_skip", [nlp.w, nlp.p], [ca.DM.zeros(n, n)]))
+    gs, Hs, ws = ca.SX.sym("g", n), ca.SX.sym("H", n, n), ca.SX.sym("w", n)
+    directions = ca.Function.conditional(  # the unrolled Cholesky, skipped in converged steps too
+        "directions_if", [_cholesky_directions(n, pd_tol, cauchy_radius)],
+        ca.Function("directions_skip", [gs, Hs, ws], [ca.SX.zeros(n), ca.SX(0), ca.SX.zeros(n)]))
 
     # One backtracking trial on the state s = [w; J; accepted]: evaluated only while not accepted.
     s = ca.SX.sym("s", n + 2)
@@ -133,10 +140,11 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     # evaluated only while not done.
     z, pm = ca.MX.sym("z", n + 5), ca.MX.sym("p", n_p)
     w = z[:n]
-    J0, g, H = f_Jgh(w, pm)
+    J0, g = f_Jg(w, pm)
     gn0 = ca.mmax(ca.fabs(g))
     conv = gn0 <= gtol
-    dN, pd, dC = directions(g, H, w)
+    H = f_H(conv, w, pm)
+    dN, pd, dC = directions(conv, g, H, w)
     st = ca.vertcat(w, J0, 0)
     for i in range(int(backtracks)):  # Newton trials (skipped when not positive definite)
         st = trial(ca.fmax(ca.fmax(st[n + 1], 1 - pd), conv), st, w, dN, 0.5 ** i, J0, ca.dot(g, dN), pm)
