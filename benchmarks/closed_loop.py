@@ -61,7 +61,7 @@ CASES = [
     ("furuta-adaptive-rhc C_F=0", "furuta-adaptive-rhc", []),
     ("furuta-adaptive-rhc C_F=1000", "furuta-adaptive-rhc", ["--penalty", "1000"]),
     ("scara-heavy-rhc set 1", "scara-heavy-rhc", ["--set", "1"]),
-    ("scara-heavy-rhc set 1, Δu=500", "scara-heavy-rhc", ["--set", "1", "--force-limit", "500"]),
+    ("scara-heavy-rhc set 1, Δu=500", "scara-heavy-rhc", ["--set", "1", "--delta-u", "500"]),
 ]
 
 PARTS = ("solve", "rhc_other", "smoother", "tracker", "controller_other", "plant", "loop")
