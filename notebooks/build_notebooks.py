@@ -23,14 +23,19 @@ if SIZE not in ("quick", "full"):
     raise ValueError(f"WORKBENCH_NOTEBOOK_SIZE: expected 'quick' or 'full', got {SIZE!r}")
 QUICK = SIZE == "quick"
 
-import tempfile
+import io, tempfile, warnings
 from pathlib import Path
-import matplotlib
-matplotlib.use("Agg")            # figures render the same in a kernel and headless in the tests
 import matplotlib.pyplot as plt
-import warnings
-warnings.filterwarnings("ignore", message="IProgress not found")   # tqdm without ipywidgets
 from IPython.display import Image, Markdown, display
+warnings.filterwarnings("ignore", message="IProgress not found")   # tqdm without ipywidgets
+
+def show(fig=None):
+    """Display a figure as PNG, whatever matplotlib backend is active (some experiments switch to Agg)."""
+    fig = fig or plt.gcf()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    display(Image(data=buf.getvalue()))
 OUT = Path(tempfile.mkdtemp(prefix="workbench-notebook-"))   # results of this session
 print(f"size {SIZE}; results in {OUT}")'''
 
@@ -253,7 +258,7 @@ fig, ax = plt.subplots(figsize=(6, 3.5))
 for method, d in table.groupby("method"):
     ax.plot(d["horizon"], d["solve_time_median_s"] * 1e6, "o-", label=method)
 ax.set_xlabel("horizon HL"); ax.set_ylabel("median solve time [µs]"); ax.set_yscale("log"); ax.legend()
-plt.show()
+show()
 assert (table["cost_gap_max"] < 1e-6).all(), "both methods should reach the same optimum"
 '''),
 ]
@@ -341,7 +346,7 @@ for s in comp.summary:
 ax.set_xscale("log"); ax.set_yscale("log")
 ax.set_xlabel("median solve time per step [µs]"); ax.set_ylabel("max cost gap (floored at 1e-18)")
 ax.set_title(f"Furuta / {scenario}: {STEPS} replayed steps")
-plt.show()
+show()
 '''),
     md('''
 ### With the force penalty $C_F = 1000$
@@ -383,7 +388,7 @@ pivot.round(1)
     code('''
 ax = pivot.plot(marker="o", logy=True, figsize=(7, 4))
 ax.set_ylabel("median solve time [µs]"); ax.set_xlabel("horizon HL")
-plt.show()
+show()
 display(Image(filename=str(OUT / "sweep" / "sweep_gap.png")))
 '''),
     md('''
@@ -441,7 +446,7 @@ for label, log in logs.items():
 for j, ax in enumerate(axes):
     ax.set_ylabel(f"$q^O_{j+1} - q_{j+1}$ [rad]"); ax.legend(fontsize=8)
 axes[-1].set_xlabel("t [s]"); axes[0].set_title("Tracking error of the optimised trajectory")
-plt.show()
+show()
 for label in logs:
     s = furuta[label]
     print(f"{label:13s} RMS(q^O - q) = {np.array(s['rms_error_optimized'])}  max|F| exerted = {np.array(s['max_abs_force'])}")
@@ -454,7 +459,7 @@ for j, ax in enumerate(axes):
     ax.plot(log.time, log["force_applied"][:, j], lw=1, label="$F^a$ exerted by the adaptive tracker")
     ax.set_ylabel(f"joint {j+1} [N·m]"); ax.legend(fontsize=7)
 axes[-1].set_xlabel("t [s]")
-plt.show()
+show()
 ratio = np.max(np.abs(log["force_optimized"]), axis=0) / np.max(np.abs(log["force_applied"]), axis=0)
 print("max |F^o| / max |F^a| per joint:", ratio.round(2))
 """),
@@ -474,7 +479,7 @@ axes[0].plot(log.time, log["disturbance_force"][:, 0], lw=0.8); axes[0].set_titl
 axes[0].set_xlabel("t [s]")
 axes[1].plot(log.time, tracking_error(log, "q_optimized", "q")[:, 0], lw=0.8)
 axes[1].set_title("$q^O_1 - q_1$ (adaptive) [rad]"); axes[1].set_xlabel("t [s]")
-plt.tight_layout(); plt.show()
+plt.tight_layout(); show()
 """),
     md("""
 ## SCARA (3.33)–(3.36) on the heavy model (§3.3.2)
@@ -498,7 +503,7 @@ for j, ax in enumerate(axes):
     ax.plot(log.time, log["q"][:, j], lw=1, label="$q$")
     ax.set_ylabel(log.coordinates[j])
 axes[0].legend(fontsize=7); axes[-1].set_xlabel("t [s]")
-plt.show()
+show()
 """),
     md("""
 ## The report
@@ -564,7 +569,7 @@ for name in ("big, no limit", "big, Q_max, no anti-windup", "big, Q_max, anti-wi
 axes[0].set_ylabel("$q^N - q$ [m]"); axes[1].set_ylabel("force exerted [N]"); axes[2].set_ylabel("$e_{Int}$ [m·s]")
 axes[1].axhline(300, color="k", lw=0.5, ls=":"); axes[1].axhline(-300, color="k", lw=0.5, ls=":")
 axes[0].legend(fontsize=7); axes[-1].set_xlabel("t [s]"); axes[0].set_title("Big amplitude")
-plt.show()
+show()
 """),
     code("""
 fig, ax = plt.subplots(figsize=(9, 3))
@@ -572,7 +577,7 @@ for name in ("small, Q_max, no anti-windup", "small, Q_max, anti-windup"):
     log, _ = runs[name]
     ax.plot(log.time, log["q_nominal"][:, 0] - log["q"][:, 0], lw=0.8, label=name)
 ax.set_ylabel("$q^N - q$ [m]"); ax.set_xlabel("t [s]"); ax.legend(fontsize=7); ax.set_title("Small amplitude")
-plt.show()
+show()
 """),
     code("""
 rms = {name: s["rms_error_nominal"][0] for name, (_, s) in runs.items()}
@@ -655,7 +660,7 @@ display(agg.style.format("{:.3e}") if hasattr(agg, "style") else agg)
 fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
 for ax, col, label in zip(axes, ["metrics.true.mae_q", "metrics.true.mae_qd"], ["MAE of q [m]", "MAE of q̇ [m/s]"]):
     agg[col].plot.bar(ax=ax, logy=True, rot=0); ax.set_ylabel(label); ax.legend(fontsize=7)
-plt.tight_layout(); plt.show()
+plt.tight_layout(); show()
 """),
     md("""
 ## One run up close
@@ -672,7 +677,7 @@ axes[0].plot(log.time, log["q"][:, 0], lw=1, label="true q"); axes[0].plot(log.t
 axes[0].legend(fontsize=7); axes[0].set_ylabel("q [m]")
 axes[1].plot(log.time, log["qd"][:, 0] - log["qd_estimated"][:, 0], lw=0.8); axes[1].set_ylabel("q̇ - estimate [m/s]")
 axes[1].set_xlabel("t [s]"); axes[0].set_title(f"{row['method']}, {row['condition']}, seed {row['seed']}")
-plt.show()
+show()
 """),
 ]
 
@@ -736,7 +741,7 @@ log = load_log(online, "log")
 fig, ax = plt.subplots(figsize=(8, 3))
 ax.plot(log.time, log["q_nominal"][:, 0] - log["q"][:, 0], lw=0.8)
 ax.set_xlabel("t [s]"); ax.set_ylabel("$q^N - q$ [m]"); ax.set_title("RFPT tracking while the swarm replaces the model")
-plt.show()
+show()
 """),
     md("""
 The thesis' reading: the individual parameters need not come out right, because the log excites only

@@ -27,10 +27,12 @@ def test_notebook_is_stored_without_outputs(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes_in_quick_size(path, tmp_path, monkeypatch):
     monkeypatch.setenv("WORKBENCH_NOTEBOOK_SIZE", "quick")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
     nb = nbformat.read(path, as_version=4)
     client = NotebookClient(nb, timeout=300, kernel_name="python3", allow_errors=False,
                             resources={"metadata": {"path": str(tmp_path)}})
     t0 = time.perf_counter()
     client.execute()  # raises CellExecutionError naming the failing cell
-    print(f"{path.stem}: {time.perf_counter() - t0:.1f} s")
+    images = sum("image/png" in out.get("data", {}) for cell in nb.cells if cell.cell_type == "code"
+                 for out in cell.outputs)
+    print(f"{path.stem}: {time.perf_counter() - t0:.1f} s, {images} figures")
+    assert images >= 1, "a notebook tells its story with figures; none was displayed"

@@ -213,18 +213,17 @@ def _inline(text: str) -> str:
 
 # ----------------------------------------------------------------------------- helpers
 def _fig_bytes(fig) -> bytes:
-    import matplotlib.pyplot as plt
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, bbox_inches="tight", metadata={"Software": None})
-    plt.close(fig)
     return buf.getvalue()
 
 
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+def _figure(nrows: int = 1, ncols: int = 1, **kwargs):
+    """A figure drawn on the Agg canvas without pyplot, so rendering a report never switches the
+    caller's matplotlib backend (e.g. a notebook's inline backend)."""
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=kwargs.pop("figsize", None))
+    return fig, fig.subplots(nrows, ncols, **kwargs)
 
 
 def _fmt(v, fmt: str) -> str:
@@ -305,8 +304,7 @@ def save_comparison(comp, folder: str | Path, render_figures: bool = True) -> Pa
 
 
 def _timing_figure(records: pd.DataFrame, methods: list[str], unit: str = "RHC step") -> bytes:
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(9, 0.6 * len(methods) + 1.6))
+    fig, ax = _figure(figsize=(9, 0.6 * len(methods) + 1.6))
     pos, data, colors = [], [], []
     for i, m in enumerate(methods):
         d = records[records["method"] == m]
@@ -336,8 +334,7 @@ def _timing_figure(records: pd.DataFrame, methods: list[str], unit: str = "RHC s
 
 
 def _cost_violation_figure(records: pd.DataFrame, methods: list[str]) -> bytes:
-    plt = _plt()
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = _figure(2, 1, figsize=(9, 6), sharex=True)
     for m in methods:
         d = records[records["method"] == m]
         axes[0].semilogy(d["step"], np.maximum(d["cost_gap"].abs(), 1e-18), ".-", label=m, ms=3)
@@ -350,9 +347,8 @@ def _cost_violation_figure(records: pd.DataFrame, methods: list[str]) -> bytes:
 
 
 def _trajectory_figure(traj: pd.DataFrame) -> bytes:
-    plt = _plt()
     qcols = [c for c in traj.columns if re.fullmatch(r"q\d+", c)]
-    fig, axes = plt.subplots(len(qcols), 1, figsize=(9, 2.6 * len(qcols)), sharex=True, squeeze=False)
+    fig, axes = _figure(len(qcols), 1, figsize=(9, 2.6 * len(qcols)), sharex=True, squeeze=False)
     for j, c in enumerate(qcols):
         ax = axes[j, 0]
         for m, d in traj.groupby("method", sort=False):
@@ -558,8 +554,7 @@ def _iter_run_files(folder: Path):
 
 
 def _sweep_figure(ok: pd.DataFrame, axis: str, what: str, ylabel: str) -> bytes:
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = _figure(figsize=(8, 4))
     group = [c for c in ("problem", "scenario", "method") if c in ok and ok[c].nunique() > 1] or ["method"]
     for key, d in ok.groupby(group, sort=False):
         d = d.sort_values(axis)
