@@ -57,13 +57,10 @@ TABLE_4_1_APPROXIMATE = {"m": 10.0, "k": 400.0, "b": 2.1, "d": 2.0, "a": 1.2, "c
 DRAG_READINGS = ("units", "as-printed")
 
 
-def vdp_inverse_dynamics(q, qd, qdd, p):
-    """u = m q̈ + b(q² − a²) q̇ + k q, eq. (4.21)."""
-    return [p["m"] * qdd[0] + p["b"] * (q[0] ** 2 - p["a"] ** 2) * qd[0] + p["k"] * q[0]]
-
-
 def build_vdp_model() -> Model:
-    """Van der Pol (4.21), Table 4.3, variants ``exact`` and ``approximate``."""
+    """Van der Pol (4.21) — the same equation as (5.1b), written once in problems/vdp_pso.py —
+    with Table 4.3's values, variants ``exact`` and ``approximate``."""
+    from problems.vdp_pso import inverse_dynamics as vdp_inverse_dynamics
     return Model.from_inverse_dynamics("vdp_4_21", ["q"], TABLE_4_3, vdp_inverse_dynamics, controls=["u"],
                                        variants={"approximate": TABLE_4_3_APPROXIMATE})
 
