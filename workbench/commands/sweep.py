@@ -24,6 +24,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(f"sweep {spec.name}: {res.total} runs; {res.skipped} already done, {res.computed} computed now "
           f"({res.errors} raised), {res.lost} lost to the infrastructure; {res.wall_time_s:.1f} s")
     print(f"results: {res.folder}  (load with workbench.sweep.load_sweep)")
+    if (res.folder / "report.html").is_file() and not res.interrupted:
+        print(f"report: {res.folder / 'report.html'}")
     if res.interrupted:
         print("interrupted: run the same command again to resume")
         return 130
