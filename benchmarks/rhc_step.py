@@ -41,8 +41,10 @@ from workbench.io import atomic_write_json  # noqa: E402
 REFERENCE = "constrained/ipopt"
 COMPILED = Method("embedded", "newton-compiled")
 
-#: (problem, scenario) pairs benchmarked by default; SCARA only where problems/scara.py exists.
-CASES = [("furuta", "default"), ("furuta", "penalized"), ("scara", None)]
+#: (problem, scenario) pairs benchmarked by default; SCARA only where problems/scara.py exists
+#: (set 1 without and with the Δ_u = 500 force penalty; set 2, HL = 24, only on request with
+#: --scenario set2: its exact Hessian takes many minutes to compile).
+CASES = [("furuta", "default"), ("furuta", "penalized"), ("scara", "default"), ("scara", "delta-u-500")]
 
 
 def _available(name: str) -> bool:
@@ -114,7 +116,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--steps", type=int, default=200, help="replayed RHC steps per method (default 200)")
     ap.add_argument("--problems", default="furuta,scara", help="comma-separated problems (default furuta,scara)")
     ap.add_argument("--scenario", default=None, help="only this scenario (default: furuta default+penalized, "
-                                                      "every scara scenario)")
+                                                      "scara default+delta-u-500)")
     ap.add_argument("--methods", default=None, help="comma-separated subset of methods (default: all applicable)")
     ap.add_argument("--no-jit", action="store_true", help="every method in CasADi's virtual machine")
     ap.add_argument("--json", default=None, help="write the rows as JSON here")
@@ -132,6 +134,8 @@ def main(argv: list[str] | None = None) -> dict:
         if not _available(problem):
             print(f"\n{problem}: problems/{problem}.py not present — skipped")
             continue
+        if args.scenario and scenario != CASES[[c[0] for c in CASES].index(problem)][1]:
+            continue  # --scenario: run it once per problem
         scens = [args.scenario] if args.scenario else ([scenario] if scenario else scenarios_of(problem, None))
         for scen in scens:
             case_rows = bench_case(problem, scen, args.steps, not args.no_jit, methods)
