@@ -116,6 +116,22 @@ def test_newton_compiled_reaches_the_gradient_newton_optimum(furuta_penalized, t
         U = a.u
 
 
+def test_chord_steps_reach_the_same_optimum(furuta_penalized):
+    # hessian="once-per-solve": ∇²J at the first step only; the gradient stays exact, so the
+    # warm-started RHC solves reach the optimum of the Newton solves.
+    problem, nlp, ps = furuta_penalized
+    U = None
+    for p in ps:
+        w0 = nlp.default_guess(p) if U is None else nlp.guess_from_controls(np.concatenate([U[:, 1:], U[:, -1:]], 1), p)
+        chord = solve(nlp, "newton-compiled", w0=w0, p=p, jit=False, hessian="once-per-solve")
+        newton = solve(nlp, "newton-compiled", w0=w0, p=p, jit=False)
+        assert chord.success and newton.success
+        assert abs(chord.cost - newton.cost) <= 1e-9 * abs(newton.cost)
+        U = newton.u
+    with pytest.raises(ValueError, match="hessian"):
+        prepared(nlp, "newton-compiled", hessian="sometimes")
+
+
 def test_non_convergence_is_reported(furuta_penalized):
     problem, nlp, ps = furuta_penalized
     far = np.full(nlp.n_w, 50.0)  # far out on the |F| penalty: one step cannot converge

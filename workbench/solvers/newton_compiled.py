@@ -99,7 +99,7 @@ def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Func
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
                          cauchy_radius: float = 1.0, ftol: float = 1e-14, name: str = "newton_solve",
-                         with_trajectories: bool = True) -> ca.Function:
+                         with_trajectories: bool = True, hessian: str = "every-step") -> ca.Function:
     """The K-step safeguarded Newton solve of an unconstrained NLP as one MX Function
     ``(w0, p) -> (w, info[, q, qd, u])`` with info = [J, converged, steps, code, ‖∇J‖∞,
     max_violation, finite] (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled, 4 Newton decrement): the
@@ -110,6 +110,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     ok, why = _unconstrained_only(nlp)
     if not ok:
         raise ValueError(f"nlp: newton-compiled {why}")
+    if hessian not in ("every-step", "once-per-solve"):
+        raise ValueError(f"hessian: expected 'every-step' or 'once-per-solve', got {hessian!r}")
     n, n_p = nlp.n_w, int(nlp.p.numel())
     grad = ca.gradient(nlp.f, nlp.w)
     hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
@@ -119,6 +121,9 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     # it is evaluated only in steps that will use it, i.e. when ‖∇J‖∞ > gtol.
     f_H = ca.Function.conditional("hess_if", [ca.Function("cost_hess", [nlp.w, nlp.p], [hess])],
                                   ca.Function("cost_hess_skip", [nlp.w, nlp.p], [ca.DM.zeros(n, n)]))
+    Hk = ca.SX.sym("H", n, n)
+    f_H_kept = ca.Function.conditional("hess_kept_if", [ca.Function("cost_hess", [nlp.w, nlp.p, Hk], [hess])],
+                                       ca.Function("cost_hess_kept", [nlp.w, nlp.p, Hk], [Hk]))
     gs, Hs, ws = ca.SX.sym("g", n), ca.SX.sym("H", n, n), ca.SX.sym("w", n)
     directions = ca.Function.conditional(  # the unrolled Cholesky, skipped in converged steps too
         "directions_if", [_cholesky_directions(n, pd_tol, cauchy_radius)],
@@ -138,12 +143,18 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
 
     # One Newton step on the state z = [w; done; steps; code; J(w); ‖∇J(w)‖∞ or NaN if unknown],
     # evaluated only while not done.
-    z, pm = ca.MX.sym("z", n + 5), ca.MX.sym("p", n_p)
+    # With hessian="once-per-solve" z also carries [have ∇²J; vec(∇²J)] (chord steps).
+    reuse = hessian == "once-per-solve"
+    z, pm = ca.MX.sym("z", n + 5 + (1 + n * n if reuse else 0)), ca.MX.sym("p", n_p)
     w = z[:n]
     J0, g = f_Jg(w, pm)
     gn0 = ca.mmax(ca.fabs(g))
     conv = gn0 <= gtol
-    H = f_H(conv, w, pm)
+    if reuse:
+        have, H_prev = z[n + 5], ca.reshape(z[n + 6:], n, n)
+        H = f_H_kept(ca.fmax(conv, have), w, pm, H_prev)
+    else:
+        H = f_H(conv, w, pm)
     dN, pd, dC = directions(conv, g, H, w)
     st = ca.vertcat(w, J0, 0)
     for i in range(int(backtracks)):  # Newton trials (skipped when not positive definite)
@@ -160,6 +171,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     w_next = ca.if_else(conv, w, st[:n])
     z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code,
                         ca.if_else(conv, J0, st[n]), ca.if_else(conv, gn0, ca.if_else(accepted, np.nan, gn0)))
+    if reuse:
+        z_next = ca.vertcat(z_next, ca.fmax(have, 1 - conv), ca.vec(H))
     step_eval = ca.Function("newton_step", [z, pm], [z_next])
     step_skip = ca.Function("newton_skip", [z, pm], [z])
     step = ca.Function.conditional("newton_step_if", [step_eval], step_skip)
@@ -172,7 +185,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
                                     ca.Function("final_known", [wf, pf, Jf, gf], [Jf, gf]))
 
     w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
-    zk = ca.vertcat(w_in, 0, 0, 0, np.nan, np.nan)
+    zk = ca.vertcat(w_in, 0, 0, 0, np.nan, np.nan, *([0, ca.DM.zeros(n * n)] if reuse else []))
     for _ in range(int(max_iter)):  # K unrolled steps; finished steps cost one branch each
         zk = step(zk[n], zk, p_in)
     w_out = zk[:n]
@@ -196,7 +209,9 @@ class NewtonCompiled(Solver):
     definite, Armijo backtracking) on the embedded NLP, as one compiled CasADi Function.
 
     Options: max_iter (K), gtol (‖∇J‖∞), xtol (Newton step), ftol (Newton decrement relative
-    to |J|), armijo, backtracks, pd_tol,
+    to |J|), armijo, backtracks, pd_tol, hessian ("every-step": Newton; "once-per-solve": ∇²J
+    at the first step only, chord steps after it — the same optimum, since the gradient stays
+    exact, for one Hessian per solve; ∇²J dominates the cost of large horizons),
     cauchy_radius; jit (True: compile to C with ``flags`` and cache on disk; False: the same
     Function in CasADi's virtual machine). Compile time is kept in ``extra["compile"]`` of each
     result and never counted in a solve; ``solver_time`` is the compiled call alone,
@@ -205,7 +220,7 @@ class NewtonCompiled(Solver):
     """
 
     options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,
-               "pd_tol": 0.0, "cauchy_radius": 1.0, "jit": True, "flags": FAST_FLAGS}
+               "pd_tol": 0.0, "cauchy_radius": 1.0, "hessian": "every-step", "jit": True, "flags": FAST_FLAGS}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -220,6 +235,8 @@ class NewtonCompiled(Solver):
         for key in ("gtol", "xtol", "ftol", "armijo", "cauchy_radius"):
             if not (np.isfinite(o[key]) and o[key] > 0):
                 raise ValueError(f"{key}: must be a finite number > 0, got {o[key]!r}")
+        if o["hessian"] not in ("every-step", "once-per-solve"):
+            raise ValueError(f"hessian: expected 'every-step' or 'once-per-solve', got {o['hessian']!r}")
         if not (np.isfinite(o["pd_tol"]) and o["pd_tol"] >= 0):
             raise ValueError(f"pd_tol: must be a finite number >= 0, got {o['pd_tol']!r}")
 
@@ -231,7 +248,8 @@ class NewtonCompiled(Solver):
             o = self.opts
             t0 = time.perf_counter()
             fn = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"],
-                                      int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"])
+                                      int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"],
+                                      hessian=o["hessian"])
             build_time = time.perf_counter() - t0
             info = {"mode": "vm", "symbolic_time": build_time}
             if o["jit"]:
