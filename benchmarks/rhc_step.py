@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import sys
 from pathlib import Path
@@ -119,12 +120,18 @@ def main(argv: list[str] | None = None) -> dict:
                                                       "scara default+delta-u-500)")
     ap.add_argument("--methods", default=None, help="comma-separated subset of methods (default: all applicable)")
     ap.add_argument("--no-jit", action="store_true", help="every method in CasADi's virtual machine")
+    ap.add_argument("--compiled-options", default="{}",
+                    help='JSON options of embedded/newton-compiled, e.g. \'{"hessian": "once-per-solve"}\'')
     ap.add_argument("--json", default=None, help="write the rows as JSON here")
     args = ap.parse_args(argv)
     if args.steps < 2:
         raise ValueError("--steps: need at least 2 (step 0 is the cold start)")
     wanted = [p.strip() for p in args.problems.split(",") if p.strip()]
     methods = [m.strip() for m in args.methods.split(",")] if args.methods else None
+    try:
+        compiled_options = json.loads(args.compiled_options)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"--compiled-options: not valid JSON ({exc})") from None
     load0 = os.getloadavg()
     print(f"load average at start {load0} on {os.cpu_count()} cores — tails (p95, max) suffer most from load")
     rows: list[dict] = []
@@ -138,7 +145,7 @@ def main(argv: list[str] | None = None) -> dict:
             continue  # --scenario: run it once per problem
         scens = [args.scenario] if args.scenario else ([scenario] if scenario else scenarios_of(problem, None))
         for scen in scens:
-            case_rows = bench_case(problem, scen, args.steps, not args.no_jit, methods)
+            case_rows = bench_case(problem, scen, args.steps, not args.no_jit, methods, compiled_options)
             print_rows(case_rows)
             rows.extend(case_rows)
     out = {"rows": rows, "machine": {**machine_info(), "load_average_start": list(load0),
