@@ -116,7 +116,9 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     add_rhc_arguments(parser)
     c = TABLE_3_5
     parser.add_argument("--set", type=int, choices=[1, 2], default=1, help="set 1 {dt 1e-4, 4000, HL 12} or 2 {dt/2, 2x, 2x}")
-    parser.add_argument("--alpha-min", type=float, default=c["alpha_min"], help="α_min of the solver (1e-2; 1e-1 in §3.3.2 II/III)")
+    parser.add_argument("--alpha-min", type=float, default=c["alpha_min"],
+                        help="α_min, Table 3.5's 'stopping limit in minimum seeking' (1e-2; 1e-1 in §3.3.2 II/III): "
+                             "read as gradient-newton's step_stop, the smallest accepted damped Newton step")
     parser.add_argument("--delta-u", type=float, default=None, help="Δ_u of the force penalty (495 or 500; default none)")
     parser.add_argument("--solver-options", default="{}", help="JSON dict of further solver options")
     parser.add_argument("--max-iter", type=int, default=NEWTON_BUDGET,
@@ -147,7 +149,7 @@ def make_run(args: argparse.Namespace, adaptive: bool) -> ClosedLoopRun:
     except json.JSONDecodeError as exc:
         raise ValueError(f"--solver-options: not valid JSON ({exc})") from None
     if args.solver == "gradient-newton":
-        options.setdefault("alpha_min", args.alpha_min)
+        options.setdefault("step_stop", args.alpha_min)
         options.setdefault("max_iter", args.max_iter)
     if args.solver in ("gradient-newton", "gradient-descent"):
         options.setdefault("jit", args.jit == "on" or (args.jit == "auto" and problem.horizon <= 12))
@@ -175,8 +177,8 @@ PROBLEM = ProblemDefinition(
         "delta-u-495": Scenario("delta-u-495", "set 1 with force penalty Δ_u = 495", lambda: build(1, 495.0)),
         "delta-u-500": Scenario("delta-u-500", "set 1 with force penalty Δ_u = 500", lambda: build(1, 500.0)),
     },
-    methods=[Method("embedded", "gradient-newton", solver_options={"alpha_min": 1e-2}, label="embedded/gradient-newton α_min 1e-2"),
-             Method("embedded", "gradient-newton", solver_options={"alpha_min": 1e-1}, label="embedded/gradient-newton α_min 1e-1"),
+    methods=[Method("embedded", "gradient-newton", solver_options={"step_stop": 1e-2}, label="embedded/gradient-newton α_min 1e-2"),
+             Method("embedded", "gradient-newton", solver_options={"step_stop": 1e-1}, label="embedded/gradient-newton α_min 1e-1"),
              Method("embedded", "ipopt"), Method("constrained", "ipopt")],
     experiments={"scara-heavy-rhc": Experiment(
         "scara-heavy-rhc",

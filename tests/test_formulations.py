@@ -115,3 +115,16 @@ def test_failing_solver_returns_success_false_with_a_message():
     assert not g.success and "not converged" in g.message
     d = wb.solve(wb.build_nlp(prob, "embedded"), "gradient-descent", p=p, max_iter=5, w0=np.full(8, 0.1))
     assert not d.success and d.iterations == 5
+
+
+def test_step_stop_is_the_thesis_stopping_limit_in_minimum_seeking():
+    """Table 3.5's α_min read as the smallest accepted damped Newton step (after the transition):
+    a larger limit stops earlier, at a less precise minimum (§3.3.2 II), and says so."""
+    prob = build(penalty=1000.0)
+    p = _instance(prob)
+    nlp = wb.build_nlp(prob, "embedded")
+    full = wb.solve(nlp, "gradient-newton", p=p, w0=np.full(8, 0.1))
+    early = wb.solve(nlp, "gradient-newton", p=p, w0=np.full(8, 0.1), step_stop=0.1)
+    assert full.status == "converged"
+    assert early.status == "step_limit" and early.success and "step_stop" in early.message
+    assert early.iterations < full.iterations and early.cost > full.cost

@@ -28,7 +28,9 @@ def jit_options(jit: bool) -> dict:
         import warnings
         warnings.warn("no C compiler found: CasADi functions run in the virtual machine (jit ignored)")
         return {}
-    return {"jit": True, "compiler": "shell", "jit_cleanup": True,
+    # jit_cleanup off: the whole scratch folder is removed at exit instead (CasADi's own clean-up
+    # would run after that, at interpreter shutdown, and warn about files already gone)
+    return {"jit": True, "compiler": "shell", "jit_cleanup": False,
             "jit_options": {"flags": ["-O1"], "verbose": False, "directory": _jit_directory()}}
 
 

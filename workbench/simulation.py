@@ -197,10 +197,10 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
                 status, stop = "stopped", {"step": k, "time": float(t), "signal": "plant",
                                            "reason": f"{type(exc).__name__}: {exc}"}
                 break
-            row.update({"force_applied": plant.applied_force, "qdd_real": plant.qdd_real,
-                        "disturbance_force": plant.disturbance_force})
-            row.update(plant.hidden_state())
-            problem = bad(row) or bad({"x_next": plant.x})
+            after = {"force_applied": plant.applied_force, "qdd_real": plant.qdd_real,
+                     "disturbance_force": plant.disturbance_force, **plant.hidden_state()}
+            row.update(after)
+            problem = bad({**after, "x_next": plant.x})  # the controller's part was checked above
         if problem is not None:
             status, stop = "stopped", {"step": k, "time": float(t), "signal": problem[0], "reason": problem[1]}
             break

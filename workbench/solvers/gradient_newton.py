@@ -39,10 +39,18 @@ class GradientNewton(Solver):
     """Adaptive-step gradient descent (α ×1.2 on decrease, ÷1.2 on increase, within
     [α_min, α_max]) that switches to Newton's method with the exact Hessian wherever ∇²J is
     positive definite; Newton steps use Armijo backtracking. Converged when ‖∇J‖∞ ≤ gtol or
-    the Newton step is below xtol·(1 + ‖w‖)."""
+    the Newton step is below xtol·(1 + ‖w‖).
+
+    ``step_stop`` is Table 3.5's α_min, "stopping limit in minimum seeking" (§3.3.2 II: raising
+    it to 0.1 gives "a less precise approximation of the local minimum" for less time). Reading:
+    the smallest accepted step length of the damped Newton step once the Newton phase has begun
+    (at least one Newton step accepted); when the line search would then have to go below it,
+    minimum seeking stops there (status "step_limit", counted as a success, as the thesis does).
+    Before the transition a failed Newton line search falls back to gradient steps as usual.
+    None (default) disables it. ``alpha_min``/``alpha_max`` bound the gradient step."""
 
     options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
-               "xtol": 1e-12, "armijo": 1e-4, "backtracks": 30, "jit": False}
+               "xtol": 1e-12, "armijo": 1e-4, "backtracks": 30, "step_stop": None, "jit": False}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -88,8 +96,13 @@ class GradientNewton(Solver):
                             newton_steps += 1
                             break
                         step *= 0.5
+                        if o["step_stop"] is not None and newton_steps and step < o["step_stop"]:
+                            status, ok = "step_limit", True
+                            break
                     else:
                         d = None  # no decrease along the Newton direction: take a gradient step
+                    if status == "step_limit":
+                        break
                     if d is not None:
                         continue
                 wn = w - alpha * g
@@ -101,7 +114,8 @@ class GradientNewton(Solver):
                     alpha = max(alpha / 1.2, o["alpha_min"])
                 gd_steps += 1
         msg = {"converged": "converged", "max_iter": f"not converged within {o['max_iter']} iterations",
-               "non_finite": "non-finite cost or gradient"}[status]
+               "non_finite": "non-finite cost or gradient",
+               "step_limit": f"stopped: the Newton line search needed a step below step_stop = {o['step_stop']}"}[status]
         return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=it,
                       wall_time=t.elapsed, cost=J, newton_steps=newton_steps, gradient_steps=gd_steps)
 

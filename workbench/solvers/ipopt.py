@@ -9,6 +9,16 @@ from ..fastcall import in_jit_directory, jit_options
 from .base import SOLVERS, Solver, SolveResult, Timer, finish
 
 
+def solver_stats(solver: ca.Function) -> dict:
+    """nlpsol stats, or a record of why there are none: CasADi's Sqpmethod.stats() has been seen
+    to raise ("basic_string: construction from null") after some QP failures; the result is then
+    reported as not certified instead of crashing a comparison or a closed loop."""
+    try:
+        return solver.stats()
+    except RuntimeError as exc:
+        return {"success": False, "return_status": f"stats_unavailable ({str(exc).splitlines()[-1].strip()})"}
+
+
 def nlpsol_stats_result(nlp: NLP, name: str, sol: dict, stats: dict, w0, p, wall: float) -> SolveResult:
     w = np.asarray(sol["x"]).reshape(-1)
     status = str(stats.get("return_status", "unknown"))
@@ -44,7 +54,7 @@ class Ipopt(Solver):
             ipopt = {"tol": o["tol"], "max_iter": int(o["max_iter"]), "acceptable_tol": o["acceptable_tol"],
                      "print_level": int(o["print_level"]), "hessian_approximation": o["hessian_approximation"],
                      "sb": "yes"}
-            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "record_time": True}
             opts.update(jit_options(bool(o["jit"])))
             with in_jit_directory(bool(opts.get("jit"))):
                 return ca.nlpsol("ipopt_solver", "ipopt", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
@@ -54,4 +64,4 @@ class Ipopt(Solver):
         zeros = np.zeros(nlp.n_g)
         with Timer() as t:
             sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=zeros, ubg=zeros)
-        return nlpsol_stats_result(nlp, self.name, sol, self._solver.stats(), w0, p, t.elapsed)
+        return nlpsol_stats_result(nlp, self.name, sol, solver_stats(self._solver), w0, p, t.elapsed)

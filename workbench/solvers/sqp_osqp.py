@@ -7,7 +7,7 @@ import numpy as np
 from ..formulations.base import NLP
 from ..fastcall import in_jit_directory, jit_options
 from .base import SOLVERS, Solver, SolveResult, Timer
-from .ipopt import nlpsol_stats_result
+from .ipopt import nlpsol_stats_result, solver_stats
 
 
 @SOLVERS.register("sqp-osqp")
@@ -33,7 +33,7 @@ class SqpOsqp(Solver):
             opts = {
                 "qpsol": "osqp", "max_iter": int(o["max_iter"]), "tol_pr": o["tol_pr"], "tol_du": o["tol_du"],
                 "print_header": False, "print_iteration": False, "print_status": False, "print_time": False,
-                "error_on_fail": False,
+                "error_on_fail": False, "record_time": True,
                 "qpsol_options": {"error_on_fail": False, "osqp": {"verbose": False, "eps_abs": o["osqp_eps"],
                                   "eps_rel": o["osqp_eps"], "max_iter": int(o["osqp_max_iter"]), "polish": False}},
             }
@@ -48,4 +48,4 @@ class SqpOsqp(Solver):
         zeros = np.zeros(nlp.n_g)
         with Timer() as t:
             sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=zeros, ubg=zeros)
-        return nlpsol_stats_result(nlp, self.name, sol, self._solver.stats(), w0, p, t.elapsed)
+        return nlpsol_stats_result(nlp, self.name, sol, solver_stats(self._solver), w0, p, t.elapsed)
