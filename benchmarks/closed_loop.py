@@ -431,6 +431,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--solver-options", default=None, help="JSON dict passed to the experiments' --solver-options")
     ap.add_argument("--steps", type=int, default=None, help="override the experiments' step counts (default: theirs)")
     ap.add_argument("--cases", default=None, help="comma-separated experiment names to run (default: all present)")
+    ap.add_argument("--only", default=None, help="run only the cases whose label contains this text")
     ap.add_argument("--no-breakdown", action="store_true", help="skip the instrumented second run")
     ap.add_argument("--no-lean", action="store_true", help="skip the lean hot-path run")
     ap.add_argument("--full-window", action="store_true",
@@ -446,7 +447,7 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"load average at start {load0} on {os.cpu_count()} cores")
     runs = []
     for label, experiment, extra in CASES:
-        if wanted is not None and experiment not in wanted:
+        if (wanted is not None and experiment not in wanted) or (args.only and args.only not in label):
             continue
         if experiment not in present:
             print(f"\n{label}: experiment {experiment!r} not present — skipped")
