@@ -211,7 +211,8 @@ class NewtonCompiled(Solver):
     Options: max_iter (K), gtol (‖∇J‖∞), xtol (Newton step), ftol (Newton decrement relative
     to |J|), armijo, backtracks, pd_tol, hessian ("every-step": Newton; "once-per-solve": ∇²J
     at the first step only, chord steps after it — the same optimum, since the gradient stays
-    exact, for one Hessian per solve; ∇²J dominates the cost of large horizons),
+    exact, for one Hessian per solve; measured on SCARA set 1 it needed 4 steps instead of 2 and
+    was ≈3× slower, so it is off by default),
     cauchy_radius; jit (True: compile to C with ``flags`` and cache on disk; False: the same
     Function in CasADi's virtual machine). Compile time is kept in ``extra["compile"]`` of each
     result and never counted in a solve; ``solver_time`` is the compiled call alone,
