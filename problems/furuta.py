@@ -126,6 +126,7 @@ PROBLEM = ProblemDefinition(
         Method("embedded", "ipopt"),
         Method("embedded", "sqp-osqp"),
         Method("embedded", "gradient-newton"),
+        Method("embedded", "newton-compiled"),
         Method("embedded", "gradient-descent"),
     ],
 )

@@ -39,7 +39,10 @@ class GradientNewton(Solver):
     """Adaptive-step gradient descent (α ×1.2 on decrease, ÷1.2 on increase, within
     [α_min, α_max]) that switches to Newton's method with the exact Hessian wherever ∇²J is
     positive definite; Newton steps use Armijo backtracking. Converged when ‖∇J‖∞ ≤ gtol or
-    the Newton step is below xtol·(1 + ‖w‖).
+    the Newton step is below xtol·(1 + ‖w‖), or the Newton decrement gᵀ(∇²J)⁻¹g/2 — the predicted
+    decrease of J — is below decrement_tol·|J| (Boyd & Vandenberghe §9.5.1). The last test
+    certifies optima whose gradient cannot reach gtol in floating point, e.g. forces sitting in
+    the smoothed kink of |F| (P_F = 1), where ‖∇J‖ stays ≈ 1e3 at the optimum.
 
     ``step_stop`` is Table 3.5's α_min, "stopping limit in minimum seeking" (§3.3.2 II: raising
     it to 0.1 gives "a less precise approximation of the local minimum" for less time). Reading:
@@ -50,7 +53,8 @@ class GradientNewton(Solver):
     None (default) disables it. ``alpha_min``/``alpha_max`` bound the gradient step."""
 
     options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
-               "xtol": 1e-12, "armijo": 1e-4, "backtracks": 30, "step_stop": None, "jit": False}
+               "xtol": 1e-12, "decrement_tol": 1e-14, "armijo": 1e-4, "backtracks": 30, "step_stop": None,
+               "jit": False}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -83,11 +87,11 @@ class GradientNewton(Solver):
                 except np.linalg.LinAlgError:
                     d = None  # ∇²J not positive definite here: gradient phase
                 if d is not None:
-                    if np.linalg.norm(d) <= o["xtol"] * (1 + np.linalg.norm(w)):
-                        w = w + d
+                    slope = float(g @ d)
+                    if (np.linalg.norm(d) <= o["xtol"] * (1 + np.linalg.norm(w))
+                            or -0.5 * slope <= o["decrement_tol"] * abs(J)):
                         status, ok = "converged", True
                         break
-                    slope = float(g @ d)
                     step = 1.0
                     for _ in range(int(o["backtracks"])):
                         Jn, gn = fg(w + step * d, p)
