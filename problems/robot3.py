@@ -165,8 +165,6 @@ def _add_arguments(parser) -> None:
 
 
 def _figures(out, logs: dict, pso_result, names, truth) -> list[str]:
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     files = []

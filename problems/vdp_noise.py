@@ -444,8 +444,6 @@ def verdicts(summary: dict) -> list[dict]:
 def figures(results: list[dict], out: Path) -> list[str]:
     """Per condition (first seed): position error, velocity error (true state), the same on the
     estimates, and the phase trajectory — the panels of Figs. 4.10–4.21."""
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     by_cond: dict[str, list[dict]] = {}
@@ -619,8 +617,6 @@ STUDIES = [FILTERS_VS_UKF, NOISE_AFFINE]
 
 def _save_run(out: Path, result: dict, case: dict) -> list[str]:
     """Log and configuration (workbench.results.save_log) and the §4.5.2-style figure of one run."""
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from workbench.results import save_log

@@ -149,8 +149,6 @@ def _add_arguments(parser) -> None:
 
 
 def _figures(out, log, ctc, adaptive, settle: float) -> list[str]:
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     t = log.time

@@ -129,8 +129,6 @@ def extra_metrics(log: RunLog, skip: float = 0.0) -> dict:
 def plot_log(log: RunLog, folder: Path, prefix: str, title: str) -> list[Path]:
     """The thesis' figures for one run: tracking, errors, forces, accelerations, adaptation,
     solve time, and (when logged) friction z and the anti-windup signals."""
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     if log.steps == 0:

@@ -593,8 +593,6 @@ def _summary(log: dict, scenario: str, method: str, jump_factor: float) -> dict:
 def plot_run(logs: dict[str, dict], path, title: str = "", jumps: dict[str, list] | None = None) -> None:
     """Errors, joint positions and rates, and the singularity indicator on one time axis
     (one column per method); jumps are marked on the rate plot with their step numbers."""
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     names = list(logs)
