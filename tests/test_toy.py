@@ -60,3 +60,23 @@ def test_gram_schmidt_column_is_the_projected_gradient():
     # a dependent column is skipped instead of blowing up
     r2 = gram_schmidt_reduce(np.column_stack([A, A[:, 0] * 2]), b)
     np.testing.assert_allclose(r2, r, atol=1e-12)
+
+
+def test_toy_gram_schmidt_experiment_writes_its_summary(tmp_path):
+    import argparse
+    import json
+
+    from workbench.catalog import find_experiment
+    exp = find_experiment("toy-gram-schmidt")
+    parser = argparse.ArgumentParser()
+    exp.add_arguments(parser)
+    args = parser.parse_args(["--rounds", "1", "--no-figures"])
+    args.out, args.json = tmp_path, None
+    out = exp.run(args)
+    assert set(out["variants"]) == {"sequential", "single", "single-beta-1.1"}
+    for v in out["variants"].values():
+        assert 120 < v["cost_after_projection"] < 160 and abs(v["cost_gap_to_ipopt"]) < 0.02
+        assert v["time_per_iteration_ratio_to_sequential"] > 0
+    assert json.loads((tmp_path / "summary.json").read_text())["experiment"] == "toy-gram-schmidt"
+    with pytest.raises(ValueError, match="--rounds"):
+        exp.run(parser.parse_args(["--rounds", "0"]))
