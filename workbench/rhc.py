@@ -29,6 +29,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
+import casadi as ca
 import numpy as np
 
 from .fastcall import BufferedFunction
@@ -93,8 +94,8 @@ class RecedingHorizon:
             self.parameters = model.parameter_values(parameters)
         else:
             self.parameters = np.asarray(parameters, float).reshape(-1)
-        self._qdd = BufferedFunction(model.forward_dynamics)
-        self._decode = BufferedFunction(self.nlp.decode)
+        self._cycle = BufferedFunction(_cycle_function(self.nlp, problem))  # (w, p) -> (x(2), q̈^O)
+        self._window_cache: tuple | None = None  # (reference, {time: q^N}) of recent steps
         self.x = None
         self.U = None
 
@@ -102,6 +103,7 @@ class RecedingHorizon:
         """Start at x0 (the optimized model's state at t0) with no previous solution."""
         self.x = self.problem.model.check_state(x0, "x0").copy()
         self.U = None
+        self._window_cache = None
         self.failed_solves = 0
         self.not_converged = 0
 
@@ -109,6 +111,41 @@ class RecedingHorizon:
         if self.U is None:
             return np.asarray(self.nlp.default_guess(p), float).reshape(self.problem.model.nu, -1, order="F")
         return np.concatenate([self.U[:, 1:], self.U[:, -1:]], axis=1)
+
+    def _pack(self, x1: np.ndarray, t: float) -> np.ndarray:
+        """``problem.pack(x1, problem.reference_window(reference, t), parameters)`` without
+        re-evaluating q^N at horizon points earlier steps already had. A point is reused only
+        where its float time t + ℓΔt equals an earlier one *exactly* (a sliding horizon's times
+        mostly do, not always: t_k + ℓΔt and t_{k−1} + (ℓ+1)Δt can differ in the last bit), so
+        the vector is bit for bit ``pack``'s and q^N is evaluated ≈ 1.5–2.5 times per cycle
+        instead of HL. Anything unusual (non-finite or wrongly sized values) goes through
+        ``pack`` itself, which raises its ValueError."""
+        prob, ref, pm = self.problem, self.reference, self.parameters
+        nx, nq, HL, dt = prob.model.nx, prob.model.nq, prob.horizon, prob.dt
+        if not isinstance(pm, np.ndarray) or pm.shape != (prob.model.n_parameters,):
+            return prob.pack(x1, prob.reference_window(ref, t), pm)
+        cache = self._window_cache
+        if cache is None or cache[0] is not ref:
+            cache = self._window_cache = (ref, {})
+        points = cache[1]  # exact float time -> q^N there (each a private copy)
+        parts = [x1]
+        for k in range(HL):
+            tk = t + k * dt  # the float times of reference_window
+            col = points.get(tk)
+            if col is None:
+                col = np.array(ref(tk), dtype=float).reshape(-1)
+                if col.size != nq:
+                    return prob.pack(x1, prob.reference_window(ref, t), pm)
+                points[tk] = col
+            parts.append(col)
+        parts.append(pm)
+        p = np.concatenate(parts)  # x(1), q^N column by column (pack's order "F"), p_model
+        if not np.isfinite(p).all():
+            points.clear()
+            return prob.pack(x1, prob.reference_window(ref, t), pm)
+        if len(points) > 4 * HL:  # drop the points before t: a later window (t' > t) cannot hit them
+            self._window_cache = (ref, {tk: c for tk, c in points.items() if tk >= t})
+        return p
 
     def step(self, t: float, x_measured: Sequence[float] | None = None) -> HorizonStep:
         """Solve the horizon starting at t; in classic mode from ``x_measured``."""
@@ -121,7 +158,7 @@ class RecedingHorizon:
             x1 = model.check_state(x_measured, "x_measured")
         else:
             x1 = self.x
-        p = prob.pack(x1, prob.reference_window(self.reference, t), self.parameters)
+        p = self._pack(x1, t)
         U_guess = self._shifted(p)
         w0 = self.nlp.guess_from_controls(U_guess, p)
         tic = time.perf_counter()
@@ -143,10 +180,12 @@ class RecedingHorizon:
             cost = float("nan")
         elif not converged:
             self.not_converged += 1
-        q, qd, _ = self._decode(self.nlp.guess_from_controls(U, p), p)
-        x_next = np.concatenate([q[:, 1], qd[:, 1]])
+        cyc = self._cycle
+        cyc.args[0][:] = self.nlp.guess_from_controls(U, p)
+        cyc.args[1][:] = p
+        cyc._eval()
+        x_next, qdd = cyc.outputs[0].copy(), cyc.outputs[1].copy()
         nq = model.nq
-        qdd = self._qdd(x1[:nq], x1[nq:], U[:, 0], self.parameters)[0].copy()
         self.U = U
         if self.mode == "hypothetical":
             self.x = x_next
@@ -159,6 +198,22 @@ class RecedingHorizon:
                 "mode": self.mode, "formulation": self.formulation, "formulation_options": self.formulation_options,
                 "solver": self.solver, "solver_options": self.solver_options,
                 "parameters": dict(zip(prob.model.parameter_names, self.parameters.tolist()))}
+
+
+def _cycle_function(nlp, problem: HorizonProblem) -> ca.Function:
+    """(w, p) -> (x(2), q̈^O = f(x(1), u(1))): what a cycle derives from its solution, as one
+    Function that *calls* ``nlp.decode`` and ``model.forward_dynamics`` (MX call nodes, so each
+    evaluates its own algorithm and the numbers are those of separate calls). u(1) = w[:nu]
+    and x(1), p_model are slices of p for every formulation (``guess_from_controls`` puts the
+    controls first; ``pack`` lays out x(1), q^N, p_model)."""
+    model = problem.model
+    nq, nx, nu = model.nq, model.nx, model.nu
+    w = ca.MX.sym("w", nlp.n_w)
+    p = ca.MX.sym("p", int(nlp.p.numel()))
+    q, qd, _ = nlp.decode(w, p)
+    pm = p[nx + nq * problem.horizon:]
+    qdd = model.forward_dynamics(p[:nq], p[nq:nx], w[:nu], pm)
+    return ca.Function("rhc_cycle_outputs", [w, p], [ca.vertcat(q[:, 1], qd[:, 1]), qdd])
 
 
 class RHCTracking:

@@ -152,6 +152,32 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
                 arrays[name] = np.full((steps,) + val.shape, np.nan)
             arrays[name][k] = val
 
+    # Hot path (steps k ≥ 1): once the first row is known, every signal of that row is a view
+    # into one preallocated (steps × width) block, so a step's row is written in place and both
+    # finiteness/divergence checks are one max|·| over a contiguous slice. A step whose signal
+    # names differ from the first row's takes the general path above (same results either way).
+    layout: dict | None = None
+
+    def make_layout(row: dict, n_ctrl: int) -> dict | None:
+        names = tuple(row)
+        if len(set(names[:n_ctrl]) & set(names[n_ctrl:])) or len(set(names)) != len(names):
+            return None
+        shapes = [np.asarray(v, dtype=float).shape for v in row.values()]
+        sizes = [int(np.prod(sh)) for sh in shapes]
+        nx = int(np.asarray(plant.x).size)
+        width = sum(sizes) + nx  # the last nx columns: scratch for the x_next check (not logged)
+        block = np.full((steps, width), np.nan)
+        views, offset = [], 0
+        for name, shape, size in zip(names, shapes, sizes):
+            views.append(block[:, offset:offset + size].reshape((steps,) + shape))
+            offset += size
+        for name, view in zip(names, views):
+            arrays[name] = view
+        ctrl_width = sum(sizes[:n_ctrl])
+        return {"ctrl_names": names[:n_ctrl], "after_names": names[n_ctrl:], "block": block,
+                "ctrl_views": views[:n_ctrl], "after_views": views[n_ctrl:], "ctrl_width": ctrl_width,
+                "after_width": width - ctrl_width, "nx": nx}
+
     def bad(row: dict) -> tuple[str, str] | None:
         # one vectorised check per step; the per-signal search only runs when something is wrong
         flat = np.concatenate([np.ravel(np.asarray(v, dtype=float)) for v in row.values()])
@@ -189,7 +215,16 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
         row = {"q": q, "qd": qd, "q_measured": q_o, "q_estimated": meas.q, "qd_estimated": meas.qd}
         row.update({f"ctrl_{n}" if n in row else n: v for n, v in signals.items()})
         row["force_command"] = Q
-        problem = bad(row)
+        fast = layout is not None and tuple(row) == layout["ctrl_names"]
+        if fast:
+            line = layout["block"][k]
+            for view, value in zip(layout["ctrl_views"], row.values()):
+                view[k] = value
+            with np.errstate(invalid="ignore"):
+                peak = float(np.max(np.abs(line[:layout["ctrl_width"]])))
+            problem = None if peak <= divergence_limit else bad(row)  # False for NaN: search
+        else:
+            problem = bad(row)
         if problem is None:
             try:
                 plant.step(Q)
@@ -199,12 +234,29 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
                 break
             after = {"force_applied": plant.applied_force, "qdd_real": plant.qdd_real,
                      "disturbance_force": plant.disturbance_force, **plant.hidden_state()}
-            row.update(after)
-            problem = bad({**after, "x_next": plant.x})  # the controller's part was checked above
+            if fast and tuple(after) == layout["after_names"]:
+                for view, value in zip(layout["after_views"], after.values()):
+                    view[k] = value
+                line[-layout["nx"]:] = plant.x
+                with np.errstate(invalid="ignore"):
+                    peak = float(np.max(np.abs(line[layout["ctrl_width"]:])))
+                if peak > divergence_limit or peak != peak:  # NaN too: the named search
+                    problem = bad({**after, "x_next": plant.x})
+                row.update(after)
+            else:
+                row.update(after)
+                problem = bad({**after, "x_next": plant.x})  # the controller's part was checked above
+                fast = False
         if problem is not None:
             status, stop = "stopped", {"step": k, "time": float(t), "signal": problem[0], "reason": problem[1]}
             break
-        record(k, row)
+        if not fast:
+            record(k, row)
+            if k == 0:
+                n_ctrl = len(row) - len(after)
+                layout = make_layout(row, n_ctrl) if list(row)[n_ctrl:] == list(after) else None
+                if layout is not None:
+                    record(k, row)  # into the block's views
         step_time[k] = time.perf_counter() - tic
         done = k + 1
         if callback is not None:
@@ -214,7 +266,7 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
     wall = time.perf_counter() - start
     if bar is not None:
         bar.close()
-    signals = {n: a[:done] for n, a in arrays.items()}
+    signals = {n: np.ascontiguousarray(a[:done]) for n, a in arrays.items()}
     log = RunLog(times[:done], signals, tuple(plant.model.coordinates), dt, status, stop,
                  dict(config or {}), wall, step_time[:done])
     if stop is not None:

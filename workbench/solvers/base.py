@@ -1,6 +1,7 @@
 """One result type for every solver, and the solver registry."""
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -49,7 +50,7 @@ class SolveResult:
 
     @property
     def finite(self) -> bool:
-        return bool(np.all(np.isfinite(self.w)) and np.isfinite(self.cost))
+        return bool(np.isfinite(self.w).all() and np.isfinite(self.cost))
 
 
 class Solver:
@@ -84,20 +85,30 @@ SOLVERS: Registry[type[Solver]] = Registry("solver")
 def finish(nlp: NLP, solver: str, w: np.ndarray, p: np.ndarray, *, success: bool, status: str,
            message: str, iterations: int, wall_time: float, solver_time: float | None = None,
            cost: float | None = None, history: dict | None = None, **extra: Any) -> SolveResult:
-    """Assemble a SolveResult: true violation and trajectories evaluated the same way for all."""
+    """Assemble a SolveResult: true violation and trajectories evaluated the same way for all.
+
+    Hot path (called once per RHC solve): one buffered call of the build-once ``_post``
+    Function, the finiteness of w tested once."""
     w = np.asarray(w, dtype=float).reshape(-1)
-    post = nlp.function("_post", lambda: BufferedFunction(_post_function(nlp)))
-    outs = post(w, p)
+    post = nlp.cache.get("_post")
+    if post is None:
+        post = nlp.function("_post", lambda: BufferedFunction(_post_function(nlp)))
+    args = post.args
+    args[0][:] = w
+    args[1][:] = np.ravel(p, order="F") if np.ndim(p) > 1 else p
+    post._eval()
+    outs = post.outputs
     cost = float(outs[0][0]) if cost is None else float(cost)
     viol = float(outs[1][0])
+    w_finite = bool(np.isfinite(w).all())
     res = SolveResult(
-        success=bool(success) and np.isfinite(cost) and bool(np.all(np.isfinite(w))),
+        success=bool(success) and math.isfinite(cost) and w_finite,
         status=status, message=message, cost=cost, max_violation=viol, iterations=int(iterations),
         wall_time=float(wall_time), w=w, formulation=nlp.label(), solver=solver,
         solver_time=float(wall_time if solver_time is None else solver_time),
         history=history or {}, extra=extra,
     )
-    if not np.all(np.isfinite(w)) and success:
+    if not w_finite and success:
         res.status, res.message = "non_finite", "solver returned non-finite values"
     if nlp.is_horizon:
         res.q, res.qd, res.u = (np.array(o, copy=True) for o in outs[2:])
