@@ -96,6 +96,7 @@ class RecedingHorizon:
             self.parameters = np.asarray(parameters, float).reshape(-1)
         self._cycle = BufferedFunction(_cycle_function(self.nlp, problem))  # (w, p) -> (x(2), q̈^O)
         self._window_cache: tuple | None = None  # (reference, {time: q^N}) of recent steps
+        self._sizes = (model.nq, problem.horizon, problem.dt, model.n_parameters)  # fixed with the NLP
         self.x = None
         self.U = None
 
@@ -121,8 +122,8 @@ class RecedingHorizon:
         instead of HL. Anything unusual (non-finite or wrongly sized values) goes through
         ``pack`` itself, which raises its ValueError."""
         prob, ref, pm = self.problem, self.reference, self.parameters
-        nx, nq, HL, dt = prob.model.nx, prob.model.nq, prob.horizon, prob.dt
-        if not isinstance(pm, np.ndarray) or pm.shape != (prob.model.n_parameters,):
+        nq, HL, dt, n_par = self._sizes
+        if not isinstance(pm, np.ndarray) or pm.shape != (n_par,):
             return prob.pack(x1, prob.reference_window(ref, t), pm)
         cache = self._window_cache
         if cache is None or cache[0] is not ref:
@@ -247,7 +248,8 @@ class RHCTracking:
             self.smoother.reset()
 
     def step(self, t: float, measurement) -> tuple[np.ndarray, dict]:
-        x_meas = np.concatenate([measurement.q, measurement.qd])
+        # the measured state enters the optimization only in classic mode (hypothetical ignores it)
+        x_meas = np.concatenate([measurement.q, measurement.qd]) if self.rhc.mode == "classic" else None
         h = self.rhc.step(t, x_meas)
         sig = {"q_nominal": np.asarray(self.nominal(t), float), "q_optimized": h.q_opt, "qd_optimized": h.qd_opt,
                "qdd_optimized": h.qdd_opt, "force_optimized": h.force_opt, "solve_time": h.solve_time,

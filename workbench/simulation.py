@@ -158,25 +158,33 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
     # names differ from the first row's takes the general path above (same results either way).
     layout: dict | None = None
 
-    def make_layout(row: dict, n_ctrl: int) -> dict | None:
+    def make_row(q, qd, q_o, meas, signals: dict, Q) -> dict:
+        row = {"q": q, "qd": qd, "q_measured": q_o, "q_estimated": meas.q, "qd_estimated": meas.qd}
+        row.update({f"ctrl_{n}" if n in row else n: v for n, v in signals.items()})
+        row["force_command"] = Q
+        return row
+
+    def make_layout(row: dict, signal_names: list, after_names: list) -> dict | None:
         names = tuple(row)
-        if len(set(names[:n_ctrl]) & set(names[n_ctrl:])) or len(set(names)) != len(names):
+        ctrl = ["q", "qd", "q_measured", "q_estimated", "qd_estimated"] + signal_names + ["force_command"]
+        # only a row whose names are exactly these, all distinct (no ctrl_ renaming, nothing overwritten)
+        if list(names) != ctrl + after_names or len(set(names)) != len(names):
             return None
+        n_ctrl = len(ctrl)
         shapes = [np.asarray(v, dtype=float).shape for v in row.values()]
         sizes = [int(np.prod(sh)) for sh in shapes]
         nx = int(np.asarray(plant.x).size)
         width = sum(sizes) + nx  # the last nx columns: scratch for the x_next check (not logged)
         block = np.full((steps, width), np.nan)
         views, offset = [], 0
-        for name, shape, size in zip(names, shapes, sizes):
+        for shape, size in zip(shapes, sizes):
             views.append(block[:, offset:offset + size].reshape((steps,) + shape))
             offset += size
         for name, view in zip(names, views):
             arrays[name] = view
-        ctrl_width = sum(sizes[:n_ctrl])
-        return {"ctrl_names": names[:n_ctrl], "after_names": names[n_ctrl:], "block": block,
-                "ctrl_views": views[:n_ctrl], "after_views": views[n_ctrl:], "ctrl_width": ctrl_width,
-                "after_width": width - ctrl_width, "nx": nx}
+        return {"signal_names": tuple(signal_names), "after_names": tuple(after_names), "block": block,
+                "ctrl_views": views[:5] + views[n_ctrl - 1:n_ctrl], "signal_views": views[5:n_ctrl - 1],
+                "after_views": views[n_ctrl:], "ctrl_width": sum(sizes[:n_ctrl]), "nx": nx}
 
     def bad(row: dict) -> tuple[str, str] | None:
         # one vectorised check per step; the per-signal search only runs when something is wrong
@@ -212,18 +220,18 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
             status, stop = "stopped", {"step": k, "time": float(t), "signal": "controller",
                                        "reason": f"{type(exc).__name__}: {exc}"}
             break
-        row = {"q": q, "qd": qd, "q_measured": q_o, "q_estimated": meas.q, "qd_estimated": meas.qd}
-        row.update({f"ctrl_{n}" if n in row else n: v for n, v in signals.items()})
-        row["force_command"] = Q
-        fast = layout is not None and tuple(row) == layout["ctrl_names"]
-        if fast:
+        fast = layout is not None and tuple(signals) == layout["signal_names"]
+        if fast:  # the first row's layout: write in place, check one slice (see make_layout)
+            row = None
             line = layout["block"][k]
-            for view, value in zip(layout["ctrl_views"], row.values()):
+            v = layout["ctrl_views"]
+            v[0][k], v[1][k], v[2][k], v[3][k], v[4][k], v[-1][k] = q, qd, q_o, meas.q, meas.qd, Q
+            for view, value in zip(layout["signal_views"], signals.values()):
                 view[k] = value
-            with np.errstate(invalid="ignore"):
-                peak = float(np.max(np.abs(line[:layout["ctrl_width"]])))
-            problem = None if peak <= divergence_limit else bad(row)  # False for NaN: search
+            peak = float(np.abs(line[:layout["ctrl_width"]]).max())  # NaN-propagating, no warning
+            problem = None if peak <= divergence_limit else bad(make_row(q, qd, q_o, meas, signals, Q))
         else:
+            row = make_row(q, qd, q_o, meas, signals, Q)
             problem = bad(row)
         if problem is None:
             try:
@@ -238,12 +246,15 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
                 for view, value in zip(layout["after_views"], after.values()):
                     view[k] = value
                 line[-layout["nx"]:] = plant.x
-                with np.errstate(invalid="ignore"):
-                    peak = float(np.max(np.abs(line[layout["ctrl_width"]:])))
-                if peak > divergence_limit or peak != peak:  # NaN too: the named search
+                peak = float(np.abs(line[layout["ctrl_width"]:]).max())
+                if not peak <= divergence_limit:  # NaN too: the named search
                     problem = bad({**after, "x_next": plant.x})
-                row.update(after)
+                if callback is not None:
+                    row = make_row(q, qd, q_o, meas, signals, Q)
+                    row.update(after)
             else:
+                if row is None:
+                    row = make_row(q, qd, q_o, meas, signals, Q)
                 row.update(after)
                 problem = bad({**after, "x_next": plant.x})  # the controller's part was checked above
                 fast = False
@@ -251,12 +262,9 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
             status, stop = "stopped", {"step": k, "time": float(t), "signal": problem[0], "reason": problem[1]}
             break
         if not fast:
-            record(k, row)
             if k == 0:
-                n_ctrl = len(row) - len(after)
-                layout = make_layout(row, n_ctrl) if list(row)[n_ctrl:] == list(after) else None
-                if layout is not None:
-                    record(k, row)  # into the block's views
+                layout = make_layout(row, list(signals), list(after))
+            record(k, row)  # into the block's views where the layout holds the name
         step_time[k] = time.perf_counter() - tic
         done = k + 1
         if callback is not None:
