@@ -158,3 +158,24 @@ def test_bad_input_raises_value_error():
         plant.reset([0.0])
     with pytest.raises(ValueError, match="amplitude"):
         run("vdp-saturation", ["--amplitude", "huge", "--steps", "5", "--no-progress"])
+
+
+@pytest.mark.parametrize("formulation,solver", [("constrained", "ipopt"), ("single-constraint", "reduced-gradient"),
+                                                ("embedded", "gradient-newton")])
+def test_receding_horizon_runs_every_formulation_and_they_agree(formulation, solver):
+    """RecedingHorizon works with any formulation (the warm start maps controls to each one's
+    decision vector); constrained/IPOPT and embedded/Newton follow the same optimised path."""
+    from problems.furuta import build
+    from workbench.rhc import RecedingHorizon
+    problem = build()
+    opts = {"a1": 0.5, "eps": 1e-10, "a2": 1e-6, "adaptive_step": True, "a2_min": 1e-12, "a2_max": 1e-3,
+            "max_iter": 20} if solver == "reduced-gradient" else {}
+    rhc = RecedingHorizon(problem, formulation, solver, opts)
+    rhc.reset(problem.initial_state())
+    xs = [np.array(rhc.step(k * problem.dt).x_next, copy=True) for k in range(5)]
+    assert all(np.all(np.isfinite(x)) for x in xs)
+    if formulation != "single-constraint":
+        ref = RecedingHorizon(problem, "embedded", "gradient-newton")
+        ref.reset(problem.initial_state())
+        for k, x in enumerate(xs):
+            np.testing.assert_allclose(x, ref.step(k * problem.dt).x_next, atol=1e-9)

@@ -109,8 +109,8 @@ class RecedingHorizon:
         self.not_converged = 0
 
     def _shifted(self, p: np.ndarray) -> np.ndarray:
-        if self.U is None:
-            return np.asarray(self.nlp.default_guess(p), float).reshape(self.problem.model.nu, -1, order="F")
+        if self.U is None:  # first step: zero controls, mapped by each formulation (states by roll-out)
+            return np.zeros((self.problem.model.nu, self.problem.n_controls))
         return np.concatenate([self.U[:, 1:], self.U[:, -1:]], axis=1)
 
     def _pack(self, x1: np.ndarray, t: float) -> np.ndarray:
