@@ -34,6 +34,8 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
+from .validation import finite_vector
+
 __all__ = ["skew", "rodrigues", "homogeneous", "SerialChain", "orientation_error", "twist_to_goal",
            "twist_vector", "skew_part_components"]
 
@@ -189,12 +191,7 @@ class SerialChain:
 
     # ------------------------------------------------------------------ numeric helpers
     def check_q(self, q, what: str = "q") -> np.ndarray:
-        arr = np.asarray(q, dtype=float).reshape(-1)
-        if arr.size != self.n:
-            raise ValueError(f"{what}: expected {self.n} joint coordinates, got {arr.size}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{what}: values must be finite, got {arr}")
-        return arr
+        return finite_vector(what, q, self.n, "joint coordinates")
 
     def pose(self, q) -> tuple[np.ndarray, np.ndarray]:
         r, O = self.pose_function(self.check_q(q))

@@ -23,6 +23,8 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
+from .validation import finite_vector
+
 __all__ = ["Parameter", "Model"]
 
 
@@ -284,12 +286,7 @@ class Model:
 
     def check_state(self, x: "np.ndarray | Sequence[float]", what: str = "x") -> np.ndarray:
         """A finite state vector of length nx, or ValueError naming ``what``."""
-        arr = np.asarray(x, dtype=float).reshape(-1)
-        if arr.size != self.nx:
-            raise ValueError(f"{what}: expected {self.nx} values ({self._state_names()}), got {arr.size}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{what}: values must be finite, got {arr}")
-        return arr
+        return finite_vector(what, x, self.nx, f"values ({self._state_names()})")
 
     def _state_names(self) -> str:
         if self.order == 2:

@@ -24,20 +24,12 @@ import casadi as ca
 import numpy as np
 
 from .model import Model
+from .validation import finite_vector
 
 __all__ = ["StaticProblem", "HorizonProblem"]
 
 StateCost = Callable[[ca.SX, ca.SX], ca.SX]  # (q, q_ref) -> scalar
 ControlCost = Callable[[ca.SX], ca.SX]  # (u) -> scalar
-
-
-def _finite_vector(name: str, value, size: int | None = None) -> np.ndarray:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if size is not None and arr.size != size:
-        raise ValueError(f"{name}: expected {size} values, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: values must be finite, got {arr}")
-    return arr
 
 
 @dataclass
@@ -63,7 +55,7 @@ class StaticProblem:
         self.variables = tuple(self.variables)
         if not self.variables:
             raise ValueError("variables: at least one decision variable is required")
-        self.x0 = _finite_vector("x0", self.x0, len(self.variables))
+        self.x0 = finite_vector("x0", self.x0, len(self.variables))
         self.parameters = {k: float(v) for k, v in dict(self.parameters).items()}
         for k, v in self.parameters.items():
             if not math.isfinite(v):
@@ -226,7 +218,7 @@ class HorizonProblem:
         elif isinstance(parameters, (str, Mapping)):
             pm = m.parameter_values(parameters)
         else:
-            pm = _finite_vector("parameters", parameters, m.n_parameters)
+            pm = finite_vector("parameters", parameters, m.n_parameters)
         return np.concatenate([x0, qr.reshape(-1, order="F"), pm])
 
     def reference_window(self, reference: Callable[[float], Sequence[float]] | None, t0: float) -> np.ndarray:

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..fastcall import BufferedFunction
 from ..formulations.base import NLP
+from ..validation import finite_vector
 from ..registry import Registry
 
 __all__ = ["SolveResult", "Solver", "SOLVERS", "solve", "finish"]
@@ -139,8 +140,8 @@ def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.n
     if not ok:
         raise ValueError(f"solver {solver!r} does not apply to formulation {nlp.label()!r}: {why}")
     inst = cls(**options)
-    p = _vector("p", p if p is not None else _default_p(nlp), int(nlp.p.numel()))
-    w0 = _vector("w0", nlp.default_guess(p) if w0 is None else w0, nlp.n_w)
+    p = finite_vector("p", p if p is not None else _default_p(nlp), int(nlp.p.numel()))
+    w0 = finite_vector("w0", nlp.default_guess(p) if w0 is None else w0, nlp.n_w)
     inst.prepare(nlp)
     return inst.run(nlp, w0, p)
 
@@ -152,15 +153,6 @@ def _default_p(nlp: NLP) -> np.ndarray:
     if nlp.p.numel() == 0:
         return np.zeros(0)
     raise ValueError("p: this NLP has parameters (initial state, reference, model); pass p=problem.pack(...)")
-
-
-def _vector(name: str, value, size: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.size != size:
-        raise ValueError(f"{name}: expected {size} values, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: values must be finite")
-    return arr
 
 
 class Timer:
