@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from .validation import finite_vector
+from .linalg import structured_solve
 
 __all__ = ["Parameter", "Model"]
 
@@ -134,7 +135,7 @@ class Model:
             raise ValueError("inverse_dynamics: the forces must be affine in the accelerations q̈")
         h = ca.substitute(u, qdd, ca.DM.zeros(n))
         uin = ca.SX.sym("u", n)
-        qdd_fwd = ca.solve(H, uin - h)
+        qdd_fwd = structured_solve(H, uin - h)  # H's diagonal blocks by their adjugates (workbench.linalg)
         x = ca.vertcat(q, qd)
         fn = _ident(name)
         model = cls(

@@ -42,6 +42,7 @@ import numpy as np
 from ..compile import FAST_FLAGS, compile_function
 from ..fastcall import BufferedFunction
 from ..formulations.base import NLP
+from ..linalg import cholesky_solve, sparse_cholesky
 from .base import SOLVERS, Solver, SolveResult
 from .gradient_newton import _unconstrained_only
 
@@ -51,42 +52,21 @@ _STATUS = {0: "max_iter", 1: "converged", 2: "converged", 3: "stalled", 4: "conv
 _CRITERION = {1: "gtol", 2: "xtol", 4: "decrement"}
 
 
-def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Function:
-    """(g, H, w) -> (d_newton, positive_definite, d_cauchy), all in SX (unrolled Cholesky)."""
+def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float,
+                         sparsity: ca.Sparsity | None = None) -> ca.Function:
+    """(g, H, w) -> (d_newton, positive_definite, d_cauchy), all in SX: the Cholesky of H
+    unrolled over H's structural pattern (:func:`workbench.linalg.sparse_cholesky`; dense
+    when ``sparsity`` is None)."""
+    sp = sparsity if sparsity is not None else ca.Sparsity.dense(n, n)
     g = ca.SX.sym("g", n)
-    H = ca.SX.sym("H", n, n)
+    H = ca.SX.sym("H", sp)
     w = ca.SX.sym("w", n)
     scale = ca.SX(0)
     for i in range(n):
         scale = ca.fmax(scale, ca.fabs(H[i, i]))
     tol = pd_tol * scale  # pd_tol = 0: strictly positive pivots, as LAPACK's potrf
-    L = [[ca.SX(0)] * n for _ in range(n)]
-    pd = ca.SX(1)
-    for j in range(n):
-        s = H[j, j]
-        for k in range(j):
-            s = s - L[j][k] * L[j][k]
-        ok = s > tol
-        pd = ca.logic_and(pd, ok)
-        L[j][j] = ca.sqrt(ca.if_else(ok, s, 1))  # guarded: no NaN on an indefinite pivot
-        for i in range(j + 1, n):
-            s_ij = H[i, j]
-            for k in range(j):
-                s_ij = s_ij - L[i][k] * L[j][k]
-            L[i][j] = s_ij / L[j][j]
-    y = [ca.SX(0)] * n  # L y = −g
-    for i in range(n):
-        acc = -g[i]
-        for k in range(i):
-            acc = acc - L[i][k] * y[k]
-        y[i] = acc / L[i][i]
-    d = [ca.SX(0)] * n  # Lᵀ d = y
-    for i in reversed(range(n)):
-        acc = y[i]
-        for k in range(i + 1, n):
-            acc = acc - L[k][i] * d[k]
-        d[i] = acc / L[i][i]
-    d_newton = ca.vertcat(*d)
+    order, L, pd = sparse_cholesky(H, tol)
+    d_newton = cholesky_solve(order, L, -g)
     gg = ca.dot(g, g)
     gHg = ca.dot(g, ca.mtimes(H, g))
     radius = cauchy_radius * (1 + ca.norm_2(w))
@@ -95,6 +75,50 @@ def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float) -> ca.Func
     d_cauchy = -along * g
     return ca.Function("newton_directions", [g, H, w], [d_newton, pd, d_cauchy])
 
+
+
+def _skip_like(fn: ca.Function) -> ca.Function:
+    """The branch of a line search that does not run: (w, d, J0, slope, p) -> (w, J0, 0)."""
+    args = [ca.MX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    return ca.Function(fn.name() + "_skip", args, [args[0], args[2], ca.MX(0)])
+
+
+def _line_search(f_J: ca.Function, n: int, n_p: int, armijo: float, backtracks: int) -> ca.Function:
+    """Armijo backtracking t = 1, ½, …, ½^(backtracks−1) along d as nested branches:
+    (w, d, J0, slope, p) -> (w + t·d, J(w + t·d), 1) for the first accepted t, or (w, J0, 0).
+    Trial i+1 is evaluated only in the branch where trial i was rejected (NaN is rejected)."""
+    w, d, J0, slope, p = (ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("slope"),
+                          ca.MX.sym("p", n_p))
+    chain = None
+    for i in reversed(range(backtracks)):
+        t = 0.5 ** i
+        wt = w + t * d
+        Jt = f_J(wt, p)
+        accept = ca.logic_and(Jt <= J0 + armijo * t * slope, Jt == Jt)  # Jt == Jt: not NaN
+        if chain is None:
+            outs = [ca.if_else(accept, wt, w), ca.if_else(accept, Jt, J0), accept]
+        else:
+            wa, Ja = ca.MX.sym("wt", n), ca.MX.sym("Jt")
+            args = [w, d, J0, slope, p, wa, Ja]
+            later = ca.Function(f"backtrack_{i + 1}", args, chain(w, d, J0, slope, p))
+            took = ca.Function(f"accepted_{i}", args, [wa, Ja, ca.MX(1)])
+            outs = ca.Function.conditional(f"trial_{i}_if", [later], took)(accept, w, d, J0, slope, p, wt, Jt)
+        chain = ca.Function(f"line_search_{i}", [w, d, J0, slope, p], list(outs), ["w", "d", "J0", "slope", "p"],
+                            ["w_out", "J_out", "accepted"])
+    return chain
+
+
+def _nested_steps(step: ca.Function, n: int, K: int) -> ca.Function:
+    """K Newton steps z -> step(z) as nested branches: step k+1 runs only in the branch where
+    step k left the solve unfinished (z[n] = done == 0), so a solve that finishes after two
+    steps costs two steps and a branch, not K − 2 skipped ones."""
+    z, p = ca.MX.sym("z", step.sparsity_in(0)), ca.MX.sym("p", step.sparsity_in(1))
+    chain = ca.Function("newton_steps_1", [z, p], [step(z, p)])
+    for k in range(2, K + 1):
+        zn = step(z, p)
+        rest = ca.Function.conditional(f"newton_more_{k}", [chain], ca.Function(f"newton_done_{k}", [z, p], [z]))
+        chain = ca.Function(f"newton_steps_{k}", [z, p], [rest(zn[n], zn, p)])
+    return chain
 
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
@@ -114,55 +138,53 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         raise ValueError(f"hessian: expected 'every-step' or 'once-per-solve', got {hessian!r}")
     n, n_p = nlp.n_w, int(nlp.p.numel())
     grad = ca.gradient(nlp.f, nlp.w)
-    hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
+    hess = ca.hessian(nlp.f, nlp.w)[0]
+    sp_H = hess.sparsity()  # structural zeros (SCARA: joint 1 decouples) are skipped by the Cholesky
+    hess_nz = ca.vertcat(*hess.nonzeros()) if sp_H.nnz() else ca.SX(0, 1)
+    nnz = sp_H.nnz()
     f_J = ca.Function("cost", [nlp.w, nlp.p], [nlp.f])
     f_Jg = ca.Function("cost_grad", [nlp.w, nlp.p], [nlp.f, grad])
-    # ∇²J is by far the costliest piece (SCARA HL = 12: ≈125k SX nodes against ≈5k for ∇J), so
-    # it is evaluated only in steps that will use it, i.e. when ‖∇J‖∞ > gtol.
-    f_H = ca.Function.conditional("hess_if", [ca.Function("cost_hess", [nlp.w, nlp.p], [hess])],
-                                  ca.Function("cost_hess_skip", [nlp.w, nlp.p], [ca.DM.zeros(n, n)]))
-    Hk = ca.SX.sym("H", n, n)
-    f_H_kept = ca.Function.conditional("hess_kept_if", [ca.Function("cost_hess", [nlp.w, nlp.p, Hk], [hess])],
+    # ∇²J is by far the costliest piece (SCARA HL = 12: ≈75k SX nodes against ≈4k for ∇J), so
+    # it is evaluated only in steps that will use it, i.e. when ‖∇J‖∞ > gtol. It travels as
+    # its nonzeros (pattern sp_H).
+    f_H = ca.Function.conditional("hess_if", [ca.Function("cost_hess", [nlp.w, nlp.p], [hess_nz])],
+                                  ca.Function("cost_hess_skip", [nlp.w, nlp.p], [ca.DM.zeros(nnz)]))
+    Hk = ca.SX.sym("H", nnz)
+    f_H_kept = ca.Function.conditional("hess_kept_if", [ca.Function("cost_hess", [nlp.w, nlp.p, Hk], [hess_nz])],
                                        ca.Function("cost_hess_kept", [nlp.w, nlp.p, Hk], [Hk]))
-    gs, Hs, ws = ca.SX.sym("g", n), ca.SX.sym("H", n, n), ca.SX.sym("w", n)
+    gs, Hs, ws = ca.SX.sym("g", n), ca.SX.sym("H", sp_H), ca.SX.sym("w", n)
     directions = ca.Function.conditional(  # the unrolled Cholesky, skipped in converged steps too
-        "directions_if", [_cholesky_directions(n, pd_tol, cauchy_radius)],
+        "directions_if", [_cholesky_directions(n, pd_tol, cauchy_radius, sp_H)],
         ca.Function("directions_skip", [gs, Hs, ws], [ca.SX.zeros(n), ca.SX(0), ca.SX.zeros(n)]))
 
-    # One backtracking trial on the state s = [w; J; accepted]: evaluated only while not accepted.
-    s = ca.SX.sym("s", n + 2)
-    w0s, ds = ca.SX.sym("w0", n), ca.SX.sym("d", n)
-    ts, J0s, slope, ps = ca.SX.sym("t"), ca.SX.sym("J0"), ca.SX.sym("slope"), ca.SX.sym("p", n_p)
-    wt = w0s + ts * ds
-    Jt = f_J(wt, ps)
-    accept = ca.logic_and(Jt <= J0s + armijo * ts * slope, Jt == Jt)  # Jt == Jt: not NaN
-    trial_eval = ca.Function("trial", [s, w0s, ds, ts, J0s, slope, ps],
-                             [ca.if_else(accept, ca.vertcat(wt, Jt, 1), ca.vertcat(w0s, J0s, 0))])
-    trial_skip = ca.Function("trial_skip", [s, w0s, ds, ts, J0s, slope, ps], [s])
-    trial = ca.Function.conditional("trial_if", [trial_eval], trial_skip)
+    # Backtracking t = 1, ½, … as nested branches: trial i+1 lives inside the branch taken only
+    # when trial i is rejected, so an accepted first trial costs one branch, not ``backtracks``
+    # skipped ones (measured on SCARA HL = 12: each skipped branch cost ≈ 0.3 µs in C).
+    line_search = _line_search(f_J, n, n_p, armijo, int(backtracks))
+    ls_skip = _skip_like(line_search)
+    search = ca.Function.conditional("line_search_if", [line_search], ls_skip)
 
     # One Newton step on the state z = [w; done; steps; code; J(w); ‖∇J(w)‖∞ or NaN if unknown],
     # evaluated only while not done.
     # With hessian="once-per-solve" z also carries [have ∇²J; vec(∇²J)] (chord steps).
     reuse = hessian == "once-per-solve"
-    z, pm = ca.MX.sym("z", n + 5 + (1 + n * n if reuse else 0)), ca.MX.sym("p", n_p)
+    z, pm = ca.MX.sym("z", n + 5 + (1 + nnz if reuse else 0)), ca.MX.sym("p", n_p)
     w = z[:n]
     J0, g = f_Jg(w, pm)
     gn0 = ca.mmax(ca.fabs(g))
     conv = gn0 <= gtol
     if reuse:
-        have, H_prev = z[n + 5], ca.reshape(z[n + 6:], n, n)
+        have, H_prev = z[n + 5], z[n + 6:]
         H = f_H_kept(ca.fmax(conv, have), w, pm, H_prev)
     else:
         H = f_H(conv, w, pm)
-    dN, pd, dC = directions(conv, g, H, w)
-    st = ca.vertcat(w, J0, 0)
-    for i in range(int(backtracks)):  # Newton trials (skipped when not positive definite)
-        st = trial(ca.fmax(ca.fmax(st[n + 1], 1 - pd), conv), st, w, dN, 0.5 ** i, J0, ca.dot(g, dN), pm)
-    newton_ok = st[n + 1]
-    for i in range(int(backtracks)):  # Cauchy / gradient trials where Newton gave no decrease
-        st = trial(ca.fmax(st[n + 1], conv), st, w, dC, 0.5 ** i, J0, ca.dot(g, dC), pm)
-    accepted = st[n + 1]
+    dN, pd, dC = directions(conv, g, ca.MX(sp_H, H), w)
+    # Newton trials (skipped when not positive definite), then Cauchy / gradient trials where
+    # Newton gave no decrease; the branch index is 0 where the search runs.
+    wN, JN, newton_ok = search(ca.fmax(1 - pd, conv), w, dN, J0, ca.dot(g, dN), pm)
+    wC, JC, cauchy_ok = search(ca.fmax(newton_ok, conv), w, dC, J0, ca.dot(g, dC), pm)
+    accepted = ca.fmax(newton_ok, cauchy_ok)
+    st = ca.vertcat(ca.if_else(newton_ok, wN, wC), ca.if_else(newton_ok, JN, JC))
     small = ca.logic_and(ca.logic_and(pd, newton_ok), ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
     # Newton decrement λ² = gᵀH⁻¹g: the decrease the quadratic model still promises.
     flat = ca.logic_and(pd, -ca.dot(g, dN) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
@@ -172,10 +194,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code,
                         ca.if_else(conv, J0, st[n]), ca.if_else(conv, gn0, ca.if_else(accepted, np.nan, gn0)))
     if reuse:
-        z_next = ca.vertcat(z_next, ca.fmax(have, 1 - conv), ca.vec(H))
+        z_next = ca.vertcat(z_next, ca.fmax(have, 1 - conv), H)
     step_eval = ca.Function("newton_step", [z, pm], [z_next])
-    step_skip = ca.Function("newton_skip", [z, pm], [z])
-    step = ca.Function.conditional("newton_step_if", [step_eval], step_skip)
 
     # J and ‖∇J‖∞ at the result: already known when the last step found ‖∇J‖∞ ≤ gtol.
     wf, Jf, gf = ca.SX.sym("w", n), ca.SX.sym("J"), ca.SX.sym("gn")
@@ -185,9 +205,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
                                     ca.Function("final_known", [wf, pf, Jf, gf], [Jf, gf]))
 
     w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
-    zk = ca.vertcat(w_in, 0, 0, 0, np.nan, np.nan, *([0, ca.DM.zeros(n * n)] if reuse else []))
-    for _ in range(int(max_iter)):  # K unrolled steps; finished steps cost one branch each
-        zk = step(zk[n], zk, p_in)
+    zk = ca.vertcat(w_in, 0, 0, 0, np.nan, np.nan, *([0, ca.DM.zeros(nnz)] if reuse else []))
+    zk = _nested_steps(step_eval, n, int(max_iter))(zk, p_in)
     w_out = zk[:n]
     code_out = zk[n + 2]
     J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
