@@ -17,13 +17,13 @@ error is the error against the tracked reference, i.e. equal to the nominal one,
 from __future__ import annotations
 
 import argparse
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
+from .compiled_loop import simulate_compiled, why_not_compiled
 from .io import atomic_write_json, atomic_write_text
 from .results import error_metrics, save_log
 from .simulation import RunLog, simulate
@@ -70,6 +70,11 @@ def add_rhc_arguments(parser: argparse.ArgumentParser, solver: str = "gradient-n
     parser.add_argument("--apply", choices=["tracker", "optimized-force"], default="tracker",
                         help="drive the plant by the adaptive tracker along q^O (default) or exert the optimized "
                              "force u(1) directly (classic RHC; pair with --mode classic)")
+    parser.add_argument("--loop", choices=["python", "compiled", "auto"], default="python",
+                        help="python: the controller's blocks as Python objects (default); compiled: the whole "
+                             "control cycle (RHC solve, smoothing, FPI tracking) as one compiled Function "
+                             "(workbench.compiled_loop; needs --solver newton-compiled); auto: compiled where "
+                             "it applies")
 
 
 def _error(log: RunLog, target: str) -> np.ndarray:
@@ -266,8 +271,17 @@ def run_experiment(args: argparse.Namespace, name: str, make_run: Callable[[argp
                   "plant": run.plant.config(), "controller": run.controller.config(),
                   "x0": np.asarray(run.x0).tolist(), **run.config}
         progress = False if getattr(args, "no_progress", False) else f"{name} ({label})"
-        log = simulate(run.plant, run.controller, run.steps, run.x0, sensor=run.sensor, filter=run.filter,
-                       progress=progress, config=config)
+        loop = getattr(args, "loop", "python")
+        reason = why_not_compiled(run.controller, run.sensor, run.filter) if loop != "python" else "not asked for"
+        if loop == "compiled" and reason is not None:
+            raise ValueError(f"--loop compiled: {reason}")
+        if reason is None:
+            log = simulate_compiled(run.plant, run.controller, run.steps, run.x0, progress=progress, config=config)
+        else:
+            if loop == "auto":
+                print(f"[{name} {label}] --loop auto: Python loop ({reason})")
+            log = simulate(run.plant, run.controller, run.steps, run.x0, sensor=run.sensor, filter=run.filter,
+                           progress=progress, config=config)
         summaries[label] = summarize(log, run.scenario)
         metrics[label] = extra_metrics(log, getattr(args, "skip", 0.0))
         if out_dir is not None:

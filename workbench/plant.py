@@ -209,6 +209,21 @@ class Plant:
     def step(self, Q: Sequence[float]) -> np.ndarray:
         """Apply the generalized force Q for one step Δt; returns the new state."""
         nq = self.model.nq
+        if (not self.disturbances and self.actuator_limit is None and type(Q) is np.ndarray
+                and Q.shape == (nq,) and Q.dtype == float):
+            # the common case, written out: one buffered call, no temporaries but the new state
+            f, x, dt = self._qdd, self.x, self.dt
+            a = f.args
+            a[0][:], a[1][:], a[2][:], a[3][:] = x[:nq], x[nq:], Q, self.parameters
+            f._eval()
+            qdd = f.outputs[0].copy()
+            self.applied_force, self.qdd_real = Q.copy(), qdd
+            self.disturbance_force = np.zeros(nq)
+            x_new = np.empty_like(x)
+            x_new[:nq] = x[:nq] + dt * x[nq:]
+            x_new[nq:] = x[nq:] + dt * qdd
+            self.x = x_new
+            return x_new
         Q = np.asarray(Q, dtype=float).reshape(-1)
         if Q.size != nq:
             raise ValueError(f"Q: expected {nq} generalized forces, got {Q.size}")

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence
 
+import casadi as ca
 import numpy as np
 
 __all__ = ["Deformation", "NoDeformation", "RFPT", "Dineva", "AbstractRotation", "ContinuousFPI",
@@ -36,6 +37,7 @@ def _algebraic(x):
 
 
 SIGMOIDS: dict[str, Callable[[np.ndarray], np.ndarray]] = {"tanh": np.tanh, "algebraic": _algebraic}
+_SYMBOLIC_SIGMOIDS = {"tanh": ca.tanh, "algebraic": lambda x: x / (1.0 + ca.fabs(x))}
 
 
 def _sigmoid(name: str) -> Callable[[np.ndarray], np.ndarray]:
@@ -86,6 +88,18 @@ class Deformation:
     def _update(self, prev: np.ndarray, response: np.ndarray, desired: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
+    def symbolic_step(self, qdd_desired, qdd_response, prev, started):
+        """:meth:`step` as CasADi expressions for a compiled control cycle
+        (:mod:`workbench.compiled_loop`): ``prev`` is the stored q̈^Def, ``started`` 1 where a
+        previous value *and* a response exist (0: the first step 4.2a, q̈^Def = q̈^Des).
+        Returns (q̈^Def⁺, adaptation signal)."""
+        new, signal = self._symbolic_update(prev, qdd_response, qdd_desired)
+        return ca.if_else(started, new, qdd_desired), ca.if_else(started, signal, 0.0)
+
+    def _symbolic_update(self, prev, response, desired):
+        raise NotImplementedError(f"{type(self).__name__}: no symbolic form, the compiled control cycle "
+                                  f"does not support this deformation")
+
     def contraction_factor(self, jacobian) -> float:
         """Spectral radius of the linearised iteration at the fixed point for df/dq̈^Def = J."""
         raise NotImplementedError
@@ -101,6 +115,9 @@ class NoDeformation(Deformation):
 
     def _update(self, prev, response, desired):
         return desired.copy()
+
+    def _symbolic_update(self, prev, response, desired):
+        return desired, type(desired)(0.0)  # SX or MX, like the inputs
 
     def contraction_factor(self, jacobian) -> float:
         return 0.0
@@ -128,6 +145,10 @@ class RFPT(Deformation):
         new = (self.K_c + prev) * (1.0 + self.B_c * self.sigma(self.A_c * (response - desired))) - self.K_c
         self.signal = float(np.max(np.abs(new - desired)))
         return new
+
+    def _symbolic_update(self, prev, response, desired):
+        new = (self.K_c + prev) * (1.0 + self.B_c * _SYMBOLIC_SIGMOIDS[self.sigmoid_name](self.A_c * (response - desired))) - self.K_c
+        return new, ca.mmax(ca.fabs(new - desired))
 
     def contraction_factor(self, jacobian) -> float:
         J = np.atleast_2d(np.asarray(jacobian, float))
@@ -168,6 +189,12 @@ class Dineva(Deformation):
         if norm == 0.0:
             return prev.copy()  # h = 0 is the fixed point: r⁺ = r
         return (self.F(self.A * norm + self.x_star) - self.x_star) * (h / norm) + prev
+
+    def _symbolic_update(self, prev, response, desired):
+        h = response - desired
+        norm = ca.norm_2(h)
+        moved = (self.F(self.A * norm + self.x_star) - self.x_star) * (h / ca.if_else(norm == 0, 1.0, norm)) + prev
+        return ca.if_else(norm == 0, prev, moved), norm
 
     def contraction_factor(self, jacobian) -> float:
         J = np.atleast_2d(np.asarray(jacobian, float))
@@ -233,6 +260,24 @@ class AbstractRotation(Deformation):
         O = np.eye(A.size) + math.sin(a) * gen + (gen @ gen) * (1.0 - math.cos(a))  # Rodrigues formula
         transformed = O @ C
         return self.qdd_max * np.tanh(transformed[:-1] / self.qdd_max)
+
+    def _symbolic_update(self, prev, response, desired):
+        R2 = self.R_a**2
+
+        def augment(v):
+            return ca.vertcat(v, ca.sqrt(ca.fabs(R2 - ca.dot(v, v))))
+        A, B, C = augment(desired), augment(response), augment(prev)
+        AperpB = A - (ca.dot(B, A) if self.perp == "orthogonal" else ca.dot(B, B)) * B / R2
+        norm = ca.sqrt(ca.fabs(ca.dot(AperpB, AperpB)))
+        e_alpha, e_beta = AperpB / ca.fabs(self.eps + norm), B / self.R_a
+        phi = ca.asin(ca.fmin(1.0, norm / self.R_a))
+        gen = ca.mtimes(e_alpha, e_beta.T) - ca.mtimes(e_beta, e_alpha.T)
+        a = self.lambda_a * phi
+        # O·C without forming O: C + sin(a)·gen·C + (1 − cos a)·gen·(gen·C)   (Rodrigues formula)
+        gC = ca.mtimes(gen, C)
+        transformed = C + ca.sin(a) * gC + (1.0 - ca.cos(a)) * ca.mtimes(gen, gC)
+        n = prev.shape[0]
+        return self.qdd_max * ca.tanh(transformed[:n] / self.qdd_max), phi
 
     def contraction_factor(self, jacobian) -> float:
         J = np.atleast_2d(np.asarray(jacobian, float))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 __all__ = ["KinematicBlock", "KinematicOutput"]
@@ -95,3 +96,19 @@ class KinematicBlock:
             ei = np.clip(ei, -self.e_int_max, self.e_int_max)
         self.error_integral = ei
         return out
+
+    def symbolic_step(self, q_nominal, qd_nominal, qdd_nominal, q, qd, error_integral):
+        """:meth:`step` with the default weight as CasADi expressions (for a compiled control
+        cycle): returns (q̈^Des, e, ė, e_Int at the next step)."""
+        L = self.Lambda
+        e, ed = q_nominal - q, qd_nominal - qd
+        if self.kind == "PID":
+            des = qdd_nominal + L**3 * error_integral + 3 * L**2 * e + 3 * L * ed
+        else:
+            des = qdd_nominal + L**2 * e + 2 * L * ed
+        if self.qdd_max is not None:
+            des = self.qdd_max * ca.tanh(des / self.qdd_max)
+        ei = error_integral + self.dt * e
+        if self.e_int_max is not None:
+            ei = ca.fmin(ca.fmax(ei, -self.e_int_max), self.e_int_max)
+        return des, e, ed, ei

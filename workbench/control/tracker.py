@@ -107,6 +107,21 @@ class AdaptiveTracker:
         return TrackerOutput(Q_out, Q, kin.qdd_desired, qdd_def, qdd_in, kin.error, kin.error_integral, lam,
                              float(self.deformation.signal))
 
+    def symbolic_step(self, q_nominal, qd_nominal, qdd_nominal, q, qd, qdd_response, error_integral,
+                      qdd_deformed, started, parameters):
+        """:meth:`step` as CasADi expressions for a compiled control cycle (no anti-windup):
+        ``error_integral``, ``qdd_deformed`` are the blocks' stored states, ``started`` is 1 from
+        the second cycle on, ``parameters`` the approximate model's vector. Returns a dict with
+        force, qdd_desired, qdd_deformed, error, error_integral (the *next* integral) and
+        adaptation."""
+        if self.anti_windup is not None:
+            raise NotImplementedError("AdaptiveTracker: the compiled control cycle has no anti-windup scheme")
+        des, e, _, ei_next = self.kinematic.symbolic_step(q_nominal, qd_nominal, qdd_nominal, q, qd, error_integral)
+        qdd_def, signal = self.deformation.symbolic_step(des, qdd_response, qdd_deformed, started)
+        force = self.ctc.model.inverse_dynamics(q, qd, qdd_def, parameters)
+        return {"force": force, "qdd_desired": des, "qdd_deformed": qdd_def, "error": e,
+                "error_integral": ei_next, "adaptation": signal}
+
     def config(self) -> dict:
         return {"kinematic": self.kinematic.config(), "ctc": self.ctc.config(),
                 "deformation": self.deformation.config(),

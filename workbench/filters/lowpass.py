@@ -17,6 +17,7 @@ import math
 from typing import Sequence
 
 import numpy as np
+import casadi as ca
 from scipy.linalg import expm
 
 __all__ = ["ThirdOrderLowPass"]
@@ -76,6 +77,11 @@ class ThirdOrderLowPass:
         u = np.broadcast_to(np.asarray(u, float).reshape(-1), (self.n,))
         self.state = self._Ad @ self.state + np.outer(self._bd, u)
         return self.state[0].copy(), self.state[1].copy(), self.state[2].copy()
+
+    def symbolic_step(self, state, u):
+        """:meth:`step` as CasADi expressions: ``state`` is the 3×n state (rows y, ẏ, ÿ);
+        returns the next state."""
+        return ca.mtimes(ca.DM(self._Ad), state) + ca.mtimes(ca.DM(self._bd), u.T)
 
     @property
     def output(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
