@@ -180,3 +180,23 @@ def test_non_finite_solve_is_reported():
     prob = StaticProblem("nan", ["x"], lambda x, th: ca.log(x[0]) + x[0] ** 2, lambda x, th: [], [-1.0])
     res = solve(build_nlp(prob, "constrained"), "newton-compiled", jit=False)
     assert not res.success and res.status == "non_finite"
+
+
+@needs_cc
+def test_python_loop_solver_jit_is_compiled_once_and_cached_on_disk(furuta_penalized, cache, monkeypatch):
+    """gradient-newton's jit: J, ∇J, ∇²J compiled through the disk cache; a fresh process (here:
+    an emptied in-memory table and a fresh NLP) loads them instead of compiling again."""
+    problem, _, ps = furuta_penalized
+    nlp = build_nlp(problem, "embedded")
+    start = len(wc.COMPILE_LOG)
+    compiled = prepared(nlp, "gradient-newton", jit=True)
+    modes = [i.mode for i in wc.COMPILE_LOG[start:]]
+    assert modes == ["compiled"] * 3
+    monkeypatch.setattr(wc, "_LOADED", {})
+    again = prepared(build_nlp(problem, "embedded"), "gradient-newton", jit=True)
+    assert [i.mode for i in wc.COMPILE_LOG[start + 3:]] == ["cached"] * 3
+    vm = prepared(nlp, "gradient-newton")
+    w0 = nlp.default_guess(ps[0])
+    a, b, r = compiled(w0, ps[0]), again(w0, ps[0]), vm(w0, ps[0])
+    assert a.success and a.cost == b.cost
+    assert a.cost == pytest.approx(r.cost, rel=1e-9)

@@ -41,8 +41,8 @@ import casadi as ca
 
 from .io import atomic_write_text
 
-__all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "cache_dir", "find_compiler",
-           "compile_function", "compile_cached"]
+__all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
+           "compile_function", "compile_cached", "compiled_if"]
 
 #: Flags for Functions the workbench compiles by default: fast to build, well optimised.
 DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
@@ -183,6 +183,15 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
     info = CompileInfo(name, mode, key, str(lib), flags, codegen_time, compile_time, load_time)
     COMPILE_LOG.append(info)
     return compiled, info
+
+
+#: Flags of the solvers' ``jit`` option (the Python-loop solvers' J, ∇J, ∇²J, Jacobians).
+JIT_FLAGS: tuple[str, ...] = ("-O1",)
+
+
+def compiled_if(fn: ca.Function, jit: bool, flags: Sequence[str] = JIT_FLAGS) -> ca.Function:
+    """``fn`` compiled and disk-cached where ``jit`` (a solver's ``jit`` option), else ``fn``."""
+    return compile_function(fn, flags)[0] if jit else fn
 
 
 def compile_cached(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS) -> ca.Function:

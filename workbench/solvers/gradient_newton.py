@@ -9,7 +9,8 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
-from ..fastcall import BufferedFunction, jit_options
+from ..compile import compiled_if
+from ..fastcall import BufferedFunction
 from .base import SOLVERS, Solver, SolveResult, Timer, finish
 
 
@@ -22,15 +23,16 @@ def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
 
 
 def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction, BufferedFunction, BufferedFunction]:
-    """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP."""
+    """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP;
+    with ``jit`` compiled to C and cached on disk (:func:`workbench.compile.compiled_if`), so a
+    second run loads them instead of compiling again."""
     def build():
-        opts = jit_options(jit)
         grad = ca.gradient(nlp.f, nlp.w)
         hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
-        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f], opts)
-        fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad], opts)
-        fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess], opts)
-        return BufferedFunction(f), BufferedFunction(fg), BufferedFunction(fgh)
+        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
+        fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad])
+        fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess])
+        return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in (f, fg, fgh))
     return nlp.function(f"derivatives:jit={jit}", build)
 
 
@@ -65,7 +67,7 @@ class GradientNewton(Solver):
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         o = self.opts
-        f, fg, fgh = self._f, self._fg, self._fgh
+        fg, fgh = self._fg, self._fgh
         w = w0.copy()
         alpha = float(o["alpha0"])
         newton_steps = gd_steps = 0

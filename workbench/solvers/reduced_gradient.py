@@ -25,7 +25,8 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
-from ..fastcall import BufferedFunction, jit_options
+from ..compile import compiled_if
+from ..fastcall import BufferedFunction
 from .base import SOLVERS, Solver, SolveResult, finish
 
 
@@ -68,9 +69,9 @@ class ReducedGradient(Solver):
         def build():
             grad = ca.gradient(nlp.f, nlp.w)
             jac = ca.jacobian(nlp.g, nlp.w)
-            opts = jit_options(bool(self.opts["jit"]))
-            return (BufferedFunction(ca.Function("f_grad", [nlp.w, nlp.p], [nlp.f, grad], opts)),
-                    BufferedFunction(ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, jac], opts)))
+            jit = bool(self.opts["jit"])  # compiled and disk-cached (workbench.compile)
+            return (BufferedFunction(compiled_if(ca.Function("f_grad", [nlp.w, nlp.p], [nlp.f, grad]), jit)),
+                    BufferedFunction(compiled_if(ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, jac]), jit)))
         self._fg, self._gj = nlp.function(f"reduced-gradient:jit={self.opts['jit']}", build)
 
     def _measure(self, c: np.ndarray, single: bool) -> float:
