@@ -29,6 +29,7 @@ import platform
 import shlex
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 import warnings
@@ -166,6 +167,9 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
         fd, tmp = tempfile.mkstemp(prefix=f".{key}.", suffix=".so.tmp", dir=folder)
         os.close(fd)
         cmd = [*shlex.split(cc), *flags, "-fPIC", "-shared", str(c_file), "-o", tmp, "-lm"]
+        if len(source) > 1_000_000:  # say why nothing happens for a while (once: then it is cached)
+            print(f"compiling {name} ({len(source) / 1e6:.1f} MB of C, {' '.join(flags)}); cached afterwards in "
+                  f"{folder}", file=sys.stderr, flush=True)
         t1 = time.perf_counter()
         try:
             out = subprocess.run(cmd, capture_output=True, text=True)
