@@ -86,7 +86,10 @@ class RecedingHorizon:
         self.solver_options = dict(solver_options or {})
         self.formulation_options = dict(formulation_options or {})
         self.nlp = build_nlp(problem, formulation, **self.formulation_options)
-        self._solve = prepared(self.nlp, solver, **self.solver_options)  # built once, here
+        # options checked here; built by prepare() — simulate calls it before its clock starts —
+        # or on the first step (workbench.compiled_loop never calls it, so never builds it)
+        self._solver = prepared(self.nlp, solver, lazy=True, **self.solver_options)
+        self._solve = self._solver
         model = problem.model
         if parameters is None:
             self.parameters = problem.default_parameters.copy()
@@ -99,6 +102,10 @@ class RecedingHorizon:
         self._sizes = (model.nq, problem.horizon, problem.dt, model.n_parameters)  # fixed with the NLP
         self.x = None
         self.U = None
+
+    def prepare(self) -> None:
+        """Build (and compile) the solver's Functions now, outside any timed loop."""
+        self._solver.prepare()
 
     def reset(self, x0: Sequence[float]) -> None:
         """Start at x0 (the optimized model's state at t0) with no previous solution."""
@@ -237,6 +244,10 @@ class RHCTracking:
         self.rhc, self.tracker, self.smoother, self.apply = rhc, tracker, smoother, apply
         self.x0 = None if x0 is None else np.asarray(x0, float)
         self.nominal = nominal or rhc.reference
+
+    def prepare(self) -> None:
+        """Build the RHC solver now (simulate calls this before its clock starts)."""
+        self.rhc.prepare()
 
     def reset(self) -> None:
         if self.x0 is None:

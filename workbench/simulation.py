@@ -130,6 +130,8 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
         plant.reset(x0)
     else:
         plant.reset(plant.x)
+    if hasattr(controller, "prepare"):  # build/compile solvers before the clock starts
+        controller.prepare()
     controller.reset()
     if filter is not None:
         filter.reset()

@@ -166,15 +166,35 @@ class Timer:
         self.elapsed = time.perf_counter() - self.t0
 
 
-def prepared(nlp: NLP, solver: str, **options: Any):
+def prepared(nlp: NLP, solver: str, lazy: bool = False, **options: Any):
     """A ready solver for repeated calls (closed loops, comparisons): ``run(w0, p)``.
 
     Functions are built once here, outside any timed region; each call is then only the solve.
+    ``lazy``: check the options now but build on the first call (a closed loop that may never
+    call it — :mod:`workbench.compiled_loop` compiles its own cycle — pays nothing).
     """
     cls = SOLVERS.get(solver)
     ok, why = cls.applies_to(nlp)
     if not ok:
         raise ValueError(f"solver {solver!r} does not apply to formulation {nlp.label()!r}: {why}")
-    inst = cls(**options)
-    inst.prepare(nlp)
-    return lambda w0, p: inst.run(nlp, np.asarray(w0, float).reshape(-1), np.asarray(p, float).reshape(-1))
+    return PreparedSolver(nlp, cls(**options), lazy)
+
+
+class PreparedSolver:
+    """``run(w0, p)`` of one solver on one NLP (see :func:`prepared`); :meth:`prepare` builds
+    its Functions now if they are not built yet."""
+
+    def __init__(self, nlp: NLP, solver: Solver, lazy: bool = False) -> None:
+        self.nlp, self.solver, self.ready = nlp, solver, False
+        if not lazy:
+            self.prepare()
+
+    def prepare(self) -> None:
+        if not self.ready:
+            self.solver.prepare(self.nlp)
+            self.ready = True
+
+    def __call__(self, w0, p) -> SolveResult:
+        if not self.ready:
+            self.prepare()
+        return self.solver.run(self.nlp, np.asarray(w0, float).reshape(-1), np.asarray(p, float).reshape(-1))
