@@ -74,6 +74,11 @@ def test_compiled_loop_refuses_what_it_does_not_cover():
     run = _run("scara-heavy-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "5"])
     assert why_not_compiled(run.controller) is None
     assert "sensor" in why_not_compiled(run.controller, sensor=lambda k, q: q)
+    from workbench.control import ContinuousFPI
+    kept = run.controller.tracker.deformation
+    run.controller.tracker.deformation = ContinuousFPI(A=1.0, w=1.0, tau=1e-4)
+    assert "ContinuousFPI has no symbolic form" in why_not_compiled(run.controller)
+    run.controller.tracker.deformation = kept
     with pytest.raises(ValueError, match="steps"):
         simulate_compiled(run.plant, run.controller, 0, run.x0, jit=False)
     exp = find_experiment("scara-heavy-rhc")

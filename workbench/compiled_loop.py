@@ -6,8 +6,8 @@ Python objects: the RHC step, the smoother (3.32) and the adaptive tracker (kine
 per cycle — at dt = 1e-4 s (SCARA, §3.3.2) that Python work alone exceeds the 100 µs a
 real-time cycle has. Here the same equations are one Function
 
-    (w0, p, smoother state, e_Int, q̈^Def, started, q, q̇, q̈^Real, p̂) ->
-        (w*, solve info, x(2), next controller state, the cycle's signals)
+    (w0, p, [smoother state; e_Int; q̈^Def], [q; q̇; q̈^Real; started], p̂) ->
+        (next warm start, solve info, x(2), next controller state, the cycle's signals)
 
 built from the blocks' ``symbolic_step`` methods and the whole-solve Newton Function of
 :mod:`workbench.solvers.newton_compiled`, compiled with ``-O3 -march=native`` (cached on disk,
@@ -18,10 +18,10 @@ copy into a preallocated log.
 Same equations, same order as the Python path, with one difference: the reference window
 slides (one new q^N point per cycle), so its point ℓ at step k is q^N at t_{k−1} + (ℓ+1)Δt,
 which can differ from q^N(t_k + ℓΔt) in the last bit of the time; the Python path evaluates
-those points afresh. The runs agree to rounding (tests/test_compiled_loop.py). A failed solve (non-finite result) is replaced
-by the shifted previous controls inside the Function, exactly as
-:meth:`RecedingHorizon.step` does, and counted; a non-finite or diverging signal stops the run
-with the reason kept. What it does not cover — sensors, filters, anti-windup, continuous FPI,
+those points afresh. The runs agree to rounding (tests/test_compiled_loop.py). A failed solve
+(non-finite result) is replaced by the shifted previous controls inside the Function, exactly
+as :meth:`RecedingHorizon.step` does, and counted; a non-finite or diverging signal stops the
+run with the reason kept. What it does not cover — sensors, filters, anti-windup, continuous FPI,
 solvers other than "newton-compiled", other formulations — :func:`why_not_compiled` names, and
 :func:`simulate_compiled` raises ``ValueError`` with that reason.
 """
@@ -43,7 +43,7 @@ __all__ = ["why_not_compiled", "cycle_function", "CompiledCycle", "simulate_comp
 
 def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
     """None where :func:`simulate_compiled` applies, otherwise the reason it does not."""
-    from .control.fpi import ContinuousFPI
+    from .control.fpi import Deformation
     from .filters.lowpass import ThirdOrderLowPass
     from .rhc import RHCTracking
 
@@ -60,8 +60,8 @@ def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
     if controller.apply == "tracker":
         if tr.anti_windup is not None:
             return "the anti-windup scheme is not part of the compiled cycle"
-        if isinstance(tr.deformation, ContinuousFPI):
-            return "the continuous FPI has no symbolic form"
+        if type(tr.deformation)._symbolic_update is Deformation._symbolic_update:
+            return f"deformation {type(tr.deformation).__name__} has no symbolic form (_symbolic_update)"
     return None
 
 
