@@ -187,3 +187,50 @@ def test_tracker_nondeformation_is_plain_ctc():
     np.testing.assert_allclose(out.qdd_deformed, out.qdd_desired)
     with pytest.raises(ValueError, match="kinematic"):
         AdaptiveTracker(KinematicBlock(2.5, 1e-3, 2), ComputedTorque(model, "approximate"))
+
+
+@pytest.mark.parametrize("make", [
+    lambda: None,
+    lambda: RFPT(2e3, -1.0, 0.125 / 2e3),
+    lambda: RFPT(2e3, -1.0, 0.125 / 2e3, sigmoid="algebraic"),
+    lambda: Dineva(A=-2.0, D=0.3),
+    lambda: AbstractRotation(1e4, 0.7, qdd_max=1e3),
+    lambda: AbstractRotation(1e4, 1.0, qdd_max=1e3, perp="as-printed"),
+])
+def test_tracker_compiled_step_equals_the_numpy_blocks(make):
+    """AdaptiveTracker.step runs symbolic_step as one Function; compiled=False runs the NumPy
+    blocks. Same signals over a closed loop on the SCARA model (4 joints, 3×3 mass block)."""
+    from problems.scara import make_model
+    model = make_model()
+    outs = []
+    for compiled in (True, False):
+        tr = AdaptiveTracker(KinematicBlock(36.0, 1e-3, 4, "PID", qdd_max=1e3), ComputedTorque(model, "approximate"),
+                             make(), compiled=compiled)
+        assert (tr._fast_step() is not None) == compiled
+        plant = Plant(model, 1e-3, "exact", x0=np.zeros(8))
+        rows = []
+        for k in range(200):
+            t = 1e-3 * k
+            qn = np.array([0.05 * np.sin(4 * t), 0.1 * np.sin(3 * t), 0.1 * np.sin(4 * t), 0.2 * np.sin(5 * t)])
+            qdn = np.array([0.2 * np.cos(4 * t), 0.3 * np.cos(3 * t), 0.4 * np.cos(4 * t), np.cos(5 * t)])
+            out = tr.step(qn, qdn, -np.array([16, 9, 16, 25]) * qn, plant.q, plant.qd, plant.qdd_real if k else None)
+            plant.step(out.force)
+            rows.append(np.concatenate([out.force, out.qdd_desired, out.qdd_deformed, out.error, out.error_integral,
+                                        [out.adaptation], plant.x]))
+        outs.append(np.array(rows))
+    a, b = outs
+    assert np.all(np.isfinite(a))
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.max(np.abs(b)))
+
+
+def test_tracker_compiled_step_checks_shapes_and_falls_back_where_it_must():
+    model = _vdp_model()
+    tr = AdaptiveTracker(KinematicBlock(2.5, 1e-3, 1), ComputedTorque(model, "approximate"), Dineva(A=-2.0, D=0.3))
+    with pytest.raises(ValueError, match="expected 1 values"):
+        tr.step([0.1, 0.2], [0.0], [0.0], [0.0], [0.0])
+    tr.deformation = ContinuousFPI(A=-1.0, w=6.0, tau=1e-3)  # no symbolic form: the NumPy blocks
+    assert tr._fast_step() is None
+    tr.step([0.1], [0.0], [0.0], [0.0], [0.0])
+    aw = AdaptiveTracker(KinematicBlock(2.5, 1e-3, 1), ComputedTorque(model, "approximate"), Dineva(A=-2.0, D=0.3),
+                         AntiWindup(Q_max=1.0, qdd_max=10.0))
+    assert aw._fast_step() is None
