@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
 
 from problems.furuta import COST_3_3_1, DT, HORIZON, build, make_model, nominal
 from workbench import costs

@@ -32,7 +32,6 @@ Where the thesis is silent (named readings, selectable in the experiment)
 """
 from __future__ import annotations
 
-import math
 from typing import Callable
 
 import casadi as ca

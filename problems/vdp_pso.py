@@ -194,7 +194,7 @@ def run_online_experiment(args) -> dict:
     from pathlib import Path
 
     from workbench.control import RFPT
-    from workbench.identification import IdentificationCost, identifiability
+    from workbench.identification import identifiability
     from workbench.identification.baselines import run_baselines
     from workbench.identification.offline import (data_from_log, error_ranges, error_ranges_or_none, identify,
                                                   save_log, track)

@@ -5,7 +5,6 @@ Compilation here uses -O0 on small Functions only, so the file stays fast. Timin
 from __future__ import annotations
 
 import os
-import warnings
 
 import casadi as ca
 import numpy as np
@@ -200,3 +199,22 @@ def test_python_loop_solver_jit_is_compiled_once_and_cached_on_disk(furuta_penal
     a, b, r = compiled(w0, ps[0]), again(w0, ps[0]), vm(w0, ps[0])
     assert a.success and a.cost == b.cost
     assert a.cost == pytest.approx(r.cost, rel=1e-9)
+
+
+@needs_cc
+@pytest.mark.parametrize("solver", ["ipopt", "sqp-osqp"])
+def test_nlpsol_jit_goes_through_the_disk_cache(furuta_penalized, cache, monkeypatch, solver):
+    """IPOPT's / sqpmethod's NLP Functions: generate_dependencies → compiled once → loaded from
+    the cache by the next build; the same optimum as the virtual machine."""
+    from problems.furuta import build
+    problem = build()
+    nlp = build_nlp(problem, "constrained")
+    p = problem.pack(problem.initial_state(None, 0.0), problem.reference_window(None, 0.0))
+    start = len(wc.COMPILE_LOG)
+    a = prepared(nlp, solver, jit=True)(nlp.default_guess(p), p)
+    monkeypatch.setattr(wc, "_LOADED", {})
+    b = prepared(build_nlp(problem, "constrained"), solver, jit=True)(nlp.default_guess(p), p)
+    assert [i.mode for i in wc.COMPILE_LOG[start:]] == ["compiled", "cached"]
+    r = prepared(nlp, solver)(nlp.default_guess(p), p)
+    assert a.max_violation < 1e-8 and a.cost == b.cost
+    np.testing.assert_allclose(a.w, r.w, rtol=1e-6, atol=1e-9)

@@ -1,6 +1,5 @@
 """Every notebook in notebooks/ executes end to end (nbclient) in the quick size; a failing cell
 fails the test. The notebooks are stored without outputs."""
-import os
 import time
 from pathlib import Path
 

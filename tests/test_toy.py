@@ -4,7 +4,7 @@ import pytest
 from scipy.optimize import minimize
 
 import workbench as wb
-from problems.toy import PROBLEM, RG, build
+from problems.toy import RG, build
 
 
 def independent_optimum():

@@ -43,12 +43,14 @@ import casadi as ca
 from .io import atomic_write_text
 
 __all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
-           "compile_function", "compile_cached", "compiled_if"]
+           "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol"]
 
 #: Flags for Functions the workbench compiles by default: fast to build, well optimised.
 DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
 #: Flags for the hot whole-solve Functions (the issue measured -O3 -march=native fastest).
 FAST_FLAGS: tuple[str, ...] = ("-O3", "-march=native")
+#: Flags of the solvers' ``jit`` option (J, ∇J, ∇²J, Jacobians; IPOPT's and sqpmethod's NLP Functions).
+JIT_FLAGS: tuple[str, ...] = ("-O1",)
 
 
 @dataclass
@@ -124,6 +126,40 @@ def _generate(fn: ca.Function) -> str:
     return cg.dump()
 
 
+def _library(name: str, source: str, cc: str, flags: tuple[str, ...], cache) -> tuple[Path, str, str, float]:
+    """The shared library of C ``source`` in the cache: (path, key, mode, compile time); compiles
+    it (atomically) unless a library with the same key is there. The key hashes the source, the
+    compiler and its version, the flags, the CasADi version and the machine."""
+    machine = platform.machine() + (f"|{platform.node()}" if any("native" in f for f in flags) else "")
+    ident = "\n".join([source, cc, _compiler_version(cc), " ".join(flags), ca.__version__, machine])
+    key = f"{name}-{hashlib.sha256(ident.encode()).hexdigest()[:24]}"
+    folder = Path(cache) if cache is not None else cache_dir()
+    lib = folder / f"{key}.so"
+    if str(lib) in _LOADED:
+        return lib, key, "memory", 0.0
+    if lib.exists():
+        return lib, key, "cached", 0.0
+    folder.mkdir(parents=True, exist_ok=True)
+    c_file = folder / f"{key}.c"
+    atomic_write_text(c_file, source)
+    fd, tmp = tempfile.mkstemp(prefix=f".{key}.", suffix=".so.tmp", dir=folder)
+    os.close(fd)
+    cmd = [*shlex.split(cc), *flags, "-fPIC", "-shared", str(c_file), "-o", tmp, "-lm"]
+    if len(source) > 1_000_000:  # say why nothing happens for a while (once: then it is cached)
+        print(f"compiling {name} ({len(source) / 1e6:.1f} MB of C, {' '.join(flags)}); cached afterwards in "
+              f"{folder}", file=sys.stderr, flush=True)
+    t1 = time.perf_counter()
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True)
+        if out.returncode != 0:
+            raise RuntimeError(f"compiling CasADi Function {name!r} failed ({' '.join(cmd)}):\n{out.stderr[-4000:]}")
+        os.replace(tmp, lib)  # atomic: readers see no library or a complete one
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return lib, key, "compiled", time.perf_counter() - t1
+
+
 def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
                      cache: str | os.PathLike | None = None) -> tuple[ca.Function, CompileInfo]:
     """Compile ``fn`` (cached on disk) and return ``(compiled Function, CompileInfo)``.
@@ -142,44 +178,14 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
         info = CompileInfo(name, "vm", flags=flags)
         COMPILE_LOG.append(info)
         return fn, info
-
     t0 = time.perf_counter()
     source = _generate(fn)
     codegen_time = time.perf_counter() - t0
-    machine = platform.machine() + (f"|{platform.node()}" if any("native" in f for f in flags) else "")
-    ident = "\n".join([source, cc, _compiler_version(cc), " ".join(flags), ca.__version__, machine])
-    key = f"{name}-{hashlib.sha256(ident.encode()).hexdigest()[:24]}"
-    folder = Path(cache) if cache is not None else cache_dir()
-    lib = folder / f"{key}.so"
-
-    if str(lib) in _LOADED:
+    lib, key, mode, compile_time = _library(name, source, cc, flags, cache)
+    if mode == "memory":
         info = CompileInfo(name, "memory", key, str(lib), flags, codegen_time)
         COMPILE_LOG.append(info)
         return _LOADED[str(lib)], info
-
-    compile_time = 0.0
-    mode = "cached"
-    if not lib.exists():
-        mode = "compiled"
-        folder.mkdir(parents=True, exist_ok=True)
-        c_file = folder / f"{key}.c"
-        atomic_write_text(c_file, source)
-        fd, tmp = tempfile.mkstemp(prefix=f".{key}.", suffix=".so.tmp", dir=folder)
-        os.close(fd)
-        cmd = [*shlex.split(cc), *flags, "-fPIC", "-shared", str(c_file), "-o", tmp, "-lm"]
-        if len(source) > 1_000_000:  # say why nothing happens for a while (once: then it is cached)
-            print(f"compiling {name} ({len(source) / 1e6:.1f} MB of C, {' '.join(flags)}); cached afterwards in "
-                  f"{folder}", file=sys.stderr, flush=True)
-        t1 = time.perf_counter()
-        try:
-            out = subprocess.run(cmd, capture_output=True, text=True)
-            if out.returncode != 0:
-                raise RuntimeError(f"compiling CasADi Function {name!r} failed ({' '.join(cmd)}):\n{out.stderr[-4000:]}")
-            os.replace(tmp, lib)  # atomic: readers see no library or a complete one
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        compile_time = time.perf_counter() - t1
     t2 = time.perf_counter()
     compiled = ca.external(name, str(lib))
     load_time = time.perf_counter() - t2
@@ -189,8 +195,41 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
     return compiled, info
 
 
-#: Flags of the solvers' ``jit`` option (the Python-loop solvers' J, ∇J, ∇²J, Jacobians).
-JIT_FLAGS: tuple[str, ...] = ("-O1",)
+def compiled_nlpsol(name: str, plugin: str, problem: dict, options: dict, jit: bool = True,
+                    flags: Sequence[str] = JIT_FLAGS, cache: str | os.PathLike | None = None) -> ca.Function:
+    """``casadi.nlpsol(name, plugin, problem, options)`` whose NLP Functions (objective,
+    gradient, constraint Jacobian, Lagrangian Hessian — whatever the plugin uses) are
+    code-generated (``generate_dependencies``), compiled and cached on disk like
+    :func:`compile_function`, and loaded by ``nlpsol(name, plugin, library)``; without ``jit``
+    or without a compiler (warning) the plain nlpsol in the virtual machine."""
+    solver = ca.nlpsol(name, plugin, problem, options)
+    if not jit:
+        return solver
+    flags = _check_flags(flags)
+    cc = find_compiler()
+    if cc is None:
+        warnings.warn(f"no C compiler found: the NLP Functions of {name!r} run in the virtual machine",
+                      RuntimeWarning, stacklevel=2)
+        COMPILE_LOG.append(CompileInfo(name, "vm", flags=flags))
+        return solver
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        here = os.getcwd()
+        os.chdir(tmp)  # generate_dependencies writes into the working directory
+        try:
+            solver.generate_dependencies(f"{name}_deps.c")
+            source = Path(tmp, f"{name}_deps.c").read_text()
+        finally:
+            os.chdir(here)
+    codegen_time = time.perf_counter() - t0
+    lib, key, mode, compile_time = _library(f"{name}_deps", source, cc, flags, cache)
+    t2 = time.perf_counter()
+    loaded = ca.nlpsol(name, plugin, str(lib), options)
+    info = CompileInfo(name, "memory" if mode == "memory" else mode, key, str(lib), flags, codegen_time,
+                       compile_time, time.perf_counter() - t2)
+    _LOADED.setdefault(str(lib), loaded)
+    COMPILE_LOG.append(info)
+    return loaded
 
 
 def compiled_if(fn: ca.Function, jit: bool, flags: Sequence[str] = JIT_FLAGS) -> ca.Function:

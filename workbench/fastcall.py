@@ -1,4 +1,4 @@
-"""Buffered CasADi Function calls for hot loops.
+"""Buffered CasADi Function calls for hot loops (compilation lives in :mod:`workbench.compile`).
 
 A plain ``Function.__call__`` from Python with NumPy arguments costs ≈ 10–40 µs of argument
 conversion, far more than evaluating a small gradient. ``Function.buffer()`` binds
@@ -10,63 +10,13 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-__all__ = ["BufferedFunction", "jit_options", "compiler_available", "in_jit_directory"]
+__all__ = ["BufferedFunction", "compiler_available"]
 
 
 def compiler_available() -> bool:
-    """Whether CasADi's 'shell' JIT can find a C compiler (gcc/cc/clang) on PATH."""
-    import shutil
-    return any(shutil.which(c) for c in ("gcc", "cc", "clang"))
-
-
-def jit_options(jit: bool) -> dict:
-    """CasADi Function options for JIT compilation; {} (the virtual machine) when ``jit`` is
-    False or no C compiler exists (then with a warning, so nothing fails silently)."""
-    if not jit:
-        return {}
-    if not compiler_available():
-        import warnings
-        warnings.warn("no C compiler found: CasADi functions run in the virtual machine (jit ignored)")
-        return {}
-    # jit_cleanup off: the whole scratch folder is removed at exit instead (CasADi's own clean-up
-    # would run after that, at interpreter shutdown, and warn about files already gone)
-    return {"jit": True, "compiler": "shell", "jit_cleanup": False,
-            "jit_options": {"flags": ["-O1"], "verbose": False, "directory": _jit_directory()}}
-
-
-_JIT_DIR: str | None = None
-
-
-class in_jit_directory:
-    """Context manager: run a construction (nlpsol with jit) inside the JIT scratch folder,
-    because nlpsol writes its generated C source to the working directory."""
-
-    def __init__(self, active: bool = True) -> None:
-        self.active = active
-
-    def __enter__(self) -> None:
-        import os
-        if self.active:
-            self._cwd = os.getcwd()
-            os.chdir(_jit_directory())
-
-    def __exit__(self, *exc) -> None:
-        import os
-        if self.active:
-            os.chdir(self._cwd)
-
-
-def _jit_directory() -> str:
-    """One scratch folder per process for CasADi's JIT sources and objects (they would otherwise
-    land in the user's working directory); removed when the process exits."""
-    global _JIT_DIR
-    if _JIT_DIR is None:
-        import atexit
-        import shutil
-        import tempfile
-        _JIT_DIR = tempfile.mkdtemp(prefix="workbench-jit-")
-        atexit.register(shutil.rmtree, _JIT_DIR, True)
-    return _JIT_DIR
+    """Whether :mod:`workbench.compile` finds a C compiler ($CC, gcc, cc or clang)."""
+    from .compile import find_compiler
+    return find_compiler() is not None
 
 
 class BufferedFunction:

@@ -159,7 +159,7 @@ class RecedingHorizon:
         """Solve the horizon starting at t; in classic mode from ``x_measured``."""
         if self.x is None:
             raise ValueError("reset: call reset(x0) before step()")
-        prob, model = self.problem, self.problem.model
+        model = self.problem.model
         if self.mode == "classic":
             if x_measured is None:
                 raise ValueError("x_measured: the classic mode needs the measured state")

@@ -125,7 +125,6 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
     if not (math.isfinite(divergence_limit) and divergence_limit > 0):
         raise ValueError(f"divergence_limit: must be a finite number > 0, got {divergence_limit}")
     dt = float(plant.dt)
-    nq = plant.model.nq
     if x0 is not None:
         plant.reset(x0)
     else:

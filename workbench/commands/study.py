@@ -10,8 +10,6 @@ interrupted study resumes where it stopped; ``--fresh`` recomputes everything.
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from pathlib import Path
 
 __all__ = ["register"]
@@ -22,7 +20,7 @@ def _split(text: str | None) -> list[str] | None:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from ..io import atomic_write_json, to_jsonable
+    from ..io import atomic_write_json
     from ..study import all_studies, find_study, run_study
 
     if args.name == "list":

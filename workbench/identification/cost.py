@@ -28,7 +28,8 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.fastcall import BufferedFunction, compiler_available, jit_options
+from workbench.compile import compiled_if
+from workbench.fastcall import BufferedFunction, compiler_available
 from workbench.model import Model
 
 __all__ = ["IdentificationData", "IdentificationCost"]
@@ -182,8 +183,8 @@ class IdentificationCost:
             if self.jit:
                 nq = self.model.nq
                 ins = [ca.MX.sym(s, nq, N) for s in ("Q", "Qd", "U", "Qdd")] + [ca.MX.sym("Theta", self.n, P)]
-                # the workbench's JIT options: -O1, scratch files in a per-process temp folder
-                swarm = ca.Function(f"swarm_cost_{N}x{P}", ins, [swarm(*ins)], jit_options(True))
+                # compiled with the workbench's JIT flags and cached on disk (workbench.compile)
+                swarm = compiled_if(ca.Function(f"swarm_cost_{N}x{P}", ins, [swarm(*ins)]), True)
             self._swarm_cache[key] = swarm
         return self._swarm_cache[key]
 

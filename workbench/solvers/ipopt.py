@@ -5,7 +5,7 @@ import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
-from ..fastcall import in_jit_directory, jit_options
+from ..compile import compiled_nlpsol
 from .base import SOLVERS, Solver, SolveResult, Timer, finish
 
 
@@ -55,9 +55,9 @@ class Ipopt(Solver):
                      "print_level": int(o["print_level"]), "hessian_approximation": o["hessian_approximation"],
                      "sb": "yes"}
             opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "record_time": True}
-            opts.update(jit_options(bool(o["jit"])))
-            with in_jit_directory(bool(opts.get("jit"))):
-                return ca.nlpsol("ipopt_solver", "ipopt", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
+            # jit: the NLP Functions nlpsol uses, compiled and cached on disk (workbench.compile)
+            return compiled_nlpsol("ipopt_solver", "ipopt", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts,
+                                   jit=bool(o["jit"]))
         self._solver = nlp.function(self.key(), build)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:

@@ -1,11 +1,10 @@
 """SQP with OSQP QP subproblems: CasADi ``nlpsol('sqpmethod')`` with ``qpsol='osqp'``."""
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
 from ..formulations.base import NLP
-from ..fastcall import in_jit_directory, jit_options
+from ..compile import compiled_nlpsol
 from .base import SOLVERS, Solver, SolveResult, Timer
 from .ipopt import nlpsol_stats_result, solver_stats
 
@@ -37,11 +36,11 @@ class SqpOsqp(Solver):
                 "qpsol_options": {"error_on_fail": False, "osqp": {"verbose": False, "eps_abs": o["osqp_eps"],
                                   "eps_rel": o["osqp_eps"], "max_iter": int(o["osqp_max_iter"]), "polish": False}},
             }
-            opts.update(jit_options(bool(o["jit"])))
             if o["convexify"]:
                 opts["convexify_strategy"] = "eigen-clip"
-            with in_jit_directory(bool(opts.get("jit"))):
-                return ca.nlpsol("sqp_osqp_solver", "sqpmethod", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
+            # jit: the NLP Functions nlpsol uses, compiled and cached on disk (workbench.compile)
+            return compiled_nlpsol("sqp_osqp_solver", "sqpmethod", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts,
+                                   jit=bool(o["jit"]))
         self._solver = nlp.function(f"sqp:{sorted(self.opts.items())}", build)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
