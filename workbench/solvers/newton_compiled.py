@@ -8,16 +8,18 @@ compiles it (:mod:`workbench.compile`, cached on disk) and calls it through a
 :class:`~workbench.fastcall.BufferedFunction`, so a solve is one ≈1 µs Python→C crossing plus
 the mathematics.
 
-One step k (skipped — a ``Switch`` that costs nothing — once the solve has finished):
+One step k (step k+1 sits in the ``Switch`` branch taken only while the solve is unfinished, so
+finished steps cost nothing):
 
 1. J, g = ∇J at w_k (exact AD); finished ("converged") if ‖g‖∞ ≤ gtol; otherwise H = ∇²J
    (exact AD; evaluated only here, so a converged step costs a gradient, not a Hessian);
-2. Cholesky of H, unrolled in C; where a pivot is ≤ pd_tol·max|diag H| (default pd_tol = 0:
-   any non-positive pivot, as LAPACK's potrf and so "gradient-newton") the Hessian is taken as
+2. Cholesky of H, unrolled in C over H's sparsity pattern (:func:`workbench.linalg.sparse_cholesky`);
+   where a pivot is ≤ pd_tol·max|diag H| (default pd_tol = 0: any non-positive pivot, as
+   LAPACK's potrf and so "gradient-newton") the Hessian is taken as
    not positive definite (the thesis' reason for its gradient phase, §3.3.2). A relative
    tolerance would misfire on badly scaled costs such as (3.31) with C_q = (1, 2e6, 1, 1);
 3. Newton direction d_N = −H⁻¹g (H positive definite), Armijo backtracking
-   t = 1, ½, … (``backtracks`` trials, each trial evaluated only if the previous failed);
+   t = 1, ½, … (``backtracks`` trials, nested: each evaluated only if the previous failed);
 4. otherwise — or if no Newton trial decreases J — the Cauchy step d_C = −(gᵀg / gᵀHg)·g
    (the minimiser of the quadratic model along −g), its length capped at
    cauchy_radius·(1 + ‖w‖) (also where gᵀHg ≤ 0), with the same backtracking;
