@@ -506,6 +506,26 @@ axes[0].legend(fontsize=7); axes[-1].set_xlabel("t [s]")
 show()
 """),
     md("""
+## The same SCARA loop at 10 kHz, compiled
+
+`--solver newton-compiled --loop compiled` runs each control cycle — the whole Newton solve, the
+smoothing, the abstract-rotation FPI and the CTC — as one compiled C call (`workbench.compiled_loop`);
+Python only steps the plant and writes the log. The real-time factor is simulated time / wall time of
+the loop (compilation happens once, before it, and is cached on disk). The quick size runs the same
+Function in CasADi's virtual machine, so its factor says nothing about speed.
+"""),
+    code("""
+vm = ["--solver-options", '{"jit": false}'] if QUICK else []
+fast = simulate("scara-heavy-rhc", OUT / "scara-compiled", "--set", "1", "--solver", "newton-compiled",
+                "--loop", "compiled", *vm)
+for label in ("adaptive", "non_adaptive"):
+    s, slow = fast[label], scara[label]
+    simulated = s["steps"] * s["dt"]
+    print(f"{label:13s} compiled loop: wall {s['wall_time_s']:.3f} s for {simulated:.3f} s simulated "
+          f"(real-time factor {simulated / s['wall_time_s']:.2f}); Python loop, gradient-newton: "
+          f"{slow['wall_time_s']:.3f} s; RMS(q^O - q) {np.array(s['rms_error_optimized'])}")
+"""),
+    md("""
 ## The report
 
 `workbench report FOLDER` regenerates a Markdown + self-contained HTML report from the saved logs: the
