@@ -205,7 +205,8 @@ def plot_log(log: RunLog, folder: Path, prefix: str, title: str) -> list[Path]:
             if key in S:
                 ax.plot(t, S[key][:, j], lw=0.8, label=lab)
         ax.set_ylabel(names[j])
-        ax.legend(fontsize=7, loc="upper right")
+        if ax.get_legend_handles_labels()[0]:  # a log may carry none of these signals
+            ax.legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("t [s]")
     save(fig, "accelerations")
 
