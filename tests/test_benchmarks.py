@@ -1,0 +1,42 @@
+"""The benchmark scripts run and write the JSON the speed issue specifies (tiny sizes, virtual
+machine; the timings themselves are never tested)."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(script: str, *args: str) -> None:
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *args], capture_output=True, text=True,
+                         cwd=ROOT, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+
+
+def test_rhc_step_writes_rows_with_ratios(tmp_path):
+    path = tmp_path / "rhc.json"
+    _run("rhc_step.py", "--problems", "furuta", "--scenario", "default", "--steps", "3", "--no-jit",
+         "--methods", "constrained/ipopt,embedded/gradient-newton,embedded/newton-compiled", "--json", str(path))
+    rows = json.loads(path.read_text())["rows"]
+    keys = {"problem", "formulation", "solver", "median_s", "p95_s", "ratio_vs_constrained_ipopt", "cost_gap_median"}
+    assert rows and all(keys <= set(r) for r in rows)
+    methods = {(r["formulation"], r["solver"]) for r in rows}
+    assert {("constrained", "ipopt"), ("embedded", "gradient-newton"), ("embedded", "newton-compiled")} <= methods
+    ipopt = next(r for r in rows if (r["formulation"], r["solver"]) == ("constrained", "ipopt"))
+    assert ipopt["ratio_vs_constrained_ipopt"] == 1.0
+
+
+def test_closed_loop_writes_runs_with_real_time_factors(tmp_path):
+    path = tmp_path / "cl.json"
+    _run("closed_loop.py", "--only", "C_F=0", "--steps", "30", "--no-breakdown", "--solver-options",
+         '{"jit": false}', "--json", str(path))
+    runs = json.loads(path.read_text())["runs"]
+    keys = {"scenario", "steps", "wall_time_s", "simulated_time_s", "real_time_factor", "cycle_median_s"}
+    assert [r["loop"] for r in runs] == ["workbench.simulate", "compiled"]
+    for r in runs:
+        assert keys <= set(r) and r["steps"] == 30 and r["status"] == "completed"
+        assert r["real_time_factor"] > 0 and abs(r["simulated_time_s"] - 30 * r["dt"]) < 1e-12
+    assert runs[1]["max_abs_deviation_q_vs_simulate"] < 1e-9
