@@ -225,8 +225,7 @@ def compiled_nlpsol(name: str, plugin: str, problem: dict, options: dict, jit: b
     lib, key, mode, compile_time = _library(f"{name}_deps", source, cc, flags, cache)
     t2 = time.perf_counter()
     loaded = ca.nlpsol(name, plugin, str(lib), options)
-    info = CompileInfo(name, "memory" if mode == "memory" else mode, key, str(lib), flags, codegen_time,
-                       compile_time, time.perf_counter() - t2)
+    info = CompileInfo(name, mode, key, str(lib), flags, codegen_time, compile_time, time.perf_counter() - t2)
     _LOADED.setdefault(str(lib), loaded)
     COMPILE_LOG.append(info)
     return loaded

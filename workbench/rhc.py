@@ -89,7 +89,7 @@ class RecedingHorizon:
         # options checked here; built by prepare() — simulate calls it before its clock starts —
         # or on the first step (workbench.compiled_loop never calls it, so never builds it)
         self._solver = prepared(self.nlp, solver, lazy=True, **self.solver_options)
-        self._solve = self._solver
+        self._solve = self._solver  # what step() calls: tests and benchmarks may wrap it
         model = problem.model
         if parameters is None:
             self.parameters = problem.default_parameters.copy()
