@@ -65,6 +65,23 @@ def test_furuta_compiled_cycle_equals_the_python_loop(adaptive):
     _assert_same_run(a, b)
 
 
+def test_classic_rhc_compiled_equals_the_python_loop():
+    """Classic mode (x(1) measured) exerting the optimized force u(1) directly: no tracker. With
+    C_F = 1000 (without it this classic RHC on the heavy model diverges within 30 steps, in
+    both loops alike)."""
+    run = _run("furuta-adaptive-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "100",
+                                       "--mode", "classic", "--apply", "optimized-force", "--penalty", "1000"])
+    a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
+    b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
+    assert "force" not in b.signals and "adaptation" not in b.signals
+    np.testing.assert_allclose(b["force_command"], b["force_optimized"])
+    assert a.status == b.status == "completed"
+    for n in ("q", "qd", "q_optimized", "force_optimized", "force_applied"):
+        x, y = np.asarray(a[n]), np.asarray(b[n])
+        assert np.max(np.abs(x - y)) <= 1e-7 * max(1.0, float(np.max(np.abs(x)))), n
+    np.testing.assert_allclose(b["q_optimized"], b["q"])  # classic: the horizon starts at the measured state
+
+
 def test_compiled_loop_refuses_what_it_does_not_cover():
     run = _run("scara-heavy-rhc", ["--steps", "5"])  # default solver: gradient-newton
     reason = why_not_compiled(run.controller)
