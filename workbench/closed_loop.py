@@ -152,25 +152,26 @@ def plot_log(log: RunLog, folder: Path, prefix: str, title: str) -> list[Path]:
         plt.close(fig)
         paths.append(path)
 
-    def grid(rows_per_joint: int = 1):
+    def per_joint(what: str, draw: Callable) -> None:
+        """One panel per joint, ``draw(ax, j)`` plots into it; labelled, legend where any, saved."""
         fig, axes = plt.subplots(nq, 1, figsize=(8, 2.2 * nq + 0.6), sharex=True, squeeze=False)
-        return fig, axes[:, 0]
+        for j, ax in enumerate(axes[:, 0]):
+            draw(ax, j)
+            ax.set_ylabel(names[j])
+            if ax.get_legend_handles_labels()[0]:  # a log may carry none of the signals
+                ax.legend(fontsize=7, loc="upper right")
+        axes[-1, 0].set_xlabel("t [s]")
+        save(fig, what)
 
-    fig, axes = grid()
-    for j, ax in enumerate(axes):
+    def tracking(ax, j):
         ax.plot(t, S["q_nominal"][:, j], "k--", lw=1, label="$q^N$")
         if "q_optimized" in S:
             ax.plot(t, S["q_optimized"][:, j], lw=1, label="$q^O$")
         if "q_smoothed" in S:
             ax.plot(t, S["q_smoothed"][:, j], lw=1, label="$q^{Os}$")
         ax.plot(t, S["q"][:, j], lw=1, label="$q$")
-        ax.set_ylabel(names[j])
-        ax.legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    save(fig, "tracking")
 
-    fig, axes = grid()
-    for j, ax in enumerate(axes):
+    def errors(ax, j):
         if "q_optimized" in S:
             ax.plot(t, S["q_nominal"][:, j] - S["q_optimized"][:, j], lw=1, label="$q^N - q^O$")
             ax.plot(t, S["q_optimized"][:, j] - S["q"][:, j], lw=1, label="$q^O - q$")
@@ -178,13 +179,8 @@ def plot_log(log: RunLog, folder: Path, prefix: str, title: str) -> list[Path]:
                 ax.plot(t, S["q_smoothed"][:, j] - S["q"][:, j], lw=1, label="$q^{Os} - q$ (tracked)")
         else:
             ax.plot(t, S["q_nominal"][:, j] - S["q"][:, j], lw=1, label="$q^N - q$")
-        ax.set_ylabel(names[j])
-        ax.legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    save(fig, "errors")
 
-    fig, axes = grid()
-    for j, ax in enumerate(axes):
+    def forces(ax, j):
         if "force_optimized" in S:
             ax.plot(t, S["force_optimized"][:, j], lw=1, label="$F^o$ (optimization)")
         if "force_computed" in S:
@@ -192,23 +188,17 @@ def plot_log(log: RunLog, folder: Path, prefix: str, title: str) -> list[Path]:
         ax.plot(t, S["force_applied"][:, j], lw=1, label="$F^a$ exerted")
         if "friction_force" in S:
             ax.plot(t, S["friction_force"][:, j], lw=0.8, label="friction")
-        ax.set_ylabel(names[j])
-        ax.legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    save(fig, "forces")
 
-    fig, axes = grid()
-    for j, ax in enumerate(axes):
+    def accelerations(ax, j):
         for key, lab in (("qdd_nominal", r"$\ddot q^N$"), ("qdd_optimized", r"$\ddot q^O$"),
                          ("qdd_smoothed", r"$\ddot q^{Os}$"), ("qdd_desired", r"$\ddot q^{Des}$"),
                          ("qdd_deformed", r"$\ddot q^{Def}$"), ("qdd_real", r"$\ddot q^{Real}$")):
             if key in S:
                 ax.plot(t, S[key][:, j], lw=0.8, label=lab)
-        ax.set_ylabel(names[j])
-        if ax.get_legend_handles_labels()[0]:  # a log may carry none of these signals
-            ax.legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("t [s]")
-    save(fig, "accelerations")
+
+    for what, draw in (("tracking", tracking), ("errors", errors), ("forces", forces),
+                       ("accelerations", accelerations)):
+        per_joint(what, draw)
 
     if "adaptation" in S:
         fig, ax = plt.subplots(figsize=(8, 2.6))
