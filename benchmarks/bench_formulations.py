@@ -14,9 +14,9 @@ import os
 
 import numpy as np
 
-from workbench.catalog import load_problem
-from workbench.compare import compare
-from workbench.fastcall import compiler_available
+from workbench.experiments.catalog import load_problem
+from workbench.experiments.compare import compare
+from workbench.core.fastcall import compiler_available
 
 
 def main() -> None:

@@ -6,7 +6,7 @@ Every round runs the whole sweep (16 Furuta comparison runs by default) twice in
 serially in this process and on a fresh LocalCluster of ``--workers`` processes — alternating which
 goes first, and prints the wall-time ratio cluster/serial (without rendering the report, which both
 would pay alike). The cluster time is end to end: it includes
-starting and closing the cluster (see ``workbench.sweep.default_start_method``). The serial path is
+starting and closing the cluster (see ``workbench.experiments.sweep.default_start_method``). The serial path is
 warmed once first, so neither side pays the first import of CasADi/problems. The summed per-run
 ``elapsed_s`` is printed as well: when it grows on the cluster, the workers were competing for the
 CPU (a shared machine), not waiting on Dask.
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.sweep import load_spec, load_sweep, run_sweep
+from workbench.experiments.sweep import load_spec, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,7 +7,7 @@ parser, same defaults, no figures, no saved logs — with the RHC solver chosen 
 
 * ``furuta-adaptive-rhc`` (4000 steps, dt = 1e-3): C_F = 0 and C_F = 1000;
 * ``scara-heavy-rhc`` set 1 (4000 steps, dt = 1e-4): without and with the force limitation
-  (Δ_u = 500), once ``problems/scara.py`` provides the experiment.
+  (Δ_u = 500), once ``workbench/problems/scara.py`` provides the experiment.
 
 Real-time factor = simulated time (steps·dt) / wall time of the closed loop
 (:attr:`RunLog.wall_time`: the loop only; building the NLP and compiling happen before it and
@@ -23,7 +23,7 @@ real-time factor). The shares answer the issue's question whether the per-cycle 
 the solver dominates.
 
 A third run (``loop`` = "compiled") runs the same experiment with ``--loop compiled``
-(:mod:`workbench.compiled_loop`): the whole control cycle — RHC solve, x(2), q̈^O, smoothing,
+(:mod:`workbench.loop.compiled`): the whole control cycle — RHC solve, x(2), q̈^O, smoothing,
 FPI tracking, CTC — is one compiled call, the reference window slides, the log is preallocated;
 Python does the plant step and one row copy. Its breakdown splits the cycle into the compiled
 call ("solve" column: solve *and* smoothing and tracking), the plant step and the loop. It is
@@ -49,11 +49,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import workbench.closed_loop as _closed_loop  # noqa: E402
-from workbench.catalog import all_experiments, find_experiment  # noqa: E402
-from workbench.compare import machine_info  # noqa: E402
-from workbench.compiled_loop import why_not_compiled  # noqa: E402
-from workbench.io import atomic_write_json  # noqa: E402
+import workbench.experiments.closed_loop as _closed_loop  # noqa: E402
+from workbench.experiments.catalog import all_experiments, find_experiment  # noqa: E402
+from workbench.experiments.compare import machine_info  # noqa: E402
+from workbench.loop.compiled import why_not_compiled  # noqa: E402
+from workbench.core.io import atomic_write_json  # noqa: E402
 
 #: (label, experiment, extra CLI arguments). SCARA cases run only where the experiment exists.
 CASES = [
@@ -90,7 +90,7 @@ class _Clock:
 
 @contextlib.contextmanager
 def capture_simulations(instrument: bool = False):
-    """Patch :func:`workbench.closed_loop.simulate` and ``simulate_compiled`` (this process only)
+    """Patch :func:`workbench.experiments.closed_loop.simulate` and ``simulate_compiled`` (this process only)
     to keep each RunLog; with ``instrument`` time the parts of every cycle."""
     real, real_compiled = _closed_loop.simulate, _closed_loop.simulate_compiled
     captured: list[tuple] = []

@@ -3,8 +3,8 @@
 Not a test. Run:  python benchmarks/rhc_step.py [--steps 200] [--json PATH] [--no-jit]
 
 For Furuta HL = 6 (scenarios "default", C_F = 0, and "penalized", C_F = 1000) and, once
-``problems/scara.py`` exists, SCARA HL = 12 (its scenarios), this replays the same sequence of
-RHC instances to every method with :func:`workbench.compare.compare` (same instances, same
+SCARA HL = 12 (its scenarios), this replays the same sequence of
+RHC instances to every method with :func:`workbench.experiments.compare.compare` (same instances, same
 warm start from each method's own shifted solution, build/compile time measured apart, cost gap
 against the best feasible cost of the step) and adds the whole-solve compiled solver
 "embedded/newton-compiled". JIT is switched on for every method that offers it (IPOPT's and
@@ -34,22 +34,18 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from workbench.catalog import Method, load_problem  # noqa: E402
-from workbench.compare import compare, machine_info  # noqa: E402
-from workbench.compile import COMPILE_LOG  # noqa: E402
-from workbench.io import atomic_write_json  # noqa: E402
+from workbench.experiments.catalog import Method, load_problem  # noqa: E402
+from workbench.experiments.compare import compare, machine_info  # noqa: E402
+from workbench.core.compile import COMPILE_LOG  # noqa: E402
+from workbench.core.io import atomic_write_json  # noqa: E402
 
 REFERENCE = "constrained/ipopt"
 COMPILED = Method("embedded", "newton-compiled")
 
-#: (problem, scenario) pairs benchmarked by default; SCARA only where problems/scara.py exists
+#: (problem, scenario) pairs benchmarked by default; SCARA
 #: (set 1 without and with the Δ_u = 500 force penalty; set 2, HL = 24, only on request with
 #: --scenario set2: its exact Hessian takes many minutes to compile).
 CASES = [("furuta", "default"), ("furuta", "penalized"), ("scara", "default"), ("scara", "delta-u-500")]
-
-
-def _available(name: str) -> bool:
-    return (Path(__file__).resolve().parents[1] / "problems" / f"{name}.py").is_file()
 
 
 def scenarios_of(problem: str, scenario: str | None) -> list[str]:
@@ -137,9 +133,6 @@ def main(argv: list[str] | None = None) -> dict:
     rows: list[dict] = []
     for problem, scenario in CASES:
         if problem not in wanted:
-            continue
-        if not _available(problem):
-            print(f"\n{problem}: problems/{problem}.py not present — skipped")
             continue
         if args.scenario and scenario != CASES[[c[0] for c in CASES].index(problem)][1]:
             continue  # --scenario: run it once per problem

@@ -162,9 +162,9 @@ scenario's reference method), warm-starts from its *own* previous solution, and 
 without its build time.
 '''),
     code('''
-from workbench.catalog import Method, ProblemDefinition, Scenario
-from workbench.compare import compare
-from workbench.report import save_comparison
+from workbench.experiments.catalog import Method, ProblemDefinition, Scenario
+from workbench.experiments.compare import compare
+from workbench.report.render import save_comparison
 
 STEPS = 8 if QUICK else 60
 definition = ProblemDefinition(
@@ -213,13 +213,13 @@ A sweep over the horizon, run serially here (the CLI runs the same grid on a Das
 '''),
     code('''
 import textwrap
-from workbench.sweep import load_spec, run_sweep, load_sweep
+from workbench.experiments.sweep import load_spec, run_sweep, load_sweep
 
 problem_file = OUT / "two_link_problem.py"
 problem_file.write_text(textwrap.dedent(\'\'\'
     import casadi as ca, numpy as np
     from workbench import Model, HorizonProblem, costs
-    from workbench.catalog import Method, ProblemDefinition, Scenario
+    from workbench.experiments.catalog import Method, ProblemDefinition, Scenario
     PARAMETERS = {"m1": (1.0, "[kg]"), "m2": (0.6, "[kg]"), "L1": (0.5, "[m]"), "L2": (0.4, "[m]"),
                   "b1": (0.05, "[N·m·s]"), "b2": (0.03, "[N·m·s]"), "g": (9.81, "[m·s⁻²]")}
     def two_link(q, qd, qdd, p):
@@ -292,8 +292,8 @@ shows what each method actually reached.
 '''),
     code('''
 from workbench import load_problem
-from workbench.compare import compare
-from workbench.report import save_comparison
+from workbench.experiments.compare import compare
+from workbench.report.render import save_comparison
 
 toy = compare(load_problem("toy"), repeats=5 if QUICK else 50, progress=False, jit=False)
 print(toy.table())
@@ -369,7 +369,7 @@ A sweep (the same runs `workbench sweep sweeps/furuta-horizon.toml` does on a Da
 here). Every run is a file on disk — rerunning skips what finished — and `load_sweep` gives one table.
 '''),
     code('''
-from workbench.sweep import load_spec, run_sweep, load_sweep
+from workbench.experiments.sweep import load_spec, run_sweep, load_sweep
 spec = load_spec(f"""
 [sweep]
 name = "furuta-horizon-notebook"
@@ -416,8 +416,8 @@ saved logs from disk.
 """),
     code(SIZE_CELL),
     code("""
-from workbench.cli import main
-from workbench.results import load_log, tracking_error, error_metrics
+from workbench.cli.main import main
+from workbench.loop.log import load_log, tracking_error, error_metrics
 import contextlib, io, json, numpy as np
 
 STEPS = 300 if QUICK else 4000
@@ -509,7 +509,7 @@ show()
 ## The same SCARA loop at 10 kHz, compiled
 
 `--solver newton-compiled --loop compiled` runs each control cycle — the whole Newton solve, the
-smoothing, the abstract-rotation FPI and the CTC — as one compiled C call (`workbench.compiled_loop`);
+smoothing, the abstract-rotation FPI and the CTC — as one compiled C call (`workbench.loop.compiled`);
 Python only steps the plant and writes the log. The real-time factor is simulated time / wall time of
 the loop (compilation happens once, before it, and is cached on disk). The quick size runs the same
 Function in CasADi's virtual machine, so its factor says nothing about speed.
@@ -533,7 +533,7 @@ summaries side by side, the RHC solve-time distribution (median, p95, min, max),
 option of the controller and the closed-loop figures.
 """),
     code("""
-from workbench.report import render
+from workbench.report.render import render
 path = render(OUT / "furuta")
 text = path.read_text()
 display(Markdown(text.split("## Error metrics")[0]))
@@ -557,8 +557,8 @@ below measure both claims on this implementation (the quick size simulates 3 s, 
     code("""
 import contextlib, io, json
 import numpy as np
-from workbench.cli import main
-from workbench.results import load_log
+from workbench.cli.main import main
+from workbench.loop.log import load_log
 
 STEPS = 3000 if QUICK else 10000
 def run(tag, *options):
@@ -636,7 +636,7 @@ Every method sees the *same* noise for the same seed.
 """),
     code(SIZE_CELL),
     code("""
-from workbench.sweep import load_spec, run_sweep, load_sweep
+from workbench.experiments.sweep import load_spec, run_sweep, load_sweep
 METHODS = ["fpi-2", "ukf-thesis"] if QUICK else ["fpi-1", "fpi-2", "ukf-thesis", "ukf-standard"]
 NOISES = [("none", 0.0), ("gaussian", 1e-4)] if QUICK else [("none", 0.0), ("gaussian", 1e-5), ("gaussian", 1e-4), ("logistic", 1e-4)]
 SEEDS = [0] if QUICK else [0, 1, 2]
@@ -688,7 +688,7 @@ plt.tight_layout(); show()
 The saved log of one run (a labelled netCDF file), read back from the sweep folder:
 """),
     code("""
-from workbench.results import load_log
+from workbench.loop.log import load_log
 row = table[(table["method"] == METHODS[-1]) & (table["noise"] != "none")].iloc[0]
 log = load_log(OUT / "sweep" / "runs" / row["id"], "log")
 fig, axes = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
@@ -720,7 +720,7 @@ with those observed.
 """),
     code(SIZE_CELL),
     code("""
-from workbench.cli import main as _main
+from workbench.cli.main import main as _main
 import contextlib, io, json, numpy as np, pandas as pd
 
 def main(argv):
@@ -756,7 +756,7 @@ for k, r in v["tracking_error_range"].items():
     print(f"{k:25s} error range [{r[0]:+.3e}, {r[1]:+.3e}] m")
 """),
     code("""
-from workbench.results import load_log
+from workbench.loop.log import load_log
 log = load_log(online, "log")
 fig, ax = plt.subplots(figsize=(8, 3))
 ax.plot(log.time, log["q_nominal"][:, 0] - log["q"][:, 0], lw=0.8)
@@ -790,7 +790,7 @@ methods, head to head on the same chain, start and per-step update:
     code(SIZE_CELL),
     code("""
 import contextlib, io
-from workbench.cli import main as _main
+from workbench.cli.main import main as _main
 
 def main(argv):
     with contextlib.redirect_stdout(io.StringIO()):   # the CLI prints its JSON summary; we read the files
@@ -831,7 +831,7 @@ The report of either folder (`workbench report FOLDER`) gathers the diagnostics 
 Jacobian, manipulability, status counts), the options and the figures into one HTML file:
 """),
     code("""
-from workbench.report import render
+from workbench.report.render import render
 print(render(simple).with_suffix(".html"))
 """),
 ]

@@ -9,10 +9,10 @@ import warnings
 import numpy as np
 import pytest
 
-from workbench.catalog import find_experiment
-from workbench.closed_loop import SUMMARY_KEYS
-from workbench.results import error_metrics, load_log, rms, save_log
-from workbench.simulation import simulate
+from workbench.experiments.catalog import find_experiment
+from workbench.experiments.closed_loop import SUMMARY_KEYS
+from workbench.loop.log import error_metrics, load_log, rms, save_log
+from workbench.loop.simulate import simulate
 
 
 def parse(name: str, argv: list[str], out=None) -> argparse.Namespace:
@@ -53,7 +53,7 @@ def test_furuta_lugre_short():
 
 
 def test_scara_short_adaptive_tracks_the_smoothed_trajectory_better():
-    from problems.scara import make_run
+    from workbench.problems.scara import make_run
     errors = {}
     for adaptive in (True, False):
         r = make_run(parse("scara-heavy-rhc", ["--steps", "200", "--no-progress", "--no-jit"]), adaptive)
@@ -95,8 +95,8 @@ class _NaNController:
 
 
 def test_non_finite_signal_stops_and_keeps_the_log():
-    from problems.vdp import make_model
-    from workbench.plant import Plant
+    from workbench.problems.vdp import make_model
+    from workbench.blocks.plant import Plant
     plant = Plant(make_model(), 1e-3)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -108,8 +108,8 @@ def test_non_finite_signal_stops_and_keeps_the_log():
 
 
 def test_rhc_failed_solve_is_logged_and_replaced_by_shifted_solution():
-    from problems.furuta import build, nominal
-    from workbench.rhc import RecedingHorizon
+    from workbench.problems.furuta import build, nominal
+    from workbench.loop.rhc import RecedingHorizon
     prob = build()
     rhc = RecedingHorizon(prob)
     rhc.reset(prob.initial_state(nominal, 0.0))
@@ -130,8 +130,8 @@ def test_rhc_failed_solve_is_logged_and_replaced_by_shifted_solution():
 
 
 def test_same_seed_same_log(tmp_path):
-    from problems.vdp import make_run
-    from workbench.sensors import NoiseModel, Sensor
+    from workbench.problems.vdp import make_run
+    from workbench.blocks.sensors import NoiseModel, Sensor
     logs = []
     for _ in range(2):
         r = make_run(parse("vdp-saturation", ["--steps", "300", "--no-limit"]), True)
@@ -149,8 +149,8 @@ def test_same_seed_same_log(tmp_path):
 
 
 def test_bad_input_raises_value_error():
-    from problems.vdp import make_model
-    from workbench.plant import Plant
+    from workbench.problems.vdp import make_model
+    from workbench.blocks.plant import Plant
     plant = Plant(make_model(), 1e-3)
     with pytest.raises(ValueError, match="steps"):
         simulate(plant, _NaNController(1), 0, [0.0, 0.0], progress=False)
@@ -165,8 +165,8 @@ def test_bad_input_raises_value_error():
 def test_receding_horizon_runs_every_formulation_and_they_agree(formulation, solver):
     """RecedingHorizon works with any formulation (the warm start maps controls to each one's
     decision vector); constrained/IPOPT and embedded/Newton follow the same optimised path."""
-    from problems.furuta import build
-    from workbench.rhc import RecedingHorizon
+    from workbench.problems.furuta import build
+    from workbench.loop.rhc import RecedingHorizon
     problem = build()
     opts = {"a1": 0.5, "eps": 1e-10, "a2": 1e-6, "adaptive_step": True, "a2_min": 1e-12, "a2_max": 1e-3,
             "max_iter": 20} if solver == "reduced-gradient" else {}

@@ -1,4 +1,4 @@
-"""workbench.compiled_loop: the whole control cycle as one Function gives the Python loop's run.
+"""workbench.loop.compiled: the whole control cycle as one Function gives the Python loop's run.
 
 Runs in CasADi's virtual machine (jit=False): the same Function the compiled loop compiles,
 without a minute of gcc in the test suite.
@@ -11,9 +11,9 @@ import warnings
 import numpy as np
 import pytest
 
-from workbench.catalog import find_experiment
-from workbench.compiled_loop import simulate_compiled, why_not_compiled
-from workbench.simulation import simulate
+from workbench.experiments.catalog import find_experiment
+from workbench.loop.compiled import simulate_compiled, why_not_compiled
+from workbench.loop.simulate import simulate
 
 
 def _run(name: str, argv: list[str], adaptive: bool = True):
@@ -22,9 +22,9 @@ def _run(name: str, argv: list[str], adaptive: bool = True):
     exp.add_arguments(parser)
     args = parser.parse_args(argv + ["--no-progress", "--no-figures"])
     if name.startswith("scara"):
-        from problems.scara import make_run
+        from workbench.problems.scara import make_run
     else:
-        from problems.furuta_closed_loop import _make_run
+        from workbench.problems.furuta_closed_loop import _make_run
         make_run = _make_run(False)
     return make_run(args, adaptive)
 
@@ -91,7 +91,7 @@ def test_compiled_loop_refuses_what_it_does_not_cover():
     run = _run("scara-heavy-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "5"])
     assert why_not_compiled(run.controller) is None
     assert "sensor" in why_not_compiled(run.controller, sensor=lambda k, q: q)
-    from workbench.control import ContinuousFPI
+    from workbench.blocks.control import ContinuousFPI
     kept = run.controller.tracker.deformation
     run.controller.tracker.deformation = ContinuousFPI(A=1.0, w=1.0, tau=1e-4)
     assert "ContinuousFPI has no symbolic form" in why_not_compiled(run.controller)

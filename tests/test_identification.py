@@ -8,13 +8,13 @@ import time
 import numpy as np
 import pytest
 
-import problems.robot3 as robot3
-import problems.vdp_pso as vdp
-from workbench.control import RFPT
-from workbench.identification import IdentificationCost, IdentificationData, ParticleSwarm, identifiability, pso
-from workbench.identification.baselines import least_squares
-from workbench.identification.offline import data_from_log, load_data, save_log
-from workbench.identification.online import run_online
+import workbench.problems.robot3 as robot3
+import workbench.problems.vdp_pso as vdp
+from workbench.blocks.control import RFPT
+from workbench.blocks.identification import IdentificationCost, IdentificationData, ParticleSwarm, identifiability, pso
+from workbench.blocks.identification.baselines import least_squares
+from workbench.blocks.identification.offline import data_from_log, load_data, save_log
+from workbench.blocks.identification.online import run_online
 
 
 def _synthetic(model, reference, times):
@@ -179,7 +179,7 @@ def test_log_round_trip_gives_zero_cost_at_truth(tmp_path):
 
 
 def test_experiments_and_identify_cli(tmp_path):
-    from workbench.cli import main
+    from workbench.cli.main import main
 
     keys = {"scenario", "true_parameters", "identified", "relative_errors", "tracking_error_range"}
     ranges = {"identification", "ctc_identified", "adaptive_ctc_identified"}

@@ -1,4 +1,4 @@
-"""The three per-step IK methods on the 7-DOF arm (workbench.ik, problems/arm7_ik.py)."""
+"""The three per-step IK methods on the 7-DOF arm (workbench.loop.ik, workbench/problems/arm7_ik.py)."""
 from __future__ import annotations
 
 import argparse
@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from problems.arm7_ik import PROBLEM, TRAJECTORIES, compare, make_chain, run_reduced_gradient, run_rhc
-from workbench.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
+from workbench.problems.arm7_ik import PROBLEM, TRAJECTORIES, compare, make_chain, run_reduced_gradient, run_rhc
+from workbench.loop.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
                           ReducedGradientIK, ReducedGradientSettings, RHCSettings, detect_jumps, run_ik, summarize)
 
 NO_JIT_RG = ReducedGradientSettings(jit=False)

@@ -1,4 +1,4 @@
-"""Serial chains from data (workbench.kinematics): homogeneous matrices (2.7)/(2.9), Rodrigues
+"""Serial chains from data (workbench.blocks.kinematics): homogeneous matrices (2.7)/(2.9), Rodrigues
 (2.8), the (2.11) Jacobian by AD against finite differences, (2.14), (3.37), indicators."""
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from problems.arm7_ik import KINEMATICS, make_chain
-from workbench.kinematics import SerialChain, orientation_error, rodrigues, twist_to_goal
+from workbench.problems.arm7_ik import KINEMATICS, make_chain
+from workbench.blocks.kinematics import SerialChain, orientation_error, rodrigues, twist_to_goal
 
 RNG = np.random.default_rng(7)
 

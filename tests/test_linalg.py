@@ -1,9 +1,9 @@
-"""workbench.linalg: structure-exploiting symbolic solves agree with LAPACK and flag indefiniteness."""
+"""workbench.core.linalg: structure-exploiting symbolic solves agree with LAPACK and flag indefiniteness."""
 import casadi as ca
 import numpy as np
 import pytest
 
-from workbench.linalg import cholesky_solve, diagonal_blocks, sparse_cholesky, structured_solve
+from workbench.core.linalg import cholesky_solve, diagonal_blocks, sparse_cholesky, structured_solve
 
 
 def _pattern_matrix(blocks, rng):

@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from problems.vdp_noise import METHODS, build_drag_model, build_vdp_model, run_case
-from workbench.filters import ThirdOrderLowPass
-from workbench.filters.affine import AffineWindowCascade, line_end_weights
-from workbench.filters.ukf import UKF_CONFIGS, UKFEstimator
-from workbench.sensors import NoiseModel, Sensor, noise_sequence
+from workbench.problems.vdp_noise import METHODS, build_drag_model, build_vdp_model, run_case
+from workbench.blocks.filters import ThirdOrderLowPass
+from workbench.blocks.filters.affine import AffineWindowCascade, line_end_weights
+from workbench.blocks.filters.ukf import UKF_CONFIGS, UKFEstimator
+from workbench.blocks.sensors import NoiseModel, Sensor, noise_sequence
 
 
 # ---------------------------------------------------------------- noise models
@@ -212,7 +212,7 @@ def test_fpi1_divergence_from_rest_is_reported_and_warmup_avoids_it():
 
 
 def test_study_resumes_without_recomputing(tmp_path):
-    from workbench.study import find_study, run_study
+    from workbench.experiments.study import find_study, run_study
     study = find_study("vdp-filters-vs-ukf")
     opts = {"t_end": 0.6, "transient": 0.3, "trace_every": 50}
     kw = dict(methods=["fpi-2", "ukf-thesis-2z"], conditions=["gaussian 1e-5"], seeds=2, workers=1,

@@ -6,13 +6,13 @@ import re
 import numpy as np
 import pytest
 
-from workbench.catalog import load_problem
-from workbench.compare import compare
-from workbench.report import (GENERATED_PREFIX, detect_kind, register_renderer, render, save_comparison,
+from workbench.experiments.catalog import load_problem
+from workbench.experiments.compare import compare
+from workbench.report.render import (GENERATED_PREFIX, detect_kind, register_renderer, render, save_comparison,
                               timing_table)
-from workbench.results import save_log
-from workbench.simulation import RunLog
-from workbench.sweep import run_sweep
+from workbench.loop.log import save_log
+from workbench.loop.simulate import RunLog
+from workbench.experiments.sweep import run_sweep
 
 
 def _snapshot(folder):

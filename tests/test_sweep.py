@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workbench.cli import main
-from workbench.sweep import load_spec, load_sweep, run_id, run_sweep, sweep_dataset
+from workbench.cli.main import main
+from workbench.experiments.sweep import load_spec, load_sweep, run_id, run_sweep, sweep_dataset
 
 SMALL = """
 [sweep]
@@ -139,7 +139,7 @@ def test_sweep_killed_with_sigkill_resumes(tmp_path):
     sweep = tmp_path / "s.toml"
     sweep.write_text(SMALL.format(steps=40).replace('horizon = [4, 6]', 'horizon = [4, 6, 8]'))
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli", "sweep", str(sweep), "--serial", "--quiet",
+    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli.main", "sweep", str(sweep), "--serial", "--quiet",
                              "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.time() + 60
@@ -163,7 +163,7 @@ def test_a_run_that_raises_is_stored_as_error_and_retried_on_request(tmp_path):
     prob.write_text(textwrap.dedent('''
         import os
         from workbench import Model, HorizonProblem, costs
-        from workbench.catalog import ProblemDefinition, Scenario, Method
+        from workbench.experiments.catalog import ProblemDefinition, Scenario, Method
 
         model = Model.from_inverse_dynamics("cart", ["x"], {"m": (2.0, "mass [kg]")},
                                             lambda q, qd, qdd, p: [p["m"] * qdd[0]])
@@ -204,7 +204,7 @@ def test_a_killed_worker_loses_nothing_and_an_existing_scheduler_is_used(tmp_pat
         import os
         from pathlib import Path
         from workbench import Model, HorizonProblem, costs
-        from workbench.catalog import ProblemDefinition, Scenario, Method
+        from workbench.experiments.catalog import ProblemDefinition, Scenario, Method
 
         model = Model.from_inverse_dynamics("cart", ["x"], {{"m": (2.0, "mass [kg]")}},
                                             lambda q, qd, qdd, p: [p["m"] * qdd[0]])
@@ -276,7 +276,7 @@ def test_ctrl_c_on_the_cluster_stops_cleanly_and_resumes(tmp_path):
     sweep = tmp_path / "s.toml"
     sweep.write_text(SMALL.format(steps=60).replace('horizon = [4, 6]', 'horizon = [4, 6, 8]'))
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli", "sweep", str(sweep), "--workers", "2", "--quiet",
+    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli.main", "sweep", str(sweep), "--workers", "2", "--quiet",
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and len(_files(out) if (out / "runs").is_dir() else {}) < 1:

@@ -4,7 +4,7 @@ import pytest
 from scipy.optimize import minimize
 
 import workbench as wb
-from problems.toy import RG, build
+from workbench.problems.toy import RG, build
 
 
 def independent_optimum():
@@ -49,7 +49,7 @@ def test_reduced_gradient_with_table_2_1_settings(formulation, options):
 
 
 def test_gram_schmidt_column_is_the_projected_gradient():
-    from workbench.solvers.reduced_gradient import gram_schmidt_reduce
+    from workbench.core.solvers.reduced_gradient import gram_schmidt_reduce
     rng = np.random.default_rng(0)
     A = rng.normal(size=(6, 3))
     b = rng.normal(size=6)
@@ -66,7 +66,7 @@ def test_toy_gram_schmidt_experiment_writes_its_summary(tmp_path):
     import argparse
     import json
 
-    from workbench.catalog import find_experiment
+    from workbench.experiments.catalog import find_experiment
     exp = find_experiment("toy-gram-schmidt")
     parser = argparse.ArgumentParser()
     exp.add_arguments(parser)

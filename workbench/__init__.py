@@ -1,10 +1,10 @@
 """ocp-workbench: one CasADi model, three receding-horizon formulations, compared head to head."""
-from .model import Model, Parameter
-from .problem import HorizonProblem, StaticProblem
-from . import costs
-from .formulations import FORMULATIONS, NLP, build_nlp
-from .solvers import SOLVERS, SolveResult, prepared, solve
-from .catalog import Method, Scenario, Experiment, ProblemDefinition, load_problem
+from workbench.core.model import Model, Parameter
+from workbench.core.problem import HorizonProblem, StaticProblem
+from workbench.core import costs
+from workbench.core.formulations import FORMULATIONS, NLP, build_nlp
+from workbench.core.solvers import SOLVERS, SolveResult, prepared, solve
+from workbench.experiments.catalog import Method, Scenario, Experiment, ProblemDefinition, load_problem
 
 __all__ = ["Model", "Parameter", "HorizonProblem", "StaticProblem", "costs", "FORMULATIONS", "NLP",
            "build_nlp", "SOLVERS", "SolveResult", "prepared", "solve", "Method", "Scenario", "Experiment",

@@ -1,0 +1,1 @@
+"""Closed-loop building blocks: plant, sensors, filters, control (FPI, CTC, PID, anti-windup), identification."""

@@ -1,0 +1,48 @@
+"""``workbench sweep FILE.toml [--scheduler ADDRESS] [--workers N] [--serial] [--dry-run]``."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from workbench.experiments.sweep import load_spec, run_id, run_sweep
+
+    spec = load_spec(args.file)
+    out = Path(args.out or spec.out or Path("results") / f"sweep-{spec.name}")
+    if args.dry_run:
+        done = {p.stem for p in (out / "runs").glob("*.json")} if (out / "runs").is_dir() else set()
+        print(f"sweep {spec.name} ({spec.kind}): {len(spec.runs)} runs, {sum(run_id(r) in done for r in spec.runs)} "
+              f"already in {out}")
+        for run in spec.runs:
+            mark = "done" if run_id(run) in done else "todo"
+            print(f"  [{mark}] {run_id(run)} " + " ".join(f"{k}={v}" for k, v in run.items()
+                                                        if k != "kind" and v is not None))
+        return 0
+    res = run_sweep(spec, out=out, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
+                    progress=not args.quiet, retry_failed=args.retry_failed)
+    print(f"sweep {spec.name}: {res.total} runs; {res.skipped} already done, {res.computed} computed now "
+          f"({res.errors} raised), {res.lost} lost to the infrastructure; {res.wall_time_s:.1f} s")
+    print(f"results: {res.folder}  (load with workbench.experiments.sweep.load_sweep)")
+    if (res.folder / "report.html").is_file() and not res.interrupted:
+        print(f"report: {res.folder / 'report.html'}")
+    if res.interrupted:
+        print("interrupted: run the same command again to resume")
+        return 130
+    if res.errors:
+        print(f"{res.errors} run(s) raised: see 'error' in load_sweep(...) or runs/<id>.json; "
+              "--retry-failed reruns them")
+    return 0 if res.lost == 0 and res.errors == 0 else 1
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("sweep", help="a grid of runs on Dask (local cluster by default), resumable")
+    p.add_argument("file", type=Path, help="sweep file (TOML), e.g. sweeps/furuta-horizon.toml")
+    p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler, e.g. tcp://HOST:8786")
+    p.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: CPU count)")
+    p.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    p.add_argument("--dry-run", action="store_true", help="list the runs (and which are done) without running")
+    p.add_argument("--out", type=Path, default=None, help="results folder (default: [sweep] out or results/sweep-NAME)")
+    p.add_argument("--retry-failed", action="store_true", help="rerun runs stored with status 'error'")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)

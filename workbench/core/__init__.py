@@ -1,0 +1,1 @@
+"""The core: model → problem → formulation → solver → SolveResult, the registries and compilation."""

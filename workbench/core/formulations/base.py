@@ -1,0 +1,132 @@
+"""The symbolic NLP every formulation produces, and the formulation registry."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.problem import HorizonProblem, StaticProblem
+from workbench.core.registry import Registry
+
+__all__ = ["NLP", "Formulation", "FORMULATIONS", "build_nlp"]
+
+
+@dataclass
+class NLP:
+    """min_w f(w; p) s.t. g(w; p) = 0, lbw ≤ w ≤ ubw — the common currency of solvers.
+
+    ``defects(w, p)`` gives the *true* constraint residuals of the underlying problem (the
+    Euler defects of eq. 3.26, or the g_k of a static problem) whatever the formulation folds
+    them into, so every method's violation is measured the same way.
+    ``decode(w, p)`` maps a solution back to trajectories (q: nq×HL, qd, u: nu×M) or to x.
+    ``guess_from_controls(U, p)`` builds the decision vector from a control sequence (states by
+    roll-out), which is how every method is warm started alike.
+    """
+
+    formulation: str
+    problem: HorizonProblem | StaticProblem
+    w: ca.SX
+    p: ca.SX
+    f: ca.SX
+    g: ca.SX
+    lbw: np.ndarray
+    ubw: np.ndarray
+    defects: ca.Function
+    decode: ca.Function
+    guess_from_controls: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    default_guess: Callable[[np.ndarray], np.ndarray]
+    options: dict[str, Any] = field(default_factory=dict)
+    cache: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def n_w(self) -> int:
+        return int(self.w.numel())
+
+    @property
+    def n_g(self) -> int:
+        return int(self.g.numel())
+
+    @property
+    def is_horizon(self) -> bool:
+        return isinstance(self.problem, HorizonProblem)
+
+    @property
+    def has_bounds(self) -> bool:
+        return bool(np.any(np.isfinite(self.lbw)) or np.any(np.isfinite(self.ubw)))
+
+    def label(self) -> str:
+        opts = ",".join(f"{k}={v}" for k, v in self.options.items())
+        return f"{self.formulation}({opts})" if opts else self.formulation
+
+    def function(self, key: str, build: Callable[[], Any]) -> Any:
+        """Build-once cache for solver-side CasADi Functions (never rebuilt per call)."""
+        if key not in self.cache:
+            self.cache[key] = build()
+        return self.cache[key]
+
+
+class Formulation:
+    """A plug-in turning a problem into an :class:`NLP`. Subclasses set ``name`` by
+    registering, implement :meth:`build`, and may refuse a problem in :meth:`applies_to`."""
+
+    name: str = ""
+    options: dict[str, Any] = {}
+
+    @classmethod
+    def applies_to(cls, problem) -> tuple[bool, str]:
+        return True, ""
+
+    @classmethod
+    def build(cls, problem, **options) -> NLP:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    @classmethod
+    def check_options(cls, options: dict) -> dict:
+        unknown = set(options) - set(cls.options)
+        if unknown:
+            raise ValueError(f"formulation {cls.name!r}: unknown option(s) {sorted(unknown)}; known: {sorted(cls.options)}")
+        return {**cls.options, **options}
+
+
+FORMULATIONS: Registry[type[Formulation]] = Registry("formulation")
+
+
+def build_nlp(problem, formulation: str, **options) -> NLP:
+    """Build the NLP of ``problem`` under a registered formulation (ValueError if unknown or
+    not applicable)."""
+    cls = FORMULATIONS.get(formulation)
+    ok, why = cls.applies_to(problem)
+    if not ok:
+        raise ValueError(f"formulation {formulation!r} does not apply to {getattr(problem, 'name', problem)!r}: {why}")
+    return cls.build(problem, **cls.check_options(options))
+
+
+# ---------------------------------------------------------------------- shared helpers
+def horizon_controls(problem: HorizonProblem) -> tuple[ca.SX, list]:
+    U = ca.SX.sym("U", problem.model.nu, problem.n_controls)
+    return U, [U[:, i] for i in range(problem.n_controls)]
+
+
+def control_bounds(problem: HorizonProblem) -> tuple[np.ndarray, np.ndarray]:
+    M = problem.n_controls
+    return np.tile(problem.lbu, M), np.tile(problem.ubu, M)
+
+
+def rollout_function(problem: HorizonProblem) -> ca.Function:
+    """(U, p) -> X = [x(1)..x(M+1)] by Euler, used to build feasible guesses."""
+    U, us = horizon_controls(problem)
+    p = ca.SX.sym("p", problem.n_parameters)
+    x1, _, pm = problem.unpack_symbols(p)
+    xs = problem.rollout(x1, us, pm)
+    return ca.Function("rollout", [U, p], [ca.horzcat(*xs)])
+
+
+def trajectory_outputs(problem: HorizonProblem, xs: list, U: ca.SX) -> list:
+    """[q (nq×HL), qd (nq×(HL−1) or empty), u (nu×M)] from the states x(1..M+1)."""
+    nq = problem.model.nq
+    qs = problem.positions(xs)
+    Q = ca.horzcat(*qs)
+    QD = ca.horzcat(*[x[nq:] for x in xs]) if problem.order == 2 else ca.SX(0, 0)
+    return [Q, QD, U]

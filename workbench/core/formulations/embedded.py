@@ -1,0 +1,46 @@
+"""Formulation "embedded": no constraints, the Euler roll-out lives inside the cost (eq. 3.27).
+
+Only the controls F(1..M) are decision variables; the states follow from x(1) by explicit
+Euler inside J, so there are no Lagrange multipliers at all (§3.2). Static problems have no
+dynamics to embed, so this formulation does not apply to them.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.problem import HorizonProblem
+from workbench.core.formulations.base import (FORMULATIONS, NLP, Formulation, control_bounds, horizon_controls,
+                   trajectory_outputs)
+
+
+@FORMULATIONS.register("embedded")
+class Embedded(Formulation):
+    """Controls only; J(U) = Σ Φ(q(ℓ; U), u) with q(ℓ; U) from the Euler roll-out."""
+
+    options: dict = {}
+
+    @classmethod
+    def applies_to(cls, problem) -> tuple[bool, str]:
+        if not isinstance(problem, HorizonProblem):
+            return False, "a static problem has no dynamics to embed in the cost"
+        return True, ""
+
+    @classmethod
+    def build(cls, problem: HorizonProblem, **options) -> NLP:
+        m = problem.model
+        M = problem.n_controls
+        U, us = horizon_controls(problem)
+        p = ca.SX.sym("p", problem.n_parameters)
+        x1, qref, pm = problem.unpack_symbols(p)
+        xs = problem.rollout(x1, us, pm)
+        f = problem.objective(problem.positions(xs), us, qref)
+        w = ca.vec(U)
+        lbw, ubw = control_bounds(problem)
+        decode = ca.Function("decode", [w, p], trajectory_outputs(problem, xs, U), ["w", "p"], ["q", "qd", "u"])
+        return NLP(
+            cls.name, problem, w, p, f, ca.SX(0, 1), lbw, ubw,
+            defects=ca.Function("defects", [w, p], [ca.SX(0, 1)]), decode=decode,
+            guess_from_controls=lambda Uv, pv: np.asarray(Uv, float).reshape(-1, order="F"),
+            default_guess=lambda pv: np.zeros(m.nu * M), options=options,
+        )

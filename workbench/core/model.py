@@ -1,0 +1,315 @@
+"""Models written once in CasADi symbols, with named parameter variants.
+
+A second-order mechanical model is given as its inverse dynamics
+``u = H(q)·q̈ + h(q, q̇; p)`` (the form robot models come in). The workbench derives,
+by CasADi automatic differentiation,
+
+* the mass matrix ``H = ∂u/∂q̈`` and the bias ``h = u(q̈ = 0)``,
+* the forward dynamics ``q̈ = H⁻¹(u − h)``,
+
+so the same equations serve the optimizer (a heavy variant), the plant (the exact variant),
+the adaptive controller (an approximate variant) and an estimator.
+
+A first-order model ``ẋ = f(x, u; p)`` is accepted too (:meth:`Model.from_state_space`).
+Internally every model is a state-space model in ``x = [q; q̇]`` (order 2) or ``x`` (order 1),
+which is what the explicit-Euler roll-out (thesis eq. 3.26/3.27) needs.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.validation import finite_vector
+from workbench.core.linalg import structured_solve
+
+__all__ = ["Parameter", "Model"]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A named model parameter with its nominal ("exact") value and a description with unit."""
+
+    name: str
+    value: float
+    description: str = ""
+
+
+ParamSpec = Mapping[str, "float | tuple[float, str] | Parameter"]
+
+
+def _as_parameters(spec: ParamSpec) -> dict[str, Parameter]:
+    out: dict[str, Parameter] = {}
+    for name, item in spec.items():
+        if isinstance(item, Parameter):
+            par = item
+        elif isinstance(item, tuple):
+            if len(item) != 2:
+                raise ValueError(f"parameter {name!r}: expected (value, description), got {item!r}")
+            par = Parameter(name, float(item[0]), str(item[1]))
+        else:
+            par = Parameter(name, float(item))
+        if not math.isfinite(par.value):
+            raise ValueError(f"parameter {name!r}: value must be finite, got {par.value}")
+        out[name] = par
+    return out
+
+
+def _check_names(kind: str, names: Sequence[str]) -> tuple[str, ...]:
+    names = tuple(str(n) for n in names)
+    if not names:
+        raise ValueError(f"{kind}: at least one name is required")
+    if len(set(names)) != len(names):
+        raise ValueError(f"{kind}: names must be unique, got {names}")
+    return names
+
+
+@dataclass
+class Model:
+    """A dynamical model defined once symbolically.
+
+    Use :meth:`from_inverse_dynamics` (order 2) or :meth:`from_state_space` (order 1)
+    rather than the constructor.
+
+    Attributes
+    ----------
+    name: model name.
+    coordinates: names of the generalized coordinates q (order 2) or states x (order 1).
+    controls: names of the generalized forces / inputs u.
+    parameters: the nominal ("exact") parameter values with descriptions and units.
+    variants: named parameter sets; each maps a subset of parameter names to values, the
+        rest keep the exact value. ``"exact"`` always exists.
+    order: 2 for mechanical models, 1 for ``ẋ = f(x, u)``.
+    """
+
+    name: str
+    coordinates: tuple[str, ...]
+    controls: tuple[str, ...]
+    parameters: dict[str, Parameter]
+    order: int
+    _xdot: ca.Function  # (x, u, p) -> ẋ
+    variants: dict[str, dict[str, float]] = field(default_factory=dict)
+    _inverse: ca.Function | None = None  # (q, q̇, q̈, p) -> u
+    _mass: ca.Function | None = None  # (q, q̇, p) -> H
+    _bias: ca.Function | None = None  # (q, q̇, p) -> h
+    _qdd: ca.Function | None = None  # (q, q̇, u, p) -> q̈
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_inverse_dynamics(
+        cls,
+        name: str,
+        coordinates: Sequence[str],
+        parameters: ParamSpec,
+        inverse_dynamics: Callable[[ca.SX, ca.SX, ca.SX, dict[str, ca.SX]], ca.SX | Sequence],
+        controls: Sequence[str] | None = None,
+        variants: Mapping[str, Mapping[str, float]] | None = None,
+    ) -> "Model":
+        """Second-order model from its inverse dynamics ``u = H(q)q̈ + h(q, q̇; p)``.
+
+        ``inverse_dynamics(q, qd, qdd, p)`` receives CasADi column symbols and a dict of
+        parameter symbols by name and returns the generalized forces (one per coordinate).
+        H = ∂u/∂q̈ and h = u(q̈ = 0) are derived by AD; the result must be affine in q̈
+        (it is for every Lagrangian model), which is checked.
+        """
+        coords = _check_names("coordinates", coordinates)
+        ctrls = _check_names("controls", controls if controls is not None else [f"F{i+1}" for i in range(len(coords))])
+        if len(ctrls) != len(coords):
+            raise ValueError(
+                f"controls: a fully actuated inverse-dynamics model needs one control per coordinate "
+                f"({len(coords)}), got {len(ctrls)}"
+            )
+        pars = _as_parameters(parameters)
+        n = len(coords)
+        q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
+        p = ca.SX.sym("p", len(pars))
+        pdict = {k: p[i] for i, k in enumerate(pars)}
+        u = ca.vertcat(*_to_list(inverse_dynamics(q, qd, qdd, pdict)))
+        if u.shape != (n, 1):
+            raise ValueError(f"inverse_dynamics: expected {n} generalized forces, got shape {u.shape}")
+        H = ca.jacobian(u, qdd)
+        if ca.depends_on(H, qdd):
+            raise ValueError("inverse_dynamics: the forces must be affine in the accelerations q̈")
+        h = ca.substitute(u, qdd, ca.DM.zeros(n))
+        uin = ca.SX.sym("u", n)
+        qdd_fwd = structured_solve(H, uin - h)  # H's diagonal blocks by their adjugates (workbench.core.linalg)
+        x = ca.vertcat(q, qd)
+        fn = _ident(name)
+        model = cls(
+            name=name,
+            coordinates=coords,
+            controls=ctrls,
+            parameters=pars,
+            order=2,
+            _xdot=ca.Function(f"{fn}_xdot", [x, uin, p], [ca.vertcat(qd, qdd_fwd)], ["x", "u", "p"], ["xdot"]),
+            _inverse=ca.Function(f"{fn}_inverse", [q, qd, qdd, p], [u], ["q", "qd", "qdd", "p"], ["u"]),
+            _mass=ca.Function(f"{fn}_H", [q, qd, p], [H], ["q", "qd", "p"], ["H"]),
+            _bias=ca.Function(f"{fn}_h", [q, qd, p], [h], ["q", "qd", "p"], ["h"]),
+            _qdd=ca.Function(f"{fn}_qdd", [q, qd, uin, p], [qdd_fwd], ["q", "qd", "u", "p"], ["qdd"]),
+        )
+        model._set_variants(variants or {})
+        return model
+
+    @classmethod
+    def from_state_space(
+        cls,
+        name: str,
+        states: Sequence[str],
+        controls: Sequence[str],
+        parameters: ParamSpec,
+        rhs: Callable[[ca.SX, ca.SX, dict[str, ca.SX]], ca.SX | Sequence],
+        variants: Mapping[str, Mapping[str, float]] | None = None,
+    ) -> "Model":
+        """First-order model ``ẋ = f(x, u; p)``; ``rhs(x, u, p)`` returns ẋ."""
+        sts = _check_names("states", states)
+        ctrls = _check_names("controls", controls)
+        pars = _as_parameters(parameters)
+        x, u = ca.SX.sym("x", len(sts)), ca.SX.sym("u", len(ctrls))
+        p = ca.SX.sym("p", len(pars))
+        pdict = {k: p[i] for i, k in enumerate(pars)}
+        xdot = ca.vertcat(*_to_list(rhs(x, u, pdict)))
+        if xdot.shape != (len(sts), 1):
+            raise ValueError(f"rhs: expected {len(sts)} state derivatives, got shape {xdot.shape}")
+        model = cls(
+            name=name, coordinates=sts, controls=ctrls, parameters=pars, order=1,
+            _xdot=ca.Function(f"{_ident(name)}_xdot", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"]),
+        )
+        model._set_variants(variants or {})
+        return model
+
+    def _set_variants(self, variants: Mapping[str, Mapping[str, float]]) -> None:
+        self.variants = {"exact": {}}
+        for vname, values in variants.items():
+            self.variants[str(vname)] = dict(self._validated_overrides(values, f"variant {vname!r}"))
+
+    def _validated_overrides(self, values: Mapping[str, float], where: str) -> dict[str, float]:
+        out = {}
+        for k, v in values.items():
+            if k not in self.parameters:
+                raise ValueError(f"{where}: unknown parameter {k!r}; known: {sorted(self.parameters)}")
+            v = float(v)
+            if not math.isfinite(v):
+                raise ValueError(f"{where}: parameter {k!r} must be finite, got {v}")
+            out[k] = v
+        return out
+
+    def add_variant(self, name: str, values: Mapping[str, float]) -> None:
+        """Register another named parameter set (unknown names or NaN raise ValueError)."""
+        self.variants[name] = self._validated_overrides(values, f"variant {name!r}")
+
+    def scaled_variant(self, name: str, factor: float, names: Sequence[str]) -> None:
+        """Register a variant whose listed parameters are the exact ones times ``factor``
+        (e.g. Furuta's "heavy" ×2 and "tracking" ×0.5 of Table 3.2)."""
+        self.add_variant(name, {k: factor * self.parameters[k].value for k in names})
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def nq(self) -> int:
+        """Number of coordinates (states for an order-1 model)."""
+        return len(self.coordinates)
+
+    @property
+    def nx(self) -> int:
+        return self.nq * self.order
+
+    @property
+    def nu(self) -> int:
+        return len(self.controls)
+
+    @property
+    def n_parameters(self) -> int:
+        return len(self.parameters)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(self.parameters)
+
+    # ------------------------------------------------------------------ parameters
+    def parameter_values(self, variant: "str | Mapping[str, float]" = "exact", **overrides: float) -> np.ndarray:
+        """Parameter vector (in :attr:`parameter_names` order) of a named variant or a mapping
+        of values, with optional overrides. Unknown names and non-finite values raise."""
+        if isinstance(variant, str):
+            if variant not in self.variants:
+                raise ValueError(f"variant: unknown variant {variant!r} of model {self.name!r}; known: {sorted(self.variants)}")
+            values = dict(self.variants[variant])
+        else:
+            values = self._validated_overrides(variant, "parameters")
+        values.update(self._validated_overrides(overrides, "parameters"))
+        return np.array([values.get(k, par.value) for k, par in self.parameters.items()], dtype=float)
+
+    def parameter_dict(self, variant: "str | Mapping[str, float]" = "exact") -> dict[str, float]:
+        return dict(zip(self.parameters, self.parameter_values(variant)))
+
+    # ------------------------------------------------------------------ symbolic functions
+    @property
+    def xdot(self) -> ca.Function:
+        """ẋ = f(x, u; p) as a CasADi Function (x, u, p) -> ẋ."""
+        return self._xdot
+
+    def _need_order2(self, what: str) -> None:
+        if self.order != 2:
+            raise ValueError(f"{what}: model {self.name!r} is first order; it has no inverse dynamics")
+
+    @property
+    def forward_dynamics(self) -> ca.Function:
+        """q̈ = H⁻¹(q)(u − h(q, q̇)) as a Function (q, qd, u, p) -> qdd."""
+        self._need_order2("forward_dynamics")
+        return self._qdd
+
+    @property
+    def inverse_dynamics(self) -> ca.Function:
+        """u = H(q)q̈ + h(q, q̇) as a Function (q, qd, qdd, p) -> u."""
+        self._need_order2("inverse_dynamics")
+        return self._inverse
+
+    @property
+    def mass_matrix(self) -> ca.Function:
+        """H(q) = ∂u/∂q̈, derived by AD: Function (q, qd, p) -> H."""
+        self._need_order2("mass_matrix")
+        return self._mass
+
+    @property
+    def bias(self) -> ca.Function:
+        """h(q, q̇) = u(q̈ = 0), derived by AD: Function (q, qd, p) -> h."""
+        self._need_order2("bias")
+        return self._bias
+
+    def euler_step(self, x, u, p, dt):
+        """One explicit Euler step x⁺ = x + dt·f(x, u; p) (thesis 3.26/3.27); symbolic or numeric."""
+        return x + dt * self._xdot(x, u, p)
+
+    def position(self, x):
+        """The coordinates q of a state x (the whole state for an order-1 model)."""
+        return x[: self.nq]
+
+    def check_state(self, x: "np.ndarray | Sequence[float]", what: str = "x") -> np.ndarray:
+        """A finite state vector of length nx, or ValueError naming ``what``."""
+        return finite_vector(what, x, self.nx, f"values ({self._state_names()})")
+
+    def _state_names(self) -> str:
+        if self.order == 2:
+            return ", ".join(list(self.coordinates) + [f"d{c}" for c in self.coordinates])
+        return ", ".join(self.coordinates)
+
+    def describe(self) -> str:
+        lines = [f"model {self.name} (order {self.order}): coordinates {list(self.coordinates)}, controls {list(self.controls)}"]
+        for k, par in self.parameters.items():
+            lines.append(f"  {k:10s} = {par.value:<12.6g} {par.description}")
+        lines.append(f"  variants: {', '.join(self.variants)}")
+        return "\n".join(lines)
+
+
+def _ident(name: str) -> str:
+    """A CasADi-valid Function name prefix from a free-form model name."""
+    import re
+    out = re.sub(r"[^0-9A-Za-z]+", "_", name).strip("_") or "model"
+    return out if out[0].isalpha() else f"m_{out}"
+
+
+def _to_list(expr) -> list:
+    if isinstance(expr, (list, tuple)):
+        return list(expr)
+    return [expr]

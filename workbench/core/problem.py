@@ -1,0 +1,277 @@
+"""Problem definitions: static constrained NLPs and receding-horizon problems.
+
+``StaticProblem``  — min f(x; θ) s.t. g_k(x; θ) = 0 (thesis eq. 2.1), e.g. the toy problem
+                     (2.4) or one step of differential inverse kinematics (§2.2).
+``HorizonProblem`` — one receding-horizon step on a :class:`~workbench.core.model.Model`:
+                     horizon HL, time step Δt, stage cost from :mod:`workbench.core.costs`,
+                     optional control bounds; the initial state, the reference q^N over the
+                     horizon and the model parameters are *NLP parameters*, so one built
+                     problem serves every RHC step and every parameter variant.
+
+Grid convention (eq. 3.27, 1-based as in the thesis): points ℓ = 1..HL; x(1) is given;
+controls u(1..M) with M = HL − order; x(ℓ+1) = x(ℓ) + Δt·f(x(ℓ), u(ℓ)). For a second-order
+model the last position is q(HL) = q(HL−1) + Δt·q̇(HL−1), so the positions q(3..HL) are the
+ones the controls move and the ones the tracking cost sees. For a first-order model the
+costed points are x(2..HL).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.model import Model
+from workbench.core.validation import finite_vector
+
+__all__ = ["StaticProblem", "HorizonProblem"]
+
+StateCost = Callable[[ca.SX, ca.SX], ca.SX]  # (q, q_ref) -> scalar
+ControlCost = Callable[[ca.SX], ca.SX]  # (u) -> scalar
+
+
+@dataclass
+class StaticProblem:
+    """min f(x; θ) subject to g_k(x; θ) = 0, k = 1..K (eq. 2.1).
+
+    objective(x, theta) -> scalar, constraints(x, theta) -> K expressions (x, theta are
+    CasADi SX columns; theta is empty unless ``parameters`` are given). ``x0`` is the
+    starting point every solver uses (the thesis starts the toy problem at the unconstrained
+    minimum). ``parameters`` names the θ entries with default values, so one built problem
+    serves a sequence of instances (e.g. inverse-kinematics steps).
+    """
+
+    name: str
+    variables: Sequence[str]
+    objective: Callable[[ca.SX, ca.SX], ca.SX]
+    constraints: Callable[[ca.SX, ca.SX], Sequence | ca.SX]
+    x0: Sequence[float]
+    parameters: Mapping[str, float] = field(default_factory=dict)
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        self.variables = tuple(self.variables)
+        if not self.variables:
+            raise ValueError("variables: at least one decision variable is required")
+        self.x0 = finite_vector("x0", self.x0, len(self.variables))
+        self.parameters = {k: float(v) for k, v in dict(self.parameters).items()}
+        for k, v in self.parameters.items():
+            if not math.isfinite(v):
+                raise ValueError(f"parameters: {k!r} must be finite, got {v}")
+        x = ca.SX.sym("x", len(self.variables))
+        theta = ca.SX.sym("theta", len(self.parameters))
+        f = self.objective(x, theta)
+        if not isinstance(f, (ca.SX, ca.MX, ca.DM)):
+            f = ca.SX(f)
+        if f.numel() != 1:
+            raise ValueError(f"objective: must be scalar, got shape {f.shape}")
+        if not ca.depends_on(f, x):
+            raise ValueError("objective: the cost does not depend on the decision variables")
+        g = self.constraints(x, theta)
+        g = ca.vertcat(*g) if isinstance(g, (list, tuple)) else ca.vec(g)
+        self._x, self._theta, self._f, self._g = x, theta, f, g
+
+    @property
+    def n(self) -> int:
+        return len(self.variables)
+
+    @property
+    def n_constraints(self) -> int:
+        return int(self._g.numel())
+
+    def symbols(self) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+        """(x, θ, f, g) — built once at construction."""
+        return self._x, self._theta, self._f, self._g
+
+    def parameter_values(self, **values: float) -> np.ndarray:
+        """θ as a vector: defaults with overrides; unknown names raise ValueError."""
+        out = dict(self.parameters)
+        for k, v in values.items():
+            if k not in out:
+                raise ValueError(f"parameters: unknown parameter {k!r}; known: {sorted(out)}")
+            v = float(v)
+            if not math.isfinite(v):
+                raise ValueError(f"parameters: {k!r} must be finite, got {v}")
+            out[k] = v
+        return np.array(list(out.values()), dtype=float)
+
+
+@dataclass
+class HorizonProblem:
+    """One receding-horizon optimisation step on a model (eqs. 3.26 / 3.27).
+
+    Parameters
+    ----------
+    model: the model whose (heavy) variant the optimiser uses.
+    variant: parameter variant name (or mapping of values) used by default.
+    horizon: HL, the number of grid points (≥ order + 1, i.e. ≥ 3 for a mechanical model).
+    dt: Δt > 0, the grid resolution [s].
+    state_cost: Φ^q(q(ℓ), q^N(ℓ)) per costed grid point ℓ, a scalar CasADi expression.
+    control_cost: Φ^F(u(i)) per control, or None.
+    control_points: "all" (default) penalises every decision control u(1..M);
+        "paired" penalises only u(ℓ) paired with a costed point ℓ (the literal reading of 3.27,
+        Σ_{ℓ≥3} Φ(q(ℓ), F(ℓ)), which leaves u(1..order) free).
+    control_bounds: optional (lower, upper), each a scalar or one value per control.
+    reference: optional q^N(t) returning nq values, used by scenarios and closed loops.
+    """
+
+    model: Model
+    horizon: int
+    dt: float
+    state_cost: StateCost
+    control_cost: ControlCost | None = None
+    variant: "str | Mapping[str, float]" = "exact"
+    control_points: str = "all"
+    control_bounds: tuple | None = None
+    reference: Callable[[float], Sequence[float]] | None = None
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, Model):
+            raise ValueError(f"model: expected a workbench Model, got {type(self.model).__name__}")
+        if isinstance(self.horizon, bool) or int(self.horizon) != self.horizon:
+            raise ValueError(f"horizon: must be an integer, got {self.horizon!r}")
+        self.horizon = int(self.horizon)
+        least = self.model.order + 1
+        if self.horizon < least:
+            raise ValueError(
+                f"horizon: HL must be >= {least} for an order-{self.model.order} model "
+                f"(HL - {self.model.order} controls), got {self.horizon}"
+            )
+        dt = float(self.dt)
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt: must be a finite number > 0, got {self.dt!r}")
+        self.dt = dt
+        if self.control_points not in ("all", "paired"):
+            raise ValueError(f"control_points: expected 'all' or 'paired', got {self.control_points!r}")
+        self.default_parameters = self.model.parameter_values(self.variant)
+        self.lbu, self.ubu = self._bounds(self.control_bounds)
+        self.name = self.name or f"{self.model.name}-HL{self.horizon}"
+        # Check the cost once here, so a bad cost fails at the API boundary.
+        q, qr, u = ca.SX.sym("q", self.model.nq), ca.SX.sym("qr", self.model.nq), ca.SX.sym("u", self.model.nu)
+        phi = self._scalar(self.state_cost(q, qr), "state_cost")
+        dep = ca.depends_on(phi, q)
+        if self.control_cost is not None:
+            psi = self._scalar(self.control_cost(u), "control_cost")
+            dep = dep or ca.depends_on(psi, u)
+        if not dep:
+            raise ValueError("state_cost/control_cost: the cost does not depend on the decision variables")
+
+    @staticmethod
+    def _scalar(expr, what: str) -> ca.SX:
+        if not isinstance(expr, (ca.SX, ca.MX, ca.DM)):
+            expr = ca.SX(expr)
+        if expr.numel() != 1:
+            raise ValueError(f"{what}: must return a scalar, got shape {expr.shape}")
+        return expr
+
+    def _bounds(self, bounds) -> tuple[np.ndarray, np.ndarray]:
+        nu = self.model.nu
+        if bounds is None:
+            return np.full(nu, -np.inf), np.full(nu, np.inf)
+        if len(bounds) != 2:
+            raise ValueError("control_bounds: expected (lower, upper)")
+        lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (nu,)).copy() if np.ndim(bounds[0]) == 0 else np.asarray(bounds[0], float)
+        hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (nu,)).copy() if np.ndim(bounds[1]) == 0 else np.asarray(bounds[1], float)
+        if lo.shape != (nu,) or hi.shape != (nu,):
+            raise ValueError(f"control_bounds: expected scalars or {nu} values each, got shapes {lo.shape}, {hi.shape}")
+        if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
+            raise ValueError(f"control_bounds: need lower <= upper and no NaN, got {lo}, {hi}")
+        return lo, hi
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def order(self) -> int:
+        return self.model.order
+
+    @property
+    def n_controls(self) -> int:
+        """M = HL − order: the number of decision controls u(1..M)."""
+        return self.horizon - self.order
+
+    @property
+    def has_bounds(self) -> bool:
+        return bool(np.any(np.isfinite(self.lbu)) or np.any(np.isfinite(self.ubu)))
+
+    @property
+    def n_parameters(self) -> int:
+        """Size of the NLP parameter vector [x(1); vec(q^N(1..HL)); p_model]."""
+        return self.model.nx + self.model.nq * self.horizon + self.model.n_parameters
+
+    # ------------------------------------------------------------------ parameters
+    def pack(self, x0, q_ref, parameters: "np.ndarray | str | Mapping[str, float] | None" = None) -> np.ndarray:
+        """The NLP parameter vector for an initial state x(1), a reference q^N (nq × HL, or a
+        callable of time starting at t = 0) and model parameters (default: the problem's variant)."""
+        m = self.model
+        x0 = m.check_state(x0, "x0")
+        if callable(q_ref):
+            q_ref = self.reference_window(q_ref, 0.0)
+        qr = np.asarray(q_ref, dtype=float)
+        if qr.shape != (m.nq, self.horizon):
+            raise ValueError(f"q_ref: expected shape ({m.nq}, {self.horizon}) (coordinates × horizon points), got {qr.shape}")
+        if not np.all(np.isfinite(qr)):
+            raise ValueError("q_ref: values must be finite")
+        if parameters is None:
+            pm = self.default_parameters
+        elif isinstance(parameters, (str, Mapping)):
+            pm = m.parameter_values(parameters)
+        else:
+            pm = finite_vector("parameters", parameters, m.n_parameters)
+        return np.concatenate([x0, qr.reshape(-1, order="F"), pm])
+
+    def reference_window(self, reference: Callable[[float], Sequence[float]] | None, t0: float) -> np.ndarray:
+        """q^N at the horizon points t0 + (ℓ−1)Δt, ℓ = 1..HL, as nq × HL."""
+        reference = reference or self.reference
+        if reference is None:
+            raise ValueError("reference: this problem has no reference trajectory; pass one")
+        cols = [np.asarray(reference(t0 + k * self.dt), dtype=float).reshape(-1) for k in range(self.horizon)]
+        out = np.stack(cols, axis=1)
+        if out.shape[0] != self.model.nq:
+            raise ValueError(f"reference: must return {self.model.nq} values, got {out.shape[0]}")
+        return out
+
+    def unpack_symbols(self, p: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """Split the symbolic parameter vector into x(1), q^N (nq × HL) and p_model."""
+        m = self.model
+        nx, nr = m.nx, m.nq * self.horizon
+        x1 = p[:nx]
+        qref = ca.reshape(p[nx:nx + nr], m.nq, self.horizon)
+        pm = p[nx + nr:]
+        return x1, qref, pm
+
+    # ------------------------------------------------------------------ building blocks
+    def positions(self, states: list) -> list:
+        """q(1..HL) from the states x(1..M+1) (order 2: the last position by one kinematic step)."""
+        m = self.model
+        qs = [m.position(x) for x in states]
+        if self.order == 2:
+            last = states[-1]
+            qs.append(last[: m.nq] + self.dt * last[m.nq:])
+        return qs
+
+    def objective(self, qs: list, us: list, qref: ca.SX) -> ca.SX:
+        """J = Σ_{ℓ=order+1}^{HL} Φ^q(q(ℓ), q^N(ℓ)) + Σ_i Φ^F(u(i)) (eq. 3.27 / 3.29)."""
+        J = 0
+        for ell in range(self.order, self.horizon):  # 0-based index of points order+1..HL
+            J = J + self.state_cost(qs[ell], qref[:, ell])
+        if self.control_cost is not None:
+            first = self.order if self.control_points == "paired" else 0
+            for i in range(first, self.n_controls):
+                J = J + self.control_cost(us[i])
+        return J
+
+    def rollout(self, x1, us: list, pm) -> list:
+        """x(1..M+1) by explicit Euler with the controls u(1..M) (eq. 3.27)."""
+        xs = [x1]
+        for u in us:
+            xs.append(self.model.euler_step(xs[-1], u, pm, self.dt))
+        return xs
+
+    def initial_state(self, reference: Callable[[float], Sequence[float]] | None = None, t0: float = 0.0) -> np.ndarray:
+        """The state on the reference at t0 (velocity by a forward difference, as in 3.27)."""
+        r = self.reference_window(reference, t0)
+        if self.order == 1:
+            return r[:, 0].copy()
+        return np.concatenate([r[:, 0], (r[:, 1] - r[:, 0]) / self.dt])

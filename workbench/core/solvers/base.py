@@ -1,0 +1,200 @@
+"""One result type for every solver, and the solver registry."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.fastcall import BufferedFunction
+from workbench.core.formulations.base import NLP
+from workbench.core.validation import finite_vector
+from workbench.core.registry import Registry
+
+__all__ = ["SolveResult", "Solver", "SOLVERS", "solve", "finish"]
+
+
+@dataclass
+class SolveResult:
+    """What every solver returns (in the spirit of ``scipy.optimize.OptimizeResult``).
+
+    ``cost`` is the NLP objective at ``w``; ``max_violation`` the largest |true defect| of the
+    underlying problem (0 for the embedded formulation, by construction); ``wall_time`` the
+    end-to-end time of the ``solve`` call [s] and ``solver_time`` the solver's own time where
+    it reports one (IPOPT/SQP ``t_wall_total``), else equal to ``wall_time``.
+    """
+
+    success: bool
+    status: str
+    message: str
+    cost: float
+    max_violation: float
+    iterations: int
+    wall_time: float
+    w: np.ndarray
+    formulation: str
+    solver: str
+    solver_time: float = float("nan")
+    q: np.ndarray | None = None
+    qd: np.ndarray | None = None
+    u: np.ndarray | None = None
+    x: np.ndarray | None = None
+    history: dict[str, list] = field(default_factory=dict, repr=False)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def method(self) -> str:
+        return f"{self.formulation}/{self.solver}"
+
+    @property
+    def finite(self) -> bool:
+        return bool(np.isfinite(self.w).all() and np.isfinite(self.cost))
+
+
+class Solver:
+    """A plug-in solving an :class:`NLP`. Subclasses register a name, declare ``options``
+    (defaults; unknown keys raise) and implement :meth:`run`, returning a SolveResult built
+    with :func:`finish`. :meth:`applies_to` may refuse an NLP with a reason."""
+
+    name: str = ""
+    options: dict[str, Any] = {}
+
+    def __init__(self, **options: Any) -> None:
+        unknown = set(options) - set(self.options)
+        if unknown:
+            raise ValueError(f"solver {self.name!r}: unknown option(s) {sorted(unknown)}; known: {sorted(self.options)}")
+        self.opts = {**self.options, **options}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        return True, ""
+
+    def prepare(self, nlp: NLP) -> None:
+        """Build (and cache on the NLP) whatever CasADi Functions the solver needs. Called
+        outside the timed region; the default does nothing."""
+
+    def run(self, nlp: NLP, w0: np.ndarray, p: np.ndarray) -> "SolveResult":  # pragma: no cover
+        raise NotImplementedError
+
+
+SOLVERS: Registry[type[Solver]] = Registry("solver")
+
+
+def finish(nlp: NLP, solver: str, w: np.ndarray, p: np.ndarray, *, success: bool, status: str,
+           message: str, iterations: int, wall_time: float, solver_time: float | None = None,
+           cost: float | None = None, history: dict | None = None, **extra: Any) -> SolveResult:
+    """Assemble a SolveResult: true violation and trajectories evaluated the same way for all.
+
+    Hot path (called once per RHC solve): one buffered call of the build-once ``_post``
+    Function, the finiteness of w tested once."""
+    w = np.asarray(w, dtype=float).reshape(-1)
+    post = nlp.cache.get("_post")
+    if post is None:
+        post = nlp.function("_post", lambda: BufferedFunction(_post_function(nlp)))
+    args = post.args
+    args[0][:] = w
+    args[1][:] = np.ravel(p, order="F") if np.ndim(p) > 1 else p
+    post._eval()
+    outs = post.outputs
+    cost = float(outs[0][0]) if cost is None else float(cost)
+    viol = float(outs[1][0])
+    w_finite = bool(np.isfinite(w).all())
+    res = SolveResult(
+        success=bool(success) and math.isfinite(cost) and w_finite,
+        status=status, message=message, cost=cost, max_violation=viol, iterations=int(iterations),
+        wall_time=float(wall_time), w=w, formulation=nlp.label(), solver=solver,
+        solver_time=float(wall_time if solver_time is None else solver_time),
+        history=history or {}, extra=extra,
+    )
+    if not w_finite and success:
+        res.status, res.message = "non_finite", "solver returned non-finite values"
+    if nlp.is_horizon:
+        res.q, res.qd, res.u = (np.array(o, copy=True) for o in outs[2:])
+    else:
+        res.x = w.copy()
+    return res
+
+
+def _post_function(nlp: NLP) -> ca.Function:
+    """One Function for everything a result needs: (w, p) -> (J, max|defect|[, q, qd, u])."""
+    d = nlp.defects(nlp.w, nlp.p)
+    viol = ca.mmax(ca.fabs(d)) if d.numel() else ca.SX(0)
+    outs = [nlp.f, viol]
+    if nlp.is_horizon:
+        outs += list(nlp.decode(nlp.w, nlp.p))
+    return ca.Function("post", [nlp.w, nlp.p], outs)
+
+
+def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.ndarray | None = None,
+          **options: Any) -> SolveResult:
+    """Solve an NLP with a registered solver, e.g. ``solve(nlp, "ipopt", p=problem.pack(x0, ref))``.
+
+    ``w0`` defaults to the formulation's default guess; ``p`` is required when the NLP has
+    parameters. Bad shapes raise ValueError; a solver that fails returns success=False.
+    """
+    cls = SOLVERS.get(solver)
+    ok, why = cls.applies_to(nlp)
+    if not ok:
+        raise ValueError(f"solver {solver!r} does not apply to formulation {nlp.label()!r}: {why}")
+    inst = cls(**options)
+    p = finite_vector("p", p if p is not None else _default_p(nlp), int(nlp.p.numel()))
+    w0 = finite_vector("w0", nlp.default_guess(p) if w0 is None else w0, nlp.n_w)
+    inst.prepare(nlp)
+    return inst.run(nlp, w0, p)
+
+
+def _default_p(nlp: NLP) -> np.ndarray:
+    prob = nlp.problem
+    if hasattr(prob, "parameter_values") and not nlp.is_horizon:
+        return prob.parameter_values()
+    if nlp.p.numel() == 0:
+        return np.zeros(0)
+    raise ValueError("p: this NLP has parameters (initial state, reference, model); pass p=problem.pack(...)")
+
+
+class Timer:
+    """perf_counter stopwatch used by every solver the same way."""
+
+    def __enter__(self) -> "Timer":
+        self.t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.elapsed = time.perf_counter() - self.t0
+
+
+def prepared(nlp: NLP, solver: str, lazy: bool = False, **options: Any):
+    """A ready solver for repeated calls (closed loops, comparisons): ``run(w0, p)``.
+
+    Functions are built once here, outside any timed region; each call is then only the solve.
+    ``lazy``: check the options now but build on the first call (a closed loop that may never
+    call it — :mod:`workbench.loop.compiled` compiles its own cycle — pays nothing).
+    """
+    cls = SOLVERS.get(solver)
+    ok, why = cls.applies_to(nlp)
+    if not ok:
+        raise ValueError(f"solver {solver!r} does not apply to formulation {nlp.label()!r}: {why}")
+    return PreparedSolver(nlp, cls(**options), lazy)
+
+
+class PreparedSolver:
+    """``run(w0, p)`` of one solver on one NLP (see :func:`prepared`); :meth:`prepare` builds
+    its Functions now if they are not built yet."""
+
+    def __init__(self, nlp: NLP, solver: Solver, lazy: bool = False) -> None:
+        self.nlp, self.solver, self.ready = nlp, solver, False
+        if not lazy:
+            self.prepare()
+
+    def prepare(self) -> None:
+        if not self.ready:
+            self.solver.prepare(self.nlp)
+            self.ready = True
+
+    def __call__(self, w0, p) -> SolveResult:
+        if not self.ready:
+            self.prepare()
+        return self.solver.run(self.nlp, np.asarray(w0, float).reshape(-1), np.asarray(p, float).reshape(-1))

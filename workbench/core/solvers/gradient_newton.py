@@ -1,0 +1,170 @@
+"""Gradient descent with adaptive step that hands over to Newton's method (§3.3.2, Thesis II),
+and the thesis' plain gradient descent (§3.3.1) — both for the constraint-free "embedded" NLP.
+
+Derivatives are exact (CasADi AD): one Function returns J, ∇J and ∇²J, built once per NLP.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.formulations.base import NLP
+from workbench.core.compile import compiled_if
+from workbench.core.fastcall import BufferedFunction
+from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer, finish
+
+
+def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
+    if nlp.n_g:
+        return False, "needs an unconstrained NLP (the embedded formulation)"
+    if nlp.has_bounds:
+        return False, "does not handle bounds (use a dead-zone force penalty, eq. 3.31)"
+    return True, ""
+
+
+def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction, BufferedFunction, BufferedFunction]:
+    """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP;
+    with ``jit`` compiled to C and cached on disk (:func:`workbench.core.compile.compiled_if`), so a
+    second run loads them instead of compiling again."""
+    def build():
+        grad = ca.gradient(nlp.f, nlp.w)
+        hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
+        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
+        fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad])
+        fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess])
+        return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in (f, fg, fgh))
+    return nlp.function(f"derivatives:jit={jit}", build)
+
+
+@SOLVERS.register("gradient-newton")
+class GradientNewton(Solver):
+    """Adaptive-step gradient descent (α ×1.2 on decrease, ÷1.2 on increase, within
+    [α_min, α_max]) that switches to Newton's method with the exact Hessian wherever ∇²J is
+    positive definite; Newton steps use Armijo backtracking. Converged when ‖∇J‖∞ ≤ gtol or
+    the Newton step is below xtol·(1 + ‖w‖), or the Newton decrement gᵀ(∇²J)⁻¹g/2 — the predicted
+    decrease of J — is below decrement_tol·|J| (Boyd & Vandenberghe §9.5.1). The last test
+    certifies optima whose gradient cannot reach gtol in floating point, e.g. forces sitting in
+    the smoothed kink of |F| (P_F = 1), where ‖∇J‖ stays ≈ 1e3 at the optimum.
+
+    ``step_stop`` is Table 3.5's α_min, "stopping limit in minimum seeking" (§3.3.2 II: raising
+    it to 0.1 gives "a less precise approximation of the local minimum" for less time). Reading:
+    the smallest accepted step length of the damped Newton step once the Newton phase has begun
+    (at least one Newton step accepted); when the line search would then have to go below it,
+    minimum seeking stops there (status "step_limit", counted as a success, as the thesis does).
+    Before the transition a failed Newton line search falls back to gradient steps as usual.
+    None (default) disables it. ``alpha_min``/``alpha_max`` bound the gradient step."""
+
+    options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
+               "xtol": 1e-12, "decrement_tol": 1e-14, "armijo": 1e-4, "backtracks": 30, "step_stop": None,
+               "jit": False}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        return _unconstrained_only(nlp)
+
+    def prepare(self, nlp: NLP) -> None:
+        self._f, self._fg, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]))
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        o = self.opts
+        fg, fgh = self._fg, self._fgh
+        w = w0.copy()
+        alpha = float(o["alpha0"])
+        newton_steps = gd_steps = 0
+        status, ok, it = "max_iter", False, 0
+        with Timer() as t:
+            J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
+            while it < int(o["max_iter"]):
+                if not np.isfinite(J) or not np.all(np.isfinite(g)):
+                    status = "non_finite"
+                    break
+                if np.max(np.abs(g), initial=0.0) <= o["gtol"]:
+                    status, ok = "converged", True
+                    break
+                it += 1
+                H = fgh(w, p)[2]
+                try:
+                    np.linalg.cholesky(H)  # raises where ∇²J is not positive definite
+                    d = -np.linalg.solve(H, g)
+                except np.linalg.LinAlgError:
+                    d = None  # ∇²J not positive definite here: gradient phase
+                if d is not None:
+                    slope = float(g @ d)
+                    if (np.linalg.norm(d) <= o["xtol"] * (1 + np.linalg.norm(w))
+                            or -0.5 * slope <= o["decrement_tol"] * abs(J)):
+                        status, ok = "converged", True
+                        break
+                    step = 1.0
+                    for _ in range(int(o["backtracks"])):
+                        Jn, gn = fg(w + step * d, p)
+                        if float(Jn[0]) <= J + o["armijo"] * step * slope:
+                            w, J, g = w + step * d, float(Jn[0]), gn.copy()
+                            newton_steps += 1
+                            break
+                        step *= 0.5
+                        if o["step_stop"] is not None and newton_steps and step < o["step_stop"]:
+                            status, ok = "step_limit", True
+                            break
+                    else:
+                        d = None  # no decrease along the Newton direction: take a gradient step
+                    if status == "step_limit":
+                        break
+                    if d is not None:
+                        continue
+                wn = w - alpha * g
+                Jn, gn = fg(wn, p)
+                if float(Jn[0]) < J:
+                    w, J, g = wn, float(Jn[0]), gn.copy()
+                    alpha = min(alpha * 1.2, o["alpha_max"])
+                else:
+                    alpha = max(alpha / 1.2, o["alpha_min"])
+                gd_steps += 1
+        msg = {"converged": "converged", "max_iter": f"not converged within {o['max_iter']} iterations",
+               "non_finite": "non-finite cost or gradient",
+               "step_limit": f"stopped: the Newton line search needed a step below step_stop = {o['step_stop']}"}[status]
+        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=it,
+                      wall_time=t.elapsed, cost=J, newton_steps=newton_steps, gradient_steps=gd_steps)
+
+
+@SOLVERS.register("gradient-descent")
+class GradientDescent(Solver):
+    """The thesis' gradient descent (§3.3.1): F ← F − α∇Φ with α = α_max = 1e-8 at most 1000
+    steps; where a step does not decrease Φ, α is halved, down to α_max/100. Exact gradients
+    (the thesis used finite differences). Converged when ‖∇Φ‖∞ ≤ gtol."""
+
+    options = {"alpha_max": 1e-8, "alpha_floor_ratio": 1e-2, "max_iter": 1000, "gtol": 1e-9, "jit": False}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        return _unconstrained_only(nlp)
+
+    def prepare(self, nlp: NLP) -> None:
+        self._f, self._fg, _ = derivative_functions(nlp, bool(self.opts["jit"]))
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        o = self.opts
+        w = w0.copy()
+        alpha, floor = o["alpha_max"], o["alpha_max"] * o["alpha_floor_ratio"]
+        status, ok = "max_iter", False
+        with Timer() as t:
+            J, g = self._fg(w, p)
+            J, g = float(J[0]), g.copy()
+            for it in range(int(o["max_iter"])):
+                if not np.isfinite(J):
+                    status = "non_finite"
+                    break
+                if np.max(np.abs(g), initial=0.0) <= o["gtol"]:
+                    status, ok = "converged", True
+                    break
+                wn = w - alpha * g
+                Jn, gn = self._fg(wn, p)
+                Jn = float(Jn[0])
+                if Jn <= J:
+                    w, J, g = wn, Jn, gn.copy()
+                else:
+                    alpha = max(alpha / 2, floor)
+            else:
+                it = int(o["max_iter"])
+        msg = "converged" if ok else ("non-finite cost" if status == "non_finite" else f"not converged within {o['max_iter']} steps")
+        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=it,
+                      wall_time=t.elapsed, cost=J)

@@ -1,0 +1,318 @@
+"""Solver "newton-compiled": the whole Newton solve of the embedded NLP as ONE compiled Function.
+
+The constraint-free formulation (eq. 3.27) leaves min_U J(U; p) with the Euler roll-out inside
+J, so a solve is a fixed, branch-light sequence of gradient/Hessian evaluations — exactly what
+can live in C. This solver expresses ``max_iter`` = K safeguarded Newton steps as one CasADi
+Function ``(w0, p) -> (w*, J*, converged, steps, code, ‖∇J(w*)‖∞)``, code-generates and
+compiles it (:mod:`workbench.core.compile`, cached on disk) and calls it through a
+:class:`~workbench.core.fastcall.BufferedFunction`, so a solve is one ≈1 µs Python→C crossing plus
+the mathematics.
+
+One step k (step k+1 sits in the ``Switch`` branch taken only while the solve is unfinished, so
+finished steps cost nothing):
+
+1. J, g = ∇J at w_k (exact AD); finished ("converged") if ‖g‖∞ ≤ gtol; otherwise H = ∇²J
+   (exact AD; evaluated only here, so a converged step costs a gradient, not a Hessian);
+2. Cholesky of H, unrolled in C over H's sparsity pattern (:func:`workbench.core.linalg.sparse_cholesky`);
+   where a pivot is ≤ pd_tol·max|diag H| (default pd_tol = 0: any non-positive pivot, as
+   LAPACK's potrf and so "gradient-newton") the Hessian is taken as
+   not positive definite (the thesis' reason for its gradient phase, §3.3.2). A relative
+   tolerance would misfire on badly scaled costs such as (3.31) with C_q = (1, 2e6, 1, 1);
+3. Newton direction d_N = −H⁻¹g (H positive definite), Armijo backtracking
+   t = 1, ½, … (``backtracks`` trials, nested: each evaluated only if the previous failed);
+4. otherwise — or if no Newton trial decreases J — the Cauchy step d_C = −(gᵀg / gᵀHg)·g
+   (the minimiser of the quadratic model along −g), its length capped at
+   cauchy_radius·(1 + ‖w‖) (also where gᵀHg ≤ 0), with the same backtracking;
+5. finished ("converged") when the Newton step is below xtol·(1 + ‖w‖), or when the Newton
+   decrement λ²/2 = gᵀH⁻¹g/2 — the decrease the quadratic model still promises — is below
+   ftol·max(|J|, 1), i.e. below the rounding of J itself (ftol = 1e-14). The latter is what
+   certifies optima on the smoothed kink of the |F| penalty (eq. 3.29 with P_F = 1), where
+   ‖∇J‖∞ stays ≈ 1e3 at the minimiser because ∇²J ≈ 1e15 there; ``criterion`` in the result's
+   ``extra`` says which test held. Finished ("stalled") when neither direction decreases J.
+
+``converged`` is true only if ‖∇J(w*)‖∞ ≤ gtol or the Newton step criterion held; otherwise
+the result has success=False (status "max_iter" or "stalled") — never hidden. With the same
+gtol/xtol the optimum is the one "gradient-newton" reaches by its Python loop.
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.compile import FAST_FLAGS, compile_function
+from workbench.core.fastcall import BufferedFunction
+from workbench.core.formulations.base import NLP
+from workbench.core.linalg import cholesky_solve, sparse_cholesky
+from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
+from workbench.core.solvers.gradient_newton import _unconstrained_only
+
+__all__ = ["NewtonCompiled", "whole_solve_function"]
+
+_STATUS = {0: "max_iter", 1: "converged", 2: "converged", 3: "stalled", 4: "converged"}
+_CRITERION = {1: "gtol", 2: "xtol", 4: "decrement"}
+
+
+def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float,
+                         sparsity: ca.Sparsity | None = None) -> ca.Function:
+    """(g, H, w) -> (d_newton, positive_definite, d_cauchy), all in SX: the Cholesky of H
+    unrolled over H's structural pattern (:func:`workbench.core.linalg.sparse_cholesky`; dense
+    when ``sparsity`` is None)."""
+    sp = sparsity if sparsity is not None else ca.Sparsity.dense(n, n)
+    g = ca.SX.sym("g", n)
+    H = ca.SX.sym("H", sp)
+    w = ca.SX.sym("w", n)
+    scale = ca.SX(0)
+    for i in range(n):
+        scale = ca.fmax(scale, ca.fabs(H[i, i]))
+    tol = pd_tol * scale  # pd_tol = 0: strictly positive pivots, as LAPACK's potrf
+    order, L, pd = sparse_cholesky(H, tol)
+    d_newton = cholesky_solve(order, L, -g)
+    gg = ca.dot(g, g)
+    gHg = ca.dot(g, ca.mtimes(H, g))
+    radius = cauchy_radius * (1 + ca.norm_2(w))
+    capped = radius / ca.fmax(ca.sqrt(gg), 1e-300)  # a step of length ≤ radius along −g
+    along = ca.if_else(gHg > 0, ca.fmin(gg / ca.fmax(gHg, 1e-300), capped), capped)
+    d_cauchy = -along * g
+    return ca.Function("newton_directions", [g, H, w], [d_newton, pd, d_cauchy])
+
+
+
+def _skip_like(fn: ca.Function) -> ca.Function:
+    """The branch of a line search that does not run: (w, d, J0, slope, p) -> (w, J0, 0)."""
+    args = [ca.MX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    return ca.Function(fn.name() + "_skip", args, [args[0], args[2], ca.MX(0)])
+
+
+def _line_search(f_J: ca.Function, n: int, n_p: int, armijo: float, backtracks: int) -> ca.Function:
+    """Armijo backtracking t = 1, ½, …, ½^(backtracks−1) along d as nested branches:
+    (w, d, J0, slope, p) -> (w + t·d, J(w + t·d), 1) for the first accepted t, or (w, J0, 0).
+    Trial i+1 is evaluated only in the branch where trial i was rejected (NaN is rejected)."""
+    w, d, J0, slope, p = (ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("slope"),
+                          ca.MX.sym("p", n_p))
+    chain = None
+    for i in reversed(range(backtracks)):
+        t = 0.5 ** i
+        wt = w + t * d
+        Jt = f_J(wt, p)
+        accept = ca.logic_and(Jt <= J0 + armijo * t * slope, Jt == Jt)  # Jt == Jt: not NaN
+        if chain is None:
+            outs = [ca.if_else(accept, wt, w), ca.if_else(accept, Jt, J0), accept]
+        else:
+            wa, Ja = ca.MX.sym("wt", n), ca.MX.sym("Jt")
+            args = [w, d, J0, slope, p, wa, Ja]
+            later = ca.Function(f"backtrack_{i + 1}", args, chain(w, d, J0, slope, p))
+            took = ca.Function(f"accepted_{i}", args, [wa, Ja, ca.MX(1)])
+            outs = ca.Function.conditional(f"trial_{i}_if", [later], took)(accept, w, d, J0, slope, p, wt, Jt)
+        chain = ca.Function(f"line_search_{i}", [w, d, J0, slope, p], list(outs), ["w", "d", "J0", "slope", "p"],
+                            ["w_out", "J_out", "accepted"])
+    return chain
+
+
+def _nested_steps(step: ca.Function, n: int, K: int) -> ca.Function:
+    """K Newton steps z -> step(z) as nested branches: step k+1 runs only in the branch where
+    step k left the solve unfinished (z[n] = done == 0), so a solve that finishes after two
+    steps costs two steps and a branch, not K − 2 skipped ones."""
+    z, p = ca.MX.sym("z", step.sparsity_in(0)), ca.MX.sym("p", step.sparsity_in(1))
+    chain = ca.Function("newton_steps_1", [z, p], [step(z, p)])
+    for k in range(2, K + 1):
+        zn = step(z, p)
+        rest = ca.Function.conditional(f"newton_more_{k}", [chain], ca.Function(f"newton_done_{k}", [z, p], [z]))
+        chain = ca.Function(f"newton_steps_{k}", [z, p], [rest(zn[n], zn, p)])
+    return chain
+
+def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
+                         armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
+                         cauchy_radius: float = 1.0, ftol: float = 1e-14, name: str = "newton_solve",
+                         with_trajectories: bool = True, hessian: str = "every-step") -> ca.Function:
+    """The K-step safeguarded Newton solve of an unconstrained NLP as one MX Function
+    ``(w0, p) -> (w, info[, q, qd, u])`` with info = [J, converged, steps, code, ‖∇J‖∞,
+    max_violation, finite] (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled, 4 Newton decrement): the
+    scalars in one vector, so reading them costs one conversion. With ``with_trajectories`` the
+    trajectories (``nlp.decode`` at w*) come out of the same call; the violation is that of
+    ``nlp.defects`` (0 for the embedded formulation) — what ``solvers.base.finish`` would compute
+    with a second Function call."""
+    ok, why = _unconstrained_only(nlp)
+    if not ok:
+        raise ValueError(f"nlp: newton-compiled {why}")
+    if hessian not in ("every-step", "once-per-solve"):
+        raise ValueError(f"hessian: expected 'every-step' or 'once-per-solve', got {hessian!r}")
+    n, n_p = nlp.n_w, int(nlp.p.numel())
+    grad = ca.gradient(nlp.f, nlp.w)
+    hess = ca.hessian(nlp.f, nlp.w)[0]
+    sp_H = hess.sparsity()  # structural zeros (SCARA: joint 1 decouples) are skipped by the Cholesky
+    hess_nz = ca.vertcat(*hess.nonzeros()) if sp_H.nnz() else ca.SX(0, 1)
+    nnz = sp_H.nnz()
+    f_J = ca.Function("cost", [nlp.w, nlp.p], [nlp.f])
+    f_Jg = ca.Function("cost_grad", [nlp.w, nlp.p], [nlp.f, grad])
+    # ∇²J is by far the costliest piece (SCARA HL = 12: ≈75k SX nodes against ≈4k for ∇J), so
+    # it is evaluated only in steps that will use it, i.e. when ‖∇J‖∞ > gtol. It travels as
+    # its nonzeros (pattern sp_H).
+    f_H = ca.Function.conditional("hess_if", [ca.Function("cost_hess", [nlp.w, nlp.p], [hess_nz])],
+                                  ca.Function("cost_hess_skip", [nlp.w, nlp.p], [ca.DM.zeros(nnz)]))
+    Hk = ca.SX.sym("H", nnz)
+    f_H_kept = ca.Function.conditional("hess_kept_if", [ca.Function("cost_hess", [nlp.w, nlp.p, Hk], [hess_nz])],
+                                       ca.Function("cost_hess_kept", [nlp.w, nlp.p, Hk], [Hk]))
+    gs, Hs, ws = ca.SX.sym("g", n), ca.SX.sym("H", sp_H), ca.SX.sym("w", n)
+    directions = ca.Function.conditional(  # the unrolled Cholesky, skipped in converged steps too
+        "directions_if", [_cholesky_directions(n, pd_tol, cauchy_radius, sp_H)],
+        ca.Function("directions_skip", [gs, Hs, ws], [ca.SX.zeros(n), ca.SX(0), ca.SX.zeros(n)]))
+
+    # Backtracking t = 1, ½, … as nested branches: trial i+1 lives inside the branch taken only
+    # when trial i is rejected, so an accepted first trial costs one branch, not ``backtracks``
+    # skipped ones (measured on SCARA HL = 12: each skipped branch cost ≈ 0.3 µs in C).
+    line_search = _line_search(f_J, n, n_p, armijo, int(backtracks))
+    ls_skip = _skip_like(line_search)
+    search = ca.Function.conditional("line_search_if", [line_search], ls_skip)
+
+    # One Newton step on the state z = [w; done; steps; code; J(w); ‖∇J(w)‖∞ or NaN if unknown],
+    # evaluated only while not done.
+    # With hessian="once-per-solve" z also carries [have ∇²J; vec(∇²J)] (chord steps).
+    reuse = hessian == "once-per-solve"
+    z, pm = ca.MX.sym("z", n + 5 + (1 + nnz if reuse else 0)), ca.MX.sym("p", n_p)
+    w = z[:n]
+    J0, g = f_Jg(w, pm)
+    gn0 = ca.mmax(ca.fabs(g))
+    conv = gn0 <= gtol
+    if reuse:
+        have, H_prev = z[n + 5], z[n + 6:]
+        H = f_H_kept(ca.fmax(conv, have), w, pm, H_prev)
+    else:
+        H = f_H(conv, w, pm)
+    dN, pd, dC = directions(conv, g, ca.MX(sp_H, H), w)
+    # Newton trials (skipped when not positive definite), then Cauchy / gradient trials where
+    # Newton gave no decrease; the branch index is 0 where the search runs.
+    wN, JN, newton_ok = search(ca.fmax(1 - pd, conv), w, dN, J0, ca.dot(g, dN), pm)
+    wC, JC, cauchy_ok = search(ca.fmax(newton_ok, conv), w, dC, J0, ca.dot(g, dC), pm)
+    accepted = ca.fmax(newton_ok, cauchy_ok)
+    st = ca.vertcat(ca.if_else(newton_ok, wN, wC), ca.if_else(newton_ok, JN, JC))
+    small = ca.logic_and(ca.logic_and(pd, newton_ok), ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
+    # Newton decrement λ² = gᵀH⁻¹g: the decrease the quadratic model still promises.
+    flat = ca.logic_and(pd, -ca.dot(g, dN) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
+    stalled = ca.logic_and(1 - conv, 1 - accepted)
+    code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
+    w_next = ca.if_else(conv, w, st[:n])
+    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code,
+                        ca.if_else(conv, J0, st[n]), ca.if_else(conv, gn0, ca.if_else(accepted, np.nan, gn0)))
+    if reuse:
+        z_next = ca.vertcat(z_next, ca.fmax(have, 1 - conv), H)
+    step_eval = ca.Function("newton_step", [z, pm], [z_next])
+
+    # J and ‖∇J‖∞ at the result: already known when the last step found ‖∇J‖∞ ≤ gtol.
+    wf, Jf, gf = ca.SX.sym("w", n), ca.SX.sym("J"), ca.SX.sym("gn")
+    pf = ca.SX.sym("p", n_p)
+    Jv, gv = f_Jg(wf, pf)
+    final = ca.Function.conditional("final_if", [ca.Function("final", [wf, pf, Jf, gf], [Jv, ca.mmax(ca.fabs(gv))])],
+                                    ca.Function("final_known", [wf, pf, Jf, gf], [Jf, gf]))
+
+    w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
+    zk = ca.vertcat(w_in, 0, 0, 0, np.nan, np.nan, *([0, ca.DM.zeros(nnz)] if reuse else []))
+    zk = _nested_steps(step_eval, n, int(max_iter))(zk, p_in)
+    w_out = zk[:n]
+    code_out = zk[n + 2]
+    J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
+    converged = ca.logic_or(ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), code_out == 4), gnorm <= gtol)
+    d = nlp.defects(w_out, p_in)
+    violation = ca.mmax(ca.fabs(d)) if d.numel() else ca.MX(0)
+    # NaN/inf anywhere → 0 (a sum propagates both; fmax-based reductions would skip NaN)
+    finite = ca.fabs(J_out) + ca.sum1(ca.fabs(w_out)) < np.inf
+    info = ca.vertcat(J_out, converged, zk[n + 1], code_out, gnorm, violation, finite)
+    outs, names = [w_out, info], ["w", "info"]
+    if with_trajectories and nlp.is_horizon:  # what a SolveResult needs, from the same call
+        outs += [ca.densify(o) for o in nlp.decode(w_out, p_in)]
+        names += ["q", "qd", "u"]
+    return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
+
+@SOLVERS.register("newton-compiled")
+class NewtonCompiled(Solver):
+    """K = max_iter safeguarded Newton steps (Cauchy fallback where ∇²J is not positive
+    definite, Armijo backtracking) on the embedded NLP, as one compiled CasADi Function.
+
+    Options: max_iter (K), gtol (‖∇J‖∞), xtol (Newton step), ftol (Newton decrement relative
+    to |J|), armijo, backtracks, pd_tol, hessian ("every-step": Newton; "once-per-solve": ∇²J
+    at the first step only, chord steps after it — the same optimum, since the gradient stays
+    exact, for one Hessian per solve; measured on SCARA set 1 it needed 4 steps instead of 2 and
+    was ≈3× slower, so it is off by default),
+    cauchy_radius; jit (True: compile to C with ``flags`` and cache on disk; False: the same
+    Function in CasADi's virtual machine). Compile time is kept in ``extra["compile"]`` of each
+    result and never counted in a solve; ``solver_time`` is the compiled call alone,
+    ``wall_time`` the whole run up to result assembly. The violation and trajectories of the
+    result come out of the same compiled call (no second Function call as in ``finish``).
+    """
+
+    options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,
+               "pd_tol": 0.0, "cauchy_radius": 1.0, "hessian": "every-step", "jit": True, "flags": FAST_FLAGS}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        return _unconstrained_only(nlp)
+
+    def __init__(self, **options) -> None:
+        super().__init__(**options)
+        o = self.opts
+        for key in ("max_iter", "backtracks"):
+            if isinstance(o[key], bool) or int(o[key]) != o[key] or o[key] < 1:
+                raise ValueError(f"{key}: must be a positive integer, got {o[key]!r}")
+        for key in ("gtol", "xtol", "ftol", "armijo", "cauchy_radius"):
+            if not (np.isfinite(o[key]) and o[key] > 0):
+                raise ValueError(f"{key}: must be a finite number > 0, got {o[key]!r}")
+        if o["hessian"] not in ("every-step", "once-per-solve"):
+            raise ValueError(f"hessian: expected 'every-step' or 'once-per-solve', got {o['hessian']!r}")
+        if not (np.isfinite(o["pd_tol"]) and o["pd_tol"] >= 0):
+            raise ValueError(f"pd_tol: must be a finite number >= 0, got {o['pd_tol']!r}")
+
+    def key(self) -> str:
+        return f"newton-compiled:{sorted((k, str(v)) for k, v in self.opts.items())}"
+
+    def prepare(self, nlp: NLP) -> None:
+        def build():
+            o = self.opts
+            t0 = time.perf_counter()
+            fn = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"],
+                                      int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"],
+                                      hessian=o["hessian"])
+            build_time = time.perf_counter() - t0
+            info = {"mode": "vm", "symbolic_time": build_time}
+            if o["jit"]:
+                fn, ci = compile_function(fn, tuple(o["flags"]))
+                info.update(mode=ci.mode, key=ci.key, codegen_time=ci.codegen_time, compile_time=ci.compile_time,
+                            load_time=ci.load_time)
+            return BufferedFunction(fn), info
+        self._fn, self.compile_info = nlp.function(self.key(), build)
+        self._label = nlp.label()
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        tic = time.perf_counter()
+        fn = self._fn
+        fn.args[0][:] = w0
+        fn.args[1][:] = p
+        t_call = time.perf_counter()
+        fn._eval()
+        solver_time = time.perf_counter() - t_call
+        out = fn.outputs
+        w = out[0].copy()
+        J, conv, steps, code, gn, viol, finite = out[1].tolist()
+        converged, it, code, finite = conv != 0.0, int(steps), int(code), finite != 0.0
+        wall = time.perf_counter() - tic
+        if not finite:
+            status, msg = "non_finite", "non-finite cost or controls"
+        elif converged:
+            status, msg = "converged", "converged"
+        else:
+            status = _STATUS.get(code, "max_iter")
+            msg = (f"not converged within {self.opts['max_iter']} Newton steps (‖∇J‖∞ = {gn:.3g})" if status == "max_iter"
+                   else f"stalled: no decrease along the Newton or Cauchy direction (‖∇J‖∞ = {gn:.3g})")
+        # The result is assembled from the same call's outputs (violation and trajectories were
+        # evaluated in C by nlp.defects / nlp.decode at w*), the same quantities solvers.base.finish
+        # computes with a second Function call.
+        res = SolveResult(success=converged and finite, status=status, message=msg, cost=J,
+                          max_violation=viol, iterations=it, wall_time=wall, w=w,
+                          formulation=self._label, solver=self.name, solver_time=solver_time,
+                          extra={"gradient_norm": gn, "criterion": _CRITERION.get(code, "gtol" if converged else "none"),
+                                 "compile": self.compile_info})
+        if nlp.is_horizon:
+            res.q, res.qd, res.u = out[2].copy(), out[3].copy(), out[4].copy()
+        else:
+            res.x = w.copy()
+        return res

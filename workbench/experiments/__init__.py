@@ -1,0 +1,1 @@
+"""Experiments: typed options in, typed results out; comparisons, closed-loop runs, grids."""

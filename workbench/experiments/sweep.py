@@ -1,0 +1,630 @@
+"""Parameter sweeps on Dask: a grid of comparison (or experiment) runs, resumable.
+
+A sweep file (TOML) names a grid; every point of it is one *run*, a plain JSON-serialisable
+dict. Workers rebuild the problem from that dict (CasADi objects are never shipped), so the
+same file runs serially, on a ``LocalCluster`` of processes, or on any ``dask.distributed``
+scheduler::
+
+    [sweep]
+    name = "furuta-horizon"
+    kind = "compare"            # or "experiment" (a `workbench simulate` experiment per run)
+    jit = false                 # JIT for every method of every run (compare kind)
+    feasibility_tol = 1e-6      # cost-gap yardstick (compare kind)
+    out = "results/sweep-furuta-horizon"   # optional
+
+    [grid]                      # or [[grid]] several times: the union of the products
+    problem = ["furuta"]
+    scenario = ["default"]
+    method = ["constrained/ipopt", "embedded/gradient-newton"]   # a bare name expands to its methods
+    horizon = [4, 6, 8, 12]     # HL; absent = the scenario's own
+    dt = [1e-3]                 # Δt [s]; absent = the scenario's own
+    seed = [0]                  # compare kind: a replicate index (the comparison is deterministic)
+    steps = [50]                # replayed receding-horizon steps (repeats for a static problem)
+
+For ``kind = "experiment"`` the grid holds ``experiment = [NAME, ...]`` and any of that
+experiment's own options as axes (e.g. ``noise``, ``amplitude``, ``seed``, ``method``); an
+``[args]`` table gives fixed options. Each run writes its files into ``OUT/runs/<id>/``
+(for a remote cluster that folder must be on a filesystem the workers share). On a remote
+cluster the workers need the workbench installed, and a problem given by path must exist at
+that path on every worker.
+
+Results: ``OUT/runs/<id>.json`` holds one finished run with its full configuration (the run
+dict, the comparison config with solver options and machine, per-step records), written
+atomically by the driver the moment the run completes; ``OUT/index.json`` lists them.
+Re-running the same command skips every run whose file exists, so an interrupted sweep
+(Ctrl-C, a killed driver or worker) resumes without recomputing or losing anything. A run that
+raised is stored with status "error" (rerun it with ``retry_failed``); a run lost to the
+infrastructure (a killed worker) is not stored and is rerun next time.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import platform
+import socket
+import time
+import tomllib
+import traceback
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
+
+from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
+
+__all__ = ["SweepSpec", "SweepOutcome", "load_spec", "expand_runs", "run_id", "run_one", "run_sweep",
+           "load_sweep", "sweep_dataset", "default_start_method", "COMPARE_AXES"]
+
+COMPARE_AXES = ("problem", "scenario", "method", "horizon", "dt", "seed", "steps")
+SWEEP_KEYS = {"name", "description", "kind", "out", "jit", "feasibility_tol"}
+TOP_KEYS = {"sweep", "grid", "args"}
+KINDS = ("compare", "experiment")
+
+
+@dataclass
+class SweepSpec:
+    """A parsed, validated sweep file: its name, kind, options and the expanded runs."""
+
+    name: str
+    kind: str
+    runs: list[dict[str, Any]]
+    options: dict[str, Any] = field(default_factory=dict)
+    out: str | None = None
+    description: str = ""
+    source: str = ""
+
+    def config(self) -> dict[str, Any]:
+        return {"kind": "sweep", "name": self.name, "run_kind": self.kind, "description": self.description,
+                "options": self.options, "runs_total": len(self.runs), "source": self.source}
+
+
+@dataclass
+class SweepOutcome:
+    """What one invocation did: ``total`` runs in the grid, ``skipped`` (already on disk),
+    ``computed`` now, ``errors`` (runs that raised, stored), ``lost`` (infrastructure failures,
+    not stored, rerun next time), ``wall_time_s`` of this invocation."""
+
+    folder: Path
+    total: int
+    skipped: int
+    computed: int
+    errors: int
+    lost: int
+    wall_time_s: float
+    interrupted: bool = False
+
+
+# ----------------------------------------------------------------------------- parsing
+def _as_list(key: str, value: Any) -> list:
+    if isinstance(value, list):
+        if not value:
+            raise ValueError(f"{key}: the list of values is empty")
+        return value
+    if isinstance(value, dict):
+        raise ValueError(f"{key}: expected a value or a list of values, got a table")
+    return [value]
+
+
+def _check_int(key: str, v: Any, least: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < least:
+        raise ValueError(f"{key}: expected an integer >= {least}, got {v!r}")
+    return int(v)
+
+
+def _check_dt(key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+        raise ValueError(f"{key}: expected a finite number > 0 [s], got {v!r}")
+    return float(v)
+
+
+def load_spec(source: str | os.PathLike | Mapping[str, Any]) -> SweepSpec:
+    """Parse and validate a sweep: a path to a TOML file, TOML text, or the parsed mapping.
+
+    Every problem, scenario, method, horizon and experiment option is checked here, before any
+    run starts; a bad entry raises ValueError naming its key (e.g. ``grid.horizon``).
+    """
+    text = ""
+    if isinstance(source, Mapping):
+        data = dict(source)
+    else:
+        path = Path(source) if not (isinstance(source, str) and "\n" in source) else None
+        if path is not None and path.suffix == ".toml":
+            if not path.is_file():
+                raise ValueError(f"sweep: no such file {str(path)!r}")
+            text = path.read_text()
+        else:
+            text = str(source)
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"sweep: not valid TOML ({exc})") from None
+    for key in data:
+        if key not in TOP_KEYS:
+            raise ValueError(f"{key}: unknown table; a sweep file has [sweep], [grid] (or [[grid]]) and [args]")
+    head = data.get("sweep", {})
+    if not isinstance(head, dict):
+        raise ValueError("sweep: expected a table [sweep]")
+    for key in head:
+        if key not in SWEEP_KEYS:
+            raise ValueError(f"sweep.{key}: unknown key; known: {', '.join(sorted(SWEEP_KEYS))}")
+    name = head.get("name")
+    if not isinstance(name, str) or not name.strip() or "/" in name:
+        raise ValueError(f"sweep.name: expected a non-empty name without '/', got {name!r}")
+    kind = head.get("kind", "compare")
+    if kind not in KINDS:
+        raise ValueError(f"sweep.kind: expected one of {KINDS}, got {kind!r}")
+    options: dict[str, Any] = {}
+    if "jit" in head:
+        if not isinstance(head["jit"], bool):
+            raise ValueError(f"sweep.jit: expected true or false, got {head['jit']!r}")
+        options["jit"] = head["jit"]
+    if "feasibility_tol" in head:
+        tol = head["feasibility_tol"]
+        if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
+            raise ValueError(f"sweep.feasibility_tol: expected a number > 0, got {tol!r}")
+        options["feasibility_tol"] = float(tol)
+    out = head.get("out")
+    if out is not None and not isinstance(out, str):
+        raise ValueError(f"sweep.out: expected a folder path, got {out!r}")
+    grids = data.get("grid")
+    if grids is None:
+        raise ValueError("grid: missing; a sweep needs a [grid] table")
+    grids = [grids] if isinstance(grids, dict) else grids
+    if not isinstance(grids, list) or not all(isinstance(g, dict) for g in grids):
+        raise ValueError("grid: expected a [grid] table or [[grid]] tables")
+    args = data.get("args", {})
+    if not isinstance(args, dict):
+        raise ValueError("args: expected a table [args]")
+    if kind == "compare" and args:
+        raise ValueError(f"args.{next(iter(args))}: [args] is for kind = \"experiment\" only")
+    runs: list[dict[str, Any]] = []
+    for i, grid in enumerate(grids):
+        label = "grid" if len(grids) == 1 else f"grid[{i}]"
+        expanded = _expand_compare(grid, label, options) if kind == "compare" else _expand_experiment(grid, label, args)
+        runs.extend(r for r in expanded if r not in runs)
+    return SweepSpec(name=name, kind=kind, runs=runs, options=options, out=out,
+                     description=str(head.get("description", "")), source=text)
+
+
+def _expand_compare(grid: dict, label: str, options: dict) -> list[dict]:
+    from workbench.experiments.catalog import load_problem
+    from workbench.experiments.compare import default_methods, select_methods
+    from workbench.core.problem import HorizonProblem
+
+    for key in grid:
+        if key not in COMPARE_AXES:
+            raise ValueError(f"{label}.{key}: unknown axis; known: {', '.join(COMPARE_AXES)}")
+    if "problem" not in grid:
+        raise ValueError(f"{label}.problem: missing; name at least one problem")
+    axes = {k: _as_list(f"{label}.{k}", grid[k]) for k in grid}
+    horizons = [_check_int(f"{label}.horizon", v, 1) for v in axes.get("horizon", [None]) if v is not None] or [None]
+    dts = [_check_dt(f"{label}.dt", v) for v in axes.get("dt", [None]) if v is not None] or [None]
+    steps = [_check_int(f"{label}.steps", v, 1) for v in axes.get("steps", [None]) if v is not None] or [None]
+    seeds = [_check_int(f"{label}.seed", v, 0) for v in axes.get("seed", [0])]
+    runs = []
+    for prob_name in axes["problem"]:
+        if not isinstance(prob_name, str):
+            raise ValueError(f"{label}.problem: expected names, got {prob_name!r}")
+        try:
+            definition = load_problem(prob_name)
+        except ValueError as exc:
+            raise ValueError(f"{label}.problem: {exc}") from None
+        scenarios = axes.get("scenario", [definition.default_scenario])
+        for scen_name in scenarios:
+            try:
+                scen = definition.scenario(scen_name)
+            except ValueError as exc:
+                raise ValueError(f"{label}.scenario: {exc}") from None
+            problem = scen.build()
+            if not isinstance(problem, HorizonProblem) and (horizons != [None] or dts != [None]):
+                bad = "horizon" if horizons != [None] else "dt"
+                raise ValueError(f"{label}.{bad}: problem {prob_name!r} / scenario {scen_name!r} is static "
+                                 f"(no horizon); put it in its own [[grid]] without {bad}")
+            if isinstance(problem, HorizonProblem):
+                for h in horizons:
+                    if h is not None:
+                        try:
+                            dataclasses.replace(problem, horizon=h, name="")
+                        except ValueError as exc:
+                            raise ValueError(f"{label}.horizon: {exc}") from None
+            try:
+                methods = select_methods(definition.methods or default_methods(), axes.get("method"))
+            except ValueError as exc:
+                raise ValueError(f"{label}.{exc}") from None
+            for m, h, dt, st, seed in itertools.product(methods, horizons, dts, steps, seeds):
+                run = {"kind": "compare", "problem": prob_name, "scenario": scen.name, "method": m.name,
+                       "horizon": h, "dt": dt, "steps": st, "seed": seed, **options}
+                runs.append(run)
+    return runs
+
+
+class _Parser:
+    """argparse for an experiment's options, with errors as ValueError naming the key."""
+
+    def __init__(self, experiment) -> None:
+        import argparse
+
+        class Raising(argparse.ArgumentParser):
+            def error(self, message: str):  # argparse would exit the process
+                raise ValueError(message)
+
+        self.parser = Raising(prog=f"sweep {experiment.name}", add_help=False)
+        experiment.add_arguments(self.parser)
+        self.dests = {a.dest: a for a in self.parser._actions}
+
+    def parse(self, options: Mapping[str, Any], where: Mapping[str, str]):
+        argv = []
+        for key, value in options.items():
+            dest = key.replace("-", "_")
+            if dest not in self.dests:
+                raise ValueError(f"{where.get(key, key)}: not an option of this experiment; known: "
+                                 f"{', '.join(sorted(self.dests))}")
+            flag = self.dests[dest].option_strings[0] if self.dests[dest].option_strings else None
+            if flag is None:
+                raise ValueError(f"{where.get(key, key)}: positional arguments are not supported")
+            if isinstance(value, bool):
+                if value:
+                    argv.append(flag)
+            elif isinstance(value, list):
+                argv += [flag, *map(str, value)]
+            else:
+                argv += [flag, str(value)]
+        try:
+            ns, rest = self.parser.parse_known_args(argv)
+        except ValueError as exc:
+            keys = ", ".join(where.get(k, k) for k in options)
+            raise ValueError(f"{keys}: {exc}") from None
+        if rest:
+            raise ValueError(f"{', '.join(where.get(k, k) for k in options)}: unrecognised {rest}")
+        return ns
+
+
+def _expand_experiment(grid: dict, label: str, fixed: dict) -> list[dict]:
+    from workbench.experiments.catalog import find_experiment
+
+    if "experiment" not in grid:
+        raise ValueError(f"{label}.experiment: missing; name at least one experiment")
+    axes = {k: _as_list(f"{label}.{k}", grid[k]) for k in grid}
+    runs = []
+    for name in axes["experiment"]:
+        try:
+            exp = find_experiment(name)
+        except ValueError as exc:
+            raise ValueError(f"{label}.experiment: {exc}") from None
+        parser = _Parser(exp)
+        keys = [k for k in axes if k != "experiment"]
+        where = {**{k: f"args.{k}" for k in fixed}, **{k: f"{label}.{k}" for k in keys}}
+        for values in itertools.product(*(axes[k] for k in keys)):
+            opts = {**fixed, **dict(zip(keys, values))}
+            parser.parse(opts, where)  # validate now, not on a worker an hour later
+            runs.append({"kind": "experiment", "experiment": name, "options": opts})
+    return runs
+
+
+def expand_runs(source) -> list[dict[str, Any]]:
+    """The run dicts of a sweep (path, TOML text, mapping or SweepSpec)."""
+    return (source if isinstance(source, SweepSpec) else load_spec(source)).runs
+
+
+def run_id(run: Mapping[str, Any]) -> str:
+    """A stable id: a hash of the run dict's canonical JSON (so a resumed sweep finds its runs)."""
+    text = json.dumps(to_jsonable(dict(run)), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+# ----------------------------------------------------------------------------- one run (worker side)
+def run_one(run: Mapping[str, Any], out: str | None = None) -> dict[str, Any]:
+    """Worker entry point: rebuild the problem from the plain ``run`` dict, run it, return a
+    JSON-serialisable record. Exceptions of the run are caught and returned as status "error"
+    (with the traceback), so a bad run is data, not a crashed sweep."""
+    run = dict(run)
+    t0 = time.perf_counter()
+    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    record: dict[str, Any] = {"id": run_id(run), "run": run, "started_utc": started,
+                              "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    try:
+        if run.get("kind") == "compare":
+            record.update(_run_compare(run))
+        elif run.get("kind") == "experiment":
+            record.update(_run_experiment(run, out))
+        else:
+            raise ValueError(f"kind: unknown run kind {run.get('kind')!r}")
+    except Exception as exc:  # noqa: BLE001 — stored with its traceback, reported by the driver
+        record.update(status="error", error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc())
+    record["elapsed_s"] = time.perf_counter() - t0
+    record["finished_utc"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return to_jsonable(record)
+
+
+def _run_compare(run: dict) -> dict[str, Any]:
+    from workbench.experiments.catalog import load_problem
+    from workbench.experiments.compare import compare
+
+    definition = load_problem(run["problem"])
+    scen = definition.scenario(run["scenario"])
+    horizon, dt = run.get("horizon"), run.get("dt")
+
+    def build():
+        problem = scen.build()
+        changes = {k: v for k, v in (("horizon", horizon), ("dt", dt)) if v is not None}
+        return dataclasses.replace(problem, **changes, name="") if changes else problem
+
+    local = dataclasses.replace(definition, scenarios={scen.name: dataclasses.replace(scen, build=build)},
+                                default_scenario=scen.name)
+    kwargs = {"feasibility_tol": run["feasibility_tol"]} if "feasibility_tol" in run else {}
+    comp = compare(local, scen.name, methods=[run["method"]], steps=run.get("steps"), progress=False,
+                   jit=run.get("jit"), **kwargs)
+    if not comp.summary:
+        reason = comp.skipped[0]["reason"] if comp.skipped else "not applicable"
+        return {"status": "not-applicable", "reason": reason, "config": comp.config}
+    summary = dict(comp.summary[0])
+    # Gaps within one single-method run are trivially 0; load_sweep recomputes them across methods.
+    summary.pop("cost_gap_median", None), summary.pop("cost_gap_max", None)
+    records = comp.records.drop(columns=["cost_gap"], errors="ignore")
+    return {"status": "ok", "summary": summary, "config": comp.config,
+            "records": records.to_dict(orient="list")}
+
+
+def _run_experiment(run: dict, out: str | None) -> dict[str, Any]:
+    from workbench.experiments.catalog import find_experiment
+
+    exp = find_experiment(run["experiment"])
+    args = _Parser(exp).parse(run.get("options", {}), {})
+    folder = Path(out) if out else Path("results") / f"sweep-run-{run_id(run)}"
+    folder.mkdir(parents=True, exist_ok=True)
+    args.out, args.json = folder, None
+    summary = exp.run(args)
+    return {"status": "ok", "summary": to_jsonable(summary), "files": str(folder)}
+
+
+# ----------------------------------------------------------------------------- driver
+def _finished(folder: Path) -> dict[str, dict]:
+    runs = {}
+    for path in sorted((folder / "runs").glob("*.json")):
+        if path.name.startswith("."):
+            continue
+        try:
+            rec = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue  # cannot happen with atomic writes; a foreign file is simply ignored
+        runs[rec.get("id", path.stem)] = rec
+    return runs
+
+
+def _write_index(folder: Path, spec: SweepSpec, done: dict[str, dict]) -> None:
+    rows = []
+    for run in spec.runs:
+        rid = run_id(run)
+        rec = done.get(rid)
+        rows.append({"id": rid, "status": rec["status"] if rec else "pending", "file": f"runs/{rid}.json",
+                     **{k: v for k, v in run.items() if k != "kind"}})
+    atomic_write_json(folder / "index.json", {"name": spec.name, "total": len(rows),
+                                              "finished": sum(r["status"] != "pending" for r in rows), "runs": rows})
+
+
+def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | None = None,
+              workers: int | None = None, serial: bool = False, progress: bool = True,
+              retry_failed: bool = False, stop_after: int | None = None,
+              on_result: Callable[[dict], None] | None = None, start_method: str | None = None,
+              report: bool = True) -> SweepOutcome:
+    """Run (or resume) a sweep; every finished run is written at once to ``OUT/runs/<id>.json``.
+
+    scheduler: address of an existing ``dask.distributed`` scheduler; otherwise a LocalCluster
+    of ``workers`` processes (default: the CPU count), one thread each; ``serial`` runs in this
+    process (the reference path; same function, same records). ``start_method``: how
+    LocalCluster workers start (default :func:`default_start_method`). ``stop_after`` stops after that
+    many runs of this invocation (a controlled interruption, for tests and for chunked work).
+    ``report``: render the sweep report (report.md/.html) once every run has finished.
+    """
+    spec = source if isinstance(source, SweepSpec) else load_spec(source)
+    folder = Path(out or spec.out or Path("results") / f"sweep-{spec.name}")
+    (folder / "runs").mkdir(parents=True, exist_ok=True)
+    if serial:
+        execution = {"mode": "serial"}
+    elif scheduler:
+        execution = {"mode": "scheduler", "scheduler": scheduler}
+    else:
+        execution = {"mode": "local-cluster", "workers": int(workers or os.cpu_count() or 1),
+                     "start_method": start_method or default_start_method()}
+    atomic_write_json(folder / "config.json", {**spec.config(), "execution": execution, "machine": _machine()})
+    if spec.source:
+        atomic_write_text(folder / "sweep.toml", spec.source)
+    t_start = time.perf_counter()
+    done = _finished(folder)
+    ids = [run_id(r) for r in spec.runs]
+    keep = {i for i in ids if i in done and (not retry_failed or done[i].get("status") != "error")}
+    pending = [(i, r) for i, r in zip(ids, spec.runs) if i not in keep]
+    if stop_after is not None:
+        pending = pending[:max(int(stop_after), 0)]
+    outcome = SweepOutcome(folder, len(ids), len(keep), 0, 0, 0, 0.0)
+    _write_index(folder, spec, done)
+    bar = tqdm(total=len(ids), initial=len(keep), desc=f"sweep {spec.name}", unit="run", disable=not progress)
+
+    def store(rec: dict) -> None:
+        atomic_write_json(folder / "runs" / f"{rec['id']}.json", rec)
+        done[rec["id"]] = rec
+        outcome.computed += 1
+        outcome.errors += rec.get("status") == "error"
+        _write_index(folder, spec, done)
+        bar.update()
+        bar.set_postfix(errors=outcome.errors, lost=outcome.lost)
+        if on_result is not None:
+            on_result(rec)
+
+    def run_dir(rid: str) -> str:
+        return str((folder / "runs" / rid).resolve())
+
+    try:
+        if serial or not pending:
+            for rid, run in pending:
+                store(run_one(run, run_dir(rid)))
+        else:
+            _run_dask(pending, scheduler, workers, store, outcome, run_dir, start_method)
+    except KeyboardInterrupt:
+        outcome.interrupted = True
+    finally:
+        bar.close()
+        outcome.wall_time_s = time.perf_counter() - t_start
+        _write_index(folder, spec, done)
+    if report and not outcome.interrupted and all(i in done for i in ids):
+        try:
+            from workbench.report.render import render
+            render(folder)
+        except Exception as exc:  # noqa: BLE001 — the data are safe; say why the report is missing
+            print(f"sweep: report not rendered ({type(exc).__name__}: {exc})")
+    return outcome
+
+
+def default_start_method() -> str:
+    """How LocalCluster workers start: "fork" where the OS has it, else "spawn".
+
+    Measured on the 2-core development machine: a 2-worker cluster is ready in ≈ 0.3 s with
+    fork (the workers inherit the already-imported CasADi/workbench) against ≈ 3 s with dask's
+    default spawn (a fresh interpreter per worker importing everything, ≈ 1 s more on the first
+    task), which would eat most of a short sweep's parallel gain. Override with
+    ``start_method`` or dask's ``distributed.worker.multiprocessing-method``.
+    """
+    import multiprocessing
+    return "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+
+
+def _run_dask(pending, scheduler, workers, store, outcome: SweepOutcome, run_dir, start_method=None) -> None:
+    import logging
+
+    import dask
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    method = start_method or default_start_method()
+    with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+        if scheduler:
+            client = Client(scheduler)
+        else:
+            n = int(workers or os.cpu_count() or 1)
+            if n < 1:
+                raise ValueError(f"workers: expected >= 1, got {workers!r}")
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                   silence_logs=logging.CRITICAL)
+            client = Client(cluster)
+        try:
+            futures = {client.submit(run_one, run, run_dir(rid), key=f"run-{rid}", pure=False): rid
+                       for rid, run in pending}
+            for fut in as_completed(futures):
+                if fut.status == "finished":
+                    store(fut.result())
+                else:  # a killed worker or a lost connection: not a result, rerun on resume
+                    outcome.lost += 1
+                    try:
+                        exc = fut.exception()
+                    except Exception as e:  # noqa: BLE001
+                        exc = e
+                    print(f"sweep: run {futures[fut]} lost ({type(exc).__name__}: {exc}); it reruns on resume")
+                fut.release()
+        finally:  # the cluster first: its workers stop before the client's connections go away
+            if cluster is not None:
+                cluster.close()
+            client.close()
+
+
+def _machine() -> dict[str, Any]:
+    import casadi
+    import dask
+    import distributed
+    return {"python": platform.python_version(), "platform": platform.platform(), "cpu_count": os.cpu_count(),
+            "host": socket.gethostname(), "casadi": casadi.__version__, "numpy": np.__version__,
+            "pandas": pd.__version__, "dask": dask.__version__, "distributed": distributed.__version__}
+
+
+# ----------------------------------------------------------------------------- loading
+def _flat(prefix: str, d: Mapping[str, Any]) -> dict[str, Any]:
+    """Scalars of a nested summary as dotted columns (``metrics.true.mae_q``); lists are left out."""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            out.update(_flat(f"{prefix}{k}.", v))
+        elif isinstance(v, (str, int, float, bool)) or v is None:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def load_sweep(folder: str | os.PathLike, level: str = "run") -> pd.DataFrame:
+    """One table of a sweep folder, read from disk alone.
+
+    level="run": one row per finished run — the run's axes (horizon and dt filled with the
+    effective values), status, elapsed time and its summary (median/p95/min solve time, the
+    solver's own time, iterations, success rate, max violation …) plus ``cost_gap_median`` /
+    ``cost_gap_max`` recomputed *across methods* per step: J_best is the lowest cost among the
+    methods with violation ≤ feasibility_tol on the same (problem, scenario, horizon, dt, steps,
+    seed) instance sequence. level="step": one row per run × RHC step with ``cost_gap``.
+    """
+    folder = Path(folder)
+    if not (folder / "runs").is_dir():
+        raise ValueError(f"folder: {folder} is not a sweep folder (no runs/)")
+    if level not in ("run", "step"):
+        raise ValueError(f"level: expected 'run' or 'step', got {level!r}")
+    rows, steps = [], []
+    for rid, rec in _finished(folder).items():
+        run = rec.get("run", {})
+        base = {"id": rid, **{k: v for k, v in run.items() if k not in ("options",)}}
+        base.update(_flat("", run.get("options", {})))
+        setup = rec.get("config", {}).get("problem_setup", {}) or {}
+        if run.get("kind") == "compare":
+            base["horizon"] = setup.get("horizon", base.get("horizon"))
+            base["dt"] = setup.get("dt", base.get("dt"))
+        row = {**base, "status": rec.get("status"), "elapsed_s": rec.get("elapsed_s"), "error": rec.get("error"),
+               "reason": rec.get("reason")}
+        for k, v in _flat("", rec.get("summary", {}) or {}).items():
+            # the run's own columns win; a summary entry of the same name that differs keeps a prefix
+            if k in row and row[k] != v:
+                row[f"summary.{k}"] = v
+            elif k not in row:
+                row[k] = v
+        rows.append(row)
+        if rec.get("records"):
+            df = pd.DataFrame(rec["records"])
+            for k, v in base.items():
+                if k not in df.columns:
+                    df[k] = v
+            steps.append(df)
+    table = pd.DataFrame(rows)
+    step_table = pd.concat(steps, ignore_index=True) if steps else pd.DataFrame()
+    if not step_table.empty:
+        group = [k for k in ("problem", "scenario", "horizon", "dt", "steps", "seed", "jit", "step")
+                 if k in step_table.columns]
+        tol = step_table["feasibility_tol"] if "feasibility_tol" in step_table.columns else 1e-6
+        tol = pd.Series(tol, index=step_table.index).fillna(1e-6)
+        feasible = (step_table["max_violation"] <= tol) & np.isfinite(step_table["cost"])
+        keyed = step_table[group].apply(lambda col: col.map(repr))  # None/NaN axes are keys too
+        best = step_table["cost"].where(feasible).groupby([keyed[c] for c in group]).transform("min")
+        step_table["cost_gap"] = (step_table["cost"] - best) / np.maximum(best.abs(), 1.0)
+        if not table.empty:
+            gaps = step_table.groupby("id")["cost_gap"].agg(cost_gap_median="median", cost_gap_max="max")
+            table = table.merge(gaps, left_on="id", right_index=True, how="left")
+    if level == "step":
+        return step_table
+    if not table.empty:
+        order = [c for c in ("problem", "scenario", "method", "experiment", "horizon", "dt", "steps", "seed")
+                 if c in table.columns]
+        table = table.sort_values(order, kind="stable", na_position="first").reset_index(drop=True)
+    return table
+
+
+def sweep_dataset(folder: str | os.PathLike, variables: Sequence[str] | None = None):
+    """The run table as an ``xarray.Dataset`` over the grid axes (problem, scenario, method,
+    horizon, dt, steps, seed) — convenient for ``ds.solve_time_median_s.sel(method=...).plot()``."""
+    table = load_sweep(folder)
+    if table.empty:
+        raise ValueError(f"folder: {folder} has no finished runs")
+    dims = [c for c in ("problem", "scenario", "method", "experiment", "horizon", "dt", "steps", "seed")
+            if c in table.columns and table[c].notna().all()]
+    numeric = [c for c in table.columns if c not in dims and pd.api.types.is_numeric_dtype(table[c])]
+    variables = list(variables or numeric)
+    return table.set_index(dims)[variables].to_xarray()

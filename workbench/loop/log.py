@@ -1,0 +1,111 @@
+"""Run logs on disk and the error metrics of the reports.
+
+* :func:`save_log` writes a :class:`~workbench.loop.simulate.RunLog` as ``NAME.nc`` (xarray/netCDF,
+  labelled time × joint) and its full configuration as ``NAME.config.json``; both atomically
+  (written to a temporary file in the same folder, then renamed), so a file is complete or absent.
+* :func:`load_log` reads them back into a RunLog.
+* metrics: :func:`rms`, :func:`mae`, :func:`mse`, :func:`value_range` per joint, and
+  :func:`error_metrics` (all of them for one error signal, optionally skipping an initial transient).
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from workbench.core.io import atomic_write_json, to_jsonable
+from workbench.loop.simulate import RunLog
+
+__all__ = ["save_log", "load_log", "rms", "mae", "mse", "value_range", "error_metrics", "tracking_error"]
+
+
+def save_log(log: RunLog, folder: str | os.PathLike, name: str = "log", config: dict | None = None) -> Path:
+    """Write ``folder/NAME.nc`` and ``folder/NAME.config.json`` atomically; returns the .nc path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    cfg = {**log.config, **(config or {})}
+    meta = {"config": cfg, "status": log.status, "stop": log.stop, "dt": log.dt, "steps": log.steps,
+            "coordinates": list(log.coordinates), "wall_time_s": log.wall_time}
+    ds = log.to_dataset()
+    ds.attrs["config_json"] = json.dumps(to_jsonable(cfg))
+    path = folder / f"{name}.nc"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    atomic_write_json(folder / f"{name}.config.json", meta)
+    return path
+
+
+def load_log(folder: str | os.PathLike, name: str = "log") -> RunLog:
+    """Read a log written by :func:`save_log` (signals, time, coordinates, status, configuration)."""
+    import xarray as xr
+
+    folder = Path(folder)
+    path = folder / f"{name}.nc"
+    if not path.is_file():
+        raise ValueError(f"folder: no log {path}")
+    meta_path = folder / f"{name}.config.json"
+    meta: dict[str, Any] = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    step_time = ds["step_wall_time"].values if "step_wall_time" in ds else None
+    signals = {n: ds[n].values for n in ds.data_vars if n != "step_wall_time"}
+    cfg = meta.get("config") or json.loads(ds.attrs.get("config_json", "{}"))
+    return RunLog(ds["time"].values, signals, tuple(str(j) for j in ds["joint"].values), float(ds.attrs["dt"]),
+                  meta.get("status", ds.attrs.get("status", "completed")), meta.get("stop"), cfg,
+                  float(meta.get("wall_time_s", ds.attrs.get("wall_time_s", 0.0))), step_time)
+
+
+def _window(err: np.ndarray, time: np.ndarray | None, skip: float) -> np.ndarray:
+    err = np.asarray(err, float)
+    if skip and time is not None:
+        err = err[np.asarray(time) >= time[0] + skip]
+    if err.size == 0:
+        raise ValueError("skip: the transient to skip covers the whole run")
+    return err
+
+
+def rms(err, time=None, skip: float = 0.0) -> np.ndarray:
+    """Root mean square per joint, √(mean e²)."""
+    e = _window(err, time, skip)
+    return np.sqrt(np.mean(e**2, axis=0))
+
+
+def mse(err, time=None, skip: float = 0.0) -> np.ndarray:
+    """Mean squared error per joint."""
+    e = _window(err, time, skip)
+    return np.mean(e**2, axis=0)
+
+
+def mae(err, time=None, skip: float = 0.0) -> np.ndarray:
+    """Mean absolute error per joint."""
+    e = _window(err, time, skip)
+    return np.mean(np.abs(e), axis=0)
+
+
+def value_range(err, time=None, skip: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(min, max) per joint — the error ranges the thesis quotes (e.g. −0.01…0.0075 m)."""
+    e = _window(err, time, skip)
+    return np.min(e, axis=0), np.max(e, axis=0)
+
+
+def tracking_error(log: RunLog, target: str = "q_optimized", actual: str = "q") -> np.ndarray:
+    """target − actual (e.g. q^O − q, q^N − q) from a log."""
+    return np.asarray(log[target]) - np.asarray(log[actual])
+
+
+def error_metrics(err, time=None, skip: float = 0.0) -> dict[str, list]:
+    """{"rms", "mae", "mse", "min", "max"} per joint, as lists (JSON-ready)."""
+    lo, hi = value_range(err, time, skip)
+    return {"rms": rms(err, time, skip).tolist(), "mae": mae(err, time, skip).tolist(),
+            "mse": mse(err, time, skip).tolist(), "min": lo.tolist(), "max": hi.tolist()}

@@ -1,0 +1,295 @@
+"""3-DOF robot arm of thesis §5.2.1, eqs. (5.6)–(5.8), with the parameters of Table 5.1.
+
+Experiment ``robot3-pso-offline`` (§5.2): the abstract-rotation FPI controller (Algorithm 1)
+tracks a teaching trajectory with the *approximate* model of Table 5.1; the thesis' PSO (5.2)
+identifies (Θ1, L2, L3, m2, m3) from the log; the identified model then serves a
+non-adaptive CTC and an adaptive (FPI) CTC on the same trajectory.
+
+Readings of (5.6)–(5.8)
+-----------------------
+As printed, every L2·L3 cross term carries half the coefficient of the textbook uniform-rod
+arm (H11: 0.5·m3·L2·L3·c23·c2, H22: 0.5·m3·L3·L2·c3, H23: 0.25·m3·L3·L2·c3, and the Coriolis /
+centrifugal terms accordingly). The printed equations are nevertheless *self-consistent*: the
+velocity terms are exactly the Christoffel terms of the printed H, so they are the
+Lagrange equations of a valid kinetic energy. ``reading="as-printed"`` (default) keeps them;
+``reading="textbook"`` doubles every L2·L3 cross term (uniform rods, centre of mass at L/2).
+Gravity terms are the same in both readings.
+
+Where the thesis is silent (named readings, selectable in the experiment)
+------------------------------------------------------------------------
+* The teaching trajectory is shown only in figures. Default ``teaching``: per joint a sum of
+  two sines with incommensurate frequencies, so that the phase space of each joint is visited
+  "more or less well balanced" (§5.2.3 I), see :func:`teaching_trajectory`.
+* Kinematic block: PID (3.3) with Λ = 6 s⁻¹ (the value of §5.1; none is given for §5.2).
+* Algorithm 1: R_a, λ_a, q̈_max are not given in §5.2; the values of Table 3.5 (the thesis'
+  other use of Algorithm 1) are taken: R_a = 1e6, λ_a = 1, q̈_max = 1e4; ε and the A⊥B
+  reading are the control package's defaults (1e-10, orthogonal component).
+* Every run starts on the nominal trajectory (``--start rest`` selectable), lasts 10 s, and
+  the error ranges are over the whole run.
+* PSO: search box [0.5, 2]× the approximate model (``IDENTIFICATION``), the Fig. 5.23 vertex
+  initialisation with relative half-widths uniform in (0, 0.5), 2000 iterations on 500
+  evenly spaced log samples, c4 = 2 — see :mod:`workbench.blocks.identification.offline`.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.model import Model
+
+# Table 5.1: exact model and the approximate model of the adaptive controller.
+TABLE_5_1 = {
+    "Theta1": (50.0, "1st link's inertia moment [kg·m²]"),
+    "m2": (10.0, "2nd link mass [kg]"),
+    "m3": (20.0, "3rd link mass [kg]"),
+    "L2": (2.0, "2nd link length [m]"),
+    "L3": (1.0, "3rd link length [m]"),
+    "g": (9.81, "gravitational acceleration [m·s⁻²]"),
+}
+APPROXIMATE_5_1 = {"Theta1": 55.0, "m2": 8.0, "m3": 18.0, "L2": 2.0, "L3": 1.0, "g": 9.81}
+# §5.2.2: the five identified parameters, in the thesis' order.
+IDENTIFIED = ("Theta1", "L2", "L3", "m2", "m3")
+READINGS = ("as-printed", "textbook")
+
+# Identification defaults read by workbench.blocks.identification and `workbench identify robot3`.
+IDENTIFICATION = {
+    "aliases": ("robot3",),
+    "identified": IDENTIFIED,
+    "initial_variant": "approximate",
+    # Reading (thesis silent): box of admissible values, factors of the approximate model.
+    "bounds_factors": (0.5, 2.0),
+}
+
+
+def inverse_dynamics(reading: str = "as-printed") -> Callable:
+    """Q = H(q)q̈ + h(q, q̇), eqs. (5.6)–(5.8); ``reading`` selects the L2·L3 cross-term factor."""
+    if reading not in READINGS:
+        raise ValueError(f"reading: expected one of {READINGS}, got {reading!r}")
+    kappa = 1.0 if reading == "as-printed" else 2.0  # factor on every L2·L3 cross term
+
+    def forces(q, qd, qdd, p):
+        T1, m2, m3, L2, L3, g = p["Theta1"], p["m2"], p["m3"], p["L2"], p["L3"], p["g"]
+        c2, s2, c3, s3 = ca.cos(q[1]), ca.sin(q[1]), ca.cos(q[2]), ca.sin(q[2])
+        c23, s23 = ca.cos(q[1] + q[2]), ca.sin(q[1] + q[2])
+        d1, d2, d3 = qd[0], qd[1], qd[2]
+        x = kappa * m3 * L2 * L3  # the cross-term coefficient (0.5·x etc. as printed for κ = 1)
+        Q1 = ((T1 + 0.25 * m2 * L2**2 * c2**2 + 0.25 * m3 * L3**2 * c23**2 + m3 * L2**2 * c2**2
+               + 0.5 * x * c23 * c2) * qdd[0]
+              + (-0.5 * m2 * L2**2 * c2 * s2 * d2 - m3 * L3**2 * c23 * s23 * (d2 + d3) / 2
+                 - 2 * m3 * L2**2 * c2 * s2 * d2 - 0.5 * x * s23 * c2 * (d2 + d3)
+                 - 0.5 * x * c23 * s2 * d2) * d1)
+        Q2 = ((0.25 * m2 * L2**2 + 0.25 * m3 * L3**2 + m3 * L2**2 + 0.5 * x * c3) * qdd[1]
+              + (0.25 * m3 * L3**2 + 0.25 * x * c3) * qdd[2]
+              - 0.5 * x * s3 * d3 * d2 - 0.25 * x * s3 * d3**2
+              + (0.25 * m2 * L2**2 * c2 * s2 + 0.25 * m3 * L3**2 * c23 * s23 + m3 * L2**2 * c2 * s2
+                 + 0.25 * x * s23 * c2 + 0.25 * x * c23 * s2) * d1**2
+              + 0.5 * m2 * L2 * g * c2 + m3 * g * L2 * c2 + 0.5 * m3 * L3 * g * c23)
+        Q3 = ((0.25 * m3 * L3**2 + 0.25 * x * c3) * qdd[1] + 0.25 * m3 * L3**2 * qdd[2]
+              + 0.25 * (m3 * L3**2 * c23 * s23 + x * s23 * c2) * d1**2
+              + 0.25 * x * s3 * d2**2 + 0.5 * m3 * g * L3 * c23)
+        return [Q1, Q2, Q3]
+
+    return forces
+
+
+def build_model(reading: str = "as-printed") -> Model:
+    """The 3-DOF robot (5.6)–(5.8) with variants ``exact`` and ``approximate`` (Table 5.1)."""
+    return Model.from_inverse_dynamics(
+        "robot3" if reading == "as-printed" else "robot3-textbook", ["q1", "q2", "q3"], TABLE_5_1,
+        inverse_dynamics(reading), controls=["Q1", "Q2", "Q3"], variants={"approximate": APPROXIMATE_5_1})
+
+
+def teaching_trajectory(kind: str = "two-sines", duration: float = 10.0) -> Callable[[float], tuple]:
+    """Nominal teaching trajectory q^N(t) with its first two derivatives (thesis: figures only).
+
+    ``two-sines`` (default reading): q_i^N = c_i + a_i sin(ω_i t) + b_i sin(ν_i t + φ_i) with
+    incommensurate frequencies (rad, rad/s); ``sine``: one sine per joint (a poorer teaching set).
+    """
+    if kind == "two-sines":
+        centre = np.array([0.0, 0.3, -0.4])
+        amp1, w1 = np.array([0.8, 0.5, 0.6]), np.array([1.3, 1.7, 2.3])
+        amp2, w2, ph = np.array([0.3, 0.25, 0.3]), np.array([3.1, 4.3, 3.7]), np.array([0.4, 1.1, 2.0])
+    elif kind == "sine":
+        centre = np.array([0.0, 0.3, -0.4])
+        amp1, w1 = np.array([0.8, 0.5, 0.6]), np.array([1.3, 1.7, 2.3])
+        amp2, w2, ph = np.zeros(3), np.ones(3), np.zeros(3)
+    else:
+        raise ValueError(f"trajectory: expected 'two-sines' or 'sine', got {kind!r}")
+
+    def nominal(t: float):
+        q = centre + amp1 * np.sin(w1 * t) + amp2 * np.sin(w2 * t + ph)
+        qd = amp1 * w1 * np.cos(w1 * t) + amp2 * w2 * np.cos(w2 * t + ph)
+        qdd = -amp1 * w1**2 * np.sin(w1 * t) - amp2 * w2**2 * np.sin(w2 * t + ph)
+        return q, qd, qdd
+
+    return nominal
+
+
+# ---------------------------------------------------------------------------------------------
+# Experiment robot3-pso-offline (§5.2)
+# ---------------------------------------------------------------------------------------------
+def _add_arguments(parser) -> None:
+    g = parser.add_argument_group("system and trajectory")
+    g.add_argument("--reading", choices=READINGS, default="as-printed", help="(5.6)-(5.8) reading (module docstring)")
+    g.add_argument("--trajectory", choices=("two-sines", "sine"), default="two-sines", help="teaching trajectory")
+    g.add_argument("--duration", type=float, default=10.0, help="length of each run [s] (reading; default 10)")
+    g.add_argument("--dt", type=float, default=1e-3, help="time resolution δt [s] (§5.2.1: 1e-3)")
+    g.add_argument("--start", choices=("nominal", "rest"), default="nominal",
+                   help="initial state: on the nominal trajectory, or at rest at q^N(0) (reading)")
+    g = parser.add_argument_group("controller (Algorithm 1, PID kinematic block)")
+    g.add_argument("--Lambda", type=float, default=6.0, help="Λ of (3.3) [1/s] (reading: §5.1's value)")
+    g.add_argument("--R-a", dest="R_a", type=float, default=1e6, help="R_a of Algorithm 1 (Table 3.5)")
+    g.add_argument("--lambda-a", dest="lambda_a", type=float, default=1.0, help="λ_a of Algorithm 1 (Table 3.5)")
+    g.add_argument("--qdd-max", dest="qdd_max", type=float, default=1e4, help="q̈_max of Algorithm 1 (Table 3.5)")
+    g = parser.add_argument_group("PSO (5.2)")
+    g.add_argument("--particles", type=int, default=32, help="swarm size (§5.2.2: 32 = 2^5)")
+    g.add_argument("--iterations", type=int, default=2000, help="PSO iterations (reading)")
+    g.add_argument("--samples", type=int, default=500, help="evenly spaced log samples in the cost (reading)")
+    g.add_argument("--c1", type=float, default=1.0)
+    g.add_argument("--c2", type=float, default=0.2)
+    g.add_argument("--c3", type=float, default=2.1)
+    g.add_argument("--c4", type=float, default=2.0, help="random term of (5.2) (reading: 2; 0 switches it off)")
+    g.add_argument("--init", choices=("vertices", "uniform"), default="vertices", help="Fig. 5.23 vertices or uniform")
+    g.add_argument("--spread", type=float, default=0.5, help="relative half-width limit of the Fig. 5.23 box")
+    g.add_argument("--rand", choices=("per-particle", "per-component"), default="per-particle")
+    g.add_argument("--boundary", choices=("clip", "reflect"), default="clip")
+    g.add_argument("--bounds", type=float, nargs=2, default=list(IDENTIFICATION["bounds_factors"]),
+                   metavar=("LOW", "HIGH"), help="search box as factors of the approximate model")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--no-baselines", dest="baselines", action="store_false",
+                   help="skip pyswarms / differential_evolution / least_squares")
+    g.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _figures(out, logs: dict, pso_result, names, truth) -> list[str]:
+    import matplotlib.pyplot as plt
+
+    files = []
+    fig, axes = plt.subplots(len(logs), 1, figsize=(10, 2.6 * len(logs)), sharex=True)
+    for ax, (label, log) in zip(np.atleast_1d(axes), logs.items()):
+        e = log["q_nominal"] - log["q"]
+        for j in range(e.shape[1]):
+            ax.plot(log.time, e[:, j], lw=0.8, label=f"e{j + 1}")
+        ax.set(title=label, ylabel="q^N − q [rad]")
+        ax.legend(loc="upper right", fontsize=7)
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    files.append(str(out / "tracking_errors.png"))
+    fig.savefig(files[-1], dpi=90)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    axes[0].semilogy(np.maximum(pso_result.history_cost, 1e-300))
+    axes[0].set(title="PSO (5.2): best cost (cf. Fig. 5.28)", xlabel="iteration", ylabel="Σ|q̈^pred − q̈^obs|")
+    rel = (pso_result.history_x - truth) / truth
+    for i, n in enumerate(names):
+        axes[1].plot(rel[:, i] * 100, label=n)
+    axes[1].set(title="best estimate vs original (cf. Fig. 5.29)", xlabel="iteration", ylabel="relative error [%]",
+                ylim=(-30, 30))
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    files.append(str(out / "pso_convergence.png"))
+    fig.savefig(files[-1], dpi=90)
+    plt.close(fig)
+    return files
+
+
+def run_offline(args) -> dict:
+    """§5.2: teaching run (Algorithm 1, approximate model) → PSO on the log → CTC runs."""
+    from pathlib import Path
+
+    from workbench.blocks.control import AbstractRotation
+    from workbench.blocks.identification import IdentificationCost, identifiability
+    from workbench.blocks.identification.baselines import run_baselines
+    from workbench.blocks.identification.offline import data_from_log, error_ranges_or_none, identify, save_log, track
+    from workbench.core.io import atomic_write_json
+
+    if args.duration <= 0 or args.dt <= 0:
+        raise ValueError(f"duration, dt: must be > 0, got {args.duration}, {args.dt}")
+    lo_f, hi_f = args.bounds
+    if not 0 < lo_f < 1 < hi_f:
+        raise ValueError(f"bounds: expected 0 < LOW < 1 < HIGH, got {args.bounds}")
+    out = Path(args.out)
+    model = build_model(args.reading)
+    reference = teaching_trajectory(args.trajectory)
+    q0, qd0, _ = reference(0.0)
+    x0 = np.concatenate([q0, qd0 if args.start == "nominal" else np.zeros_like(qd0)])
+    steps = int(round(args.duration / args.dt))
+    progress = not args.quiet
+
+    def rotation():
+        return AbstractRotation(args.R_a, args.lambda_a, qdd_max=args.qdd_max)
+
+    common = dict(steps=steps, dt=args.dt, x0=x0, Lambda=args.Lambda)
+    teaching = track(model, reference, "approximate", rotation(), progress=progress and "teaching (Alg. 1)",
+                     label="teaching: abstract rotation, approximate model", **common)
+    if not teaching.finite:
+        raise ValueError(f"teaching run stopped: {teaching.summary()}")
+    cost = IdentificationCost(model, IDENTIFIED, base="approximate")
+    theta_hat, truth = cost.theta_of("approximate"), cost.theta_of("exact")
+    lower, upper = theta_hat * lo_f, theta_hat * hi_f
+    data = data_from_log(teaching).subsample(args.samples)
+    result = identify(cost, data, lower=lower, upper=upper, estimate=theta_hat, n_particles=args.particles,
+                      iterations=args.iterations, c1=args.c1, c2=args.c2, c3=args.c3, c4=args.c4, seed=args.seed,
+                      init=args.init, spread=args.spread, rand=args.rand, boundary=args.boundary, progress=progress)
+    p_identified = cost.full_parameters(result.x)
+    ctc = track(model, reference, p_identified, None, progress=progress and "CTC (identified)",
+                label="non-adaptive CTC, identified model", **common)
+    adaptive = track(model, reference, p_identified, rotation(), progress=progress and "adaptive CTC (identified)",
+                     label="adaptive CTC (Alg. 1), identified model", **common)
+    ctc_original = track(model, reference, "approximate", None, progress=progress and "CTC (original)",
+                         label="non-adaptive CTC, original approximate model", **common)
+    logs = {"teaching (adaptive, original model)": teaching, "non-adaptive CTC, identified": ctc,
+            "adaptive CTC, identified": adaptive, "non-adaptive CTC, original model": ctc_original}
+    stopped: dict[str, str] = {}
+
+    summary = {
+        "scenario": f"robot3-pso-offline: {args.trajectory} teaching trajectory, {args.duration:g} s, "
+                    f"reading {args.reading}, c4 = {args.c4:g}, seed {args.seed}",
+        "true_parameters": dict(zip(IDENTIFIED, truth.tolist())),
+        "identified": dict(zip(IDENTIFIED, result.x.tolist())),
+        "relative_errors": dict(zip(IDENTIFIED, ((result.x - truth) / truth).tolist())),
+        "tracking_error_range": {key: error_ranges_or_none(lg, 0.0, stopped, key) for key, lg in
+                                 (("identification", teaching), ("ctc_identified", ctc),
+                                  ("adaptive_ctc_identified", adaptive))},
+    }
+    ident = identifiability(cost, result.x, data)
+    details = {
+        "summary": summary, "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+        "pso": {"cost": result.cost, "cost_at_truth": cost(truth, data), "cost_at_initial_model": cost(theta_hat, data),
+                "iterations": result.iterations, "evaluations": result.n_evaluations,
+                "non_finite": result.non_finite, "wall_time": result.wall_time, "samples": data.n_samples},
+        "tracking_error_range_ctc_original_model": error_ranges_or_none(ctc_original, 0.0, stopped, "ctc_original"),
+        "tracking_error_rms": {k: np.sqrt(np.mean((v["q_nominal"] - v["q"]) ** 2, axis=0)).tolist()
+                               for k, v in logs.items()},
+        "identifiability": ident.as_dict(), "stopped_runs": stopped,
+        "note": "tracking_error_range: per joint [min, max] of q^N − q over the whole run [rad]",
+    }
+    if args.baselines:
+        details["baselines"] = run_baselines(cost, data, lower, upper, theta_hat, seed=args.seed,
+                                             n_particles=args.particles, iterations=args.iterations,
+                                             truth=truth)  # the same iteration budget as (5.2)
+    for name, log in (("log_teaching", teaching), ("log_ctc", ctc), ("log_adaptive_ctc", adaptive),
+                      ("log_ctc_original", ctc_original)):
+        save_log(log, out / name)
+    details["figures"] = _figures(out, logs, result, IDENTIFIED, truth)
+    atomic_write_json(out / "details.json", details)
+    atomic_write_json(out / "summary.json", summary)
+    if not args.quiet:
+        print(ident.text())
+        if args.baselines:
+            for k, v in details["baselines"].items():
+                print(f"baseline {k:24s} cost {v['cost']:.3g}  max |rel. error| "
+                      f"{max(abs(x) for x in v['relative_errors'].values()):.2e}  {v['wall_time']:.1f} s")
+    return summary
+
+
+def _experiments():
+    from workbench.experiments.catalog import Experiment
+    return [Experiment("robot3-pso-offline",
+                       "§5.2: abstract-rotation FPI teaching run, offline PSO (5.2) of Θ1, L2, L3, m2, m3, "
+                       "then non-adaptive vs adaptive CTC with the identified model", run_offline, _add_arguments)]
+
+
+EXPERIMENTS = _experiments()

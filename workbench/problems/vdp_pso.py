@@ -1,0 +1,299 @@
+"""Van der Pol oscillator of thesis §5.1.1, eq. (5.1), with PSO identification online (§5.1.2).
+
+    q̈ = −(k/m) q − (b/m)(q² − a²) q̇ + u/m          (5.1a)
+    u  = m q̈ + k q + b (q² − a²) q̇                  (5.1b)
+
+Exact k = 250 N/m, m = 10 kg, b = 4 N·s/m³, a = 2.5 m; the controller's initial approximate
+model k̂ = 120, m̂ = 20, b̂ = 2, â = 1.5. The output depends on the parameters only through
+k/m, b/m, a²b/m and 1/m (§5.1.1) — see ``workbench.blocks.identification.identifiability``.
+
+Experiment ``vdp-pso-online``: RFPT control (3.14) (Λ = 6 s⁻¹, K_c = 1e6, B_c = −1,
+A_c = 0.1/K_c, δt = 1e-3 s) while the thesis' PSO (5.2) (c1 = 1, c2 = 0.2, c3 = 2.1,
+c4 = 0 or 2) fits the last 12 visited points; every 30 steps the controller's approximate
+model is replaced by the swarm's best.
+
+Where the thesis is silent (named readings, all selectable)
+-----------------------------------------------------------
+* ``sinusoid``: "amplitude and frequency similar to the free oscillation": q^N = shift +
+  2 sin(5 t) [m] — ω = √(k/m) = 5 rad/s, amplitude 2 m from the ranges quoted in §5.1.2.1
+  (q ∈ [−2.5, 1.5] for shift −0.5).
+* ``growing``: "amplitude and frequency linearly increased in time": q^N = shift +
+  A(t) sin(φ(t)), A = A0(1 + α t), φ = ω0 (t + β t²/2) (so the instantaneous frequency is
+  ω0(1 + β t)), A0 = 1 m, ω0 = 2.5 rad/s, α = β = 0.1 s⁻¹.
+* Duration 10 s; swarm size 16 (= 2⁴, the vertex rule of Fig. 5.23 for n = 4); one PSO
+  iteration per control step; bounds [p̂/5, 5 p̂]; a stored best keeps the cost it was found
+  with (``--rescore`` re-evaluates on each window); see :mod:`workbench.blocks.identification.online`.
+* The error ranges of the summary are taken after ``--settle`` = 2 s (the thesis: "following
+  the greater transient error, the tracking error was stabilized approximately in [−0.05,
+  0.05]"); the whole-run range is in details.json.
+* ``ctc_identified`` / ``adaptive_ctc_identified``: the same trajectory tracked by the
+  non-adaptive CTC and by the RFPT controller with the *final* online model (the thesis runs
+  these only in §5.2; here for the same JSON keys).
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from workbench.core.model import Model
+
+EXACT_5_1_1 = {
+    "k": (250.0, "spring constant [N·m⁻¹]"),
+    "m": (10.0, "inertia of the mass point [kg]"),
+    "b": (4.0, "excitation/damping parameter [N·s·m⁻³]"),
+    "a": (2.5, "boundary of the excitation region [m]"),
+}
+APPROXIMATE_5_1_1 = {"k": 120.0, "m": 20.0, "b": 2.0, "a": 1.5}
+IDENTIFIED = ("k", "m", "b", "a")
+SHIFTS = (-0.5, 0.0, 0.5)
+
+IDENTIFICATION = {
+    "aliases": ("vdp", "vdp-pso", "van-der-pol"),
+    "identified": IDENTIFIED,
+    "initial_variant": "approximate",
+    "bounds_factors": (0.2, 5.0),
+    # (5.1a) is linear in these combinations (§5.1.1): name -> exponents of (k, m, b, a)
+    "combinations": {"k/m": (1, -1, 0, 0), "b/m": (0, -1, 1, 0), "a²b/m": (0, -1, 1, 2), "1/m": (0, -1, 0, 0)},
+}
+
+
+def inverse_dynamics(q, qd, qdd, p):
+    """u = m q̈ + k q + b(q² − a²) q̇, eq. (5.1b)."""
+    return [p["m"] * qdd[0] + p["k"] * q[0] + p["b"] * (q[0] ** 2 - p["a"] ** 2) * qd[0]]
+
+
+def build_model() -> Model:
+    """The van der Pol oscillator (5.1) with variants ``exact`` and ``approximate`` (§5.1.1)."""
+    return Model.from_inverse_dynamics("vdp", ["q"], EXACT_5_1_1, inverse_dynamics, controls=["u"],
+                                       variants={"approximate": APPROXIMATE_5_1_1})
+
+
+def nominal_trajectory(kind: str = "sinusoid", shift: float = 0.0, amplitude: float | None = None,
+                       omega: float | None = None, alpha: float = 0.1, beta: float = 0.1) -> Callable[[float], tuple]:
+    """q^N(t), q̇^N, q̈^N for ``sinusoid`` or ``growing`` (readings in the module docstring)."""
+    if kind == "sinusoid":
+        A = 2.0 if amplitude is None else float(amplitude)
+        w = 5.0 if omega is None else float(omega)
+
+        def nominal(t: float):
+            return (np.array([shift + A * np.sin(w * t)]), np.array([A * w * np.cos(w * t)]),
+                    np.array([-A * w * w * np.sin(w * t)]))
+    elif kind == "growing":
+        A0 = 1.0 if amplitude is None else float(amplitude)
+        w0 = 2.5 if omega is None else float(omega)
+
+        def nominal(t: float):
+            A, dA = A0 * (1 + alpha * t), A0 * alpha
+            phi, dphi, ddphi = w0 * (t + 0.5 * beta * t * t), w0 * (1 + beta * t), w0 * beta
+            s, c = np.sin(phi), np.cos(phi)
+            q = shift + A * s
+            qd = dA * s + A * c * dphi
+            qdd = 2 * dA * c * dphi + A * (-s * dphi**2 + c * ddphi)
+            return np.array([q]), np.array([qd]), np.array([qdd])
+    else:
+        raise ValueError(f"trajectory: expected 'sinusoid' or 'growing', got {kind!r}")
+    return nominal
+
+
+def combinations(theta: "np.ndarray | dict") -> dict[str, float]:
+    """The parameter combinations (5.1a) depends on: k/m, b/m, a²b/m, 1/m (§5.1.1)."""
+    k, m, b, a = (theta[n] for n in IDENTIFIED) if isinstance(theta, dict) else theta
+    return {"k/m": k / m, "b/m": b / m, "a²b/m": a * a * b / m, "1/m": 1.0 / m}
+
+
+# ---------------------------------------------------------------------------------------------
+# Experiment vdp-pso-online (§5.1.2)
+# ---------------------------------------------------------------------------------------------
+def _add_arguments(parser) -> None:
+    g = parser.add_argument_group("trajectory")
+    g.add_argument("--shift", type=float, default=0.0, help="trajectory shift [m] (§5.1.2.1: −0.5, 0, +0.5)")
+    g.add_argument("--trajectory", choices=("sinusoid", "growing"), default="sinusoid",
+                   help="sinusoid (§5.1.2.1) or growing amplitude and frequency (§5.1.2.2)")
+    g.add_argument("--duration", type=float, default=10.0, help="run length [s] (reading)")
+    g.add_argument("--dt", type=float, default=1e-3, help="δt [s] (§5.1.2: 1e-3)")
+    g.add_argument("--start", choices=("rest", "nominal"), default="rest",
+                   help="initial state: at rest at q = 0 (reading; the thesis shows an initial transient) "
+                        "or on the nominal trajectory")
+    g.add_argument("--settle", type=float, default=2.0,
+                   help="the error ranges are taken for t >= SETTLE [s] (reading: after the initial transient)")
+    g = parser.add_argument_group("RFPT controller (3.3), (3.14)")
+    g.add_argument("--Lambda", type=float, default=6.0, help="Λ [1/s] (§5.1.2: 6)")
+    g.add_argument("--K-c", dest="K_c", type=float, default=1e6, help="K_c (§5.1.2: 1e6)")
+    g.add_argument("--B-c", dest="B_c", type=float, default=-1.0, help="B_c (§5.1.2: −1)")
+    g.add_argument("--A-c-times-K-c", dest="A_c_K_c", type=float, default=0.1, help="A_c·K_c (§5.1.2: 0.1)")
+    g = parser.add_argument_group("online PSO (5.2)")
+    g.add_argument("--c1", type=float, default=1.0)
+    g.add_argument("--c2", type=float, default=0.2)
+    g.add_argument("--c3", type=float, default=2.1)
+    g.add_argument("--c4", type=float, default=None,
+                   help="random term of (5.2); default: 0 for sinusoid, 2 for growing (the thesis' pairing)")
+    g.add_argument("--window", type=int, default=12, help="last visited points in the cost (§5.1.2: 12)")
+    g.add_argument("--period", type=int, default=30, help="model replaced every N steps (§5.1.2: 30)")
+    g.add_argument("--iterations-per-step", type=int, default=1, help="PSO iterations per control cycle (reading)")
+    g.add_argument("--particles", type=int, default=16, help="swarm size (reading: 2^4, Fig. 5.23)")
+    g.add_argument("--init", choices=("vertices", "uniform"), default="vertices")
+    g.add_argument("--spread", type=float, default=0.5)
+    g.add_argument("--rand", choices=("per-particle", "per-component"), default="per-particle")
+    g.add_argument("--boundary", choices=("clip", "reflect"), default="clip")
+    g.add_argument("--bounds", type=float, nargs=2, default=list(IDENTIFICATION["bounds_factors"]),
+                   metavar=("LOW", "HIGH"), help="search box as factors of the initial approximate model")
+    g.add_argument("--rescore", action="store_true",
+                   help="re-evaluate the stored bests on every new window (default: keep the cost stored "
+                        "with each best, the thesis' [k_bl, m_bl, b_bl, a_bl, cost_bl] rows)")
+    g.add_argument("--replace", choices=("always", "if-better"), default="always")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--no-baselines", dest="baselines", action="store_false",
+                   help="skip the offline fits of the whole log (thesis PSO, pyswarms, DE, least squares)")
+    g.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _figures(out, log, ctc, adaptive, settle: float) -> list[str]:
+    import matplotlib.pyplot as plt
+
+    t = log.time
+    fig, axes = plt.subplots(3, 2, figsize=(13, 10))
+    axes[0, 0].plot(t, log["q_nominal"][:, 0], "k--", lw=0.8, label="q^N")
+    axes[0, 0].plot(t, log["q"][:, 0], lw=0.8, label="q")
+    axes[0, 0].set(title="tracking (cf. Fig. 5.1)", xlabel="t [s]", ylabel="q [m]")
+    axes[0, 0].legend(fontsize=7)
+    for label, lg in (("online RFPT + PSO", log), ("CTC, identified", ctc), ("adaptive CTC, identified", adaptive)):
+        axes[0, 1].plot(lg.time, (lg["q_nominal"] - lg["q"])[:, 0], lw=0.7, label=label)
+    axes[0, 1].axvline(settle, color="grey", lw=0.5)
+    axes[0, 1].set(title="tracking error", xlabel="t [s]", ylabel="q^N − q [m]", ylim=(-0.2, 0.2))
+    axes[0, 1].legend(fontsize=7)
+    axes[1, 0].plot(log["q_nominal"][:, 0], log["qd_nominal"][:, 0], "k--", lw=0.8, label="nominal")
+    axes[1, 0].plot(log["q"][:, 0], log["qd"][:, 0], lw=0.6, label="realized")
+    axes[1, 0].set(title="phase trajectory (cf. Fig. 5.2)", xlabel="q [m]", ylabel="q̇ [m/s]")
+    axes[1, 0].legend(fontsize=7)
+    for name in ("qdd_desired", "qdd_deformed", "qdd_real"):
+        axes[1, 1].plot(t, log[name][:, 0], lw=0.6, label=name)
+    axes[1, 1].set(title="second derivatives (cf. Fig. 5.4)", xlabel="t [s]", ylabel="[m/s²]")
+    axes[1, 1].legend(fontsize=7)
+    theta = log["theta_model"]
+    truth = np.array([EXACT_5_1_1[n][0] for n in IDENTIFIED])
+    for i, n in enumerate(IDENTIFIED):
+        axes[2, 0].semilogy(t, theta[:, i] / truth[i], lw=0.8, label=f"{n}/{n}_exact")
+    axes[2, 0].set(title="controller's model parameters / exact (cf. Fig. 5.3)", xlabel="t [s]")
+    axes[2, 0].legend(fontsize=7)
+    comb_true = combinations(truth)
+    combs = np.array([list(combinations(row).values()) for row in theta])
+    for j, n in enumerate(comb_true):
+        axes[2, 1].semilogy(t, combs[:, j] / comb_true[n], lw=0.8, label=f"{n} / exact")
+    axes[2, 1].set(title="combinations that (5.1a) depends on / exact", xlabel="t [s]")
+    axes[2, 1].legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "vdp_pso_online.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return [str(path)]
+
+
+def run_online_experiment(args) -> dict:
+    """§5.1.2: RFPT control with online PSO; then CTC / adaptive CTC with the final model."""
+    from pathlib import Path
+
+    from workbench.blocks.control import RFPT
+    from workbench.blocks.identification import identifiability
+    from workbench.blocks.identification.baselines import run_baselines
+    from workbench.blocks.identification.offline import (data_from_log, error_ranges, error_ranges_or_none, identify,
+                                                  save_log, track)
+    from workbench.blocks.identification.online import run_online
+    from workbench.core.io import atomic_write_json
+
+    if args.duration <= 0 or args.dt <= 0:
+        raise ValueError(f"duration, dt: must be > 0, got {args.duration}, {args.dt}")
+    c4 = (0.0 if args.trajectory == "sinusoid" else 2.0) if args.c4 is None else float(args.c4)
+    out = Path(args.out)
+    model = build_model()
+    reference = nominal_trajectory(args.trajectory, args.shift)
+    q0, qd0, _ = reference(0.0)
+    x0 = np.concatenate([q0, qd0]) if args.start == "nominal" else np.zeros(2)
+    steps = int(round(args.duration / args.dt))
+    progress = not args.quiet
+
+    def rfpt():
+        return RFPT(args.K_c, args.B_c, args.A_c_K_c / args.K_c)
+
+    log, controller = run_online(
+        model, reference, rfpt(), steps=steps, dt=args.dt, x0=x0, Lambda=args.Lambda,
+        bounds_factors=tuple(args.bounds), progress=progress and "RFPT + online PSO", window=args.window,
+        period=args.period, iterations_per_step=args.iterations_per_step, n_particles=args.particles,
+        c1=args.c1, c2=args.c2, c3=args.c3, c4=c4, seed=args.seed, init=args.init, spread=args.spread,
+        rand=args.rand, boundary=args.boundary, rescore=args.rescore, replace=args.replace)
+    if not log.finite:
+        raise ValueError(f"online run stopped: {log.summary()}")
+    cost = controller.cost
+    truth = cost.theta_of("exact")
+    identified = log["theta_model"][-1]
+    p_identified = cost.full_parameters(identified)
+    common = dict(steps=steps, dt=args.dt, x0=x0, Lambda=args.Lambda)
+    ctc = track(model, reference, p_identified, None, progress=progress and "CTC (identified)",
+                label="non-adaptive CTC, identified model", **common)
+    adaptive = track(model, reference, p_identified, rfpt(), progress=progress and "RFPT CTC (identified)",
+                     label="adaptive (RFPT) CTC, identified model", **common)
+    settle = float(args.settle)
+    scenario = (f"vdp-pso-online: {args.trajectory}, shift {args.shift:+g} m, c4 = {c4:g}, window {args.window}, "
+                f"period {args.period}, seed {args.seed}")
+    summary = {
+        "scenario": scenario,
+        "true_parameters": dict(zip(IDENTIFIED, truth.tolist())),
+        "identified": dict(zip(IDENTIFIED, identified.tolist())),
+        "relative_errors": dict(zip(IDENTIFIED, ((identified - truth) / truth).tolist())),
+        "tracking_error_range": {},
+    }
+    stopped: dict[str, str] = {}
+    for key, lg in (("identification", log), ("ctc_identified", ctc), ("adaptive_ctc_identified", adaptive)):
+        rng = error_ranges_or_none(lg, settle, stopped, key)
+        summary["tracking_error_range"][key] = None if rng is None else rng[0]
+    # Identifiability: the last window the swarm saw vs the whole log, both at the truth.
+    data_all = data_from_log(log)
+    last_window = data_all.window(length=args.window)
+    whole = data_all.subsample(500)
+    combs = IDENTIFICATION["combinations"]
+    ident_window = identifiability(cost, truth, last_window, combinations=combs)
+    ident_whole = identifiability(cost, truth, whole, combinations=combs)
+    comb_true, comb_id = combinations(truth), combinations(identified)
+    details = {
+        "summary": summary, "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+        "stopped_runs": stopped, "c4": c4, "replacements": len(controller.replacements),
+        "combinations": {n: {"exact": comb_true[n], "identified": comb_id[n],
+                             "relative_error": comb_id[n] / comb_true[n] - 1} for n in comb_true},
+        "cost_of_identified_on_last_window": cost(identified, last_window),
+        "cost_of_identified_on_whole_log": cost(identified, whole),
+        "tracking_error_range_whole_run": {"identification": error_ranges(log)[0]},
+        "identifiability_last_window": ident_window.as_dict(),
+        "identifiability_whole_log": ident_whole.as_dict(),
+    }
+    if args.baselines:
+        theta_hat = cost.theta_of("approximate")
+        lower, upper = theta_hat * args.bounds[0], theta_hat * args.bounds[1]
+        offline = identify(cost, whole, lower=lower, upper=upper, estimate=theta_hat, n_particles=args.particles,
+                           iterations=1000, c4=2.0, seed=args.seed, init=args.init, spread=args.spread)
+        details["offline_whole_log"] = {
+            "thesis_pso_c4=2": {"identified": dict(zip(IDENTIFIED, offline.x.tolist())), "cost": offline.cost,
+                                "relative_errors": dict(zip(IDENTIFIED, ((offline.x - truth) / truth).tolist())),
+                                "wall_time": offline.wall_time},
+            **run_baselines(cost, whole, lower, upper, theta_hat, seed=args.seed, n_particles=args.particles,
+                            iterations=1000, truth=truth)}
+    save_log(log, out / "log")
+    save_log(ctc, out / "log_ctc")
+    save_log(adaptive, out / "log_adaptive_ctc")
+    details["figures"] = _figures(out, log, ctc, adaptive, settle)
+    atomic_write_json(out / "details.json", details)
+    atomic_write_json(out / "summary.json", summary)
+    if not args.quiet:
+        print("last window of 12 points:\n" + ident_window.text())
+        print("whole log (500 samples):\n" + ident_whole.text())
+    return summary
+
+
+def _experiments():
+    from workbench.experiments.catalog import Experiment
+    return [Experiment("vdp-pso-online",
+                       "§5.1: RFPT control of the van der Pol oscillator (5.1) with online PSO (5.2) over the "
+                       "last 12 points, model replaced every 30 steps; --shift, --trajectory, --c4",
+                       run_online_experiment, _add_arguments)]
+
+
+EXPERIMENTS = _experiments()

@@ -1,0 +1,1 @@
+"""Reports: a document builder, renderers registered by result kind, figures by domain."""
