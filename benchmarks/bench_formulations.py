@@ -36,8 +36,8 @@ def main() -> None:
         for jit in modes:
             comp = compare(definition, scenario=args.scenario, methods=args.methods.split(","), steps=args.steps,
                            progress=False, jit=jit)
-            ref = next(s for s in comp.summary if s["method"] == "constrained/ipopt")["solve_time_median_s"]
-            for s in comp.summary:
+            ref = next(s for s in comp.rows if s["method"] == "constrained/ipopt")["solve_time_median_s"]
+            for s in comp.rows:
                 table.setdefault((s["method"], jit), []).append(ref / s["solve_time_median_s"])
                 gaps[s["method"]] = max(gaps.get(s["method"], 0.0), s["cost_gap_median"])
                 print(f"round {rnd + 1} jit={jit!s:5} {s['method']:32s} median {s['solve_time_median_s'] * 1e6:9.1f} µs "

@@ -50,17 +50,18 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import workbench.experiments.closed_loop as _closed_loop  # noqa: E402
+from workbench.experiments.base import RunContext  # noqa: E402
 from workbench.experiments.catalog import all_experiments, find_experiment  # noqa: E402
 from workbench.experiments.compare import machine_info  # noqa: E402
 from workbench.loop.compiled import why_not_compiled  # noqa: E402
 from workbench.core.io import atomic_write_json  # noqa: E402
 
-#: (label, experiment, extra CLI arguments). SCARA cases run only where the experiment exists.
+#: (label, experiment, extra options of the experiment).
 CASES = [
-    ("furuta-adaptive-rhc C_F=0", "furuta-adaptive-rhc", []),
-    ("furuta-adaptive-rhc C_F=1000", "furuta-adaptive-rhc", ["--penalty", "1000"]),
-    ("scara-heavy-rhc set 1", "scara-heavy-rhc", ["--set", "1"]),
-    ("scara-heavy-rhc set 1, Δu=500", "scara-heavy-rhc", ["--set", "1", "--delta-u", "500"]),
+    ("furuta-adaptive-rhc C_F=0", "furuta-adaptive-rhc", {}),
+    ("furuta-adaptive-rhc C_F=1000", "furuta-adaptive-rhc", {"penalty": 1000.0}),
+    ("scara-heavy-rhc set 1", "scara-heavy-rhc", {"set": 1}),
+    ("scara-heavy-rhc set 1, Δu=500", "scara-heavy-rhc", {"set": 1, "delta_u": 500.0}),
 ]
 
 PARTS = ("solve", "rhc_other", "smoother", "tracker", "controller_other", "plant", "loop")
@@ -124,21 +125,18 @@ def capture_simulations(instrument: bool = False):
         _closed_loop.simulate, _closed_loop.simulate_compiled = real, real_compiled
 
 
-def _parse(experiment: str, extra: list[str], solver: str, steps: int | None, solver_options: str | None):
+def _options(experiment: str, extra: dict, solver: str, steps: int | None, solver_options: str | None):
+    """The experiment and its typed options for one case (the user's solver, steps, solver options)."""
     exp = find_experiment(experiment)
-    parser = argparse.ArgumentParser(prog=experiment)
-    exp.add_arguments(parser)
-    argv = list(extra) + ["--no-figures", "--no-progress"]
-    known = {a.dest for a in parser._actions}
-    if "solver" in known:
-        argv += ["--solver", solver]
+    fields = {f.name for f in exp.options.fields()}
+    opts = dict(extra)
+    if "solver" in fields:
+        opts["solver"] = solver
     if steps is not None:
-        argv += ["--steps", str(steps)]
-    if solver_options is not None and "solver_options" in known:
-        argv += ["--solver-options", solver_options]
-    args = parser.parse_args(argv)
-    args.out, args.json = None, None
-    return exp, args
+        opts["steps"] = steps
+    if solver_options is not None and "solver_options" in fields:
+        opts["solver_options"] = json.loads(solver_options)
+    return exp, exp.options.create(opts)
 
 
 def _median(values) -> float:
@@ -146,14 +144,14 @@ def _median(values) -> float:
 
 
 def _run_experiment(experiment, extra, solver, steps, solver_options, **capture):
-    exp, args = _parse(experiment, extra, solver, steps, solver_options)
+    exp, opts = _options(experiment, extra, solver, steps, solver_options)
     t0 = time.perf_counter()
     with capture_simulations(**capture) as logs, contextlib.redirect_stdout(io.StringIO()):
-        exp.run(args)
+        exp.run(opts, RunContext(progress=False, figures=False))
     return logs[-1], time.perf_counter() - t0
 
 
-def _row(label: str, experiment: str, extra: list[str], solver: str, loop: str, log, total: float) -> dict:
+def _row(label: str, experiment: str, extra: dict, solver: str, loop: str, log, total: float) -> dict:
     n = log.steps
     cycles = np.asarray(log.step_time, float)
     solve = np.asarray(log.signals.get("solve_time", np.full(n, np.nan)), float)
@@ -180,7 +178,7 @@ def _row(label: str, experiment: str, extra: list[str], solver: str, loop: str, 
     }
 
 
-def run_case(label: str, experiment: str, extra: list[str], solver: str, steps: int | None,
+def run_case(label: str, experiment: str, extra: dict, solver: str, steps: int | None,
              solver_options: str | None, breakdown: bool, compiled: bool) -> list[dict]:
     """The case through ``workbench.simulate`` (+ an instrumented run for the breakdown) and,
     where it applies, with ``--loop compiled``, with the largest deviation between the two."""
@@ -192,7 +190,7 @@ def run_case(label: str, experiment: str, extra: list[str], solver: str, steps: 
     rows = [row]
     why = why_not_compiled(controller)
     if compiled and why is None:
-        cextra = list(extra) + ["--loop", "compiled"]
+        cextra = {**extra, "loop": "compiled"}
         (lg, _, _), total = _run_experiment(experiment, cextra, solver, steps, solver_options)
         lrow = _row(label, experiment, cextra, solver, "compiled", lg, total)
         n = min(lg.steps, log.steps)
@@ -296,8 +294,8 @@ def main(argv: list[str] | None = None) -> dict:
         try:
             rows = run_case(label, experiment, extra, args.solver, args.steps, args.solver_options,
                             not args.no_breakdown, not args.no_compiled)
-        except SystemExit as exc:  # argparse rejected the case's arguments: say so, go on
-            print(f"\n{label}: arguments {extra} rejected by {experiment} ({exc}) — skipped")
+        except ValueError as exc:  # the experiment's options rejected the case: say so, go on
+            print(f"\n{label}: options {extra} rejected by {experiment} ({exc}) — skipped")
             continue
         for row in rows:
             print_row(row)

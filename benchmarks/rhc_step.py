@@ -68,7 +68,7 @@ def bench_case(problem: str, scenario: str, steps: int, jit: bool, methods: list
     comp = compare(definition, scenario=scenario, methods=methods, steps=steps, progress=False, jit=jit)
     rec = comp.records
     rows = []
-    by_method = {s["method"]: s for s in comp.summary}
+    by_method = {s["method"]: s for s in comp.rows}
     warm = {m: rec[(rec["method"] == m) & (rec["step"] >= 1)] for m in by_method}
     ref_median = float(np.median(warm[REFERENCE]["wall_time_s"])) if REFERENCE in warm and len(warm[REFERENCE]) else np.nan
     for name, s in by_method.items():

@@ -164,7 +164,7 @@ without its build time.
     code('''
 from workbench.experiments.catalog import Method, ProblemDefinition, Scenario
 from workbench.experiments.compare import compare
-from workbench.report.render import save_comparison
+
 
 STEPS = 8 if QUICK else 60
 definition = ProblemDefinition(
@@ -193,7 +193,7 @@ The report is a folder — data, Markdown and a self-contained HTML file — tha
 regenerates from disk without recomputing anything:
 '''),
     code('''
-folder = save_comparison(comp, OUT / "two-link")
+folder = comp.save(OUT / "two-link")
 print(sorted(p.name for p in folder.iterdir()))
 display(Image(filename=str(folder / "solve_time.png")))
 display(Image(filename=str(folder / "cost_violation.png")))
@@ -293,7 +293,7 @@ shows what each method actually reached.
     code('''
 from workbench import load_problem
 from workbench.experiments.compare import compare
-from workbench.report.render import save_comparison
+
 
 toy = compare(load_problem("toy"), repeats=5 if QUICK else 50, progress=False, jit=False)
 print(toy.table())
@@ -315,12 +315,12 @@ print(comp.table())
     md('''
 ## The timing report
 
-`save_comparison` writes the records, the configuration (solver options, tolerances, machine and
+`comp.save(folder)` writes the records, the configuration (solver options, tolerances, machine and
 library versions) and a report — Markdown plus one self-contained HTML file with the figures
 embedded. The end-to-end time of each solve call sits beside the time the solver reports for itself.
 '''),
     code('''
-folder = save_comparison(comp, OUT / "furuta")
+folder = comp.save(OUT / "furuta")
 report = (folder / "report.md").read_text()
 section = report.split("## Timing distributions")[1].split("## Cost gaps")[0]
 display(Markdown("### Timing distributions" + section))
@@ -336,7 +336,7 @@ did not converge at every step (success < 100 %) are drawn hollow.
     code('''
 import numpy as np
 fig, ax = plt.subplots(figsize=(7, 4))
-for s in comp.summary:
+for s in comp.rows:
     gap = max(abs(s["cost_gap_max"]), 1e-18) if np.isfinite(s["cost_gap_max"]) else 1.0
     filled = s["success_rate"] == 1.0
     ax.scatter(s["solve_time_median_s"] * 1e6, gap, s=60, facecolors=None if filled else "none",
@@ -359,7 +359,7 @@ pen = compare(furuta, "penalized", steps=STEPS, progress=False, jit=False,
               methods=["constrained/ipopt", "constrained/sqp-osqp", "embedded/ipopt", "embedded/gradient-newton",
                        "embedded/gradient-descent"])
 print(pen.table())
-by = {s["method"]: s for s in pen.summary}
+by = {s["method"]: s for s in pen.rows}
 assert by["embedded/gradient-newton"]["cost_gap_median"] < 1e-6   # Newton reaches IPOPT's optimum
 '''),
     md('''
@@ -533,7 +533,7 @@ summaries side by side, the RHC solve-time distribution (median, p95, min, max),
 option of the controller and the closed-loop figures.
 """),
     code("""
-from workbench.report.render import render
+from workbench.report.renderers import render
 path = render(OUT / "furuta")
 text = path.read_text()
 display(Markdown(text.split("## Error metrics")[0]))
@@ -831,7 +831,7 @@ The report of either folder (`workbench report FOLDER`) gathers the diagnostics 
 Jacobian, manipulability, status counts), the options and the figures into one HTML file:
 """),
     code("""
-from workbench.report.render import render
+from workbench.report.renderers import render
 print(render(simple).with_suffix(".html"))
 """),
 ]

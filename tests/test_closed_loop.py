@@ -2,34 +2,29 @@
 scheme under saturation, the simulation loop's failure handling, RHC fallback, logs on disk."""
 from __future__ import annotations
 
-import argparse
 import json
 import warnings
 
 import numpy as np
 import pytest
 
+import workbench as wb
 from workbench.experiments.catalog import find_experiment
 from workbench.experiments.closed_loop import SUMMARY_KEYS
 from workbench.loop.log import error_metrics, load_log, rms, save_log
 from workbench.loop.simulate import simulate
 
 
-def parse(name: str, argv: list[str], out=None) -> argparse.Namespace:
-    exp = find_experiment(name)
-    parser = argparse.ArgumentParser()
-    exp.add_arguments(parser)
-    args = parser.parse_args(argv)
-    args.out, args.json = out, None
-    return args
+def options(name: str, **kw):
+    return find_experiment(name).options.create(kw)
 
 
-def run(name: str, argv: list[str], out=None) -> dict:
-    return find_experiment(name).run(parse(name, argv, out))
+def run(name: str, out=None, figures: bool = False, **kw) -> dict:
+    return wb.run_experiment(name, out=out, progress=False, figures=figures, **kw).summary
 
 
 def test_furuta_adaptive_rhc_short(tmp_path):
-    summary = run("furuta-adaptive-rhc", ["--steps", "400", "--compare-adaptive", "--no-progress", "--no-figures"], tmp_path)
+    summary = run("furuta-adaptive-rhc", tmp_path, steps=400, compare_adaptive=True)
     assert set(summary) == {"adaptive", "non_adaptive"}
     for s in summary.values():
         assert tuple(s) == SUMMARY_KEYS
@@ -46,7 +41,7 @@ def test_furuta_adaptive_rhc_short(tmp_path):
 
 
 def test_furuta_lugre_short():
-    summary = run("furuta-lugre", ["--steps", "150", "--compare-adaptive", "--no-progress", "--max-iter", "10", "--no-jit"])
+    summary = run("furuta-lugre", steps=150, compare_adaptive=True, max_iter=10, jit=False)
     a, n = summary["adaptive"], summary["non_adaptive"]
     assert a["finite"] and n["finite"]
     assert all(x < y for x, y in zip(a["rms_error_optimized"], n["rms_error_optimized"]))
@@ -56,7 +51,7 @@ def test_scara_short_adaptive_tracks_the_smoothed_trajectory_better():
     from workbench.problems.scara import make_run
     errors = {}
     for adaptive in (True, False):
-        r = make_run(parse("scara-heavy-rhc", ["--steps", "200", "--no-progress", "--no-jit"]), adaptive)
+        r = make_run(options("scara-heavy-rhc", steps=200, jit="off"), adaptive)
         log = simulate(r.plant, r.controller, r.steps, r.x0, progress=False)
         assert log.finite and log["solve_failed"].sum() == 0
         errors[adaptive] = rms(log["q_smoothed"] - log["q"])
@@ -64,16 +59,16 @@ def test_scara_short_adaptive_tracks_the_smoothed_trajectory_better():
 
 
 def test_vdp_short_adaptive_beats_ctc():
-    summary = run("vdp-saturation", ["--steps", "3000", "--no-limit", "--compare-adaptive", "--no-progress"])
+    summary = run("vdp-saturation", steps=3000, limit=False, compare_adaptive=True)
     assert summary["adaptive"]["rms_error_nominal"][0] < summary["non_adaptive"]["rms_error_nominal"][0]
 
 
 def test_vdp_antiwindup_keeps_signals_bounded_and_windup_without(tmp_path):
     out = {}
-    for flag in ([], ["--no-antiwindup"]):
-        folder = tmp_path / ("off" if flag else "on")
-        run("vdp-saturation", ["--steps", "4000", "--amplitude", "big", "--no-progress", "--no-figures"] + flag, folder)
-        out["off" if flag else "on"] = json.loads((folder / "metrics.json").read_text())["adaptive"]
+    for antiwindup in (True, False):
+        folder = tmp_path / ("on" if antiwindup else "off")
+        run("vdp-saturation", folder, steps=4000, amplitude="big", antiwindup=antiwindup)
+        out["on" if antiwindup else "off"] = json.loads((folder / "metrics.json").read_text())["adaptive"]
     on, off = out["on"], out["off"]
     assert on["max_abs_error_integral"][0] <= 0.05 + 1e-12
     assert on["max_abs_qdd_model_input"][0] < 1e3
@@ -134,7 +129,7 @@ def test_same_seed_same_log(tmp_path):
     from workbench.blocks.sensors import NoiseModel, Sensor
     logs = []
     for _ in range(2):
-        r = make_run(parse("vdp-saturation", ["--steps", "300", "--no-limit"]), True)
+        r = make_run(options("vdp-saturation", steps=300, limit=False), True)
         sensor = Sensor(NoiseModel("uniform", 1e-3), r.steps, seed=3)
         logs.append(simulate(r.plant, r.controller, r.steps, r.x0, sensor=sensor, progress=False))
     for name in logs[0].signals:
@@ -157,7 +152,7 @@ def test_bad_input_raises_value_error():
     with pytest.raises(ValueError, match="x0"):
         plant.reset([0.0])
     with pytest.raises(ValueError, match="amplitude"):
-        run("vdp-saturation", ["--amplitude", "huge", "--steps", "5", "--no-progress"])
+        run("vdp-saturation", amplitude="huge", steps=5)
 
 
 @pytest.mark.parametrize("formulation,solver", [("constrained", "ipopt"), ("single-constraint", "reduced-gradient"),

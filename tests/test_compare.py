@@ -7,7 +7,7 @@ import pytest
 from workbench.experiments.catalog import load_problem
 from workbench.cli.main import main
 from workbench.experiments.compare import compare
-from workbench.report.render import render, save_comparison
+from workbench.report.renderers import render
 
 KEYS = {"formulation", "solver", "success_rate", "solve_time_median_s", "solve_time_p95_s", "iterations_median",
         "cost_median", "cost_gap_median", "max_violation"}
@@ -16,7 +16,7 @@ KEYS = {"formulation", "solver", "success_rate", "solve_time_median_s", "solve_t
 def test_compare_furuta_embedded_newton_matches_ipopt():
     comp = compare(load_problem("furuta"), scenario="penalized", steps=4,
                    methods=["constrained/ipopt", "embedded/gradient-newton", "embedded/ipopt"], progress=False)
-    out = comp.to_json()
+    out = comp.summary
     assert out["problem"] == "furuta" and out["steps"] == 4
     by = {r["method"]: r for r in out["results"]}
     assert set(by) == {"constrained/ipopt", "embedded/gradient-newton", "embedded/ipopt"}
@@ -30,9 +30,9 @@ def test_compare_furuta_embedded_newton_matches_ipopt():
 
 def test_compare_toy_lists_embedded_as_not_applicable(tmp_path):
     comp = compare(load_problem("toy"), steps=2, progress=False)
-    methods = {r["method"] for r in comp.summary}
+    methods = {r["method"] for r in comp.rows}
     assert "constrained/ipopt" in methods and len(methods) == 5
-    folder = save_comparison(comp, tmp_path / "toy")
+    folder = comp.save(tmp_path / "toy")
     text = (folder / "report.md").read_text()
     assert "constrained/ipopt" in text and (folder / "solve_time.png").stat().st_size > 1000
     # regenerate from disk alone
@@ -88,4 +88,4 @@ def test_same_configuration_gives_the_same_numbers():
 
 def test_simulate_unknown_experiment_is_a_clear_error(capsys):
     assert main(["simulate", "no-such-experiment"]) == 2
-    assert "unknown experiment 'no-such-experiment'" in capsys.readouterr().err
+    assert "invalid choice: 'no-such-experiment'" in capsys.readouterr().err

@@ -5,22 +5,19 @@ without a minute of gcc in the test suite.
 """
 from __future__ import annotations
 
-import argparse
 import warnings
 
 import numpy as np
 import pytest
 
+import workbench as wb
 from workbench.experiments.catalog import find_experiment
 from workbench.loop.compiled import simulate_compiled, why_not_compiled
 from workbench.loop.simulate import simulate
 
 
-def _run(name: str, argv: list[str], adaptive: bool = True):
-    exp = find_experiment(name)
-    parser = argparse.ArgumentParser()
-    exp.add_arguments(parser)
-    args = parser.parse_args(argv + ["--no-progress", "--no-figures"])
+def _run(name: str, adaptive: bool = True, **options):
+    args = find_experiment(name).options.create(options)
     if name.startswith("scara"):
         from workbench.problems.scara import make_run
     else:
@@ -42,12 +39,12 @@ def _assert_same_run(a, b, rtol=1e-7):
     assert di.max() <= 1 and np.mean(di) <= 0.1
 
 
-VM = '{"jit": false}'
+VM = {"jit": False}
 
 
 def test_scara_compiled_cycle_equals_the_python_loop():
     """Smoother (3.32) + abstract rotation (Alg. 1) + CTC on SCARA set 1 (heavy-model RHC)."""
-    run = _run("scara-heavy-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "40"])
+    run = _run("scara-heavy-rhc", solver="newton-compiled", solver_options=VM, steps=40)
     a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
     b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
     _assert_same_run(a, b)
@@ -58,8 +55,7 @@ def test_scara_compiled_cycle_equals_the_python_loop():
 @pytest.mark.parametrize("adaptive", [True, False])
 def test_furuta_compiled_cycle_equals_the_python_loop(adaptive):
     """No smoother; Dineva's FPI (3.20) or plain CTC."""
-    run = _run("furuta-adaptive-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "150"],
-               adaptive)
+    run = _run("furuta-adaptive-rhc", adaptive, solver="newton-compiled", solver_options=VM, steps=150)
     a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
     b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
     _assert_same_run(a, b)
@@ -69,8 +65,8 @@ def test_classic_rhc_compiled_equals_the_python_loop():
     """Classic mode (x(1) measured) exerting the optimized force u(1) directly: no tracker. With
     C_F = 1000 (without it this classic RHC on the heavy model diverges within 30 steps, in
     both loops alike)."""
-    run = _run("furuta-adaptive-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "100",
-                                       "--mode", "classic", "--apply", "optimized-force", "--penalty", "1000"])
+    run = _run("furuta-adaptive-rhc", solver="newton-compiled", solver_options=VM, steps=100, mode="classic",
+               apply="optimized-force", penalty=1000.0)
     a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
     b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
     assert "force" not in b.signals and "adaptation" not in b.signals
@@ -83,12 +79,12 @@ def test_classic_rhc_compiled_equals_the_python_loop():
 
 
 def test_compiled_loop_refuses_what_it_does_not_cover():
-    run = _run("scara-heavy-rhc", ["--steps", "5"])  # default solver: gradient-newton
+    run = _run("scara-heavy-rhc", steps=5)  # default solver: gradient-newton
     reason = why_not_compiled(run.controller)
     assert "newton-compiled" in reason
     with pytest.raises(ValueError, match="newton-compiled"):
         simulate_compiled(run.plant, run.controller, 5, run.x0, jit=False)
-    run = _run("scara-heavy-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "5"])
+    run = _run("scara-heavy-rhc", solver="newton-compiled", solver_options=VM, steps=5)
     assert why_not_compiled(run.controller) is None
     assert "sensor" in why_not_compiled(run.controller, sensor=lambda k, q: q)
     from workbench.blocks.control import ContinuousFPI
@@ -98,17 +94,12 @@ def test_compiled_loop_refuses_what_it_does_not_cover():
     run.controller.tracker.deformation = kept
     with pytest.raises(ValueError, match="steps"):
         simulate_compiled(run.plant, run.controller, 0, run.x0, jit=False)
-    exp = find_experiment("scara-heavy-rhc")
-    parser = argparse.ArgumentParser()
-    exp.add_arguments(parser)
-    args = parser.parse_args(["--steps", "5", "--loop", "compiled", "--no-progress", "--no-figures"])
-    args.out, args.json = None, None
-    with pytest.raises(ValueError, match="--loop compiled"):
-        exp.run(args)
+    with pytest.raises(ValueError, match="loop compiled: the compiled cycle needs embedded/newton-compiled"):
+        wb.run_experiment("scara-heavy-rhc", steps=5, loop="compiled", progress=False, figures=False)
 
 
 def test_compiled_loop_stops_on_a_non_finite_reference_and_keeps_the_log():
-    run = _run("furuta-adaptive-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "60"])
+    run = _run("furuta-adaptive-rhc", solver="newton-compiled", solver_options=VM, steps=60)
     rhc = run.controller.rhc
     good = rhc.reference
 

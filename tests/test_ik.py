@@ -1,13 +1,12 @@
 """The three per-step IK methods on the 7-DOF arm (workbench.loop.ik, workbench/problems/arm7_ik.py)."""
 from __future__ import annotations
 
-import argparse
 import json
 
 import numpy as np
 import pytest
 
-from workbench.problems.arm7_ik import PROBLEM, TRAJECTORIES, compare, make_chain, run_reduced_gradient, run_rhc
+from workbench.problems.arm7_ik import TRAJECTORIES, compare, make_chain
 from workbench.loop.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
                           ReducedGradientIK, ReducedGradientSettings, RHCSettings, detect_jumps, run_ik, summarize)
 
@@ -129,26 +128,23 @@ def test_bad_inputs_raise_value_errors(arm):
 
 
 def test_experiments_and_compare_write_outputs(tmp_path):
-    assert set(PROBLEM.experiments) == {"arm-ik-reduced-gradient", "arm-ik-rhc"}
-    a = argparse.Namespace(trajectory="simple", steps=5, dt=None, target="next-pose", limit_width=None,
-                           no_baseline=False, quiet=True, jit=False, out=tmp_path / "rg", json=None)
-    a.out.mkdir()
-    s = run_reduced_gradient(a)
-    assert set(s) == KEYS and s["steps"] == 5
-    assert (a.out / "arm-ik-reduced-gradient-simple.png").is_file()
-    b = argparse.Namespace(motion="stopping", relaxed=True, steps=5, dt=None, orientation="absolute", quiet=True, jit=False,
-                           out=tmp_path / "rhc", json=None)
-    b.out.mkdir()
-    s = run_rhc(b)
+    import workbench as wb
+    from workbench.experiments.catalog import all_experiments
+    assert {"arm-ik-reduced-gradient", "arm-ik-rhc"} <= set(all_experiments())
+    r = wb.run_experiment("arm-ik-reduced-gradient", trajectory="simple", steps=5, jit=False, progress=False,
+                          out=tmp_path / "rg")
+    assert set(r.summary) == KEYS and r.summary["steps"] == 5
+    assert (tmp_path / "rg" / "arm-ik-reduced-gradient-simple.png").is_file()
+    s = wb.run_experiment("arm-ik-rhc", motion="stopping", relaxed=True, steps=5, jit=False, progress=False,
+                          figures=False).summary
     assert set(s) == KEYS and s["scenario"] == "stopping-relaxed"
-    c = argparse.Namespace(steps=5, json=None, out=tmp_path / "cmp", methods=None, quiet=True, jit=False)
-    c.out.mkdir()
-    summary = PROBLEM.compare(c)
+    comp = wb.compare("arm7-ik", steps=5, jit=False, progress=False, out=tmp_path / "cmp")
+    summary = comp.summary
     assert set(summary["methods"]) == {"pseudoinverse", "reduced-gradient", "receding-horizon"}
     for m in summary["methods"].values():
         assert set(m) == KEYS
         assert m["solve_time_median_s"] > 0
-    assert (c.out / "compare.md").is_file()
+    assert (tmp_path / "cmp" / "compare.md").is_file() and (tmp_path / "cmp" / "report.html").is_file()
     json.dumps(summary)
     with pytest.raises(ValueError, match="methods"):
-        compare(argparse.Namespace(steps=2, json=None, out=tmp_path, methods=["newton"], quiet=True))
+        compare(steps=2, methods=["newton"], progress=False)

@@ -8,8 +8,8 @@ import pytest
 
 from workbench.experiments.catalog import load_problem
 from workbench.experiments.compare import compare
-from workbench.report.render import (GENERATED_PREFIX, detect_kind, register_renderer, render, save_comparison,
-                              timing_table)
+from workbench.report.document import GENERATED_PREFIX, timing_table
+from workbench.report.renderers import detect_kind, register_renderer, render
 from workbench.loop.log import save_log
 from workbench.loop.simulate import RunLog
 from workbench.experiments.sweep import run_sweep
@@ -29,7 +29,7 @@ def _snapshot(folder):
 @pytest.fixture(scope="module")
 def toy_report(tmp_path_factory):
     comp = compare(load_problem("toy"), steps=3, progress=False, jit=False)
-    return comp, save_comparison(comp, tmp_path_factory.mktemp("toy"))
+    return comp, comp.save(tmp_path_factory.mktemp("toy"))
 
 
 def test_comparison_report_regenerates_byte_identically(toy_report):
@@ -62,7 +62,7 @@ def test_html_is_self_contained_with_timing_tolerances_and_versions(toy_report):
 
 def test_render_dispatches_on_kind_and_accepts_plugins(tmp_path):
     (tmp_path / "config.json").write_text(json.dumps({"kind": "my-study"}))
-    with pytest.raises(ValueError, match="no renderer for a folder of kind 'my-study'"):
+    with pytest.raises(ValueError, match="names the kind 'my-study', which has no renderer"):
         render(tmp_path)
 
     @register_renderer("my-study")

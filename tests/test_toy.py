@@ -63,20 +63,14 @@ def test_gram_schmidt_column_is_the_projected_gradient():
 
 
 def test_toy_gram_schmidt_experiment_writes_its_summary(tmp_path):
-    import argparse
     import json
 
-    from workbench.experiments.catalog import find_experiment
-    exp = find_experiment("toy-gram-schmidt")
-    parser = argparse.ArgumentParser()
-    exp.add_arguments(parser)
-    args = parser.parse_args(["--rounds", "1", "--no-figures"])
-    args.out, args.json = tmp_path, None
-    out = exp.run(args)
+    import workbench as wb
+    out = wb.run_experiment("toy-gram-schmidt", rounds=1, figures=False, out=tmp_path).summary
     assert set(out["variants"]) == {"sequential", "single", "single-beta-1.1"}
     for v in out["variants"].values():
         assert 120 < v["cost_after_projection"] < 160 and abs(v["cost_gap_to_ipopt"]) < 0.02
         assert v["time_per_iteration_ratio_to_sequential"] > 0
     assert json.loads((tmp_path / "summary.json").read_text())["experiment"] == "toy-gram-schmidt"
-    with pytest.raises(ValueError, match="--rounds"):
-        exp.run(parser.parse_args(["--rounds", "0"]))
+    with pytest.raises(ValueError, match="rounds: must be ≥ 1"):
+        wb.run_experiment("toy-gram-schmidt", rounds=0)

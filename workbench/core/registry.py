@@ -1,5 +1,6 @@
-"""Tiny name → plug-in registries (formulations, solvers): a new plug-in is one file that
-registers itself; nothing else is edited."""
+"""Name → plug-in registries (formulations, solvers, experiments, studies, renderers, filters,
+deformations): a new plug-in is one file that registers itself; nothing else is edited. A name
+read from a file is looked up here, never imported."""
 from __future__ import annotations
 
 from typing import Callable, Generic, Iterator, TypeVar
@@ -23,11 +24,18 @@ class Registry(Generic[T]):
             return obj
         return deco
 
+    def add(self, name: str, obj: T) -> T:
+        """Register ``obj`` under ``name`` (no attribute is set on it)."""
+        if name in self._items:
+            raise ValueError(f"{self.kind} {name!r} is registered twice")
+        self._items[name] = obj
+        return obj
+
     def get(self, name: str) -> T:
         try:
             return self._items[name]
-        except KeyError:
-            raise ValueError(f"unknown {self.kind} {name!r}; known: {', '.join(self._items)}") from None
+        except (KeyError, TypeError):
+            raise ValueError(f"unknown {self.kind} {name!r}; known: {', '.join(self._items) or 'none'}") from None
 
     def names(self) -> list[str]:
         return list(self._items)
@@ -36,4 +44,13 @@ class Registry(Generic[T]):
         return iter(self._items)
 
     def __contains__(self, name: object) -> bool:
-        return name in self._items
+        try:
+            return name in self._items
+        except TypeError:  # an unhashable name is simply not registered
+            return False
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def items(self) -> list[tuple[str, T]]:
+        return list(self._items.items())

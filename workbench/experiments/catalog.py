@@ -1,20 +1,26 @@
-"""Problem files and what they offer: scenarios (for ``compare``), methods, experiments
-(for ``simulate``). A problem file is a module defining ``PROBLEM = ProblemDefinition(...)``;
-built-ins live in the ``problems`` package, and any path to a ``.py`` file works the same way.
+"""Problems and what they offer: scenarios and methods (for ``compare``), experiments and
+studies (registered by the problem modules, see :mod:`workbench.experiments.base`).
+
+A problem file is a module defining ``PROBLEM = ProblemDefinition(...)``. The built-ins are the
+modules of :mod:`workbench.problems` (sub-packages included); any path to a ``.py`` file works
+the same way, and such a file may import the modules beside it.
 """
 from __future__ import annotations
 
-import argparse
+import hashlib
 import importlib
 import importlib.util
+import os
 import pkgutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["Method", "Scenario", "Experiment", "ProblemDefinition", "load_problem", "list_problems",
-           "find_experiment", "all_experiments"]
+from workbench.core.registry import Registry
+
+__all__ = ["Method", "Scenario", "ProblemDefinition", "PROBLEMS", "load_problem", "list_problems",
+           "load_builtins", "find_experiment", "all_experiments"]
 
 
 @dataclass(frozen=True)
@@ -55,93 +61,119 @@ class Scenario:
 
 
 @dataclass
-class Experiment:
-    """A named closed-loop run for ``workbench simulate NAME``.
-
-    ``add_arguments(parser)`` adds its own options; ``run(args)`` performs it and returns a
-    JSON-serialisable summary dict (``--json`` and ``--out`` are handled by the CLI and passed
-    in ``args.json`` / ``args.out``).
-    """
-
-    name: str
-    description: str
-    run: Callable[[argparse.Namespace], dict]
-    add_arguments: Callable[[argparse.ArgumentParser], None] = lambda parser: None
-
-
-@dataclass
 class ProblemDefinition:
+    """A problem for ``workbench compare``: scenarios, the methods to compare (None: every
+    applicable formulation × solver) and, optionally, a head-to-head of its own:
+    ``compare(scenario=, methods=, steps=, jit=, progress=) -> Result`` (e.g. the three IK
+    methods of arm7-ik, which are not formulation × solver pairs)."""
+
     name: str
     description: str
     scenarios: dict[str, Scenario]
-    methods: list[Method] | None = None  # None: every applicable formulation × solver
-    experiments: dict[str, Experiment] = field(default_factory=dict)
+    methods: list[Method] | None = None
     default_scenario: str = "default"
-    # Optional custom head-to-head (e.g. the three IK methods of arm7-ik): compare(args) -> dict
-    compare: Callable[[argparse.Namespace], dict] | None = None
+    compare: Callable[..., Any] | None = None
 
     def scenario(self, name: str | None = None) -> Scenario:
         name = name or self.default_scenario
         if name not in self.scenarios:
-            raise ValueError(f"scenario: unknown scenario {name!r} of problem {self.name!r}; known: {sorted(self.scenarios)}")
+            raise ValueError(f"scenario: unknown scenario {name!r} of problem {self.name!r}; known: {', '.join(self.scenarios)}")
         return self.scenarios[name]
 
 
-def _builtin_names(include_all: bool = False) -> list[str]:
-    """Modules of the ``problems`` package; by default only those defining PROBLEM."""
-    import workbench.problems
-    names = sorted(m.name for m in pkgutil.iter_modules(workbench.problems.__path__) if not m.name.startswith("_"))
-    if include_all:
-        return names
-    return [n for n in names if isinstance(getattr(importlib.import_module(f"workbench.problems.{n}"), "PROBLEM", None),
-                                           ProblemDefinition)]
+PROBLEMS: Registry[ProblemDefinition] = Registry("problem")
+_LOADED = False
 
 
-def load_problem(name_or_path: str) -> ProblemDefinition:
-    """A built-in problem by name (``furuta``) or a user's problem file by path."""
-    path = Path(name_or_path)
-    if path.suffix == ".py":
-        if not path.is_file():
-            raise ValueError(f"problem: no such file {name_or_path!r}")
-        mod_name = f"workbench_user_problem_{abs(hash(str(path.resolve())))}"
-        spec = importlib.util.spec_from_file_location(mod_name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[mod_name] = module
+def load_builtins() -> None:
+    """Import every module of :mod:`workbench.problems` once; they register their problems,
+    experiments and studies."""
+    global _LOADED
+    if _LOADED:
+        return
+    _LOADED = True
+    import workbench.problems as package
+    for info in sorted(pkgutil.walk_packages(package.__path__, f"{package.__name__}."), key=lambda i: i.name):
+        if info.name.rsplit(".", 1)[-1].startswith("_"):
+            continue
+        module = importlib.import_module(info.name)
+        problem = getattr(module, "PROBLEM", None)
+        if isinstance(problem, ProblemDefinition) and problem.name not in PROBLEMS:
+            PROBLEMS.add(problem.name, problem)
+
+
+def _load_file(path: Path):
+    """Execute a user's problem file as a module; the folder it is in is importable meanwhile
+    (and stays so for the modules it imported lazily)."""
+    path = path.resolve()
+    digest = hashlib.sha1(str(path).encode()).hexdigest()[:12]
+    name = f"workbench_user_problem_{path.stem}_{digest}"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ValueError(f"problem: cannot load {str(path)!r} as a Python module")
+    module = importlib.util.module_from_spec(spec)
+    folder = str(path.parent)
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+    sys.modules[name] = module
+    try:
         spec.loader.exec_module(module)
-    else:
-        mod = name_or_path.replace("-", "_")
-        if mod not in _builtin_names():
-            raise ValueError(f"problem: unknown problem {name_or_path!r}; built-in: {', '.join(_builtin_names())} "
-                             f"(or give a path to a .py file defining PROBLEM)")
-        module = importlib.import_module(f"workbench.problems.{mod}")
-    problem = getattr(module, "PROBLEM", None)
-    if not isinstance(problem, ProblemDefinition):
-        raise ValueError(f"problem: {name_or_path!r} does not define PROBLEM = ProblemDefinition(...)")
-    return problem
+    except SyntaxError as exc:
+        del sys.modules[name]
+        raise ValueError(f"problem: {path} line {exc.lineno}: syntax error: {exc.msg}") from None
+    except ImportError as exc:
+        del sys.modules[name]
+        raise ValueError(f"problem: {path}: cannot import {exc.name or exc} ({exc})") from None
+    except Exception as exc:
+        del sys.modules[name]
+        raise ValueError(f"problem: {path} raised {type(exc).__name__} while loading: {exc}") from None
+    return module
+
+
+def load_problem(problem: "str | os.PathLike | ProblemDefinition") -> ProblemDefinition:
+    """A problem by name (``furuta``), by path to a problem file, or a definition as it is."""
+    if isinstance(problem, ProblemDefinition):
+        return problem
+    if not isinstance(problem, (str, os.PathLike)):
+        raise ValueError(f"problem: expected a name, a path to a .py file or a ProblemDefinition, got "
+                         f"{type(problem).__name__}")
+    text = os.fspath(problem)
+    path = Path(text)
+    if path.suffix == ".py" or os.sep in text:
+        if path.suffix != ".py":
+            raise ValueError(f"problem: {text!r} is not a .py file")
+        if not path.is_file():
+            raise ValueError(f"problem: no such file {text!r}")
+        module = _load_file(path)
+        definition = getattr(module, "PROBLEM", None)
+        if not isinstance(definition, ProblemDefinition):
+            raise ValueError(f"problem: {text!r} does not define PROBLEM = ProblemDefinition(...)")
+        return definition
+    load_builtins()
+    for candidate in (text, text.replace("_", "-")):
+        if candidate in PROBLEMS:
+            return PROBLEMS.get(candidate)
+    raise ValueError(f"problem: unknown problem {text!r}; built-in: {', '.join(sorted(PROBLEMS.names()))} "
+                     f"(or give a path to a .py file defining PROBLEM)")
 
 
 def list_problems() -> list[ProblemDefinition]:
-    return [load_problem(n) for n in _builtin_names()]
+    load_builtins()
+    return [PROBLEMS.get(n) for n in sorted(PROBLEMS.names())]
 
 
-def all_experiments() -> dict[str, tuple[str, Experiment]]:
-    """Every experiment of every built-in module: ``PROBLEM.experiments`` and a module-level
-    ``EXPERIMENTS`` list (for modules that add closed-loop runs to a problem defined elsewhere)."""
-    out: dict[str, tuple[str, Experiment]] = {}
-    for mod_name in _builtin_names(include_all=True):
-        module = importlib.import_module(f"workbench.problems.{mod_name}")
-        prob = getattr(module, "PROBLEM", None)
-        exps = list(prob.experiments.values()) if isinstance(prob, ProblemDefinition) else []
-        exps += list(getattr(module, "EXPERIMENTS", []))
-        for exp in exps:
-            if exp.name in out:
-                raise ValueError(f"experiment {exp.name!r} is defined twice ({out[exp.name][0]}, {mod_name})")
-            out[exp.name] = (mod_name, exp)
-    return out
+def all_experiments() -> dict[str, Any]:
+    """Every registered experiment, name → :class:`~workbench.experiments.base.Experiment`."""
+    from workbench.experiments.base import EXPERIMENTS
+    load_builtins()
+    return dict(EXPERIMENTS.items())
 
 
-def find_experiment(name: str) -> Experiment:
-    exps = all_experiments()
-    if name not in exps:
-        raise ValueError(f"experiment: unknown experiment {name!r}; known: {', '.join(sorted(exps)) or 'none'}")
-    return exps[name][1]
+def find_experiment(name: str):
+    from workbench.experiments.base import EXPERIMENTS
+    load_builtins()
+    if not isinstance(name, str) or name not in EXPERIMENTS:
+        raise ValueError(f"experiment: unknown experiment {name!r}; known: {', '.join(sorted(EXPERIMENTS.names()))}")
+    return EXPERIMENTS.get(name)

@@ -1,9 +1,10 @@
 """Closed-loop experiments: adaptive vs non-adaptive side by side, summaries, figures.
 
-An experiment (in ``problems/``) supplies ``make_run(args, adaptive) -> ClosedLoopRun`` (plant,
-controller, initial state, steps, configuration); :func:`run_experiment` runs it (adaptive, or
-both with ``--compare-adaptive``), saves every log with its configuration, writes the figures
-the thesis shows and returns the summary
+An experiment (in :mod:`workbench.problems`) supplies ``make_run(options, adaptive) ->
+ClosedLoopRun`` (plant, controller, initial state, steps, configuration) and an options class
+derived from :class:`ClosedLoopOptions` (or :class:`RHCOptions`); :func:`run_closed_loop` runs
+it (adaptive, or both with ``compare_adaptive``) and returns an ExperimentResult with every log,
+the figures the thesis shows and the summary
 
     {"scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
      "rms_error_optimized", "rms_error_nominal", "max_abs_force", "finite"}
@@ -16,19 +17,21 @@ error is the error against the tracked reference, i.e. equal to the nominal one,
 """
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
+from workbench.experiments.base import RunContext
+from workbench.experiments.options import Options, option
+from workbench.experiments.result import ExperimentResult
 from workbench.loop.compiled import simulate_compiled, why_not_compiled
-from workbench.core.io import atomic_write_json, atomic_write_text
-from workbench.loop.log import error_metrics, save_log
+from workbench.loop.log import error_metrics
 from workbench.loop.simulate import RunLog, simulate
+from workbench.report.figures.closed_loop import closed_loop_figures
 
-__all__ = ["ClosedLoopRun", "add_common_arguments", "summarize", "run_experiment", "plot_log", "SUMMARY_KEYS"]
+__all__ = ["ClosedLoopRun", "ClosedLoopOptions", "RHCOptions", "summarize", "extra_metrics", "run_closed_loop",
+           "format_table", "SUMMARY_KEYS", "solver_options_with"]
 
 SUMMARY_KEYS = ("scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
                 "rms_error_optimized", "rms_error_nominal", "max_abs_force", "finite")
@@ -48,33 +51,58 @@ class ClosedLoopRun:
     filter: Any = None
 
 
-def add_common_arguments(parser: argparse.ArgumentParser, steps: int | None) -> None:
-    """Options every closed-loop experiment shares (``steps`` None: the scenario decides)."""
-    parser.add_argument("--steps", type=int, default=steps,
-                        help=f"number of control steps (default {steps if steps else 'that of the scenario'})")
-    parser.add_argument("--compare-adaptive", action="store_true",
-                        help="run adaptive and non-adaptive side by side (summary holds both)")
-    parser.add_argument("--non-adaptive", action="store_true", help="run only the non-adaptive controller (CTC)")
-    parser.add_argument("--no-figures", action="store_true", help="skip the figures")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--skip", type=float, default=0.0,
-                        help="initial transient [s] left out of the extra metrics (not of the summary RMS)")
+@dataclass(frozen=True, kw_only=True)
+class ClosedLoopOptions(Options):
+    """Options every closed-loop experiment shares."""
+
+    steps: int | None = option(None, "number of control steps (None: the scenario's)", low=1)
+    compare_adaptive: bool = option(False, "run adaptive and non-adaptive side by side (the summary holds both)")
+    non_adaptive: bool = option(False, "run only the non-adaptive controller (computed torque without deformation)")
+    skip: float = option(0.0, "initial transient left out of the extra metrics (not of the summary RMS)", unit="s",
+                         low=0.0)
+
+    def check(self) -> None:
+        if self.compare_adaptive and self.non_adaptive:
+            raise ValueError("compare_adaptive, non_adaptive: choose one (compare_adaptive runs both)")
+
+    def variants(self) -> list[tuple[str, bool]]:
+        """(label, adaptive) of the runs these options ask for."""
+        if self.compare_adaptive:
+            return [("adaptive", True), ("non_adaptive", False)]
+        return [("non_adaptive", False)] if self.non_adaptive else [("adaptive", True)]
 
 
-def add_rhc_arguments(parser: argparse.ArgumentParser, solver: str = "gradient-newton") -> None:
-    parser.add_argument("--solver", default=solver,
-                        help=f"RHC solver (default {solver}; 'gradient-descent' is the thesis' §3.3.1 method)")
-    parser.add_argument("--formulation", default="embedded", help="RHC formulation (default embedded)")
-    parser.add_argument("--mode", choices=["hypothetical", "classic"], default="hypothetical",
-                        help="hypothetical model (§3.3: next x(1) = optimized x(2)) or classic (measured state)")
-    parser.add_argument("--apply", choices=["tracker", "optimized-force"], default="tracker",
-                        help="drive the plant by the adaptive tracker along q^O (default) or exert the optimized "
-                             "force u(1) directly (classic RHC; pair with --mode classic)")
-    parser.add_argument("--loop", choices=["python", "compiled", "auto"], default="python",
-                        help="python: the controller's blocks as Python objects (default); compiled: the whole "
-                             "control cycle (RHC solve, smoothing, FPI tracking) as one compiled Function "
-                             "(workbench.loop.compiled; needs --solver newton-compiled); auto: compiled where "
-                             "it applies")
+@dataclass(frozen=True, kw_only=True)
+class RHCOptions(ClosedLoopOptions):
+    """Options of the closed loops whose trajectory comes from a receding-horizon optimisation."""
+
+    solver: str = option("gradient-newton", "RHC solver ('gradient-descent' is the thesis' §3.3.1 method)")
+    formulation: str = option("embedded", "RHC formulation")
+    mode: str = option("hypothetical", "hypothetical model (§3.3: the next x(1) is the optimised x(2)) or classic "
+                       "(the measured state)", choices=("hypothetical", "classic"))
+    apply: str = option("tracker", "drive the plant by the adaptive tracker along q^O, or exert the optimised force "
+                        "u(1) directly (classic RHC; pair with mode classic)", choices=("tracker", "optimized-force"))
+    loop: str = option("python", "python: the controller's blocks as Python objects; compiled: the whole control cycle "
+                       "(RHC solve, smoothing, FPI tracking) as one compiled Function (needs solver newton-compiled); "
+                       "auto: compiled where it applies", choices=("python", "compiled", "auto"))
+
+    def check(self) -> None:
+        super().check()
+        from workbench.core.formulations import FORMULATIONS
+        from workbench.core.solvers import SOLVERS
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver: unknown solver {self.solver!r}; known: {', '.join(SOLVERS.names())}")
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation: unknown formulation {self.formulation!r}; known: "
+                             f"{', '.join(FORMULATIONS.names())}")
+
+
+def solver_options_with(base: dict, **defaults) -> dict:
+    """A copy of the user's solver options with ``defaults`` filled in where the user set none."""
+    out = dict(base)
+    for key, value in defaults.items():
+        out.setdefault(key, value)
+    return out
 
 
 def _error(log: RunLog, target: str) -> np.ndarray:
@@ -131,169 +159,81 @@ def extra_metrics(log: RunLog, skip: float = 0.0) -> dict:
     return out
 
 
-def plot_log(log: RunLog, folder: Path, prefix: str, title: str) -> list[Path]:
-    """The thesis' figures for one run: tracking, errors, forces, accelerations, adaptation,
-    solve time, and (when logged) friction z and the anti-windup signals."""
-    import matplotlib.pyplot as plt
-
-    if log.steps == 0:
-        return []
-    t = log.time
-    names = log.coordinates
-    nq = len(names)
-    S = log.signals
-    paths: list[Path] = []
-
-    def save(fig, what: str) -> None:
-        fig.suptitle(f"{title}: {what}")
-        fig.tight_layout()
-        path = folder / f"{prefix}{what}.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        paths.append(path)
-
-    def per_joint(what: str, draw: Callable) -> None:
-        """One panel per joint, ``draw(ax, j)`` plots into it; labelled, legend where any, saved."""
-        fig, axes = plt.subplots(nq, 1, figsize=(8, 2.2 * nq + 0.6), sharex=True, squeeze=False)
-        for j, ax in enumerate(axes[:, 0]):
-            draw(ax, j)
-            ax.set_ylabel(names[j])
-            if ax.get_legend_handles_labels()[0]:  # a log may carry none of the signals
-                ax.legend(fontsize=7, loc="upper right")
-        axes[-1, 0].set_xlabel("t [s]")
-        save(fig, what)
-
-    def tracking(ax, j):
-        ax.plot(t, S["q_nominal"][:, j], "k--", lw=1, label="$q^N$")
-        if "q_optimized" in S:
-            ax.plot(t, S["q_optimized"][:, j], lw=1, label="$q^O$")
-        if "q_smoothed" in S:
-            ax.plot(t, S["q_smoothed"][:, j], lw=1, label="$q^{Os}$")
-        ax.plot(t, S["q"][:, j], lw=1, label="$q$")
-
-    def errors(ax, j):
-        if "q_optimized" in S:
-            ax.plot(t, S["q_nominal"][:, j] - S["q_optimized"][:, j], lw=1, label="$q^N - q^O$")
-            ax.plot(t, S["q_optimized"][:, j] - S["q"][:, j], lw=1, label="$q^O - q$")
-            if "q_smoothed" in S:
-                ax.plot(t, S["q_smoothed"][:, j] - S["q"][:, j], lw=1, label="$q^{Os} - q$ (tracked)")
-        else:
-            ax.plot(t, S["q_nominal"][:, j] - S["q"][:, j], lw=1, label="$q^N - q$")
-
-    def forces(ax, j):
-        if "force_optimized" in S:
-            ax.plot(t, S["force_optimized"][:, j], lw=1, label="$F^o$ (optimization)")
-        if "force_computed" in S:
-            ax.plot(t, S["force_computed"][:, j], lw=0.8, alpha=0.7, label="$Q$ computed")
-        ax.plot(t, S["force_applied"][:, j], lw=1, label="$F^a$ exerted")
-        if "friction_force" in S:
-            ax.plot(t, S["friction_force"][:, j], lw=0.8, label="friction")
-
-    def accelerations(ax, j):
-        for key, lab in (("qdd_nominal", r"$\ddot q^N$"), ("qdd_optimized", r"$\ddot q^O$"),
-                         ("qdd_smoothed", r"$\ddot q^{Os}$"), ("qdd_desired", r"$\ddot q^{Des}$"),
-                         ("qdd_deformed", r"$\ddot q^{Def}$"), ("qdd_real", r"$\ddot q^{Real}$")):
-            if key in S:
-                ax.plot(t, S[key][:, j], lw=0.8, label=lab)
-
-    for what, draw in (("tracking", tracking), ("errors", errors), ("forces", forces),
-                       ("accelerations", accelerations)):
-        per_joint(what, draw)
-
-    if "adaptation" in S:
-        fig, ax = plt.subplots(figsize=(8, 2.6))
-        ax.plot(t, S["adaptation"], lw=0.8)
-        ax.set_ylabel("adaptation signal")
-        ax.set_xlabel("t [s]")
-        save(fig, "adaptation")
-
-    if "solve_time" in S:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 2.8))
-        a1.plot(t, 1e3 * S["solve_time"], lw=0.6)
-        a1.set_xlabel("t [s]")
-        a1.set_ylabel("solve time [ms]")
-        a2.hist(1e3 * S["solve_time"], bins=50)
-        a2.set_xlabel("solve time [ms]")
-        save(fig, "solve_time")
-
-    if "friction_z" in S:
-        fig, axes = plt.subplots(nq, 2, figsize=(9, 2.2 * nq + 0.6), squeeze=False)
-        for j in range(nq):
-            axes[j, 0].plot(t, S["friction_force"][:, j], lw=0.8)
-            axes[j, 0].set_ylabel(f"F friction {names[j]}")
-            axes[j, 1].plot(S["qd"][:, j], S["friction_z"][:, j], lw=0.8)
-            axes[j, 1].set_xlabel(f"velocity {names[j]}")
-            axes[j, 1].set_ylabel("z")
-        save(fig, "friction")
-
-    if "error_integral" in S and "weight" in S:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 2.8))
-        a1.plot(t, S["error_integral"], lw=0.8)
-        a1.set_ylabel("$e_{Int}$")
-        a1.set_xlabel("t [s]")
-        a2.plot(t, S["weight"], lw=0.8)
-        a2.set_ylabel(r"$\lambda$")
-        a2.set_xlabel("t [s]")
-        save(fig, "integral_weight")
-    return paths
-
-
-def run_experiment(args: argparse.Namespace, name: str, make_run: Callable[[argparse.Namespace, bool], ClosedLoopRun]) -> dict:
-    """Run an experiment (adaptive; non-adaptive with --non-adaptive; both with
-    --compare-adaptive), save logs/config/figures into ``args.out`` (if set), print a table and
-    return the summary."""
-    out_dir = getattr(args, "out", None)
-    out_dir = Path(out_dir) if out_dir is not None else None
-    if getattr(args, "compare_adaptive", False):
-        variants = [("adaptive", True), ("non_adaptive", False)]
-    elif getattr(args, "non_adaptive", False):
-        variants = [("non_adaptive", False)]
-    else:
-        variants = [("adaptive", True)]
+def run_closed_loop(name: str, options: ClosedLoopOptions, context: RunContext,
+                    make_run: Callable[[Any, bool], ClosedLoopRun]) -> ExperimentResult:
+    """Run an experiment's variants (adaptive; non-adaptive; or both, see
+    :meth:`ClosedLoopOptions.variants`) through the closed-loop driver and return its result:
+    the summary (:data:`SUMMARY_KEYS`, or ``{"adaptive": …, "non_adaptive": …}``), the logs,
+    metrics.json and table.txt, and the thesis' figures."""
+    variants = options.variants()
     summaries: dict[str, dict] = {}
     metrics: dict[str, dict] = {}
+    logs: dict[str, RunLog] = {}
+    figures: dict[str, Any] = {}
+    notes: list[str] = []
+    scenario = ""
     for label, adaptive in variants:
-        run = make_run(args, adaptive)
+        run = make_run(options, adaptive)
         if run.steps < 1:
             raise ValueError(f"steps: must be >= 1, got {run.steps}")
+        scenario = run.scenario
         config = {"experiment": name, "scenario": run.scenario, "variant": label, "steps": run.steps,
-                  "arguments": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()
-                                if not callable(v)},
-                  "plant": run.plant.config(), "controller": run.controller.config(),
+                  "options": options.to_dict(), "plant": run.plant.config(), "controller": run.controller.config(),
                   "x0": np.asarray(run.x0).tolist(), **run.config}
-        progress = False if getattr(args, "no_progress", False) else f"{name} ({label})"
-        loop = getattr(args, "loop", "python")
+        progress = context.label(f"{name} ({label})")
+        loop = getattr(options, "loop", "python")
         reason = why_not_compiled(run.controller, run.sensor, run.filter) if loop != "python" else "not asked for"
         if loop == "compiled" and reason is not None:
-            raise ValueError(f"--loop compiled: {reason}")
+            raise ValueError(f"loop compiled: {reason}")
         if reason is None:
             log = simulate_compiled(run.plant, run.controller, run.steps, run.x0, progress=progress, config=config)
         else:
             if loop == "auto":
-                print(f"[{name} {label}] --loop auto: Python loop ({reason})")
+                notes.append(f"{label}: loop auto ran the Python loop ({reason})")
             log = simulate(run.plant, run.controller, run.steps, run.x0, sensor=run.sensor, filter=run.filter,
                            progress=progress, config=config)
         summaries[label] = summarize(log, run.scenario)
-        metrics[label] = extra_metrics(log, getattr(args, "skip", 0.0))
-        if out_dir is not None:
-            save_log(log, out_dir, f"log_{label}")
-            if not getattr(args, "no_figures", False):
-                plot_log(log, out_dir, f"{label}_", f"{name} {run.scenario} ({label.replace('_', '-')})")
+        metrics[label] = extra_metrics(log, options.skip)
+        logs[label] = log
+        if context.figures:
+            title = f"{name} {run.scenario} ({label.replace('_', '-')})"
+            figures.update({f"{label}_{what}": fig for what, fig in closed_loop_figures(log, title).items()})
         if log.stop:
-            print(f"[{name} {label}] {log.summary()}")
+            notes.append(f"{label}: {log.summary()}")
     summary = summaries if len(variants) > 1 else next(iter(summaries.values()))
-    if out_dir is not None:
-        atomic_write_json(out_dir / "summary.json", summary)
-        atomic_write_json(out_dir / "metrics.json", metrics)
-        atomic_write_text(out_dir / "table.txt", format_table(summaries, metrics))
-    print(format_table(summaries, metrics))
-    return summary
+    return ExperimentResult("simulation", summary, {"experiment": name, "scenario": scenario,
+                                                    "options": options.to_dict()},
+                            figures, {"metrics.json": metrics, "table.txt": format_table(summaries, metrics)},
+                            experiment=name, options=options, logs=logs,
+                            lines=compact_lines(name, summaries) + notes)
 
 
-def _fmt(values) -> str:
+def compact_lines(name: str, summaries: dict[str, dict]) -> list[str]:
+    """A few lines per variant: the numbers that answer a closed-loop experiment's question."""
+    lines = []
+    for label, s in summaries.items():
+        state = "completed" if s["finite"] else "STOPPED (see the log)"
+        lines.append(f"{name} {s['scenario']} {label.replace('_', '-')}: {s['steps']} steps of {s['dt']:g} s, "
+                     f"{state}, wall {s['wall_time_s']:.2f} s")
+        lines.append(f"  RMS q^O − q  {_fmt(s['rms_error_optimized'], 3)}   RMS q^N − q  {_fmt(s['rms_error_nominal'], 3)}")
+        solve = (f", RHC solve median {_duration(s['solve_time_median_s'])}, failed solves {s['failed_solves']}"
+                 if s["solve_time_median_s"] else "")
+        lines.append(f"  max |F| exerted {_fmt(s['max_abs_force'], 3)}{solve}")
+    return lines
+
+
+def _duration(seconds: float) -> str:
+    if seconds >= 1:
+        return f"{seconds:.2f} s"
+    if seconds >= 1e-3:
+        return f"{seconds * 1e3:.3g} ms"
+    return f"{seconds * 1e6:.3g} µs"
+
+
+def _fmt(values, digits: int = 4) -> str:
     if values is None:
         return "-"
-    return " ".join("-" if v is None else f"{v:.3e}" for v in values)
+    return " ".join("-" if v is None else f"{v:.{digits - 1}e}" for v in values)
 
 
 def format_table(summaries: dict[str, dict], metrics: dict[str, dict]) -> str:

@@ -24,6 +24,7 @@ import itertools
 import platform
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Sequence
 
 import casadi as ca
@@ -34,7 +35,9 @@ from tqdm.auto import tqdm
 from workbench.experiments.catalog import Method, ProblemDefinition, Scenario
 from workbench.core.formulations import FORMULATIONS, build_nlp
 from workbench.core.problem import HorizonProblem, StaticProblem
+from workbench.core.io import atomic_write_json, atomic_write_text
 from workbench.core.solvers import SOLVERS, prepared
+from workbench.experiments.result import Result
 
 __all__ = ["Comparison", "compare", "default_methods", "select_methods", "replay_instances"]
 
@@ -42,22 +45,31 @@ FEASIBILITY_TOL = 1e-6
 
 
 @dataclass
-class Comparison:
-    """Everything a report needs: per-step records, per-method summary, trajectories, config."""
+class Comparison(Result):
+    """What :func:`workbench.compare` returns: per-step ``records``, one row per method
+    (``rows``), the ``trajectories`` of every method, the full ``config``, and ``summary`` —
+    exactly the JSON of ``workbench compare --json``. ``save(folder)`` writes the report folder
+    (report.md, report.html with the figures, records.csv, summary.json, config.json)."""
 
-    config: dict[str, Any]
-    records: pd.DataFrame
-    summary: list[dict[str, Any]]
-    skipped: list[dict[str, str]]
+    records: pd.DataFrame = field(default_factory=pd.DataFrame)
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    skipped: list[dict[str, str]] = field(default_factory=list)
     trajectories: pd.DataFrame = field(default_factory=pd.DataFrame)
 
+    @classmethod
+    def of(cls, config: dict[str, Any], records: pd.DataFrame, rows: list[dict[str, Any]],
+           skipped: list[dict[str, str]], trajectories: pd.DataFrame) -> "Comparison":
+        comp = cls("comparison", {}, config, records=records, rows=rows, skipped=skipped, trajectories=trajectories)
+        comp.summary = comp.to_json()
+        return comp
+
     def table(self) -> str:
-        """Plain-text table of the summary (what ``workbench compare`` prints)."""
+        """Plain-text table of the per-method rows (what ``workbench compare`` prints)."""
         cols = [("method", "{}", 46), ("success", "{:.0%}", 8), ("t_med [µs]", "{:.1f}", 11), ("t_p95 [µs]", "{:.1f}", 11),
                 ("iter", "{:.0f}", 6), ("cost_med", "{:.4g}", 11), ("gap_med", "{:.2g}", 9), ("max_viol", "{:.2g}", 9)]
         head = " ".join(f"{c[0]:>{c[2]}}" if i else f"{c[0]:<{c[2]}}" for i, c in enumerate(cols))
         lines = [head, "-" * len(head)]
-        for s in self.summary:
+        for s in self.rows:
             vals = [s["method"], s["success_rate"], s["solve_time_median_s"] * 1e6, s["solve_time_p95_s"] * 1e6,
                     s["iterations_median"], s["cost_median"], s["cost_gap_median"], s["max_violation"]]
             cells = []
@@ -80,10 +92,20 @@ class Comparison:
         keys = ["formulation", "solver", "success_rate", "solve_time_median_s", "solve_time_p95_s",
                 "iterations_median", "cost_median", "cost_gap_median", "max_violation"]
         results = [{**{k: s[k] for k in keys}, "method": s["method"], "solver_time_median_s": s["solver_time_median_s"],
-                    "build_time_s": s["build_time_s"]} for s in self.summary]
+                    "build_time_s": s["build_time_s"]} for s in self.rows]
         return {"problem": self.config["problem"], "scenario": self.config["scenario"], "steps": self.config["steps"],
                 "results": results, "not_applicable": self.skipped,
                 "feasibility_tol": self.config["feasibility_tol"]}
+
+    def _write(self, folder: Path) -> None:
+        atomic_write_json(folder / "config.json", {"kind": "comparison", **self.config})
+        atomic_write_text(folder / "records.csv", self.records.to_csv(index=False))
+        if not self.trajectories.empty:
+            atomic_write_text(folder / "trajectories.csv", self.trajectories.to_csv(index=False))
+        atomic_write_json(folder / "summary.json", self.summary | {"summary": self.rows})
+
+    def text(self) -> str:
+        return self.table()
 
 
 def default_methods() -> list[Method]:
@@ -209,7 +231,7 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         "not_applicable": skipped,
         "machine": machine_info(),
     }
-    return Comparison(config, records, summary, skipped, trajectories)
+    return Comparison.of(config, records, summary, skipped, trajectories)
 
 
 def _solver_opts(runner) -> dict:

@@ -1,7 +1,7 @@
 """Study runner: a grid of methods × conditions × seeds, in parallel, resumable.
 
-A problem module offers studies with a module-level ``STUDIES = [StudyDefinition(...), ...]``.
-``workbench study NAME`` (:mod:`workbench.cli.commands.study`) runs one:
+A problem module registers its studies (``register_study(StudyDefinition(...))``);
+``workbench study NAME`` and :func:`workbench.run_study` run one:
 
 * every case (one method, one condition, one seed) is a plain dict handed to the study's
   ``run_case(case) -> dict`` in a worker process (``concurrent.futures`` on the local cores);
@@ -19,7 +19,6 @@ A problem module offers studies with a module-level ``STUDIES = [StudyDefinition
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 import math
 import os
@@ -33,8 +32,10 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
+from workbench.core.registry import Registry
+from workbench.experiments.options import Options, option
 
-__all__ = ["StudyDefinition", "all_studies", "find_study", "case_key", "run_study", "aggregate", "markdown_tables"]
+__all__ = ["StudyDefinition", "StudyOptions", "STUDIES", "register_study", "all_studies", "find_study", "case_key", "run_study", "aggregate", "markdown_tables"]
 
 
 @dataclass
@@ -48,8 +49,9 @@ class StudyDefinition:
     error_measures: the ``error_on`` keys; thesis: {condition: {method: {metric: value}}} (the
     values printed beside ours; a method key may stand for a family, see ``thesis_key``);
     thesis_key(method) -> key in ``thesis`` (or None); figures(results, out) and
-    verdicts(summary) -> list of dicts: optional hooks; add_arguments(parser) adds study options
-    whose values are merged into ``base_case`` by ``case_options(args) -> dict``.
+    verdicts(summary) -> list of dicts: optional hooks; options: the study's options dataclass
+    (a :class:`StudyOptions`), whose case-level values ``case_options(options) -> dict`` merges
+    into ``base_case``.
     """
 
     name: str
@@ -66,30 +68,44 @@ class StudyDefinition:
     thesis_key: Callable[[str], str | None] = lambda method: None
     figures: Callable[[list[dict], Path], list[str]] | None = None
     verdicts: Callable[[dict], list[dict]] | None = None
-    add_arguments: Callable[[Any], None] = lambda parser: None
-    case_options: Callable[[Any], dict] = lambda args: {}
+    options: type["StudyOptions"] | None = None
+    case_options: Callable[[Any], dict] = lambda options: {}
     known_methods: Sequence[str] = ()
 
 
-def all_studies() -> dict[str, StudyDefinition]:
-    """Every ``STUDIES`` entry of every built-in ``problems`` module."""
-    import pkgutil
+@dataclass(frozen=True, kw_only=True)
+class StudyOptions(Options):
+    """Options every grid study shares (the grid itself; the case options are the study's own)."""
 
-    import workbench.problems
-    out: dict[str, StudyDefinition] = {}
-    for mod in sorted(m.name for m in pkgutil.iter_modules(workbench.problems.__path__) if not m.name.startswith("_")):
-        module = importlib.import_module(f"workbench.problems.{mod}")
-        for study in getattr(module, "STUDIES", []):
-            if study.name in out:
-                raise ValueError(f"study {study.name!r} is defined twice")
-            study._module = module.__name__  # type: ignore[attr-defined]
-            out[study.name] = study
-    return out
+    methods: tuple[str, ...] | None = option(None, "subset of the study's methods (None: its default list)")
+    conditions: tuple[str, ...] | None = option(None, "subset of the study's conditions (None: all)")
+    seeds: int | None = option(None, "seeds per noisy condition, 0, 1, … (None: the study's default)", low=1)
+    workers: int | None = option(None, "worker processes (None: all local cores)", low=1)
+    fresh: bool = option(False, "recompute the runs already stored in OUT/runs")
+
+
+STUDIES: Registry[StudyDefinition] = Registry("study")
+
+
+def register_study(study: StudyDefinition) -> StudyDefinition:
+    if study.options is None:
+        raise TypeError(f"study {study.name!r}: needs an options class (a StudyOptions)")
+    if not study.options.experiment:
+        study.options.experiment = study.name
+    STUDIES.add(study.name, study)
+    return study
+
+
+def all_studies() -> dict[str, StudyDefinition]:
+    """Every registered study (the built-in problem modules register theirs)."""
+    from workbench.experiments.catalog import load_builtins
+    load_builtins()
+    return dict(STUDIES.items())
 
 
 def find_study(name: str) -> StudyDefinition:
     studies = all_studies()
-    if name not in studies:
+    if not isinstance(name, str) or name not in studies:
         raise ValueError(f"study: unknown study {name!r}; known: {', '.join(sorted(studies)) or 'none'}")
     return studies[name]
 
@@ -101,9 +117,9 @@ def case_key(case: dict) -> str:
     return f"{case['method']}__{condition}__s{case['seed']}__{digest}"
 
 
-def _run_in_worker(module: str, study: str, case: dict, path: str) -> dict:
+def _run_in_worker(study: str, case: dict, path: str) -> dict:
     """Worker entry point: run one case and write it atomically (so a crash loses nothing done)."""
-    definition = {s.name: s for s in importlib.import_module(module).STUDIES}[study]
+    definition = find_study(study)
     tic = time.perf_counter()
     try:
         result = definition.run_case(case)
@@ -160,7 +176,6 @@ def run_study(study: StudyDefinition, out: Path, methods: Sequence[str] | None =
         todo.append((case, path))
     workers = max(1, int(workers or os.cpu_count() or 1))
     tic = time.perf_counter()
-    module = getattr(study, "_module", None) or study.run_case.__module__
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -168,12 +183,12 @@ def run_study(study: StudyDefinition, out: Path, methods: Sequence[str] | None =
     if todo:
         if workers == 1:
             for case, path in todo:
-                results.append(_run_in_worker(module, study.name, case, str(path)))
+                results.append(_run_in_worker(study.name, case, str(path)))
                 if bar is not None:
                     bar.update(1)
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = [pool.submit(_run_in_worker, module, study.name, case, str(path)) for case, path in todo]
+                futures = [pool.submit(_run_in_worker, study.name, case, str(path)) for case, path in todo]
                 for fut in as_completed(futures):
                     results.append(fut.result())
                     if bar is not None:

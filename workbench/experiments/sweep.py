@@ -52,13 +52,14 @@ import traceback
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping
 
 import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
 from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
+from workbench.report.readers import finished_runs as _finished, load_sweep, sweep_dataset
 
 __all__ = ["SweepSpec", "SweepOutcome", "load_spec", "expand_runs", "run_id", "run_one", "run_sweep",
            "load_sweep", "sweep_dataset", "default_start_method", "COMPARE_AXES"]
@@ -246,45 +247,13 @@ def _expand_compare(grid: dict, label: str, options: dict) -> list[dict]:
     return runs
 
 
-class _Parser:
-    """argparse for an experiment's options, with errors as ValueError naming the key."""
-
-    def __init__(self, experiment) -> None:
-        import argparse
-
-        class Raising(argparse.ArgumentParser):
-            def error(self, message: str):  # argparse would exit the process
-                raise ValueError(message)
-
-        self.parser = Raising(prog=f"sweep {experiment.name}", add_help=False)
-        experiment.add_arguments(self.parser)
-        self.dests = {a.dest: a for a in self.parser._actions}
-
-    def parse(self, options: Mapping[str, Any], where: Mapping[str, str]):
-        argv = []
-        for key, value in options.items():
-            dest = key.replace("-", "_")
-            if dest not in self.dests:
-                raise ValueError(f"{where.get(key, key)}: not an option of this experiment; known: "
-                                 f"{', '.join(sorted(self.dests))}")
-            flag = self.dests[dest].option_strings[0] if self.dests[dest].option_strings else None
-            if flag is None:
-                raise ValueError(f"{where.get(key, key)}: positional arguments are not supported")
-            if isinstance(value, bool):
-                if value:
-                    argv.append(flag)
-            elif isinstance(value, list):
-                argv += [flag, *map(str, value)]
-            else:
-                argv += [flag, str(value)]
-        try:
-            ns, rest = self.parser.parse_known_args(argv)
-        except ValueError as exc:
-            keys = ", ".join(where.get(k, k) for k in options)
-            raise ValueError(f"{keys}: {exc}") from None
-        if rest:
-            raise ValueError(f"{', '.join(where.get(k, k) for k in options)}: unrecognised {rest}")
-        return ns
+def _check_options(experiment, options: Mapping[str, Any], where: Mapping[str, str]) -> None:
+    """The experiment's options dataclass checks a run's options now, not on a worker an hour later."""
+    try:
+        experiment.options.create(dict(options))
+    except ValueError as exc:
+        key = str(exc).split(":", 1)[0]
+        raise ValueError(f"{where.get(key, key)}: {str(exc).split(':', 1)[-1].strip()}") from None
 
 
 def _expand_experiment(grid: dict, label: str, fixed: dict) -> list[dict]:
@@ -299,12 +268,11 @@ def _expand_experiment(grid: dict, label: str, fixed: dict) -> list[dict]:
             exp = find_experiment(name)
         except ValueError as exc:
             raise ValueError(f"{label}.experiment: {exc}") from None
-        parser = _Parser(exp)
         keys = [k for k in axes if k != "experiment"]
         where = {**{k: f"args.{k}" for k in fixed}, **{k: f"{label}.{k}" for k in keys}}
         for values in itertools.product(*(axes[k] for k in keys)):
             opts = {**fixed, **dict(zip(keys, values))}
-            parser.parse(opts, where)  # validate now, not on a worker an hour later
+            _check_options(exp, opts, where)
             runs.append({"kind": "experiment", "experiment": name, "options": opts})
     return runs
 
@@ -362,10 +330,10 @@ def _run_compare(run: dict) -> dict[str, Any]:
     kwargs = {"feasibility_tol": run["feasibility_tol"]} if "feasibility_tol" in run else {}
     comp = compare(local, scen.name, methods=[run["method"]], steps=run.get("steps"), progress=False,
                    jit=run.get("jit"), **kwargs)
-    if not comp.summary:
+    if not comp.rows:
         reason = comp.skipped[0]["reason"] if comp.skipped else "not applicable"
         return {"status": "not-applicable", "reason": reason, "config": comp.config}
-    summary = dict(comp.summary[0])
+    summary = dict(comp.rows[0])
     # Gaps within one single-method run are trivially 0; load_sweep recomputes them across methods.
     summary.pop("cost_gap_median", None), summary.pop("cost_gap_max", None)
     records = comp.records.drop(columns=["cost_gap"], errors="ignore")
@@ -374,31 +342,14 @@ def _run_compare(run: dict) -> dict[str, Any]:
 
 
 def _run_experiment(run: dict, out: str | None) -> dict[str, Any]:
-    from workbench.experiments.catalog import find_experiment
+    from workbench.api import run_experiment
 
-    exp = find_experiment(run["experiment"])
-    args = _Parser(exp).parse(run.get("options", {}), {})
     folder = Path(out) if out else Path("results") / f"sweep-run-{run_id(run)}"
-    folder.mkdir(parents=True, exist_ok=True)
-    args.out, args.json = folder, None
-    summary = exp.run(args)
-    return {"status": "ok", "summary": to_jsonable(summary), "files": str(folder)}
+    result = run_experiment(run["experiment"], out=folder, progress=False, **run.get("options", {}))
+    return {"status": "ok", "summary": to_jsonable(result.summary), "files": str(folder)}
 
 
 # ----------------------------------------------------------------------------- driver
-def _finished(folder: Path) -> dict[str, dict]:
-    runs = {}
-    for path in sorted((folder / "runs").glob("*.json")):
-        if path.name.startswith("."):
-            continue
-        try:
-            rec = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError):
-            continue  # cannot happen with atomic writes; a foreign file is simply ignored
-        runs[rec.get("id", path.stem)] = rec
-    return runs
-
-
 def _write_index(folder: Path, spec: SweepSpec, done: dict[str, dict]) -> None:
     rows = []
     for run in spec.runs:
@@ -476,7 +427,7 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
         _write_index(folder, spec, done)
     if report and not outcome.interrupted and all(i in done for i in ids):
         try:
-            from workbench.report.render import render
+            from workbench.report.renderers import render
             render(folder)
         except Exception as exc:  # noqa: BLE001 — the data are safe; say why the report is missing
             print(f"sweep: report not rendered ({type(exc).__name__}: {exc})")
@@ -543,88 +494,3 @@ def _machine() -> dict[str, Any]:
             "pandas": pd.__version__, "dask": dask.__version__, "distributed": distributed.__version__}
 
 
-# ----------------------------------------------------------------------------- loading
-def _flat(prefix: str, d: Mapping[str, Any]) -> dict[str, Any]:
-    """Scalars of a nested summary as dotted columns (``metrics.true.mae_q``); lists are left out."""
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, Mapping):
-            out.update(_flat(f"{prefix}{k}.", v))
-        elif isinstance(v, (str, int, float, bool)) or v is None:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
-def load_sweep(folder: str | os.PathLike, level: str = "run") -> pd.DataFrame:
-    """One table of a sweep folder, read from disk alone.
-
-    level="run": one row per finished run — the run's axes (horizon and dt filled with the
-    effective values), status, elapsed time and its summary (median/p95/min solve time, the
-    solver's own time, iterations, success rate, max violation …) plus ``cost_gap_median`` /
-    ``cost_gap_max`` recomputed *across methods* per step: J_best is the lowest cost among the
-    methods with violation ≤ feasibility_tol on the same (problem, scenario, horizon, dt, steps,
-    seed) instance sequence. level="step": one row per run × RHC step with ``cost_gap``.
-    """
-    folder = Path(folder)
-    if not (folder / "runs").is_dir():
-        raise ValueError(f"folder: {folder} is not a sweep folder (no runs/)")
-    if level not in ("run", "step"):
-        raise ValueError(f"level: expected 'run' or 'step', got {level!r}")
-    rows, steps = [], []
-    for rid, rec in _finished(folder).items():
-        run = rec.get("run", {})
-        base = {"id": rid, **{k: v for k, v in run.items() if k not in ("options",)}}
-        base.update(_flat("", run.get("options", {})))
-        setup = rec.get("config", {}).get("problem_setup", {}) or {}
-        if run.get("kind") == "compare":
-            base["horizon"] = setup.get("horizon", base.get("horizon"))
-            base["dt"] = setup.get("dt", base.get("dt"))
-        row = {**base, "status": rec.get("status"), "elapsed_s": rec.get("elapsed_s"), "error": rec.get("error"),
-               "reason": rec.get("reason")}
-        for k, v in _flat("", rec.get("summary", {}) or {}).items():
-            # the run's own columns win; a summary entry of the same name that differs keeps a prefix
-            if k in row and row[k] != v:
-                row[f"summary.{k}"] = v
-            elif k not in row:
-                row[k] = v
-        rows.append(row)
-        if rec.get("records"):
-            df = pd.DataFrame(rec["records"])
-            for k, v in base.items():
-                if k not in df.columns:
-                    df[k] = v
-            steps.append(df)
-    table = pd.DataFrame(rows)
-    step_table = pd.concat(steps, ignore_index=True) if steps else pd.DataFrame()
-    if not step_table.empty:
-        group = [k for k in ("problem", "scenario", "horizon", "dt", "steps", "seed", "jit", "step")
-                 if k in step_table.columns]
-        tol = step_table["feasibility_tol"] if "feasibility_tol" in step_table.columns else 1e-6
-        tol = pd.Series(tol, index=step_table.index).fillna(1e-6)
-        feasible = (step_table["max_violation"] <= tol) & np.isfinite(step_table["cost"])
-        keyed = step_table[group].apply(lambda col: col.map(repr))  # None/NaN axes are keys too
-        best = step_table["cost"].where(feasible).groupby([keyed[c] for c in group]).transform("min")
-        step_table["cost_gap"] = (step_table["cost"] - best) / np.maximum(best.abs(), 1.0)
-        if not table.empty:
-            gaps = step_table.groupby("id")["cost_gap"].agg(cost_gap_median="median", cost_gap_max="max")
-            table = table.merge(gaps, left_on="id", right_index=True, how="left")
-    if level == "step":
-        return step_table
-    if not table.empty:
-        order = [c for c in ("problem", "scenario", "method", "experiment", "horizon", "dt", "steps", "seed")
-                 if c in table.columns]
-        table = table.sort_values(order, kind="stable", na_position="first").reset_index(drop=True)
-    return table
-
-
-def sweep_dataset(folder: str | os.PathLike, variables: Sequence[str] | None = None):
-    """The run table as an ``xarray.Dataset`` over the grid axes (problem, scenario, method,
-    horizon, dt, steps, seed) — convenient for ``ds.solve_time_median_s.sel(method=...).plot()``."""
-    table = load_sweep(folder)
-    if table.empty:
-        raise ValueError(f"folder: {folder} has no finished runs")
-    dims = [c for c in ("problem", "scenario", "method", "experiment", "horizon", "dt", "steps", "seed")
-            if c in table.columns and table[c].notna().all()]
-    numeric = [c for c in table.columns if c not in dims and pd.api.types.is_numeric_dtype(table[c])]
-    variables = list(variables or numeric)
-    return table.set_index(dims)[variables].to_xarray()

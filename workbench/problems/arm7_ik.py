@@ -33,20 +33,21 @@ Measured behaviour worth knowing (details in the run folders' diagnostics.json):
 """
 from __future__ import annotations
 
-import argparse
 import io
 import json
 import time
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.experiments.catalog import Experiment, ProblemDefinition, Scenario
+from workbench.experiments.base import Experiment, RunContext, register_experiment
+from workbench.experiments.catalog import ProblemDefinition, Scenario
+from workbench.experiments.options import Options, option
+from workbench.experiments.result import ExperimentResult
 from workbench.loop.ik import (JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
                           ReducedGradientIK, ReducedGradientSettings, RHCSettings, TABLE_2_2, TABLE_3_6_RHC,
-                          detect_jumps, diagnostics, plot_run, reduced_gradient_step_problem,
+                          detect_jumps, diagnostics, reduced_gradient_step_problem,
                           rhc_horizon_problem, run_ik, summarize)
-from workbench.core.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from workbench.blocks.kinematics import SerialChain, twist_to_goal
 
 # Tables 2.2 / 3.6: kinematic robot parameters [m].
@@ -112,150 +113,157 @@ def make_method(name: str, chain: SerialChain, traj: NominalTrajectory, dt: floa
     raise ValueError(f"methods: unknown IK method {name!r}; known: {', '.join(METHODS)}")
 
 
-# ---------------------------------------------------------------------- saving
-def _save_log(path: Path, log: dict) -> None:
+# ---------------------------------------------------------------------- logs
+def _log_bytes(log: dict) -> bytes:
+    """An IK log as a compressed NumPy archive (``log-METHOD.npz``)."""
     buf = io.BytesIO()
     arrays = {k: np.asarray(v) for k, v in log.items() if isinstance(v, np.ndarray)}
     arrays["status"] = np.asarray(log["status"], dtype=str)
     np.savez_compressed(buf, **arrays)
-    atomic_write_bytes(path, buf.getvalue())
+    return buf.getvalue()
 
 
-def _run_and_save(method, chain, traj, steps, dt, out: Path, label: str, scenario: str,
-                  progress: bool = True) -> tuple[dict, dict, dict]:
+def _run(method, chain, traj, steps, dt, label: str, scenario: str, progress: bool,
+         notes: list[str]) -> tuple[dict, dict, dict]:
     log = run_ik(method, chain, traj, steps, dt, progress=progress, label=label)
-    summary = summarize(log, scenario, method.name)
-    diag = diagnostics(log)
-    _save_log(out / f"log-{label}.npz", log)
     if log["stopped"]:
-        print(f"[{label}] stopped: {log['stopped']}")
-    return log, summary, diag
+        notes.append(f"{label}: stopped: {log['stopped']}")
+    return log, summarize(log, scenario, method.name), diagnostics(log)
 
 
-def _steps_dt(args, default_dt: float, default_steps: int) -> tuple[int, float]:
-    steps = default_steps if getattr(args, "steps", None) is None else int(args.steps)
-    dt = default_dt if getattr(args, "dt", None) is None else float(args.dt)
-    if steps < 1:
-        raise ValueError(f"steps: must be >= 1, got {steps}")
-    if not dt > 0:
-        raise ValueError(f"dt: must be > 0, got {dt}")
-    return steps, dt
+def _figure(logs: dict, title: str, jumps: dict):
+    from workbench.report.figures.ik import ik_figure
+    return ik_figure(logs, title, jumps)
+
+
+def _lines(name: str, summaries: dict) -> list[str]:
+    lines = []
+    for method, s in summaries.items():
+        lo, hi = s["position_error_range_m"]
+        rng = "n/a" if lo is None else f"{lo * 1e3:.3g} … {hi * 1e3:.3g} mm"
+        lines.append(f"{name} {s['scenario']} {method}: {s['steps']} steps, position error {rng}, "
+                     f"max orientation error {_num(s['orientation_error_max'])}, {len(s['jumps'])} jumps, "
+                     f"median solve {_num(s['solve_time_median_s'], 1e3, 'ms')}")
+    return lines
+
+
+def _num(v, scale: float = 1.0, unit: str = "") -> str:
+    return "n/a" if v is None else f"{v * scale:.3g}{' ' + unit if unit else ''}"
 
 
 # ---------------------------------------------------------------------- experiment: §2.2
-def _jit_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    parser.add_argument("--jit", dest="jit", action="store_true", default=None,
-                        help="JIT-compile the CasADi functions (default: where a C compiler exists)")
-    parser.add_argument("--no-jit", dest="jit", action="store_false", help="CasADi virtual machine only")
+@dataclass(frozen=True, kw_only=True)
+class IKOptions(Options):
+    """Options the IK experiments share."""
+
+    steps: int | None = option(None, "control steps (None: the trajectory's default)", low=1)
+    dt: float | None = option(None, "control step (None: the trajectory's default, a reading)", unit="s", low=0.0,
+                              low_open=True)
+    jit: bool | None = option(None, "JIT-compile the CasADi functions (None: where a C compiler exists); changes "
+                              "only the speed, never the numbers")
 
 
-def _rg_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--trajectory", choices=["simple", "complex"], default="simple",
-                        help="§2.2.3 simple (Ampl·t) or complex (10·Ampl·sin Ωt) trajectory")
-    parser.add_argument("--steps", type=int, default=None, help="control steps (default 1000)")
-    parser.add_argument("--dt", type=float, default=None,
-                        help="control step [s] (default: simple 1e-3, complex 5e-2; readings)")
-    parser.add_argument("--target", choices=["next-pose", "feedforward"], default="next-pose",
-                        help="per-step target ẋ: feedback to the next nominal pose, or the nominal twist")
-    parser.add_argument("--limit-width", type=float, default=None,
-                        help="δ in the joint-limit factor (1 + (|ξ|−Δ)/δ)^P (default δ = Δ = 0.8)")
-    parser.add_argument("--no-baseline", action="store_true", help="skip the Moore–Penrose baseline run")
-    _jit_arguments(parser)
+@dataclass(frozen=True, kw_only=True)
+class ReducedGradientIKOptions(IKOptions):
+    """§2.2: single-constraint reduced-gradient IK (Table 2.2) with the Moore–Penrose baseline."""
+
+    trajectory: str = option("simple", "§2.2.3 simple (Ampl·t) or complex (10·Ampl·sin Ωt) trajectory",
+                             choices=("simple", "complex"))
+    target: str = option("next-pose", "per-step target ẋ: feedback to the next nominal pose, or the nominal twist",
+                         choices=("next-pose", "feedforward"))
+    limit_width: float | None = option(None, "δ in the joint-limit factor (1 + (|ξ|−Δ)/δ)^P (None: δ = Δ = 0.8)",
+                                       low=0.0, low_open=True)
+    baseline: bool = option(True, "also run the Moore–Penrose pseudoinverse baseline")
 
 
-def run_reduced_gradient(args: argparse.Namespace) -> dict:
+@dataclass(frozen=True, kw_only=True)
+class RHCIKOptions(IKOptions):
+    """§3.4: receding-horizon IK (HL = 3, adaptive GD)."""
+
+    motion: str = option("fast", "§3.4.1 motion", choices=("fast", "slow", "stopping"))
+    relaxed: bool = option(False, "the relaxed setting Δx = 1e-2, Δq̇ = 0.4")
+    orientation: str = option("absolute", "Φ^X orientation part: skew part of O (3.37, thesis) or of O^N·Oᵀ (2.14)",
+                              choices=("absolute", "relative"))
+
+
+def run_reduced_gradient(opts: ReducedGradientIKOptions, context: RunContext) -> ExperimentResult:
     """§2.2: the reduced-gradient IK on the simple or complex trajectory (+ pseudoinverse baseline)."""
-    traj, dt0, steps0 = trajectory(args.trajectory)
-    steps, dt = _steps_dt(args, dt0, steps0)
-    out = Path(args.out)
+    traj, dt0, steps0 = trajectory(opts.trajectory)
+    steps, dt = opts.steps or steps0, opts.dt or dt0
     chain = make_chain()
-    progress = not getattr(args, "quiet", False)
-    names = ["reduced-gradient"] + ([] if getattr(args, "no_baseline", False) else ["pseudoinverse"])
-    logs, summaries, diags, configs = {}, {}, {}, {}
+    names = ["reduced-gradient"] + (["pseudoinverse"] if opts.baseline else [])
+    logs, summaries, diags, configs, notes = {}, {}, {}, {}, []
     for name in names:
-        m = make_method(name, chain, traj, dt, target=args.target, limit_width=args.limit_width,
-                        jit=getattr(args, "jit", None))
+        m = make_method(name, chain, traj, dt, target=opts.target, limit_width=opts.limit_width, jit=opts.jit)
         configs[name] = m.config()
-        logs[name], summaries[name], diags[name] = _run_and_save(m, chain, traj, steps, dt, out, name,
-                                                                 args.trajectory, progress)
+        logs[name], summaries[name], diags[name] = _run(m, chain, traj, steps, dt, name, opts.trajectory,
+                                                        context.progress, notes)
     jumps = {n: detect_jumps(logs[n]["qdot"]) for n in names}
-    plot_run(logs, out / f"arm-ik-reduced-gradient-{args.trajectory}.png",
-             f"§2.2 {args.trajectory} trajectory, Δt = {dt} s, {steps} steps", jumps)
-    atomic_write_json(out / "config.json", {"experiment": "arm-ik-reduced-gradient", "trajectory": args.trajectory,
-                                            "trajectory_config": traj.config(), "dt": dt, "steps": steps,
-                                            "kinematics": KINEMATICS, "table_2_2": TABLE_2_2, "methods": configs})
-    atomic_write_json(out / "diagnostics.json", {"summaries": summaries, "diagnostics": diags,
-                                                 "thesis": {"simple_position_error_mm": [-0.45, 0.01],
-                                                            "complex_jumps": [{"step": 173, "joint": 2},
-                                                                              {"step": 665, "joint": 6}]}})
-    return summaries["reduced-gradient"]
+    figures = {f"arm-ik-reduced-gradient-{opts.trajectory}": _figure(
+        logs, f"§2.2 {opts.trajectory} trajectory, Δt = {dt} s, {steps} steps", jumps)} if context.figures else {}
+    config = {"experiment": "arm-ik-reduced-gradient", "trajectory": opts.trajectory,
+              "trajectory_config": traj.config(), "dt": dt, "steps": steps, "kinematics": KINEMATICS,
+              "table_2_2": TABLE_2_2, "methods": configs}
+    artifacts = {f"log-{n}.npz": _log_bytes(logs[n]) for n in names}
+    artifacts["diagnostics.json"] = {"summaries": summaries, "diagnostics": diags,
+                                     "thesis": {"simple_position_error_mm": [-0.45, 0.01],
+                                                "complex_jumps": [{"step": 173, "joint": 2},
+                                                                  {"step": 665, "joint": 6}]}}
+    return ExperimentResult("experiment", summaries["reduced-gradient"], config, figures, artifacts,
+                            experiment="arm-ik-reduced-gradient", options=opts,
+                            lines=_lines("arm-ik-reduced-gradient", summaries) + notes)
 
 
 # ---------------------------------------------------------------------- experiment: §3.4
-def _rhc_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--motion", choices=["fast", "slow", "stopping"], default="fast", help="§3.4.1 motion")
-    parser.add_argument("--relaxed", action="store_true", help="relaxed setting Δx = 1e-2, Δq̇ = 0.4")
-    parser.add_argument("--steps", type=int, default=None, help="control steps (default 2000)")
-    parser.add_argument("--dt", type=float, default=None, help="time resolution [s] (default 1e-3)")
-    parser.add_argument("--orientation", choices=["absolute", "relative"], default="absolute",
-                        help="Φ^X orientation part: skew part of O (3.37, thesis) or of O^N·Oᵀ (2.14)")
-    _jit_arguments(parser)
-
-
-def run_rhc(args: argparse.Namespace) -> dict:
+def run_rhc(opts: RHCIKOptions, context: RunContext) -> ExperimentResult:
     """§3.4: receding-horizon IK (HL = 3) on the fast / slow / stopping motion."""
-    traj, dt0, steps0 = trajectory(args.motion)
-    steps, dt = _steps_dt(args, dt0, steps0)
-    out = Path(args.out)
+    traj, dt0, steps0 = trajectory(opts.motion)
+    steps, dt = opts.steps or steps0, opts.dt or dt0
     chain = make_chain()
-    orientation = getattr(args, "orientation", "absolute")
-    jit = getattr(args, "jit", None)
-    settings = (RHCSettings.relaxed(orientation=orientation, jit=jit) if args.relaxed
-                else RHCSettings(orientation=orientation, jit=jit))
-    scenario = f"{args.motion}{'-relaxed' if args.relaxed else ''}"
+    settings = (RHCSettings.relaxed(orientation=opts.orientation, jit=opts.jit) if opts.relaxed
+                else RHCSettings(orientation=opts.orientation, jit=opts.jit))
+    scenario = f"{opts.motion}{'-relaxed' if opts.relaxed else ''}"
     m = RecedingHorizonIK(chain, traj, dt, settings)
-    log, summary, diag = _run_and_save(m, chain, traj, steps, dt, out, "receding-horizon", scenario,
-                                       not getattr(args, "quiet", False))
-    plot_run({"receding-horizon": log}, out / f"arm-ik-rhc-{scenario}.png",
-             f"§3.4 {scenario} motion, Δt = {dt} s, HL = {settings.horizon}",
-             {"receding-horizon": detect_jumps(log["qdot"])})
-    atomic_write_json(out / "config.json", {"experiment": "arm-ik-rhc", "motion": args.motion,
-                                            "relaxed": bool(args.relaxed), "trajectory_config": traj.config(),
-                                            "dt": dt, "steps": steps, "kinematics": KINEMATICS,
-                                            "method": m.config()})
+    notes: list[str] = []
+    log, summary, diag = _run(m, chain, traj, steps, dt, "receding-horizon", scenario, context.progress, notes)
+    figures = {f"arm-ik-rhc-{scenario}": _figure({"receding-horizon": log},
+                                                 f"§3.4 {scenario} motion, Δt = {dt} s, HL = {settings.horizon}",
+                                                 {"receding-horizon": detect_jumps(log["qdot"])})} if context.figures else {}
+    config = {"experiment": "arm-ik-rhc", "motion": opts.motion, "relaxed": bool(opts.relaxed),
+              "trajectory_config": traj.config(), "dt": dt, "steps": steps, "kinematics": KINEMATICS,
+              "method": m.config()}
     diag["alpha2_range"] = [float(np.nanmin(log["a2"])), float(np.nanmax(log["a2"]))] if len(log["a2"]) else None
-    atomic_write_json(out / "diagnostics.json", {"summary": summary, "diagnostics": diag})
-    return summary
+    artifacts = {"log-receding-horizon.npz": _log_bytes(log),
+                 "diagnostics.json": {"summary": summary, "diagnostics": diag}}
+    return ExperimentResult("experiment", summary, config, figures, artifacts, experiment="arm-ik-rhc", options=opts,
+                            lines=_lines("arm-ik-rhc", {"receding-horizon": summary}) + notes)
 
 
 # ---------------------------------------------------------------------- compare: three methods head to head
-def compare(args: argparse.Namespace) -> dict:
+def compare(scenario: str | None = None, methods=None, steps: int | None = None, jit: bool | None = None,
+            progress: bool = True) -> ExperimentResult:
     """The three IK methods on one trajectory, in one process, one after the other with the same
     chain, the same start and the same per-step update; per-step solve times side by side.
 
-    ``args``: steps (None → the trajectory's default), out (folder), methods (None → all three),
-    optional scenario (a trajectory name, default "simple")."""
-    name = getattr(args, "scenario", None) or "simple"
-    traj, dt0, steps0 = trajectory(name)
-    steps, dt = _steps_dt(args, dt0, steps0)
-    methods = list(args.methods) if getattr(args, "methods", None) else list(METHODS)
+    scenario: a trajectory name (default "simple"); methods: a subset of METHODS (None: all);
+    steps: None → the trajectory's default."""
+    name = scenario or "simple"
+    traj, dt, steps0 = trajectory(name)
+    steps = steps or steps0
+    methods = list(methods) if methods else list(METHODS)
     for mname in methods:
         if mname not in METHODS:
             raise ValueError(f"methods: unknown IK method {mname!r}; known: {', '.join(METHODS)}")
-    out = Path(args.out)
     chain = make_chain()
-    progress = not getattr(args, "quiet", False)
-    logs, summaries, diags, configs = {}, {}, {}, {}
+    logs, summaries, diags, configs, notes = {}, {}, {}, {}, []
     for mname in methods:
-        m = make_method(mname, chain, traj, dt, jit=getattr(args, "jit", None))
+        m = make_method(mname, chain, traj, dt, jit=jit)
         configs[mname] = m.config()
         t0 = time.perf_counter()
-        logs[mname], summaries[mname], diags[mname] = _run_and_save(m, chain, traj, steps, dt, out, mname, name,
-                                                                    progress)
+        logs[mname], summaries[mname], diags[mname] = _run(m, chain, traj, steps, dt, mname, name, progress, notes)
         diags[mname]["run_wall_time_s"] = time.perf_counter() - t0
     jumps = {n: detect_jumps(logs[n]["qdot"]) for n in methods}
-    plot_run(logs, out / f"compare-arm7-ik-{name}.png", f"arm7-ik, {name} trajectory, Δt = {dt} s", jumps)
+    figure = _figure(logs, f"arm7-ik, {name} trajectory, Δt = {dt} s", jumps)
     base = summaries.get("pseudoinverse", {}).get("solve_time_median_s")
     rows = ["| method | steps | position error range [mm] | max orientation error | max joint rate | jumps | "
             "median solve time per step [ms] | × pseudoinverse | status |",
@@ -268,16 +276,18 @@ def compare(args: argparse.Namespace) -> dict:
                     f"{s['max_joint_rate']:.3g} | {len(s['jumps'])} | {s['solve_time_median_s'] * 1e3:.3f} | "
                     f"{ratio:.1f} | {json.dumps(d['status_counts'])} |")
     table = "\n".join(rows)
-    atomic_write_text(out / "compare.md", f"# arm7-ik: three IK methods, {name} trajectory, Δt = {dt} s\n\n"
-                      f"Times measured side by side in one process on this machine.\n\n{table}\n")
-    atomic_write_json(out / "config.json", {"problem": "arm7-ik", "trajectory": name, "trajectory_config": traj.config(),
-                                            "dt": dt, "steps": steps, "methods": configs})
-    atomic_write_json(out / "diagnostics.json", diags)
-    print(table)
-    return {"problem": "arm7-ik", "scenario": name, "steps": steps, "dt": dt, "methods": summaries,
-            "solve_time_median_s": {m: summaries[m]["solve_time_median_s"] for m in methods},
-            "solve_time_ratio_to_pseudoinverse": {m: (summaries[m]["solve_time_median_s"] / base if base else None)
-                                                  for m in methods}}
+    summary = {"problem": "arm7-ik", "scenario": name, "steps": steps, "dt": dt, "methods": summaries,
+               "solve_time_median_s": {m: summaries[m]["solve_time_median_s"] for m in methods},
+               "solve_time_ratio_to_pseudoinverse": {m: (summaries[m]["solve_time_median_s"] / base if base else None)
+                                                     for m in methods}}
+    artifacts = {f"log-{n}.npz": _log_bytes(logs[n]) for n in methods}
+    artifacts["diagnostics.json"] = diags
+    artifacts["compare.md"] = (f"# arm7-ik: three IK methods, {name} trajectory, Δt = {dt} s\n\n"
+                               f"Times measured side by side in one process on this machine.\n\n{table}\n")
+    config = {"problem": "arm7-ik", "trajectory": name, "trajectory_config": traj.config(), "dt": dt, "steps": steps,
+              "methods": configs}
+    return ExperimentResult("experiment", summary, config, {f"compare-arm7-ik-{name}": figure}, artifacts,
+                            experiment="compare arm7-ik", lines=[table] + notes)
 
 
 # ---------------------------------------------------------------------- scenarios (one step / one horizon)
@@ -310,14 +320,13 @@ PROBLEM = ProblemDefinition(
         "rhc-horizon-relaxed": Scenario("rhc-horizon-relaxed", "as rhc-horizon with Δx = 1e-2, Δq̇ = 0.4",
                                         lambda: _horizon_problem(True)),
     },
-    experiments={
-        "arm-ik-reduced-gradient": Experiment(
-            "arm-ik-reduced-gradient", "§2.2: single-constraint reduced-gradient IK (Table 2.2), simple/complex "
-            "trajectory, with the Moore–Penrose baseline", run_reduced_gradient, _rg_arguments),
-        "arm-ik-rhc": Experiment(
-            "arm-ik-rhc", "§3.4: receding-horizon IK (HL = 3, Δt = 1e-3, adaptive GD), fast/slow/stopping motion, "
-            "optionally relaxed", run_rhc, _rhc_arguments),
-    },
     default_scenario="ik-step",
     compare=compare,
 )
+
+register_experiment(Experiment(
+    "arm-ik-reduced-gradient", "§2.2: single-constraint reduced-gradient IK (Table 2.2), simple/complex trajectory, "
+    "with the Moore–Penrose baseline", ReducedGradientIKOptions, run_reduced_gradient, section="§2.2"))
+register_experiment(Experiment(
+    "arm-ik-rhc", "§3.4: receding-horizon IK (HL = 3, Δt = 1e-3, adaptive GD), fast/slow/stopping motion, optionally "
+    "relaxed", RHCIKOptions, run_rhc, section="§3.4"))

@@ -39,11 +39,12 @@ TABLE_3_1 = {
 SCALED = ["b1", "b2", "m1", "m2", "J1zz", "J2xx", "J2yy", "J2zz"]
 COST_3_3_1 = {"C_q": 1.0, "delta_q": 1e-3, "P_q": 3.0, "C_F": 1000.0, "delta_F": 1e-3, "P_F": 1.0}
 HORIZON, DT = 6, 1e-3
+READINGS = ("energy-consistent", "as-printed")
 
 
 def inverse_dynamics(reading: str = "energy-consistent"):
-    if reading not in ("energy-consistent", "as-printed"):
-        raise ValueError(f"reading: expected 'energy-consistent' or 'as-printed', got {reading!r}")
+    if reading not in READINGS:
+        raise ValueError(f"reading: expected one of {', '.join(READINGS)}, got {reading!r}")
     import casadi as ca
 
     def u(q, qd, qdd, p):

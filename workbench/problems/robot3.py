@@ -32,12 +32,17 @@ Where the thesis is silent (named readings, selectable in the experiment)
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import casadi as ca
 import numpy as np
 
 from workbench.core.model import Model
+from workbench.experiments.base import Experiment, RunContext, register_experiment
+from workbench.experiments.identify import Identifiable, register_identifiable
+from workbench.experiments.options import Options, option
+from workbench.experiments.result import ExperimentResult
 
 # Table 5.1: exact model and the approximate model of the adaptive controller.
 TABLE_5_1 = {
@@ -101,6 +106,10 @@ def build_model(reading: str = "as-printed") -> Model:
         inverse_dynamics(reading), controls=["Q1", "Q2", "Q3"], variants={"approximate": APPROXIMATE_5_1})
 
 
+register_identifiable(Identifiable("robot3", build_model, IDENTIFIED, "approximate", (0.5, 2.0)))
+
+
+
 def teaching_trajectory(kind: str = "two-sines", duration: float = 10.0) -> Callable[[float], tuple]:
     """Nominal teaching trajectory q^N(t) with its first two derivatives (thesis: figures only).
 
@@ -130,44 +139,49 @@ def teaching_trajectory(kind: str = "two-sines", duration: float = 10.0) -> Call
 # ---------------------------------------------------------------------------------------------
 # Experiment robot3-pso-offline (§5.2)
 # ---------------------------------------------------------------------------------------------
-def _add_arguments(parser) -> None:
-    g = parser.add_argument_group("system and trajectory")
-    g.add_argument("--reading", choices=READINGS, default="as-printed", help="(5.6)-(5.8) reading (module docstring)")
-    g.add_argument("--trajectory", choices=("two-sines", "sine"), default="two-sines", help="teaching trajectory")
-    g.add_argument("--duration", type=float, default=10.0, help="length of each run [s] (reading; default 10)")
-    g.add_argument("--dt", type=float, default=1e-3, help="time resolution δt [s] (§5.2.1: 1e-3)")
-    g.add_argument("--start", choices=("nominal", "rest"), default="nominal",
-                   help="initial state: on the nominal trajectory, or at rest at q^N(0) (reading)")
-    g = parser.add_argument_group("controller (Algorithm 1, PID kinematic block)")
-    g.add_argument("--Lambda", type=float, default=6.0, help="Λ of (3.3) [1/s] (reading: §5.1's value)")
-    g.add_argument("--R-a", dest="R_a", type=float, default=1e6, help="R_a of Algorithm 1 (Table 3.5)")
-    g.add_argument("--lambda-a", dest="lambda_a", type=float, default=1.0, help="λ_a of Algorithm 1 (Table 3.5)")
-    g.add_argument("--qdd-max", dest="qdd_max", type=float, default=1e4, help="q̈_max of Algorithm 1 (Table 3.5)")
-    g = parser.add_argument_group("PSO (5.2)")
-    g.add_argument("--particles", type=int, default=32, help="swarm size (§5.2.2: 32 = 2^5)")
-    g.add_argument("--iterations", type=int, default=2000, help="PSO iterations (reading)")
-    g.add_argument("--samples", type=int, default=500, help="evenly spaced log samples in the cost (reading)")
-    g.add_argument("--c1", type=float, default=1.0)
-    g.add_argument("--c2", type=float, default=0.2)
-    g.add_argument("--c3", type=float, default=2.1)
-    g.add_argument("--c4", type=float, default=2.0, help="random term of (5.2) (reading: 2; 0 switches it off)")
-    g.add_argument("--init", choices=("vertices", "uniform"), default="vertices", help="Fig. 5.23 vertices or uniform")
-    g.add_argument("--spread", type=float, default=0.5, help="relative half-width limit of the Fig. 5.23 box")
-    g.add_argument("--rand", choices=("per-particle", "per-component"), default="per-particle")
-    g.add_argument("--boundary", choices=("clip", "reflect"), default="clip")
-    g.add_argument("--bounds", type=float, nargs=2, default=list(IDENTIFICATION["bounds_factors"]),
-                   metavar=("LOW", "HIGH"), help="search box as factors of the approximate model")
-    g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--no-baselines", dest="baselines", action="store_false",
-                   help="skip pyswarms / differential_evolution / least_squares")
-    g.add_argument("--quiet", action="store_true", help="no progress bars")
+@dataclass(frozen=True, kw_only=True)
+class PSOOfflineOptions(Options):
+    """§5.2: teaching run with Algorithm 1, offline PSO on its log, then CTC runs with the identified model."""
+
+    reading: str = option("as-printed", "(5.6)-(5.8) reading (module docstring)", choices=READINGS)
+    trajectory: str = option("two-sines", "teaching trajectory", choices=("two-sines", "sine"))
+    duration: float = option(10.0, "length of each run (a reading)", unit="s", low=0.0, low_open=True)
+    dt: float = option(1e-3, "time resolution δt (§5.2.1: 1e-3)", unit="s", low=0.0, low_open=True)
+    start: str = option("nominal", "initial state: on the nominal trajectory, or at rest at q^N(0) (a reading)",
+                        choices=("nominal", "rest"))
+    Lambda: float = option(6.0, "Λ of (3.3) (a reading: §5.1's value)", unit="1/s", low=0.0, low_open=True)
+    R_a: float = option(1e6, "R_a of Algorithm 1 (Table 3.5)", low=0.0, low_open=True)
+    lambda_a: float = option(1.0, "λ_a of Algorithm 1 (Table 3.5)")
+    qdd_max: float = option(1e4, "q̈_max of Algorithm 1 (Table 3.5)", unit="rad/s²", low=0.0, low_open=True)
+    particles: int = option(32, "swarm size (§5.2.2: 32 = 2^5)", low=1)
+    iterations: int = option(2000, "PSO iterations (a reading)", low=1)
+    samples: int = option(500, "evenly spaced log samples in the cost (a reading)", low=1)
+    c1: float = option(1.0, "c1 of the PSO update (5.2)")
+    c2: float = option(0.2, "c2 of the PSO update (5.2)")
+    c3: float = option(2.1, "c3 of the PSO update (5.2)")
+    c4: float = option(2.0, "random term c4 of (5.2) (a reading: 2; 0 switches it off)")
+    init: str = option("vertices", "initial swarm: Fig. 5.23 vertices or uniform", choices=("vertices", "uniform"))
+    spread: float = option(0.5, "relative half-width limit of the Fig. 5.23 box", low=0.0)
+    rand: str = option("per-particle", "random numbers of (5.2) drawn per particle or per component",
+                       choices=("per-particle", "per-component"))
+    boundary: str = option("clip", "what a particle leaving the box does", choices=("clip", "reflect"))
+    bounds: tuple[float, float] = option(tuple(IDENTIFICATION["bounds_factors"]),
+                                         "search box as factors (LOW, HIGH) of the approximate model",
+                                         metavar=("LOW", "HIGH"))
+    seed: int = option(0, "random seed of the swarm", low=0)
+    baselines: bool = option(True, "also run pyswarms / differential_evolution / least_squares")
+
+    def check(self) -> None:
+        lo, hi = self.bounds
+        if not 0 < lo < 1 < hi:
+            raise ValueError(f"bounds: expected 0 < LOW < 1 < HIGH, got {self.bounds}")
 
 
-def _figures(out, logs: dict, pso_result, names, truth) -> list[str]:
-    import matplotlib.pyplot as plt
+def _figures(logs: dict, pso_result, names, truth) -> dict:
+    from workbench.report.figures import new_figure
 
-    files = []
-    fig, axes = plt.subplots(len(logs), 1, figsize=(10, 2.6 * len(logs)), sharex=True)
+    figures = {}
+    fig, axes = new_figure(len(logs), 1, figsize=(10, 2.6 * len(logs)), sharex=True)
     for ax, (label, log) in zip(np.atleast_1d(axes), logs.items()):
         e = log["q_nominal"] - log["q"]
         for j in range(e.shape[1]):
@@ -176,10 +190,8 @@ def _figures(out, logs: dict, pso_result, names, truth) -> list[str]:
         ax.legend(loc="upper right", fontsize=7)
     np.atleast_1d(axes)[-1].set_xlabel("t [s]")
     fig.tight_layout()
-    files.append(str(out / "tracking_errors.png"))
-    fig.savefig(files[-1], dpi=90)
-    plt.close(fig)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    figures["tracking_errors"] = fig
+    fig, axes = new_figure(1, 2, figsize=(12, 4))
     axes[0].semilogy(np.maximum(pso_result.history_cost, 1e-300))
     axes[0].set(title="PSO (5.2): best cost (cf. Fig. 5.28)", xlabel="iteration", ylabel="Σ|q̈^pred − q̈^obs|")
     rel = (pso_result.history_x - truth) / truth
@@ -189,34 +201,24 @@ def _figures(out, logs: dict, pso_result, names, truth) -> list[str]:
                 ylim=(-30, 30))
     axes[1].legend(fontsize=7)
     fig.tight_layout()
-    files.append(str(out / "pso_convergence.png"))
-    fig.savefig(files[-1], dpi=90)
-    plt.close(fig)
-    return files
+    figures["pso_convergence"] = fig
+    return figures
 
 
-def run_offline(args) -> dict:
+def run_offline(args: PSOOfflineOptions, context: RunContext) -> ExperimentResult:
     """§5.2: teaching run (Algorithm 1, approximate model) → PSO on the log → CTC runs."""
-    from pathlib import Path
-
     from workbench.blocks.control import AbstractRotation
     from workbench.blocks.identification import IdentificationCost, identifiability
     from workbench.blocks.identification.baselines import run_baselines
-    from workbench.blocks.identification.offline import data_from_log, error_ranges_or_none, identify, save_log, track
-    from workbench.core.io import atomic_write_json
+    from workbench.blocks.identification.offline import data_from_log, error_ranges_or_none, identify, track
 
-    if args.duration <= 0 or args.dt <= 0:
-        raise ValueError(f"duration, dt: must be > 0, got {args.duration}, {args.dt}")
     lo_f, hi_f = args.bounds
-    if not 0 < lo_f < 1 < hi_f:
-        raise ValueError(f"bounds: expected 0 < LOW < 1 < HIGH, got {args.bounds}")
-    out = Path(args.out)
     model = build_model(args.reading)
     reference = teaching_trajectory(args.trajectory)
     q0, qd0, _ = reference(0.0)
     x0 = np.concatenate([q0, qd0 if args.start == "nominal" else np.zeros_like(qd0)])
     steps = int(round(args.duration / args.dt))
-    progress = not args.quiet
+    progress = context.progress
 
     def rotation():
         return AbstractRotation(args.R_a, args.lambda_a, qdd_max=args.qdd_max)
@@ -256,7 +258,7 @@ def run_offline(args) -> dict:
     }
     ident = identifiability(cost, result.x, data)
     details = {
-        "summary": summary, "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+        "summary": summary, "config": args.to_dict(),
         "pso": {"cost": result.cost, "cost_at_truth": cost(truth, data), "cost_at_initial_model": cost(theta_hat, data),
                 "iterations": result.iterations, "evaluations": result.n_evaluations,
                 "non_finite": result.non_finite, "wall_time": result.wall_time, "samples": data.n_samples},
@@ -270,26 +272,25 @@ def run_offline(args) -> dict:
         details["baselines"] = run_baselines(cost, data, lower, upper, theta_hat, seed=args.seed,
                                              n_particles=args.particles, iterations=args.iterations,
                                              truth=truth)  # the same iteration budget as (5.2)
-    for name, log in (("log_teaching", teaching), ("log_ctc", ctc), ("log_adaptive_ctc", adaptive),
-                      ("log_ctc_original", ctc_original)):
-        save_log(log, out / name)
-    details["figures"] = _figures(out, logs, result, IDENTIFIED, truth)
-    atomic_write_json(out / "details.json", details)
-    atomic_write_json(out / "summary.json", summary)
-    if not args.quiet:
-        print(ident.text())
-        if args.baselines:
-            for k, v in details["baselines"].items():
-                print(f"baseline {k:24s} cost {v['cost']:.3g}  max |rel. error| "
-                      f"{max(abs(x) for x in v['relative_errors'].values()):.2e}  {v['wall_time']:.1f} s")
-    return summary
+    figures = _figures(logs, result, IDENTIFIED, truth) if context.figures else {}
+    details["figures"] = [f"{name}.png" for name in figures]
+    lines = [f"robot3-pso-offline ({args.trajectory}, {args.duration:g} s, reading {args.reading}): PSO (5.2) cost "
+             f"{result.cost:.4g} after {result.iterations} iterations"]
+    lines.append("  identified: " + ", ".join(f"{n} {summary['identified'][n]:.4g} ({summary['relative_errors'][n]:+.1%})"
+                                              for n in IDENTIFIED))
+    for key, rng in summary["tracking_error_range"].items():
+        lines.append(f"  {key}: " + ("stopped" if rng is None else
+                                     "max |q^N − q| " + " ".join(f"{max(abs(a), abs(b)):.3g}" for a, b in rng) + " rad"))
+    if args.baselines:
+        for k, v in details["baselines"].items():
+            lines.append(f"  baseline {k}: cost {v['cost']:.3g}, max |rel. error| "
+                         f"{max(abs(x) for x in v['relative_errors'].values()):.2e}, {v['wall_time']:.1f} s")
+    return ExperimentResult("simulation", summary, {"experiment": "robot3-pso-offline", "options": args.to_dict()},
+                            figures, {"details.json": details}, experiment="robot3-pso-offline", options=args,
+                            logs={"log_teaching": teaching, "log_ctc": ctc, "log_adaptive_ctc": adaptive,
+                                  "log_ctc_original": ctc_original}, lines=lines)
 
 
-def _experiments():
-    from workbench.experiments.catalog import Experiment
-    return [Experiment("robot3-pso-offline",
-                       "§5.2: abstract-rotation FPI teaching run, offline PSO (5.2) of Θ1, L2, L3, m2, m3, "
-                       "then non-adaptive vs adaptive CTC with the identified model", run_offline, _add_arguments)]
-
-
-EXPERIMENTS = _experiments()
+register_experiment(Experiment(
+    "robot3-pso-offline", "§5.2: abstract-rotation FPI teaching run, offline PSO (5.2) of Θ1, L2, L3, m2, m3, then "
+    "non-adaptive vs adaptive CTC with the identified model", PSOOfflineOptions, run_offline, section="§5.2"))

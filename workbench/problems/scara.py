@@ -3,10 +3,10 @@
 
 Cost (3.31): Φ^q_j = C_qj·|e_j/δ|^(p+1) / (1 + |e_j/Δ|^p) with δ = 1e-5, Δ = 2000δ, p = 1.1,
 C_q = (1, 2e6, 1, 1); force penalty Φ^F_j = C_u·max(|F_j| − Δ_u, 0)^p_u with C_u = 1e4,
-p_u = 1.5 when ``--delta-u`` is given (495 or 500 in the thesis), none (C_u = 0) otherwise.
+p_u = 1.5 when ``delta_u`` is given (495 or 500 in the thesis), none (C_u = 0) otherwise.
 
 ``scara-heavy-rhc``: embedded-dynamics RHC on the heavy model with the gradient→Newton solver
-(α_min = 1e-2, ``--alpha-min 0.1``), hypothetical-model mode; the optimized trajectory q^O is
+(α_min = 1e-2, ``alpha_min=0.1``), hypothetical-model mode; the optimized trajectory q^O is
 smoothed by the third-order filter (3.32, Λ_filt = 800) and the smoothed (q^Os, q̇^Os, q̈^Os)
 is tracked on the exact plant by the abstract-rotation FPI (Algorithm 1; R_a = 1e6, λ_a = 1,
 q̈_max,a = 1e4) with a PID kinematic block (Λ = 36, output moderated by q̈_max,k = 1e7) and the
@@ -24,15 +24,16 @@ Readings (the thesis does not give them):
 """
 from __future__ import annotations
 
-import argparse
-import json
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from workbench.core import costs
-from workbench.experiments.catalog import Experiment, Method, ProblemDefinition, Scenario
-from workbench.experiments.closed_loop import ClosedLoopRun, add_common_arguments, add_rhc_arguments, run_experiment
+from workbench.experiments.base import Experiment, register_experiment
+from workbench.experiments.catalog import Method, ProblemDefinition, Scenario
+from workbench.experiments.closed_loop import ClosedLoopRun, RHCOptions, run_closed_loop
+from workbench.experiments.options import option
 from workbench.blocks.control import AbstractRotation, AdaptiveTracker, ComputedTorque, KinematicBlock
 from workbench.blocks.filters import ThirdOrderLowPass
 from workbench.core.model import Model
@@ -111,60 +112,57 @@ def build(set_id: int = 1, delta_u: float | None = None, horizon: int | None = N
                           reference=nominal, name=f"scara-set{set_id}" + (f"-du{delta_u:g}" if delta_u is not None else ""))
 
 
-def _arguments(parser: argparse.ArgumentParser) -> None:
-    add_common_arguments(parser, None)
-    add_rhc_arguments(parser)
-    c = TABLE_3_5
-    parser.add_argument("--set", type=int, choices=[1, 2], default=1, help="set 1 {dt 1e-4, 4000, HL 12} or 2 {dt/2, 2x, 2x}")
-    parser.add_argument("--alpha-min", type=float, default=c["alpha_min"],
-                        help="α_min, Table 3.5's 'stopping limit in minimum seeking' (1e-2; 1e-1 in §3.3.2 II/III): "
-                             "read as gradient-newton's step_stop, the smallest accepted damped Newton step")
-    parser.add_argument("--delta-u", type=float, default=None, help="Δ_u of the force penalty (495 or 500; default none)")
-    parser.add_argument("--solver-options", default="{}", help="JSON dict of further solver options")
-    parser.add_argument("--max-iter", type=int, default=NEWTON_BUDGET,
-                        help=f"per-cycle iteration budget of gradient-newton (default {NEWTON_BUDGET})")
-    parser.add_argument("--jit", choices=["auto", "on", "off"], default="auto",
-                        help="JIT-compile J, ∇J, ∇²J (auto: on for set 1; off for set 2, whose HL = 24 Hessian "
-                             "is ~15 MB of C that gcc needs more than ten minutes for)")
-    parser.add_argument("--no-jit", dest="jit", action="store_const", const="off", help="same as --jit off")
-    parser.add_argument("--Lambda", type=float, default=c["Lambda"], help="Λ of the PID block (Table 3.5)")
-    parser.add_argument("--Lambda-filt", type=float, default=c["Lambda_filt"], help="Λ_filt of the smoother (3.32)")
-    parser.add_argument("--R-a", type=float, default=c["R_a"], help="R_a of the abstract rotation")
-    parser.add_argument("--lambda-a", type=float, default=c["lambda_a"], help="λ_a of the abstract rotation")
-    parser.add_argument("--start", choices=["rest", "on-reference"], default="rest",
-                        help="initial state of RHC, plant and smoother: at rest at q^N(0) (default, "
-                             "the zero initial conditions of 3.32) or on the reference with its velocity")
-    parser.add_argument("--perp", choices=["orthogonal", "as-printed"], default="orthogonal",
-                        help="reading of A⊥B in Algorithm 1")
+@dataclass(frozen=True, kw_only=True)
+class ScaraRHCOptions(RHCOptions):
+    """§3.3.2: GD→Newton RHC on the heavy SCARA, third-order smoothing, abstract-rotation FPI tracking."""
+
+    set: int = option(1, "parameter set: 1 {dt 1e-4, 4000 steps, HL 12} or 2 {dt/2, 2× the steps, 2× HL}",
+                      choices=(1, 2))
+    alpha_min: float = option(TABLE_3_5["alpha_min"], "α_min, Table 3.5's 'stopping limit in minimum seeking' (1e-2; "
+                              "1e-1 in §3.3.2 II/III), read as gradient-newton's step_stop, the smallest accepted "
+                              "damped Newton step", low=0.0, low_open=True)
+    delta_u: float | None = option(None, "Δ_u of the force penalty (495 or 500; None: no penalty)", unit="N",
+                                   low=0.0)
+    solver_options: dict = option({}, "further solver options (a JSON object on the command line)")
+    max_iter: int = option(NEWTON_BUDGET, "per-cycle iteration budget of gradient-newton", low=0)
+    jit: str = option("auto", "JIT-compile J, ∇J, ∇²J (auto: on for set 1; off for set 2, whose HL = 24 Hessian is "
+                      "~15 MB of C that gcc needs more than ten minutes for)", choices=("auto", "on", "off"),
+                      const_flags={"--no-jit": "off"})
+    Lambda: float = option(TABLE_3_5["Lambda"], "Λ of the PID kinematic block (Table 3.5)", unit="1/s", low=0.0,
+                           low_open=True)
+    Lambda_filt: float = option(TABLE_3_5["Lambda_filt"], "Λ_filt of the smoother (3.32)", unit="1/s", low=0.0,
+                                low_open=True)
+    R_a: float = option(TABLE_3_5["R_a"], "R_a of the abstract rotation (Algorithm 1)", low=0.0, low_open=True)
+    lambda_a: float = option(TABLE_3_5["lambda_a"], "λ_a of the abstract rotation (Algorithm 1)")
+    start: str = option("rest", "initial state of RHC, plant and smoother: at rest at q^N(0) (the zero initial "
+                        "conditions of 3.32) or on the reference with its velocity", choices=("rest", "on-reference"))
+    perp: str = option("orthogonal", "reading of A⊥B in Algorithm 1", choices=("orthogonal", "as-printed"))
 
 
-def make_run(args: argparse.Namespace, adaptive: bool) -> ClosedLoopRun:
+def make_run(opts: ScaraRHCOptions, adaptive: bool) -> ClosedLoopRun:
     c = TABLE_3_5
-    s = SETS[args.set]
-    steps = args.steps or s["steps"]
-    problem = build(args.set, args.delta_u)
+    s = SETS[opts.set]
+    steps = opts.steps or s["steps"]
+    problem = build(opts.set, opts.delta_u)
     model, dt = problem.model, problem.dt
-    try:
-        options = json.loads(args.solver_options)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"--solver-options: not valid JSON ({exc})") from None
-    if args.solver == "gradient-newton":
-        options.setdefault("step_stop", args.alpha_min)
-        options.setdefault("max_iter", args.max_iter)
-    if args.solver in ("gradient-newton", "gradient-descent"):
-        options.setdefault("jit", args.jit == "on" or (args.jit == "auto" and problem.horizon <= 12))
-    rhc = RecedingHorizon(problem, args.formulation, args.solver, options, mode=args.mode)
-    kin = KinematicBlock(args.Lambda, dt, 4, "PID", qdd_max=c["qdd_max_k"])
-    deformation = AbstractRotation(args.R_a, args.lambda_a, qdd_max=c["qdd_max_a"], perp=args.perp) if adaptive else None
+    options = dict(opts.solver_options)
+    if opts.solver == "gradient-newton":
+        options.setdefault("step_stop", opts.alpha_min)
+        options.setdefault("max_iter", opts.max_iter)
+    if opts.solver in ("gradient-newton", "gradient-descent"):
+        options.setdefault("jit", opts.jit == "on" or (opts.jit == "auto" and problem.horizon <= 12))
+    rhc = RecedingHorizon(problem, opts.formulation, opts.solver, options, mode=opts.mode)
+    kin = KinematicBlock(opts.Lambda, dt, 4, "PID", qdd_max=c["qdd_max_k"])
+    deformation = AbstractRotation(opts.R_a, opts.lambda_a, qdd_max=c["qdd_max_a"], perp=opts.perp) if adaptive else None
     tracker = AdaptiveTracker(kin, ComputedTorque(model, "approximate"), deformation)
-    smoother = ThirdOrderLowPass(args.Lambda_filt, dt, 4)
+    smoother = ThirdOrderLowPass(opts.Lambda_filt, dt, 4)
     x0 = problem.initial_state(nominal, 0.0)
-    if args.start == "rest":
+    if opts.start == "rest":
         x0[4:] = 0.0
     smoother.initial, smoother.initial_rate = x0[:4].copy(), x0[4:].copy()
     plant = Plant(model, dt, "exact")
-    scenario = f"set{args.set}-alpha_min{args.alpha_min:g}" + (f"-delta_u{args.delta_u:g}" if args.delta_u is not None else "")
-    return ClosedLoopRun(scenario, plant, RHCTracking(rhc, tracker, smoother, x0=x0, nominal=nominal, apply=args.apply), x0, steps,
+    scenario = f"set{opts.set}-alpha_min{opts.alpha_min:g}" + (f"-delta_u{opts.delta_u:g}" if opts.delta_u is not None else "")
+    return ClosedLoopRun(scenario, plant, RHCTracking(rhc, tracker, smoother, x0=x0, nominal=nominal, apply=opts.apply), x0, steps,
                          {"set": s, "nominal": "(0.05 sin 4t, 0.1 sin 3t, 0.1 sin 4t, 0.2 sin 5t)"})
 
 
@@ -180,9 +178,10 @@ PROBLEM = ProblemDefinition(
     methods=[Method("embedded", "gradient-newton", solver_options={"step_stop": 1e-2}, label="embedded/gradient-newton α_min 1e-2"),
              Method("embedded", "gradient-newton", solver_options={"step_stop": 1e-1}, label="embedded/gradient-newton α_min 1e-1"),
              Method("embedded", "ipopt"), Method("constrained", "ipopt")],
-    experiments={"scara-heavy-rhc": Experiment(
-        "scara-heavy-rhc",
-        "§3.3.2: heavy-model embedded RHC (GD→Newton), 3rd-order smoothing Λ_filt 800, abstract-rotation FPI "
-        "tracking (Table 3.5); --set 1|2, --alpha-min, --delta-u 495|500",
-        lambda args: run_experiment(args, "scara-heavy-rhc", make_run), _arguments)},
 )
+
+register_experiment(Experiment(
+    "scara-heavy-rhc",
+    "§3.3.2: heavy-model embedded RHC (GD→Newton), 3rd-order smoothing Λ_filt 800, abstract-rotation FPI tracking "
+    "(Table 3.5); set 1|2, alpha_min, delta_u 495|500",
+    ScaraRHCOptions, lambda opts, ctx: run_closed_loop("scara-heavy-rhc", opts, ctx, make_run), section="§3.3.2"))

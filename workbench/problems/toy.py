@@ -7,8 +7,13 @@ minimum x_n, as in §2.1.1. A static problem: "embedded" does not apply.
 """
 from __future__ import annotations
 
-from workbench.experiments.catalog import Experiment, Method, ProblemDefinition, Scenario
+from dataclasses import dataclass
+
 from workbench.core.problem import StaticProblem
+from workbench.experiments.base import Experiment, RunContext, register_experiment
+from workbench.experiments.catalog import Method, ProblemDefinition, Scenario
+from workbench.experiments.options import Options, option
+from workbench.experiments.result import ExperimentResult
 
 TABLE_2_1 = {"R": 5.0, "delta_x": 1e-3, "eps": 1e-2, "a1": 0.5, "a2": 1e-3, "A1": 1.0, "A2": 2.0, "A3": 3.0,
              "beta": 1.1}
@@ -50,12 +55,14 @@ PROBLEM = ProblemDefinition(
 
 
 # ---------------------------------------------------------------------- experiment toy-gram-schmidt
-def _toy_arguments(parser) -> None:
-    parser.add_argument("--rounds", type=int, default=5, help="repeated solves for the per-iteration timing (median)")
-    parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+@dataclass(frozen=True, kw_only=True)
+class ToyGramSchmidtOptions(Options):
+    """§2.1.1: sequential vs single reduction with the Table 2.1 settings."""
+
+    rounds: int = option(5, "repeated solves for the per-iteration timing (median over rounds)", low=1)
 
 
-def run_toy_gram_schmidt(args) -> dict:
+def run_toy_gram_schmidt(opts: ToyGramSchmidtOptions, context: RunContext) -> ExperimentResult:
     """§2.1.1: Newton–Raphson to the surface, then the reduced gradient — sequential (two columns)
     vs single G = g1² + g2² vs G_β (β = 1.1), Table 2.1 settings; IPOPT as the reference optimum.
 
@@ -67,11 +74,8 @@ def run_toy_gram_schmidt(args) -> dict:
     import pandas as pd
 
     import workbench as wb
-    from workbench.core.io import atomic_write_json, atomic_write_text
 
-    rounds = int(args.rounds)
-    if rounds < 1:
-        raise ValueError(f"--rounds: must be >= 1, got {rounds}")
+    rounds = opts.rounds
     prob = build()
     theta = prob.parameter_values()
     reference = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt")
@@ -105,14 +109,11 @@ def run_toy_gram_schmidt(args) -> dict:
             rows.append({"variant": label, "iteration": k, "cost": c, "reduced_gradient_norm": n})
     out["thesis"] = {"cost_after_projection": "≈ 140", "cost_final": "≈ 50",
                      "time_per_iteration": "single 18–32 µs vs sequential 75–100 µs; G_β considerably costlier"}
-    folder = args.out
     history = pd.DataFrame(rows)
-    atomic_write_text(folder / "history.csv", history.to_csv(index=False))
-    if not args.no_figures:
-        import matplotlib.pyplot as plt
-        from workbench.core.io import atomic_write_bytes
-        import io as _io
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    figures = {}
+    if context.figures:
+        from workbench.report.figures import new_figure
+        fig, axes = new_figure(1, 2, figsize=(11, 4))
         for label, d in history.groupby("variant", sort=False):
             axes[0].plot(d["iteration"], d["cost"], label=label)
             axes[1].semilogy(d["iteration"], d["reduced_gradient_norm"], label=label)
@@ -121,17 +122,20 @@ def run_toy_gram_schmidt(args) -> dict:
         axes[1].set_xlabel("reduced-gradient iteration"), axes[1].set_ylabel("‖reduced gradient‖")
         axes[0].legend(fontsize=8), axes[1].legend(fontsize=8)
         fig.suptitle("Toy problem (2.4): cost and reduced-gradient norm (cf. Figs. 2.1, 2.2, 2.5)")
-        buf = _io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        atomic_write_bytes(folder / "toy_gram_schmidt.png", buf.getvalue())
-    atomic_write_json(folder / "summary.json", out)
-    atomic_write_json(folder / "config.json", {"kind": "experiment", "experiment": "toy-gram-schmidt",
-                                               "settings": out["settings"], "rounds": rounds})
-    return out
+        fig.tight_layout()
+        figures["toy_gram_schmidt"] = fig
+    lines = [f"toy-gram-schmidt (§2.1.1, Table 2.1): IPOPT optimum f* = {reference.cost:.6g}"]
+    for label, v in out["variants"].items():
+        lines.append(f"  {label:16s} f after projection {v['cost_after_projection']:.4g}, final {v['cost_final']:.4g}, "
+                     f"max|g| {v['max_violation']:.2g}, {v['time_per_iteration_ratio_to_sequential']:.2f}× the "
+                     f"sequential time per iteration, {'converged' if v['success'] else v['status']}")
+    lines.append("  thesis: f ≈ 140 after the projection, ≈ 50 at the end")
+    return ExperimentResult("experiment", out, {"experiment": "toy-gram-schmidt", "settings": out["settings"],
+                                                "rounds": rounds}, figures, {"history.csv": history},
+                            experiment="toy-gram-schmidt", options=opts, lines=lines)
 
 
-PROBLEM.experiments["toy-gram-schmidt"] = Experiment(
+register_experiment(Experiment(
     "toy-gram-schmidt",
     "§2.1.1: Newton–Raphson projection + Gram–Schmidt reduced gradient, sequential vs single G vs G_β (Table 2.1)",
-    run_toy_gram_schmidt, _toy_arguments)
+    ToyGramSchmidtOptions, run_toy_gram_schmidt, section="§2.1.1"))

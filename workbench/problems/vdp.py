@@ -11,23 +11,24 @@ equations serve plant and controller.
 ``vdp-saturation``: RFPT-adaptive PID tracking (Λ = 2.5, K_c = 2e3, B_c = −1, A_c = 0.125/K_c,
 σ₁ = tanh in (3.14)) with the force limit Q_max = 300 N; the anti-windup scheme of §3.5
 (e_int,max = 0.05, q̈_max = 1e3, PID/PD interpolation λ, σ(x) = x/(1 + |x|) in the limits) is on
-by default, ``--no-antiwindup`` switches it off (the drive then simply saturates at ±Q_max);
-``--amplitude small|big`` (0.25 / 1.0); ``--lugre`` adds LuGre friction (Table 3.8) to the plant
-with A_c = 5/K_c; ``--no-limit`` removes the force limit.
+by default, ``antiwindup=False`` switches it off (the drive then simply saturates at ±Q_max);
+``amplitude`` small|big (0.25 / 1.0); ``lugre`` adds LuGre friction (Table 3.8) to the plant
+with A_c = 5/K_c; ``limit=False`` removes the force limit.
 
 Reading: the thesis gives no frequency or duration for §3.5; the nominal motion here is
-q^N = a·sin(ω t) with ω = 5 rad/s (``--omega``) over 10 s (10 000 steps of Δt = 1e-3 s), a
+q^N = a·sin(ω t) with ω = 5 rad/s (``omega``) over 10 s (10 000 steps of Δt = 1e-3 s), a
 frequency at which the big amplitude needs more than Q_max and the small one does not.
 """
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from workbench.experiments.catalog import Experiment
-from workbench.experiments.closed_loop import ClosedLoopRun, add_common_arguments, run_experiment
+from workbench.experiments.base import Experiment, register_experiment
+from workbench.experiments.closed_loop import ClosedLoopOptions, ClosedLoopRun, run_closed_loop
+from workbench.experiments.options import option
 from workbench.blocks.control import (AdaptiveTracker, AntiWindup, ComputedTorque, KinematicBlock, ReferenceTracking, RFPT)
 from workbench.core.model import Model
 from workbench.blocks.plant import TABLE_3_8, LuGreFriction, Plant
@@ -67,22 +68,31 @@ def nominal(amplitude: float, omega: float = OMEGA):
     return ref
 
 
-def _arguments(parser: argparse.ArgumentParser) -> None:
-    add_common_arguments(parser, STEPS)
-    c = CONTROL_3_5
-    parser.add_argument("--amplitude", default="big", help="nominal amplitude: small (0.25), big (1.0) or a number [m]")
-    parser.add_argument("--omega", type=float, default=OMEGA, help=f"nominal frequency ω [rad/s] (reading; default {OMEGA})")
-    parser.add_argument("--dt", type=float, default=DT, help=f"Δt [s] (default {DT:g})")
-    parser.add_argument("--no-antiwindup", action="store_true", help="switch the §3.5 anti-windup scheme off")
-    parser.add_argument("--no-limit", action="store_true", help="no force limit at all (Figs. 3.40-3.43)")
-    parser.add_argument("--lugre", action="store_true", help="LuGre friction (Table 3.8) in the plant, A_c = 5/K_c")
-    parser.add_argument("--Q-max", type=float, default=c["Q_max"], help=f"force limit Q_max [N] (default {c['Q_max']:g})")
-    parser.add_argument("--e-int-max", type=float, default=c["e_int_max"], help="integral clamp e_int,max [m·s]")
-    parser.add_argument("--qdd-max", type=float, default=c["qdd_max"], help="deformed-value limit q̈_max [m/s²]")
-    parser.add_argument("--Lambda", type=float, default=c["Lambda"], help="Λ of the PID block (3.3)")
-    parser.add_argument("--K-c", type=float, default=c["K_c"], help="K_c of the RFPT (3.14)")
-    parser.add_argument("--B-c", type=float, default=c["B_c"], help="B_c of the RFPT (3.14)")
-    parser.add_argument("--A-c", type=float, default=None, help="A_c of the RFPT (default 0.125/K_c, 5/K_c with --lugre)")
+@dataclass(frozen=True, kw_only=True)
+class SaturationOptions(ClosedLoopOptions):
+    """§3.5: RFPT-adaptive PID with the force limit and the anti-windup scheme."""
+
+    steps: int = option(STEPS, "number of control steps", low=1)
+    amplitude: str = option("big", "nominal amplitude: small (0.25), big (1.0) or a number", unit="m")
+    omega: float = option(OMEGA, "nominal frequency ω (a reading)", unit="rad/s", low=0.0)
+    dt: float = option(DT, "time step Δt", unit="s", low=0.0, low_open=True)
+    antiwindup: bool = option(True, "the §3.5 anti-windup scheme (off: the drive simply saturates at ±Q_max)")
+    limit: bool = option(True, "the force limit Q_max (off: no limit at all, Figs. 3.40-3.43)")
+    lugre: bool = option(False, "LuGre friction (Table 3.8) in the plant, A_c = 5/K_c")
+    Q_max: float = option(CONTROL_3_5["Q_max"], "force limit Q_max", unit="N", low=0.0, low_open=True)
+    e_int_max: float = option(CONTROL_3_5["e_int_max"], "integral clamp e_int,max", unit="m·s", low=0.0, low_open=True)
+    qdd_max: float = option(CONTROL_3_5["qdd_max"], "deformed-value limit q̈_max", unit="m/s²", low=0.0, low_open=True)
+    Lambda: float = option(CONTROL_3_5["Lambda"], "Λ of the PID kinematic block (3.3)", unit="1/s", low=0.0,
+                           low_open=True)
+    K_c: float = option(CONTROL_3_5["K_c"], "K_c of the RFPT (3.14)")
+    B_c: float = option(CONTROL_3_5["B_c"], "B_c of the RFPT (3.14)")
+    A_c: float | None = option(None, "A_c of the RFPT (None: 0.125/K_c, 5/K_c with lugre)")
+
+    def check(self) -> None:
+        super().check()
+        _amplitude(self.amplitude)
+        if self.K_c == 0:
+            raise ValueError("K_c: must be non-zero (A_c defaults to a multiple of 1/K_c)")
 
 
 def _amplitude(value) -> float:
@@ -91,37 +101,34 @@ def _amplitude(value) -> float:
     try:
         return float(value)
     except ValueError:
-        raise ValueError(f"--amplitude: expected small, big or a number, got {value!r}") from None
+        raise ValueError(f"amplitude: expected small, big or a number, got {value!r}") from None
 
 
-def make_run(args: argparse.Namespace, adaptive: bool) -> ClosedLoopRun:
+def make_run(opts: SaturationOptions, adaptive: bool) -> ClosedLoopRun:
     model = make_model()
-    amp = _amplitude(args.amplitude)
-    ref = nominal(amp, args.omega)
-    A_c = args.A_c if args.A_c is not None else (
-        (CONTROL_3_5["A_c_K_c_lugre"] if args.lugre else CONTROL_3_5["A_c_K_c"]) / args.K_c)
-    antiwindup = not args.no_antiwindup and not args.no_limit
-    aw = AntiWindup(args.Q_max, args.qdd_max, args.e_int_max, sigmoid="algebraic") if antiwindup else None
-    kin = KinematicBlock(args.Lambda, args.dt, 1, "PID")
-    deformation = RFPT(args.K_c, args.B_c, A_c, sigmoid="tanh") if adaptive else None
+    amp = _amplitude(opts.amplitude)
+    ref = nominal(amp, opts.omega)
+    A_c = opts.A_c if opts.A_c is not None else (
+        (CONTROL_3_5["A_c_K_c_lugre"] if opts.lugre else CONTROL_3_5["A_c_K_c"]) / opts.K_c)
+    antiwindup = opts.antiwindup and opts.limit
+    aw = AntiWindup(opts.Q_max, opts.qdd_max, opts.e_int_max, sigmoid="algebraic") if antiwindup else None
+    kin = KinematicBlock(opts.Lambda, opts.dt, 1, "PID")
+    deformation = RFPT(opts.K_c, opts.B_c, A_c, sigmoid="tanh") if adaptive else None
     tracker = AdaptiveTracker(kin, ComputedTorque(model, "approximate"), deformation, aw)
-    disturbances = [LuGreFriction.from_table(TABLE_3_8)] if args.lugre else []
-    plant = Plant(model, args.dt, "exact", disturbances=disturbances,
-                  actuator_limit=None if args.no_limit else args.Q_max)
+    disturbances = [LuGreFriction.from_table(TABLE_3_8)] if opts.lugre else []
+    plant = Plant(model, opts.dt, "exact", disturbances=disturbances,
+                  actuator_limit=opts.Q_max if opts.limit else None)
     q0, qd0, _ = ref(0.0)
     x0 = np.concatenate([q0, qd0])
     size = "big" if amp >= 0.5 else "small"
-    scenario = f"{size}-amplitude{'-lugre' if args.lugre else ''}" + (
-        "-no-limit" if args.no_limit else ("-antiwindup" if antiwindup else "-no-antiwindup"))
-    return ClosedLoopRun(scenario, plant, ReferenceTracking(tracker, ref), x0, args.steps,
-                         {"nominal": f"q^N = {amp:g} sin({args.omega:g} t)", "A_c": A_c})
+    scenario = f"{size}-amplitude{'-lugre' if opts.lugre else ''}" + (
+        "-no-limit" if not opts.limit else ("-antiwindup" if antiwindup else "-no-antiwindup"))
+    return ClosedLoopRun(scenario, plant, ReferenceTracking(tracker, ref), x0, opts.steps,
+                         {"nominal": f"q^N = {amp:g} sin({opts.omega:g} t)", "A_c": A_c})
 
 
-# Module-level EXPERIMENTS (no PROBLEM): the oscillator has no horizon problem to compare here.
-EXPERIMENTS = [
-    Experiment(
-        "vdp-saturation",
-        "§3.5: RFPT adaptive PID on the modified van der Pol (3.38) with the approximate model (3.39), "
-        "Q_max = 300, anti-windup scheme (--no-antiwindup to see the windup), small/big amplitude, --lugre",
-        lambda args: run_experiment(args, "vdp-saturation", make_run), _arguments),
-]
+register_experiment(Experiment(
+    "vdp-saturation",
+    "§3.5: RFPT adaptive PID on the modified van der Pol (3.38) with the approximate model (3.39), Q_max = 300, "
+    "anti-windup scheme (antiwindup off to see the windup), small/big amplitude, lugre",
+    SaturationOptions, lambda opts, ctx: run_closed_loop("vdp-saturation", opts, ctx, make_run), section="§3.5"))

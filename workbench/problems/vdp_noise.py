@@ -87,7 +87,6 @@ def build_drag_model(reading: str = "units") -> Model:
 
 
 # ====================================================================== methods (named scenarios)
-import argparse
 import math
 import re
 from dataclasses import dataclass, field
@@ -95,10 +94,11 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.experiments.catalog import Experiment
-from workbench.core.io import atomic_write_json
 from workbench.blocks.sensors import NOISE_KINDS, SCALE_READINGS, NoiseModel, Sensor
-from workbench.experiments.study import StudyDefinition
+from workbench.experiments.base import Experiment, RunContext, register_experiment
+from workbench.experiments.options import Options, option
+from workbench.experiments.result import ExperimentResult
+from workbench.experiments.study import StudyDefinition, StudyOptions, register_study
 
 DT = 1e-3            # δt = τ [s], §4.4/§4.5.2
 T_END = 10.0         # [s], thesis silent
@@ -493,41 +493,44 @@ def figures(results: list[dict], out: Path) -> list[str]:
 MAIN_METHODS = ("fpi-1", "fpi-1-warmup", "fpi-2", "ukf-thesis", "ukf-thesis-2z", "ukf-standard", "ukf-thesis-2z-L12")
 
 
-def add_loop_arguments(parser: argparse.ArgumentParser, scale_default: str = "std") -> None:
+@dataclass(frozen=True, kw_only=True)
+class LoopOptions(Options):
     """Options shared by the chapter-4 experiments and studies (defaults: the thesis' or, where it
     is silent, the documented ones)."""
-    parser.add_argument("--scale-reading", choices=SCALE_READINGS, default=scale_default,
-                        help="'std': amplitude = standard deviation (logistic s = std·√3/π, uniform N_A = std·√12); "
-                             "'parameter': the distribution's own parameter (uniform N_A, Gaussian σ, logistic s)")
-    parser.add_argument("--warmup", type=float, default=None,
-                        help="switch adaptation on at this time [s] (default: the method's, 0 = from rest)")
-    parser.add_argument("--t-end", type=float, default=T_END, help="duration [s]")
-    parser.add_argument("--transient", type=float, default=TRANSIENT, help="initial part omitted from the metrics [s]")
-    parser.add_argument("--ukf-repair", action="store_true",
-                        help="on a Cholesky failure symmetrise P and add jitter before giving up (counted either way)")
-    parser.add_argument("--ukf-discretisation", choices=("explicit", "symplectic"), default="explicit",
-                        help="Euler form of the UKF's process model (4.10)")
+
+    scale_reading: str = option("std", "'std': amplitude = standard deviation (logistic s = std·√3/π, uniform N_A = "
+                                "std·√12); 'parameter': the distribution's own parameter (uniform N_A, Gaussian σ, "
+                                "logistic s)", choices=SCALE_READINGS)
+    warmup: float | None = option(None, "switch adaptation on at this time (None: the method's; 0 = from rest)",
+                                  unit="s", low=0.0)
+    t_end: float = option(T_END, "duration", unit="s", low=0.0, low_open=True)
+    transient: float = option(TRANSIENT, "initial part omitted from the metrics", unit="s", low=0.0)
+    ukf_repair: bool = option(False, "on a Cholesky failure symmetrise P and add jitter before giving up (counted "
+                              "either way)")
+    ukf_discretisation: str = option("explicit", "Euler form of the UKF's process model (4.10)",
+                                     choices=("explicit", "symplectic"))
+
+    def check(self) -> None:
+        if not self.t_end > self.transient:
+            raise ValueError(f"t_end, transient: need t_end > transient ≥ 0, got {self.t_end}, {self.transient}")
+
+    def loop_options(self) -> dict:
+        opts = {"scale_reading": self.scale_reading, "t_end": self.t_end, "transient": self.transient,
+                "ukf_repair": self.ukf_repair, "ukf_discretisation": self.ukf_discretisation}
+        if self.warmup is not None:
+            opts["warmup"] = self.warmup
+        return opts
 
 
-def loop_options(args: argparse.Namespace) -> dict:
-    opts = {"scale_reading": args.scale_reading, "t_end": args.t_end, "transient": args.transient,
-            "ukf_repair": bool(args.ukf_repair), "ukf_discretisation": args.ukf_discretisation}
-    if args.warmup is not None:
-        if args.warmup < 0:
-            raise ValueError(f"warmup: must be ≥ 0 s, got {args.warmup}")
-        opts["warmup"] = args.warmup
-    if not args.t_end > args.transient >= 0:
-        raise ValueError(f"t_end/transient: need t_end > transient ≥ 0, got {args.t_end}, {args.transient}")
-    return opts
+@dataclass(frozen=True, kw_only=True)
+class FiltersStudyOptions(StudyOptions, LoopOptions):
+    """§4.5 grid: FPI-1, FPI-2 and the UKFs over the noise conditions and seeds."""
+
+    omega: float = option(2.0, "ω of q^N = 0.5 sin(ωt) + 0.08", unit="rad/s", low=0.0)
 
 
-def _add_study_arguments(parser: argparse.ArgumentParser) -> None:
-    add_loop_arguments(parser)
-    parser.add_argument("--omega", type=float, default=2.0, help="ω of q^N = 0.5 sin(ωt) + 0.08 [rad/s]")
-
-
-def _study_options(args: argparse.Namespace) -> dict:
-    return {**loop_options(args), "omega": args.omega}
+def _study_options(opts: FiltersStudyOptions) -> dict:
+    return {**opts.loop_options(), "omega": opts.omega}
 
 
 FILTERS_VS_UKF = StudyDefinition(
@@ -547,7 +550,7 @@ FILTERS_VS_UKF = StudyDefinition(
     thesis_key=thesis_family,
     figures=figures,
     verdicts=verdicts,
-    add_arguments=_add_study_arguments,
+    options=FiltersStudyOptions,
     case_options=_study_options,
 )
 
@@ -564,13 +567,20 @@ def _affine_conditions(amplitude: float = NA_4_4) -> dict:
     return out
 
 
-def _add_affine_arguments(parser: argparse.ArgumentParser) -> None:
-    add_loop_arguments(parser, scale_default="parameter")
-    parser.add_argument("--drag-reading", choices=DRAG_READINGS, default="units", help="reading of (3.38)/Table 4.1")
+@dataclass(frozen=True, kw_only=True)
+class AffineLoopOptions(LoopOptions):
+    scale_reading: str = option("parameter", "'parameter': N_A is the width of the uniform noise, as §4.4 writes it; "
+                                "'std': the amplitude is its standard deviation", choices=SCALE_READINGS)
+    drag_reading: str = option("units", "reading of (3.38)/Table 4.1", choices=DRAG_READINGS)
 
 
-def _affine_options(args: argparse.Namespace) -> dict:
-    return {**loop_options(args), "drag_reading": args.drag_reading}
+@dataclass(frozen=True, kw_only=True)
+class AffineStudyOptions(StudyOptions, AffineLoopOptions):
+    """§4.4 grid: continuous FPI + affine window against the non-adaptive PID over the motions."""
+
+
+def _affine_options(opts: AffineLoopOptions) -> dict:
+    return {**opts.loop_options(), "drag_reading": opts.drag_reading}
 
 
 def affine_verdicts(summary: dict) -> list[dict]:
@@ -609,20 +619,18 @@ NOISE_AFFINE = StudyDefinition(
     base_case={"system": "drag", "shift": 0.0, "trace_every": 10, "scale_reading": "parameter"},
     figures=figures,
     verdicts=affine_verdicts,
-    add_arguments=_add_affine_arguments,
+    options=AffineStudyOptions,
     case_options=_affine_options,
 )
-STUDIES = [FILTERS_VS_UKF, NOISE_AFFINE]
+register_study(FILTERS_VS_UKF)
+register_study(NOISE_AFFINE)
 
 
-def _save_run(out: Path, result: dict, case: dict) -> list[str]:
-    """Log and configuration (workbench.loop.log.save_log) and the §4.5.2-style figure of one run."""
-    import matplotlib.pyplot as plt
+def _run_figure(log, case: dict):
+    """The §4.5.2-style figure of one run."""
+    from workbench.report.figures import new_figure
 
-    from workbench.loop.log import save_log
-    log = result.pop("log")
-    files = [str(save_log(log, out, "log", config={"case": case}))]
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    fig, axes = new_figure(2, 2, figsize=(12, 8))
     t = log.time
     axes[0, 0].plot(t, log["q_nominal"][:, 0], "k--", lw=0.8, label="q^N")
     axes[0, 0].plot(t, log["q"][:, 0], lw=0.8, label="q (true)")
@@ -647,60 +655,82 @@ def _save_run(out: Path, result: dict, case: dict) -> list[str]:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    path = out / "run.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    files.append(str(path))
-    return files
+    return fig
 
 
-def _filters_vs_ukf_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--method", choices=sorted(METHODS), default="fpi-2", help="controller + filter (named scenario)")
-    parser.add_argument("--noise", choices=NOISE_KINDS, default="gaussian", help="measurement noise shape")
-    parser.add_argument("--amplitude", type=float, default=1e-4, help="noise amplitude [m] (see --scale-reading)")
-    parser.add_argument("--seed", type=int, default=0, help="noise seed (the same seed gives every method the same noise)")
-    parser.add_argument("--omega", type=float, default=2.0, help="ω of q^N = 0.5 sin(ωt) + 0.08 [rad/s]")
-    add_loop_arguments(parser)
+@dataclass(frozen=True, kw_only=True)
+class FiltersVsUKFOptions(LoopOptions):
+    """§4.5: one chapter-4 method under one noise condition and seed."""
+
+    method: str = option("fpi-2", "controller + filter (a named method)", choices=tuple(sorted(METHODS)))
+    noise: str = option("gaussian", "measurement noise shape", choices=NOISE_KINDS)
+    amplitude: float = option(1e-4, "noise amplitude (see scale_reading)", unit="m", low=0.0)
+    seed: int = option(0, "noise seed (the same seed gives every method the same noise)", low=0)
+    omega: float = option(2.0, "ω of q^N = 0.5 sin(ωt) + 0.08", unit="rad/s", low=0.0)
 
 
-def _run_filters_vs_ukf(args: argparse.Namespace) -> dict:
-    if not (math.isfinite(args.amplitude) and args.amplitude >= 0):
-        raise ValueError(f"amplitude: must be finite and ≥ 0, got {args.amplitude}")
-    case = {"system": "vdp", "method": args.method, "noise": args.noise, "amplitude": args.amplitude,
-            "seed": args.seed, "omega": args.omega, **loop_options(args)}
+def _run_filters_vs_ukf(opts: FiltersVsUKFOptions, context: RunContext) -> ExperimentResult:
+    case = {"system": "vdp", "method": opts.method, "noise": opts.noise, "amplitude": opts.amplitude,
+            "seed": opts.seed, "omega": opts.omega, **opts.loop_options()}
     result = run_case(case, keep_log=True)
-    files = _save_run(Path(args.out), result, case)
+    log = result.pop("log")
+    figures = {"run": _run_figure(log, case)} if context.figures else {}
     summary = {"experiment": "vdp-filters-vs-ukf", "case": case, "status": result["status"],
                "diverged": result["diverged"], "divergence": result.get("divergence"),
                "filter_failures": result["filter_failures"], "filter_resets": result["filter_resets"],
                "metrics": result["metrics"], "thesis": THESIS_TABLES.get(
-                   next((c for c, v in CONDITIONS.items() if v["noise"] == args.noise and v["amplitude"] == args.amplitude), ""), {}
-               ).get(thesis_family(args.method) or "", None),
-               "filter_report": result["filter_report"], "files": files}
-    atomic_write_json(Path(args.out) / "summary.json", summary)
-    return summary
+                   next((c for c, v in CONDITIONS.items() if v["noise"] == opts.noise and v["amplitude"] == opts.amplitude), ""), {}
+               ).get(thesis_family(opts.method) or "", None),
+               "filter_report": result["filter_report"], "files": ["log.nc"] + (["run.png"] if figures else [])}
+    m = result["metrics"].get("true", {})
+    lines = [f"vdp-filters-vs-ukf {opts.method}, {opts.noise} noise {opts.amplitude:g} m, seed {opts.seed}: "
+             f"{'DIVERGED (' + str(result.get('divergence')) + ')' if result['diverged'] else 'completed'}"]
+    if m:
+        lines.append(f"  true state: MAE q {m['mae_q']:.3g} m, MSE q {m['mse_q']:.3g} m², MAE q̇ {m['mae_qd']:.3g} m/s")
+    if summary["thesis"]:
+        t = summary["thesis"]
+        lines.append(f"  thesis ({thesis_family(opts.method)}): MAE q {t['mae_q']:.3g}, MSE q {t['mse_q']:.3g}, "
+                     f"MAE q̇ {t['mae_qd']:.3g}")
+    if result["filter_failures"]:
+        lines.append(f"  filter failures: {result['filter_failures']} (resets {result['filter_resets']})")
+    return ExperimentResult("experiment", summary, {"experiment": "vdp-filters-vs-ukf", "case": case}, figures,
+                            experiment="vdp-filters-vs-ukf", options=opts, logs={"log": log}, lines=lines)
 
 
-def _noise_affine_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seeds", type=int, default=1, help="noise seeds per noisy condition (0, 1, …)")
-    parser.add_argument("--workers", type=int, default=None, help="parallel worker processes (default: all cores)")
-    _add_affine_arguments(parser)
+@dataclass(frozen=True, kw_only=True)
+class NoiseAffineOptions(AffineLoopOptions):
+    """§4.4: the 2 methods × 3 motions × {no noise, uniform 6e-3} grid, through the study runner."""
+
+    seeds: int = option(1, "noise seeds per noisy condition (0, 1, …)", low=1)
+    workers: int | None = option(None, "parallel worker processes (None: all cores)", low=1)
 
 
-def _run_noise_affine(args: argparse.Namespace) -> dict:
+def _run_noise_affine(opts: NoiseAffineOptions, context: RunContext) -> ExperimentResult:
     """The §4.4 grid (2 methods × 3 motions × {no noise, uniform 6e-3}) through the study runner."""
+    import tempfile
+
     from workbench.experiments.study import run_study
-    NOISE_AFFINE._module = __name__  # type: ignore[attr-defined]
-    summary = run_study(NOISE_AFFINE, Path(args.out), seeds=args.seeds, workers=args.workers,
-                        options=_affine_options(args), progress=True)
-    return {k: summary[k] for k in ("study", "aggregate", "verdicts", "figures", "wall_time_s", "out")}
+    with tempfile.TemporaryDirectory() as tmp:
+        work = context.workdir or Path(tmp)
+        summary = run_study(NOISE_AFFINE, work, seeds=opts.seeds, workers=opts.workers,
+                            options=_affine_options(opts), progress=context.progress)
+        artifacts = {name: (work / name).read_text() for name in ("study.json", "study.md")}
+        figures = {Path(f).stem: Path(f).read_bytes() for f in summary["figures"]}
+    out = {k: summary[k] for k in ("study", "aggregate", "verdicts", "figures", "wall_time_s", "out")}
+    lines = [f"vdp-noise-affine (§4.4): {summary['computed']} runs computed, {summary['reused']} reused, "
+             f"{summary['wall_time_s']:.1f} s"]
+    for v in summary.get("verdicts", []):
+        state = "holds" if v["holds"] else ("n/a" if v["holds"] is None else "FAILS")
+        lines.append(f"  [{state}] {v['claim']} (error on {v['error_on']})")
+    return ExperimentResult("experiment", out, {"experiment": "vdp-noise-affine", "options": opts.to_dict()},
+                            figures, artifacts, experiment="vdp-noise-affine", options=opts, lines=lines)
 
 
-EXPERIMENTS = [
-    Experiment("vdp-filters-vs-ukf", "Thesis §4.5: one chapter-4 method under one noise condition and seed "
-               "(the study `workbench study vdp-filters-vs-ukf` runs the whole grid)",
-               _run_filters_vs_ukf, _filters_vs_ukf_arguments),
-    Experiment("vdp-noise-affine", "Thesis §4.4: continuous FPI + affine window vs non-adaptive PID, fast / slow / "
-               "very slow motion, without and with uniform noise N_A = 6e-3 (one seed; the study runs more)",
-               _run_noise_affine, _noise_affine_arguments),
-]
+register_experiment(Experiment(
+    "vdp-filters-vs-ukf", "§4.5: one chapter-4 method under one noise condition and seed (the study "
+    "`workbench study vdp-filters-vs-ukf` runs the whole grid)", FiltersVsUKFOptions, _run_filters_vs_ukf,
+    section="§4.5"))
+register_experiment(Experiment(
+    "vdp-noise-affine", "§4.4: continuous FPI + affine window vs non-adaptive PID, fast / slow / very slow motion, "
+    "without and with uniform noise N_A = 6e-3 (one seed; the study runs more)", NoiseAffineOptions,
+    _run_noise_affine, section="§4.4"))

@@ -32,9 +32,15 @@ Where the thesis is silent (named readings, all selectable)
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+from workbench.experiments.base import Experiment, RunContext, register_experiment
+from workbench.experiments.identify import Identifiable, register_identifiable
+from workbench.experiments.options import Options, option
+from workbench.experiments.result import ExperimentResult
 
 from workbench.core.model import Model
 
@@ -67,6 +73,11 @@ def build_model() -> Model:
     """The van der Pol oscillator (5.1) with variants ``exact`` and ``approximate`` (§5.1.1)."""
     return Model.from_inverse_dynamics("vdp", ["q"], EXACT_5_1_1, inverse_dynamics, controls=["u"],
                                        variants={"approximate": APPROXIMATE_5_1_1})
+
+
+register_identifiable(Identifiable("vdp-pso", build_model, IDENTIFIED, "approximate", (0.2, 5.0),
+                                   IDENTIFICATION["combinations"], aliases=IDENTIFICATION["aliases"]))
+
 
 
 def nominal_trajectory(kind: str = "sinusoid", shift: float = 0.0, amplitude: float | None = None,
@@ -105,54 +116,63 @@ def combinations(theta: "np.ndarray | dict") -> dict[str, float]:
 # ---------------------------------------------------------------------------------------------
 # Experiment vdp-pso-online (§5.1.2)
 # ---------------------------------------------------------------------------------------------
-def _add_arguments(parser) -> None:
-    g = parser.add_argument_group("trajectory")
-    g.add_argument("--shift", type=float, default=0.0, help="trajectory shift [m] (§5.1.2.1: −0.5, 0, +0.5)")
-    g.add_argument("--trajectory", choices=("sinusoid", "growing"), default="sinusoid",
-                   help="sinusoid (§5.1.2.1) or growing amplitude and frequency (§5.1.2.2)")
-    g.add_argument("--duration", type=float, default=10.0, help="run length [s] (reading)")
-    g.add_argument("--dt", type=float, default=1e-3, help="δt [s] (§5.1.2: 1e-3)")
-    g.add_argument("--start", choices=("rest", "nominal"), default="rest",
-                   help="initial state: at rest at q = 0 (reading; the thesis shows an initial transient) "
-                        "or on the nominal trajectory")
-    g.add_argument("--settle", type=float, default=2.0,
-                   help="the error ranges are taken for t >= SETTLE [s] (reading: after the initial transient)")
-    g = parser.add_argument_group("RFPT controller (3.3), (3.14)")
-    g.add_argument("--Lambda", type=float, default=6.0, help="Λ [1/s] (§5.1.2: 6)")
-    g.add_argument("--K-c", dest="K_c", type=float, default=1e6, help="K_c (§5.1.2: 1e6)")
-    g.add_argument("--B-c", dest="B_c", type=float, default=-1.0, help="B_c (§5.1.2: −1)")
-    g.add_argument("--A-c-times-K-c", dest="A_c_K_c", type=float, default=0.1, help="A_c·K_c (§5.1.2: 0.1)")
-    g = parser.add_argument_group("online PSO (5.2)")
-    g.add_argument("--c1", type=float, default=1.0)
-    g.add_argument("--c2", type=float, default=0.2)
-    g.add_argument("--c3", type=float, default=2.1)
-    g.add_argument("--c4", type=float, default=None,
-                   help="random term of (5.2); default: 0 for sinusoid, 2 for growing (the thesis' pairing)")
-    g.add_argument("--window", type=int, default=12, help="last visited points in the cost (§5.1.2: 12)")
-    g.add_argument("--period", type=int, default=30, help="model replaced every N steps (§5.1.2: 30)")
-    g.add_argument("--iterations-per-step", type=int, default=1, help="PSO iterations per control cycle (reading)")
-    g.add_argument("--particles", type=int, default=16, help="swarm size (reading: 2^4, Fig. 5.23)")
-    g.add_argument("--init", choices=("vertices", "uniform"), default="vertices")
-    g.add_argument("--spread", type=float, default=0.5)
-    g.add_argument("--rand", choices=("per-particle", "per-component"), default="per-particle")
-    g.add_argument("--boundary", choices=("clip", "reflect"), default="clip")
-    g.add_argument("--bounds", type=float, nargs=2, default=list(IDENTIFICATION["bounds_factors"]),
-                   metavar=("LOW", "HIGH"), help="search box as factors of the initial approximate model")
-    g.add_argument("--rescore", action="store_true",
-                   help="re-evaluate the stored bests on every new window (default: keep the cost stored "
-                        "with each best, the thesis' [k_bl, m_bl, b_bl, a_bl, cost_bl] rows)")
-    g.add_argument("--replace", choices=("always", "if-better"), default="always")
-    g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--no-baselines", dest="baselines", action="store_false",
-                   help="skip the offline fits of the whole log (thesis PSO, pyswarms, DE, least squares)")
-    g.add_argument("--quiet", action="store_true", help="no progress bars")
+@dataclass(frozen=True, kw_only=True)
+class PSOOnlineOptions(Options):
+    """§5.1.2: RFPT control of the van der Pol oscillator with online PSO identification."""
+
+    shift: float = option(0.0, "trajectory shift (§5.1.2.1: −0.5, 0, +0.5)", unit="m")
+    trajectory: str = option("sinusoid", "sinusoid (§5.1.2.1) or growing amplitude and frequency (§5.1.2.2)",
+                             choices=("sinusoid", "growing"))
+    duration: float = option(10.0, "run length (a reading)", unit="s", low=0.0, low_open=True)
+    dt: float = option(1e-3, "δt (§5.1.2: 1e-3)", unit="s", low=0.0, low_open=True)
+    start: str = option("rest", "initial state: at rest at q = 0 (a reading; the thesis shows an initial transient) "
+                        "or on the nominal trajectory", choices=("rest", "nominal"))
+    settle: float = option(2.0, "the error ranges are taken for t ≥ settle (a reading: after the initial transient)",
+                           unit="s", low=0.0)
+    Lambda: float = option(6.0, "Λ of the kinematic block (§5.1.2: 6)", unit="1/s", low=0.0, low_open=True)
+    K_c: float = option(1e6, "K_c of the RFPT (3.14) (§5.1.2: 1e6)")
+    B_c: float = option(-1.0, "B_c of the RFPT (3.14) (§5.1.2: −1)")
+    A_c_K_c: float = option(0.1, "A_c·K_c of the RFPT (3.14) (§5.1.2: 0.1)", flag="--A-c-times-K-c")
+    c1: float = option(1.0, "c1 of the PSO update (5.2)")
+    c2: float = option(0.2, "c2 of the PSO update (5.2)")
+    c3: float = option(2.1, "c3 of the PSO update (5.2)")
+    c4: float | None = option(None, "random term c4 of (5.2) (None: 0 for sinusoid, 2 for growing, the thesis' pairing)")
+    window: int = option(12, "last visited points in the cost (§5.1.2: 12)", low=1)
+    period: int = option(30, "model replaced every N steps (§5.1.2: 30)", low=1)
+    iterations_per_step: int = option(1, "PSO iterations per control cycle (a reading)", low=1)
+    particles: int = option(16, "swarm size (a reading: 2^4, Fig. 5.23)", low=1)
+    init: str = option("vertices", "initial swarm: the box's vertices (Fig. 5.23) or uniform",
+                       choices=("vertices", "uniform"))
+    spread: float = option(0.5, "relative half-width limit of the Fig. 5.23 box", low=0.0)
+    rand: str = option("per-particle", "random numbers of (5.2) drawn per particle or per component",
+                       choices=("per-particle", "per-component"))
+    boundary: str = option("clip", "what a particle leaving the box does", choices=("clip", "reflect"))
+    bounds: tuple[float, float] = option(tuple(IDENTIFICATION["bounds_factors"]),
+                                         "search box as factors (LOW, HIGH) of the initial approximate model",
+                                         metavar=("LOW", "HIGH"))
+    rescore: bool = option(False, "re-evaluate the stored bests on every new window (default: keep the cost stored "
+                           "with each best, the thesis' [k_bl, m_bl, b_bl, a_bl, cost_bl] rows)")
+    replace: str = option("always", "replace the controller's model every period, or only if the swarm's best is "
+                          "better on the current window", choices=("always", "if-better"))
+    seed: int = option(0, "random seed of the swarm", low=0)
+    baselines: bool = option(True, "also fit the whole log offline (thesis PSO, pyswarms, DE, least squares)")
+
+    def check(self) -> None:
+        if not self.settle < self.duration:
+            raise ValueError(f"settle, duration: the error ranges start at settle = {self.settle:g} s, which must be "
+                             f"before the end of the run (duration = {self.duration:g} s)")
+        lo, hi = self.bounds
+        if not 0 < lo < 1 < hi:
+            raise ValueError(f"bounds: expected 0 < LOW < 1 < HIGH, got {self.bounds}")
+        if self.K_c == 0:
+            raise ValueError("K_c: must be non-zero (A_c = A_c_K_c / K_c)")
 
 
-def _figures(out, log, ctc, adaptive, settle: float) -> list[str]:
-    import matplotlib.pyplot as plt
+def _figure(log, ctc, adaptive, settle: float):
+    from workbench.report.figures import new_figure
 
     t = log.time
-    fig, axes = plt.subplots(3, 2, figsize=(13, 10))
+    fig, axes = new_figure(3, 2, figsize=(13, 10))
     axes[0, 0].plot(t, log["q_nominal"][:, 0], "k--", lw=0.8, label="q^N")
     axes[0, 0].plot(t, log["q"][:, 0], lw=0.8, label="q")
     axes[0, 0].set(title="tracking (cf. Fig. 5.1)", xlabel="t [s]", ylabel="q [m]")
@@ -183,34 +203,26 @@ def _figures(out, log, ctc, adaptive, settle: float) -> list[str]:
     axes[2, 1].set(title="combinations that (5.1a) depends on / exact", xlabel="t [s]")
     axes[2, 1].legend(fontsize=7)
     fig.tight_layout()
-    path = out / "vdp_pso_online.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return [str(path)]
+    return fig
 
 
-def run_online_experiment(args) -> dict:
+def run_online_experiment(args: PSOOnlineOptions, context: RunContext) -> ExperimentResult:
     """§5.1.2: RFPT control with online PSO; then CTC / adaptive CTC with the final model."""
-    from pathlib import Path
 
     from workbench.blocks.control import RFPT
     from workbench.blocks.identification import identifiability
     from workbench.blocks.identification.baselines import run_baselines
     from workbench.blocks.identification.offline import (data_from_log, error_ranges, error_ranges_or_none, identify,
-                                                  save_log, track)
+                                                         track)
     from workbench.blocks.identification.online import run_online
-    from workbench.core.io import atomic_write_json
 
-    if args.duration <= 0 or args.dt <= 0:
-        raise ValueError(f"duration, dt: must be > 0, got {args.duration}, {args.dt}")
     c4 = (0.0 if args.trajectory == "sinusoid" else 2.0) if args.c4 is None else float(args.c4)
-    out = Path(args.out)
     model = build_model()
     reference = nominal_trajectory(args.trajectory, args.shift)
     q0, qd0, _ = reference(0.0)
     x0 = np.concatenate([q0, qd0]) if args.start == "nominal" else np.zeros(2)
     steps = int(round(args.duration / args.dt))
-    progress = not args.quiet
+    progress = context.progress
 
     def rfpt():
         return RFPT(args.K_c, args.B_c, args.A_c_K_c / args.K_c)
@@ -255,7 +267,7 @@ def run_online_experiment(args) -> dict:
     ident_whole = identifiability(cost, truth, whole, combinations=combs)
     comb_true, comb_id = combinations(truth), combinations(identified)
     details = {
-        "summary": summary, "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+        "summary": summary, "config": args.to_dict(),
         "stopped_runs": stopped, "c4": c4, "replacements": len(controller.replacements),
         "combinations": {n: {"exact": comb_true[n], "identified": comb_id[n],
                              "relative_error": comb_id[n] / comb_true[n] - 1} for n in comb_true},
@@ -276,24 +288,24 @@ def run_online_experiment(args) -> dict:
                                 "wall_time": offline.wall_time},
             **run_baselines(cost, whole, lower, upper, theta_hat, seed=args.seed, n_particles=args.particles,
                             iterations=1000, truth=truth)}
-    save_log(log, out / "log")
-    save_log(ctc, out / "log_ctc")
-    save_log(adaptive, out / "log_adaptive_ctc")
-    details["figures"] = _figures(out, log, ctc, adaptive, settle)
-    atomic_write_json(out / "details.json", details)
-    atomic_write_json(out / "summary.json", summary)
-    if not args.quiet:
-        print("last window of 12 points:\n" + ident_window.text())
-        print("whole log (500 samples):\n" + ident_whole.text())
-    return summary
+    figures = {"vdp_pso_online": _figure(log, ctc, adaptive, settle)} if context.figures else {}
+    details["figures"] = [f"{name}.png" for name in figures]
+    lines = [f"vdp-pso-online ({args.trajectory}, shift {args.shift:+g} m, c4 = {c4:g}): identified vs exact"]
+    lines.append("  " + ", ".join(f"{n} {summary['identified'][n]:.4g} ({summary['relative_errors'][n]:+.1%})"
+                                  for n in IDENTIFIED))
+    lines.append("  combinations: " + ", ".join(f"{n} {v['relative_error']:+.1%}"
+                                                for n, v in details["combinations"].items()))
+    for key, rng in summary["tracking_error_range"].items():
+        lines.append(f"  tracking error after {settle:g} s, {key}: "
+                     + ("stopped" if rng is None else f"{rng[0]:.3g} … {rng[1]:.3g} m"))
+    lines += ["  last window of 12 points: " + ident_window.text().splitlines()[0],
+              "  whole log (500 samples): " + ident_whole.text().splitlines()[0]]
+    return ExperimentResult("simulation", summary, {"experiment": "vdp-pso-online", "options": args.to_dict()},
+                            figures, {"details.json": details}, experiment="vdp-pso-online", options=args,
+                            logs={"log": log, "log_ctc": ctc, "log_adaptive_ctc": adaptive}, lines=lines)
 
 
-def _experiments():
-    from workbench.experiments.catalog import Experiment
-    return [Experiment("vdp-pso-online",
-                       "§5.1: RFPT control of the van der Pol oscillator (5.1) with online PSO (5.2) over the "
-                       "last 12 points, model replaced every 30 steps; --shift, --trajectory, --c4",
-                       run_online_experiment, _add_arguments)]
-
-
-EXPERIMENTS = _experiments()
+register_experiment(Experiment(
+    "vdp-pso-online", "§5.1: RFPT control of the van der Pol oscillator (5.1) with online PSO (5.2) over the last 12 "
+    "points, model replaced every 30 steps; shift, trajectory, c4", PSOOnlineOptions, run_online_experiment,
+    section="§5.1"))

@@ -5,7 +5,7 @@ import argparse
 from pathlib import Path
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     from workbench.experiments.sweep import load_spec, run_id, run_sweep
 
     spec = load_spec(args.file)
@@ -14,18 +14,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         done = {p.stem for p in (out / "runs").glob("*.json")} if (out / "runs").is_dir() else set()
         print(f"sweep {spec.name} ({spec.kind}): {len(spec.runs)} runs, {sum(run_id(r) in done for r in spec.runs)} "
               f"already in {out}")
-        for run in spec.runs:
-            mark = "done" if run_id(run) in done else "todo"
-            print(f"  [{mark}] {run_id(run)} " + " ".join(f"{k}={v}" for k, v in run.items()
-                                                        if k != "kind" and v is not None))
+        for run_ in spec.runs:
+            mark = "done" if run_id(run_) in done else "todo"
+            print(f"  [{mark}] {run_id(run_)} " + " ".join(f"{k}={v}" for k, v in run_.items()
+                                                         if k != "kind" and v is not None))
         return 0
     res = run_sweep(spec, out=out, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
                     progress=not args.quiet, retry_failed=args.retry_failed)
     print(f"sweep {spec.name}: {res.total} runs; {res.skipped} already done, {res.computed} computed now "
           f"({res.errors} raised), {res.lost} lost to the infrastructure; {res.wall_time_s:.1f} s")
-    print(f"results: {res.folder}  (load with workbench.experiments.sweep.load_sweep)")
+    print(f"data:        {res.folder}/  (load with workbench.experiments.sweep.load_sweep)")
     if (res.folder / "report.html").is_file() and not res.interrupted:
-        print(f"report: {res.folder / 'report.html'}")
+        print(f"html report: {res.folder / 'report.html'}")
     if res.interrupted:
         print("interrupted: run the same command again to resume")
         return 130
@@ -45,4 +45,4 @@ def register(subparsers) -> None:
     p.add_argument("--out", type=Path, default=None, help="results folder (default: [sweep] out or results/sweep-NAME)")
     p.add_argument("--retry-failed", action="store_true", help="rerun runs stored with status 'error'")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_sweep)
+    p.set_defaults(func=run)

@@ -1,0 +1,149 @@
+"""The Python API under the CLI: everything ``workbench …`` does, callable from a script or a notebook.
+
+    import workbench as wb
+    comp = wb.compare("furuta")                                  # -> Comparison
+    comp.summary                                                 # == workbench compare furuta --json
+    res = wb.run_experiment("furuta-adaptive-rhc", compare_adaptive=True, steps=1000)
+    res.summary, res.log, res.figures                            # -> ExperimentResult
+    res.save("results/far")                                      # log, config, figures, report
+
+Every function checks its arguments before computing (a ``ValueError`` naming the argument);
+options of an experiment are the fields of its options dataclass
+(``wb.experiment_options("furuta-adaptive-rhc")`` lists them with their documentation).
+"""
+from __future__ import annotations
+
+import os
+from typing import Any, Sequence
+
+from workbench.experiments.catalog import ProblemDefinition, find_experiment, load_problem
+from workbench.experiments.result import ExperimentResult, Result, check_output_folder
+
+__all__ = ["compare", "run_experiment", "run_study", "run_sweep", "experiment_options"]
+
+
+def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
+    if methods is None:
+        return None
+    if isinstance(methods, str):
+        methods = [m.strip() for m in methods.split(",")]
+    names = list(methods)
+    if not names or any(not isinstance(m, str) or not m.strip() for m in names):
+        raise ValueError(f"methods: expected method names such as 'constrained/ipopt', got {methods!r}")
+    return [m.strip() for m in names]
+
+
+def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | None = None,
+            methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: bool = True, *,
+            feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None) -> Result:
+    """Run every applicable formulation × solver of ``problem`` head to head on one scenario.
+
+    problem: a built-in name (``"furuta"``), a path to a problem file, or a ProblemDefinition;
+    scenario: its name (None: the problem's default); methods: names or 'formulation/solver'
+    (None: the problem's list, else every applicable pair); steps: receding-horizon steps to
+    replay (None: the scenario's, 50); jit: JIT-compile every method's functions where a C
+    compiler exists (False: every method in CasADi's virtual machine); feasibility_tol: the
+    violation below which a step counts as feasible; out: also save the report folder there.
+    Returns a :class:`~workbench.experiments.compare.Comparison` (``.summary`` is the ``--json``
+    dict), or, for a problem with a head-to-head of its own (arm7-ik), that run's Result.
+    """
+    import math
+
+    from workbench.core.fastcall import compiler_available
+    from workbench.experiments.compare import compare as run_compare
+
+    definition = load_problem(problem)
+    if scenario is not None and not isinstance(scenario, str):
+        raise ValueError(f"scenario: expected a name, got {scenario!r}")
+    names = _methods(methods)
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+        raise ValueError(f"steps: must be a positive integer, got {steps!r}")
+    if not isinstance(jit, bool):
+        raise ValueError(f"jit: expected True or False, got {jit!r}")
+    if not (isinstance(feasibility_tol, (int, float)) and math.isfinite(feasibility_tol) and feasibility_tol > 0):
+        raise ValueError(f"feasibility_tol: must be a finite number > 0, got {feasibility_tol!r}")
+    if out is not None:
+        check_output_folder(out)
+    jit_on = jit and compiler_available()
+    if definition.compare is not None:
+        result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on, progress=progress)
+    else:
+        result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress, jit=jit_on,
+                             feasibility_tol=feasibility_tol)
+    if out is not None:
+        result.save(out)
+    return result
+
+
+def run_experiment(name: str, *, out: "str | os.PathLike | None" = None, progress: bool = True, figures: bool = True,
+                   **options: Any) -> ExperimentResult:
+    """Run the experiment ``name`` (``workbench list`` shows them) with ``options``.
+
+    options: fields of the experiment's options dataclass (an unknown name is a ValueError that
+    lists the known ones; values are checked before anything runs); out: save the result folder
+    there (log, configuration, figures, report); progress: progress bars; figures: make the
+    thesis' figures. Returns an :class:`~workbench.experiments.result.ExperimentResult` whose
+    ``summary`` is exactly the JSON of ``workbench simulate NAME --json``.
+    """
+    from pathlib import Path
+
+    from workbench.experiments.base import RunContext
+
+    experiment = find_experiment(name)
+    opts = experiment.options.create(options)
+    folder = check_output_folder(out) if out is not None else None
+    result = experiment.run(opts, RunContext(progress=bool(progress), figures=bool(figures),
+                                             workdir=Path(folder) if folder is not None else None))
+    if folder is not None:
+        result.save(folder)
+    return result
+
+
+def experiment_options(name: str) -> str:
+    """The options of experiment ``name``: one line each, with default, unit and documentation."""
+    from workbench.experiments.options import describe_options
+    return describe_options(find_experiment(name).options)
+
+
+def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bool = True,
+              **options: Any) -> Result:
+    """Run (or resume) the grid study ``name`` (``workbench list`` shows them) in ``out``
+    (default results/study-NAME): every finished case is stored at once, so a second call
+    recomputes nothing that finished. options: the study's options dataclass fields (methods,
+    conditions, seeds, workers, fresh and its case options). Returns a Result whose summary is
+    the study.json dict."""
+    from pathlib import Path
+
+    from workbench.experiments.study import find_study, run_study as run_grid
+
+    study = find_study(name)
+    opts = study.options.create(options)
+    folder = check_output_folder(out if out is not None else Path("results") / f"study-{study.name}")
+    summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,
+                       workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh, progress=progress)
+    lines = [f"study {study.name}: {summary['computed']} runs computed, {summary['reused']} reused, "
+             f"{summary['wall_time_s']:.1f} s, in {folder}"]
+    for v in summary.get("verdicts", []):
+        state = "holds" if v["holds"] else ("n/a" if v["holds"] is None else "FAILS")
+        extra = f", {v['ukf']}" if v.get("ukf") else ""
+        lines.append(f"  [{state}] {v['claim']} (error on {v['error_on']}{extra})")
+    return Result("study", summary, {"study": study.name, "options": opts.to_dict()}, lines=lines[:15])
+
+
+def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: str | None = None,
+              workers: int | None = None, serial: bool = False, progress: bool = True,
+              retry_failed: bool = False) -> Any:
+    """Run (or resume) a sweep: ``spec`` is a path to a sweep file (TOML), its text, a mapping
+    or a loaded spec. Every finished run is stored at once under OUT/runs, so a second call
+    recomputes nothing that finished. scheduler: address of a Dask scheduler (more than one
+    machine); workers: local worker processes; serial: in this process. Returns the outcome
+    (folder, runs done, computed, errors); ``workbench.experiments.sweep.load_sweep(folder)``
+    reads the results as one table."""
+    from workbench.experiments.sweep import run_sweep as run_grid
+
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers: must be a positive integer, got {workers!r}")
+    if out is not None:
+        check_output_folder(out)
+    return run_grid(spec, out=out, scheduler=scheduler, workers=workers, serial=serial, progress=progress,
+                    retry_failed=retry_failed)

@@ -1,1 +1,0 @@
-"""CLI plug-in sub-commands: each module defines register(subparsers)."""

@@ -1,0 +1,37 @@
+"""``workbench compare PROBLEM``: every formulation × solver head to head on one scenario."""
+from __future__ import annotations
+
+import argparse
+import time
+
+from workbench.cli.common import add_output_arguments, check_paths, finish
+
+
+def run(args: argparse.Namespace) -> int:
+    from workbench.api import compare
+
+    check_paths(args)
+    t0 = time.perf_counter()
+    result = compare(args.problem, scenario=args.scenario, methods=args.methods, steps=args.steps, jit=args.jit,
+                     progress=not args.quiet)
+    name = f"compare-{result.summary.get('problem', args.problem)}"
+    finish(result, args, name)
+    print(f"wall time {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("compare", help="head-to-head comparison of formulations × solvers on one problem",
+                              description="Every applicable formulation × solver pair of a problem solves the same "
+                                          "replayed receding-horizon instances; prints the ranking and writes a "
+                                          "report folder.")
+    p.add_argument("problem", help="built-in problem name (workbench list) or path to a problem .py file")
+    p.add_argument("--scenario", default=None, help="scenario name (default: the problem's default)")
+    p.add_argument("--methods", default=None, metavar="A,B,…",
+                   help="comma-separated subset, e.g. embedded/gradient-newton,constrained/ipopt")
+    p.add_argument("--steps", type=int, default=None, metavar="N",
+                   help="receding-horizon steps to replay (default: the scenario's, 50)")
+    p.add_argument("--jit", action=argparse.BooleanOptionalAction, default=True,
+                   help="JIT-compile every method's CasADi functions where a C compiler exists (default: on)")
+    add_output_arguments(p, "comparison")
+    p.set_defaults(func=run)

@@ -1,0 +1,40 @@
+"""``workbench identify MODEL --log RUN``: identify parameters from any saved run's log.
+
+    workbench simulate robot3-pso-offline --out results/r3
+    workbench identify robot3 --log results/r3                  # its log_teaching.nc
+    workbench identify vdp --log results/v1/log.nc --method all
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from workbench.cli.common import check_json_path
+from workbench.cli.options import HelpFormatter, add_options, options_from_namespace
+
+
+def run(args: argparse.Namespace) -> int:
+    from workbench.core.io import atomic_write_json
+    from workbench.experiments.identify import IdentifyOptions, identify_from_log
+
+    check_json_path(args.json)
+    options = options_from_namespace(IdentifyOptions, args)
+    result = identify_from_log(args.model, args.log, progress=not args.quiet, **options.to_dict())
+    print(result.text())
+    if args.json:
+        atomic_write_json(args.json, result.summary)
+        print(f"json: {args.json}")
+    return 0
+
+
+def register(subparsers) -> None:
+    from workbench.experiments.identify import IdentifyOptions
+
+    p = subparsers.add_parser("identify", help="identify model parameters from a saved run's log (PSO 5.2)",
+                              description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("model", help="identifiable model: robot3, vdp")
+    p.add_argument("--log", required=True, type=Path, help="run folder or log file (.nc / .npz)")
+    add_options(p, IdentifyOptions, "identification options")
+    p.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the summary JSON here")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)

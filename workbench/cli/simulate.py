@@ -1,0 +1,39 @@
+"""``workbench simulate NAME [options]``: one named experiment; its options come from its
+options dataclass (``workbench simulate NAME --help``)."""
+from __future__ import annotations
+
+import argparse
+
+from workbench.cli.common import add_output_arguments, check_paths, default_out, finish
+from workbench.cli.options import HelpFormatter, add_options, options_from_namespace
+
+
+def run(args: argparse.Namespace) -> int:
+    from workbench.experiments.base import RunContext
+    from workbench.experiments.catalog import find_experiment
+
+    check_paths(args)
+    experiment = find_experiment(args.experiment)
+    options = options_from_namespace(experiment.options, args)
+    if not args.no_report and args.out is None:
+        args.out = default_out(experiment.name)  # also the work folder of a resumable run inside
+    result = experiment.run(options, RunContext(progress=not args.quiet, figures=not args.no_figures,
+                                                workdir=args.out))
+    return finish(result, args, experiment.name)
+
+
+def register(subparsers) -> None:
+    from workbench.experiments.catalog import all_experiments
+
+    experiments = all_experiments()
+    p = subparsers.add_parser("simulate", help="run a named experiment (workbench list shows them)",
+                              formatter_class=HelpFormatter,
+                              description="Run a named experiment of the thesis. "
+                                          "workbench simulate NAME --help lists its options.")
+    names = p.add_subparsers(dest="experiment", metavar="NAME", required=True)
+    for name, exp in sorted(experiments.items()):
+        sub = names.add_parser(name, help=exp.description, formatter_class=HelpFormatter, description=exp.description)
+        add_options(sub, exp.options, "experiment options")
+        add_output_arguments(sub)
+        sub.add_argument("--no-figures", action="store_true", help="skip the figures")
+        sub.set_defaults(func=run)

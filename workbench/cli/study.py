@@ -1,0 +1,51 @@
+"""``workbench study NAME``: run (or resume) a grid study — methods × conditions × seeds.
+
+    workbench study vdp-filters-vs-ukf --json out.json
+    workbench study vdp-filters-vs-ukf --seeds 5 --workers 2 --methods fpi-2,ukf-thesis-2z
+
+Finished runs are stored one file each under OUT/runs (default results/study-NAME), so an
+interrupted study resumes where it stopped; --fresh recomputes everything.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from workbench.cli.common import check_json_path
+from workbench.cli.options import HelpFormatter, add_options, options_from_namespace
+
+
+def run(args: argparse.Namespace) -> int:
+    from workbench.api import run_study
+    from workbench.core.io import atomic_write_json
+    from workbench.experiments.study import find_study
+
+    check_json_path(args.json)
+    study = find_study(args.study)
+    options = options_from_namespace(study.options, args)
+    out = args.out or Path("results") / f"study-{study.name}"
+    result = run_study(study.name, out=out, progress=not args.quiet, **options.to_dict())
+    print(result.text())
+    print(f"md   report: {Path(out) / 'study.md'}")
+    print(f"data:        {out}/ (study.json, runs/)")
+    if args.json:
+        atomic_write_json(args.json, result.summary)
+        print(f"json:        {args.json}")
+    return 0
+
+
+def register(subparsers) -> None:
+    from workbench.experiments.study import all_studies
+
+    p = subparsers.add_parser("study", help="grid study: methods × conditions × seeds in parallel (resumable)",
+                              description=__doc__, formatter_class=HelpFormatter)
+    names = p.add_subparsers(dest="study", metavar="NAME", required=True)
+    for name, study in sorted(all_studies().items()):
+        sub = names.add_parser(name, help=study.description.split(":")[0], description=study.description,
+                               formatter_class=HelpFormatter)
+        add_options(sub, study.options, "study options")
+        g = sub.add_argument_group("output")
+        g.add_argument("--json", type=Path, default=None, metavar="PATH", help="also write the summary JSON here")
+        g.add_argument("--out", type=Path, default=None, metavar="DIR", help="study folder (default results/study-NAME)")
+        g.add_argument("--quiet", action="store_true", help="no progress bar")
+        sub.set_defaults(func=run)

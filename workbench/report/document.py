@@ -1,0 +1,300 @@
+"""One report content, two formats: Markdown (figures as PNG files beside it) and one
+self-contained HTML file (figures embedded), plus the number formatting every renderer shares."""
+from __future__ import annotations
+
+import base64
+import html
+import io
+import platform
+import re
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from workbench.core.io import atomic_write_bytes, atomic_write_text
+
+__all__ = ["Document", "GENERATED_PREFIX", "TOLERANCE_KEYS", "timing_table", "fmt", "us", "cell", "flatten",
+           "dist_row", "machine_table", "fig_bytes", "speed_ratio"]
+
+GENERATED_PREFIX = "generated "
+TOLERANCE_KEYS = re.compile(r"(tol|eps|gtol|xtol|ftol|max_iter|alpha|a1|a2|beta)", re.I)
+
+
+@dataclass
+class Document:
+    """A report as blocks, written both as Markdown (figures as PNG files beside it) and as one
+    self-contained HTML file (figures embedded as base64)."""
+
+    title: str
+    blocks: list[tuple] = field(default_factory=list)
+
+    def heading(self, text: str, level: int = 2) -> None:
+        self.blocks.append(("h", level, text))
+
+    def para(self, text: str) -> None:
+        self.blocks.append(("p", text))
+
+    def bullets(self, items: Iterable[str]) -> None:
+        self.blocks.append(("ul", list(items)))
+
+    def table(self, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+        self.blocks.append(("table", list(header), [[str(c) for c in r] for r in rows]))
+
+    def code(self, text: str, lang: str = "") -> None:
+        self.blocks.append(("code", text, lang))
+
+    def figure(self, name: str, caption: str, png: bytes) -> None:
+        self.blocks.append(("fig", name, caption, png))
+
+    def add_markdown(self, text: str, folder: Path | None = None, skip_title: bool = True) -> None:
+        """Append a Markdown text written by someone else (headings, tables, lists, code, images,
+        paragraphs), so its content appears in both formats; images are read from ``folder``."""
+        lines = text.splitlines()
+        i, para = 0, []
+
+        def flush() -> None:
+            if para:
+                self.para(" ".join(para))
+                para.clear()
+        while i < len(lines):
+            line = lines[i].rstrip()
+            if not line.strip():
+                flush()
+            elif line.startswith("```"):
+                flush()
+                j = i + 1
+                while j < len(lines) and not lines[j].startswith("```"):
+                    j += 1
+                self.code("\n".join(lines[i + 1:j]), line[3:].strip())
+                i = j
+            elif line.startswith("#"):
+                flush()
+                level = len(line) - len(line.lstrip("#"))
+                if not (skip_title and level == 1):
+                    self.heading(line[level:].strip(), min(level + 1, 6))
+            elif line.startswith("|"):
+                flush()
+                rows = []
+                while i < len(lines) and lines[i].startswith("|"):
+                    cells = [c.strip() for c in lines[i].strip().strip("|").split("|")]
+                    if not all(re.fullmatch(r":?-{2,}:?", c) for c in cells):
+                        rows.append(cells)
+                    i += 1
+                i -= 1
+                if rows:
+                    self.table(rows[0], rows[1:])
+            elif re.match(r"\s*[-*] ", line):
+                flush()
+                items = []
+                while i < len(lines) and re.match(r"\s*[-*] ", lines[i]):
+                    items.append(re.sub(r"^\s*[-*] ", "", lines[i]).strip())
+                    i += 1
+                i -= 1
+                self.bullets(items)
+            elif (m := re.fullmatch(r"!\[(.*)\]\((.+)\)", line.strip())) and folder is not None \
+                    and (folder / m.group(2)).is_file():
+                flush()
+                self.figure(Path(m.group(2)).name, m.group(1), (folder / m.group(2)).read_bytes())
+            else:
+                para.append(line.strip())
+            i += 1
+        flush()
+
+    def markdown(self, footer: str) -> str:
+        out = [f"# {self.title}", ""]
+        for b in self.blocks:
+            if b[0] == "h":
+                out += ["#" * b[1] + " " + b[2], ""]
+            elif b[0] == "p":
+                out += [b[1], ""]
+            elif b[0] == "ul":
+                out += [f"- {x}" for x in b[1]] + [""]
+            elif b[0] == "table":
+                out.append("| " + " | ".join(b[1]) + " |")
+                out.append("|" + "---|" * len(b[1]))
+                out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in b[2]]
+                out.append("")
+            elif b[0] == "code":
+                out += [f"```{b[2]}", b[1].rstrip("\n"), "```", ""]
+            elif b[0] == "fig":
+                out += [f"![{b[2]}]({b[1]})", ""]
+        out.append(f"_{footer}_")
+        return "\n".join(out) + "\n"
+
+    def html(self, footer: str) -> str:
+        e = html.escape
+        out = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">", f"<title>{e(self.title)}</title>",
+               "<style>body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;"
+               "line-height:1.4}table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0 1em}"
+               "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}td:first-child,th:first-child"
+               "{text-align:left}th{background:#f0f0f0}pre{background:#f6f6f6;padding:0.6em;overflow-x:auto;"
+               "font-size:0.8em}figure{margin:1em 0}img{max-width:100%}figcaption{font-size:0.9em;color:#444}"
+               "</style></head><body>", f"<h1>{e(self.title)}</h1>"]
+        for b in self.blocks:
+            if b[0] == "h":
+                out.append(f"<h{b[1]}>{e(b[2])}</h{b[1]}>")
+            elif b[0] == "p":
+                out.append(f"<p>{_inline(b[1])}</p>")
+            elif b[0] == "ul":
+                out.append("<ul>" + "".join(f"<li>{_inline(x)}</li>" for x in b[1]) + "</ul>")
+            elif b[0] == "table":
+                head = "".join(f"<th>{e(h)}</th>" for h in b[1])
+                body = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in b[2])
+                out.append(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
+            elif b[0] == "code":
+                out.append(f"<pre><code>{e(b[1])}</code></pre>")
+            elif b[0] == "fig":
+                data = base64.b64encode(b[3]).decode("ascii")
+                out.append(f"<figure><img alt=\"{e(b[2])}\" src=\"data:image/png;base64,{data}\">"
+                           f"<figcaption>{e(b[2])}</figcaption></figure>")
+        out += [f"<p><em>{e(footer)}</em></p>", "</body></html>"]
+        return "\n".join(out) + "\n"
+
+    def write(self, folder: Path, stem: str = "report") -> Path:
+        """Write STEM.md, STEM.html and the figures' PNG files; returns the Markdown path."""
+        for b in self.blocks:
+            if b[0] == "fig":
+                atomic_write_bytes(folder / b[1], b[3])
+        import matplotlib
+        footer = (f"{GENERATED_PREFIX}{datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from the files "
+                  f"in this folder (matplotlib {matplotlib.__version__})")
+        atomic_write_text(folder / f"{stem}.html", self.html(footer))
+        return atomic_write_text(folder / f"{stem}.md", self.markdown(footer))
+
+
+def _inline(text: str) -> str:
+    """Minimal Markdown inline → HTML: **bold** and `code` (everything else escaped)."""
+    t = html.escape(text)
+    t = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", t)
+    return re.sub(r"`(.+?)`", r"<code>\1</code>", t)
+
+
+# ----------------------------------------------------------------------------- helpers
+def fig_bytes(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, bbox_inches="tight", metadata={"Software": None})
+    return buf.getvalue()
+
+
+def fmt(v, fmt: str) -> str:
+    if v is None or isinstance(v, str):
+        return "n/a" if v is None else v
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    if not np.isfinite(f):
+        return "n/a"
+    return fmt.format(v)
+
+
+def us(v) -> str:
+    return fmt(None if v is None else float(v) * 1e6, "{:.1f}")
+
+
+def timing_table(records: pd.DataFrame, by: str | Sequence[str] = "method") -> pd.DataFrame:
+    """Per-group timing distribution of per-step records: n, end-to-end (``wall_time_s``) median,
+    p95, min, max and the solver's own (``solver_time_s``) median, p95, min [s], and the share of
+    the end-to-end time the solver itself reports (median of solver/wall)."""
+    by = [by] if isinstance(by, str) else list(by)
+    rows = []
+    for key, d in records.groupby(by, sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        w = d["wall_time_s"].astype(float)
+        s = d["solver_time_s"].astype(float) if "solver_time_s" in d else pd.Series(np.nan, index=d.index)
+        own = bool(np.any(np.isfinite(s) & (s != w)))  # a solver without its own clock falls back to wall
+        rows.append({**dict(zip(by, key)), "n": len(d), "solver_reports_own_time": own,
+                     "wall_median_s": w.median(), "wall_p95_s": w.quantile(0.95),
+                     "wall_min_s": w.min(), "wall_max_s": w.max(), "solver_median_s": s.median(),
+                     "solver_p95_s": s.quantile(0.95), "solver_min_s": s.min(),
+                     "solver_share_median": (s / w).median()})
+    return pd.DataFrame(rows)
+
+
+def machine_table(doc: Document, machine: dict | None, note: str = "") -> None:
+    doc.heading("Machine and library versions")
+    if not machine:
+        machine = render_machine()
+        note = note or "the run did not record its machine: these are the versions of the rendering machine"
+    if note:
+        doc.para(note)
+    doc.table(["item", "value"], [[k, "n/a" if v is None else v] for k, v in machine.items()])
+
+
+def render_machine() -> dict[str, Any]:
+    import os
+
+    import casadi
+    import scipy
+    return {"python": platform.python_version(), "platform": platform.platform(), "cpu_count": os.cpu_count(),
+            "casadi": casadi.__version__, "numpy": np.__version__, "scipy": scipy.__version__,
+            "pandas": pd.__version__}
+
+
+
+
+def read_config(folder: Path) -> dict[str, Any]:
+    """A saved folder's config.json (ValueError naming the file when it is missing or unreadable)."""
+    import json
+    path = Path(folder) / "config.json"
+    if not path.is_file():
+        raise ValueError(f"report: {folder} has no config.json (not a saved run)")
+    try:
+        return json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"report: {path} is not valid JSON ({exc})") from None
+
+
+def read_json(path: Path) -> Any:
+    """A JSON file of a saved folder (ValueError naming the file when it is unreadable)."""
+    import json
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"report: {path} is not valid JSON ({exc})") from None
+
+
+def flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+    """Nested dicts as dotted keys (lists kept as values)."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def cell(v) -> str:
+    """A table cell: floats with 4 significant digits, lists element-wise, None as n/a."""
+    if isinstance(v, float):
+        return fmt(v, "{:.4g}")
+    if isinstance(v, list):
+        return "[" + ", ".join(cell(x) for x in v) + "]"
+    return "n/a" if v is None else str(v)
+
+
+def dist_row(label: str, v: np.ndarray) -> list[str]:
+    """label, n, median, p95, min, max [µs] and total [s] of a timing signal."""
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return [label, "0", "n/a", "n/a", "n/a", "n/a", "n/a"]
+    return [label, str(v.size), us(np.median(v)), us(np.percentile(v, 95)), us(v.min()), us(v.max()),
+            fmt(float(v.sum()), "{:.3f}")]
+
+
+def speed_ratio(time: float | None, reference: float | None) -> str:
+    """How a time compares with a reference time, in words that cannot mislead:
+    "17× faster", "300× slower", "as fast" (within 5 %), "n/a"."""
+    if not time or not reference or not np.isfinite(time) or not np.isfinite(reference) or time <= 0 or reference <= 0:
+        return "n/a"
+    r = reference / time
+    if 1 / 1.05 <= r <= 1.05:
+        return "as fast"
+    value = r if r > 1 else 1 / r
+    digits = f"{value:.3g}" if value < 100 else f"{value:.0f}"
+    return f"{digits}× {'faster' if r > 1 else 'slower'}"

@@ -1,0 +1,62 @@
+"""Reports regenerated from a saved folder: Markdown + a self-contained HTML file (figures embedded).
+
+``render(folder)`` regenerates the report of *any* saved folder from its files alone — it never
+recomputes a run. The renderer is looked up by the ``kind`` in ``config.json`` in
+:data:`~workbench.report.renderers.registry.RENDERERS` (a folder never names code to run):
+
+* ``"comparison"`` (``workbench compare``): timing distributions per method (median, p95, min,
+  max of the end-to-end solve call beside the solver's own time), iterations, cost gaps,
+  violations, solver options and tolerances, machine and library versions, figures;
+* ``"sweep"`` (``workbench sweep``): one row per run, timing and cost gap against the grid axes;
+* ``"simulation"`` (a closed-loop folder of RunLogs ``NAME.nc`` + ``NAME.config.json``):
+  summaries, error metrics, solve-time distribution, the closed-loop figures;
+* ``"study"`` (a study folder with study.json): its tables, per-case times, figures;
+* ``"experiment"`` (any other folder of JSON results): the JSON files as tables, the
+  configuration, and the experiment's own figures embedded.
+
+Every report is deterministic given the files (PNG figures carry no timestamp); the only
+line that changes between two renders is the final ``generated …`` line.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from workbench.report.document import read_config
+from workbench.report.renderers import comparison, experiment, simulation, study, sweep  # noqa: F401 (register)
+from workbench.report.renderers.registry import RENDERERS, register_renderer
+from workbench.report.renderers.simulation import simulation_logs
+
+__all__ = ["render", "detect_kind", "renderers", "register_renderer", "RENDERERS"]
+
+
+def renderers() -> list[str]:
+    return sorted(RENDERERS.names())
+
+
+def detect_kind(folder: str | Path) -> str:
+    """The kind of a saved folder: config.json's ``kind``, else "study" (study.json),
+    "simulation" (logs) or "experiment" (JSON results)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ValueError(f"report: no such folder {str(folder)!r}")
+    if (folder / "config.json").is_file():
+        kind = read_config(folder).get("kind")
+        if kind is not None:
+            if not isinstance(kind, str) or kind not in RENDERERS:
+                raise ValueError(f"report: {folder / 'config.json'} names the kind {kind!r}, which has no renderer; "
+                                 f"known: {', '.join(renderers())}")
+            return kind
+    if (folder / "study.json").is_file():
+        return "study"
+    if simulation_logs(folder):
+        return "simulation"
+    if any(p for p in folder.glob("*.json") if not p.name.startswith(".")):
+        return "experiment"
+    raise ValueError(f"report: {folder} has no config.json with a 'kind', no simulation logs and no JSON results "
+                     "(not a saved run)")
+
+
+def render(folder: str | Path) -> Path:
+    """Regenerate the report of a saved folder (dispatch on its kind); returns the Markdown path."""
+    folder = Path(folder)
+    return RENDERERS.get(detect_kind(folder))(folder)

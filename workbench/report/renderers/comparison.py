@@ -1,0 +1,112 @@
+"""Renderer of a comparison folder (``workbench compare``)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from workbench.report.document import (TOLERANCE_KEYS, Document, fmt, machine_table,
+                                       read_config, read_json, speed_ratio, timing_table, us)
+from workbench.report.renderers.registry import register_renderer
+from workbench.report.figures.compare import cost_violation_figure, timing_figure, trajectory_figure
+
+
+def _solver_options(doc: Document, methods: list[dict]) -> None:
+    doc.heading("Solver options and tolerances")
+    rows = []
+    for m in methods:
+        opts = m.get("effective_solver_options", m.get("solver_options", {}))
+        tols = ", ".join(f"{k}={v}" for k, v in opts.items() if TOLERANCE_KEYS.search(k)) or "-"
+        rows.append([m["name"], m["formulation"], json.dumps(m.get("formulation_options") or {}), m["solver"], tols])
+    doc.table(["method", "formulation", "formulation options", "solver", "tolerances and limits"], rows)
+    doc.code(json.dumps({m["name"]: m.get("effective_solver_options", m.get("solver_options", {})) for m in methods},
+                        indent=2), "json")
+
+
+def render_comparison(folder: str | Path, figures: bool = True) -> Path:
+    """(Re)generate report.md, report.html and the PNG figures of a saved comparison folder."""
+    folder = Path(folder)
+    cfg = read_config(folder)
+    summary = read_json(folder / "summary.json")["summary"]
+    records = pd.read_csv(folder / "records.csv")
+    traj = pd.read_csv(folder / "trajectories.csv") if (folder / "trajectories.csv").is_file() else None
+    methods = list(dict.fromkeys(records["method"]))
+    unit = "RHC step" if cfg.get("problem_kind", "horizon") == "horizon" else "solve"
+
+    doc = Document(f"Head-to-head comparison: {cfg['problem']} / {cfg['scenario']}")
+    if cfg.get("scenario_description"):
+        doc.para(cfg["scenario_description"])
+    doc.bullets([
+        f"steps: {cfg['steps']} ({cfg['instance_generation']}); every method solves exactly these instances",
+        "warm start: each method shifts its own previous controls (states by Euler roll-out)",
+        f"cost gap: (J − J_best)/max(|J_best|, 1), J_best = lowest cost with violation ≤ {cfg['feasibility_tol']:g}",
+        "times: end-to-end solve call (build time apart); the solver's own time where it reports one",
+        f"JIT: {cfg.get('jit')!s} for every method whose solver offers it"])
+
+    tt = timing_table(records)
+    own = dict(zip(tt["method"], tt["solver_reports_own_time"]))
+    doc.heading("Summary")
+    doc.table(["method", "success", "median [µs]", "p95 [µs]", "min [µs]", "solver's own median [µs]", "iterations",
+               "cost median", "gap median", "gap max", "max violation", "build [s]"],
+              [[s["method"], fmt(s["success_rate"], "{:.0%}"), us(s["solve_time_median_s"]),
+                us(s["solve_time_p95_s"]), us(s.get("solve_time_min_s")),
+                us(s["solver_time_median_s"]) if own.get(s["method"], True) else "= end-to-end*",
+                fmt(s["iterations_median"], "{:.0f}"), fmt(s["cost_median"], "{:.6g}"),
+                fmt(s["cost_gap_median"], "{:.2g}"), fmt(s.get("cost_gap_max"), "{:.2g}"),
+                fmt(s["max_violation"], "{:.2g}"), fmt(s["build_time_s"], "{:.2f}")] for s in summary])
+    ref = next((s for s in summary if s["method"] == "constrained/ipopt"), None)
+    if ref and ref["solve_time_median_s"] and ref["solve_time_median_s"] > 0:
+        doc.para("Median solve time relative to constrained/ipopt (measured in this run, one process):")
+        doc.bullets([f"{s['method']}: {speed_ratio(s['solve_time_median_s'], ref['solve_time_median_s'])}"
+                     for s in summary if s["method"] != "constrained/ipopt"])
+
+    doc.heading("Timing distributions")
+    doc.para(f"Per {unit}, over all {cfg['steps']} instances. End-to-end = the whole solve call from Python "
+             "(argument conversion, solver, result decoding); solver's own = the time the solver reports for "
+             "itself (n/a where it reports none); share = median of own/end-to-end.")
+    doc.table(["method", "n", "end-to-end median [µs]", "p95", "min", "max", "solver's own median [µs]", "p95",
+               "min", "share"],
+              [[r["method"], r["n"], us(r["wall_median_s"]), us(r["wall_p95_s"]), us(r["wall_min_s"]),
+                us(r["wall_max_s"])] + (
+                   [us(r["solver_median_s"]), us(r["solver_p95_s"]), us(r["solver_min_s"]),
+                    fmt(r["solver_share_median"], "{:.0%}")] if r["solver_reports_own_time"]
+                   else ["= end-to-end*", "", "", ""]) for r in tt.to_dict("records")])
+    if not tt["solver_reports_own_time"].all():
+        doc.para("* the solver reported no time of its own for these methods (its result carries the "
+                 "end-to-end time), so no split between solver and call overhead can be shown.")
+
+    doc.heading("Cost gaps and violations")
+    gap_rows = []
+    for m in methods:
+        d = records[records["method"] == m]
+        feas = int((d["max_violation"] <= cfg["feasibility_tol"]).sum())
+        gap_rows.append([m, f"{feas}/{len(d)}", fmt(d["max_violation"].median(), "{:.2g}"),
+                         fmt(d["max_violation"].max(), "{:.2g}"), fmt(d["cost_gap"].median(), "{:.2g}"),
+                         fmt(d["cost_gap"].quantile(0.95), "{:.2g}"), fmt(d["cost_gap"].max(), "{:.2g}")])
+    doc.table(["method", f"feasible (≤ {cfg['feasibility_tol']:g})", "violation median", "violation max",
+               "gap median", "gap p95", "gap max"], gap_rows)
+    failures = records[~records["success"].astype(bool)]
+    if not failures.empty:
+        doc.para("Failures (status counts):")
+        doc.bullets([f"{m}: {st} × {n}" for (m, st), n in failures.groupby(["method", "status"]).size().items()])
+    if cfg.get("not_applicable"):
+        doc.para("Not applicable:")
+        doc.bullets([f"{x['method']}: {x['reason']}" for x in cfg["not_applicable"]])
+
+    _solver_options(doc, cfg["methods"])
+    doc.heading("Setup")
+    doc.code(json.dumps(cfg["problem_setup"], indent=2), "json")
+    machine_table(doc, cfg.get("machine"), "recorded by the run")
+    if figures:
+        doc.heading("Figures")
+        doc.figure("solve_time.png", "Solve-time distribution per method (end-to-end and solver's own)",
+                   timing_figure(records, methods, unit))
+        doc.figure("cost_violation.png", "Cost gap and true constraint violation per step",
+                   cost_violation_figure(records, methods))
+        if traj is not None and not traj.empty:
+            doc.figure("trajectories.png", "Optimised trajectories against the reference", trajectory_figure(traj))
+    return doc.write(folder)
+
+
+register_renderer("comparison")(render_comparison)

@@ -1,0 +1,20 @@
+"""The renderer registry: a folder's ``config.json`` names a *kind*, looked up here — never a
+module or a function to import."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from workbench.core.registry import Registry
+
+__all__ = ["RENDERERS", "register_renderer"]
+
+RENDERERS: Registry[Callable[[Path], Path]] = Registry("report kind")
+
+
+def register_renderer(kind: str) -> Callable[[Callable[[Path], Path]], Callable[[Path], Path]]:
+    """Decorator: ``@register_renderer("study") def render_study(folder) -> Path`` (the report path)."""
+    def deco(fn: Callable[[Path], Path]) -> Callable[[Path], Path]:
+        RENDERERS.add(kind, fn)
+        return fn
+    return deco
