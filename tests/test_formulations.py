@@ -90,8 +90,11 @@ def test_control_bounds_are_respected_and_agree():
     assert np.max(np.abs(a.u)) <= 5e-4 + 1e-8 and np.max(np.abs(b.u)) <= 5e-4 + 1e-8
     assert a.cost > 1e-12  # the bounds bind: without them this instance is tracked exactly (J ≈ 1e-28)
     assert a.cost == pytest.approx(b.cost, rel=1e-3)
-    with pytest.raises(ValueError, match="bounds"):
-        wb.solve(wb.build_nlp(prob, "embedded"), "gradient-newton", p=p)
+    # the Newton family projects onto the box (issue 13): same optimum, bounds exact
+    c = wb.solve(wb.build_nlp(prob, "embedded"), "gradient-newton", p=p)
+    assert c.success and np.max(np.abs(c.u)) <= 5e-4
+    # J* ≈ 1.5e-9 is below IPOPT's absolute tol (1e-10 on the scaled NLP): it stops above it
+    assert c.cost <= min(a.cost, b.cost) * (1 + 1e-6)
 
 
 def test_first_order_model_goes_through_all_formulations():

@@ -30,22 +30,34 @@ def test_ipopt_and_sqp_reach_the_independent_optimum():
 
 @pytest.mark.parametrize("formulation,options", [("constrained", {}), ("single-constraint", {}),
                                                   ("single-constraint", {"beta": 1.1})])
-def test_reduced_gradient_with_table_2_1_settings(formulation, options):
+def test_reduced_gradient_with_table_2_1_preset_is_honest(formulation, options):
     prob = build()
     f_star, _ = independent_optimum()
     nlp = wb.build_nlp(prob, formulation, **options)
-    r = wb.solve(nlp, "reduced-gradient", **RG)
-    assert r.success, r.message
+    r = wb.solve(nlp, "reduced-gradient", preset="table-2.1")
+    assert r.extra["preset"].startswith("table-2.1")
     # Newton–Raphson from the unconstrained minimum raises f from 0 to ≈ 137 (thesis: ≈ 140) …
     assert 120 < r.extra["cost_after_projection"] < 160
-    # … the reduced gradient then brings it to the constrained optimum (thesis: ≈ 50), within
+    # … the reduced gradient then brings it near the constrained optimum (thesis: ≈ 50), within
     # what the stopping tolerance eps = 1e-2 on the constraint measure allows.
     assert r.cost == pytest.approx(f_star, rel=0.02)
     # The reported violation is the true max |g_k|, recomputed here independently.
     x = r.x
     g = [x @ x - 25.0, (x[0] - 2.5) ** 2 + x[1] ** 2 + x[2] ** 2 - 25.0]
     assert r.max_violation == pytest.approx(max(abs(v) for v in g), rel=1e-9)
-    assert r.max_violation > 1e-4  # it stops at |G| <= eps, not at feasibility (the documented trap)
+    assert r.max_violation > 1e-4  # it stops at |G| <= eps, not at feasibility (the documented trap) …
+    assert not r.success and r.status == "infeasible_stop"  # … so it does not report success (issue 13)
+
+
+@pytest.mark.parametrize("formulation,options", [("constrained", {}), ("single-constraint", {}),
+                                                  ("single-constraint", {"beta": 1.1})])
+def test_reduced_gradient_terminates_on_the_true_kkt_test(formulation, options):
+    prob = build()
+    f_star, _ = independent_optimum()
+    r = wb.solve(wb.build_nlp(prob, formulation, **options), "reduced-gradient", **RG)
+    assert r.success, r.message
+    assert r.max_violation <= 1e-6 and r.extra["true_reduced_gradient_norm"] <= 1e-6
+    assert r.cost == pytest.approx(f_star, rel=1e-6)
 
 
 def test_gram_schmidt_column_is_the_projected_gradient():

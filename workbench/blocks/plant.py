@@ -175,6 +175,8 @@ class Plant:
             actuator_limit = ActuatorLimit(actuator_limit)
         self.actuator_limit = actuator_limit
         self._qdd = BufferedFunction(model.forward_dynamics)  # ≈1 µs per call in the loop
+        # With an input matrix (Q = B u) the disturbance forces, generalized like Q, enter as H⁻¹F.
+        self._mass = BufferedFunction(model.mass_matrix) if model.input_matrix is not None else None
         self.reset(x0 if x0 is not None else np.zeros(model.nx))
 
     def set_parameters(self, parameters: "str | Mapping[str, float] | np.ndarray") -> None:
@@ -207,10 +209,11 @@ class Plant:
         return self.x[self.model.nq:]
 
     def step(self, Q: Sequence[float]) -> np.ndarray:
-        """Apply the generalized force Q for one step Δt; returns the new state."""
-        nq = self.model.nq
+        """Apply the controls Q for one step Δt (the generalized forces for a model without input
+        matrix; the nu controls u of Q = B u otherwise); returns the new state."""
+        nq, nu = self.model.nq, self.model.nu
         if (not self.disturbances and self.actuator_limit is None and type(Q) is np.ndarray
-                and Q.shape == (nq,) and Q.dtype == float):
+                and Q.shape == (nu,) and Q.dtype == float):
             # the common case, written out: one buffered call, no temporaries but the new state
             f, x, dt = self._qdd, self.x, self.dt
             a = f.args
@@ -225,15 +228,21 @@ class Plant:
             self.x = x_new
             return x_new
         Q = np.asarray(Q, dtype=float).reshape(-1)
-        if Q.size != nq:
-            raise ValueError(f"Q: expected {nq} generalized forces, got {Q.size}")
+        if Q.size != nu:
+            raise ValueError(f"Q: expected {nu} " + ("generalized forces" if self._mass is None else "controls")
+                             + f", got {Q.size}")
         if self.actuator_limit is not None:
             Q = self.actuator_limit.apply(Q)
         q, qd = self.q.copy(), self.qd.copy()
         F = np.zeros(nq)
         for d in self.disturbances:
             F = F + d.evaluate(qd)
-        qdd = self._qdd(q, qd, Q - F, self.parameters)[0].copy()
+        if self._mass is None:
+            qdd = self._qdd(q, qd, Q - F, self.parameters)[0].copy()
+        else:
+            qdd = self._qdd(q, qd, Q, self.parameters)[0].copy()
+            if self.disturbances:
+                qdd = qdd - np.linalg.solve(self._mass(q, qd, self.parameters)[0], F)
         for d in self.disturbances:
             d.advance(qd, self.dt)
         self.applied_force, self.disturbance_force, self.qdd_real = Q, F, qdd

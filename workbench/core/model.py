@@ -5,7 +5,8 @@ A second-order mechanical model is given as its inverse dynamics
 by CasADi automatic differentiation,
 
 * the mass matrix ``H = ∂u/∂q̈`` and the bias ``h = u(q̈ = 0)``,
-* the forward dynamics ``q̈ = H⁻¹(u − h)``,
+* the forward dynamics ``q̈ = H⁻¹(u − h)``, or ``q̈ = H⁻¹(B u − h)`` for a model with an input
+  matrix B (nq × nu, e.g. an underactuated cart-pole: one force, two coordinates),
 
 so the same equations serve the optimizer (a heavy variant), the plant (the exact variant),
 the adaptive controller (an approximate variant) and an estimator.
@@ -96,6 +97,7 @@ class Model:
     _mass: ca.Function | None = None  # (q, q̇, p) -> H
     _bias: ca.Function | None = None  # (q, q̇, p) -> h
     _qdd: ca.Function | None = None  # (q, q̇, u, p) -> q̈
+    _input_matrix: ca.Function | None = None  # (q, p) -> B (nq × nu); None: B = I (u = Q)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -107,23 +109,30 @@ class Model:
         inverse_dynamics: Callable[[ca.SX, ca.SX, ca.SX, dict[str, ca.SX]], ca.SX | Sequence],
         controls: Sequence[str] | None = None,
         variants: Mapping[str, Mapping[str, float]] | None = None,
+        input_matrix: "Callable[[ca.SX, dict[str, ca.SX]], object] | Sequence | np.ndarray | None" = None,
     ) -> "Model":
-        """Second-order model from its inverse dynamics ``u = H(q)q̈ + h(q, q̇; p)``.
+        """Second-order model from its inverse dynamics ``Q = H(q)q̈ + h(q, q̇; p)``.
 
         ``inverse_dynamics(q, qd, qdd, p)`` receives CasADi column symbols and a dict of
-        parameter symbols by name and returns the generalized forces (one per coordinate).
-        H = ∂u/∂q̈ and h = u(q̈ = 0) are derived by AD; the result must be affine in q̈
+        parameter symbols by name and returns the generalized forces Q (one per coordinate).
+        H = ∂Q/∂q̈ and h = Q(q̈ = 0) are derived by AD; the result must be affine in q̈
         (it is for every Lagrangian model), which is checked.
+
+        ``input_matrix`` B (nq × nu: numbers, or a callable ``B(q, p)`` of the coordinates and
+        the parameter dict) maps the controls to generalized forces, Q = B u, so the forward
+        dynamics are q̈ = H⁻¹(B u − h); it admits underactuated models (nu < nq). Without it
+        (default) the model is fully actuated with Q = u (one control per coordinate) and B is
+        never formed, so no expression differs from a model built without the argument.
         """
         coords = _check_names("coordinates", coordinates)
         ctrls = _check_names("controls", controls if controls is not None else [f"F{i+1}" for i in range(len(coords))])
-        if len(ctrls) != len(coords):
+        if input_matrix is None and len(ctrls) != len(coords):
             raise ValueError(
                 f"controls: a fully actuated inverse-dynamics model needs one control per coordinate "
-                f"({len(coords)}), got {len(ctrls)}"
+                f"({len(coords)}), got {len(ctrls)}; pass input_matrix=B (nq × nu) for an underactuated one"
             )
         pars = _as_parameters(parameters)
-        n = len(coords)
+        n, nu = len(coords), len(ctrls)
         q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
         p = ca.SX.sym("p", len(pars))
         pdict = {k: p[i] for i, k in enumerate(pars)}
@@ -134,10 +143,19 @@ class Model:
         if ca.depends_on(H, qdd):
             raise ValueError("inverse_dynamics: the forces must be affine in the accelerations q̈")
         h = ca.substitute(u, qdd, ca.DM.zeros(n))
-        uin = ca.SX.sym("u", n)
-        qdd_fwd = structured_solve(H, uin - h)  # H's diagonal blocks by their adjugates (workbench.core.linalg)
-        x = ca.vertcat(q, qd)
+        uin = ca.SX.sym("u", nu)
         fn = _ident(name)
+        B_fun = None
+        if input_matrix is None:
+            force = uin
+        else:
+            B = _input_matrix(input_matrix, q, pdict, n, nu)
+            if ca.depends_on(B, qd):  # pragma: no cover - q and p only are passed
+                raise ValueError("input_matrix: B may depend on q and the parameters only")
+            force = ca.mtimes(B, uin)
+            B_fun = ca.Function(f"{fn}_B", [q, p], [B], ["q", "p"], ["B"])
+        qdd_fwd = structured_solve(H, force - h)  # H's diagonal blocks by their adjugates (workbench.core.linalg)
+        x = ca.vertcat(q, qd)
         model = cls(
             name=name,
             coordinates=coords,
@@ -149,6 +167,7 @@ class Model:
             _mass=ca.Function(f"{fn}_H", [q, qd, p], [H], ["q", "qd", "p"], ["H"]),
             _bias=ca.Function(f"{fn}_h", [q, qd, p], [h], ["q", "qd", "p"], ["h"]),
             _qdd=ca.Function(f"{fn}_qdd", [q, qd, uin, p], [qdd_fwd], ["q", "qd", "u", "p"], ["qdd"]),
+            _input_matrix=B_fun,
         )
         model._set_variants(variants or {})
         return model
@@ -220,6 +239,30 @@ class Model:
         return len(self.controls)
 
     @property
+    def input_matrix(self) -> ca.Function | None:
+        """B(q; p) of Q = B u as a Function (q, p) -> B (nq × nu), or None for Q = u."""
+        return self._input_matrix
+
+    @property
+    def fully_actuated(self) -> bool:
+        """True for a first-order model, a model without input matrix (Q = u), or a square B
+        that is invertible at q = 0 with the nominal parameters."""
+        if self.order != 2 or self._input_matrix is None:
+            return True
+        if self.nu != self.nq:
+            return False
+        B = np.asarray(self._input_matrix(np.zeros(self.nq), self.parameter_values()))
+        return bool(np.linalg.matrix_rank(B) == self.nq)
+
+    def require_full_actuation(self, what: str) -> None:
+        """ValueError naming ``what`` unless every coordinate has its own control."""
+        if not self.fully_actuated:
+            raise ValueError(
+                f"model: {what} needs a fully actuated model (one independent control per coordinate), but "
+                f"{self.name!r} has nu = {self.nu} control(s) for nq = {self.nq} coordinates (input matrix B is "
+                f"{self.nq}×{self.nu}); its derivation sets the generalized force Q = H q̈ + h freely")
+
+    @property
     def n_parameters(self) -> int:
         return len(self.parameters)
 
@@ -255,13 +298,15 @@ class Model:
 
     @property
     def forward_dynamics(self) -> ca.Function:
-        """q̈ = H⁻¹(q)(u − h(q, q̇)) as a Function (q, qd, u, p) -> qdd."""
+        """q̈ = H⁻¹(q)(u − h(q, q̇)) — or H⁻¹(B u − h) with an input matrix — as a Function
+        (q, qd, u, p) -> qdd (u has nu entries)."""
         self._need_order2("forward_dynamics")
         return self._qdd
 
     @property
     def inverse_dynamics(self) -> ca.Function:
-        """u = H(q)q̈ + h(q, q̇) as a Function (q, qd, qdd, p) -> u."""
+        """Q = H(q)q̈ + h(q, q̇), the generalized forces (= u without input matrix), as a Function
+        (q, qd, qdd, p) -> u."""
         self._need_order2("inverse_dynamics")
         return self._inverse
 
@@ -307,6 +352,25 @@ def _ident(name: str) -> str:
     import re
     out = re.sub(r"[^0-9A-Za-z]+", "_", name).strip("_") or "model"
     return out if out[0].isalpha() else f"m_{out}"
+
+
+def _input_matrix(spec, q: ca.SX, pdict: dict, n: int, nu: int) -> ca.SX:
+    """B as an SX (nq × nu) from numbers or a callable B(q, p); shape and finiteness checked."""
+    if callable(spec):
+        B = spec(q, pdict)
+        if isinstance(B, (list, tuple)):
+            B = ca.vertcat(*[ca.horzcat(*row) if isinstance(row, (list, tuple)) else row for row in B])
+        B = ca.SX(B)
+    else:
+        arr = np.asarray(spec, dtype=float)
+        if arr.ndim == 1 and nu == 1:
+            arr = arr.reshape(-1, 1)
+        if arr.ndim != 2 or not np.all(np.isfinite(arr)):
+            raise ValueError(f"input_matrix: expected a finite {n}×{nu} matrix, got {np.asarray(spec).tolist()}")
+        B = ca.SX(ca.DM(arr))
+    if B.shape != (n, nu):
+        raise ValueError(f"input_matrix: expected shape {n}×{nu} (coordinates × controls), got {B.shape[0]}×{B.shape[1]}")
+    return B
 
 
 def _to_list(expr) -> list:

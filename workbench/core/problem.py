@@ -4,7 +4,8 @@
                      (2.4) or one step of differential inverse kinematics (§2.2).
 ``HorizonProblem`` — one receding-horizon step on a :class:`~workbench.core.model.Model`:
                      horizon HL, time step Δt, stage cost from :mod:`workbench.core.costs`,
-                     optional control bounds; the initial state, the reference q^N over the
+                     optional terminal cost, control and state bounds and path constraints
+                     c(q, q̇, u) ≤ 0 (problem data that every formulation carries); the initial state, the reference q^N over the
                      horizon and the model parameters are *NLP parameters*, so one built
                      problem serves every RHC step and every parameter variant.
 
@@ -28,6 +29,13 @@ from workbench.core.validation import finite_vector
 
 __all__ = ["StaticProblem", "HorizonProblem"]
 
+
+def _tolerance(value) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"feasibility_tol: must be a finite number > 0, got {value!r}")
+    return value
+
 StateCost = Callable[[ca.SX, ca.SX], ca.SX]  # (q, q_ref) -> scalar
 ControlCost = Callable[[ca.SX], ca.SX]  # (u) -> scalar
 
@@ -37,7 +45,9 @@ class StaticProblem:
     """min f(x; θ) subject to g_k(x; θ) = 0, k = 1..K (eq. 2.1).
 
     objective(x, theta) -> scalar, constraints(x, theta) -> K expressions (x, theta are
-    CasADi SX columns; theta is empty unless ``parameters`` are given). ``x0`` is the
+    CasADi SX columns; theta is empty unless ``parameters`` are given). Instead of callables,
+    ``objective`` and ``constraints`` may be CasADi expressions (SX or MX) in the symbols passed
+    as ``x`` (and ``theta`` when there are parameters) — the f and g a user already has. ``x0`` is the
     starting point every solver uses (the thesis starts the toy problem at the unconstrained
     minimum). ``parameters`` names the θ entries with default values, so one built problem
     serves a sequence of instances (e.g. inverse-kinematics steps).
@@ -50,9 +60,13 @@ class StaticProblem:
     x0: Sequence[float]
     parameters: Mapping[str, float] = field(default_factory=dict)
     description: str = ""
+    x: "ca.SX | ca.MX | None" = None
+    theta: "ca.SX | ca.MX | None" = None
+    feasibility_tol: float = 1e-6
 
     def __post_init__(self) -> None:
         self.variables = tuple(self.variables)
+        self.feasibility_tol = _tolerance(self.feasibility_tol)
         if not self.variables:
             raise ValueError("variables: at least one decision variable is required")
         self.x0 = finite_vector("x0", self.x0, len(self.variables))
@@ -62,16 +76,43 @@ class StaticProblem:
                 raise ValueError(f"parameters: {k!r} must be finite, got {v}")
         x = ca.SX.sym("x", len(self.variables))
         theta = ca.SX.sym("theta", len(self.parameters))
-        f = self.objective(x, theta)
+        objective, constraints = self._callable("objective", self.objective), self._callable("constraints", self.constraints)
+        f = objective(x, theta)
         if not isinstance(f, (ca.SX, ca.MX, ca.DM)):
             f = ca.SX(f)
         if f.numel() != 1:
             raise ValueError(f"objective: must be scalar, got shape {f.shape}")
         if not ca.depends_on(f, x):
             raise ValueError("objective: the cost does not depend on the decision variables")
-        g = self.constraints(x, theta)
+        g = constraints(x, theta)
         g = ca.vertcat(*g) if isinstance(g, (list, tuple)) else ca.vec(g)
         self._x, self._theta, self._f, self._g = x, theta, f, g
+
+    def _callable(self, what: str, spec):
+        """``spec`` itself if callable; a CasADi expression in ``self.x`` (/``self.theta``)
+        turned into (x, θ) -> expression, shapes checked."""
+        if callable(spec):
+            return spec
+        if isinstance(spec, (list, tuple)):
+            spec = ca.vertcat(*spec) if spec else ca.SX(0, 1)
+        if not isinstance(spec, (ca.SX, ca.MX, ca.DM)):
+            raise ValueError(f"{what}: expected a callable (x, theta) -> expression or a CasADi expression, "
+                             f"got {type(spec).__name__}")
+        if self.x is None:
+            raise ValueError(f"{what}: a CasADi expression needs its decision symbols; pass x=<the SX/MX column it uses>")
+        xs = self.x
+        if not xs.is_valid_input() or xs.numel() != len(self.variables):
+            raise ValueError(f"x: expected a purely symbolic column of {len(self.variables)} entries "
+                             f"(one per variable), got shape {xs.shape}")
+        args = [xs]
+        if self.parameters:
+            if self.theta is None or self.theta.numel() != len(self.parameters):
+                raise ValueError(f"theta: the expressions use {len(self.parameters)} parameter(s); pass theta=<their symbols>")
+            args.append(self.theta)
+        elif self.theta is not None and self.theta.numel():
+            raise ValueError("theta: symbols given but no parameters (name them in parameters={...})")
+        fn = ca.Function(what, args, [spec])
+        return (lambda x, th: fn(x, th)) if self.parameters else (lambda x, th: fn(x))
 
     @property
     def n(self) -> int:
@@ -113,7 +154,18 @@ class HorizonProblem:
     control_points: "all" (default) penalises every decision control u(1..M);
         "paired" penalises only u(ℓ) paired with a costed point ℓ (the literal reading of 3.27,
         Σ_{ℓ≥3} Φ(q(ℓ), F(ℓ)), which leaves u(1..order) free).
-    control_bounds: optional (lower, upper), each a scalar or one value per control.
+    control_bounds: optional (lower, upper), each a scalar or one value per control, on every
+        decision control u(1..M).
+    state_bounds: optional (lower, upper), each a scalar or nx values (x = [q; q̇], ±inf for
+        none), on every decision state x(2..M+1) (x(1) is data).
+    path_constraints: optional c(q, qd, u, p) -> expression(s), required ≤ 0 at every pair
+        (x(i+1), u(i)), i = 1..M: each decision control with the state it produces; p is the dict
+        of model-parameter symbols by name (as for ``inverse_dynamics``); for an order-1 model q is
+        the state and qd an empty column.
+    terminal_cost: optional Φ^T(q, qd, q_ref) -> scalar added at the last point: q(HL), q̇(M+1),
+        q^N(HL) (order 1: x(HL), empty, x^N(HL)).
+    feasibility_tol: the largest violation (defects, bounds, path constraints) a solver may
+        report as success; copied into every NLP.
     reference: optional q^N(t) returning nq values, used by scenarios and closed loops.
     """
 
@@ -127,6 +179,10 @@ class HorizonProblem:
     control_bounds: tuple | None = None
     reference: Callable[[float], Sequence[float]] | None = None
     name: str = ""
+    state_bounds: tuple | None = None
+    path_constraints: Callable | None = None
+    terminal_cost: Callable | None = None
+    feasibility_tol: float = 1e-6
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, Model):
@@ -148,6 +204,8 @@ class HorizonProblem:
             raise ValueError(f"control_points: expected 'all' or 'paired', got {self.control_points!r}")
         self.default_parameters = self.model.parameter_values(self.variant)
         self.lbu, self.ubu = self._bounds(self.control_bounds)
+        self.lbx, self.ubx = self._bounds(self.state_bounds, "state_bounds", self.model.nx)
+        self.feasibility_tol = _tolerance(self.feasibility_tol)
         self.name = self.name or f"{self.model.name}-HL{self.horizon}"
         # Check the cost once here, so a bad cost fails at the API boundary.
         q, qr, u = ca.SX.sym("q", self.model.nq), ca.SX.sym("qr", self.model.nq), ca.SX.sym("u", self.model.nu)
@@ -158,6 +216,20 @@ class HorizonProblem:
             dep = dep or ca.depends_on(psi, u)
         if not dep:
             raise ValueError("state_cost/control_cost: the cost does not depend on the decision variables")
+        qd = ca.SX.sym("qd", self.model.nq if self.order == 2 else 0)
+        pm = ca.SX.sym("p", self.model.n_parameters)
+        if self.terminal_cost is not None:
+            if not callable(self.terminal_cost):
+                raise ValueError("terminal_cost: expected a callable (q, qd, q_ref) -> scalar")
+            self._scalar(self.terminal_cost(q, qd, qr), "terminal_cost")
+        if self.path_constraints is not None:
+            if not callable(self.path_constraints):
+                raise ValueError("path_constraints: expected a callable (q, qd, u, p) -> expression(s) <= 0")
+            c = self.stage_constraints(q, qd, u, pm)
+            if c.numel() == 0:
+                raise ValueError("path_constraints: returned no expression")
+            if not ca.depends_on(c, ca.vertcat(q, qd, u)):
+                raise ValueError("path_constraints: the constraints depend on neither the state nor the controls")
 
     @staticmethod
     def _scalar(expr, what: str) -> ca.SX:
@@ -167,18 +239,18 @@ class HorizonProblem:
             raise ValueError(f"{what}: must return a scalar, got shape {expr.shape}")
         return expr
 
-    def _bounds(self, bounds) -> tuple[np.ndarray, np.ndarray]:
-        nu = self.model.nu
+    def _bounds(self, bounds, what: str = "control_bounds", size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        nu = self.model.nu if size is None else size
         if bounds is None:
             return np.full(nu, -np.inf), np.full(nu, np.inf)
         if len(bounds) != 2:
-            raise ValueError("control_bounds: expected (lower, upper)")
+            raise ValueError(f"{what}: expected (lower, upper)")
         lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (nu,)).copy() if np.ndim(bounds[0]) == 0 else np.asarray(bounds[0], float)
         hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (nu,)).copy() if np.ndim(bounds[1]) == 0 else np.asarray(bounds[1], float)
         if lo.shape != (nu,) or hi.shape != (nu,):
-            raise ValueError(f"control_bounds: expected scalars or {nu} values each, got shapes {lo.shape}, {hi.shape}")
+            raise ValueError(f"{what}: expected scalars or {nu} values each, got shapes {lo.shape}, {hi.shape}")
         if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
-            raise ValueError(f"control_bounds: need lower <= upper and no NaN, got {lo}, {hi}")
+            raise ValueError(f"{what}: need lower <= upper and no NaN, got {lo}, {hi}")
         return lo, hi
 
     # ------------------------------------------------------------------ sizes
@@ -193,7 +265,17 @@ class HorizonProblem:
 
     @property
     def has_bounds(self) -> bool:
+        """Control bounds (the box on the decision controls)."""
         return bool(np.any(np.isfinite(self.lbu)) or np.any(np.isfinite(self.ubu)))
+
+    @property
+    def has_state_bounds(self) -> bool:
+        return bool(np.any(np.isfinite(self.lbx)) or np.any(np.isfinite(self.ubx)))
+
+    @property
+    def has_constraints(self) -> bool:
+        """Any bound or path constraint beyond the dynamics."""
+        return self.has_bounds or self.has_state_bounds or self.path_constraints is not None
 
     @property
     def n_parameters(self) -> int:
@@ -251,8 +333,9 @@ class HorizonProblem:
             qs.append(last[: m.nq] + self.dt * last[m.nq:])
         return qs
 
-    def objective(self, qs: list, us: list, qref: ca.SX) -> ca.SX:
-        """J = Σ_{ℓ=order+1}^{HL} Φ^q(q(ℓ), q^N(ℓ)) + Σ_i Φ^F(u(i)) (eq. 3.27 / 3.29)."""
+    def objective(self, qs: list, us: list, qref: ca.SX, xs: list | None = None) -> ca.SX:
+        """J = Σ_{ℓ=order+1}^{HL} Φ^q(q(ℓ), q^N(ℓ)) + Σ_i Φ^F(u(i)) (eq. 3.27 / 3.29), plus the
+        terminal cost Φ^T (:meth:`terminal`, which needs the states ``xs``) where one is given."""
         J = 0
         for ell in range(self.order, self.horizon):  # 0-based index of points order+1..HL
             J = J + self.state_cost(qs[ell], qref[:, ell])
@@ -260,7 +343,55 @@ class HorizonProblem:
             first = self.order if self.control_points == "paired" else 0
             for i in range(first, self.n_controls):
                 J = J + self.control_cost(us[i])
+        if self.terminal_cost is not None:
+            if xs is None:
+                raise ValueError("objective: a problem with a terminal cost needs the states xs")
+            J = J + self.terminal(qs, xs, qref)
         return J
+
+    def terminal(self, qs: list, xs: list, qref: ca.SX) -> ca.SX:
+        """Φ^T(q(HL), q̇(M+1), q^N(HL)), or 0 without terminal cost."""
+        if self.terminal_cost is None:
+            return ca.SX(0)
+        nq = self.model.nq
+        qd = xs[-1][nq:] if self.order == 2 else ca.SX(0, 1)
+        return self.terminal_cost(qs[-1], qd, qref[:, self.horizon - 1])
+
+    def stage_constraints(self, q, qd, u, pm) -> ca.SX:
+        """c(q, q̇, u; p) ≤ 0 of one stage as a column (empty without path constraints)."""
+        if self.path_constraints is None:
+            return ca.SX(0, 1)
+        pdict = {k: pm[i] for i, k in enumerate(self.model.parameter_names)}
+        c = self.path_constraints(q, qd, u, pdict)
+        c = ca.vertcat(*c) if isinstance(c, (list, tuple)) else c
+        if not isinstance(c, (ca.SX, ca.MX, ca.DM)):
+            c = ca.SX(c)
+        return ca.vec(c)
+
+    def path_rows(self, xs: list, us: list, pm) -> ca.SX:
+        """All path constraints c(x(i+1), u(i)) ≤ 0, i = 1..M, stacked."""
+        if self.path_constraints is None:
+            return ca.SX(0, 1)
+        nq = self.model.nq
+        rows = []
+        for i, u in enumerate(us):
+            x = xs[i + 1]
+            q, qd = (x[:nq], x[nq:]) if self.order == 2 else (x, ca.SX(0, 1))
+            rows.append(self.stage_constraints(q, qd, u, pm))
+        return ca.vertcat(*rows)
+
+    def state_bound_rows(self, xs: list) -> ca.SX:
+        """State bounds of x(2..M+1) as rows ≤ 0 (x − ub, lb − x; finite entries only): how a
+        formulation without state variables (embedded) carries them."""
+        rows = []
+        lo, hi = np.isfinite(self.lbx), np.isfinite(self.ubx)
+        for x in xs[1:]:
+            for j in range(self.model.nx):
+                if hi[j]:
+                    rows.append(x[j] - float(self.ubx[j]))
+                if lo[j]:
+                    rows.append(float(self.lbx[j]) - x[j])
+        return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
     def rollout(self, x1, us: list, pm) -> list:
         """x(1..M+1) by explicit Euler with the controls u(1..M) (eq. 3.27)."""

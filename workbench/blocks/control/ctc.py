@@ -26,8 +26,17 @@ class ComputedTorque:
     def __init__(self, model: Model, parameters: "str | Mapping[str, float] | np.ndarray" = "exact") -> None:
         if not isinstance(model, Model) or model.order != 2:
             raise ValueError("model: computed torque control needs a second-order workbench Model")
+        model.require_full_actuation("computed torque control (Q = Ĥq̈ + ĥ, eq. 5.4a)")
         self.model = model
-        self._inverse = BufferedFunction(model.inverse_dynamics)  # built once, ≈1 µs per call
+        inverse = model.inverse_dynamics
+        if model.input_matrix is not None:  # square invertible B: u = B⁻¹(Ĥq̈ + ĥ)
+            import casadi as ca
+            q, qd, qdd = (ca.SX.sym(n, model.nq) for n in ("q", "qd", "qdd"))
+            p = ca.SX.sym("p", model.n_parameters)
+            u = ca.solve(model.input_matrix(q, p), inverse(q, qd, qdd, p))
+            inverse = ca.Function(f"{inverse.name()}_controls", [q, qd, qdd, p], [u], ["q", "qd", "qdd", "p"], ["u"])
+        self.function = inverse  # (q, qd, qdd, p) -> u, symbolic (the tracker's compiled cycle calls it)
+        self._inverse = BufferedFunction(inverse)  # built once, ≈1 µs per call
         self.set_parameters(parameters)
 
     def _vector(self, parameters) -> np.ndarray:

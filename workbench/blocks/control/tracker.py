@@ -66,6 +66,7 @@ class AdaptiveTracker:
             raise ValueError("kinematic: expected a KinematicBlock")
         if not isinstance(ctc, ComputedTorque):
             raise ValueError("ctc: expected a ComputedTorque")
+        ctc.model.require_full_actuation("the FPI adaptive tracker (q̈^Def → Q = Ĥq̈^Def + ĥ, Fig. 3.1)")
         if kinematic.nq != ctc.model.nq:
             raise ValueError(f"kinematic: nq = {kinematic.nq} but the model has {ctc.model.nq} coordinates")
         self.kinematic, self.ctc = kinematic, ctc
@@ -174,7 +175,7 @@ class AdaptiveTracker:
             raise NotImplementedError("AdaptiveTracker: the compiled control cycle has no anti-windup scheme")
         des, e, _, ei_next = self.kinematic.symbolic_step(q_nominal, qd_nominal, qdd_nominal, q, qd, error_integral)
         qdd_def, signal = self.deformation.symbolic_step(des, qdd_response, qdd_deformed, started)
-        force = self.ctc.model.inverse_dynamics(q, qd, qdd_def, parameters)
+        force = self.ctc.function(q, qd, qdd_def, parameters)
         return {"force": force, "qdd_desired": des, "qdd_deformed": qdd_def, "error": e,
                 "error_integral": ei_next, "adaptation": signal}
 

@@ -15,7 +15,13 @@ __all__ = ["NLP", "Formulation", "FORMULATIONS", "build_nlp"]
 
 @dataclass
 class NLP:
-    """min_w f(w; p) s.t. g(w; p) = 0, lbw ≤ w ≤ ubw — the common currency of solvers.
+    """min_w f(w; p) s.t. g(w; p) = 0, h(w; p) ≤ 0, lbw ≤ w ≤ ubw — the common currency of solvers.
+
+    ``h`` holds the inequality constraints (path constraints; for the embedded formulation also
+    the state bounds of the roll-out), empty for a problem without them. ``feasibility_tol`` is
+    the problem's: the largest violation a solver may report as success. The reported
+    violation (``SolveResult.max_violation``) covers the defects, h⁺ and the bounds
+    (:func:`violation_expression`).
 
     ``defects(w, p)`` gives the *true* constraint residuals of the underlying problem (the
     Euler defects of eq. 3.26, or the g_k of a static problem) whatever the formulation folds
@@ -39,6 +45,8 @@ class NLP:
     default_guess: Callable[[np.ndarray], np.ndarray]
     options: dict[str, Any] = field(default_factory=dict)
     cache: dict[str, Any] = field(default_factory=dict, repr=False)
+    h: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
+    feasibility_tol: float = 1e-6
 
     @property
     def n_w(self) -> int:
@@ -47,6 +55,14 @@ class NLP:
     @property
     def n_g(self) -> int:
         return int(self.g.numel())
+
+    @property
+    def n_h(self) -> int:
+        return int(self.h.numel())
+
+    @property
+    def has_inequalities(self) -> bool:
+        return self.n_h > 0
 
     @property
     def is_horizon(self) -> bool:
@@ -101,6 +117,31 @@ def build_nlp(problem, formulation: str, **options) -> NLP:
     if not ok:
         raise ValueError(f"formulation {formulation!r} does not apply to {getattr(problem, 'name', problem)!r}: {why}")
     return cls.build(problem, **cls.check_options(options))
+
+
+def violation_expression(nlp: NLP, w=None, p=None):
+    """max( max|defects|, max(h, 0), max(lbw − w, 0), max(w − ubw, 0) ) at symbolic (w, p)
+    (default the NLP's own symbols); bound terms only for finite bounds. Without h and bounds
+    this is exactly max|defects| (0 when there are none)."""
+    w = nlp.w if w is None else w
+    p = nlp.p if p is None else p
+    d = nlp.defects(w, p)
+    parts = [ca.mmax(ca.fabs(d))] if d.numel() else []
+    if nlp.n_h:
+        hf = ca.Function("ineq", [nlp.w, nlp.p], [nlp.h])
+        parts.append(ca.fmax(ca.mmax(hf(w, p)), 0))
+    lo = np.flatnonzero(np.isfinite(nlp.lbw))
+    hi = np.flatnonzero(np.isfinite(nlp.ubw))
+    if lo.size:
+        parts.append(ca.fmax(ca.mmax(ca.DM(nlp.lbw[lo]) - w[lo.tolist()]), 0))
+    if hi.size:
+        parts.append(ca.fmax(ca.mmax(w[hi.tolist()] - ca.DM(nlp.ubw[hi])), 0))
+    if not parts:
+        return type(w)(0) if isinstance(w, (ca.SX, ca.MX)) else 0.0
+    out = parts[0]
+    for q in parts[1:]:
+        out = ca.fmax(out, q)
+    return out
 
 
 # ---------------------------------------------------------------------- shared helpers

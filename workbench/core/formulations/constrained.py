@@ -28,12 +28,13 @@ def static_nlp(problem: StaticProblem, formulation: str, g_of, options: dict) ->
         lbw=np.full(n, -np.inf), ubw=np.full(n, np.inf), defects=dfun,
         decode=ca.Function("decode", [x, theta], [x]),
         guess_from_controls=lambda U, p: np.asarray(U, float).reshape(-1),
-        default_guess=lambda p: problem.x0.copy(), options=options,
+        default_guess=lambda p: problem.x0.copy(), options=options, feasibility_tol=problem.feasibility_tol,
     )
 
 
 def shooting_parts(problem: HorizonProblem):
-    """Symbols shared by the multiple-shooting formulations: w = [vec U; vec X(2..M+1)]."""
+    """Symbols shared by the multiple-shooting formulations: w = [vec U; vec X(2..M+1)];
+    the state bounds are bounds on X, the path constraints the inequality rows h."""
     m = problem.model
     M = problem.n_controls
     U, us = horizon_controls(problem)
@@ -43,10 +44,11 @@ def shooting_parts(problem: HorizonProblem):
     xs = [x1] + [Xv[:, i] for i in range(M)]
     defects = ca.vertcat(*[xs[i + 1] - m.euler_step(xs[i], us[i], pm, problem.dt) for i in range(M)])
     w = ca.vertcat(ca.vec(U), ca.vec(Xv))
-    f = problem.objective(problem.positions(xs), us, qref)
+    f = problem.objective(problem.positions(xs), us, qref, xs)
     lbu, ubu = control_bounds(problem)
-    lbw = np.concatenate([lbu, np.full(m.nx * M, -np.inf)])
-    ubw = np.concatenate([ubu, np.full(m.nx * M, np.inf)])
+    lbw = np.concatenate([lbu, np.tile(problem.lbx, M)])
+    ubw = np.concatenate([ubu, np.tile(problem.ubx, M)])
+    h = problem.path_rows(xs, us, pm)
     decode = ca.Function("decode", [w, p], trajectory_outputs(problem, xs, U), ["w", "p"], ["q", "qd", "u"])
     roll = rollout_function(problem)
 
@@ -58,7 +60,7 @@ def shooting_parts(problem: HorizonProblem):
     def default_guess(pval):
         return guess_from_controls(np.zeros((m.nu, M)), pval)
 
-    return w, p, f, defects, lbw, ubw, decode, guess_from_controls, default_guess
+    return w, p, f, defects, lbw, ubw, decode, guess_from_controls, default_guess, h
 
 
 @FORMULATIONS.register("constrained")
@@ -71,6 +73,6 @@ class Constrained(Formulation):
     def build(cls, problem, **options) -> NLP:
         if isinstance(problem, StaticProblem):
             return static_nlp(problem, cls.name, lambda g: g, options)
-        w, p, f, d, lbw, ubw, decode, gfc, dg = shooting_parts(problem)
+        w, p, f, d, lbw, ubw, decode, gfc, dg, h = shooting_parts(problem)
         return NLP(cls.name, problem, w, p, f, d, lbw, ubw, ca.Function("defects", [w, p], [d]),
-                   decode, gfc, dg, options)
+                   decode, gfc, dg, options, h=h, feasibility_tol=problem.feasibility_tol)

@@ -3,6 +3,12 @@
 Only the controls F(1..M) are decision variables; the states follow from x(1) by explicit
 Euler inside J, so there are no Lagrange multipliers at all (§3.2). Static problems have no
 dynamics to embed, so this formulation does not apply to them.
+
+Constraints: control bounds stay bounds on w = vec U; the path constraints c(x(i+1)(U), u(i)) ≤ 0
+and the state bounds of the rolled-out x(2..M+1)(U) (finite entries, as x − ub ≤ 0 and
+lb − x ≤ 0) become the inequality rows h(U) ≤ 0. IPOPT and SQP take them natively; the
+Newton-family solvers project onto the box and treat h by an augmented Lagrangian
+(:mod:`workbench.core.solvers.bounded`).
 """
 from __future__ import annotations
 
@@ -34,7 +40,8 @@ class Embedded(Formulation):
         p = ca.SX.sym("p", problem.n_parameters)
         x1, qref, pm = problem.unpack_symbols(p)
         xs = problem.rollout(x1, us, pm)
-        f = problem.objective(problem.positions(xs), us, qref)
+        f = problem.objective(problem.positions(xs), us, qref, xs)
+        h = ca.vertcat(problem.path_rows(xs, us, pm), problem.state_bound_rows(xs))
         w = ca.vec(U)
         lbw, ubw = control_bounds(problem)
         decode = ca.Function("decode", [w, p], trajectory_outputs(problem, xs, U), ["w", "p"], ["q", "qd", "u"])
@@ -43,4 +50,5 @@ class Embedded(Formulation):
             defects=ca.Function("defects", [w, p], [ca.SX(0, 1)]), decode=decode,
             guess_from_controls=lambda Uv, pv: np.asarray(Uv, float).reshape(-1, order="F"),
             default_guess=lambda pv: np.zeros(m.nu * M), options=options,
+            h=h, feasibility_tol=problem.feasibility_tol,
         )

@@ -8,6 +8,9 @@ a Newton–Raphson projection on G only reaches the tolerance μ, never exact fe
 true violation max|g_i| is reported by every solver through ``NLP.defects``. For β < 2,
 |g|^β is evaluated as (g² + ε²)^(β/2) − ε^β with ε = ``smoothing`` (default 1e-12) so that
 its derivative exists at g = 0.
+
+Bounds and path constraints are carried unchanged (bounds in lbw/ubw, path constraints as the
+inequality rows h ≤ 0); only the equality defects are folded.
 """
 from __future__ import annotations
 
@@ -40,7 +43,7 @@ class SingleConstraint(Formulation):
         opts = {"beta": beta} if beta != 2 else {}
         if isinstance(problem, StaticProblem):
             return static_nlp(problem, cls.name, lambda g: fold(g, beta, options["smoothing"]), opts)
-        w, p, f, d, lbw, ubw, decode, gfc, dg = shooting_parts(problem)
+        w, p, f, d, lbw, ubw, decode, gfc, dg, h = shooting_parts(problem)
         G = fold(d, beta, options["smoothing"])
         return NLP(cls.name, problem, w, p, f, G, lbw, ubw, ca.Function("defects", [w, p], [d]),
-                   decode, gfc, dg, opts)
+                   decode, gfc, dg, opts, h=h, feasibility_tol=problem.feasibility_tol)

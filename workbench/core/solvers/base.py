@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 
 from workbench.core.fastcall import BufferedFunction
-from workbench.core.formulations.base import NLP
+from workbench.core.formulations.base import NLP, violation_expression
 from workbench.core.validation import finite_vector
 from workbench.core.registry import Registry
 
@@ -21,8 +21,11 @@ __all__ = ["SolveResult", "Solver", "SOLVERS", "solve", "finish"]
 class SolveResult:
     """What every solver returns (in the spirit of ``scipy.optimize.OptimizeResult``).
 
-    ``cost`` is the NLP objective at ``w``; ``max_violation`` the largest |true defect| of the
-    underlying problem (0 for the embedded formulation, by construction); ``wall_time`` the
+    ``cost`` is the NLP objective at ``w``; ``max_violation`` the largest violation of the
+    underlying problem: |true defect| (0 for the embedded formulation, by construction), bound
+    excess and path-constraint excess h⁺ alike; ``success`` holds only when the solver's own
+    stopping test held AND ``max_violation`` ≤ the problem's feasibility tolerance (else
+    status "infeasible"); ``wall_time`` the
     end-to-end time of the ``solve`` call [s] and ``solver_time`` the solver's own time where
     it reports one (IPOPT/SQP ``t_wall_total``), else equal to ``wall_time``.
     """
@@ -102,8 +105,12 @@ def finish(nlp: NLP, solver: str, w: np.ndarray, p: np.ndarray, *, success: bool
     cost = float(outs[0][0]) if cost is None else float(cost)
     viol = float(outs[1][0])
     w_finite = bool(np.isfinite(w).all())
+    feasible = viol <= nlp.feasibility_tol
+    if success and w_finite and not feasible:
+        status, message = "infeasible", (f"{message}; but the violation {viol:.3g} exceeds the feasibility "
+                                         f"tolerance {nlp.feasibility_tol:g}")
     res = SolveResult(
-        success=bool(success) and math.isfinite(cost) and w_finite,
+        success=bool(success) and math.isfinite(cost) and w_finite and feasible,
         status=status, message=message, cost=cost, max_violation=viol, iterations=int(iterations),
         wall_time=float(wall_time), w=w, formulation=nlp.label(), solver=solver,
         solver_time=float(wall_time if solver_time is None else solver_time),
@@ -119,9 +126,8 @@ def finish(nlp: NLP, solver: str, w: np.ndarray, p: np.ndarray, *, success: bool
 
 
 def _post_function(nlp: NLP) -> ca.Function:
-    """One Function for everything a result needs: (w, p) -> (J, max|defect|[, q, qd, u])."""
-    d = nlp.defects(nlp.w, nlp.p)
-    viol = ca.mmax(ca.fabs(d)) if d.numel() else ca.SX(0)
+    """One Function for everything a result needs: (w, p) -> (J, violation[, q, qd, u])."""
+    viol = violation_expression(nlp)
     outs = [nlp.f, viol]
     if nlp.is_horizon:
         outs += list(nlp.decode(nlp.w, nlp.p))

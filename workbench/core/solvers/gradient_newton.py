@@ -12,14 +12,114 @@ from workbench.core.formulations.base import NLP
 from workbench.core.compile import compiled_if
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer, finish
+from workbench.core.solvers.bounded import (AL_OPTIONS, active_set, augmented_lagrangian, augmented_nlp,
+                                            check_al_options, clip, needs_bounded_path, projected_gradient)
 
 
 def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
+    """The Newton family needs an NLP without equality constraints (the embedded formulation);
+    bounds and inequality rows are handled (:mod:`workbench.core.solvers.bounded`)."""
     if nlp.n_g:
-        return False, "needs an unconstrained NLP (the embedded formulation)"
-    if nlp.has_bounds:
-        return False, "does not handle bounds (use a dead-zone force penalty, eq. 3.31)"
+        return False, "needs an NLP without equality constraints (the embedded formulation)"
     return True, ""
+
+
+def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
+    """Minimise J over the box lb ≤ w ≤ ub from w (:mod:`workbench.core.solvers.bounded`):
+    Newton on the free variables where H_FF is positive definite (projected Armijo arc),
+    projected gradient steps with gradient-newton's adaptive α otherwise (or always, with
+    ``newton=False``). Converged when the projected gradient ‖w − P(w − ∇J)‖∞ ≤ gtol, or the
+    free Newton step / decrement is negligible while the active part is stationary."""
+    w = clip(np.asarray(w, float), lb, ub)
+    alpha = float(o["alpha0"]) if "alpha0" in o else float(o["alpha_max"])
+    floor = float(o.get("alpha_min", o["alpha_max"] * o.get("alpha_floor_ratio", 1e-2)))
+    newton_steps = gd_steps = 0
+    status, ok, it = "max_iter", False, 0
+    J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
+    while it < int(o["max_iter"]):
+        if not np.isfinite(J) or not np.all(np.isfinite(g)):
+            status = "non_finite"
+            break
+        pg = projected_gradient(w, g, lb, ub)
+        pgn = float(np.max(np.abs(pg), initial=0.0))
+        if pgn <= o["gtol"]:
+            status, ok = "converged", True
+            break
+        it += 1
+        act = active_set(w, g, lb, ub, min(o["eps_active"], pgn))
+        free = ~act
+        d = None
+        if newton and free.any():
+            H = fgh(w, p)[2]
+            HF = H[np.ix_(free, free)]
+            try:
+                np.linalg.cholesky(HF)
+                dF = -np.linalg.solve(HF, g[free])
+            except np.linalg.LinAlgError:
+                dF = None
+            if dF is not None:
+                d = np.zeros_like(w)
+                d[free] = dF
+                d[act] = -pg[act]
+                act_stationary = float(np.max(np.abs(pg[act]), initial=0.0)) <= o["gtol"]
+                if act_stationary and (np.linalg.norm(dF) <= o["xtol"] * (1 + np.linalg.norm(w))
+                                       or 0.5 * float(g[free] @ -dF) <= o["decrement_tol"] * max(abs(J), 1.0)):
+                    status, ok = "converged", True
+                    break
+                step = 1.0
+                for _ in range(int(o["backtracks"])):
+                    wt = clip(w + step * d, lb, ub)
+                    Jn, gn = fg(wt, p)
+                    if float(Jn[0]) <= J + o["armijo"] * float(g @ (wt - w)):
+                        w, J, g = wt, float(Jn[0]), gn.copy()
+                        newton_steps += 1
+                        break
+                    step *= 0.5
+                else:
+                    d = None
+                if d is not None:
+                    continue
+        wn = clip(w - alpha * g, lb, ub)
+        Jn, gn = fg(wn, p)
+        if float(Jn[0]) < J:
+            w, J, g = wn, float(Jn[0]), gn.copy()
+            alpha = min(alpha * 1.2, o["alpha_max"]) if newton else alpha
+        else:
+            alpha = max(alpha / (1.2 if newton else 2.0), floor)
+        gd_steps += 1
+    return {"w": w, "J": J, "converged": ok, "status": status, "iterations": it,
+            "newton_steps": newton_steps, "gradient_steps": gd_steps}
+
+
+def run_bounded(solver, nlp: NLP, w0, p, newton: bool) -> SolveResult:
+    """gradient-newton / gradient-descent on an NLP with a box and/or h ≤ 0: projected steps,
+    an augmented-Lagrangian outer loop for h (:mod:`workbench.core.solvers.bounded`)."""
+    o = solver.opts
+    inner_nlp = augmented_nlp(nlp)
+    _, fg, fgh = derivative_functions(inner_nlp, bool(o["jit"]))
+    counts = {"newton_steps": 0, "gradient_steps": 0}
+    with Timer() as t:
+        if nlp.n_h:
+            def inner(w, pe):
+                r = projected_newton(fg, fgh, w, pe, nlp.lbw, nlp.ubw, o, newton)
+                counts["newton_steps"] += r["newton_steps"]
+                counts["gradient_steps"] += r["gradient_steps"]
+                return r["w"], r["converged"], r["iterations"], r["status"]
+            al = augmented_lagrangian(nlp, inner, w0, p, o)
+            w, ok, status, its = al["w"], al["converged"], al["status"], al["inner"]
+            extra = {"outer_iterations": al["outer"], "multipliers": al["multipliers"], "rho": al["rho"],
+                     "al_measure": al["measure"]}
+        else:
+            r = projected_newton(fg, fgh, w0, p, nlp.lbw, nlp.ubw, o, newton)
+            w, ok, status, its = r["w"], r["converged"], r["status"], r["iterations"]
+            counts.update(newton_steps=r["newton_steps"], gradient_steps=r["gradient_steps"])
+            extra = {}
+    msg = {"converged": "converged (projected gradient / augmented Lagrangian tests)",
+           "max_iter": f"not converged within {o['max_iter']} iterations",
+           "max_outer": f"augmented Lagrangian not converged within {o['al_max_outer']} outer iterations",
+           "non_finite": "non-finite cost or gradient"}.get(status, status)
+    return finish(nlp, solver.name, w, p, success=ok, status=status, message=msg, iterations=its,
+                  wall_time=t.elapsed, **counts, **extra)
 
 
 def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction, BufferedFunction, BufferedFunction]:
@@ -52,20 +152,34 @@ class GradientNewton(Solver):
     (at least one Newton step accepted); when the line search would then have to go below it,
     minimum seeking stops there (status "step_limit", counted as a success, as the thesis does).
     Before the transition a failed Newton line search falls back to gradient steps as usual.
-    None (default) disables it. ``alpha_min``/``alpha_max`` bound the gradient step."""
+    None (default) disables it. ``alpha_min``/``alpha_max`` bound the gradient step.
+
+    Bounds and path constraints (control/state bounds, c(q, q̇, u) ≤ 0): projected Newton on
+    the box and an augmented-Lagrangian outer loop for h (:mod:`workbench.core.solvers.bounded`;
+    options ``al_*``, ``eps_active``); ``max_iter`` then counts per inner solve. Without them
+    the iteration above runs unchanged."""
 
     options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
                "xtol": 1e-12, "decrement_tol": 1e-14, "armijo": 1e-4, "backtracks": 30, "step_stop": None,
-               "jit": False}
+               "jit": False, **AL_OPTIONS}
+
+    def __init__(self, **options) -> None:
+        super().__init__(**options)
+        check_al_options(self.opts)
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         return _unconstrained_only(nlp)
 
     def prepare(self, nlp: NLP) -> None:
+        if needs_bounded_path(nlp):
+            derivative_functions(augmented_nlp(nlp), bool(self.opts["jit"]))
+            return
         self._f, self._fg, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]))
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
+        if needs_bounded_path(nlp):
+            return run_bounded(self, nlp, w0, p, newton=True)
         o = self.opts
         fg, fgh = self._fg, self._fgh
         w = w0.copy()
@@ -130,18 +244,30 @@ class GradientNewton(Solver):
 class GradientDescent(Solver):
     """The thesis' gradient descent (§3.3.1): F ← F − α∇Φ with α = α_max = 1e-8 at most 1000
     steps; where a step does not decrease Φ, α is halved, down to α_max/100. Exact gradients
-    (the thesis used finite differences). Converged when ‖∇Φ‖∞ ≤ gtol."""
+    (the thesis used finite differences). Converged when ‖∇Φ‖∞ ≤ gtol. With bounds: projected
+    gradient steps, with path constraints: the augmented-Lagrangian outer loop
+    (:mod:`workbench.core.solvers.bounded`); ``max_iter`` then counts per inner solve."""
 
-    options = {"alpha_max": 1e-8, "alpha_floor_ratio": 1e-2, "max_iter": 1000, "gtol": 1e-9, "jit": False}
+    options = {"alpha_max": 1e-8, "alpha_floor_ratio": 1e-2, "max_iter": 1000, "gtol": 1e-9, "jit": False,
+               **AL_OPTIONS}
+
+    def __init__(self, **options) -> None:
+        super().__init__(**options)
+        check_al_options(self.opts)
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         return _unconstrained_only(nlp)
 
     def prepare(self, nlp: NLP) -> None:
+        if needs_bounded_path(nlp):
+            derivative_functions(augmented_nlp(nlp), bool(self.opts["jit"]))
+            return
         self._f, self._fg, _ = derivative_functions(nlp, bool(self.opts["jit"]))
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
+        if needs_bounded_path(nlp):
+            return run_bounded(self, nlp, w0, p, newton=False)
         o = self.opts
         w = w0.copy()
         alpha, floor = o["alpha_max"], o["alpha_max"] * o["alpha_floor_ratio"]

@@ -19,10 +19,22 @@ def solver_stats(solver: ca.Function) -> dict:
         return {"success": False, "return_status": f"stats_unavailable ({str(exc).splitlines()[-1].strip()})"}
 
 
+def nlpsol_problem(nlp: NLP) -> tuple[dict, np.ndarray, np.ndarray]:
+    """The nlpsol problem dict with g = [g; h] and its bounds lbg = [0; −inf], ubg = [0; 0]
+    (equalities, then the inequalities h ≤ 0); without h exactly (g, 0, 0)."""
+    g, lbg, ubg = nlp.g, np.zeros(nlp.n_g), np.zeros(nlp.n_g)
+    if nlp.n_h:
+        g = ca.vertcat(nlp.g, nlp.h)
+        lbg = np.concatenate([lbg, np.full(nlp.n_h, -np.inf)])
+        ubg = np.concatenate([ubg, np.zeros(nlp.n_h)])
+    return {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": g}, lbg, ubg
+
+
 def nlpsol_stats_result(nlp: NLP, name: str, sol: dict, stats: dict, w0, p, wall: float) -> SolveResult:
     w = np.asarray(sol["x"]).reshape(-1)
     status = str(stats.get("return_status", "unknown"))
-    ok = bool(stats.get("success", False))
+    # a missing status (stats_unavailable, unknown) is never a success
+    ok = bool(stats.get("success", False)) and not status.startswith(("stats_unavailable", "unknown"))
     return finish(nlp, name, w, p, success=ok, status=status, message=status,
                   iterations=int(stats.get("iter_count", 0)), wall_time=wall,
                   solver_time=float(stats.get("t_wall_total", wall)), cost=float(sol["f"]))
@@ -34,6 +46,10 @@ class Ipopt(Solver):
 
     Not offered for "single-constraint": at every feasible point ∇G = 0 (β = 2) or is
     undefined (β < 2), so the constraint qualification an interior-point method needs fails.
+    Path constraints enter as g rows with bounds (−inf, 0]; on an NLP with bounds or path
+    constraints ``bound_relax_factor`` is 0 (IPOPT's default relaxes every bound by
+    1e-8·max(1, |b|), more than the 1e-8 the comparisons ask of bounds); other NLPs keep IPOPT's
+    defaults.
     """
 
     options = {"tol": 1e-10, "max_iter": 3000, "acceptable_tol": 1e-8, "print_level": 0,
@@ -54,14 +70,15 @@ class Ipopt(Solver):
             ipopt = {"tol": o["tol"], "max_iter": int(o["max_iter"]), "acceptable_tol": o["acceptable_tol"],
                      "print_level": int(o["print_level"]), "hessian_approximation": o["hessian_approximation"],
                      "sb": "yes"}
+            if nlp.has_bounds or nlp.n_h:
+                ipopt["bound_relax_factor"] = 0.0
             opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "record_time": True}
+            prob, lbg, ubg = nlpsol_problem(nlp)
             # jit: the NLP Functions nlpsol uses, compiled and cached on disk (workbench.core.compile)
-            return compiled_nlpsol("ipopt_solver", "ipopt", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts,
-                                   jit=bool(o["jit"]))
-        self._solver = nlp.function(self.key(), build)
+            return compiled_nlpsol("ipopt_solver", "ipopt", prob, opts, jit=bool(o["jit"])), lbg, ubg
+        self._solver, self._lbg, self._ubg = nlp.function(self.key(), build)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
-        zeros = np.zeros(nlp.n_g)
         with Timer() as t:
-            sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=zeros, ubg=zeros)
+            sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
         return nlpsol_stats_result(nlp, self.name, sol, solver_stats(self._solver), w0, p, t.elapsed)

@@ -30,6 +30,12 @@ finished steps cost nothing):
    ‖∇J‖∞ stays ≈ 1e3 at the minimiser because ∇²J ≈ 1e15 there; ``criterion`` in the result's
    ``extra`` says which test held. Finished ("stalled") when neither direction decreases J.
 
+Bounds and path constraints: a box lbw ≤ w ≤ ubw switches to :func:`bounded_whole_solve_function`
+(projected Newton, one compiled Function as well); inequality rows h ≤ 0 are handled by the
+augmented-Lagrangian outer loop of :mod:`workbench.core.solvers.bounded`, which calls that one
+compiled Function with [p; λ; ρ] (λ, ρ are parameters, so it is compiled once). Without bounds
+and h the Function below is built exactly as before.
+
 ``converged`` is true only if ‖∇J(w*)‖∞ ≤ gtol or the Newton step criterion held; otherwise
 the result has success=False (status "max_iter" or "stalled") — never hidden. With the same
 gtol/xtol the optimum is the one "gradient-newton" reaches by its Python loop.
@@ -45,7 +51,9 @@ from workbench.core.compile import FAST_FLAGS, compile_function
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP
 from workbench.core.linalg import cholesky_solve, sparse_cholesky
-from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
+from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, finish
+from workbench.core.solvers.bounded import (AL_OPTIONS, augmented_lagrangian, augmented_nlp, check_al_options,
+                                            needs_bounded_path)
 from workbench.core.solvers.gradient_newton import _unconstrained_only
 
 __all__ = ["NewtonCompiled", "whole_solve_function"]
@@ -224,6 +232,120 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         names += ["q", "qd", "u"]
     return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
 
+def _projected_line_search(f_J: ca.Function, n: int, n_p: int, armijo: float, backtracks: int,
+                           lb: np.ndarray, ub: np.ndarray) -> ca.Function:
+    """Armijo backtracking on the projected arc w(t) = P(w + t·d), accepted when
+    J(w(t)) ≤ J0 + armijo·gᵀ(w(t) − w), as nested branches like :func:`_line_search`:
+    (w, d, J0, g, p) -> (w(t), J(w(t)), 1) for the first accepted t, or (w, J0, 0)."""
+    w, d, J0, g, p = (ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p))
+    lo, hi = ca.DM(lb), ca.DM(ub)
+    chain = None
+    for i in reversed(range(backtracks)):
+        t = 0.5 ** i
+        wt = ca.fmin(ca.fmax(w + t * d, lo), hi)
+        Jt = f_J(wt, p)
+        accept = ca.logic_and(Jt <= J0 + armijo * ca.dot(g, wt - w), Jt == Jt)
+        if chain is None:
+            outs = [ca.if_else(accept, wt, w), ca.if_else(accept, Jt, J0), accept]
+        else:
+            wa, Ja = ca.MX.sym("wt", n), ca.MX.sym("Jt")
+            args = [w, d, J0, g, p, wa, Ja]
+            later = ca.Function(f"pbacktrack_{i + 1}", args, chain(w, d, J0, g, p))
+            took = ca.Function(f"paccepted_{i}", args, [wa, Ja, ca.MX(1)])
+            outs = ca.Function.conditional(f"ptrial_{i}_if", [later], took)(accept, w, d, J0, g, p, wt, Jt)
+        chain = ca.Function(f"pline_search_{i}", [w, d, J0, g, p], list(outs), ["w", "d", "J0", "g", "p"],
+                            ["w_out", "J_out", "accepted"])
+    return chain
+
+
+def bounded_whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
+                                 armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
+                                 cauchy_radius: float = 1.0, ftol: float = 1e-14, eps_active: float = 1e-8,
+                                 name: str = "projected_newton_solve") -> ca.Function:
+    """:func:`whole_solve_function` for a box lbw ≤ w ≤ ubw: projected Newton (Bertsekas 1982,
+    :mod:`workbench.core.solvers.bounded`) as one MX Function ``(w0, p) -> (w, info)`` with the
+    same info vector; ``‖∇J‖∞`` there is the projected gradient ‖w − P(w − ∇J)‖∞. The Newton
+    system is H with the ε-active rows and columns replaced by the identity (same unrolled
+    Cholesky over H's pattern plus the diagonal); the active variables take their projected
+    gradient step; every trial is projected and accepted by Armijo on the projected arc. The
+    Cauchy fallback is the same masked construction along the free gradient. No h here: the
+    augmented-Lagrangian outer loop calls this Function with [p; λ; ρ]."""
+    if nlp.n_g or nlp.n_h:
+        raise ValueError("nlp: the projected whole solve takes a box-constrained NLP without g and h")
+    n, n_p = nlp.n_w, int(nlp.p.numel())
+    lb, ub = np.asarray(nlp.lbw, float), np.asarray(nlp.ubw, float)
+    lo, hi = ca.DM(lb), ca.DM(ub)
+    grad = ca.gradient(nlp.f, nlp.w)
+    hess = ca.hessian(nlp.f, nlp.w)[0]
+    sp_H = hess.sparsity() + ca.Sparsity.diag(n)  # the identity rows of the active set need the diagonal
+    hess = ca.project(hess, sp_H)
+    hess_nz = ca.vertcat(*hess.nonzeros())
+    nnz = sp_H.nnz()
+    f_J = ca.Function("cost", [nlp.w, nlp.p], [nlp.f])
+    f_Jg = ca.Function("cost_grad", [nlp.w, nlp.p], [nlp.f, grad])
+    f_H = ca.Function.conditional("hess_if", [ca.Function("cost_hess", [nlp.w, nlp.p], [hess_nz])],
+                                  ca.Function("cost_hess_skip", [nlp.w, nlp.p], [ca.DM.zeros(nnz)]))
+    # masking: H̃ = diag(f) H diag(f) + diag(a), g̃ = f∘g, in SX over the pattern sp_H
+    Hs, msk = ca.SX.sym("H", sp_H), ca.SX.sym("free", n)
+    rows, cols = sp_H.get_triplet()
+    masked = [Hs.nonzeros()[k] * msk[r] * msk[c] + (1 - msk[r] if r == c else 0) for k, (r, c) in enumerate(zip(rows, cols))]
+    f_mask = ca.Function("mask_hessian", [Hs, msk], [ca.SX(sp_H, ca.vertcat(*masked))])
+    gs, ws = ca.SX.sym("g", n), ca.SX.sym("w", n)
+    directions = ca.Function.conditional(
+        "directions_if", [_cholesky_directions(n, pd_tol, cauchy_radius, sp_H)],
+        ca.Function("directions_skip", [gs, ca.SX.sym("H", sp_H), ws], [ca.SX.zeros(n), ca.SX(0), ca.SX.zeros(n)]))
+    line_search = _projected_line_search(f_J, n, n_p, armijo, int(backtracks), lb, ub)
+    search = ca.Function.conditional("pline_search_if", [line_search], _skip_like(line_search))
+
+    z, pm = ca.MX.sym("z", n + 5), ca.MX.sym("p", n_p)
+    w = z[:n]
+    J0, g = f_Jg(w, pm)
+    pg = w - ca.fmin(ca.fmax(w - g, lo), hi)
+    pgn = ca.mmax(ca.fabs(pg))
+    conv = pgn <= gtol
+    eps = ca.fmin(eps_active, pgn)
+    act = ca.logic_or(ca.logic_and(w <= lo + eps, g > 0), ca.logic_and(w >= hi - eps, g < 0))
+    free = 1 - act
+    H = f_H(conv, w, pm)
+    Ht = f_mask(ca.MX(sp_H, H), free)
+    gt = free * g
+    dN0, pd, dC0 = directions(conv, gt, Ht, w)
+    d_act = -act * pg
+    dN, dC = dN0 + d_act, dC0 + d_act
+    wN, JN, newton_ok = search(ca.fmax(1 - pd, conv), w, dN, J0, g, pm)
+    wC, JC, cauchy_ok = search(ca.fmax(newton_ok, conv), w, dC, J0, g, pm)
+    accepted = ca.fmax(newton_ok, cauchy_ok)
+    st = ca.vertcat(ca.if_else(newton_ok, wN, wC), ca.if_else(newton_ok, JN, JC))
+    act_still = ca.mmax(ca.fabs(d_act)) <= gtol  # the active part is stationary
+    small = ca.logic_and(ca.logic_and(ca.logic_and(pd, newton_ok), act_still),
+                         ca.norm_2(dN0) <= xtol * (1 + ca.norm_2(w)))
+    flat = ca.logic_and(ca.logic_and(pd, act_still), -ca.dot(gt, dN0) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
+    stalled = ca.logic_and(1 - conv, 1 - accepted)
+    code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
+    w_next = ca.if_else(conv, w, st[:n])
+    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code,
+                        ca.if_else(conv, J0, st[n]), ca.if_else(conv, pgn, ca.if_else(accepted, np.nan, pgn)))
+    step_eval = ca.Function("pnewton_step", [z, pm], [z_next])
+
+    wf, Jf, gf = ca.SX.sym("w", n), ca.SX.sym("J"), ca.SX.sym("gn")
+    pf = ca.SX.sym("p", n_p)
+    Jv, gv = f_Jg(wf, pf)
+    pgv = ca.mmax(ca.fabs(wf - ca.fmin(ca.fmax(wf - gv, ca.SX(lo)), ca.SX(hi))))
+    final = ca.Function.conditional("final_if", [ca.Function("final", [wf, pf, Jf, gf], [Jv, pgv])],
+                                    ca.Function("final_known", [wf, pf, Jf, gf], [Jf, gf]))
+    w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
+    w_start = ca.fmin(ca.fmax(w_in, lo), hi)
+    zk = ca.vertcat(w_start, 0, 0, 0, np.nan, np.nan)
+    zk = _nested_steps(step_eval, n, int(max_iter))(zk, p_in)
+    w_out = zk[:n]
+    code_out = zk[n + 2]
+    J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
+    converged = ca.logic_or(ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), code_out == 4), gnorm <= gtol)
+    finite = ca.fabs(J_out) + ca.sum1(ca.fabs(w_out)) < np.inf
+    info = ca.vertcat(J_out, converged, zk[n + 1], code_out, gnorm, 0, finite)
+    return ca.Function(name, [w_in, p_in], [w_out, info], ["w0", "p"], ["w", "info"])
+
+
 @SOLVERS.register("newton-compiled")
 class NewtonCompiled(Solver):
     """K = max_iter safeguarded Newton steps (Cauchy fallback where ∇²J is not positive
@@ -242,7 +364,8 @@ class NewtonCompiled(Solver):
     """
 
     options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,
-               "pd_tol": 0.0, "cauchy_radius": 1.0, "hessian": "every-step", "jit": True, "flags": FAST_FLAGS}
+               "pd_tol": 0.0, "cauchy_radius": 1.0, "hessian": "every-step", "jit": True, "flags": FAST_FLAGS,
+               **AL_OPTIONS}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -261,17 +384,25 @@ class NewtonCompiled(Solver):
             raise ValueError(f"hessian: expected 'every-step' or 'once-per-solve', got {o['hessian']!r}")
         if not (np.isfinite(o["pd_tol"]) and o["pd_tol"] >= 0):
             raise ValueError(f"pd_tol: must be a finite number >= 0, got {o['pd_tol']!r}")
+        check_al_options(o)
 
     def key(self) -> str:
         return f"newton-compiled:{sorted((k, str(v)) for k, v in self.opts.items())}"
 
     def prepare(self, nlp: NLP) -> None:
+        bounded = needs_bounded_path(nlp)
+
         def build():
             o = self.opts
             t0 = time.perf_counter()
-            fn = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"],
-                                      int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"],
-                                      hessian=o["hessian"])
+            if bounded:  # box by projection; h by the AL outer loop around this Function (p → [p; λ; ρ])
+                fn = bounded_whole_solve_function(augmented_nlp(nlp), int(o["max_iter"]), o["gtol"], o["xtol"],
+                                                  o["armijo"], int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"],
+                                                  o["ftol"], o["eps_active"])
+            else:
+                fn = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"],
+                                          int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"],
+                                          hessian=o["hessian"])
             build_time = time.perf_counter() - t0
             info = {"mode": "vm", "symbolic_time": build_time}
             if o["jit"]:
@@ -282,7 +413,40 @@ class NewtonCompiled(Solver):
         self._fn, self.compile_info = nlp.function(self.key(), build)
         self._label = nlp.label()
 
+    def _run_bounded(self, nlp: NLP, w0, p) -> SolveResult:
+        """Box and/or h: the compiled projected solve, inside the AL outer loop when h exists."""
+        tic = time.perf_counter()
+        fn, t_solver = self._fn, [0.0]
+
+        def inner(w, pe):
+            fn.args[0][:] = w
+            fn.args[1][:] = pe
+            t = time.perf_counter()
+            fn._eval()
+            t_solver[0] += time.perf_counter() - t
+            J, conv, steps, code, gn, _, finite = fn.outputs[1].tolist()
+            status = "non_finite" if not finite else ("converged" if conv else _STATUS.get(int(code), "max_iter"))
+            return fn.outputs[0].copy(), bool(conv) and bool(finite), int(steps), status
+
+        if nlp.n_h:
+            al = augmented_lagrangian(nlp, inner, w0, p, self.opts)
+            w, ok, status, its = al["w"], al["converged"], al["status"], al["inner"]
+            extra = {"outer_iterations": al["outer"], "multipliers": al["multipliers"], "rho": al["rho"],
+                     "al_measure": al["measure"]}
+        else:
+            w, ok, its, status = inner(w0, p)
+            extra = {}
+        msg = {"converged": "converged (projected gradient / augmented Lagrangian tests)",
+               "max_iter": f"not converged within {self.opts['max_iter']} Newton steps",
+               "max_outer": f"augmented Lagrangian not converged within {self.opts['al_max_outer']} outer iterations",
+               "stalled": "stalled: no decrease along the projected Newton or Cauchy direction",
+               "non_finite": "non-finite cost or controls"}.get(status, status)
+        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=its,
+                      wall_time=time.perf_counter() - tic, solver_time=t_solver[0], compile=self.compile_info, **extra)
+
     def run(self, nlp: NLP, w0, p) -> SolveResult:
+        if needs_bounded_path(nlp):
+            return self._run_bounded(nlp, w0, p)
         tic = time.perf_counter()
         fn = self._fn
         fn.args[0][:] = w0
@@ -306,7 +470,7 @@ class NewtonCompiled(Solver):
         # The result is assembled from the same call's outputs (violation and trajectories were
         # evaluated in C by nlp.defects / nlp.decode at w*), the same quantities solvers.base.finish
         # computes with a second Function call.
-        res = SolveResult(success=converged and finite, status=status, message=msg, cost=J,
+        res = SolveResult(success=converged and finite and viol <= nlp.feasibility_tol, status=status, message=msg, cost=J,
                           max_violation=viol, iterations=it, wall_time=wall, w=w,
                           formulation=self._label, solver=self.name, solver_time=solver_time,
                           extra={"gradient_norm": gn, "criterion": _CRITERION.get(code, "gtol" if converged else "none"),

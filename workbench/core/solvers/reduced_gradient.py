@@ -16,6 +16,38 @@ increase (§3.4), within [a2_min, a2_max]; a step that increases f is then also 
 
 Trap (EXPERIMENTS.md): for G = Σg², ∇G → 0 on the surface, so the projection reaches only
 |G| ≤ ε; the true violation max|g_k| is what the result reports.
+
+Termination (issue 13: honest success)
+--------------------------------------
+The method's own reduced gradient r is a stationarity measure only for the sequential version
+on a feasible point. So convergence is tested on the TRUE problem: the true defects d (all K
+of them, ``NLP.defects``) with their full Jacobian J_d,
+
+    r_true = −∇f + J_dᵀ λ̂,  λ̂ = argmin ‖∇f − J_dᵀ λ‖   (the reduced gradient of all K constraints)
+
+and success needs ‖r_true‖ ≤ gtol AND max|d| ≤ the problem's feasibility tolerance. When the
+method's own test fires (‖r‖ ≤ gtol) on a point that is not feasible enough — with Table 2.1's
+ε = 1e-2 the projection stops at max|g| ≈ 1e-2 — a least-squares Newton polish
+w ← w − J_d⁺ d brings it onto the surface and from then on every projection aims at the
+feasibility tolerance (``polish``; on by default).
+
+Why the single-constraint reduction degenerates with K > 1 constraints: for
+G = Σ|g_i|^β, ∇G = β Σ |g_i|^(β−1) sgn(g_i) ∇g_i → 0 as g → 0 whenever β > 1. (i) The
+Newton–Raphson projection on G then converges only linearly (each step removes a fraction
+≈ a₁/β of G's residual) and stops at |G| ≤ ε, i.e. max|g| ≈ ε^(1/β). (ii) The one Gram–Schmidt
+column n̂ = ∇G/‖∇G‖ = J_dᵀs/‖J_dᵀs‖ (s_i = |g_i|^(β−1) sgn g_i) is set by the *ratios* of the
+residuals, not by the constraint surface: it spans one direction of the K-dimensional normal
+space, so K − 1 normal components of ∇f stay in r. At the constrained optimum ‖r‖ therefore
+does not vanish — it stalls at 1e-1…1e-3 on the toy problem while the point is feasible and
+optimal to 1e-6 — and n̂ swings with the residual pattern from step to step. What is done:
+the iteration stays the thesis' single reduction (one column: its cost advantage is the point of
+it), but stationarity is judged by r_true above (``check_every`` iterations, every one by
+default), so a single-constraint run stops, and is reported successful, exactly when its point is
+feasible and stationary for the true constraints.
+
+``preset="table-2.1"`` runs the thesis' settings (a₁ = 0.5, a₂ = 1e-3, ε = 1e-2, Table 2.1)
+without the polish: the thesis' algorithm as published, with the honest test deciding success;
+the result says so in ``extra["preset"]``.
 """
 from __future__ import annotations
 
@@ -50,36 +82,77 @@ def gram_schmidt_reduce(columns: np.ndarray, last: np.ndarray, skip: float = 1e-
     return r
 
 
+PRESETS = {"table-2.1": {"a1": 0.5, "a2": 1e-3, "eps": 1e-2, "polish": False}}
+
+
 @SOLVERS.register("reduced-gradient")
 class ReducedGradient(Solver):
-    """Newton–Raphson + Gram–Schmidt reduced gradient (§2.1); Table 2.1 defaults."""
+    """Newton–Raphson + Gram–Schmidt reduced gradient (§2.1); Table 2.1 step sizes by default,
+    the termination test of the module docstring; ``preset="table-2.1"`` for the thesis as is."""
 
     options = {"a1": 0.5, "a2": 1e-3, "eps": 1e-2, "gtol": 1e-6, "max_iter": 20000,
-               "max_corrections": 1000, "adaptive_step": False, "a2_min": 1e-6, "a2_max": 1e-4, "jit": False}
+               "max_corrections": 1000, "adaptive_step": False, "a2_min": 1e-6, "a2_max": 1e-4, "jit": False,
+               "preset": None, "polish": True, "check_every": 1, "polish_steps": 50}
+
+    def __init__(self, **options) -> None:
+        preset = options.get("preset")
+        if preset is not None:
+            if preset not in PRESETS:
+                raise ValueError(f"preset: unknown preset {preset!r}; known: {sorted(PRESETS)}")
+            options = {**PRESETS[preset], **options}
+        super().__init__(**options)
+        if isinstance(self.opts["check_every"], bool) or int(self.opts["check_every"]) < 1:
+            raise ValueError(f"check_every: must be a positive integer, got {self.opts['check_every']!r}")
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         if nlp.n_g == 0:
             return False, "needs equality constraints (constrained or single-constraint formulation)"
-        if nlp.has_bounds:
-            return False, "does not handle variable bounds"
+        if nlp.has_bounds or nlp.n_h:
+            return False, ("handles equality constraints only (no bounds, no path constraints): use the constrained "
+                           "formulation with ipopt/sqp-osqp, or the embedded one with a Newton-family solver")
         return True, ""
 
     def prepare(self, nlp: NLP) -> None:
         def build():
             grad = ca.gradient(nlp.f, nlp.w)
             jac = ca.jacobian(nlp.g, nlp.w)
+            d = nlp.defects(nlp.w, nlp.p)
             jit = bool(self.opts["jit"])  # compiled and disk-cached (workbench.core.compile)
             return (BufferedFunction(compiled_if(ca.Function("f_grad", [nlp.w, nlp.p], [nlp.f, grad]), jit)),
-                    BufferedFunction(compiled_if(ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, jac]), jit)))
-        self._fg, self._gj = nlp.function(f"reduced-gradient:jit={self.opts['jit']}", build)
+                    BufferedFunction(compiled_if(ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, jac]), jit)),
+                    BufferedFunction(compiled_if(ca.Function("d_jac", [nlp.w, nlp.p], [d, ca.jacobian(d, nlp.w)]), jit)))
+        self._fg, self._gj, self._dj = nlp.function(f"reduced-gradient:jit={self.opts['jit']}", build)
+
+    def _true_state(self, w, p, gf) -> tuple[float, float]:
+        """(‖r_true‖, max|d|): the reduced gradient of all true constraints, and the violation."""
+        d, Jd = self._dj(w, p)
+        d, Jd = d.reshape(-1).copy(), Jd.reshape(d.size, -1).copy()
+        lam = np.linalg.lstsq(Jd.T, gf, rcond=None)[0]
+        return float(np.linalg.norm(gf - Jd.T @ lam)), float(np.max(np.abs(d), initial=0.0))
+
+    def _polish(self, w, p, tol) -> tuple[np.ndarray, int]:
+        """Least-squares Newton on the true defects: w ← w − J_d⁺ d until max|d| ≤ tol."""
+        for k in range(int(self.opts["polish_steps"])):
+            d, Jd = self._dj(w, p)
+            d = d.reshape(-1).copy()
+            if float(np.max(np.abs(d), initial=0.0)) <= tol:
+                return w, k
+            w = w - np.linalg.lstsq(Jd.reshape(d.size, -1), d, rcond=None)[0]
+        return w, int(self.opts["polish_steps"])
 
     def _measure(self, c: np.ndarray, single: bool) -> float:
         return float(abs(c[0])) if single else float(np.max(np.abs(c)))
 
     def _project(self, w, p, single, budget):
-        """Newton–Raphson corrections until the constraint measure ≤ ε; returns (w, steps)."""
+        """Newton–Raphson corrections until the constraint measure ≤ ε; returns (w, steps).
+        After a polish (``self._tight``) the target is the true feasibility tolerance, reached by
+        the least-squares Newton polish on the true defects."""
         a1, eps = self.opts["a1"], self.opts["eps"]
+        if getattr(self, "_tight", None) is not None:
+            w, k = self._polish(w, p, self._tight)
+            d = self._dj(w, p)[0]
+            return w, k, float(np.max(np.abs(d), initial=0.0)) <= self._tight
         steps = 0
         while steps < budget:
             c, J = self._gj(w, p)
@@ -101,6 +174,9 @@ class ReducedGradient(Solver):
         o = self.opts
         single = nlp.n_g == 1 and nlp.formulation == "single-constraint"
         hist = {"cost": [], "reduced_gradient_norm": [], "iteration_time": [], "corrections": []}
+        tol = nlp.feasibility_tol
+        self._tight = None
+        polished, true_rn, true_viol = 0, float("nan"), float("nan")
         t0 = time.perf_counter()
         w, nr_steps, ok_proj = self._project(w0.copy(), p, single, int(o["max_corrections"]))
         f_after_projection = float(self._fg(w, p)[0][0])
@@ -126,9 +202,22 @@ class ReducedGradient(Solver):
                 if not np.isfinite(rn):
                     status = "non_finite"
                     break
-                if rn <= o["gtol"]:
-                    status, ok = "converged", True
-                    break
+                if rn <= o["gtol"] or (single and it % int(o["check_every"]) == 0):
+                    gfv = gf.reshape(-1).copy()
+                    true_rn, true_viol = self._true_state(w, p, gfv) if single else (rn, float(np.max(np.abs(c))))
+                    if true_rn <= o["gtol"] and true_viol <= tol:
+                        status, ok = "converged", True
+                        break
+                    if min(rn, true_rn) <= o["gtol"] and true_viol > tol:
+                        if not o["polish"]:
+                            status = "infeasible_stop"  # the thesis' test fired on an infeasible point
+                            break
+                        if self._tight is None:  # onto the surface, and keep projections there from now on
+                            self._tight = tol
+                            w, k = self._polish(w, p, tol)
+                            polished += k
+                            f_prev = float(self._fg(w, p)[0][0])
+                            continue
                 w_try = w + a2 * r
                 w_try, corr, okc = self._project(w_try, p, single, int(o["max_corrections"]))
                 hist["corrections"].append(corr)
@@ -150,10 +239,15 @@ class ReducedGradient(Solver):
             else:
                 it = int(o["max_iter"])
         wall = time.perf_counter() - t0
-        msgs = {"converged": "reduced gradient below gtol",
+        self._tight = None
+        msgs = {"converged": "reduced gradient of the true constraints below gtol at a feasible point",
+                "infeasible_stop": (f"reduced gradient below gtol, but the violation {true_viol:.3g} exceeds the "
+                                    f"feasibility tolerance {tol:g} (no polish)"),
                 "max_iter": f"not converged within {o['max_iter']} iterations",
                 "projection_failed": f"Newton–Raphson projection did not reach eps = {o['eps']}",
                 "non_finite": "non-finite reduced gradient"}
         return finish(nlp, self.name, w, p, success=ok, status=status, message=msgs[status], iterations=it,
                       wall_time=wall, history=hist, projection_steps=nr_steps, corrections=total_corr,
-                      cost_after_projection=f_after_projection, mode="single" if single else "sequential")
+                      cost_after_projection=f_after_projection, mode="single" if single else "sequential",
+                      preset=o["preset"] and f"{o['preset']} (thesis settings)", polish_steps=polished,
+                      true_reduced_gradient_norm=true_rn)

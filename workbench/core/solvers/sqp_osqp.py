@@ -6,7 +6,7 @@ import numpy as np
 from workbench.core.formulations.base import NLP
 from workbench.core.compile import compiled_nlpsol
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer
-from workbench.core.solvers.ipopt import nlpsol_stats_result, solver_stats
+from workbench.core.solvers.ipopt import nlpsol_problem, nlpsol_stats_result, solver_stats
 
 
 @SOLVERS.register("sqp-osqp")
@@ -14,11 +14,33 @@ class SqpOsqp(Solver):
     """Sequential quadratic programming, exact Hessian, each QP solved by OSQP.
 
     Tolerances are CasADi sqpmethod's absolute ``tol_pr`` / ``tol_du``; OSQP runs with tight
-    eps so the QP accuracy does not limit the outer iteration.
+    eps so the QP accuracy does not limit the outer iteration. Bounds go to the QP as bounds,
+    path constraints h ≤ 0 as linearised rows with bounds (−inf, 0].
+
+    Globalisation. CasADi 3.8's sqpmethod has no ``globalization`` switch: its backtracking line
+    search on the ℓ1 merit function is always on, with ``max_iter_ls`` (default 3) trials.
+    What made it diverge on small nonconvex NLPs (objective → −1e46 on min −(x₁⁴ + x₂⁴) s.t.
+    ‖x‖² = 1, tests/test_constraints.py) was the convexification: ``eigen-clip`` lifts the
+    negative eigenvalues of the Lagrangian Hessian to the margin 1e-7, so the QP step along such
+    a direction is ≈ 1e7 times the gradient and three merit trials cannot bring it back. The
+    default is therefore ``convexify = "eigen-reflect"`` (|λ|: the curvature keeps its size)
+    with ``max_iter_ls = 20`` trials; ``"eigen-clip"``, ``"regularize"`` and ``False`` (none)
+    remain selectable. A missing status (``stats_unavailable``) is always a failure, and, as for
+    every solver, success also needs the violation within the problem's feasibility tolerance.
     """
 
     options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "osqp_eps": 1e-10, "osqp_max_iter": 20000,
-               "convexify": True, "jit": False}
+               "convexify": "eigen-reflect", "max_iter_ls": 20, "jit": False}
+
+    def __init__(self, **options) -> None:
+        super().__init__(**options)
+        c = self.opts["convexify"]
+        if c is True:
+            self.opts["convexify"] = "eigen-reflect"
+        elif c not in (False, None, "eigen-reflect", "eigen-clip", "regularize"):
+            raise ValueError(f"convexify: expected 'eigen-reflect', 'eigen-clip', 'regularize' or False, got {c!r}")
+        if isinstance(self.opts["max_iter_ls"], bool) or int(self.opts["max_iter_ls"]) < 0:
+            raise ValueError(f"max_iter_ls: must be an integer >= 0, got {self.opts['max_iter_ls']!r}")
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -35,16 +57,16 @@ class SqpOsqp(Solver):
                 "error_on_fail": False, "record_time": True,
                 "qpsol_options": {"error_on_fail": False, "osqp": {"verbose": False, "eps_abs": o["osqp_eps"],
                                   "eps_rel": o["osqp_eps"], "max_iter": int(o["osqp_max_iter"]), "polish": False}},
+                "max_iter_ls": int(o["max_iter_ls"]),
             }
             if o["convexify"]:
-                opts["convexify_strategy"] = "eigen-clip"
+                opts["convexify_strategy"] = o["convexify"]
+            prob, lbg, ubg = nlpsol_problem(nlp)
             # jit: the NLP Functions nlpsol uses, compiled and cached on disk (workbench.core.compile)
-            return compiled_nlpsol("sqp_osqp_solver", "sqpmethod", {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts,
-                                   jit=bool(o["jit"]))
-        self._solver = nlp.function(f"sqp:{sorted(self.opts.items())}", build)
+            return compiled_nlpsol("sqp_osqp_solver", "sqpmethod", prob, opts, jit=bool(o["jit"])), lbg, ubg
+        self._solver, self._lbg, self._ubg = nlp.function(f"sqp:{sorted(self.opts.items(), key=lambda kv: kv[0])}", build)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
-        zeros = np.zeros(nlp.n_g)
         with Timer() as t:
-            sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=zeros, ubg=zeros)
+            sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
         return nlpsol_stats_result(nlp, self.name, sol, solver_stats(self._solver), w0, p, t.elapsed)
