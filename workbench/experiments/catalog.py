@@ -87,14 +87,29 @@ class ProblemDefinition:
         return self.scenarios[name]
 
 
-def _builtin_names(include_all: bool = False) -> list[str]:
-    """Modules of the ``problems`` package; by default only those defining PROBLEM."""
+def _builtin_modules() -> dict[str, str]:
+    """Short name → module path of every module of the ``problems`` package and its sub-packages
+    (``problems/examples/cartpole.py`` is ``cartpole``); packages themselves are not problems."""
     import workbench.problems
-    names = sorted(m.name for m in pkgutil.iter_modules(workbench.problems.__path__) if not m.name.startswith("_"))
+    out: dict[str, str] = {}
+    for m in pkgutil.walk_packages(workbench.problems.__path__, prefix="workbench.problems."):
+        short = m.name.rsplit(".", 1)[-1]
+        if m.ispkg or short.startswith("_"):
+            continue
+        if short in out:
+            raise ValueError(f"problem module name {short!r} is used twice ({out[short]}, {m.name})")
+        out[short] = m.name
+    return dict(sorted(out.items()))
+
+
+def _builtin_names(include_all: bool = False) -> list[str]:
+    """Modules of the ``problems`` package (sub-packages included); by default only those
+    defining PROBLEM."""
+    mods = _builtin_modules()
     if include_all:
-        return names
-    return [n for n in names if isinstance(getattr(importlib.import_module(f"workbench.problems.{n}"), "PROBLEM", None),
-                                           ProblemDefinition)]
+        return list(mods)
+    return [n for n, path in mods.items()
+            if isinstance(getattr(importlib.import_module(path), "PROBLEM", None), ProblemDefinition)]
 
 
 def load_problem(name_or_path: str) -> ProblemDefinition:
@@ -104,16 +119,24 @@ def load_problem(name_or_path: str) -> ProblemDefinition:
         if not path.is_file():
             raise ValueError(f"problem: no such file {name_or_path!r}")
         mod_name = f"workbench_user_problem_{abs(hash(str(path.resolve())))}"
+        folder = str(path.resolve().parent)
+        if folder not in sys.path:  # so the file may `import helper` from a module beside it
+            sys.path.insert(0, folder)
         spec = importlib.util.spec_from_file_location(mod_name, path)
         module = importlib.util.module_from_spec(spec)
         sys.modules[mod_name] = module
         spec.loader.exec_module(module)
     else:
         mod = name_or_path.replace("-", "_")
-        if mod not in _builtin_names():
-            raise ValueError(f"problem: unknown problem {name_or_path!r}; built-in: {', '.join(_builtin_names())} "
-                             f"(or give a path to a .py file defining PROBLEM)")
-        module = importlib.import_module(f"workbench.problems.{mod}")
+        names = _builtin_names()
+        if mod not in names:
+            # a problem may be asked for by its PROBLEM.name ("two-link") as well as its module name
+            by_name = {load_problem(n).name.replace("-", "_"): n for n in names}
+            if mod not in by_name:
+                raise ValueError(f"problem: unknown problem {name_or_path!r}; built-in: {', '.join(names)} "
+                                 f"(or give a path to a .py file defining PROBLEM)")
+            mod = by_name[mod]
+        module = importlib.import_module(_builtin_modules()[mod])
     problem = getattr(module, "PROBLEM", None)
     if not isinstance(problem, ProblemDefinition):
         raise ValueError(f"problem: {name_or_path!r} does not define PROBLEM = ProblemDefinition(...)")
@@ -128,8 +151,8 @@ def all_experiments() -> dict[str, tuple[str, Experiment]]:
     """Every experiment of every built-in module: ``PROBLEM.experiments`` and a module-level
     ``EXPERIMENTS`` list (for modules that add closed-loop runs to a problem defined elsewhere)."""
     out: dict[str, tuple[str, Experiment]] = {}
-    for mod_name in _builtin_names(include_all=True):
-        module = importlib.import_module(f"workbench.problems.{mod_name}")
+    for mod_name, path in _builtin_modules().items():
+        module = importlib.import_module(path)
         prob = getattr(module, "PROBLEM", None)
         exps = list(prob.experiments.values()) if isinstance(prob, ProblemDefinition) else []
         exps += list(getattr(module, "EXPERIMENTS", []))

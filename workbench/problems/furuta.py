@@ -10,6 +10,17 @@ reading is the Lagrangian model (symmetric H, the standard Furuta model of the t
 [97]); ``as-printed`` is selectable and is a scenario of its own.
 
 The nominal trajectory is shown only in figures; here q1^N = 0.5 sin 2t, q2^N = 0.3 sin 3t [rad].
+
+Scenarios. The thesis' §3.3.1 problem without force penalty ("thesis") is square — 2·(HL − 2) = 8
+controls for 8 costed coordinates — so every method tracks exactly (J ≈ 0) in one iteration; with
+the thesis' C_F = 1000 |F/1e-3|¹ ("penalized") the optimum applies almost no force. Neither says
+anything about the methods. The default ("tradeoff") keeps Φ^q of (3.29) and adds a quadratic
+effort term Φ^F = C_F (F/ΔF)² with C_F = 1e-2, ΔF = 1 N·m on every decision force, starting
+mid-motion (t0 = 0.3 s, where tracking needs ≈ 0.15 N·m). Why these weights: over the 5 ms
+horizon a force F moves q by ≈ F·t²/(2·J) ≈ 2.5e-4·F rad, so with Δq = 1e-3 rad the tracking
+value of a 0.1 N·m force is ≈ 1e-4; C_F = 1e-2 prices that force at the same 1e-4. Measured
+(IPOPT, t0 = 0.3): tracking 1.5e-4 + effort 0.9e-4, max|F| = 0.068 N·m against 0.152 N·m
+unpenalised — a real trade (C_F = 1e-4 tracks almost exactly, C_F = 1 applies ≈ 1 % of the force).
 """
 from __future__ import annotations
 
@@ -79,10 +90,14 @@ def nominal(t: float) -> np.ndarray:
     return np.array([0.5 * np.sin(2 * t), 0.3 * np.sin(3 * t)])
 
 
+TRADEOFF = {"C_F": 1e-2, "delta_F": 1.0, "P_F": 2.0, "t0": 0.3}
+
+
 def build(penalty: float = 0.0, control_points: str = "all", reading: str = "energy-consistent",
-          horizon: int = HORIZON, dt: float = DT, variant: str = "heavy") -> HorizonProblem:
+          horizon: int = HORIZON, dt: float = DT, variant: str = "heavy", effort: float | None = None) -> HorizonProblem:
     """The §3.3.1 horizon problem on the heavy model: Φ^q of (3.29) (C_q = 1, Δq = 1e-3 rad,
-    P_q = 3) plus, when ``penalty`` = C_F > 0, Φ^F = C_F|F/ΔF|^P_F (ΔF = 1e-3 N·m, P_F = 1)."""
+    P_q = 3) plus, when ``penalty`` = C_F > 0, Φ^F = C_F|F/ΔF|^P_F (ΔF = 1e-3 N·m, P_F = 1), or,
+    when ``effort`` = C_F is given, the quadratic effort C_F (F/1 N·m)² of the "tradeoff" scenario."""
     c = COST_3_3_1
     model = make_model(reading)
 
@@ -90,9 +105,14 @@ def build(penalty: float = 0.0, control_points: str = "all", reading: str = "ene
         return costs.quadratic_inside_power_outside(q_ref - q, c["delta_q"], c["P_q"], c["C_q"])
 
     control_cost = None
+    if penalty and effort is not None:
+        raise ValueError("penalty/effort: give the thesis' |F| penalty or the quadratic effort, not both")
     if penalty:
         def control_cost(u):
             return costs.power(u, c["delta_F"], c["P_F"], penalty)
+    elif effort is not None:
+        def control_cost(u):
+            return costs.power(u, TRADEOFF["delta_F"], TRADEOFF["P_F"], effort)
 
     return HorizonProblem(model, horizon, dt, state_cost, control_cost, variant=variant,
                           control_points=control_points, reference=nominal, name=f"furuta-HL{horizon}")
@@ -101,11 +121,20 @@ def build(penalty: float = 0.0, control_points: str = "all", reading: str = "ene
 RG_HORIZON = {"a1": 0.5, "eps": 1e-10, "a2": 1e-6, "adaptive_step": True, "a2_min": 1e-12, "a2_max": 1e-3,
               "gtol": 1e-6, "max_iter": 300}
 
+_TRADEOFF = Scenario(
+    "tradeoff", f"(3.29) tracking + effort C_F (F/1 N·m)², C_F = {TRADEOFF['C_F']:g}, from t0 = {TRADEOFF['t0']:g} s",
+    lambda: build(effort=TRADEOFF["C_F"]), t0=TRADEOFF["t0"],
+    notes="The optimum trades tracking against effort: at t0 = 0.3 s IPOPT applies max|F| ≈ 0.07 N·m "
+          "(0.15 N·m unpenalised) for J ≈ 1.5e-4 tracking + 0.9e-4 effort.")
+
 PROBLEM = ProblemDefinition(
     name="furuta",
     description="Furuta pendulum (3.28), heavy model ×2 for the RHC, cost (3.29), HL = 6, dt = 1e-3 s",
     scenarios={
-        "default": Scenario("default", "§3.3.1 without force penalty (C_F = 0)", build),
+        "tradeoff": _TRADEOFF,
+        "default": _TRADEOFF,  # the name `workbench compare furuta` uses: the informative scenario
+        "thesis": Scenario("thesis", "§3.3.1 without force penalty (C_F = 0): square, every method reaches J ≈ 0",
+                           build),
         "penalized": Scenario("penalized", "§3.3.1 with the force penalty C_F = 1000 on every decision force",
                               lambda: build(penalty=COST_3_3_1["C_F"]),
                               notes="With C_F = 1000, ΔF = 1e-3 N·m, P_F = 1 over a 5 ms horizon, a converged "

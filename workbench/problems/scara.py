@@ -89,9 +89,10 @@ def nominal(t: float) -> np.ndarray:
 
 
 def build(set_id: int = 1, delta_u: float | None = None, horizon: int | None = None, dt: float | None = None,
-          variant: str = "heavy") -> HorizonProblem:
+          variant: str = "heavy", force_limit: float | None = None) -> HorizonProblem:
     """The §3.3.2 horizon problem: cost (3.31) on the heavy model; ``delta_u`` = Δ_u switches the
-    force penalty (C_u = 1e4, p_u = 1.5) on."""
+    force penalty (C_u = 1e4, p_u = 1.5) on; ``force_limit`` makes |F_j| ≤ limit a hard control
+    bound instead (the constraint the penalty stands for)."""
     if set_id not in SETS:
         raise ValueError(f"set: expected 1 or 2, got {set_id!r}")
     s = SETS[set_id]
@@ -107,8 +108,11 @@ def build(set_id: int = 1, delta_u: float | None = None, horizon: int | None = N
         def control_cost(u):
             return costs.dead_zone(u, float(delta_u), c["p_u"], c["C_u"])
 
+    bounds = None if force_limit is None else (-float(force_limit), float(force_limit))
     return HorizonProblem(model, horizon or s["horizon"], dt or s["dt"], state_cost, control_cost, variant=variant,
-                          reference=nominal, name=f"scara-set{set_id}" + (f"-du{delta_u:g}" if delta_u is not None else ""))
+                          reference=nominal, control_bounds=bounds,
+                          name=f"scara-set{set_id}" + (f"-du{delta_u:g}" if delta_u is not None else "")
+                          + (f"-limit{force_limit:g}" if force_limit is not None else ""))
 
 
 def _arguments(parser: argparse.ArgumentParser) -> None:
@@ -176,6 +180,10 @@ PROBLEM = ProblemDefinition(
         "set2": Scenario("set2", "set 2 (dt/2, HL 24) without force limitation", lambda: build(2)),
         "delta-u-495": Scenario("delta-u-495", "set 1 with force penalty Δ_u = 495", lambda: build(1, 495.0)),
         "delta-u-500": Scenario("delta-u-500", "set 1 with force penalty Δ_u = 500", lambda: build(1, 500.0)),
+        "limit-500": Scenario("limit-500", "set 1 with |F_j| ≤ Δ_u = 500 as a hard bound (no penalty)",
+                              lambda: build(1, force_limit=500.0),
+                              notes="Joint 1 carries ≈ 1080 N of load (heavy model), so the bound is active on F1 "
+                                    "at every step: the prismatic joint sinks as fast as 500 N allows."),
     },
     methods=[Method("embedded", "gradient-newton", solver_options={"step_stop": 1e-2}, label="embedded/gradient-newton α_min 1e-2"),
              Method("embedded", "gradient-newton", solver_options={"step_stop": 1e-1}, label="embedded/gradient-newton α_min 1e-1"),

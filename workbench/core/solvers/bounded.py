@@ -95,12 +95,16 @@ def augmented_lagrangian(nlp: NLP, inner: Callable[[np.ndarray, np.ndarray], tup
     rho = float(opts["al_rho0"])
     w = w0.copy()
     V_prev = np.inf
-    inner_its, status, ok, outer = 0, "max_outer", False, 0
+    inner_its, status, ok, outer, failed = 0, "max_outer", False, 0, 0
     for outer in range(1, int(opts["al_max_outer"]) + 1):
         w, conv, its, st = inner(w, np.concatenate([p, lam, [rho]]))
         inner_its += int(its)
         if not np.all(np.isfinite(w)):
             status = "non_finite"
+            break
+        failed = 0 if conv else failed + 1
+        if failed >= 2:  # two inner solves in a row did not converge: the loop cannot certify anything
+            status = f"inner_{st}"
             break
         hv = np.asarray(hfun(w, p)).reshape(-1)
         V = float(np.max(np.abs(np.maximum(hv, -lam / rho)), initial=0.0))
@@ -111,9 +115,6 @@ def augmented_lagrangian(nlp: NLP, inner: Callable[[np.ndarray, np.ndarray], tup
         if V > 0.25 * V_prev:
             rho = min(10.0 * rho, float(opts["al_rho_max"]))
         V_prev = V
-        if not conv and st in ("non_finite",):
-            status = st
-            break
     return {"w": w, "converged": ok, "status": status, "outer": outer, "inner": inner_its,
             "multipliers": lam, "rho": rho, "measure": V if outer else float("nan")}
 

@@ -20,7 +20,7 @@ def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
     """The Newton family needs an NLP without equality constraints (the embedded formulation);
     bounds and inequality rows are handled (:mod:`workbench.core.solvers.bounded`)."""
     if nlp.n_g:
-        return False, "needs an NLP without equality constraints (the embedded formulation)"
+        return False, "needs an unconstrained NLP, no equality constraints (the embedded formulation; bounds and path constraints are handled)"
     return True, ""
 
 

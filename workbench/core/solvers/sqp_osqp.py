@@ -27,10 +27,17 @@ class SqpOsqp(Solver):
     with ``max_iter_ls = 20`` trials; ``"eigen-clip"``, ``"regularize"`` and ``False`` (none)
     remain selectable. A missing status (``stats_unavailable``) is always a failure, and, as for
     every solver, success also needs the violation within the problem's feasibility tolerance.
+
+    CasADi 3.8.2's convexification can end a solve without a status (``stats()`` raises
+    "basic_string: construction from null", seen after the first iteration on the torque-limited
+    two-link arm, problems/examples/two_link.py, with eigen-reflect and eigen-clip alike). With
+    ``fallback`` (default) such a solve is repeated once from the same start without
+    convexification — the line search stays — and the result says so (``extra["fallback"]``);
+    its own status then decides, and a second missing status is a failure.
     """
 
     options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "osqp_eps": 1e-10, "osqp_max_iter": 20000,
-               "convexify": "eigen-reflect", "max_iter_ls": 20, "jit": False}
+               "convexify": "eigen-reflect", "max_iter_ls": 20, "fallback": True, "jit": False}
 
     def __init__(self, **options) -> None:
         super().__init__(**options)
@@ -49,7 +56,7 @@ class SqpOsqp(Solver):
         return True, ""
 
     def prepare(self, nlp: NLP) -> None:
-        def build():
+        def build(convexify):
             o = self.opts
             opts = {
                 "qpsol": "osqp", "max_iter": int(o["max_iter"]), "tol_pr": o["tol_pr"], "tol_du": o["tol_du"],
@@ -59,14 +66,29 @@ class SqpOsqp(Solver):
                                   "eps_rel": o["osqp_eps"], "max_iter": int(o["osqp_max_iter"]), "polish": False}},
                 "max_iter_ls": int(o["max_iter_ls"]),
             }
-            if o["convexify"]:
-                opts["convexify_strategy"] = o["convexify"]
+            if convexify:
+                opts["convexify_strategy"] = convexify
             prob, lbg, ubg = nlpsol_problem(nlp)
             # jit: the NLP Functions nlpsol uses, compiled and cached on disk (workbench.core.compile)
             return compiled_nlpsol("sqp_osqp_solver", "sqpmethod", prob, opts, jit=bool(o["jit"])), lbg, ubg
-        self._solver, self._lbg, self._ubg = nlp.function(f"sqp:{sorted(self.opts.items(), key=lambda kv: kv[0])}", build)
+        key = f"sqp:{sorted(self.opts.items(), key=lambda kv: kv[0])}"
+        self._solver, self._lbg, self._ubg = nlp.function(key, lambda: build(self.opts["convexify"]))
+        self._plain = None
+        if self.opts["convexify"] and self.opts["fallback"]:  # built here, outside any timed solve
+            self._plain = nlp.function(key + ":plain", lambda: build(None))[0]
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         with Timer() as t:
             sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
-        return nlpsol_stats_result(nlp, self.name, sol, solver_stats(self._solver), w0, p, t.elapsed)
+        stats = solver_stats(self._solver)
+        extra_time, fallback = 0.0, None
+        if self._plain is not None and str(stats.get("return_status", "")).startswith("stats_unavailable"):
+            with Timer() as t2:
+                sol = self._plain(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
+            stats, extra_time = solver_stats(self._plain), t2.elapsed
+            fallback = "repeated without convexification after a missing status"
+            stats = {**stats, "t_wall_total": stats.get("t_wall_total", extra_time) + t.elapsed}
+        res = nlpsol_stats_result(nlp, self.name, sol, stats, w0, p, t.elapsed + extra_time)
+        if fallback:
+            res.extra["fallback"] = fallback
+        return res
