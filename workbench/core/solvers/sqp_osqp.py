@@ -73,9 +73,10 @@ class SqpOsqp(Solver):
             return compiled_nlpsol("sqp_osqp_solver", "sqpmethod", prob, opts, jit=bool(o["jit"])), lbg, ubg
         key = f"sqp:{sorted(self.opts.items(), key=lambda kv: kv[0])}"
         self._solver, self._lbg, self._ubg = nlp.function(key, lambda: build(self.opts["convexify"]))
+        # the fallback solver is built on its first use only (outside the timed calls)
         self._plain = None
-        if self.opts["convexify"] and self.opts["fallback"]:  # built here, outside any timed solve
-            self._plain = nlp.function(key + ":plain", lambda: build(None))[0]
+        if self.opts["convexify"] and self.opts["fallback"]:
+            self._plain = lambda: nlp.function(key + ":plain", lambda: build(None))[0]
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         with Timer() as t:
@@ -83,9 +84,10 @@ class SqpOsqp(Solver):
         stats = solver_stats(self._solver)
         extra_time, fallback = 0.0, None
         if self._plain is not None and str(stats.get("return_status", "")).startswith("stats_unavailable"):
+            plain = self._plain()
             with Timer() as t2:
-                sol = self._plain(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
-            stats, extra_time = solver_stats(self._plain), t2.elapsed
+                sol = plain(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
+            stats, extra_time = solver_stats(plain), t2.elapsed
             fallback = "repeated without convexification after a missing status"
             stats = {**stats, "t_wall_total": stats.get("t_wall_total", extra_time) + t.elapsed}
         res = nlpsol_stats_result(nlp, self.name, sol, stats, w0, p, t.elapsed + extra_time)
