@@ -82,6 +82,7 @@ class ProblemDefinition:
 
 
 PROBLEMS: Registry[ProblemDefinition] = Registry("problem")
+_MODULE_NAMES: dict[str, str] = {}  # short module name ("first_order") → problem name
 _LOADED = False
 
 
@@ -100,6 +101,7 @@ def load_builtins() -> None:
         problem = getattr(module, "PROBLEM", None)
         if isinstance(problem, ProblemDefinition) and problem.name not in PROBLEMS:
             PROBLEMS.add(problem.name, problem)
+            _MODULE_NAMES[info.name.rsplit(".", 1)[-1]] = problem.name
 
 
 def _load_file(path: Path):
@@ -152,7 +154,7 @@ def load_problem(problem: "str | os.PathLike | ProblemDefinition") -> ProblemDef
             raise ValueError(f"problem: {text!r} does not define PROBLEM = ProblemDefinition(...)")
         return definition
     load_builtins()
-    for candidate in (text, text.replace("_", "-")):
+    for candidate in (text, text.replace("_", "-"), _MODULE_NAMES.get(text), _MODULE_NAMES.get(text.replace("-", "_"))):
         if candidate in PROBLEMS:
             return PROBLEMS.get(candidate)
     raise ValueError(f"problem: unknown problem {text!r}; built-in: {', '.join(sorted(PROBLEMS.names()))} "

@@ -247,10 +247,29 @@ def _expand_compare(grid: dict, label: str, options: dict) -> list[dict]:
     return runs
 
 
+#: keys of a run's options that say how it runs, not what it computes (the CLI flags of old)
+CONTEXT_KEYS = {"figures": ("figures", True), "no_figures": ("figures", False), "progress": ("progress", True),
+                "no_progress": ("progress", False), "quiet": ("progress", False)}
+
+
+def _split_context(options: Mapping[str, Any]) -> tuple[dict, dict]:
+    """(experiment options, run context keywords) of a run's options."""
+    opts, context = {}, {}
+    for key, value in options.items():
+        if key in CONTEXT_KEYS:
+            if not isinstance(value, bool):
+                raise ValueError(f"{key}: expected true or false, got {value!r}")
+            name, sense = CONTEXT_KEYS[key]
+            context[name] = value if sense else not value
+        else:
+            opts[key] = value
+    return opts, context
+
+
 def _check_options(experiment, options: Mapping[str, Any], where: Mapping[str, str]) -> None:
     """The experiment's options dataclass checks a run's options now, not on a worker an hour later."""
     try:
-        experiment.options.create(dict(options))
+        experiment.options.create(_split_context(options)[0])
     except ValueError as exc:
         key = str(exc).split(":", 1)[0]
         raise ValueError(f"{where.get(key, key)}: {str(exc).split(':', 1)[-1].strip()}") from None
@@ -345,7 +364,9 @@ def _run_experiment(run: dict, out: str | None) -> dict[str, Any]:
     from workbench.api import run_experiment
 
     folder = Path(out) if out else Path("results") / f"sweep-run-{run_id(run)}"
-    result = run_experiment(run["experiment"], out=folder, progress=False, **run.get("options", {}))
+    options, context = _split_context(run.get("options", {}))
+    context["progress"] = False  # a worker has no terminal
+    result = run_experiment(run["experiment"], out=folder, **context, **options)
     return {"status": "ok", "summary": to_jsonable(result.summary), "files": str(folder)}
 
 

@@ -60,6 +60,9 @@ class ToyGramSchmidtOptions(Options):
     """§2.1.1: sequential vs single reduction with the Table 2.1 settings."""
 
     rounds: int = option(5, "repeated solves for the per-iteration timing (median over rounds)", low=1)
+    termination: str = option("table-2.1", "table-2.1: the thesis' stopping rule |G| ≤ ε as published (reported as "
+                              "not converged where the point is infeasible); kkt: the solver's own test on the true "
+                              "reduced gradient and violation", choices=("table-2.1", "kkt"))
 
 
 def run_toy_gram_schmidt(opts: ToyGramSchmidtOptions, context: RunContext) -> ExperimentResult:
@@ -81,7 +84,8 @@ def run_toy_gram_schmidt(opts: ToyGramSchmidtOptions, context: RunContext) -> Ex
     reference = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt")
     variants = [("sequential", "constrained", {}), ("single", "single-constraint", {}),
                 ("single-beta-1.1", "single-constraint", {"beta": TABLE_2_1["beta"]})]
-    runs = {label: wb.prepared(wb.build_nlp(prob, f, **o), "reduced-gradient", **RG) for label, f, o in variants}
+    settings = {**RG, "preset": "table-2.1"} if opts.termination == "table-2.1" else dict(RG)
+    runs = {label: wb.prepared(wb.build_nlp(prob, f, **o), "reduced-gradient", **settings) for label, f, o in variants}
     per_iteration: dict[str, list[float]] = {label: [] for label in runs}
     results = {}
     for _ in range(rounds):
