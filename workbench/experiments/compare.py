@@ -38,6 +38,8 @@ from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core.io import atomic_write_json, atomic_write_text
 from workbench.core.solvers import SOLVERS, prepared
 from workbench.experiments.result import Result
+from workbench.experiments.verdict import comparison_verdict
+from workbench.report.document import speed_ratio
 
 __all__ = ["Comparison", "compare", "default_methods", "select_methods", "replay_instances"]
 
@@ -64,7 +66,16 @@ class Comparison(Result):
         return comp
 
     def table(self) -> str:
-        """Plain-text table of the per-method rows (what ``workbench compare`` prints)."""
+        """Plain-text table of the per-method rows, with each method's tolerances."""
+        lines = self.table_rows() + ["", f"tolerances (feasible: max violation <= {self.config['feasibility_tol']:g}):"]
+        for m in self.config["methods"]:
+            tol = {k: v for k, v in m["effective_solver_options"].items()
+                   if any(t in k for t in ("tol", "eps", "max_iter")) and isinstance(v, (int, float))}
+            lines.append(f"  {m['name']}: " + ", ".join(f"{k}={v:g}" for k, v in tol.items()))
+        return "\n".join(lines)
+
+    def table_rows(self) -> list[str]:
+        """The ranking table (what ``workbench compare`` prints), one line per method."""
         cols = [("method", "{}", 46), ("success", "{:.0%}", 8), ("t_med [µs]", "{:.1f}", 11), ("t_p95 [µs]", "{:.1f}", 11),
                 ("iter", "{:.0f}", 6), ("cost_med", "{:.4g}", 11), ("gap_med", "{:.2g}", 9), ("max_viol", "{:.2g}", 9)]
         head = " ".join(f"{c[0]:>{c[2]}}" if i else f"{c[0]:<{c[2]}}" for i, c in enumerate(cols))
@@ -79,13 +90,7 @@ class Comparison(Result):
             lines.append(" ".join(cells))
         for sk in self.skipped:
             lines.append(f"{sk['method']:<46} not applicable: {sk['reason']}")
-        lines.append("")
-        lines.append(f"tolerances (feasible: max violation <= {self.config['feasibility_tol']:g}):")
-        for m in self.config["methods"]:
-            tol = {k: v for k, v in m["effective_solver_options"].items()
-                   if any(t in k for t in ("tol", "eps", "max_iter"))}
-            lines.append(f"  {m['name']}: " + ", ".join(f"{k}={v:g}" for k, v in tol.items()))
-        return "\n".join(lines)
+        return lines
 
     def to_json(self) -> dict[str, Any]:
         """The machine-readable summary of ``--json`` (keys fixed by the core issue)."""
@@ -93,9 +98,32 @@ class Comparison(Result):
                 "iterations_median", "cost_median", "cost_gap_median", "max_violation"]
         results = [{**{k: s[k] for k in keys}, "method": s["method"], "solver_time_median_s": s["solver_time_median_s"],
                     "build_time_s": s["build_time_s"]} for s in self.rows]
-        return {"problem": self.config["problem"], "scenario": self.config["scenario"], "steps": self.config["steps"],
-                "results": results, "not_applicable": self.skipped,
-                "feasibility_tol": self.config["feasibility_tol"]}
+        out = {"problem": self.config["problem"], "scenario": self.config["scenario"], "steps": self.config["steps"],
+               "results": results, "not_applicable": self.skipped,
+               "feasibility_tol": self.config["feasibility_tol"]}
+        if self.config.get("problem_kind") == "horizon" or results:
+            out["verdict"] = comparison_verdict(results, self.config["feasibility_tol"])
+        return out
+
+    def verdict_line(self) -> str:
+        """One line: the fastest converged method, its speed-up over constrained/IPOPT, its cost
+        gap, and the methods that failed."""
+        v = self.summary.get("verdict")
+        if not v:
+            return ""
+        if v["fastest"] is None:
+            head = "verdict: no method converged on every step"
+        else:
+            t = {r["method"]: r["solve_time_median_s"] for r in self.rows}
+            ref = t.get("constrained/ipopt")
+            ratio = speed_ratio(t[v["fastest"]], ref) if ref else "constrained/ipopt did not run"
+            if ratio not in ("as fast", "n/a") and ref:
+                ratio = f"{ratio} than constrained/ipopt"
+            gap = "n/a" if v["cost_gap"] is None else f"{v['cost_gap']:.1e}"
+            head = (f"verdict: fastest converged method {v['fastest']} ({_duration(t[v['fastest']])} per solve, "
+                    f"{ratio}, cost gap {gap})")
+        failed = f"; failed: {', '.join(v['failed'])}" if v["failed"] else "; every method converged"
+        return head + failed
 
     def _write(self, folder: Path) -> None:
         atomic_write_json(folder / "config.json", {"kind": "comparison", **self.config})
@@ -105,7 +133,11 @@ class Comparison(Result):
         atomic_write_json(folder / "summary.json", self.summary | {"summary": self.rows})
 
     def text(self) -> str:
-        return self.table()
+        head = (f"{self.config['problem']} / {self.config['scenario']}: {self.config['steps']} steps, JIT "
+                f"{'on' if self.config.get('jit') else 'off'} for every method")
+        lines = [head, "", *self.table_rows()]
+        verdict = self.verdict_line()
+        return "\n".join(lines + ([verdict] if verdict else []))
 
 
 def default_methods() -> list[Method]:
@@ -291,3 +323,11 @@ def machine_info() -> dict[str, Any]:
             "cpu_count": os.cpu_count(), "casadi": ca.__version__, "numpy": np.__version__, "scipy": scipy.__version__,
             "osqp": getattr(osqp, "__version__", "?"), "pandas": pd.__version__,
             "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
+
+
+def _duration(seconds: float) -> str:
+    if seconds >= 1:
+        return f"{seconds:.2f} s"
+    if seconds >= 1e-3:
+        return f"{seconds * 1e3:.3g} ms"
+    return f"{seconds * 1e6:.3g} µs"
