@@ -24,7 +24,7 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.core.validation import finite_vector
+from workbench.core.validation import ParameterSymbols, call_user, finite_vector
 from workbench.core.linalg import structured_solve
 
 __all__ = ["Parameter", "Model"]
@@ -135,8 +135,8 @@ class Model:
         n, nu = len(coords), len(ctrls)
         q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
         p = ca.SX.sym("p", len(pars))
-        pdict = {k: p[i] for i, k in enumerate(pars)}
-        u = ca.vertcat(*_to_list(inverse_dynamics(q, qd, qdd, pdict)))
+        pdict = ParameterSymbols({k: p[i] for i, k in enumerate(pars)})
+        u = ca.vertcat(*_to_list(call_user("inverse_dynamics", inverse_dynamics, q, qd, qdd, pdict)))
         if u.shape != (n, 1):
             raise ValueError(f"inverse_dynamics: expected {n} generalized forces, got shape {u.shape}")
         H = ca.jacobian(u, qdd)
@@ -188,8 +188,8 @@ class Model:
         pars = _as_parameters(parameters)
         x, u = ca.SX.sym("x", len(sts)), ca.SX.sym("u", len(ctrls))
         p = ca.SX.sym("p", len(pars))
-        pdict = {k: p[i] for i, k in enumerate(pars)}
-        xdot = ca.vertcat(*_to_list(rhs(x, u, pdict)))
+        pdict = ParameterSymbols({k: p[i] for i, k in enumerate(pars)})
+        xdot = ca.vertcat(*_to_list(call_user("rhs", rhs, x, u, pdict)))
         if xdot.shape != (len(sts), 1):
             raise ValueError(f"rhs: expected {len(sts)} state derivatives, got shape {xdot.shape}")
         model = cls(
@@ -222,6 +222,14 @@ class Model:
     def scaled_variant(self, name: str, factor: float, names: Sequence[str]) -> None:
         """Register a variant whose listed parameters are the exact ones times ``factor``
         (e.g. Furuta's "heavy" ×2 and "tracking" ×0.5 of Table 3.2)."""
+        unknown = [k for k in names if k not in self.parameters]
+        if unknown:
+            raise ValueError(f"scaled_variant: {unknown} are not parameters of model {self.name!r}; known: "
+                             f"{', '.join(self.parameters)}")
+        try:
+            factor = float(factor)
+        except (TypeError, ValueError):
+            raise ValueError(f"scaled_variant: factor must be a number, got {factor!r}") from None
         self.add_variant(name, {k: factor * self.parameters[k].value for k in names})
 
     # ------------------------------------------------------------------ sizes

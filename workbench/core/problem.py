@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from workbench.core.model import Model
-from workbench.core.validation import finite_vector
+from workbench.core.validation import ParameterSymbols, call_user, finite_vector
 
 __all__ = ["StaticProblem", "HorizonProblem"]
 
@@ -187,7 +187,8 @@ class HorizonProblem:
     def __post_init__(self) -> None:
         if not isinstance(self.model, Model):
             raise ValueError(f"model: expected a workbench Model, got {type(self.model).__name__}")
-        if isinstance(self.horizon, bool) or int(self.horizon) != self.horizon:
+        if (isinstance(self.horizon, bool) or not isinstance(self.horizon, (int, float, np.integer, np.floating))
+                or not math.isfinite(self.horizon) or int(self.horizon) != self.horizon):
             raise ValueError(f"horizon: must be an integer, got {self.horizon!r}")
         self.horizon = int(self.horizon)
         least = self.model.order + 1
@@ -196,6 +197,8 @@ class HorizonProblem:
                 f"horizon: HL must be >= {least} for an order-{self.model.order} model "
                 f"(HL - {self.model.order} controls), got {self.horizon}"
             )
+        if isinstance(self.dt, bool) or not isinstance(self.dt, (int, float, np.integer, np.floating)):
+            raise ValueError(f"dt: must be a finite number > 0, got {self.dt!r}")
         dt = float(self.dt)
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt: must be a finite number > 0, got {self.dt!r}")
@@ -209,10 +212,10 @@ class HorizonProblem:
         self.name = self.name or f"{self.model.name}-HL{self.horizon}"
         # Check the cost once here, so a bad cost fails at the API boundary.
         q, qr, u = ca.SX.sym("q", self.model.nq), ca.SX.sym("qr", self.model.nq), ca.SX.sym("u", self.model.nu)
-        phi = self._scalar(self.state_cost(q, qr), "state_cost")
+        phi = self._scalar(call_user("state_cost", self.state_cost, q, qr), "state_cost")
         dep = ca.depends_on(phi, q)
         if self.control_cost is not None:
-            psi = self._scalar(self.control_cost(u), "control_cost")
+            psi = self._scalar(call_user("control_cost", self.control_cost, u), "control_cost")
             dep = dep or ca.depends_on(psi, u)
         if not dep:
             raise ValueError("state_cost/control_cost: the cost does not depend on the decision variables")
@@ -221,7 +224,7 @@ class HorizonProblem:
         if self.terminal_cost is not None:
             if not callable(self.terminal_cost):
                 raise ValueError("terminal_cost: expected a callable (q, qd, q_ref) -> scalar")
-            self._scalar(self.terminal_cost(q, qd, qr), "terminal_cost")
+            self._scalar(call_user("terminal_cost", self.terminal_cost, q, qd, qr), "terminal_cost")
         if self.path_constraints is not None:
             if not callable(self.path_constraints):
                 raise ValueError("path_constraints: expected a callable (q, qd, u, p) -> expression(s) <= 0")
@@ -234,7 +237,10 @@ class HorizonProblem:
     @staticmethod
     def _scalar(expr, what: str) -> ca.SX:
         if not isinstance(expr, (ca.SX, ca.MX, ca.DM)):
-            expr = ca.SX(expr)
+            try:
+                expr = ca.SX(expr)
+            except Exception:
+                raise ValueError(f"{what}: must return a scalar CasADi expression, got {type(expr).__name__}") from None
         if expr.numel() != 1:
             raise ValueError(f"{what}: must return a scalar, got shape {expr.shape}")
         return expr
@@ -361,8 +367,8 @@ class HorizonProblem:
         """c(q, q̇, u; p) ≤ 0 of one stage as a column (empty without path constraints)."""
         if self.path_constraints is None:
             return ca.SX(0, 1)
-        pdict = {k: pm[i] for i, k in enumerate(self.model.parameter_names)}
-        c = self.path_constraints(q, qd, u, pdict)
+        pdict = ParameterSymbols({k: pm[i] for i, k in enumerate(self.model.parameter_names)})
+        c = call_user("path_constraints", self.path_constraints, q, qd, u, pdict)
         c = ca.vertcat(*c) if isinstance(c, (list, tuple)) else c
         if not isinstance(c, (ca.SX, ca.MX, ca.DM)):
             c = ca.SX(c)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["finite_vector"]
+__all__ = ["finite_vector", "call_user", "ParameterSymbols"]
 
 
 def finite_vector(name: str, value, size: int | None = None, noun: str = "values") -> np.ndarray:
@@ -15,3 +15,27 @@ def finite_vector(name: str, value, size: int | None = None, noun: str = "values
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: values must be finite, got {arr}")
     return arr
+
+
+class ParameterSymbols(dict):
+    """The model's parameter symbols by name, as handed to a user's model functions; an unknown
+    name says which names exist."""
+
+    def __missing__(self, key):
+        raise KeyError(f"{key!r} is not a parameter of the model; its parameters: {', '.join(self)}")
+
+
+def call_user(name: str, fn, *args):
+    """``fn(*args)`` for a function the user supplied as ``name`` (a model's inverse dynamics,
+    a cost, a constraint): not callable, or raising while it builds its expression, is a
+    ValueError naming ``name`` — never a traceback from deep inside CasADi."""
+    if not callable(fn):
+        raise ValueError(f"{name}: expected a function, got {type(fn).__name__}")
+    try:
+        return fn(*args)
+    except ValueError:
+        raise
+    except KeyError as exc:
+        raise ValueError(f"{name}: {exc.args[0] if exc.args else exc}") from None
+    except Exception as exc:
+        raise ValueError(f"{name}: raised {type(exc).__name__} while building its expression: {exc}") from None

@@ -37,7 +37,11 @@ class SingleConstraint(Formulation):
 
     @classmethod
     def build(cls, problem, **options) -> NLP:
-        beta = float(options["beta"])
+        try:
+            beta = float(options["beta"])
+        except (TypeError, ValueError):
+            raise ValueError(f"beta: the single-constraint exponent must be a number in (1, 2], got "
+                             f"{options['beta']!r}") from None
         if not 1 < beta <= 2:
             raise ValueError(f"beta: the single-constraint exponent must be in (1, 2], got {beta}")
         opts = {"beta": beta} if beta != 2 else {}

@@ -57,6 +57,29 @@ class SolveResult:
         return bool(np.isfinite(self.w).all() and np.isfinite(self.cost))
 
 
+def _check_option(solver: str, key: str, value: Any, default: Any) -> None:
+    """A solver option has the type of its default (a float option takes an int too), is finite,
+    and is not negative where the default is not: ValueError naming solver and option otherwise."""
+    where = f"solver {solver!r}: option {key}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f"{where}: expected true or false, got {value!r}")
+    elif isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise ValueError(f"{where}: expected an integer, got {value!r}")
+        if default >= 0 and value < 0:
+            raise ValueError(f"{where}: must be ≥ 0, got {value}")
+    elif isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ValueError(f"{where}: expected a number, got {value!r}")
+        if math.isnan(value) or (math.isinf(value) and not math.isinf(default)):
+            raise ValueError(f"{where}: expected a finite number, got {value}")
+        if default >= 0 and value < 0:
+            raise ValueError(f"{where}: must be ≥ 0, got {value}")
+    elif isinstance(default, str) and not isinstance(value, str):
+        raise ValueError(f"{where}: expected a string, got {value!r}")
+
+
 class Solver:
     """A plug-in solving an :class:`NLP`. Subclasses register a name, declare ``options``
     (defaults; unknown keys raise) and implement :meth:`run`, returning a SolveResult built
@@ -69,6 +92,8 @@ class Solver:
         unknown = set(options) - set(self.options)
         if unknown:
             raise ValueError(f"solver {self.name!r}: unknown option(s) {sorted(unknown)}; known: {sorted(self.options)}")
+        for key, value in options.items():
+            _check_option(self.name, key, value, self.options[key])
         self.opts = {**self.options, **options}
 
     @classmethod

@@ -1,7 +1,6 @@
 """SQP with OSQP QP subproblems: CasADi ``nlpsol('sqpmethod')`` with ``qpsol='osqp'``."""
 from __future__ import annotations
 
-import numpy as np
 
 from workbench.core.formulations.base import NLP
 from workbench.core.compile import compiled_nlpsol
