@@ -56,16 +56,37 @@ def cost_violation_figure(records: pd.DataFrame, methods: list[str]) -> bytes:
     return fig_bytes(fig)
 
 
-def trajectory_figure(traj: pd.DataFrame) -> bytes:
+def trajectory_figure(traj: pd.DataFrame, reference_method: str = "constrained/ipopt") -> bytes:
+    """What separates the methods: per coordinate, |q(2) − q(2) of ``reference_method``| of every
+    other method on a log scale (left; floored at 1e-16), and the tracking error q(2) − q^N that
+    the common optimum makes (right). The reference trajectory itself is not drawn: it would
+    dominate the scale and hide the differences."""
     qcols = [c for c in traj.columns if re.fullmatch(r"q\d+", c)]
-    fig, axes = new_figure(len(qcols), 1, figsize=(9, 2.6 * len(qcols)), sharex=True, squeeze=False)
+    ref_rows = traj[traj["method"].astype(str).str.startswith("reference")]
+    methods = [m for m in dict.fromkeys(traj["method"]) if not str(m).startswith("reference")]
+    base = reference_method if reference_method in methods else (methods[0] if methods else None)
+    fig, axes = new_figure(len(qcols), 2, figsize=(11, 2.6 * len(qcols) + 0.4), sharex=True, squeeze=False)
+    by = {m: d.set_index("step") for m, d in traj.groupby("method", sort=False)}
+    refd = ref_rows.set_index("step") if not ref_rows.empty else None
     for j, c in enumerate(qcols):
-        ax = axes[j, 0]
-        for m, d in traj.groupby("method", sort=False):
-            style = dict(color="k", lw=2.5, alpha=0.35) if str(m).startswith("reference") else dict(lw=1)
-            ax.plot(d["t"], d[c], label=m, **style)
-        ax.set_ylabel(f"{c} [rad or m]")
+        left, right = axes[j, 0], axes[j, 1]
+        for m in methods:
+            d = by[m]
+            if base is not None and m != base:
+                other = by[base].reindex(d.index)
+                dev = np.abs(d[c].to_numpy(float) - other[c].to_numpy(float))
+                left.semilogy(d["t"], np.maximum(dev, 1e-16), lw=1, label=m)
+            if refd is not None:
+                err = d[c].to_numpy(float) - refd.reindex(d.index)[c].to_numpy(float)
+                right.plot(d["t"], err, lw=1, label=m)
+        left.set_ylabel(f"|{c} − {c} of {base}|" if base else c, fontsize=8)
+        right.set_ylabel(f"{c} − {c}^N", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
-    axes[0, 0].legend(fontsize=7)
-    axes[0, 0].set_title("Optimised q(2) of each step against the reference q^N")
+    axes[-1, 1].set_xlabel("t [s]")
+    if len(methods) > 1:
+        axes[0, 0].legend(fontsize=7)
+    axes[0, 1].legend(fontsize=7)
+    axes[0, 0].set_title(f"Deviation of each method's q(2) from {base} (floored at 1e-16)", fontsize=9)
+    axes[0, 1].set_title("Tracking error of each method's q(2) against the reference", fontsize=9)
+    fig.tight_layout()
     return fig_bytes(fig)

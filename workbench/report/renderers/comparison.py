@@ -105,7 +105,9 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
         doc.figure("cost_violation.png", "Cost gap and true constraint violation per step",
                    cost_violation_figure(records, methods))
         if traj is not None and not traj.empty:
-            doc.figure("trajectories.png", "Optimised trajectories against the reference", trajectory_figure(traj))
+            doc.figure("trajectories.png", "What separates the methods: deviation of each method's optimised q(2) "
+                       "from constrained/IPOPT's, and the tracking error against the reference",
+                       trajectory_figure(traj))
     return doc.write(folder)
 
 
