@@ -22,7 +22,7 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
 
 
 def flag_of(info: OptionInfo) -> str:
-    return info.flag or "--" + info.name.replace("_", "-")
+    return info.cli_flag
 
 
 def _json_object(text: str) -> dict:
@@ -78,7 +78,6 @@ def add_options(parser: argparse.ArgumentParser, cls: type[Options], group: str 
         if base is bool and info.default is False and not info.flag:
             kwargs["action"] = "store_true"
         elif base is bool and info.default is True and not info.flag:
-            flag = "--no-" + info.name.replace("_", "-")
             kwargs["action"] = "store_false"
             kwargs["help"] = f"switch off: {kwargs['help']}"
         elif base is bool:

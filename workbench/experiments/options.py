@@ -23,7 +23,7 @@ import types
 import typing
 from typing import Any, ClassVar, Mapping, Sequence
 
-__all__ = ["Options", "option", "OptionInfo", "describe_options"]
+__all__ = ["Options", "option", "OptionInfo", "describe_options", "command_line"]
 
 _MISSING = dataclasses.MISSING
 
@@ -73,6 +73,16 @@ class OptionInfo:
     @property
     def base_type(self) -> Any:
         return _strip_optional(self.type)[0]
+
+    @property
+    def cli_flag(self) -> str:
+        """The command-line flag: ``--name-with-dashes`` (``--no-name`` for a bool that is on by
+        default), unless the field names its own."""
+        if self.flag:
+            return self.flag
+        if self.base_type is bool and self.default is True:
+            return "--no-" + self.name.replace("_", "-")
+        return "--" + self.name.replace("_", "-")
 
     @property
     def optional(self) -> bool:
@@ -234,3 +244,33 @@ def _choice(where: str, info: OptionInfo, value: Any) -> Any:
     if info.choices is not None and value not in info.choices:
         raise ValueError(f"{where}: expected one of {', '.join(map(str, info.choices))}, got {value!r}")
     return value
+
+
+def command_line(prefix: str, cls: type[Options], options: Mapping[str, Any]) -> str:
+    """The command that runs ``cls`` with ``options`` (only the ones that differ from the
+    defaults), e.g. ``workbench simulate furuta-adaptive-rhc --steps 500 --compare-adaptive``."""
+    import json
+    import shlex
+
+    infos = {i.name: i for i in cls.fields()}
+    parts = [prefix]
+    for key, value in cls.create(dict(options)).to_dict().items():
+        info = infos[key]
+        if value == info.default or not info.cli:
+            continue
+        if info.base_type is bool and info.default in (True, False):
+            parts.append(info.cli_flag)  # the flag flips the default
+        elif info.base_type is bool:
+            parts.append(f"--{key.replace('_', '-')}" if value else f"--no-{key.replace('_', '-')}")
+        elif isinstance(value, dict):
+            parts += [info.cli_flag, shlex.quote(json.dumps(value))]
+        elif isinstance(value, tuple):
+            if value and all(isinstance(v, str) for v in value):
+                parts += [info.cli_flag, shlex.quote(",".join(value))]
+            else:
+                parts += [info.cli_flag, *(f"{v:g}" if isinstance(v, float) else str(v) for v in value)]
+        elif isinstance(value, float):
+            parts += [info.cli_flag, f"{value:g}"]
+        else:
+            parts += [info.cli_flag, shlex.quote(str(value))]
+    return " ".join(parts)

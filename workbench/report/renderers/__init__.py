@@ -12,7 +12,9 @@ recomputes a run. The renderer is looked up by the ``kind`` in ``config.json`` i
   summaries, error metrics, solve-time distribution, the closed-loop figures;
 * ``"study"`` (a study folder with study.json): its tables, per-case times, figures;
 * ``"experiment"`` (any other folder of JSON results): the JSON files as tables, the
-  configuration, and the experiment's own figures embedded.
+  configuration, and the experiment's own figures embedded;
+* ``"reproduce"`` (``workbench reproduce``): one row per thesis claim — thesis, ours, verdict,
+  reading, command.
 
 Every report is deterministic given the files (PNG figures carry no timestamp); the only
 line that changes between two renders is the final ``generated …`` line.
@@ -22,7 +24,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from workbench.report.document import read_config
-from workbench.report.renderers import comparison, experiment, simulation, study, sweep  # noqa: F401 (register)
+from workbench.report.renderers import comparison, experiment, reproduce, simulation, study, sweep  # noqa: F401
 from workbench.report.renderers.registry import RENDERERS, register_renderer
 from workbench.report.renderers.simulation import simulation_logs
 
