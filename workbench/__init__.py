@@ -16,10 +16,10 @@ from workbench.experiments.base import Experiment, register_experiment
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import ExperimentResult, Result
 from workbench.experiments.compare import Comparison
-from workbench.api import compare, experiment_options, run_experiment, run_study, run_sweep
+from workbench.api import compare, experiment_options, run_experiment, run_study, run_sweep, reproduce
 
 __all__ = ["Model", "Parameter", "HorizonProblem", "StaticProblem", "costs", "FORMULATIONS", "NLP",
            "build_nlp", "SOLVERS", "SolveResult", "prepared", "solve", "Method", "Scenario", "ProblemDefinition",
            "load_problem", "Experiment", "register_experiment", "Options", "option", "Result", "ExperimentResult",
-           "Comparison", "compare", "run_experiment", "run_study", "run_sweep", "experiment_options"]
+           "Comparison", "compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options"]
 __version__ = "0.1.0"

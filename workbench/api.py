@@ -19,7 +19,7 @@ from typing import Any, Sequence
 from workbench.experiments.catalog import ProblemDefinition, find_experiment, load_problem
 from workbench.experiments.result import ExperimentResult, Result, check_output_folder
 
-__all__ = ["compare", "run_experiment", "run_study", "run_sweep", "experiment_options"]
+__all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options"]
 
 
 def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
@@ -147,3 +147,19 @@ def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: s
         check_output_folder(out)
     return run_grid(spec, out=out, scheduler=scheduler, workers=workers, serial=serial, progress=progress,
                     retry_failed=retry_failed)
+
+
+def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *, progress: bool = True,
+              out: "str | os.PathLike | None" = None) -> Result:
+    """Every claim the thesis makes about its experiments against what the workbench measures:
+    ``summary["rows"]`` = [{"experiment", "claim", "thesis", "ours", "verdict", "reading",
+    "command"}], verdict ∈ {"holds", "fails", "depends on reading"}. size: "tiny" | "quick"
+    (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names."""
+    from workbench.experiments.reproduce import reproduce as run_claims
+
+    if out is not None:
+        check_output_folder(out)
+    result = run_claims(size, only, progress=progress)
+    if out is not None:
+        result.save(out)
+    return result

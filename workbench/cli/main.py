@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from workbench.cli import catalogue, compare, identify, report, simulate, study, sweep
+from workbench.cli import catalogue, compare, identify, report, reproduce, simulate, study, sweep
 from workbench.cli.options import HelpFormatter
 
 __all__ = ["main", "build_parser"]
@@ -22,11 +22,18 @@ ocp-workbench: one CasADi model, three receding-horizon formulations, compared h
   workbench report results/RUN            regenerate a saved folder's report
 """
 
-COMMANDS = (catalogue, compare, simulate, report, study, identify, sweep)
+COMMANDS = (catalogue, compare, simulate, report, study, identify, sweep, reproduce)
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (the usage is one ``--help`` away)."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="workbench", description=DESCRIPTION, formatter_class=HelpFormatter)
+    parser = Parser(prog="workbench", description=DESCRIPTION, formatter_class=HelpFormatter)
     subs = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for command in COMMANDS:
         command.register(subs)

@@ -6,7 +6,8 @@ from pathlib import Path
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.experiments.sweep import load_spec, run_id, run_sweep
+    from workbench.api import run_sweep
+    from workbench.experiments.sweep import load_spec, run_id
 
     spec = load_spec(args.file)
     out = Path(args.out or spec.out or Path("results") / f"sweep-{spec.name}")

@@ -158,6 +158,22 @@ def select_methods(methods: Sequence[Method], names: Sequence[str] | None) -> li
     return out
 
 
+def build_scenario(definition: ProblemDefinition, scen: Scenario):
+    """The scenario's problem, or a ValueError naming the scenario when building fails or gives
+    something that is not a StaticProblem or HorizonProblem."""
+    try:
+        problem = scen.build()
+    except ValueError:
+        raise
+    except Exception as exc:
+        raise ValueError(f"scenario {scen.name!r} of problem {definition.name!r}: building it raised "
+                         f"{type(exc).__name__}: {exc}") from None
+    if not isinstance(problem, (StaticProblem, HorizonProblem)):
+        raise ValueError(f"scenario {scen.name!r} of problem {definition.name!r}: build() returned a "
+                         f"{type(problem).__name__}, expected a StaticProblem or a HorizonProblem")
+    return problem
+
+
 def replay_instances(problem: HorizonProblem, scenario: Scenario, steps: int) -> list[np.ndarray]:
     """The NLP parameter vectors of ``steps`` RHC instances, generated once (hypothetical-model
     mode with the scenario's reference method) and replayed to every method."""
@@ -193,7 +209,7 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
     method is compared compiled against another interpreted; None keeps the methods' own options.
     """
     scen = definition.scenario(scenario)
-    problem = scen.build()
+    problem = build_scenario(definition, scen)
     candidates = select_methods(definition.methods or default_methods(), methods)
     if steps is not None and (int(steps) != steps or steps < 1):
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")

@@ -93,7 +93,10 @@ def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = 
     if unknown:
         raise ValueError(f"parameters: {unknown} are not parameters of {built.name!r}; known: "
                          f"{', '.join(built.parameter_names)}")
-    data, path = load_data(log)
+    try:
+        data, path = load_data(log)
+    except Exception as exc:  # a truncated or foreign file: name it
+        raise ValueError(f"log: cannot read {str(log)!r} as a run log ({type(exc).__name__}: {exc})") from None
     if data.q.shape[1] != built.nq:
         raise ValueError(f"log: {path} has {data.q.shape[1]} coordinates, model {built.name!r} has {built.nq}")
     data = data.subsample(opts.samples)
