@@ -10,7 +10,37 @@ import numpy as np
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core.registry import Registry
 
-__all__ = ["NLP", "Formulation", "FORMULATIONS", "build_nlp"]
+__all__ = ["NLP", "StageLayout", "Formulation", "FORMULATIONS", "build_nlp"]
+
+
+@dataclass(frozen=True)
+class StageLayout:
+    """Where stage k of an optimal-control NLP sits in w and g, k = 0..N (N = M controls).
+
+    ``x[k]``: the w indices of the state x_k (x_0 = x(1) is a parameter, so ``x[0]`` is empty);
+    ``u[k]``: the w indices of the control u_k (``u[N]`` empty); ``dynamics[k]``: the g rows of
+    the defect closing stage k → k+1 (k < N); ``path[k]``: g rows of constraints on stage k alone
+    (x_k, u_k), empty today. Structure-exploiting solvers (fatrop, HPIPM) permute w and g into
+    stage order [x_0 u_0 x_1 u_1 … x_N] / [dyn_0 path_0 dyn_1 …] with it; the formulation keeps
+    its own layout."""
+
+    x: tuple[tuple[int, ...], ...]
+    u: tuple[tuple[int, ...], ...]
+    dynamics: tuple[tuple[int, ...], ...]
+    path: tuple[tuple[int, ...], ...]
+
+    @property
+    def N(self) -> int:
+        return len(self.x) - 1
+
+    def variable_order(self) -> np.ndarray:
+        """w indices in stage order: z = w[order]."""
+        return np.array([i for k in range(self.N + 1) for i in (*self.x[k], *self.u[k])], dtype=int)
+
+    def constraint_order(self) -> np.ndarray:
+        """g rows in stage order: dyn_0, path_0, dyn_1, path_1, …, path_N."""
+        rows = [i for k in range(self.N) for i in (*self.dynamics[k], *self.path[k])]
+        return np.array(rows + list(self.path[self.N]), dtype=int)
 
 
 @dataclass
@@ -29,6 +59,8 @@ class NLP:
     ``decode(w, p)`` maps a solution back to trajectories (q: nq×HL, qd, u: nu×M) or to x.
     ``guess_from_controls(U, p)`` builds the decision vector from a control sequence (states by
     roll-out), which is how every method is warm started alike.
+    ``stages``: a :class:`StageLayout` where the NLP has the stage structure of multiple
+    shooting (None otherwise).
     """
 
     formulation: str
@@ -47,6 +79,7 @@ class NLP:
     cache: dict[str, Any] = field(default_factory=dict, repr=False)
     h: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
     feasibility_tol: float = 1e-6
+    stages: StageLayout | None = None
 
     @property
     def n_w(self) -> int:

@@ -14,8 +14,8 @@ import casadi as ca
 import numpy as np
 
 from workbench.core.problem import HorizonProblem, StaticProblem
-from workbench.core.formulations.base import (FORMULATIONS, NLP, Formulation, control_bounds, horizon_controls,
-                   rollout_function, trajectory_outputs)
+from workbench.core.formulations.base import (FORMULATIONS, NLP, Formulation, StageLayout, control_bounds,
+                   horizon_controls, rollout_function, trajectory_outputs)
 
 
 def static_nlp(problem: StaticProblem, formulation: str, g_of, options: dict) -> NLP:
@@ -63,6 +63,16 @@ def shooting_parts(problem: HorizonProblem):
     return w, p, f, defects, lbw, ubw, decode, guess_from_controls, default_guess, h
 
 
+def shooting_layout(problem: HorizonProblem) -> StageLayout:
+    """The stages of w = [vec U; vec X(2..M+1)], g = the defects in order (see shooting_parts)."""
+    m, M = problem.model, problem.n_controls
+    nx, nu = m.nx, m.nu
+    x = [()] + [tuple(range(nu * M + k * nx, nu * M + (k + 1) * nx)) for k in range(M)]
+    u = [tuple(range(k * nu, (k + 1) * nu)) for k in range(M)] + [()]
+    dyn = [tuple(range(k * nx, (k + 1) * nx)) for k in range(M)]
+    return StageLayout(tuple(x), tuple(u), tuple(dyn), tuple(() for _ in range(M + 1)))
+
+
 @FORMULATIONS.register("constrained")
 class Constrained(Formulation):
     """Multiple shooting with K = nx·M Euler defects as equality constraints (eq. 3.26)."""
@@ -75,4 +85,5 @@ class Constrained(Formulation):
             return static_nlp(problem, cls.name, lambda g: g, options)
         w, p, f, d, lbw, ubw, decode, gfc, dg, h = shooting_parts(problem)
         return NLP(cls.name, problem, w, p, f, d, lbw, ubw, ca.Function("defects", [w, p], [d]),
-                   decode, gfc, dg, options, h=h, feasibility_tol=problem.feasibility_tol)
+                   decode, gfc, dg, options, h=h, feasibility_tol=problem.feasibility_tol,
+                   stages=shooting_layout(problem))
