@@ -21,12 +21,13 @@ from workbench.core.solvers.stage_order import certified_result, needs_stages, s
 class Fatrop(Solver):
     """fatrop with the exact Lagrangian Hessian on the stage-ordered constrained NLP.
 
-    Options: tol (fatrop's KKT tolerance), max_iter, mu_init (initial barrier parameter),
+    Options: tol (fatrop's KKT tolerance; fatrop has no acceptable_tol, so 1e-8, the level IPOPT
+    accepts here), max_iter, mu_init (initial barrier parameter),
     jit (the NLP Functions compiled and cached on disk, :func:`workbench.core.compile.compiled_nlpsol`).
     Success: fatrop's own success flag AND the true violation ≤ 1e-6.
     """
 
-    options = {"tol": 1e-10, "max_iter": 1000, "mu_init": 1e-1, "jit": False}
+    options = {"tol": 1e-8, "max_iter": 1000, "mu_init": 1e-1, "jit": False}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
