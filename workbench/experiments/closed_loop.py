@@ -83,7 +83,7 @@ class RHCOptions(ClosedLoopOptions):
     apply: str = option("tracker", "drive the plant by the adaptive tracker along q^O, or exert the optimised force "
                         "u(1) directly (classic RHC; pair with mode classic)", choices=("tracker", "optimized-force"))
     loop: str = option("python", "python: the controller's blocks as Python objects; compiled: the whole control cycle "
-                       "(RHC solve, smoothing, FPI tracking) as one compiled Function (needs solver newton-compiled); "
+                       "(RHC solve, smoothing, FPI tracking) as one compiled Function (needs solver newton-compiled or riccati-newton); "
                        "auto: compiled where it applies", choices=("python", "compiled", "auto"))
 
     def check(self) -> None:

@@ -9,8 +9,9 @@ real-time cycle has. Here the same equations are one Function
     (w0, p, [smoother state; e_Int; q̈^Def], [q; q̇; q̈^Real; started], p̂) ->
         (next warm start, solve info, x(2), next controller state, the cycle's signals)
 
-built from the blocks' ``symbolic_step`` methods and the whole-solve Newton Function of
-:mod:`workbench.core.solvers.newton_compiled`, compiled with ``-O3 -march=native`` (cached on disk,
+built from the blocks' ``symbolic_step`` methods and the solver's whole-solve Function
+(``whole_solve`` of :mod:`~workbench.core.solvers.newton_compiled` or
+:mod:`~workbench.core.solvers.riccati_newton`), compiled with ``-O3 -march=native`` (cached on disk,
 :mod:`workbench.core.compile`; the CasADi virtual machine where there is no compiler or with
 ``jit=False``). Per control step Python does one buffered call, the plant step and one row
 copy into a preallocated log.
@@ -22,7 +23,8 @@ those points afresh. The runs agree to rounding (tests/test_compiled_loop.py). A
 (non-finite result) is replaced by the shifted previous controls inside the Function, exactly
 as :meth:`RecedingHorizon.step` does, and counted; a non-finite or diverging signal stops the
 run with the reason kept. What it does not cover — sensors, filters, anti-windup, continuous FPI,
-solvers other than "newton-compiled", other formulations — :func:`why_not_compiled` names, and
+solvers without a whole-solve Function (only "newton-compiled" and "riccati-newton" have one),
+other formulations — :func:`why_not_compiled` names, and
 :func:`simulate_compiled` raises ``ValueError`` with that reason.
 """
 from __future__ import annotations
@@ -49,9 +51,12 @@ def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
 
     if not isinstance(controller, RHCTracking):
         return "the controller is not an RHCTracking"
+    from workbench.core.solvers import SOLVERS
+
     rhc = controller.rhc
-    if rhc.formulation != "embedded" or rhc.solver != "newton-compiled":
-        return f"the compiled cycle needs embedded/newton-compiled, not {rhc.formulation}/{rhc.solver}"
+    if rhc.formulation != "embedded" or not hasattr(SOLVERS.get(rhc.solver), "whole_solve"):
+        return (f"the compiled cycle needs the embedded formulation with a whole-solve solver "
+                f"(newton-compiled, riccati-newton), not {rhc.formulation}/{rhc.solver}")
     if sensor is not None or filter is not None:
         return "sensor and filter stages are not part of the compiled cycle"
     if controller.smoother is not None and not isinstance(controller.smoother, ThirdOrderLowPass):
@@ -75,7 +80,6 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     info (the whole solve's [J, converged, steps, code, ‖∇J‖∞, violation, finite]), x_next
     (x(2)), state (the next controller state) and row (the logged signals, :data:`ROW_SIGNALS`)."""
     from workbench.core.solvers import SOLVERS
-    from workbench.core.solvers.newton_compiled import whole_solve_function
 
     reason = why_not_compiled(controller)
     if reason is not None:
@@ -84,10 +88,9 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     nlp, prob = rhc.nlp, rhc.problem
     m = prob.model
     nq, nx, nu = m.nq, m.nx, m.nu
-    o = {**SOLVERS.get("newton-compiled").options, **rhc.solver_options, **(solver_options or {})}
-    solve = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"], int(o["backtracks"]),
-                                 o["pd_tol"], o["cauchy_radius"], o["ftol"], with_trajectories=False,
-                                 hessian=o["hessian"])
+    # the solver's whole solve (newton-compiled: dense Newton; riccati-newton: O(HL) Riccati steps)
+    solve = SOLVERS.get(rhc.solver).whole_solve(nlp, {**rhc.solver_options, **(solver_options or {})},
+                                                with_trajectories=False)
     sym = ca.MX.sym
     w0, p = sym("w0", nlp.n_w), sym("p", int(nlp.p.numel()))
     state, meas, p_ctc = sym("state", 5 * nq), sym("meas", 3 * nq + 1), sym("p_ctc", m.n_parameters)

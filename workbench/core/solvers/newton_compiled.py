@@ -389,6 +389,15 @@ class NewtonCompiled(Solver):
     def key(self) -> str:
         return f"newton-compiled:{sorted((k, str(v)) for k, v in self.opts.items())}"
 
+    @classmethod
+    def whole_solve(cls, nlp: NLP, options: dict, with_trajectories: bool = True) -> ca.Function:
+        """The whole solve with ``options`` (defaults filled in), uncompiled — the hook through
+        which :mod:`workbench.loop.compiled` puts a solver's whole solve into its cycle."""
+        o = {**cls.options, **options}
+        return whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"], int(o["backtracks"]),
+                                    o["pd_tol"], o["cauchy_radius"], o["ftol"], with_trajectories=with_trajectories,
+                                    hessian=o["hessian"])
+
     def prepare(self, nlp: NLP) -> None:
         bounded = needs_bounded_path(nlp)
 

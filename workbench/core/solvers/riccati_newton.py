@@ -25,8 +25,10 @@ safeguards (Cauchy step along −∇J where ∇²J is not positive definite, its
 from one more linear forward sweep; Armijo backtracking as nested branches), the same stopping
 rules (‖∇J‖∞ ≤ gtol, Newton step ≤ xtol·(1 + ‖w‖), Newton decrement ≤ ftol·max(|J|, 1),
 stalled), the same result vector and the same honest success flag. Every per-stage piece is a
-small SX Function swept by ``mapaccum``, so the whole solve is one MX Function whose size —
-and compile time — does not depend on HL; the loops over stages are C loops.
+small SX Function swept by ``mapaccum``, so the whole solve is one MX Function whose graph does
+not depend on HL; CasADi chains the sweeps in base-10 blocks (10, 100, … stages), so its C code —
+and compile time — grows with the number of decimal digits of M, not with M (the dense Hessian
+of "newton-compiled" grows with HL²).
 
 Control bounds (the only bounds the embedded NLP has today) by projection (projected Newton,
 Bertsekas 1982, the rule of the issue-13 design): ε-active set A = {i: w_i ≤ l_i + ε, ∇J_i > 0}
@@ -298,7 +300,7 @@ class RiccatiNewton(NewtonCompiled):
     (see the module docstring), as one CasADi Function: compiled (jit=True, ``flags``, cached on
     disk) or in CasADi's virtual machine (jit=False). Options as "newton-compiled" (max_iter,
     gtol, xtol, ftol, armijo, backtracks, pd_tol, cauchy_radius, jit, flags) plus active_tol (ε of
-    the active set where there are control bounds). Build and compile time do not grow with HL;
+    the active set where there are control bounds). Build and compile time grow with log10 HL only;
     they are kept in ``extra["compile"]`` and never counted in a solve."""
 
     options = {k: v for k, v in NewtonCompiled.options.items() if k != "hessian"} | {"active_tol": 1e-6}

@@ -1,0 +1,233 @@
+"""Solve and build time against the horizon HL, every applicable method, one process.
+
+Not a test. Run:  python benchmarks/horizon_scaling.py --json results/horizon_scaling.json
+
+Furuta (default scenario, C_F = 0; ``workbench.problems.furuta.build(horizon=HL)``) at
+HL ∈ {6, 25, 50, 100, 200} and SCARA (set 1 cost and dt = 1e-4, ``scara.build(1, horizon=HL)``)
+at HL ∈ {12, 24, 48}. At each horizon one :func:`workbench.experiments.compare.compare` run
+replays the same RHC instances to every method (same warm start from each method's shifted
+solution, build/compile time measured apart, cost gap against the best feasible cost of the
+step). Compiled methods are compiled (the solvers' ``jit`` on; riccati-newton also uncompiled, as
+its own row), into a FRESH temporary cache unless ``--warm-cache``, so build_s is what a first
+run costs. median_s / p95_s are over the warm-started steps k ≥ 1.
+
+A method whose build would exceed a few minutes is skipped with the reason (:data:`SIZE_LIMITS`,
+the largest HL each is run at); a skipped method is listed in ``"skipped"``, never hidden.
+
+JSON: {"rows": [{"problem", "horizon", "method", "formulation", "solver", "build_s", "median_s",
+"p95_s", "cost_gap_median", "cost_gap_max", "success_rate", "iterations_median", "max_violation"}],
+"skipped": [{"problem", "horizon", "method", "reason"}], "summary": {...}, "machine": {...}}
+and a log-log figure (``--plot``, default beside the JSON) of solve and build time against HL.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from workbench.experiments.catalog import Method, ProblemDefinition, Scenario  # noqa: E402
+from workbench.experiments.compare import compare, machine_info  # noqa: E402
+from workbench.core.io import atomic_write_json  # noqa: E402
+from workbench.problems import furuta, scara  # noqa: E402
+
+RG = furuta.RG_HORIZON
+#: Every method of the scaling runs: (Method, jit) — jit None for solvers without the option.
+METHODS = [
+    Method("constrained", "ipopt", solver_options={"jit": True}),
+    Method("constrained", "fatrop", solver_options={"jit": True}),
+    Method("constrained", "sqp-hpipm", solver_options={"jit": True}),
+    Method("constrained", "sqp-osqp", solver_options={"jit": True}),
+    Method("constrained", "reduced-gradient", solver_options={**RG, "jit": True}),
+    Method("single-constraint", "reduced-gradient", solver_options={**RG, "jit": True}),
+    Method("constrained", "do-mpc", label="do-mpc (collocation + IPOPT)"),
+    Method("embedded", "ipopt", solver_options={"jit": True}),
+    Method("embedded", "sqp-osqp", solver_options={"jit": True}),
+    Method("embedded", "gradient-newton", solver_options={"jit": True}),
+    Method("embedded", "gradient-descent", solver_options={"jit": True}),
+    Method("embedded", "newton-compiled"),
+    Method("embedded", "riccati-newton"),
+    Method("embedded", "riccati-newton", solver_options={"jit": False}, label="embedded/riccati-newton (vm)"),
+]
+
+#: The largest HL each method is built at, and why (a build beyond it takes many minutes).
+SIZE_LIMITS = {
+    "embedded/newton-compiled": (12, "the whole solve unrolls the dense roll-out Hessian (SX size ∝ HL²): "
+                                     "issue 14 measured 185 s of build and 5.2 MB of C at HL = 25"),
+    "embedded/gradient-newton": (12, "its compiled ∇²J is the dense roll-out Hessian (SX size ∝ HL²): "
+                                     "72 s of build at HL = 25 (issue 14)"),
+    "embedded/gradient-descent": (12, "it builds the same compiled derivative Functions as gradient-newton "
+                                      "(dense ∇²J, 72 s at HL = 25)"),
+    "embedded/ipopt": (50, "the dense Hessian of the roll-out (SX size ∝ HL²), compiled: issue 14 measured 43 s "
+                           "of build at HL = 200 in the virtual machine alone, before any C compile"),
+    "embedded/sqp-osqp": (50, "the same dense roll-out Hessian as embedded/ipopt"),
+    "constrained/reduced-gradient": (25, "a solve-time limit, not a build one: the sequential Gram–Schmidt runs "
+                                         "over K = nx·M defect columns of length n in a Python loop, O(K²·n) ∝ HL³ "
+                                         "per iteration for up to 300 iterations"),
+}
+
+PROBLEMS = {
+    "furuta": (lambda HL: furuta.build(horizon=HL), furuta.PROBLEM),
+    "scara": (lambda HL: scara.build(1, horizon=HL), scara.PROBLEM),
+}
+
+
+def run_horizon(problem: str, HL: int, steps: int, methods: list[Method]) -> tuple[list[dict], list[dict]]:
+    """One compare() run of ``methods`` at horizon HL → (rows, skipped)."""
+    build, definition = PROBLEMS[problem]
+    runnable, skipped = [], []
+    for m in methods:
+        limit = SIZE_LIMITS.get(m.name) or SIZE_LIMITS.get(f"{m.formulation}/{m.solver}")
+        if limit is not None and HL > limit[0]:
+            skipped.append({"problem": problem, "horizon": HL, "method": m.name,
+                            "reason": f"built up to HL = {limit[0]} only: {limit[1]}"})
+        else:
+            runnable.append(m)
+    scen = Scenario("default", f"{problem} at HL = {HL}", lambda: build(HL))
+    definition = dataclasses.replace(definition, methods=runnable, scenarios={"default": scen})
+    comp = compare(definition, "default", steps=steps, progress=False, jit=None)
+    rows = []
+    rec = comp.records
+    for s in comp.summary:
+        d = rec[(rec["method"] == s["method"]) & (rec["step"] >= 1)]
+        d = d if len(d) else rec[rec["method"] == s["method"]]
+        t = d["wall_time_s"].to_numpy()
+        gaps = d["cost_gap"].to_numpy()
+        rows.append({
+            "problem": problem, "horizon": HL, "method": s["method"], "formulation": s["formulation"],
+            "solver": s["solver"], "build_s": s["build_time_s"], "median_s": float(np.median(t)),
+            "p95_s": float(np.percentile(t, 95)),
+            "cost_gap_median": float(np.nanmedian(gaps)) if np.isfinite(gaps).any() else float("nan"),
+            "cost_gap_max": float(np.nanmax(gaps)) if np.isfinite(gaps).any() else float("nan"),
+            "success_rate": float(d["success"].mean()), "iterations_median": float(d["iterations"].median()),
+            "max_violation": float(d["max_violation"].max()), "steps": steps,
+        })
+    skipped += [{"problem": problem, "horizon": HL, **sk} for sk in comp.skipped]
+    return rows, skipped
+
+
+def summarise(rows: list[dict], gap_tol: float = 1e-6) -> dict:
+    """Per problem and HL: the fastest converged embedded method (success 100 %, gap ≤ gap_tol)
+    and its ratio to constrained/fatrop; riccati-newton's growth between the horizons."""
+    out: dict = {}
+    for problem in sorted({r["problem"] for r in rows}):
+        per = {}
+        for HL in sorted({r["horizon"] for r in rows if r["problem"] == problem}):
+            here = [r for r in rows if r["problem"] == problem and r["horizon"] == HL]
+            ok = [r for r in here if r["formulation"] == "embedded" and r["success_rate"] == 1.0
+                  and r["cost_gap_median"] <= gap_tol]
+            fat = next((r for r in here if r["method"] == "constrained/fatrop"), None)
+            best = min(ok, key=lambda r: r["median_s"]) if ok else None
+            per[HL] = {"best_embedded": best and best["method"], "best_embedded_median_s": best and best["median_s"],
+                       "best_embedded_build_s": best and best["build_s"],
+                       "fatrop_median_s": fat and fat["median_s"], "fatrop_success_rate": fat and fat["success_rate"],
+                       "ratio_fatrop_over_best": (fat["median_s"] / best["median_s"]) if (fat and best) else None}
+        rn = {r["horizon"]: r["median_s"] for r in rows if r["problem"] == problem and r["method"] == "embedded/riccati-newton"}
+        hs = sorted(rn)
+        growth = {f"{a}->{b}": rn[b] / rn[a] for a, b in zip(hs, hs[1:])}
+        if len(hs) >= 2:
+            growth[f"{hs[0]}->{hs[-1]}"] = rn[hs[-1]] / rn[hs[0]]
+        out[problem] = {"per_horizon": per, "riccati_newton_growth": growth}
+    return out
+
+
+def plot(rows: list[dict], path: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    problems = sorted({r["problem"] for r in rows})
+    fig, axes = plt.subplots(2, len(problems), figsize=(6.5 * len(problems), 9), squeeze=False)
+    for j, problem in enumerate(problems):
+        mine = [r for r in rows if r["problem"] == problem]
+        for method in dict.fromkeys(r["method"] for r in mine):
+            rs = sorted((r for r in mine if r["method"] == method), key=lambda r: r["horizon"])
+            hl = [r["horizon"] for r in rs]
+            style = "-o" if all(r["success_rate"] == 1.0 for r in rs) else "--x"
+            axes[0, j].loglog(hl, [r["median_s"] for r in rs], style, label=method)
+            axes[1, j].loglog(hl, [max(r["build_s"], 1e-3) for r in rs], style, label=method)
+        axes[0, j].set_title(f"{problem}: median solve time (dashed ×: success < 100 %)")
+        axes[1, j].set_title(f"{problem}: build time (symbolic + compile, cold cache)")
+        for ax, lab in ((axes[0, j], "solve time [s]"), (axes[1, j], "build time [s]")):
+            ax.set_xlabel("horizon HL")
+            ax.set_ylabel(lab)
+            ax.grid(True, which="both", alpha=0.3)
+        axes[0, j].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--furuta-horizons", default="6,25,50,100,200")
+    ap.add_argument("--scara-horizons", default="12,24,48", help="'' for none")
+    ap.add_argument("--steps", type=int, default=20, help="replayed RHC steps per method and horizon (default 20)")
+    ap.add_argument("--methods", default=None, help="comma-separated method names (default: all of METHODS)")
+    ap.add_argument("--warm-cache", action="store_true", help="use the normal compile cache (build times then "
+                                                             "are cache loads, not compiles)")
+    ap.add_argument("--json", default=None, help="write rows, skipped, summary here")
+    ap.add_argument("--plot", default=None, help="the log-log figure (default: beside --json, .png)")
+    args = ap.parse_args(argv)
+    if args.steps < 2:
+        raise ValueError("--steps: need at least 2 (step 0 is the cold start)")
+    methods = METHODS
+    if args.methods:
+        names = [s.strip() for s in args.methods.split(",") if s.strip()]
+        unknown = [n for n in names if n not in {m.name for m in METHODS}]
+        if unknown:
+            raise ValueError(f"--methods: unknown {unknown}; known: {[m.name for m in METHODS]}")
+        methods = [m for m in METHODS if m.name in names]
+    tmp = None
+    if not args.warm_cache:
+        tmp = tempfile.TemporaryDirectory(prefix="horizon-scaling-cache-")
+        os.environ["WORKBENCH_CACHE"] = tmp.name
+    grid = [("furuta", int(h)) for h in args.furuta_horizons.split(",") if h.strip()]
+    grid += [("scara", int(h)) for h in args.scara_horizons.split(",") if h.strip()]
+    load0 = os.getloadavg()
+    print(f"load average at start {load0} on {os.cpu_count()} cores", flush=True)
+    rows, skipped = [], []
+    for problem, HL in grid:
+        t0 = time.perf_counter()
+        r, s = run_horizon(problem, HL, args.steps, methods)
+        rows += r
+        skipped += s
+        print(f"\n{problem} HL = {HL} ({time.perf_counter() - t0:.0f} s)")
+        print(f"{'method':40s} {'build s':>8s} {'median µs':>10s} {'p95 µs':>10s} {'gap_med':>8s} {'ok':>5s} {'iter':>5s}")
+        for x in r:
+            print(f"{x['method']:40s} {x['build_s']:8.2f} {x['median_s'] * 1e6:10.1f} {x['p95_s'] * 1e6:10.1f} "
+                  f"{x['cost_gap_median']:8.1e} {x['success_rate']:5.0%} {x['iterations_median']:5.0f}", flush=True)
+        for x in s:
+            print(f"{x['method']:40s} skipped: {x['reason']}")
+    summary = summarise(rows)
+    print("\nsummary:")
+    for problem, sm in summary.items():
+        for HL, v in sm["per_horizon"].items():
+            ratio = v["ratio_fatrop_over_best"]
+            print(f"  {problem} HL {HL}: best embedded {v['best_embedded']} "
+                  f"({(v['best_embedded_median_s'] or float('nan')) * 1e6:.1f} µs), fatrop "
+                  f"{(v['fatrop_median_s'] or float('nan')) * 1e6:.1f} µs → {ratio and round(ratio, 1)}×")
+        print(f"  {problem} riccati-newton growth: " + ", ".join(f"{k} {v:.2f}×" for k, v in sm["riccati_newton_growth"].items()))
+    out = {"rows": rows, "skipped": skipped, "summary": summary, "size_limits": {k: v[0] for k, v in SIZE_LIMITS.items()},
+           "machine": {**machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
+           "cache": "warm" if args.warm_cache else "fresh temporary"}
+    if args.json:
+        atomic_write_json(args.json, out)
+        print(f"\nwrote {args.json}")
+    figure = args.plot or (str(Path(args.json).with_suffix(".png")) if args.json else None)
+    if figure and rows:
+        plot(rows, figure)
+        print(f"wrote {figure}")
+    if tmp is not None:
+        tmp.cleanup()
+    return out
+
+
+if __name__ == "__main__":
+    main()
