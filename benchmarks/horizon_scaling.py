@@ -36,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from workbench.experiments.catalog import Method, ProblemDefinition, Scenario  # noqa: E402
 from workbench.experiments.compare import compare, machine_info  # noqa: E402
 from workbench.core.io import atomic_write_json  # noqa: E402
+from workbench.core.solvers import SOLVERS  # noqa: E402
 from workbench.problems import furuta, scara  # noqa: E402
 
 RG = furuta.RG_HORIZON
@@ -65,9 +66,9 @@ SIZE_LIMITS = {
                                      "72 s of build at HL = 25 (issue 14)"),
     "embedded/gradient-descent": (12, "it builds the same compiled derivative Functions as gradient-newton "
                                       "(dense ∇²J, 72 s at HL = 25)"),
-    "embedded/ipopt": (50, "the dense Hessian of the roll-out (SX size ∝ HL²), compiled: issue 14 measured 43 s "
-                           "of build at HL = 200 in the virtual machine alone, before any C compile"),
-    "embedded/sqp-osqp": (50, "the same dense roll-out Hessian as embedded/ipopt"),
+    "embedded/ipopt": (25, "the dense Hessian of the roll-out (SX size ∝ HL²), compiled: at HL = 25 already "
+                           "4.1 MB of C for gcc -O1 (see its build_s there), ∝ HL² beyond"),
+    "embedded/sqp-osqp": (25, "the same dense roll-out Hessian as embedded/ipopt (4.1 MB of C at HL = 25)"),
     "constrained/reduced-gradient": (25, "a solve-time limit, not a build one: the sequential Gram–Schmidt runs "
                                          "over K = nx·M defect columns of length n in a Python loop, O(K²·n) ∝ HL³ "
                                          "per iteration for up to 300 iterations"),
@@ -170,6 +171,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--scara-horizons", default="12,24,48", help="'' for none")
     ap.add_argument("--steps", type=int, default=20, help="replayed RHC steps per method and horizon (default 20)")
     ap.add_argument("--methods", default=None, help="comma-separated method names (default: all of METHODS)")
+    ap.add_argument("--no-jit", action="store_true", help="every method in CasADi's virtual machine (smoke runs)")
     ap.add_argument("--warm-cache", action="store_true", help="use the normal compile cache (build times then "
                                                              "are cache loads, not compiles)")
     ap.add_argument("--json", default=None, help="write rows, skipped, summary here")
@@ -184,6 +186,9 @@ def main(argv: list[str] | None = None) -> dict:
         if unknown:
             raise ValueError(f"--methods: unknown {unknown}; known: {[m.name for m in METHODS]}")
         methods = [m for m in METHODS if m.name in names]
+    if args.no_jit:
+        methods = [dataclasses.replace(m, solver_options={**m.solver_options, "jit": False})
+                   if "jit" in SOLVERS.get(m.solver).options else m for m in methods]
     tmp = None
     if not args.warm_cache:
         tmp = tempfile.TemporaryDirectory(prefix="horizon-scaling-cache-")
@@ -216,7 +221,7 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"  {problem} riccati-newton growth: " + ", ".join(f"{k} {v:.2f}×" for k, v in sm["riccati_newton_growth"].items()))
     out = {"rows": rows, "skipped": skipped, "summary": summary, "size_limits": {k: v[0] for k, v in SIZE_LIMITS.items()},
            "machine": {**machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
-           "cache": "warm" if args.warm_cache else "fresh temporary"}
+           "cache": "warm" if args.warm_cache else "fresh temporary", "jit": not args.no_jit}
     if args.json:
         atomic_write_json(args.json, out)
         print(f"\nwrote {args.json}")

@@ -40,3 +40,23 @@ def test_closed_loop_writes_runs_with_real_time_factors(tmp_path):
         assert keys <= set(r) and r["steps"] == 30 and r["status"] == "completed"
         assert r["real_time_factor"] > 0 and abs(r["simulated_time_s"] - 30 * r["dt"]) < 1e-12
     assert runs[1]["max_abs_deviation_q_vs_simulate"] < 1e-9
+
+
+def test_horizon_scaling_writes_rows_skips_with_reasons_and_plots(tmp_path):
+    path = tmp_path / "hs.json"
+    _run("horizon_scaling.py", "--furuta-horizons", "6,14", "--scara-horizons", "", "--steps", "2", "--no-jit",
+         "--methods", "constrained/ipopt,constrained/fatrop,embedded/newton-compiled,embedded/riccati-newton",
+         "--json", str(path))
+    out = json.loads(path.read_text())
+    keys = {"problem", "horizon", "formulation", "solver", "build_s", "median_s", "p95_s", "cost_gap_median",
+            "success_rate"}
+    rows = out["rows"]
+    assert rows and all(keys <= set(r) for r in rows)
+    assert {(r["horizon"], r["solver"]) for r in rows} == {(6, "ipopt"), (6, "fatrop"), (6, "newton-compiled"),
+                                                           (6, "riccati-newton"), (14, "ipopt"), (14, "fatrop"),
+                                                           (14, "riccati-newton")}
+    skipped = [s for s in out["skipped"] if s["method"] == "embedded/newton-compiled"]
+    assert [s["horizon"] for s in skipped] == [14] and "HL = 12" in skipped[0]["reason"]
+    assert all(r["success_rate"] == 1.0 and r["cost_gap_median"] <= 1e-6 for r in rows)
+    assert (tmp_path / "hs.png").stat().st_size > 0
+    assert "14" in out["summary"]["furuta"]["per_horizon"] or 14 in out["summary"]["furuta"]["per_horizon"]

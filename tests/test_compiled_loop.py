@@ -112,3 +112,17 @@ def test_compiled_loop_stops_on_a_non_finite_reference_and_keeps_the_log():
         log = simulate_compiled(run.plant, run.controller, 60, run.x0, jit=False)
     assert log.status == "stopped" and log.stop["reason"] == "non-finite or diverged value"
     assert 0 < log.steps < 60 and np.all(np.isfinite(log["q"])) and np.all(np.isfinite(log["force_applied"]))
+
+
+def test_riccati_newton_runs_in_the_compiled_cycle():
+    """The compiled cycle takes any solver with a whole-solve Function: riccati-newton's gives
+    the Python loop's run, and the SCARA set-1 solves converge as with newton-compiled."""
+    run = _run("scara-heavy-rhc", ["--solver", "riccati-newton", "--solver-options", VM, "--steps", "30"])
+    assert why_not_compiled(run.controller) is None
+    a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
+    b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
+    _assert_same_run(a, b)
+    assert np.all(b["solve_converged"] == 1)
+    dense = _run("scara-heavy-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "30"])
+    c = simulate_compiled(dense.plant, dense.controller, dense.steps, dense.x0, jit=False)
+    assert np.max(np.abs(np.asarray(b["q"]) - np.asarray(c["q"]))) <= 1e-9

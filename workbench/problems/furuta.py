@@ -158,5 +158,9 @@ PROBLEM = ProblemDefinition(
         Method("embedded", "gradient-newton"),
         Method("embedded", "newton-compiled"),
         Method("embedded", "gradient-descent"),
+        Method("constrained", "fatrop"),
+        Method("constrained", "sqp-hpipm"),
+        Method("embedded", "riccati-newton"),
+        Method("constrained", "do-mpc", label="do-mpc (collocation + IPOPT)"),
     ],
 )

@@ -185,7 +185,8 @@ PROBLEM = ProblemDefinition(
     },
     methods=[Method("embedded", "gradient-newton", solver_options={"step_stop": 1e-2}, label="embedded/gradient-newton α_min 1e-2"),
              Method("embedded", "gradient-newton", solver_options={"step_stop": 1e-1}, label="embedded/gradient-newton α_min 1e-1"),
-             Method("embedded", "ipopt"), Method("constrained", "ipopt")],
+             Method("embedded", "ipopt"), Method("constrained", "ipopt"), Method("constrained", "fatrop"),
+             Method("embedded", "riccati-newton")],
 )
 
 register_experiment(Experiment(

@@ -70,7 +70,8 @@ class DoMpc(Solver):
             raise ValueError("p: do-mpc's MPC is built for the problem's own model parameters; this instance has others")
         window[:] = p[nx:nx + nq * HL].reshape(nq, HL, order="F")
         tic = time.perf_counter()
-        with contextlib.redirect_stdout(io.StringIO()):
+        with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)  # do-mpc calls numpy on CasADi values (CasADi 3.8 warns)
             mpc.make_step(x1.reshape(-1, 1))
         wall = time.perf_counter() - tic
         stats = getattr(mpc, "solver_stats", None) or {}
@@ -131,7 +132,8 @@ def _build(prob: HorizonProblem, o: dict):
         return template
 
     mpc.set_tvp_fun(tvp_fun)
-    with contextlib.redirect_stdout(io.StringIO()):
+    with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
         mpc.setup()
     mpc.x0 = np.zeros(nx)
     mpc.set_initial_guess()

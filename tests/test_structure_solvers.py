@@ -1,0 +1,88 @@
+"""fatrop and SQP/HPIPM on the stage-ordered constrained NLP; the do-mpc peer.
+
+Each is checked against constrained/IPOPT on the original layout (an independent solver of the
+same NLP), with and without control bounds, and for honest failure flags.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from workbench.core.formulations import build_nlp
+from workbench.core.solvers import SOLVERS, solve
+from workbench.core.solvers import do_mpc as do_mpc_solver
+from workbench.core.solvers.stage_order import stage_ordered
+from workbench.problems import furuta
+
+from test_riccati_newton import furuta_with_control_cost, instance
+
+
+def test_stage_layout_permutes_without_changing_the_nlp():
+    prob = furuta_with_control_cost(9)
+    nlp = build_nlp(prob, "constrained")
+    so = stage_ordered(nlp)
+    assert so.N == prob.n_controls and so.nx == [0] + [4] * so.N and so.nu == [2] * so.N + [0]
+    assert sorted(so.order) == list(range(nlp.n_w)) and sorted(so.rows) == list(range(nlp.n_g))
+    w = np.random.default_rng(0).normal(size=nlp.n_w)
+    p = instance(prob)
+    f0, g0 = ca.Function("a", [nlp.w, nlp.p], [nlp.f, nlp.g])(w, p)
+    f1, g1 = ca.Function("b", [so.z, nlp.p], [so.f, so.g])(so.to_z(w), p)
+    assert float(f0) == pytest.approx(float(f1), rel=1e-14)
+    assert np.allclose(np.asarray(g0).ravel()[so.rows], np.asarray(g1).ravel(), rtol=0, atol=1e-14)
+    assert np.array_equal(so.to_w(so.to_z(w)), w)
+
+
+@pytest.mark.parametrize("solver", ["fatrop", "sqp-hpipm"])
+@pytest.mark.parametrize("bounded", [False, True])
+def test_reaches_the_ipopt_optimum(solver, bounded):
+    free = furuta_with_control_cost(12)
+    p = instance(free)
+    prob = free
+    if bounded:
+        limit = 0.6 * float(np.max(np.abs(solve(build_nlp(free, "constrained"), "ipopt", p=p).u)))
+        prob = furuta_with_control_cost(12, bounds=(-limit, limit))
+    nlp = build_nlp(prob, "constrained")
+    ref = solve(nlp, "ipopt", p=p)
+    r = solve(nlp, solver, p=p)
+    assert ref.success and r.success, r.message
+    assert abs(r.cost - ref.cost) <= 1e-6 * abs(ref.cost)
+    assert r.max_violation <= 1e-8
+    if bounded:
+        assert np.all(np.abs(r.u) <= limit + 1e-7)
+        assert np.any(np.isclose(np.abs(ref.u), limit, atol=1e-6))
+
+
+@pytest.mark.parametrize("solver", ["fatrop", "sqp-hpipm"])
+def test_iteration_limit_is_a_failure(solver):
+    prob = furuta_with_control_cost(12)
+    nlp = build_nlp(prob, "constrained")
+    r = solve(nlp, solver, p=instance(prob), max_iter=1, w0=np.full(nlp.n_w, 0.3))
+    assert not r.success
+
+
+@pytest.mark.parametrize("solver", ["fatrop", "sqp-hpipm"])
+def test_needs_the_stage_structure(solver):
+    prob = furuta_with_control_cost(6)
+    for formulation in ("embedded", "single-constraint"):
+        ok, why = SOLVERS.get(solver).applies_to(build_nlp(prob, formulation))
+        assert not ok and "stage structure" in why
+
+
+def test_do_mpc_is_not_applicable_without_do_mpc(monkeypatch):
+    monkeypatch.setattr(do_mpc_solver, "do_mpc_available", lambda: False)
+    ok, why = SOLVERS.get("do-mpc").applies_to(build_nlp(furuta.build(), "constrained"))
+    assert not ok and "not installed" in why
+
+
+def test_do_mpc_solves_the_same_problem_up_to_its_discretisation():
+    pytest.importorskip("do_mpc")
+    prob = furuta_with_control_cost(8)
+    p = instance(prob)
+    nlp = build_nlp(prob, "constrained")
+    ref = solve(nlp, "ipopt", p=p)
+    r = solve(nlp, "do-mpc", p=p)
+    assert r.success, r.message
+    assert r.max_violation <= 1e-10  # the workbench's Euler roll-out of do-mpc's controls
+    # collocation of ẋ = f instead of Euler: a different but close optimum, never a lower J
+    assert ref.cost <= r.cost <= 1.05 * ref.cost
