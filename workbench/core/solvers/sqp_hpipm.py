@@ -24,11 +24,12 @@ class SqpHpipm(Solver):
     """Sequential quadratic programming, exact (eigen-clipped) Hessian, each QP by HPIPM.
 
     Tolerances are sqpmethod's absolute ``tol_pr`` / ``tol_du``; HPIPM's residual limits
-    (``res_*_max``) are tight so the QP accuracy does not limit the outer iteration.
+    (``res_*_max`` = hpipm_tol) match them (1e-8): measured on Furuta HL = 50, with 1e-10 HPIPM
+    ran to its iteration limit in every QP (15.7 ms per QP against 0.25 ms) for the same solution.
     Success: sqpmethod's own success flag AND the true violation ≤ 1e-6.
     """
 
-    options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "hpipm_tol": 1e-10, "hpipm_max_iter": 200,
+    options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "hpipm_tol": 1e-8, "hpipm_max_iter": 200,
                "jit": False}
 
     @classmethod
