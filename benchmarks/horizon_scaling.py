@@ -58,20 +58,25 @@ METHODS = [
     Method("embedded", "riccati-newton", solver_options={"jit": False}, label="embedded/riccati-newton (vm)"),
 ]
 
-#: The largest HL each method is built at, and why (a build beyond it takes many minutes).
+#: The largest HL each method is run at per problem, and why (beyond it a build takes many
+#: minutes, or — said so — the solves do).
 SIZE_LIMITS = {
-    "embedded/newton-compiled": (12, "the whole solve unrolls the dense roll-out Hessian (SX size ∝ HL²): "
-                                     "issue 14 measured 185 s of build and 5.2 MB of C at HL = 25"),
-    "embedded/gradient-newton": (12, "its compiled ∇²J is the dense roll-out Hessian (SX size ∝ HL²): "
-                                     "72 s of build at HL = 25 (issue 14)"),
-    "embedded/gradient-descent": (12, "it builds the same compiled derivative Functions as gradient-newton "
-                                      "(dense ∇²J, 72 s at HL = 25)"),
-    "embedded/ipopt": (25, "the dense Hessian of the roll-out (SX size ∝ HL²), compiled: at HL = 25 already "
-                           "4.1 MB of C for gcc -O1 (see its build_s there), ∝ HL² beyond"),
-    "embedded/sqp-osqp": (25, "the same dense roll-out Hessian as embedded/ipopt (4.1 MB of C at HL = 25)"),
-    "constrained/reduced-gradient": (25, "a solve-time limit, not a build one: the sequential Gram–Schmidt runs "
-                                         "over K = nx·M defect columns of length n in a Python loop, O(K²·n) ∝ HL³ "
-                                         "per iteration for up to 300 iterations"),
+    "embedded/newton-compiled": ({"furuta": 12, "scara": 12},
+                                 "the whole solve unrolls the dense roll-out Hessian (SX size ∝ HL²): issue 14 measured "
+                                 "185 s of build and 5.2 MB of C at Furuta HL = 25; 109 s at SCARA HL = 12"),
+    "embedded/gradient-newton": ({"furuta": 12, "scara": 12},
+                                 "its compiled ∇²J is the dense roll-out Hessian (SX size ∝ HL²): 72 s of build at "
+                                 "Furuta HL = 25 (issue 14)"),
+    "embedded/gradient-descent": ({"furuta": 12, "scara": 12},
+                                  "it builds the same compiled derivative Functions as gradient-newton (dense ∇²J)"),
+    "embedded/ipopt": ({"furuta": 25, "scara": 12},
+                       "the dense Hessian of the roll-out (SX size ∝ HL²), compiled: 4.1 MB of C at Furuta HL = 25, "
+                       "9.7 MB at SCARA HL = 24, ∝ HL² beyond"),
+    "embedded/sqp-osqp": ({"furuta": 25, "scara": 12}, "the same dense roll-out Hessian as embedded/ipopt"),
+    "constrained/reduced-gradient": ({"furuta": 25, "scara": 12},
+                                     "a solve-time limit, not a build one: the sequential Gram–Schmidt over K = nx·M "
+                                     "defect columns in a Python loop, O(K²·n) ∝ HL³ per iteration, 300 iterations "
+                                     "(3.7 s per solve at Furuta HL = 25, 4.4 s at SCARA HL = 12, none converged)"),
 }
 
 PROBLEMS = {
@@ -86,9 +91,9 @@ def run_horizon(problem: str, HL: int, steps: int, methods: list[Method]) -> tup
     runnable, skipped = [], []
     for m in methods:
         limit = SIZE_LIMITS.get(m.name) or SIZE_LIMITS.get(f"{m.formulation}/{m.solver}")
-        if limit is not None and HL > limit[0]:
+        if limit is not None and HL > limit[0].get(problem, HL):
             skipped.append({"problem": problem, "horizon": HL, "method": m.name,
-                            "reason": f"built up to HL = {limit[0]} only: {limit[1]}"})
+                            "reason": f"run up to HL = {limit[0][problem]} only: {limit[1]}"})
         else:
             runnable.append(m)
     scen = Scenario("default", f"{problem} at HL = {HL}", lambda: build(HL))
@@ -96,7 +101,7 @@ def run_horizon(problem: str, HL: int, steps: int, methods: list[Method]) -> tup
     comp = compare(definition, "default", steps=steps, progress=False, jit=None)
     rows = []
     rec = comp.records
-    for s in comp.summary:
+    for s in comp.rows:
         d = rec[(rec["method"] == s["method"]) & (rec["step"] >= 1)]
         d = d if len(d) else rec[rec["method"] == s["method"]]
         t = d["wall_time_s"].to_numpy()
@@ -219,7 +224,7 @@ def main(argv: list[str] | None = None) -> dict:
                   f"({(v['best_embedded_median_s'] or float('nan')) * 1e6:.1f} µs), fatrop "
                   f"{(v['fatrop_median_s'] or float('nan')) * 1e6:.1f} µs → {ratio and round(ratio, 1)}×")
         print(f"  {problem} riccati-newton growth: " + ", ".join(f"{k} {v:.2f}×" for k, v in sm["riccati_newton_growth"].items()))
-    out = {"rows": rows, "skipped": skipped, "summary": summary, "size_limits": {k: v[0] for k, v in SIZE_LIMITS.items()},
+    out = {"rows": rows, "skipped": skipped, "summary": summary, "size_limits": {k: {**v[0], "reason": v[1]} for k, v in SIZE_LIMITS.items()},
            "machine": {**machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
            "cache": "warm" if args.warm_cache else "fresh temporary", "jit": not args.no_jit}
     if args.json:

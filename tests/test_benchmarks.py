@@ -56,7 +56,7 @@ def test_horizon_scaling_writes_rows_skips_with_reasons_and_plots(tmp_path):
                                                            (6, "riccati-newton"), (14, "ipopt"), (14, "fatrop"),
                                                            (14, "riccati-newton")}
     skipped = [s for s in out["skipped"] if s["method"] == "embedded/newton-compiled"]
-    assert [s["horizon"] for s in skipped] == [14] and "HL = 12" in skipped[0]["reason"]
+    assert [s["horizon"] for s in skipped] == [14] and "up to HL = 12" in skipped[0]["reason"]
     assert all(r["success_rate"] == 1.0 and r["cost_gap_median"] <= 1e-6 for r in rows)
     assert (tmp_path / "hs.png").stat().st_size > 0
     assert "14" in out["summary"]["furuta"]["per_horizon"] or 14 in out["summary"]["furuta"]["per_horizon"]

@@ -94,7 +94,7 @@ def test_compiled_loop_refuses_what_it_does_not_cover():
     run.controller.tracker.deformation = kept
     with pytest.raises(ValueError, match="steps"):
         simulate_compiled(run.plant, run.controller, 0, run.x0, jit=False)
-    with pytest.raises(ValueError, match="loop compiled: the compiled cycle needs embedded/newton-compiled"):
+    with pytest.raises(ValueError, match="loop compiled: the compiled cycle needs the embedded formulation with a whole-solve"):
         wb.run_experiment("scara-heavy-rhc", steps=5, loop="compiled", progress=False, figures=False)
 
 
@@ -117,12 +117,12 @@ def test_compiled_loop_stops_on_a_non_finite_reference_and_keeps_the_log():
 def test_riccati_newton_runs_in_the_compiled_cycle():
     """The compiled cycle takes any solver with a whole-solve Function: riccati-newton's gives
     the Python loop's run, and the SCARA set-1 solves converge as with newton-compiled."""
-    run = _run("scara-heavy-rhc", ["--solver", "riccati-newton", "--solver-options", VM, "--steps", "30"])
+    run = _run("scara-heavy-rhc", solver="riccati-newton", solver_options=VM, steps=30)
     assert why_not_compiled(run.controller) is None
     a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
     b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
     _assert_same_run(a, b)
     assert np.all(b["solve_converged"] == 1)
-    dense = _run("scara-heavy-rhc", ["--solver", "newton-compiled", "--solver-options", VM, "--steps", "30"])
+    dense = _run("scara-heavy-rhc", solver="newton-compiled", solver_options=VM, steps=30)
     c = simulate_compiled(dense.plant, dense.controller, dense.steps, dense.x0, jit=False)
     assert np.max(np.abs(np.asarray(b["q"]) - np.asarray(c["q"]))) <= 1e-9
