@@ -2,9 +2,10 @@
 
 Not a test. Run:  python benchmarks/horizon_scaling.py --json results/horizon_scaling.json
 
-Furuta (default scenario, C_F = 0; ``workbench.problems.furuta.build(horizon=HL)``) at
-HL ∈ {6, 25, 50, 100, 200} and SCARA (set 1 cost and dt = 1e-4, ``scara.build(1, horizon=HL)``)
-at HL ∈ {12, 24, 48}. At each horizon one :func:`workbench.experiments.compare.compare` run
+Furuta (its default "tradeoff" scenario: (3.29) tracking + quadratic effort C_F = 1e-2 from
+t0 = 0.3 s; ``furuta.build(effort=..., horizon=HL)``) at HL ∈ {6, 25, 50, 100, 200}, optionally
+its "thesis" scenario (C_F = 0: every method reaches J* = 0 in one iteration; ``--thesis-horizons``)
+and SCARA (set 1 cost and dt = 1e-4, ``scara.build(1, horizon=HL)``) at HL ∈ {12, 24, 48}. At each horizon one :func:`workbench.experiments.compare.compare` run
 replays the same RHC instances to every method (same warm start from each method's shifted
 solution, build/compile time measured apart, cost gap against the best feasible cost of the
 step). Compiled methods are compiled (the solvers' ``jit`` on; riccati-newton also uncompiled, as
@@ -79,24 +80,28 @@ SIZE_LIMITS = {
                                      "(3.7 s per solve at Furuta HL = 25, 4.4 s at SCARA HL = 12, none converged)"),
 }
 
+#: problem → (HorizonProblem at HL, its definition, the instances' start time t0)
 PROBLEMS = {
-    "furuta": (lambda HL: furuta.build(horizon=HL), furuta.PROBLEM),
-    "scara": (lambda HL: scara.build(1, horizon=HL), scara.PROBLEM),
+    "furuta": (lambda HL: furuta.build(effort=furuta.TRADEOFF["C_F"], horizon=HL), furuta.PROBLEM,
+               furuta.TRADEOFF["t0"]),
+    "furuta-thesis": (lambda HL: furuta.build(horizon=HL), furuta.PROBLEM, 0.0),
+    "scara": (lambda HL: scara.build(1, horizon=HL), scara.PROBLEM, 0.0),
 }
 
 
 def run_horizon(problem: str, HL: int, steps: int, methods: list[Method]) -> tuple[list[dict], list[dict]]:
     """One compare() run of ``methods`` at horizon HL → (rows, skipped)."""
-    build, definition = PROBLEMS[problem]
+    build, definition, t0 = PROBLEMS[problem]
     runnable, skipped = [], []
     for m in methods:
         limit = SIZE_LIMITS.get(m.name) or SIZE_LIMITS.get(f"{m.formulation}/{m.solver}")
-        if limit is not None and HL > limit[0].get(problem, HL):
+        system = problem.split("-")[0]
+        if limit is not None and HL > limit[0].get(system, HL):
             skipped.append({"problem": problem, "horizon": HL, "method": m.name,
-                            "reason": f"run up to HL = {limit[0][problem]} only: {limit[1]}"})
+                            "reason": f"run up to HL = {limit[0][system]} only: {limit[1]}"})
         else:
             runnable.append(m)
-    scen = Scenario("default", f"{problem} at HL = {HL}", lambda: build(HL))
+    scen = Scenario("default", f"{problem} at HL = {HL}", lambda: build(HL), t0=t0)
     definition = dataclasses.replace(definition, methods=runnable, scenarios={"default": scen})
     comp = compare(definition, "default", steps=steps, progress=False, jit=None)
     rows = []
@@ -173,6 +178,8 @@ def plot(rows: list[dict], path: str) -> None:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--furuta-horizons", default="6,25,50,100,200")
+    ap.add_argument("--thesis-horizons", default="", help="also Furuta's 'thesis' scenario (C_F = 0, J* = 0) "
+                                                          "at these HL (default none)")
     ap.add_argument("--scara-horizons", default="12,24,48", help="'' for none")
     ap.add_argument("--steps", type=int, default=20, help="replayed RHC steps per method and horizon (default 20)")
     ap.add_argument("--methods", default=None, help="comma-separated method names (default: all of METHODS)")
@@ -199,6 +206,7 @@ def main(argv: list[str] | None = None) -> dict:
         tmp = tempfile.TemporaryDirectory(prefix="horizon-scaling-cache-")
         os.environ["WORKBENCH_CACHE"] = tmp.name
     grid = [("furuta", int(h)) for h in args.furuta_horizons.split(",") if h.strip()]
+    grid += [("furuta-thesis", int(h)) for h in args.thesis_horizons.split(",") if h.strip()]
     grid += [("scara", int(h)) for h in args.scara_horizons.split(",") if h.strip()]
     load0 = os.getloadavg()
     print(f"load average at start {load0} on {os.cpu_count()} cores", flush=True)

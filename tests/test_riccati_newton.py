@@ -15,21 +15,21 @@ import pytest
 from workbench.core import costs
 from workbench.core.formulations import build_nlp
 from workbench.core.problem import HorizonProblem
-from workbench.core.solvers import solve
+from workbench.core.solvers import SOLVERS, solve
 from workbench.core.solvers.riccati_newton import whole_solve_function
 from workbench.core.stagewise import stage_functions
 from workbench.core.model import Model
 from workbench.problems import furuta
 
 
-def furuta_with_control_cost(HL: int, bounds=None, control_points: str = "all") -> HorizonProblem:
+def furuta_with_control_cost(HL: int, bounds=None, control_points: str = "all", **extra) -> HorizonProblem:
     """Furuta (3.28) on the heavy model with a smooth force penalty, so the optimum has J* > 0
     (with C_F = 0 the fully actuated pendulum tracks exactly and J* = 0 at every HL)."""
     c = furuta.COST_3_3_1
     return HorizonProblem(furuta.make_model(), HL, 1e-3,
                           lambda q, r: costs.quadratic_inside_power_outside(r - q, c["delta_q"], c["P_q"], c["C_q"]),
                           lambda u: 1e-3 * ca.sumsqr(u), variant="heavy", control_points=control_points,
-                          control_bounds=bounds, reference=furuta.nominal)
+                          control_bounds=bounds, reference=furuta.nominal, **extra)
 
 
 def first_order(HL: int, control_points: str = "all") -> HorizonProblem:
@@ -49,7 +49,11 @@ def instance(prob: HorizonProblem, t0: float = 0.1, offset: float = 1e-3) -> np.
 
 @pytest.mark.parametrize("make, HL, points", [(furuta_with_control_cost, 9, "all"),
                                               (furuta_with_control_cost, 7, "paired"),
-                                              (first_order, 8, "all"), (first_order, 5, "paired")])
+                                              (first_order, 8, "all"), (first_order, 5, "paired"),
+                                              (lambda HL, control_points: furuta_with_control_cost(
+                                                  HL, control_points=control_points,
+                                                  terminal_cost=lambda q, qd, r: 10 * ca.sumsqr(q - r) + ca.sumsqr(qd)),
+                                               9, "all")])
 def test_stage_sum_equals_the_formulation_objective(make, HL, points):
     prob = make(HL, control_points=points)
     nlp = build_nlp(prob, "embedded")
@@ -135,7 +139,13 @@ def test_not_converged_is_reported_as_failure():
 
 def test_bad_options_and_formulations_raise():
     prob = furuta_with_control_cost(6)
-    with pytest.raises(ValueError, match="active_tol"):
-        solve(build_nlp(prob, "embedded"), "riccati-newton", p=instance(prob), active_tol=-1.0)
+    with pytest.raises(ValueError, match="eps_active"):
+        solve(build_nlp(prob, "embedded"), "riccati-newton", p=instance(prob), eps_active=-1.0)
     with pytest.raises(ValueError, match="embedded"):
         solve(build_nlp(prob, "constrained"), "riccati-newton", p=instance(prob))
+
+
+def test_path_constraints_are_refused_with_the_reason():
+    prob = furuta_with_control_cost(8, path_constraints=lambda q, qd, u, p: [q[0] - 1.0])
+    ok, why = SOLVERS.get("riccati-newton").applies_to(build_nlp(prob, "embedded"))
+    assert not ok and "not staged" in why

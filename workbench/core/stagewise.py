@@ -8,8 +8,8 @@ roll-out x_{k+1} = F(x_k, u_k) = x_k + Δt·f(x_k, u_k) (x_0 = x(1) given) is
 
 a_k = 1 where grid point k is a costed point (k ≥ order), b_k = 1 where u_k is penalised
 (control_points "all", or "paired": k ≥ order); T holds the last point(s): Φ^q(q(x_M), q^N_M)
-(if M ≥ order) and, for a second-order model, Φ^q(q_M + Δt·q̇_M, q^N_{M+1}) of the kinematic
-last position q(HL). Each piece is one small SX Function of one stage, so a solver built on
+(if M ≥ order), for a second-order model Φ^q(q_M + Δt·q̇_M, q^N_{M+1}) of the kinematic
+last position q(HL), and the problem's terminal cost Φ^T(q(HL), q̇(M+1), q^N(HL)) where it has one. Each piece is one small SX Function of one stage, so a solver built on
 them (map/mapaccum) has a size independent of the horizon. ``tests/test_riccati_newton.py``
 checks that the stage sum equals the formulation's J.
 """
@@ -59,8 +59,11 @@ def stage_functions(problem: HorizonProblem) -> StageFunctions:
     stage_cost = ca.Function("stage_cost", [x, u, r, pm, a, b], [L], ["x", "u", "r", "pm", "a", "b"], ["L"])
     R = ca.SX.sym("R", nq, order)
     T = a * problem.state_cost(m.position(x), R[:, 0])
+    q_last = x[:nq] + problem.dt * x[nq:] if order == 2 else x  # q(HL)
     if order == 2:
-        T = T + problem.state_cost(x[:nq] + problem.dt * x[nq:], R[:, 1])
+        T = T + problem.state_cost(q_last, R[:, 1])
+    if problem.terminal_cost is not None:  # Φ^T(q(HL), q̇(M+1), q^N(HL))
+        T = T + problem.terminal_cost(q_last, x[nq:] if order == 2 else ca.SX(0, 1), R[:, order - 1])
     terminal_cost = ca.Function("terminal_cost", [x, R, pm, a], [T], ["x", "R", "pm", "a"], ["T"])
     ks = np.arange(M)
     a_k = (ks >= order).astype(float)

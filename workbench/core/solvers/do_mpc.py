@@ -44,7 +44,7 @@ class DoMpc(Solver):
 
     Options: collocation_deg (Radau degree, do-mpc's default 2), collocation_ni (finite elements
     per interval, 1), tol / acceptable_tol / max_iter (IPOPT's, as the workbench's IPOPT).
-    Success: IPOPT's own success flag in do-mpc's solver stats AND the true violation ≤ 1e-6."""
+    Success: IPOPT's own success flag in do-mpc's solver stats AND the true violation ≤ the problem's feasibility_tol."""
 
     options = {"collocation_deg": 2, "collocation_ni": 1, "tol": 1e-10, "acceptable_tol": 1e-8, "max_iter": 3000}
 
@@ -81,7 +81,7 @@ class DoMpc(Solver):
         res = finish(nlp, self.name, w, p, success=stats.get("success") is True, status=status, message=status,
                      iterations=int(stats.get("iter_count", 0)), wall_time=wall,
                      solver_time=float(stats.get("t_wall_total", wall)))
-        if res.success and not res.max_violation <= 1e-6:
+        if res.success and not res.max_violation <= nlp.feasibility_tol:
             res.success, res.status = False, "infeasible"
         return res
 

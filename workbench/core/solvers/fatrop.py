@@ -24,7 +24,7 @@ class Fatrop(Solver):
     Options: tol (fatrop's KKT tolerance; fatrop has no acceptable_tol, so 1e-8, the level IPOPT
     accepts here), max_iter, mu_init (initial barrier parameter),
     jit (the NLP Functions compiled and cached on disk, :func:`workbench.core.compile.compiled_nlpsol`).
-    Success: fatrop's own success flag AND the true violation ≤ 1e-6.
+    Success: fatrop's own success flag AND the true violation ≤ the problem's feasibility_tol.
     """
 
     options = {"tol": 1e-8, "max_iter": 1000, "mu_init": 1e-1, "jit": False}

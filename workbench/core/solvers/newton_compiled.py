@@ -456,6 +456,10 @@ class NewtonCompiled(Solver):
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         if needs_bounded_path(nlp):
             return self._run_bounded(nlp, w0, p)
+        return self._run_whole(nlp, w0, p)
+
+    def _run_whole(self, nlp: NLP, w0, p) -> SolveResult:
+        """One call of the whole-solve Function; the result from its outputs."""
         tic = time.perf_counter()
         fn = self._fn
         fn.args[0][:] = w0

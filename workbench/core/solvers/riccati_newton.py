@@ -32,11 +32,14 @@ of "newton-compiled" grows with HL²).
 
 Control bounds (the only bounds the embedded NLP has today) by projection (projected Newton,
 Bertsekas 1982, the rule of the issue-13 design): ε-active set A = {i: w_i ≤ l_i + ε, ∇J_i > 0}
-∪ {i: w_i ≥ u_i − ε, ∇J_i < 0} with ε = min(active_tol, ‖w − P(w − ∇J)‖∞); the Riccati
+∪ {i: w_i ≥ u_i − ε, ∇J_i < 0} with ε = min(eps_active, ‖w − P(w − ∇J)‖∞); the Riccati
 recursion runs with the active controls fixed (their rows/columns of Q_uu replaced by the
 identity), the active ones take a gradient step, and the line search runs on the projected arc
 P(w + t·d) with Armijo on J(P(w + td)) ≤ J + σ∇Jᵀ(P(w + td) − w). The stationarity measure is
 then ‖w − P(w − ∇J)‖∞ (= ‖∇J‖∞ without bounds). Without bounds none of this is built.
+Inequality rows h ≤ 0 (path constraints, state bounds of the roll-out; issue 13) are refused
+for now: they belong in the stage cost as the augmented-Lagrangian term of
+:mod:`workbench.core.solvers.bounded` per stage (λ_k, ρ as stage data), which is the next step.
 """
 from __future__ import annotations
 
@@ -50,7 +53,7 @@ from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP
 from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.problem import HorizonProblem
-from workbench.core.solvers.base import SOLVERS, Solver
+from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
 from workbench.core.solvers.newton_compiled import NewtonCompiled, _nested_steps
 from workbench.core.stagewise import StageFunctions, stage_functions
 
@@ -62,6 +65,9 @@ def _applies(nlp: NLP) -> tuple[bool, str]:
         return False, "needs the embedded formulation of a horizon problem (its stages)"
     if nlp.n_g:
         return False, "needs an NLP without equality constraints"
+    if nlp.n_h:
+        return False, ("path constraints and state bounds (rows h ≤ 0) are not staged yet: use newton-compiled "
+                       "(augmented Lagrangian) or constrained/ipopt")
     return True, ""
 
 
@@ -127,7 +133,7 @@ def _stage_pieces(st: StageFunctions, masked: bool, pd_tol: float):
 
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
-                         cauchy_radius: float = 1.0, ftol: float = 1e-14, active_tol: float = 1e-6,
+                         cauchy_radius: float = 1.0, ftol: float = 1e-14, eps_active: float = 1e-8,
                          name: str = "riccati_newton_solve", with_trajectories: bool = True) -> ca.Function:
     """K = max_iter Riccati–Newton steps as one MX Function ``(w0, p) -> (w, info[, q, qd, u])``,
     info = [J, converged, steps, code, stationarity, max_violation, finite] exactly as
@@ -214,7 +220,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     if bounded:
         pg = w - project(w - g)
         gn0 = ca.mmax(ca.fabs(pg))
-        eps = ca.fmin(active_tol, gn0)
+        eps = ca.fmin(eps_active, gn0)
         active = ca.logic_or(ca.logic_and(w <= lb + eps, g > 0), ca.logic_and(w >= ub - eps, g < 0))
         mask = 1 - active
     else:
@@ -299,11 +305,12 @@ class RiccatiNewton(NewtonCompiled):
     """K = max_iter Newton steps of the embedded NLP, each by a Riccati recursion over the stages
     (see the module docstring), as one CasADi Function: compiled (jit=True, ``flags``, cached on
     disk) or in CasADi's virtual machine (jit=False). Options as "newton-compiled" (max_iter,
-    gtol, xtol, ftol, armijo, backtracks, pd_tol, cauchy_radius, jit, flags) plus active_tol (ε of
-    the active set where there are control bounds). Build and compile time grow with log10 HL only;
+    gtol, xtol, ftol, armijo, backtracks, pd_tol, cauchy_radius, eps_active (ε₀ of the active set
+    where there are control bounds), jit, flags). Build and compile time grow with log10 HL only;
     they are kept in ``extra["compile"]`` and never counted in a solve."""
 
-    options = {k: v for k, v in NewtonCompiled.options.items() if k != "hessian"} | {"active_tol": 1e-6}
+    options = {k: NewtonCompiled.options[k] for k in ("max_iter", "gtol", "xtol", "ftol", "armijo", "backtracks",
+                                                      "pd_tol", "cauchy_radius", "eps_active", "jit", "flags")}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -315,7 +322,7 @@ class RiccatiNewton(NewtonCompiled):
         for key in ("max_iter", "backtracks"):
             if isinstance(o[key], bool) or int(o[key]) != o[key] or o[key] < 1:
                 raise ValueError(f"{key}: must be a positive integer, got {o[key]!r}")
-        for key in ("gtol", "xtol", "ftol", "armijo", "cauchy_radius", "active_tol"):
+        for key in ("gtol", "xtol", "ftol", "armijo", "cauchy_radius", "eps_active"):
             if not (np.isfinite(o[key]) and o[key] > 0):
                 raise ValueError(f"{key}: must be a finite number > 0, got {o[key]!r}")
         if not (np.isfinite(o["pd_tol"]) and o["pd_tol"] >= 0):
@@ -329,8 +336,11 @@ class RiccatiNewton(NewtonCompiled):
         """The whole solve with ``options`` (defaults filled in) — the hook of the compiled loop."""
         o = {**cls.options, **options}
         return whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"], int(o["backtracks"]),
-                                    o["pd_tol"], o["cauchy_radius"], o["ftol"], o["active_tol"],
+                                    o["pd_tol"], o["cauchy_radius"], o["ftol"], o["eps_active"],
                                     with_trajectories=with_trajectories)
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        return self._run_whole(nlp, w0, p)  # the box is projected inside the Function
 
     def prepare(self, nlp: NLP) -> None:
         def build():

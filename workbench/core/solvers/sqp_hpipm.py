@@ -26,7 +26,7 @@ class SqpHpipm(Solver):
     Tolerances are sqpmethod's absolute ``tol_pr`` / ``tol_du``; HPIPM's residual limits
     (``res_*_max`` = hpipm_tol) match them (1e-8): measured on Furuta HL = 50, with 1e-10 HPIPM
     ran to its iteration limit in every QP (15.7 ms per QP against 0.25 ms) for the same solution.
-    Success: sqpmethod's own success flag AND the true violation ≤ 1e-6.
+    Success: sqpmethod's own success flag AND the true violation ≤ the problem's feasibility_tol.
     """
 
     options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "hpipm_tol": 1e-8, "hpipm_max_iter": 200,

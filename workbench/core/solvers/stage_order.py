@@ -18,11 +18,6 @@ from workbench.core.solvers.base import SolveResult, finish
 
 __all__ = ["StageOrdered", "stage_ordered", "needs_stages", "certified_result"]
 
-#: The comparison's feasibility tolerance; a structure solver's success also needs the true
-#: violation below it (what issue 13 makes central in ``finish`` through ``nlp.feasibility_tol``).
-FEASIBILITY_TOL = 1e-6
-
-
 @dataclass
 class StageOrdered:
     """z = w[order], g_z = g[rows]; sizes per stage as the structure options want them."""
@@ -51,6 +46,9 @@ def needs_stages(nlp: NLP) -> tuple[bool, str]:
     """applies_to of a structure-exploiting solver: a multiple-shooting NLP with a StageLayout."""
     if nlp.stages is None:
         return False, "needs the stage structure of multiple shooting (the constrained formulation)"
+    if nlp.n_h:
+        return False, ("path constraints on (x(k+1), u(k)) couple two stages of the solver's layout; not mapped "
+                       "yet (state bounds and control bounds are)")
     return True, ""
 
 
@@ -75,10 +73,10 @@ def stage_ordered(nlp: NLP) -> StageOrdered:
     return nlp.function("stage_ordered", build)
 
 
-def certified_result(nlp: NLP, name: str, so: StageOrdered, sol: dict, stats: dict, p, wall: float,
-                     tol: float = FEASIBILITY_TOL) -> SolveResult:
+def certified_result(nlp: NLP, name: str, so: StageOrdered, sol: dict, stats: dict, p, wall: float) -> SolveResult:
     """A SolveResult whose success needs the solver's own success flag (a missing one is a
-    failure) AND a true violation ≤ ``tol``, the project's rule for every solver."""
+    failure) AND a true violation ≤ ``nlp.feasibility_tol``, the project's rule for every solver."""
+    tol = nlp.feasibility_tol
     w = so.to_w(np.asarray(sol["x"]))
     status = str(stats.get("return_status", "missing status"))
     ok = stats.get("success") is True
