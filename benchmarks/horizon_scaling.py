@@ -74,7 +74,7 @@ SIZE_LIMITS = {
                        "the dense Hessian of the roll-out (SX size ∝ HL²), compiled: 4.1 MB of C at Furuta HL = 25, "
                        "9.7 MB at SCARA HL = 24, ∝ HL² beyond"),
     "embedded/sqp-osqp": ({"furuta": 25, "scara": 12}, "the same dense roll-out Hessian as embedded/ipopt"),
-    "constrained/reduced-gradient": ({"furuta": 25, "scara": 12},
+    "constrained/reduced-gradient": ({"furuta": 6, "scara": 12},
                                      "a solve-time limit, not a build one: the sequential Gram–Schmidt over K = nx·M "
                                      "defect columns in a Python loop, O(K²·n) ∝ HL³ per iteration, 300 iterations "
                                      "(3.7 s per solve at Furuta HL = 25, 4.4 s at SCARA HL = 12, none converged)"),

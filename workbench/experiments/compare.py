@@ -141,8 +141,11 @@ class Comparison(Result):
 
 
 def default_methods() -> list[Method]:
-    """Every registered formulation × solver pair with default options."""
-    return [Method(f, s) for f, s in itertools.product(FORMULATIONS.names(), SOLVERS.names())]
+    """Every registered formulation × solver pair with default options; peers (solvers with
+    ``peer = True``, e.g. do-mpc: their own transcription of the problem) only where a problem
+    lists them."""
+    return [Method(f, s) for f, s in itertools.product(FORMULATIONS.names(), SOLVERS.names())
+            if not getattr(SOLVERS.get(s), "peer", False)]
 
 
 def select_methods(methods: Sequence[Method], names: Sequence[str] | None) -> list[Method]:

@@ -47,6 +47,9 @@ class DoMpc(Solver):
     Success: IPOPT's own success flag in do-mpc's solver stats AND the true violation ≤ the problem's feasibility_tol."""
 
     options = {"collocation_deg": 2, "collocation_ni": 1, "tol": 1e-10, "acceptable_tol": 1e-8, "max_iter": 3000}
+    #: a peer: it solves its own discretisation, not this NLP, so it is not part of the default
+    #: formulation × solver product of a comparison; a problem lists it (furuta's methods do)
+    peer = True
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:

@@ -17,17 +17,35 @@ from workbench.core.solvers.ipopt import solver_stats
 from workbench.core.solvers.stage_order import certified_result, needs_stages, stage_ordered
 
 
+#: fatrop relaxes every bound by this factor × max(1, |b|) (as IPOPT's default bound_relax_factor;
+#: measured: 1.5e-8 beyond a bound of 1.5) and CasADi's interface has no option to switch it off.
+BOUND_RELAX = 1e-8
+
+
+def tightened_bounds(lb: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds handed to fatrop: finite ones moved inwards by its relaxation, so the relaxed
+    bounds are the problem's own (where a box is too narrow for that, it is left as it is)."""
+    lo, hi = lb.copy(), ub.copy()
+    room = hi - lo > 2 * BOUND_RELAX * np.maximum(1.0, np.maximum(np.abs(lo), np.abs(hi)))
+    fin_lo, fin_hi = np.isfinite(lo) & room, np.isfinite(hi) & room
+    lo[fin_lo] += BOUND_RELAX * np.maximum(1.0, np.abs(lo[fin_lo]))
+    hi[fin_hi] -= BOUND_RELAX * np.maximum(1.0, np.abs(hi[fin_hi]))
+    return lo, hi
+
+
 @SOLVERS.register("fatrop")
 class Fatrop(Solver):
     """fatrop with the exact Lagrangian Hessian on the stage-ordered constrained NLP.
 
-    Options: tol (fatrop's KKT tolerance; fatrop has no acceptable_tol, so 1e-8, the level IPOPT
-    accepts here), max_iter, mu_init (initial barrier parameter),
+    Options: tol (fatrop's KKT tolerance, IPOPT's 1e-10; fatrop has no acceptable_tol: where it
+    cannot reach tol — the smoothed |F| kink of Furuta's C_F = 1000 — it reports failure), max_iter, mu_init (initial barrier parameter),
     jit (the NLP Functions compiled and cached on disk, :func:`workbench.core.compile.compiled_nlpsol`).
-    Success: fatrop's own success flag AND the true violation ≤ the problem's feasibility_tol.
+    Bounds are handed over tightened by fatrop's own relaxation (:func:`tightened_bounds`), so
+    they hold at its solution. Success: fatrop's own success flag AND the true violation ≤ the
+    problem's feasibility_tol.
     """
 
-    options = {"tol": 1e-8, "max_iter": 1000, "mu_init": 1e-1, "jit": False}
+    options = {"tol": 1e-10, "max_iter": 1000, "mu_init": 1e-1, "jit": False}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -43,12 +61,12 @@ class Fatrop(Solver):
                     "print_time": False, "error_on_fail": False, "record_time": True}
             solver = compiled_nlpsol("fatrop_solver", "fatrop", {"x": so.z, "p": nlp.p, "f": so.f, "g": so.g}, opts,
                                      jit=bool(o["jit"]))
-            return so, solver
-        self._so, self._solver = nlp.function(f"fatrop:{sorted(self.opts.items())}", build)
+            return so, solver, *tightened_bounds(so.lbz, so.ubz)
+        self._so, self._solver, self._lbz, self._ubz = nlp.function(f"fatrop:{sorted(self.opts.items())}", build)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         so = self._so
         zeros = np.zeros(nlp.n_g)
         with Timer() as t:
-            sol = self._solver(x0=so.to_z(w0), p=p, lbx=so.lbz, ubx=so.ubz, lbg=zeros, ubg=zeros)
+            sol = self._solver(x0=so.to_z(w0), p=p, lbx=self._lbz, ubx=self._ubz, lbg=zeros, ubg=zeros)
         return certified_result(nlp, self.name, so, sol, solver_stats(self._solver), p, t.elapsed)
