@@ -145,7 +145,24 @@ def test_bad_options_and_formulations_raise():
         solve(build_nlp(prob, "constrained"), "riccati-newton", p=instance(prob))
 
 
-def test_path_constraints_are_refused_with_the_reason():
-    prob = furuta_with_control_cost(8, path_constraints=lambda q, qd, u, p: [q[0] - 1.0])
-    ok, why = SOLVERS.get("riccati-newton").applies_to(build_nlp(prob, "embedded"))
-    assert not ok and "not staged" in why
+@pytest.mark.parametrize("kind", ["path", "state-bounds"])
+def test_path_constraints_and_state_bounds_by_the_staged_augmented_lagrangian(kind):
+    """An active path constraint c(x(k+1), u(k)) ≤ 0, or an active state bound, of the embedded
+    NLP (issue 13's h rows): the same optimum as constrained/IPOPT, feasible to 1e-6."""
+    free = furuta_with_control_cost(10)
+    p = instance(free)
+    ref_free = solve(build_nlp(free, "constrained"), "ipopt", p=p)
+    qd1 = ref_free.qd[0, 1:]  # q̇1 along the unconstrained optimum
+    cap = float(np.min(qd1) + 0.5 * (np.max(qd1) - np.min(qd1)))  # cuts through it
+    if kind == "path":
+        prob = furuta_with_control_cost(10, path_constraints=lambda q, qd, u, pd: [qd[0] - cap])
+    else:
+        prob = furuta_with_control_cost(10, state_bounds=([-np.inf] * 4, [np.inf, np.inf, cap, np.inf]))
+    emb = build_nlp(prob, "embedded")
+    assert emb.n_h > 0
+    r = solve(emb, "riccati-newton", p=p, jit=False)
+    ref = solve(build_nlp(prob, "constrained"), "ipopt", p=p)
+    assert ref.success and r.success, r.message
+    assert ref.cost > ref_free.cost * (1 + 1e-6)  # the constraint is active
+    assert r.max_violation <= 1e-6
+    assert abs(r.cost - ref.cost) <= 1e-6 * abs(ref.cost)

@@ -29,7 +29,10 @@ __all__ = ["StageFunctions", "stage_functions"]
 class StageFunctions:
     """dynamics (x, u, p_model) -> x⁺; stage_cost (x, u, q^N_k, p_model, a, b) -> L;
     terminal_cost (x_M, q^N window of the last ``order`` points (nq × order), p_model, a_M) -> T;
-    a, b: the per-stage weights (length M); a_terminal: a_M."""
+    a, b: the per-stage weights (length M); a_terminal: a_M; inequalities (x_k, u_k, p_model) ->
+    h_k ≤ 0, the rows of stage k in the embedded NLP's h: the n_path path constraints
+    c(x_{k+1}, u_k) and the n_state_bounds finite state bounds of x_{k+1} = F(x_k, u_k). The NLP's
+    h stacks [c_0 … c_{M−1}; sb_0 … sb_{M−1}] (HorizonProblem.path_rows, state_bound_rows)."""
 
     dynamics: ca.Function
     stage_cost: ca.Function
@@ -37,6 +40,9 @@ class StageFunctions:
     a: np.ndarray
     b: np.ndarray
     a_terminal: float
+    inequalities: ca.Function
+    n_path: int
+    n_state_bounds: int
     nx: int
     nu: int
     nq: int
@@ -65,8 +71,14 @@ def stage_functions(problem: HorizonProblem) -> StageFunctions:
     if problem.terminal_cost is not None:  # Φ^T(q(HL), q̇(M+1), q^N(HL))
         T = T + problem.terminal_cost(q_last, x[nq:] if order == 2 else ca.SX(0, 1), R[:, order - 1])
     terminal_cost = ca.Function("terminal_cost", [x, R, pm, a], [T], ["x", "R", "pm", "a"], ["T"])
+    xn = m.euler_step(x, u, pm, problem.dt)
+    qn, qdn = (xn[:nq], xn[nq:]) if order == 2 else (xn, ca.SX(0, 1))
+    c = problem.stage_constraints(qn, qdn, u, pm)
+    sb = problem.state_bound_rows([x, xn])  # the rows of x_{k+1} only (it skips its first state)
+    inequalities = ca.Function("stage_inequalities", [x, u, pm], [ca.vertcat(c, sb)], ["x", "u", "pm"], ["h"])
     ks = np.arange(M)
     a_k = (ks >= order).astype(float)
     first = order if problem.control_points == "paired" else 0
     b_k = (ks >= first).astype(float)
-    return StageFunctions(dynamics, stage_cost, terminal_cost, a_k, b_k, float(M >= order), nx, nu, nq, npm, M, order)
+    return StageFunctions(dynamics, stage_cost, terminal_cost, a_k, b_k, float(M >= order), inequalities,
+                          int(c.numel()), int(sb.numel()), nx, nu, nq, npm, M, order)

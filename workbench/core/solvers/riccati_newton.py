@@ -37,9 +37,11 @@ recursion runs with the active controls fixed (their rows/columns of Q_uu replac
 identity), the active ones take a gradient step, and the line search runs on the projected arc
 P(w + t·d) with Armijo on J(P(w + td)) ≤ J + σ∇Jᵀ(P(w + td) − w). The stationarity measure is
 then ‖w − P(w − ∇J)‖∞ (= ‖∇J‖∞ without bounds). Without bounds none of this is built.
-Inequality rows h ≤ 0 (path constraints, state bounds of the roll-out; issue 13) are refused
-for now: they belong in the stage cost as the augmented-Lagrangian term of
-:mod:`workbench.core.solvers.bounded` per stage (λ_k, ρ as stage data), which is the next step.
+Inequality rows h ≤ 0 (path constraints c(x_{k+1}, u_k) and the state bounds of the roll-out,
+issue 13) by the augmented Lagrangian of :mod:`workbench.core.solvers.bounded` (PHR, the same
+outer loop as newton-compiled): each stage's rows h_k(x_k, u_k) — x_{k+1} = F(x_k, u_k) — add
+(‖max(0, λ_k + ρh_k)‖² − ‖λ_k‖²)/2ρ to its stage cost, λ_k and ρ enter the Function as stage data
+(p → [p; λ; ρ]), so the Riccati recursion solves each AL subproblem exactly as the plain one.
 """
 from __future__ import annotations
 
@@ -54,6 +56,7 @@ from workbench.core.formulations.base import NLP
 from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.problem import HorizonProblem
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
+from workbench.core.solvers.bounded import AL_OPTIONS, check_al_options
 from workbench.core.solvers.newton_compiled import NewtonCompiled, _nested_steps
 from workbench.core.stagewise import StageFunctions, stage_functions
 
@@ -65,26 +68,31 @@ def _applies(nlp: NLP) -> tuple[bool, str]:
         return False, "needs the embedded formulation of a horizon problem (its stages)"
     if nlp.n_g:
         return False, "needs an NLP without equality constraints"
-    if nlp.n_h:
-        return False, ("path constraints and state bounds (rows h ≤ 0) are not staged yet: use newton-compiled "
-                       "(augmented Lagrangian) or constrained/ipopt")
     return True, ""
 
 
-def _stage_pieces(st: StageFunctions, masked: bool, pd_tol: float):
-    """The per-stage SX Functions: roll-out, adjoint, Riccati, forward sweep, terminal derivatives."""
+def _stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool):
+    """The per-stage SX Functions: roll-out, adjoint, Riccati, forward sweep, terminal derivatives.
+    Each stage function takes the stage data e = [λ_k; ρ] last (empty without rows h): with
+    ``al`` the stage cost is L + (‖max(0, λ_k + ρh_k)‖² − ‖λ_k‖²)/2ρ, stage k's share of the
+    augmented Lagrangian of :func:`workbench.core.solvers.bounded.augmented_nlp`."""
     nx, nu, nq, npm = st.nx, st.nu, st.nq, st.n_model_parameters
     x, u, r, pm = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("r", nq), ca.SX.sym("pm", npm)
     a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    nh = st.n_path + st.n_state_bounds
+    e = ca.SX.sym("e", nh + 1 if al else 0)
     Jc = ca.SX.sym("J")
     F = st.dynamics(x, u, pm)
     L = st.stage_cost(x, u, r, pm, a, b)
-    roll = ca.Function("stage_roll", [ca.vertcat(x, Jc), u, r, pm, a, b], [ca.vertcat(F, Jc + L), x])
+    if al:
+        lam_k, rho = e[:nh], e[nh]
+        L = L + (ca.sumsqr(ca.fmax(0, lam_k + rho * st.inequalities(x, u, pm))) - ca.sumsqr(lam_k)) / (2 * rho)
+    roll = ca.Function("stage_roll", [ca.vertcat(x, Jc), u, r, pm, a, b, e], [ca.vertcat(F, Jc + L), x])
 
     A, B = ca.jacobian(F, x), ca.jacobian(F, u)
     lx, lu = ca.gradient(L, x), ca.gradient(L, u)
     lam = ca.SX.sym("lam", nx)
-    adjoint = ca.Function("stage_adjoint", [lam, x, u, r, pm, a, b], [lx + A.T @ lam, lu + B.T @ lam])
+    adjoint = ca.Function("stage_adjoint", [lam, x, u, r, pm, a, b, e], [lx + A.T @ lam, lu + B.T @ lam])
 
     s, Sv = ca.SX.sym("s", nx), ca.SX.sym("S", nx * nx)
     S = ca.reshape(Sv, nx, nx)
@@ -108,7 +116,7 @@ def _stage_pieces(st: StageFunctions, masked: bool, pd_tol: float):
     S_new = Qxx + K.T @ Qux
     carry = ca.vertcat(lam, s, Sv)
     riccati = ca.Function(
-        "stage_riccati", [carry, x, u, r, pm, a, b, mask],
+        "stage_riccati", [carry, x, u, r, pm, a, b, mask, e],
         [ca.vertcat(lx + A.T @ lam, Qx + K.T @ Qu, ca.vec((S_new + S_new.T) / 2)),
          ca.vec(A), ca.vec(B), ca.vec(Hz), k, ca.vec(K), lu + B.T @ lam, pd])
 
@@ -149,7 +157,14 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     HL = prob.horizon
     lb, ub = np.asarray(nlp.lbw, float), np.asarray(nlp.ubw, float)
     bounded = bool(np.any(np.isfinite(lb)) or np.any(np.isfinite(ub)))
-    roll, adjoint, riccati, forward, terminal = _stage_pieces(st, bounded, pd_tol)
+    al = nlp.n_h > 0  # rows h ≤ 0: the function solves the AL subproblem, p → [p; λ; ρ]
+    n_model = n_p
+    if al:
+        if nlp.n_h != M * (st.n_path + st.n_state_bounds):
+            raise ValueError(f"nlp: {nlp.n_h} rows h, but the stages give {M} × "
+                             f"{st.n_path + st.n_state_bounds}: not the embedded formulation's h")
+        n_p = n_p + nlp.n_h + 1
+    roll, adjoint, riccati, forward, terminal = _stage_pieces(st, bounded, pd_tol, al)
     roll_M, fwd_M = roll.mapaccum("roll_out", M), forward.mapaccum("forward_sweep", M)
     adj_M, ric_M = adjoint.mapaccum("adjoint_sweep", M), riccati.mapaccum("riccati_sweep", M)
     rev = list(range(M - 1, -1, -1))
@@ -157,40 +172,48 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     a_rev, b_rev = ca.DM(st.a[rev]).T, ca.DM(st.b[rev]).T
 
     def unpack(w, p):
+        """U, x(1), q^N window, p_model, the stage data E = [λ_k; ρ] (columns k; 0 rows without h)."""
         U = ca.reshape(w, nu, M)
         x1 = p[:nx]
         QR = ca.reshape(p[nx:nx + nq * HL], nq, HL)
-        pm = p[nx + nq * HL:]
-        return U, x1, QR, pm
+        pm = p[nx + nq * HL:n_model]
+        if al:
+            lam, rho = p[n_model:n_model + nlp.n_h], p[n_p - 1]
+            npath = st.n_path * M
+            E = ca.vertcat(ca.reshape(lam[:npath], st.n_path, M), ca.reshape(lam[npath:], st.n_state_bounds, M),
+                           ca.repmat(rho, 1, M))
+        else:
+            E = ca.MX(0, M)
+        return U, x1, QR, pm, E
 
     def rollout(w, p):
-        """(J, X = [x_0 .. x_M], U, QR, pm) by one forward sweep."""
-        U, x1, QR, pm = unpack(w, p)
+        """(J, X = [x_0 .. x_M], U, QR, pm, PM, E) by one forward sweep."""
+        U, x1, QR, pm, E = unpack(w, p)
         PM = ca.repmat(pm, 1, M)
-        carry, Xb = roll_M(ca.vertcat(x1, 0), U, QR[:, :M], PM, a_row, b_row)
+        carry, Xb = roll_M(ca.vertcat(x1, 0), U, QR[:, :M], PM, a_row, b_row, E)
         xM = carry[:nx, M - 1]
         T = terminal(xM, QR[:, M:M + order], pm, st.a_terminal)[0]
-        return carry[nx, M - 1] + T, ca.horzcat(Xb, xM), U, QR, pm, PM
+        return carry[nx, M - 1] + T, ca.horzcat(Xb, xM), U, QR, pm, PM, E
 
     def project(w):
         return ca.fmin(ca.fmax(w, lb), ub) if bounded else w
 
     # (w, p) -> J;  (w, p) -> (J, ∇J, X) by the adjoint sweep
     w_s, p_s = ca.MX.sym("w", n), ca.MX.sym("p", n_p)
-    J_s, X_s, U_s, QR_s, pm_s, PM_s = rollout(w_s, p_s)
+    J_s, X_s, U_s, QR_s, pm_s, PM_s, E_s = rollout(w_s, p_s)
     f_J = ca.Function("cost", [w_s, p_s], [J_s])
     _, Tx, _ = terminal(X_s[:, M], QR_s[:, M:M + order], pm_s, st.a_terminal)
-    _, G_rev = adj_M(Tx, X_s[:, rev], U_s[:, rev], QR_s[:, rev], PM_s, a_rev, b_rev)
+    _, G_rev = adj_M(Tx, X_s[:, rev], U_s[:, rev], QR_s[:, rev], PM_s, a_rev, b_rev, E_s[:, rev])
     f_Jg = ca.Function("cost_grad", [w_s, p_s], [J_s, ca.vec(G_rev[:, rev]), X_s])
 
     # (w, p, X, g, mask) -> (d_newton, positive_definite, d_cauchy): Riccati + forward sweep
     Xd, gd, maskd = ca.MX.sym("X", nx, M + 1), ca.MX.sym("g", n), ca.MX.sym("mask", n)
-    U_d, x1_d, QR_d, pm_d = unpack(w_s, p_s)
+    U_d, x1_d, QR_d, pm_d, E_d = unpack(w_s, p_s)
     PM_d = ca.repmat(pm_d, 1, M)
     _, TxM, TxxM = terminal(Xd[:, M], QR_d[:, M:M + order], pm_d, st.a_terminal)
     Mk = ca.reshape(maskd, nu, M)
     _, Av, Bv, Hv, kv, Kv, _, pdv = ric_M(ca.vertcat(TxM, TxM, TxxM), Xd[:, rev], U_d[:, rev], QR_d[:, rev], PM_d,
-                                          a_rev, b_rev, Mk[:, rev])
+                                          a_rev, b_rev, Mk[:, rev], E_d[:, rev])
     gc = maskd * gd  # the free part of the gradient: the Cauchy direction's support
     fw, duN = fwd_M(ca.DM.zeros(2 * nx + 1), Av[:, rev], Bv[:, rev], Hv[:, rev], kv[:, rev], Kv[:, rev],
                     ca.reshape(gc, nu, M))
@@ -252,13 +275,13 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     w_out, code_out = zk[:n], zk[n + 2]
     J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
     converged = ca.logic_or(ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), code_out == 4), gnorm <= gtol)
-    d = nlp.defects(w_out, p_in)
+    d = nlp.defects(w_out, p_in[:n_model])
     violation = ca.mmax(ca.fabs(d)) if d.numel() else ca.MX(0)
     finite = ca.fabs(J_out) + ca.sum1(ca.fabs(w_out)) < np.inf
     info = ca.vertcat(J_out, converged, zk[n + 1], code_out, gnorm, violation, finite)
     outs, names = [w_out, info], ["w", "info"]
     if with_trajectories:  # q, qd, u as nlp.decode gives them, from one more roll-out
-        _, Xo, Uo, _, _, _ = rollout(w_out, p_in)
+        _, Xo, Uo, _, _, _, _ = rollout(w_out, p_in)
         if order == 2:
             Q = ca.horzcat(Xo[:nq, :], Xo[:nq, M] + prob.dt * Xo[nq:, M])
             QD = Xo[nq:, :]
@@ -305,12 +328,13 @@ class RiccatiNewton(NewtonCompiled):
     """K = max_iter Newton steps of the embedded NLP, each by a Riccati recursion over the stages
     (see the module docstring), as one CasADi Function: compiled (jit=True, ``flags``, cached on
     disk) or in CasADi's virtual machine (jit=False). Options as "newton-compiled" (max_iter,
-    gtol, xtol, ftol, armijo, backtracks, pd_tol, cauchy_radius, eps_active (ε₀ of the active set
-    where there are control bounds), jit, flags). Build and compile time grow with log10 HL only;
+    gtol, xtol, ftol, armijo, backtracks, pd_tol, cauchy_radius, jit, flags) and its
+    augmented-Lagrangian ones (eps_active: ε₀ of the active set; al_rho0, al_rho_max, al_tol,
+    al_max_outer). Build and compile time grow with log10 HL only;
     they are kept in ``extra["compile"]`` and never counted in a solve."""
 
     options = {k: NewtonCompiled.options[k] for k in ("max_iter", "gtol", "xtol", "ftol", "armijo", "backtracks",
-                                                      "pd_tol", "cauchy_radius", "eps_active", "jit", "flags")}
+                                                      "pd_tol", "cauchy_radius", "jit", "flags", *AL_OPTIONS)}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -327,6 +351,7 @@ class RiccatiNewton(NewtonCompiled):
                 raise ValueError(f"{key}: must be a finite number > 0, got {o[key]!r}")
         if not (np.isfinite(o["pd_tol"]) and o["pd_tol"] >= 0):
             raise ValueError(f"pd_tol: must be a finite number >= 0, got {o['pd_tol']!r}")
+        check_al_options(o)
 
     def key(self) -> str:
         return f"riccati-newton:{sorted((k, str(v)) for k, v in self.opts.items())}"
@@ -340,7 +365,9 @@ class RiccatiNewton(NewtonCompiled):
                                     with_trajectories=with_trajectories)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
-        return self._run_whole(nlp, w0, p)  # the box is projected inside the Function
+        if nlp.n_h:  # the AL outer loop (Python, a handful of calls) around the compiled subproblem solve
+            return self._run_bounded(nlp, w0, p)
+        return self._run_whole(nlp, w0, p)  # the box alone is projected inside the Function
 
     def prepare(self, nlp: NLP) -> None:
         def build():
