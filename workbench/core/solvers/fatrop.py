@@ -1,0 +1,72 @@
+"""fatrop (CasADi ``nlpsol('fatrop')``): an interior-point method whose KKT systems are solved
+by a Riccati recursion over the stages, so a solve costs O(N) in the horizon, not O(N³).
+
+The constrained NLP is handed over in stage order (:mod:`workbench.core.solvers.stage_order`)
+with the structure given explicitly (``structure_detection = "manual"``: N = M controls,
+nx = [0, nx, …, nx] since x(1) is a parameter, nu = [nu, …, nu, 0], ng = the path constraints
+per stage), so no detection heuristic can misread it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.core.compile import compiled_nlpsol
+from workbench.core.formulations.base import NLP
+from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer
+from workbench.core.solvers.ipopt import solver_stats
+from workbench.core.solvers.stage_order import certified_result, needs_stages, stage_ordered
+
+
+#: fatrop relaxes every bound by this factor × max(1, |b|) (as IPOPT's default bound_relax_factor;
+#: measured: 1.5e-8 beyond a bound of 1.5) and CasADi's interface has no option to switch it off.
+BOUND_RELAX = 1e-8
+
+
+def tightened_bounds(lb: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds handed to fatrop: finite ones moved inwards by its relaxation, so the relaxed
+    bounds are the problem's own (where a box is too narrow for that, it is left as it is)."""
+    lo, hi = lb.copy(), ub.copy()
+    room = hi - lo > 2 * BOUND_RELAX * np.maximum(1.0, np.maximum(np.abs(lo), np.abs(hi)))
+    fin_lo, fin_hi = np.isfinite(lo) & room, np.isfinite(hi) & room
+    lo[fin_lo] += BOUND_RELAX * np.maximum(1.0, np.abs(lo[fin_lo]))
+    hi[fin_hi] -= BOUND_RELAX * np.maximum(1.0, np.abs(hi[fin_hi]))
+    return lo, hi
+
+
+@SOLVERS.register("fatrop")
+class Fatrop(Solver):
+    """fatrop with the exact Lagrangian Hessian on the stage-ordered constrained NLP.
+
+    Options: tol (fatrop's KKT tolerance, IPOPT's 1e-10; fatrop has no acceptable_tol: where it
+    cannot reach tol — the smoothed |F| kink of Furuta's C_F = 1000 — it reports failure), max_iter, mu_init (initial barrier parameter),
+    jit (the NLP Functions compiled and cached on disk, :func:`workbench.core.compile.compiled_nlpsol`).
+    Bounds are handed over tightened by fatrop's own relaxation (:func:`tightened_bounds`), so
+    they hold at its solution. Success: fatrop's own success flag AND the true violation ≤ the
+    problem's feasibility_tol.
+    """
+
+    options = {"tol": 1e-10, "max_iter": 1000, "mu_init": 1e-1, "jit": False}
+
+    @classmethod
+    def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
+        return needs_stages(nlp)
+
+    def prepare(self, nlp: NLP) -> None:
+        def build():
+            o = self.opts
+            so = stage_ordered(nlp)
+            opts = {"structure_detection": "manual", "N": so.N, "nx": so.nx, "nu": so.nu, "ng": so.ng,
+                    "fatrop": {"tol": float(o["tol"]), "max_iter": int(o["max_iter"]), "mu_init": float(o["mu_init"]),
+                               "print_level": 0},
+                    "print_time": False, "error_on_fail": False, "record_time": True}
+            solver = compiled_nlpsol("fatrop_solver", "fatrop", {"x": so.z, "p": nlp.p, "f": so.f, "g": so.g}, opts,
+                                     jit=bool(o["jit"]))
+            return so, solver, *tightened_bounds(so.lbz, so.ubz)
+        self._so, self._solver, self._lbz, self._ubz = nlp.function(f"fatrop:{sorted(self.opts.items())}", build)
+
+    def run(self, nlp: NLP, w0, p) -> SolveResult:
+        so = self._so
+        zeros = np.zeros(nlp.n_g)
+        with Timer() as t:
+            sol = self._solver(x0=so.to_z(w0), p=p, lbx=self._lbz, ubx=self._ubz, lbg=zeros, ubg=zeros)
+        return certified_result(nlp, self.name, so, sol, solver_stats(self._solver), p, t.elapsed)
