@@ -101,7 +101,7 @@ class Result:
         return write_folder(folder, write)
 
     def _write(self, folder: Path) -> None:
-        atomic_write_json(folder / "config.json", {"kind": self.kind, **self.config})
+        atomic_write_json(folder / "config.json", {"kind": self.kind, **self.config, "figures": sorted(self.figures)})
         for name, content in self.artifacts.items():
             _write_artifact(folder / name, content)
         for name, fig in self.figures.items():

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.report.document import (Document, cell, dist_row, flatten, fig_bytes, machine_table,
-                                       read_json)
+                                       read_config, read_json)
 from workbench.report.renderers.registry import register_renderer
 from workbench.report.figures.closed_loop import closed_loop_figures
 
@@ -71,12 +71,17 @@ def render_simulation(folder: str | Path) -> Path:
         doc.code(json.dumps(lg.config, indent=2, default=str), "json")
     machine_table(doc, first.config.get("machine"))
 
-    figs = []
-    for n, lg in logs.items():
-        label = n.removeprefix("log_")
-        title_n = f"{title} {lg.config.get('scenario', '')} ({label})"
-        for what, fig in closed_loop_figures(lg, title_n).items():
-            figs.append((f"{label}_{what}.png", f"{label} {what}", fig_bytes(fig)))
+    # the run's own figures where it saved them (no second rendering); else drawn from the logs
+    saved = sorted(p for p in folder.glob("*.png") if not p.name.startswith("."))
+    figs = [(p.name, p.stem.replace("_", " "), p.read_bytes()) for p in saved]
+    cfg = read_config(folder) if (folder / "config.json").is_file() else {}
+    if not figs and cfg.get("figures", True) != []:  # a run saved without figures is reported without
+        for n, lg in logs.items():
+            label = n.removeprefix("log_")
+            title_n = f"{title} {lg.config.get('scenario', '')} ({label})"
+            for what, fig in closed_loop_figures(lg, title_n).items():
+                figs.append((f"{label}_{what}.png", f"{label}_{what}".replace("_", " "), fig_bytes(fig)))
+        figs.sort()
     if figs:
         doc.heading("Figures")
         for name, caption, data in figs:
