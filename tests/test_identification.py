@@ -13,8 +13,8 @@ import workbench.problems.vdp_pso as vdp
 from workbench.blocks.control import RFPT
 from workbench.blocks.identification import IdentificationCost, IdentificationData, ParticleSwarm, identifiability, pso
 from workbench.blocks.identification.baselines import least_squares
-from workbench.blocks.identification.offline import data_from_log, load_data, save_log
-from workbench.blocks.identification.online import run_online
+from workbench.blocks.identification.offline import data_from_log
+from workbench.experiments.identification import load_data, run_online, save_log
 
 
 def _synthetic(model, reference, times):

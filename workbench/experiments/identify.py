@@ -83,7 +83,8 @@ def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = 
     """Fit ``model``'s parameters to the visited points of a saved log (a run folder or a .nc/.npz)."""
     from workbench.blocks.identification import IdentificationCost, identifiability
     from workbench.blocks.identification.baselines import differential_evolution, least_squares, pyswarms_gbest
-    from workbench.blocks.identification.offline import identify, load_data
+    from workbench.blocks.identification.offline import identify
+    from workbench.experiments.identification import load_data
 
     item = find_identifiable(model)
     opts = IdentifyOptions.create(options)
@@ -103,18 +104,16 @@ def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = 
     lo_f, hi_f = opts.bounds if opts.bounds else item.bounds_factors
     lower, upper = theta0 * lo_f, theta0 * hi_f
     methods = list(IDENTIFY_METHODS) if opts.method == "all" else [opts.method]
+    fits = {  # method name -> fit(); the same cost, data and box for each
+        "pso": lambda: identify(cost, data, lower=lower, upper=upper, estimate=theta0, n_particles=opts.particles,
+                                iterations=opts.iterations, c4=opts.c4, seed=opts.seed, progress=progress),
+        "pyswarms": lambda: pyswarms_gbest(cost, data, lower, upper, n_particles=opts.particles,
+                                           iterations=opts.iterations, seed=opts.seed),
+        "de": lambda: differential_evolution(cost, data, lower, upper, iterations=opts.iterations, seed=opts.seed),
+        "lsq": lambda: least_squares(cost, data, lower, upper, theta0)}
     results = {}
     for method in methods:
-        if method == "pso":
-            res = identify(cost, data, lower=lower, upper=upper, estimate=theta0, n_particles=opts.particles,
-                           iterations=opts.iterations, c4=opts.c4, seed=opts.seed, progress=progress)
-        elif method == "pyswarms":
-            res = pyswarms_gbest(cost, data, lower, upper, n_particles=opts.particles, iterations=opts.iterations,
-                                 seed=opts.seed)
-        elif method == "de":
-            res = differential_evolution(cost, data, lower, upper, iterations=opts.iterations, seed=opts.seed)
-        else:
-            res = least_squares(cost, data, lower, upper, theta0)
+        res = fits[method]()
         results[method] = {"method": res.method, "identified": dict(zip(names, res.x.tolist())), "cost": res.cost,
                            "relative_errors": dict(zip(names, ((res.x - reference) / reference).tolist())),
                            "wall_time": res.wall_time}

@@ -28,7 +28,8 @@ Where the thesis is silent (named readings, selectable in the experiment)
   the error ranges are over the whole run.
 * PSO: search box [0.5, 2]× the approximate model (``IDENTIFICATION``), the Fig. 5.23 vertex
   initialisation with relative half-widths uniform in (0, 0.5), 2000 iterations on 500
-  evenly spaced log samples, c4 = 2 — see :mod:`workbench.blocks.identification.offline`.
+  evenly spaced log samples, c4 = 2 — see :mod:`workbench.blocks.identification.offline`
+  (the experiment itself: :mod:`workbench.experiments.pso_offline`).
 """
 from __future__ import annotations
 
@@ -38,10 +39,12 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
+from workbench.blocks.control import AbstractRotation
 from workbench.core.model import Model
 from workbench.experiments.base import Experiment, RunContext, register_experiment
 from workbench.experiments.identify import Identifiable, register_identifiable
 from workbench.experiments.options import Options, option
+from workbench.experiments.pso_offline import OfflineSystem, run_offline_pso
 from workbench.experiments.result import ExperimentResult
 
 # Table 5.1: exact model and the approximate model of the adaptive controller.
@@ -107,7 +110,6 @@ def build_model(reading: str = "as-printed") -> Model:
 
 
 register_identifiable(Identifiable("robot3", build_model, IDENTIFIED, "approximate", (0.5, 2.0)))
-
 
 
 def teaching_trajectory(kind: str = "two-sines", duration: float = 10.0) -> Callable[[float], tuple]:
@@ -177,118 +179,18 @@ class PSOOfflineOptions(Options):
             raise ValueError(f"bounds: expected 0 < LOW < 1 < HIGH, got {self.bounds}")
 
 
-def _figures(logs: dict, pso_result, names, truth) -> dict:
-    from workbench.report.figures import new_figure
-
-    figures = {}
-    fig, axes = new_figure(len(logs), 1, figsize=(10, 2.6 * len(logs)), sharex=True)
-    for ax, (label, log) in zip(np.atleast_1d(axes), logs.items()):
-        e = log["q_nominal"] - log["q"]
-        for j in range(e.shape[1]):
-            ax.plot(log.time, e[:, j], lw=0.8, label=f"e{j + 1}")
-        ax.set(title=label, ylabel="q^N − q [rad]")
-        ax.legend(loc="upper right", fontsize=7)
-    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
-    fig.tight_layout()
-    figures["tracking_errors"] = fig
-    fig, axes = new_figure(1, 2, figsize=(12, 4))
-    axes[0].semilogy(np.maximum(pso_result.history_cost, 1e-300))
-    axes[0].set(title="PSO (5.2): best cost (cf. Fig. 5.28)", xlabel="iteration", ylabel="Σ|q̈^pred − q̈^obs|")
-    rel = (pso_result.history_x - truth) / truth
-    for i, n in enumerate(names):
-        axes[1].plot(rel[:, i] * 100, label=n)
-    axes[1].set(title="best estimate vs original (cf. Fig. 5.29)", xlabel="iteration", ylabel="relative error [%]",
-                ylim=(-30, 30))
-    axes[1].legend(fontsize=7)
-    fig.tight_layout()
-    figures["pso_convergence"] = fig
-    return figures
-
-
-def run_offline(args: PSOOfflineOptions, context: RunContext) -> ExperimentResult:
+def run_offline(opts: PSOOfflineOptions, context: RunContext) -> ExperimentResult:
     """§5.2: teaching run (Algorithm 1, approximate model) → PSO on the log → CTC runs."""
-    from workbench.blocks.control import AbstractRotation
-    from workbench.blocks.identification import IdentificationCost, identifiability
-    from workbench.blocks.identification.baselines import run_baselines
-    from workbench.blocks.identification.offline import data_from_log, error_ranges_or_none, identify, track
-
-    lo_f, hi_f = args.bounds
-    model = build_model(args.reading)
-    reference = teaching_trajectory(args.trajectory)
+    reference = teaching_trajectory(opts.trajectory)
     q0, qd0, _ = reference(0.0)
-    x0 = np.concatenate([q0, qd0 if args.start == "nominal" else np.zeros_like(qd0)])
-    steps = int(round(args.duration / args.dt))
-    progress = context.progress
-
-    def rotation():
-        return AbstractRotation(args.R_a, args.lambda_a, qdd_max=args.qdd_max)
-
-    common = dict(steps=steps, dt=args.dt, x0=x0, Lambda=args.Lambda)
-    teaching = track(model, reference, "approximate", rotation(), progress=progress and "teaching (Alg. 1)",
-                     label="teaching: abstract rotation, approximate model", **common)
-    if not teaching.finite:
-        raise ValueError(f"teaching run stopped: {teaching.summary()}")
-    cost = IdentificationCost(model, IDENTIFIED, base="approximate")
-    theta_hat, truth = cost.theta_of("approximate"), cost.theta_of("exact")
-    lower, upper = theta_hat * lo_f, theta_hat * hi_f
-    data = data_from_log(teaching).subsample(args.samples)
-    result = identify(cost, data, lower=lower, upper=upper, estimate=theta_hat, n_particles=args.particles,
-                      iterations=args.iterations, c1=args.c1, c2=args.c2, c3=args.c3, c4=args.c4, seed=args.seed,
-                      init=args.init, spread=args.spread, rand=args.rand, boundary=args.boundary, progress=progress)
-    p_identified = cost.full_parameters(result.x)
-    ctc = track(model, reference, p_identified, None, progress=progress and "CTC (identified)",
-                label="non-adaptive CTC, identified model", **common)
-    adaptive = track(model, reference, p_identified, rotation(), progress=progress and "adaptive CTC (identified)",
-                     label="adaptive CTC (Alg. 1), identified model", **common)
-    ctc_original = track(model, reference, "approximate", None, progress=progress and "CTC (original)",
-                         label="non-adaptive CTC, original approximate model", **common)
-    logs = {"teaching (adaptive, original model)": teaching, "non-adaptive CTC, identified": ctc,
-            "adaptive CTC, identified": adaptive, "non-adaptive CTC, original model": ctc_original}
-    stopped: dict[str, str] = {}
-
-    summary = {
-        "scenario": f"robot3-pso-offline: {args.trajectory} teaching trajectory, {args.duration:g} s, "
-                    f"reading {args.reading}, c4 = {args.c4:g}, seed {args.seed}",
-        "true_parameters": dict(zip(IDENTIFIED, truth.tolist())),
-        "identified": dict(zip(IDENTIFIED, result.x.tolist())),
-        "relative_errors": dict(zip(IDENTIFIED, ((result.x - truth) / truth).tolist())),
-        "tracking_error_range": {key: error_ranges_or_none(lg, 0.0, stopped, key) for key, lg in
-                                 (("identification", teaching), ("ctc_identified", ctc),
-                                  ("adaptive_ctc_identified", adaptive))},
-    }
-    ident = identifiability(cost, result.x, data)
-    details = {
-        "summary": summary, "config": args.to_dict(),
-        "pso": {"cost": result.cost, "cost_at_truth": cost(truth, data), "cost_at_initial_model": cost(theta_hat, data),
-                "iterations": result.iterations, "evaluations": result.n_evaluations,
-                "non_finite": result.non_finite, "wall_time": result.wall_time, "samples": data.n_samples},
-        "tracking_error_range_ctc_original_model": error_ranges_or_none(ctc_original, 0.0, stopped, "ctc_original"),
-        "tracking_error_rms": {k: np.sqrt(np.mean((v["q_nominal"] - v["q"]) ** 2, axis=0)).tolist()
-                               for k, v in logs.items()},
-        "identifiability": ident.as_dict(), "stopped_runs": stopped,
-        "note": "tracking_error_range: per joint [min, max] of q^N − q over the whole run [rad]",
-    }
-    if args.baselines:
-        details["baselines"] = run_baselines(cost, data, lower, upper, theta_hat, seed=args.seed,
-                                             n_particles=args.particles, iterations=args.iterations,
-                                             truth=truth)  # the same iteration budget as (5.2)
-    figures = _figures(logs, result, IDENTIFIED, truth) if context.figures else {}
-    details["figures"] = [f"{name}.png" for name in figures]
-    lines = [f"robot3-pso-offline ({args.trajectory}, {args.duration:g} s, reading {args.reading}): PSO (5.2) cost "
-             f"{result.cost:.4g} after {result.iterations} iterations"]
-    lines.append("  identified: " + ", ".join(f"{n} {summary['identified'][n]:.4g} ({summary['relative_errors'][n]:+.1%})"
-                                              for n in IDENTIFIED))
-    for key, rng in summary["tracking_error_range"].items():
-        lines.append(f"  {key}: " + ("stopped" if rng is None else
-                                     "max |q^N − q| " + " ".join(f"{max(abs(a), abs(b)):.3g}" for a, b in rng) + " rad"))
-    if args.baselines:
-        for k, v in details["baselines"].items():
-            lines.append(f"  baseline {k}: cost {v['cost']:.3g}, max |rel. error| "
-                         f"{max(abs(x) for x in v['relative_errors'].values()):.2e}, {v['wall_time']:.1f} s")
-    return ExperimentResult("simulation", summary, {"experiment": "robot3-pso-offline", "options": args.to_dict()},
-                            figures, {"details.json": details}, experiment="robot3-pso-offline", options=args,
-                            logs={"log_teaching": teaching, "log_ctc": ctc, "log_adaptive_ctc": adaptive,
-                                  "log_ctc_original": ctc_original}, lines=lines)
+    system = OfflineSystem(
+        "robot3-pso-offline", build_model(opts.reading), reference,
+        np.concatenate([q0, qd0 if opts.start == "nominal" else np.zeros_like(qd0)]),
+        lambda: AbstractRotation(opts.R_a, opts.lambda_a, qdd_max=opts.qdd_max), IDENTIFIED,
+        scenario=f"robot3-pso-offline: {opts.trajectory} teaching trajectory, {opts.duration:g} s, "
+                 f"reading {opts.reading}, c4 = {opts.c4:g}, seed {opts.seed}",
+        title=f"robot3-pso-offline ({opts.trajectory}, {opts.duration:g} s, reading {opts.reading})")
+    return run_offline_pso(system, opts, context)
 
 
 register_experiment(Experiment(

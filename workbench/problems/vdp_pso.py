@@ -22,7 +22,8 @@ Where the thesis is silent (named readings, all selectable)
   ω0(1 + β t)), A0 = 1 m, ω0 = 2.5 rad/s, α = β = 0.1 s⁻¹.
 * Duration 10 s; swarm size 16 (= 2⁴, the vertex rule of Fig. 5.23 for n = 4); one PSO
   iteration per control step; bounds [p̂/5, 5 p̂]; a stored best keeps the cost it was found
-  with (``--rescore`` re-evaluates on each window); see :mod:`workbench.blocks.identification.online`.
+  with (``--rescore`` re-evaluates on each window); see :mod:`workbench.blocks.identification.online`
+  (the experiment itself: :mod:`workbench.experiments.pso_online`).
 * The error ranges of the summary are taken after ``--settle`` = 2 s (the thesis: "following
   the greater transient error, the tracking error was stabilized approximately in [−0.05,
   0.05]"); the whole-run range is in details.json.
@@ -37,12 +38,13 @@ from typing import Callable
 
 import numpy as np
 
+from workbench.blocks.control import RFPT
+from workbench.core.model import Model
 from workbench.experiments.base import Experiment, RunContext, register_experiment
 from workbench.experiments.identify import Identifiable, register_identifiable
 from workbench.experiments.options import Options, option
+from workbench.experiments.pso_online import OnlineSystem, run_online_pso
 from workbench.experiments.result import ExperimentResult
-
-from workbench.core.model import Model
 
 EXACT_5_1_1 = {
     "k": (250.0, "spring constant [N·m⁻¹]"),
@@ -77,7 +79,6 @@ def build_model() -> Model:
 
 register_identifiable(Identifiable("vdp-pso", build_model, IDENTIFIED, "approximate", (0.2, 5.0),
                                    IDENTIFICATION["combinations"], aliases=IDENTIFICATION["aliases"]))
-
 
 
 def nominal_trajectory(kind: str = "sinusoid", shift: float = 0.0, amplitude: float | None = None,
@@ -168,141 +169,19 @@ class PSOOnlineOptions(Options):
             raise ValueError("K_c: must be non-zero (A_c = A_c_K_c / K_c)")
 
 
-def _figure(log, ctc, adaptive, settle: float):
-    from workbench.report.figures import new_figure
-
-    t = log.time
-    fig, axes = new_figure(3, 2, figsize=(13, 10))
-    axes[0, 0].plot(t, log["q_nominal"][:, 0], "k--", lw=0.8, label="q^N")
-    axes[0, 0].plot(t, log["q"][:, 0], lw=0.8, label="q")
-    axes[0, 0].set(title="tracking (cf. Fig. 5.1)", xlabel="t [s]", ylabel="q [m]")
-    axes[0, 0].legend(fontsize=7)
-    for label, lg in (("online RFPT + PSO", log), ("CTC, identified", ctc), ("adaptive CTC, identified", adaptive)):
-        axes[0, 1].plot(lg.time, (lg["q_nominal"] - lg["q"])[:, 0], lw=0.7, label=label)
-    axes[0, 1].axvline(settle, color="grey", lw=0.5)
-    axes[0, 1].set(title="tracking error", xlabel="t [s]", ylabel="q^N − q [m]", ylim=(-0.2, 0.2))
-    axes[0, 1].legend(fontsize=7)
-    axes[1, 0].plot(log["q_nominal"][:, 0], log["qd_nominal"][:, 0], "k--", lw=0.8, label="nominal")
-    axes[1, 0].plot(log["q"][:, 0], log["qd"][:, 0], lw=0.6, label="realized")
-    axes[1, 0].set(title="phase trajectory (cf. Fig. 5.2)", xlabel="q [m]", ylabel="q̇ [m/s]")
-    axes[1, 0].legend(fontsize=7)
-    for name in ("qdd_desired", "qdd_deformed", "qdd_real"):
-        axes[1, 1].plot(t, log[name][:, 0], lw=0.6, label=name)
-    axes[1, 1].set(title="second derivatives (cf. Fig. 5.4)", xlabel="t [s]", ylabel="[m/s²]")
-    axes[1, 1].legend(fontsize=7)
-    theta = log["theta_model"]
-    truth = np.array([EXACT_5_1_1[n][0] for n in IDENTIFIED])
-    for i, n in enumerate(IDENTIFIED):
-        axes[2, 0].semilogy(t, theta[:, i] / truth[i], lw=0.8, label=f"{n}/{n}_exact")
-    axes[2, 0].set(title="controller's model parameters / exact (cf. Fig. 5.3)", xlabel="t [s]")
-    axes[2, 0].legend(fontsize=7)
-    comb_true = combinations(truth)
-    combs = np.array([list(combinations(row).values()) for row in theta])
-    for j, n in enumerate(comb_true):
-        axes[2, 1].semilogy(t, combs[:, j] / comb_true[n], lw=0.8, label=f"{n} / exact")
-    axes[2, 1].set(title="combinations that (5.1a) depends on / exact", xlabel="t [s]")
-    axes[2, 1].legend(fontsize=7)
-    fig.tight_layout()
-    return fig
-
-
-def run_online_experiment(args: PSOOnlineOptions, context: RunContext) -> ExperimentResult:
+def run_online_experiment(opts: PSOOnlineOptions, context: RunContext) -> ExperimentResult:
     """§5.1.2: RFPT control with online PSO; then CTC / adaptive CTC with the final model."""
-
-    from workbench.blocks.control import RFPT
-    from workbench.blocks.identification import identifiability
-    from workbench.blocks.identification.baselines import run_baselines
-    from workbench.blocks.identification.offline import (data_from_log, error_ranges, error_ranges_or_none, identify,
-                                                         track)
-    from workbench.blocks.identification.online import run_online
-
-    c4 = (0.0 if args.trajectory == "sinusoid" else 2.0) if args.c4 is None else float(args.c4)
-    model = build_model()
-    reference = nominal_trajectory(args.trajectory, args.shift)
+    c4 = (0.0 if opts.trajectory == "sinusoid" else 2.0) if opts.c4 is None else float(opts.c4)
+    reference = nominal_trajectory(opts.trajectory, opts.shift)
     q0, qd0, _ = reference(0.0)
-    x0 = np.concatenate([q0, qd0]) if args.start == "nominal" else np.zeros(2)
-    steps = int(round(args.duration / args.dt))
-    progress = context.progress
-
-    def rfpt():
-        return RFPT(args.K_c, args.B_c, args.A_c_K_c / args.K_c)
-
-    log, controller = run_online(
-        model, reference, rfpt(), steps=steps, dt=args.dt, x0=x0, Lambda=args.Lambda,
-        bounds_factors=tuple(args.bounds), progress=progress and "RFPT + online PSO", window=args.window,
-        period=args.period, iterations_per_step=args.iterations_per_step, n_particles=args.particles,
-        c1=args.c1, c2=args.c2, c3=args.c3, c4=c4, seed=args.seed, init=args.init, spread=args.spread,
-        rand=args.rand, boundary=args.boundary, rescore=args.rescore, replace=args.replace)
-    if not log.finite:
-        raise ValueError(f"online run stopped: {log.summary()}")
-    cost = controller.cost
-    truth = cost.theta_of("exact")
-    identified = log["theta_model"][-1]
-    p_identified = cost.full_parameters(identified)
-    common = dict(steps=steps, dt=args.dt, x0=x0, Lambda=args.Lambda)
-    ctc = track(model, reference, p_identified, None, progress=progress and "CTC (identified)",
-                label="non-adaptive CTC, identified model", **common)
-    adaptive = track(model, reference, p_identified, rfpt(), progress=progress and "RFPT CTC (identified)",
-                     label="adaptive (RFPT) CTC, identified model", **common)
-    settle = float(args.settle)
-    scenario = (f"vdp-pso-online: {args.trajectory}, shift {args.shift:+g} m, c4 = {c4:g}, window {args.window}, "
-                f"period {args.period}, seed {args.seed}")
-    summary = {
-        "scenario": scenario,
-        "true_parameters": dict(zip(IDENTIFIED, truth.tolist())),
-        "identified": dict(zip(IDENTIFIED, identified.tolist())),
-        "relative_errors": dict(zip(IDENTIFIED, ((identified - truth) / truth).tolist())),
-        "tracking_error_range": {},
-    }
-    stopped: dict[str, str] = {}
-    for key, lg in (("identification", log), ("ctc_identified", ctc), ("adaptive_ctc_identified", adaptive)):
-        rng = error_ranges_or_none(lg, settle, stopped, key)
-        summary["tracking_error_range"][key] = None if rng is None else rng[0]
-    # Identifiability: the last window the swarm saw vs the whole log, both at the truth.
-    data_all = data_from_log(log)
-    last_window = data_all.window(length=args.window)
-    whole = data_all.subsample(500)
-    combs = IDENTIFICATION["combinations"]
-    ident_window = identifiability(cost, truth, last_window, combinations=combs)
-    ident_whole = identifiability(cost, truth, whole, combinations=combs)
-    comb_true, comb_id = combinations(truth), combinations(identified)
-    details = {
-        "summary": summary, "config": args.to_dict(),
-        "stopped_runs": stopped, "c4": c4, "replacements": len(controller.replacements),
-        "combinations": {n: {"exact": comb_true[n], "identified": comb_id[n],
-                             "relative_error": comb_id[n] / comb_true[n] - 1} for n in comb_true},
-        "cost_of_identified_on_last_window": cost(identified, last_window),
-        "cost_of_identified_on_whole_log": cost(identified, whole),
-        "tracking_error_range_whole_run": {"identification": error_ranges(log)[0]},
-        "identifiability_last_window": ident_window.as_dict(),
-        "identifiability_whole_log": ident_whole.as_dict(),
-    }
-    if args.baselines:
-        theta_hat = cost.theta_of("approximate")
-        lower, upper = theta_hat * args.bounds[0], theta_hat * args.bounds[1]
-        offline = identify(cost, whole, lower=lower, upper=upper, estimate=theta_hat, n_particles=args.particles,
-                           iterations=1000, c4=2.0, seed=args.seed, init=args.init, spread=args.spread)
-        details["offline_whole_log"] = {
-            "thesis_pso_c4=2": {"identified": dict(zip(IDENTIFIED, offline.x.tolist())), "cost": offline.cost,
-                                "relative_errors": dict(zip(IDENTIFIED, ((offline.x - truth) / truth).tolist())),
-                                "wall_time": offline.wall_time},
-            **run_baselines(cost, whole, lower, upper, theta_hat, seed=args.seed, n_particles=args.particles,
-                            iterations=1000, truth=truth)}
-    figures = {"vdp_pso_online": _figure(log, ctc, adaptive, settle)} if context.figures else {}
-    details["figures"] = [f"{name}.png" for name in figures]
-    lines = [f"vdp-pso-online ({args.trajectory}, shift {args.shift:+g} m, c4 = {c4:g}): identified vs exact"]
-    lines.append("  " + ", ".join(f"{n} {summary['identified'][n]:.4g} ({summary['relative_errors'][n]:+.1%})"
-                                  for n in IDENTIFIED))
-    lines.append("  combinations: " + ", ".join(f"{n} {v['relative_error']:+.1%}"
-                                                for n, v in details["combinations"].items()))
-    for key, rng in summary["tracking_error_range"].items():
-        lines.append(f"  tracking error after {settle:g} s, {key}: "
-                     + ("stopped" if rng is None else f"{rng[0]:.3g} … {rng[1]:.3g} m"))
-    lines += ["  last window of 12 points: " + ident_window.text().splitlines()[0],
-              "  whole log (500 samples): " + ident_whole.text().splitlines()[0]]
-    return ExperimentResult("simulation", summary, {"experiment": "vdp-pso-online", "options": args.to_dict()},
-                            figures, {"details.json": details}, experiment="vdp-pso-online", options=args,
-                            logs={"log": log, "log_ctc": ctc, "log_adaptive_ctc": adaptive}, lines=lines)
+    system = OnlineSystem(
+        "vdp-pso-online", build_model(), reference, np.concatenate([q0, qd0]) if opts.start == "nominal" else np.zeros(2),
+        lambda: RFPT(opts.K_c, opts.B_c, opts.A_c_K_c / opts.K_c), IDENTIFIED, c4, combinations,
+        IDENTIFICATION["combinations"],
+        scenario=f"vdp-pso-online: {opts.trajectory}, shift {opts.shift:+g} m, c4 = {c4:g}, window {opts.window}, "
+                 f"period {opts.period}, seed {opts.seed}",
+        title=f"vdp-pso-online ({opts.trajectory}, shift {opts.shift:+g} m, c4 = {c4:g}): identified vs exact")
+    return run_online_pso(system, opts, context)
 
 
 register_experiment(Experiment(

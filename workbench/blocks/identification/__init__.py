@@ -5,7 +5,8 @@
 * :mod:`.baselines` — pyswarms GlobalBestPSO, scipy differential_evolution and least_squares
   (exact CasADi Jacobian);
 * :mod:`.identifiability` — SVD of the residual Jacobian in log-parameters;
-* :mod:`.online` / :mod:`.offline` — the §5.1 online and §5.2 offline modes.
+* :mod:`.online` — the online-PSO controller of §5.1; :mod:`.offline` — the visited points of a
+  log and PSO on them (§5.2). The closed loops around them: :mod:`workbench.experiments.identification`.
 """
 from workbench.blocks.identification.cost import IdentificationCost, IdentificationData
 from workbench.blocks.identification.pso import ParticleSwarm, PSOResult, pso

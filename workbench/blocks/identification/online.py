@@ -26,26 +26,23 @@ Readings where the thesis is silent (selectable):
 from __future__ import annotations
 
 from collections import deque
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from workbench.blocks.control import AdaptiveTracker, ComputedTorque, KinematicBlock, ReferenceTracking
-from workbench.blocks.control.fpi import Deformation
-from workbench.core.model import Model
-from workbench.blocks.plant import Plant
-from workbench.loop.simulate import RunLog, simulate
+from workbench.blocks.control import ComputedTorque, ReferenceTracking
 from workbench.blocks.identification.cost import IdentificationCost, IdentificationData
 from workbench.blocks.identification.pso import ParticleSwarm
 
-__all__ = ["OnlineIdentification", "run_online"]
+__all__ = ["OnlineIdentification"]
 
 
 class OnlineIdentification:
-    """Controller for :func:`workbench.loop.simulate.simulate`: FPI tracking + online PSO (§5.1).
+    """A controller (``reset()``, ``step(t, measurement)``): FPI tracking + online PSO (§5.1).
 
-    Pass :meth:`observe` as the simulation's ``callback`` so that every step's visited point
-    (q, q̇, Q applied, q̈^Real) enters the window.
+    Pass :meth:`observe` as the closed loop's per-step ``callback`` so that every step's visited
+    point (q, q̇, Q applied, q̈^Real) enters the window; the loop itself is built by
+    :func:`workbench.experiments.identification.run_online`.
     """
 
     def __init__(self, tracking: ReferenceTracking, cost: IdentificationCost, lower: Sequence[float],
@@ -129,24 +126,3 @@ class OnlineIdentification:
                 "iterations_per_step": self.iterations_per_step, "rescore": self.rescore, "replace": self.replace,
                 "identified": list(self.cost.names), "lower": self.lower.tolist(), "upper": self.upper.tolist(),
                 "pso": self.swarm_options, "tracking": self.tracking.config()}
-
-
-def run_online(model: Model, reference: Callable[[float], tuple], deformation: Deformation, *, steps: int,
-               dt: float, x0: Sequence[float], Lambda: float, approximate: str = "approximate",
-               identified: Sequence[str] | None = None, bounds_factors: tuple[float, float] = (0.2, 5.0),
-               progress: bool | str = True, **online_options) -> tuple[RunLog, OnlineIdentification]:
-    """Build plant (exact variant), PID kinematic block, ``deformation`` + CTC (``approximate``)
-    and the online PSO, and simulate ``steps`` steps. Bounds: factors of the approximate model."""
-    cost = IdentificationCost(model, identified, base=approximate)
-    theta_hat = cost.theta_of(approximate)
-    lo_f, hi_f = bounds_factors
-    if not 0 < lo_f < 1 < hi_f:
-        raise ValueError(f"bounds_factors: expected 0 < low < 1 < high, got {bounds_factors}")
-    tracker = AdaptiveTracker(KinematicBlock(Lambda, dt, model.nq, "PID"), ComputedTorque(model, approximate),
-                              deformation)
-    controller = OnlineIdentification(ReferenceTracking(tracker, reference), cost, theta_hat * lo_f,
-                                      theta_hat * hi_f, **online_options)
-    plant = Plant(model, dt, "exact")
-    log = simulate(plant, controller, steps, x0, progress=progress, callback=controller.observe,
-                   config={"plant": plant.config(), "controller": controller.config()})
-    return log, controller
