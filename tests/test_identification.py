@@ -3,7 +3,6 @@ online/offline modes and the CLI, on short noise-free runs."""
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -12,7 +11,7 @@ import workbench.problems.robot3 as robot3
 import workbench.problems.vdp_pso as vdp
 from workbench.blocks.control import RFPT
 from workbench.blocks.identification import IdentificationCost, IdentificationData, ParticleSwarm, identifiability, pso
-from workbench.blocks.identification.baselines import least_squares
+from workbench.blocks.identification.baselines import differential_evolution, least_squares, pyswarms_gbest, run_baselines
 from workbench.blocks.identification.offline import data_from_log
 from workbench.experiments.identification import load_data, run_online, save_log
 
@@ -52,21 +51,16 @@ def test_swarm_evaluation_equals_per_particle_loop(robot):
     np.testing.assert_allclose(cost.swarm(thetas, small), cost.per_particle_loop(thetas, small), rtol=1e-10)
 
 
-def test_swarm_of_32_by_1000_is_vectorised_and_fast():
+def test_swarm_of_32_over_1000_samples_equals_per_particle_loop():
+    """The large-population path (one JIT-compiled call for 32 particles × 1000 samples) gives
+    the per-particle sums (its speed is measured in benchmarks/bench_identification_swarm.py)."""
     model = robot3.build_model()
     data = _synthetic(model, robot3.teaching_trajectory(), np.linspace(0, 10, 1000))
     cost = IdentificationCost(model, robot3.IDENTIFIED, base="approximate")
     thetas = cost.theta_of("exact") * np.random.default_rng(0).uniform(0.5, 2.0, (32, cost.n))
-    f = cost.swarm_callable(data)
-    f(thetas)  # build (and JIT-compile) once
-    best = min(_timed(f, thetas) for _ in range(15))
-    assert best < 5e-3, f"32 × 1000 swarm evaluation took {best * 1e3:.2f} ms"
-
-
-def _timed(f, x):
-    t0 = time.perf_counter()
-    f(x)
-    return time.perf_counter() - t0
+    costs = cost.swarm_callable(data)(thetas)
+    assert costs.shape == (32,) and np.all(costs > 0)
+    np.testing.assert_allclose(costs[[0, 31]], cost.per_particle_loop(thetas[[0, 31]], data), rtol=1e-10)
 
 
 def test_thesis_pso_recovers_robot_within_two_percent(robot):
@@ -132,6 +126,30 @@ def test_least_squares_with_exact_jacobian(robot):
     np.testing.assert_allclose(res.x, truth, rtol=1e-6)
 
 
+def test_library_baselines_run_seeded_and_improve_on_the_initial_model(robot):
+    """pyswarms GlobalBestPSO and scipy differential_evolution at a small size: within the box,
+    the reported cost is C(x), better than the initial model's, and the same seed repeats."""
+    _, data, cost = robot
+    small = data.subsample(60)
+    approx, truth = cost.theta_of("approximate"), cost.theta_of("exact")
+    lo, hi = approx * 0.5, approx * 2.0
+    start = cost(approx, small)
+    runs = {"pyswarms": lambda seed: pyswarms_gbest(cost, small, lo, hi, n_particles=12, iterations=25, seed=seed),
+            "de": lambda seed: differential_evolution(cost, small, lo, hi, iterations=15, popsize=6, seed=seed)}
+    for name, run in runs.items():
+        res, again = run(3), run(3)
+        assert np.all(res.x >= lo) and np.all(res.x <= hi), name
+        assert res.cost == pytest.approx(cost(res.x, small), rel=1e-12), name
+        assert res.cost < start, (name, res.cost, start)
+        np.testing.assert_array_equal(res.x, again.x)
+        assert res.n_evaluations > 0
+    assert np.all(np.diff(runs["pyswarms"](3).history_cost) <= 0)  # the global best never gets worse
+    table = run_baselines(cost, small, lo, hi, approx, seed=1, n_particles=8, iterations=10, truth=truth)
+    assert set(table) == {"pyswarms", "differential_evolution", "least_squares"}
+    assert all(set(v["relative_errors"]) == set(cost.names) for v in table.values())
+    assert max(abs(e) for e in table["least_squares"]["relative_errors"].values()) < 1e-6
+
+
 def test_identifiability_short_window_is_rank_deficient():
     model = vdp.build_model()
     cost = IdentificationCost(model)
@@ -183,16 +201,16 @@ def test_experiments_and_identify_cli(tmp_path):
 
     keys = {"scenario", "true_parameters", "identified", "relative_errors", "tracking_error_range"}
     ranges = {"identification", "ctc_identified", "adaptive_ctc_identified"}
-    out_v = tmp_path / "vdp"
     assert main(["simulate", "vdp-pso-online", "--shift", "-0.5", "--trajectory", "growing", "--c4", "2",
-                 "--duration", "0.4", "--settle", "0.1", "--no-baselines", "--quiet", "--out", str(out_v),
+                 "--duration", "0.4", "--settle", "0.1", "--no-baselines", "--quiet", "--no-report",
                  "--json", str(tmp_path / "v.json")]) == 0
     v = json.loads((tmp_path / "v.json").read_text())
     assert set(v) == keys and set(v["tracking_error_range"]) == ranges
     assert len(v["tracking_error_range"]["identification"]) == 2
     out_r = tmp_path / "r3"
     assert main(["simulate", "robot3-pso-offline", "--duration", "0.5", "--iterations", "60", "--samples", "100",
-                 "--no-baselines", "--quiet", "--out", str(out_r), "--json", str(tmp_path / "r.json")]) == 0
+                 "--no-baselines", "--no-figures", "--quiet", "--out", str(out_r),
+                 "--json", str(tmp_path / "r.json")]) == 0
     r = json.loads((tmp_path / "r.json").read_text())
     assert set(r) == keys and set(r["tracking_error_range"]) == ranges
     assert np.array(r["tracking_error_range"]["ctc_identified"]).shape == (3, 2)
@@ -201,3 +219,23 @@ def test_experiments_and_identify_cli(tmp_path):
     i = json.loads((tmp_path / "i.json").read_text())
     assert max(abs(x) for x in i["relative_errors"].values()) < 1e-6
     assert main(["identify", "no-such-model", "--log", str(out_r)]) == 2
+
+
+def test_experiments_with_baselines_through_the_api():
+    """Both experiments with their library baselines, small: the least-squares fit with the exact
+    Jacobian recovers the noise-free truth; the swarm baselines beat the initial model."""
+    import workbench as wb
+
+    r3 = wb.run_experiment("robot3-pso-offline", duration=0.3, iterations=10, samples=40, particles=8,
+                           progress=False, figures=False)
+    details = r3.artifacts["details.json"]
+    base = details["baselines"]
+    assert set(base) == {"pyswarms", "differential_evolution", "least_squares"}
+    assert max(abs(e) for e in base["least_squares"]["relative_errors"].values()) < 1e-6
+    for name in ("pyswarms", "differential_evolution"):
+        assert base[name]["cost"] < details["pso"]["cost_at_initial_model"], name
+    v = wb.run_experiment("vdp-pso-online", duration=0.25, settle=0.1, progress=False, figures=False)
+    fits = v.artifacts["details.json"]["offline_whole_log"]
+    assert set(fits) == {"thesis_pso_c4=2", "pyswarms", "differential_evolution", "least_squares"}
+    assert all(np.isfinite(f["cost"]) for f in fits.values())
+    assert fits["least_squares"]["cost"] <= min(f["cost"] for f in fits.values()) + 1e-9
