@@ -76,16 +76,17 @@ def run_toy_gram_schmidt(opts: ToyGramSchmidtOptions, context: RunContext) -> Ex
     import numpy as np
     import pandas as pd
 
-    import workbench as wb
+    from workbench.core.formulations import build_nlp
+    from workbench.core.solvers import prepared, solve
 
     rounds = opts.rounds
     prob = build()
     theta = prob.parameter_values()
-    reference = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt")
+    reference = solve(build_nlp(prob, "constrained"), "ipopt")
     variants = [("sequential", "constrained", {}), ("single", "single-constraint", {}),
                 ("single-beta-1.1", "single-constraint", {"beta": TABLE_2_1["beta"]})]
     settings = {**RG, "preset": "table-2.1"} if opts.termination == "table-2.1" else dict(RG)
-    runs = {label: wb.prepared(wb.build_nlp(prob, f, **o), "reduced-gradient", **settings) for label, f, o in variants}
+    runs = {label: prepared(build_nlp(prob, f, **o), "reduced-gradient", **settings) for label, f, o in variants}
     per_iteration: dict[str, list[float]] = {label: [] for label in runs}
     results = {}
     for _ in range(rounds):
