@@ -194,6 +194,11 @@ def test_log_round_trip_gives_zero_cost_at_truth(tmp_path):
     direct = data_from_log(log)
     np.testing.assert_array_equal(data.qdd, direct.qdd)
     assert ctl.cost(ctl.cost.theta_of("exact"), data) < 1e-8
+    # the saved run identified by name (the registered "vdp-pso", found by its alias "vdp" too)
+    from workbench.experiments.identify import find_identifiable, identify_from_log
+    assert find_identifiable("vdp").name == find_identifiable("van-der-pol").name == "vdp-pso"
+    result = identify_from_log("vdp-pso", tmp_path, method="lsq", samples=150, progress=False)
+    assert result.summary["cost"] < 1e-3 * result.summary["cost_at_initial_model"]
 
 
 def test_experiments_and_identify_cli(tmp_path):

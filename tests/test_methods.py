@@ -1,0 +1,256 @@
+"""The test that binds the methods (issue 12 point 7, after rockit's ``tests/test_methods.py``).
+
+Every registered formulation × solver pair that ``applies_to`` accepts solves the same shared
+problems from the same start, and is held to constrained/IPOPT's optimum J*, u*:
+
+* a method that reports success reached it: |J − J*| ≤ TOL_COST·|J*| and
+  max|u − u*| ≤ TOL_U·max|u*| (x for a static problem), its violation within the problem's
+  feasibility tolerance — no silent wrong answers;
+* every pair converges except those a case lists in ``fails`` (with the reason), and those must
+  report failure (the list can only shrink: a pair that starts converging fails here until it
+  is taken off).
+
+The cases: the toy problem (2.4) and Furuta's default scenario with the methods' options as
+those problems configure them, and a damped pendulum with a control penalty (HL = 5), once free
+and once with an active control bound. Then the meta-tests: every formulation and solver
+converges on some case, every other registered plug-in is named by a test, and every field of
+every options class is documented.
+"""
+from __future__ import annotations
+
+import ast
+import dataclasses
+import importlib
+import pkgutil
+import re
+import sys
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Callable
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import workbench as wb
+from workbench import costs
+from workbench.core.registry import Registry
+from workbench.experiments.catalog import load_problem
+
+TOL_COST = 1e-6  # relative to |J*|
+TOL_U = 1e-5  # relative to max|u*| (max|x*| for a static problem)
+TESTS = Path(__file__).resolve().parent
+
+
+@dataclass(frozen=True)
+class Case:
+    """A shared problem: ``build()`` → problem, the instance at ``t0``; ``options`` per
+    (formulation, solver); ``fails``: the pairs that must report failure, with the reason."""
+
+    build: Callable[[], Any]
+    t0: float = 0.0
+    options: dict = field(default_factory=dict)
+    fails: dict = field(default_factory=dict)
+
+
+def _pendulum(bounded: bool = False) -> wb.HorizonProblem:
+    """m l² q̈ + c q̇ + m g l sin q = u, HL = 5, Δt = 0.05 s, tracking 0.8 sin 2t with a control
+    penalty (so J* > 0 and u* is a trade); ``bounded``: |u| ≤ 1.5 N·m, active at the optimum."""
+    model = wb.Model.from_inverse_dynamics(
+        "damped-pendulum", ["q"], {"m": 1.0, "l": 0.5, "g": 9.81, "c": 0.4},
+        lambda q, qd, qdd, p: [p["m"] * p["l"] ** 2 * qdd[0] + p["c"] * qd[0]
+                               + p["m"] * p["g"] * p["l"] * ca.sin(q[0])])
+    return wb.HorizonProblem(model, 5, 0.05, lambda q, qr: costs.quadratic(qr - q, 0.05),
+                             lambda u: costs.quadratic(u, 2.0), reference=lambda t: [0.8 * np.sin(2 * t)],
+                             control_bounds=(-1.5, 1.5) if bounded else None,
+                             name="damped-pendulum-bounded" if bounded else "damped-pendulum")
+
+
+def _own_options(problem: str) -> dict:
+    """The solver options a problem's methods list gives each pair (its first entry per pair)."""
+    out: dict = {}
+    for m in load_problem(problem).methods or ():
+        out.setdefault((m.formulation, m.solver), dict(m.solver_options))
+    return out
+
+
+_RG_PENDULUM = dict(a1=1.0, a2=1e-3, eps=1e-12, gtol=1e-7, adaptive_step=True, a2_min=1e-6, a2_max=1.0,
+                    max_iter=300)
+_PENDULUM_OPTIONS = {("constrained", "reduced-gradient"): _RG_PENDULUM,
+                     ("single-constraint", "reduced-gradient"): {**_RG_PENDULUM, "eps": 1e-20, "max_iter": 60},
+                     ("embedded", "gradient-descent"): {"alpha_max": 0.5, "gtol": 1e-7}}
+_FURUTA = load_problem("furuta").scenario()
+
+CASES = {
+    "toy": Case(lambda: load_problem("toy").scenario().build(), options=_own_options("toy")),
+    "furuta": Case(_FURUTA.build, t0=_FURUTA.t0, options=_own_options("furuta"), fails={
+        ("constrained", "reduced-gradient"): "300 reduced-gradient steps (the problem's budget) stop 1e-4 short",
+        ("single-constraint", "reduced-gradient"): "likewise, and G = Σg² reaches |g| only ≈ sqrt(eps)",
+        ("embedded", "gradient-descent"): "the thesis' α_max = 1e-8 needs far more than 1000 steps"}),
+    "pendulum": Case(_pendulum, t0=0.4, options=_PENDULUM_OPTIONS, fails={
+        ("single-constraint", "reduced-gradient"): "G = Σg² stalls in the infeasibility noise (the documented "
+                                                   "trap); capped at 60 steps here"}),
+    "pendulum-bounded": Case(lambda: _pendulum(bounded=True), t0=0.4, options=_PENDULUM_OPTIONS),
+}
+
+
+@lru_cache(maxsize=None)
+def _problem(case: str):
+    return CASES[case].build()
+
+
+def _instance(case: str) -> np.ndarray:
+    prob, t0 = _problem(case), CASES[case].t0
+    if isinstance(prob, wb.HorizonProblem):
+        return prob.pack(prob.initial_state(None, t0), prob.reference_window(None, t0))
+    return prob.parameter_values()
+
+
+@lru_cache(maxsize=None)
+def _applicability(case: str) -> dict[tuple[str, str], str]:
+    """(formulation, solver) → "" where both ``applies_to`` accept, else the refusal."""
+    prob, out = _problem(case), {}
+    for f in wb.FORMULATIONS.names():
+        ok, why = wb.FORMULATIONS.get(f).applies_to(prob)
+        nlp = wb.build_nlp(prob, f) if ok else None
+        for s in wb.SOLVERS.names():
+            out[(f, s)] = why if not ok else wb.SOLVERS.get(s).applies_to(nlp)[1]
+    return out
+
+
+def _pairs() -> list[tuple[str, str, str]]:
+    return [(c, f, s) for c in CASES for (f, s), why in _applicability(c).items() if not why]
+
+
+@lru_cache(maxsize=None)
+def _result(case: str, formulation: str, solver: str):
+    options = dict(CASES[case].options.get((formulation, solver), {}))
+    if "jit" in wb.SOLVERS.get(solver).options:
+        options["jit"] = False  # compile time would dominate these small solves
+    return wb.solve(wb.build_nlp(_problem(case), formulation), solver, p=_instance(case), **options)
+
+
+def _distance(case: str, res) -> tuple[float, float]:
+    """(relative cost gap, relative max deviation of u, or of x for a static problem) from J*, u*."""
+    ref = _result(case, "constrained", "ipopt")
+    a, b = (res.u, ref.u) if ref.u is not None else (res.x, ref.x)
+    if not res.finite or a is None or np.shape(a) != np.shape(b):
+        return float("inf"), float("inf")
+    return abs(res.cost - ref.cost) / abs(ref.cost), float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+def _reaches(case: str, res) -> bool:
+    gap, du = _distance(case, res)
+    return gap <= TOL_COST and du <= TOL_U
+
+
+@pytest.mark.parametrize("case, formulation, solver", _pairs(), ids=lambda v: v)
+def test_method_reaches_the_optimum_or_reports_failure(case, formulation, solver):
+    ref = _result(case, "constrained", "ipopt")
+    assert ref.success, f"{case}: the reference constrained/ipopt failed: {ref.message}"
+    res = _result(case, formulation, solver)
+    gap, du = _distance(case, res)
+    where = f"{case}: {formulation}/{solver} ({res.status}: {res.message}; gap {gap:.2g}, Δu {du:.2g})"
+    assert not res.success or (gap <= TOL_COST and du <= TOL_U), f"reports success away from the optimum: {where}"
+    assert not res.success or res.max_violation <= _problem(case).feasibility_tol, where
+    if (formulation, solver) in CASES[case].fails:
+        assert not res.success, f"now converges — take it off the case's fails: {where}"
+    else:
+        assert res.success, f"did not converge: {where}"
+
+
+def test_the_shared_optima_are_not_trivial():
+    """J* > 0 with a real trade between tracking and effort, and the bound active where set."""
+    for case in CASES:
+        ref = _result(case, "constrained", "ipopt")
+        assert ref.success and ref.cost > 1e-6, case
+    free, bounded = _result("pendulum", "constrained", "ipopt"), _result("pendulum-bounded", "constrained", "ipopt")
+    assert np.max(np.abs(free.u)) > 2.0 and np.max(np.abs(bounded.u)) == pytest.approx(1.5, abs=1e-6)
+    assert bounded.cost > free.cost * 1.1
+    assert np.max(np.abs(_result("furuta", "constrained", "ipopt").u)) > 1e-2
+
+
+def test_every_formulation_and_solver_converges_on_some_case():
+    reached = {(f, s) for c, f, s in _pairs() if _result(c, f, s).success and _reaches(c, _result(c, f, s))}
+    assert not set(wb.FORMULATIONS.names()) - {f for f, _ in reached}
+    assert not set(wb.SOLVERS.names()) - {s for _, s in reached}
+
+
+def test_refused_pairs_say_why():
+    for case in CASES:
+        assert all(isinstance(why, str) for why in _applicability(case).values())
+        refused = {pair: why for pair, why in _applicability(case).items() if why}
+        assert all(len(why) > 10 for why in refused.values()), refused
+        assert not set(CASES[case].fails) & set(refused), f"{case}: a listed failure does not apply"
+        assert not set(CASES[case].options) - set(_applicability(case)), f"{case}: options for unknown pairs"
+
+
+# ---------------------------------------------------------------------------------------------- meta-tests
+@lru_cache(maxsize=None)
+def _import_everything() -> None:
+    for info in pkgutil.walk_packages(wb.__path__, "workbench."):
+        importlib.import_module(info.name)
+    from workbench.experiments.catalog import load_builtins
+    load_builtins()
+
+
+def _registries() -> dict[str, Registry]:
+    _import_everything()
+    found: dict[int, tuple[str, Registry]] = {}
+    for name, module in sorted(sys.modules.items()):
+        if name.startswith("workbench"):
+            for attr, value in vars(module).items():
+                if isinstance(value, Registry):
+                    found.setdefault(id(value), (f"{name}.{attr}", value))
+    return dict(found.values())
+
+
+# Plug-ins without a test yet, in code other sessions are moving now; (registry kind, name),
+# shrink-only: an entry that gets a test (or disappears) fails test_every_plugin_is_named_by_a_test.
+NOT_YET_TESTED = {
+    ("experiment", "vdp-noise-affine"),  # chapter-4 code being split into a package (branch grid)
+    ("study", "vdp-noise-affine"),
+}
+
+
+def test_every_plugin_is_named_by_a_test():
+    registries = _registries()
+    kinds = {r.kind for r in registries.values()}
+    assert {"formulation", "solver", "experiment", "study", "problem", "report kind"} <= kinds, kinds
+    texts = []
+    for path in sorted(TESTS.glob("test_*.py")):
+        if path.name != Path(__file__).name:
+            texts += [n.value for n in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+                      if isinstance(n, ast.Constant) and isinstance(n.value, str)]
+    text = "\n".join(texts)
+    missing = set()
+    for registry in registries.values():
+        if registry.kind in ("formulation", "solver"):
+            continue  # bound by the cases above
+        missing |= {(registry.kind, n) for n in registry.names()
+                    if not re.search(rf"(?<![\w-]){re.escape(n)}(?![\w-])", text)}
+    assert not missing - NOT_YET_TESTED, f"registered but named by no test: {sorted(missing - NOT_YET_TESTED)}"
+    assert not NOT_YET_TESTED - missing, f"tested now — remove from NOT_YET_TESTED: {sorted(NOT_YET_TESTED - missing)}"
+
+
+def _subclasses(cls: type) -> set[type]:
+    out = set(cls.__subclasses__())
+    for sub in list(out):
+        out |= _subclasses(sub)
+    return out
+
+
+def test_every_options_field_has_a_doc():
+    from workbench.experiments.catalog import all_experiments
+    from workbench.experiments.identify import IdentifyOptions
+    from workbench.experiments.options import Options
+    from workbench.experiments.study import all_studies
+
+    _import_everything()
+    classes = {c for c in _subclasses(Options) if dataclasses.is_dataclass(c)}
+    listed = {e.options for e in all_experiments().values()} | {s.options for s in all_studies().values()}
+    assert listed | {IdentifyOptions} <= classes
+    undocumented = [f"{c.__module__}.{c.__name__}.{info.name}" for c in classes for info in c.fields()
+                    if not info.doc.strip()]
+    assert not undocumented, f"options fields without a doc: {sorted(undocumented)}"
