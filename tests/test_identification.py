@@ -11,7 +11,8 @@ import workbench.problems.robot3 as robot3
 import workbench.problems.vdp_pso as vdp
 from workbench.blocks.control import RFPT
 from workbench.blocks.identification import IdentificationCost, IdentificationData, ParticleSwarm, identifiability, pso
-from workbench.blocks.identification.baselines import differential_evolution, least_squares, pyswarms_gbest, run_baselines
+from workbench.blocks.identification.baselines import (differential_evolution, least_squares, pyswarms_gbest,
+                                                       run_baselines)
 from workbench.blocks.identification.offline import data_from_log
 from workbench.experiments.identification import load_data, run_online, save_log
 

@@ -139,7 +139,8 @@ def test_every_module_is_in_a_layer():
 
 def test_layers_import_only_downward():
     new = sorted(_violations() - EXPECTED_TO_BE_FIXED)
-    assert not new, "imports against the layers (importer → imported):\n" + "\n".join(f"  {a} → {b}" for a, b in new)
+    listing = "\n".join(f"  {a} → {b}" for a, b in new)
+    assert not new, "imports against the layers (importer → imported):\n" + listing
 
 
 def test_allow_list_is_current():

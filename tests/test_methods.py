@@ -231,7 +231,8 @@ def test_every_plugin_is_named_by_a_test():
         missing |= {(registry.kind, n) for n in registry.names()
                     if not re.search(rf"(?<![\w-]){re.escape(n)}(?![\w-])", text)}
     assert not missing - NOT_YET_TESTED, f"registered but named by no test: {sorted(missing - NOT_YET_TESTED)}"
-    assert not NOT_YET_TESTED - missing, f"tested now — remove from NOT_YET_TESTED: {sorted(NOT_YET_TESTED - missing)}"
+    tested = sorted(NOT_YET_TESTED - missing)
+    assert not tested, f"tested now — remove from NOT_YET_TESTED: {tested}"
 
 
 def _subclasses(cls: type) -> set[type]:

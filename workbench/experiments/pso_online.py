@@ -150,7 +150,8 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
     lines = [system.title,
              "  " + ", ".join(f"{n} {summary['identified'][n]:.4g} ({summary['relative_errors'][n]:+.1%})"
                               for n in names),
-             "  combinations: " + ", ".join(f"{n} {v['relative_error']:+.1%}" for n, v in details["combinations"].items())]
+             "  combinations: " + ", ".join(f"{n} {v['relative_error']:+.1%}"
+                                            for n, v in details["combinations"].items())]
     for key, rng in summary["tracking_error_range"].items():
         lines.append(f"  tracking error after {settle:g} s, {key}: "
                      + ("stopped" if rng is None else f"{rng[0]:.3g} … {rng[1]:.3g} m"))

@@ -174,8 +174,9 @@ def run_online_experiment(opts: PSOOnlineOptions, context: RunContext) -> Experi
     c4 = (0.0 if opts.trajectory == "sinusoid" else 2.0) if opts.c4 is None else float(opts.c4)
     reference = nominal_trajectory(opts.trajectory, opts.shift)
     q0, qd0, _ = reference(0.0)
+    x0 = np.concatenate([q0, qd0]) if opts.start == "nominal" else np.zeros(2)
     system = OnlineSystem(
-        "vdp-pso-online", build_model(), reference, np.concatenate([q0, qd0]) if opts.start == "nominal" else np.zeros(2),
+        "vdp-pso-online", build_model(), reference, x0,
         lambda: RFPT(opts.K_c, opts.B_c, opts.A_c_K_c / opts.K_c), IDENTIFIED, c4, combinations,
         IDENTIFICATION["combinations"],
         scenario=f"vdp-pso-online: {opts.trajectory}, shift {opts.shift:+g} m, c4 = {c4:g}, window {opts.window}, "
