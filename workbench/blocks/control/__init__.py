@@ -6,6 +6,7 @@
 - :mod:`.ctc`        — computed torque with the approximate model (parameters swappable)
 - :mod:`.saturation` — the anti-windup scheme of §3.5
 - :mod:`.tracker`    — the whole tracker, and a controller that tracks a known q^N(t)
+- :mod:`.warmup`     — the same with adaptation switched on at t = warmup (chapter 4)
 """
 from workbench.blocks.control.ctc import ComputedTorque
 from workbench.blocks.control.fpi import (SIGMOIDS, AbstractRotation, ContinuousFPI, Deformation, Dineva, NoDeformation, RFPT,
@@ -13,7 +14,9 @@ from workbench.blocks.control.fpi import (SIGMOIDS, AbstractRotation, Continuous
 from workbench.blocks.control.kinematic import KinematicBlock, KinematicOutput
 from workbench.blocks.control.saturation import AntiWindup
 from workbench.blocks.control.tracker import AdaptiveTracker, ReferenceTracking, TrackerOutput, finite_difference_reference
+from workbench.blocks.control.warmup import WarmupTracking
 
 __all__ = ["ComputedTorque", "SIGMOIDS", "AbstractRotation", "ContinuousFPI", "Deformation", "Dineva",
            "NoDeformation", "RFPT", "iterate_static", "make_deformation", "KinematicBlock", "KinematicOutput",
-           "AntiWindup", "AdaptiveTracker", "ReferenceTracking", "TrackerOutput", "finite_difference_reference"]
+           "AntiWindup", "AdaptiveTracker", "ReferenceTracking", "TrackerOutput", "finite_difference_reference",
+           "WarmupTracking"]
