@@ -111,7 +111,8 @@ def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bo
     (default results/study-NAME): every finished case is stored at once, so a second call
     recomputes nothing that finished. options: the study's options dataclass fields (methods,
     conditions, seeds, workers, fresh and its case options). Returns a Result whose summary is
-    the study.json dict."""
+    the study.json dict. Ctrl-C stops it at once: a
+    :class:`~workbench.experiments.grid.GridInterrupted` (a KeyboardInterrupt) says how to resume."""
     from pathlib import Path
 
     from workbench.experiments.study import find_study, run_study as run_grid
@@ -120,7 +121,8 @@ def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bo
     opts = study.options.create(options)
     folder = check_output_folder(out if out is not None else Path("results") / f"study-{study.name}")
     summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,
-                       workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh, progress=progress)
+                       workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh, progress=progress,
+                       scheduler=opts.scheduler)
     lines = [f"study {study.name}: {summary['computed']} runs computed, {summary['reused']} reused, "
              f"{summary['wall_time_s']:.1f} s, in {folder}"]
     for v in summary.get("verdicts", []):

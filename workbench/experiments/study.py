@@ -1,13 +1,14 @@
-"""Study runner: a grid of methods × conditions × seeds, in parallel, resumable.
+"""Grid studies: methods × conditions × seeds, on the one resumable grid runner (:mod:`.grid`).
 
 A problem module registers its studies (``register_study(StudyDefinition(...))``);
 ``workbench study NAME`` and :func:`workbench.run_study` run one:
 
 * every case (one method, one condition, one seed) is a plain dict handed to the study's
-  ``run_case(case) -> dict`` in a worker process (``concurrent.futures`` on the local cores);
-  a tqdm bar counts finished cases;
+  ``run_case(case) -> dict`` by an executor of :mod:`.grid` (local processes by default, this
+  process for one worker, Dask on a ``scheduler``); a tqdm bar counts finished cases;
 * each finished case is written atomically to ``OUT/runs/<key>.json`` at once, so an interrupted
   study resumes without recomputing (a stored case is reused only if its case dict is identical);
+  Ctrl-C stops it at once with one line saying how to resume (:class:`~.grid.GridInterrupted`);
 * the results are aggregated over seeds (mean, standard deviation, min, max) per method ×
   condition × error measure, written as ``OUT/study.json`` and ``OUT/study.md`` beside the
   thesis' values, and the study's ``figures`` and ``verdicts`` hooks are called.
@@ -24,18 +25,19 @@ import math
 import os
 import re
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
+from workbench.core.io import atomic_write_bytes, atomic_write_json, atomic_write_text, to_jsonable
 from workbench.core.registry import Registry
+from workbench.experiments.grid import GridInterrupted, Task, make_executor, run_grid
 from workbench.experiments.options import Options, option
 
-__all__ = ["StudyDefinition", "StudyOptions", "STUDIES", "register_study", "all_studies", "find_study", "case_key", "run_study", "aggregate", "markdown_tables"]
+__all__ = ["StudyDefinition", "StudyOptions", "STUDIES", "register_study", "all_studies", "find_study", "case_key",
+           "run_case_task", "run_study", "aggregate", "markdown_tables"]
 
 
 @dataclass
@@ -48,8 +50,8 @@ class StudyDefinition:
     run_case: module-level function (picklable) case -> result dict; metrics: metric names;
     error_measures: the ``error_on`` keys; thesis: {condition: {method: {metric: value}}} (the
     values printed beside ours; a method key may stand for a family, see ``thesis_key``);
-    thesis_key(method) -> key in ``thesis`` (or None); figures(results, out) and
-    verdicts(summary) -> list of dicts: optional hooks; options: the study's options dataclass
+    thesis_key(method) -> key in ``thesis`` (or None); figures(results) -> {name: Figure}
+    (saved as OUT/<name>.png) and verdicts(summary) -> list of dicts: optional hooks; options: the study's options dataclass
     (a :class:`StudyOptions`), whose case-level values ``case_options(options) -> dict`` merges
     into ``base_case``.
     """
@@ -66,7 +68,7 @@ class StudyDefinition:
     error_measures: Sequence[str] = ("true", "estimate")
     thesis: dict = field(default_factory=dict)
     thesis_key: Callable[[str], str | None] = lambda method: None
-    figures: Callable[[list[dict], Path], list[str]] | None = None
+    figures: Callable[[list[dict]], dict[str, Any]] | None = None
     verdicts: Callable[[dict], list[dict]] | None = None
     options: type["StudyOptions"] | None = None
     case_options: Callable[[Any], dict] = lambda options: {}
@@ -80,7 +82,9 @@ class StudyOptions(Options):
     methods: tuple[str, ...] | None = option(None, "subset of the study's methods (None: its default list)")
     conditions: tuple[str, ...] | None = option(None, "subset of the study's conditions (None: all)")
     seeds: int | None = option(None, "seeds per noisy condition, 0, 1, … (None: the study's default)", low=1)
-    workers: int | None = option(None, "worker processes (None: all local cores)", low=1)
+    workers: int | None = option(None, "worker processes (None: all local cores; 1: in this process)", low=1)
+    scheduler: str | None = option(None, "address of a Dask scheduler to run the cases on, e.g. tcp://HOST:8786 "
+                                   "(None: local processes)")
     fresh: bool = option(False, "recompute the runs already stored in OUT/runs")
 
 
@@ -117,17 +121,18 @@ def case_key(case: dict) -> str:
     return f"{case['method']}__{condition}__s{case['seed']}__{digest}"
 
 
-def _run_in_worker(study: str, case: dict, path: str) -> dict:
-    """Worker entry point: run one case and write it atomically (so a crash loses nothing done)."""
-    definition = find_study(study)
+def run_case_task(task: dict) -> dict:
+    """Worker entry point (any executor): run one case of the study ``task["study"]``; an
+    exception of the case is recorded, never takes the study down."""
+    definition = find_study(task["study"])
+    case = task["case"]
     tic = time.perf_counter()
     try:
         result = definition.run_case(case)
-    except Exception as exc:  # a failing case is recorded, never takes the study down
+    except Exception as exc:  # noqa: BLE001
         result = {"error": f"{type(exc).__name__}: {exc}", "diverged": True, "filter_failures": 0, "metrics": {}}
     result["case"] = case
     result["wall_time"] = time.perf_counter() - tic
-    atomic_write_json(path, result)
     return result
 
 
@@ -153,59 +158,44 @@ def build_cases(study: StudyDefinition, methods: Sequence[str], conditions: Sequ
 
 def run_study(study: StudyDefinition, out: Path, methods: Sequence[str] | None = None,
               conditions: Sequence[str] | None = None, seeds: int | None = None, workers: int | None = None,
-              options: dict | None = None, fresh: bool = False, progress: bool = True) -> dict:
-    """Run (or resume) the grid; returns the summary dict also written to OUT/study.json."""
+              options: dict | None = None, fresh: bool = False, progress: bool = True,
+              scheduler: str | None = None) -> dict:
+    """Run (or resume) the grid; returns the summary dict also written to OUT/study.json.
+
+    workers: local worker processes (None: the CPU count; 1: in this process); scheduler: a
+    Dask scheduler's address instead. Ctrl-C raises :class:`~workbench.experiments.grid.GridInterrupted`
+    (a KeyboardInterrupt whose message says how to resume) once the finished cases are stored."""
     out = Path(out)
-    runs_dir = out / "runs"
-    runs_dir.mkdir(parents=True, exist_ok=True)
     methods = list(methods or study.methods)
     conditions = list(conditions or study.conditions)
     cases = build_cases(study, methods, conditions, seeds or study.seeds, options)
-    results: list[dict] = []
-    todo: list[tuple[dict, Path]] = []
-    for case in cases:
-        path = runs_dir / f"{case_key(case)}.json"
-        if path.exists() and not fresh:
-            try:
-                stored = json.loads(path.read_text())
-                if stored.get("case") == to_jsonable(case):
-                    results.append(stored)
-                    continue
-            except (OSError, json.JSONDecodeError):
-                pass  # unreadable: recompute
-        todo.append((case, path))
+    tasks = [Task(case_key(case), {"study": study.name, "case": case}) for case in cases]
     workers = max(1, int(workers or os.cpu_count() or 1))
-    tic = time.perf_counter()
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=len(cases), initial=len(results), desc=f"study {study.name}", mininterval=0.5)
-    if todo:
-        if workers == 1:
-            for case, path in todo:
-                results.append(_run_in_worker(study.name, case, str(path)))
-                if bar is not None:
-                    bar.update(1)
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = [pool.submit(_run_in_worker, study.name, case, str(path)) for case, path in todo]
-                for fut in as_completed(futures):
-                    results.append(fut.result())
-                    if bar is not None:
-                        bar.update(1)
-    if bar is not None:
-        bar.close()
-    wall = time.perf_counter() - tic
+    executor = make_executor(workers=workers, scheduler=scheduler)
+    grid = run_grid(tasks, run_case_task, out, executor=executor, progress=progress, desc=f"study {study.name}",
+                    reuse=lambda task, stored: not fresh and stored.get("case") == to_jsonable(task.payload["case"]),
+                    is_error=lambda record: "error" in record)
+    if grid.interrupted:
+        raise GridInterrupted(grid)
+    results = [grid.records[t.key] for t in tasks if t.key in grid.records]
     summary = summarize(study, results, methods, conditions)
-    summary.update({"computed": len(todo), "reused": len(cases) - len(todo), "workers": workers,
-                    "wall_time_s": wall, "out": str(out)})
+    summary.update({"computed": grid.computed, "reused": grid.reused, "workers": workers,
+                    "wall_time_s": grid.wall_time_s, "out": str(out)})
+    if grid.lost:  # cases the infrastructure lost (a worker died each time): not in the tables, rerun on resume
+        summary["lost"] = grid.lost
     if study.verdicts is not None:
         summary["verdicts"] = study.verdicts(summary)
-    figures = study.figures(results, out) if study.figures is not None else []
-    summary["figures"] = figures
+    summary["figures"] = save_figures(study.figures(results) if study.figures is not None else {}, out)
     atomic_write_json(out / "study.json", summary)
     atomic_write_text(out / "study.md", markdown_tables(study, summary))
     return summary
+
+
+def save_figures(figures: dict[str, Any], out: Path, dpi: int = 90) -> list[str]:
+    """Write each figure atomically as OUT/<name>.png; the paths, in order."""
+    from workbench.experiments.result import figure_png
+
+    return [str(atomic_write_bytes(out / f"{name}.png", figure_png(fig, dpi))) for name, fig in figures.items()]
 
 
 def _stats(values: list[float]) -> dict:
