@@ -51,9 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("\ninterrupted: nothing half-written was kept; a study or sweep resumes when you run the same "
-              "command again", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # a grid's GridInterrupted carries its own line: what is stored, how to resume
+        print("\n" + (str(exc) or "interrupted: nothing half-written was kept; a study or sweep resumes when you run "
+                                  "the same command again"), file=sys.stderr)
         return 130
 
 

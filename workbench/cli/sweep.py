@@ -1,4 +1,4 @@
-"""``workbench sweep FILE.toml [--scheduler ADDRESS] [--workers N] [--serial] [--dry-run]``."""
+"""``workbench sweep FILE.toml [--scheduler ADDRESS] [--workers N] [--serial] [--executor NAME] [--dry-run]``."""
 from __future__ import annotations
 
 import argparse
@@ -21,15 +21,16 @@ def run(args: argparse.Namespace) -> int:
                                                          if k != "kind" and v is not None))
         return 0
     res = run_sweep(spec, out=out, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
-                    progress=not args.quiet, retry_failed=args.retry_failed)
+                    progress=not args.quiet, retry_failed=args.retry_failed, executor=args.executor)
+    if res.interrupted:
+        print(f"\ninterrupted: {res.skipped + res.computed} of {res.total} runs are stored in {res.folder / 'runs'}; "
+              "run the same command again to resume (finished runs are not recomputed)")
+        return 130
     print(f"sweep {spec.name}: {res.total} runs; {res.skipped} already done, {res.computed} computed now "
           f"({res.errors} raised), {res.lost} lost to the infrastructure; {res.wall_time_s:.1f} s")
     print(f"data:        {res.folder}/  (load with workbench.experiments.sweep.load_sweep)")
-    if (res.folder / "report.html").is_file() and not res.interrupted:
+    if (res.folder / "report.html").is_file():
         print(f"html report: {res.folder / 'report.html'}")
-    if res.interrupted:
-        print("interrupted: run the same command again to resume")
-        return 130
     if res.errors:
         print(f"{res.errors} run(s) raised: see 'error' in load_sweep(...) or runs/<id>.json; "
               "--retry-failed reruns them")
@@ -37,11 +38,16 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("sweep", help="a grid of runs on Dask (local cluster by default), resumable")
+    p = subparsers.add_parser("sweep", help="a grid of runs on local processes or Dask, resumable")
     p.add_argument("file", type=Path, help="sweep file (TOML), e.g. sweeps/furuta-horizon.toml")
-    p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler, e.g. tcp://HOST:8786")
-    p.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: CPU count)")
-    p.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler, e.g. tcp://HOST:8786 "
+                   "(more than one machine)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count; 1: in this "
+                   "process)")
+    p.add_argument("--serial", action="store_true", help="run in this process")
+    p.add_argument("--executor", choices=("serial", "processes", "dask"), default=None,
+                   help="how the runs are executed (default: dask with --scheduler, else processes; dask without "
+                   "--scheduler starts a LocalCluster)")
     p.add_argument("--dry-run", action="store_true", help="list the runs (and which are done) without running")
     p.add_argument("--out", type=Path, default=None, help="results folder (default: [sweep] out or results/sweep-NAME)")
     p.add_argument("--retry-failed", action="store_true", help="rerun runs stored with status 'error'")

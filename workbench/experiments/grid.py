@@ -434,12 +434,14 @@ def _stored(path: Path) -> dict | None:
 
 def run_grid(tasks: Sequence[Task], work: Work, folder: str | os.PathLike, *, executor: Executor | None = None,
              reuse: Callable[[Task, dict], bool] | None = None, is_error: Callable[[dict], bool] | None = None,
-             limit: int | None = None, on_result: Callable[[Task, dict], None] | None = None,
-             progress: bool = True, desc: str = "grid") -> GridOutcome:
+             stored: dict[str, dict] | None = None, limit: int | None = None,
+             on_result: Callable[[Task, dict], None] | None = None, progress: bool = True,
+             desc: str = "grid") -> GridOutcome:
     """Run (or resume) ``tasks`` with ``work`` in ``folder`` (see the module docstring).
 
     reuse(task, record): whether a stored record stands for the task (default: any readable
-    record); is_error(record): whether a computed run raised (counted in ``errors``); limit:
+    record); stored: the records already read from ``runs/`` (key → record; None: read them
+    here); is_error(record): whether a computed run raised (counted in ``errors``); limit:
     compute at most that many runs now (a controlled interruption, for tests and chunked work);
     on_result(task, record): called after each run is stored. Keys must be unique.
     """
@@ -455,7 +457,7 @@ def run_grid(tasks: Sequence[Task], work: Work, folder: str | os.PathLike, *, ex
     outcome = GridOutcome(folder, len(tasks))
     pending = []
     for task in tasks:
-        record = _stored(runs / f"{task.key}.json")
+        record = stored.get(task.key) if stored is not None else _stored(runs / f"{task.key}.json")
         if record is not None and (reuse is None or reuse(task, record)):
             outcome.records[task.key] = record
         else:

@@ -1,9 +1,9 @@
-"""Parameter sweeps on Dask: a grid of comparison (or experiment) runs, resumable.
+"""Parameter sweeps: a grid of comparison (or experiment) runs on the resumable grid runner.
 
 A sweep file (TOML) names a grid; every point of it is one *run*, a plain JSON-serialisable
 dict. Workers rebuild the problem from that dict (CasADi objects are never shipped), so the
-same file runs serially, on a ``LocalCluster`` of processes, or on any ``dask.distributed``
-scheduler::
+same file runs serially, on local worker processes, or on any ``dask.distributed`` scheduler
+(:mod:`workbench.experiments.grid`)::
 
     [sweep]
     name = "furuta-horizon"
@@ -30,11 +30,13 @@ that path on every worker.
 
 Results: ``OUT/runs/<id>.json`` holds one finished run with its full configuration (the run
 dict, the comparison config with solver options and machine, per-step records), written
-atomically by the driver the moment the run completes; ``OUT/index.json`` lists them.
-Re-running the same command skips every run whose file exists, so an interrupted sweep
-(Ctrl-C, a killed driver or worker) resumes without recomputing or losing anything. A run that
-raised is stored with status "error" (rerun it with ``retry_failed``); a run lost to the
-infrastructure (a killed worker) is not stored and is rerun next time.
+atomically by the driver the moment the run completes; ``OUT/index.json`` lists them, and
+``OUT/config.json`` says how the sweep ran (``execution``: serial, processes, local-cluster or
+scheduler). Re-running the same command skips every run whose file exists, so an interrupted
+sweep (Ctrl-C, a killed driver or worker) resumes without recomputing or losing anything; the
+local workers die with the driver. A run that raised is stored with status "error" (rerun it
+with ``retry_failed``); a run lost to the infrastructure (a worker killed again and again, a lost
+connection) is not stored and is rerun next time.
 """
 from __future__ import annotations
 
@@ -56,9 +58,9 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 import pandas as pd
-from tqdm.auto import tqdm
 
 from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
+from workbench.experiments.grid import Task, default_start_method, make_executor, run_grid
 from workbench.report.readers import finished_runs as _finished, load_sweep, sweep_dataset
 
 __all__ = ["SweepSpec", "SweepOutcome", "load_spec", "expand_runs", "run_id", "run_one", "run_sweep",
@@ -382,71 +384,60 @@ def _write_index(folder: Path, spec: SweepSpec, done: dict[str, dict]) -> None:
                                               "finished": sum(r["status"] != "pending" for r in rows), "runs": rows})
 
 
+def _sweep_work(payload: tuple[dict, str]) -> dict[str, Any]:
+    """Grid worker entry point: one run into its own folder (see :func:`run_one`)."""
+    run, out = payload
+    return run_one(run, out)
+
+
 def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | None = None,
               workers: int | None = None, serial: bool = False, progress: bool = True,
               retry_failed: bool = False, stop_after: int | None = None,
               on_result: Callable[[dict], None] | None = None, start_method: str | None = None,
-              report: bool = True) -> SweepOutcome:
-    """Run (or resume) a sweep; every finished run is written at once to ``OUT/runs/<id>.json``.
+              report: bool = True, executor: str | None = None) -> SweepOutcome:
+    """Run (or resume) a sweep on the grid runner (:mod:`workbench.experiments.grid`); every
+    finished run is written at once to ``OUT/runs/<id>.json``.
 
-    scheduler: address of an existing ``dask.distributed`` scheduler; otherwise a LocalCluster
-    of ``workers`` processes (default: the CPU count), one thread each; ``serial`` runs in this
-    process (the reference path; same function, same records). ``start_method``: how
-    LocalCluster workers start (default :func:`default_start_method`). ``stop_after`` stops after that
-    many runs of this invocation (a controlled interruption, for tests and for chunked work).
-    ``report``: render the sweep report (report.md/.html) once every run has finished.
+    Executors: ``serial`` (``serial=True``, or one worker: in this process, the reference path:
+    same function, same records), ``processes`` (default: ``workers`` local processes, default
+    the CPU count) or ``dask`` (``scheduler``: the address of an existing ``dask.distributed``
+    scheduler, the way to more than one machine; without one a LocalCluster of ``workers``).
+    ``start_method``: how local workers start (default :func:`default_start_method`).
+    ``stop_after`` stops after that many runs of this invocation (a controlled interruption, for
+    tests and for chunked work). ``report``: render the sweep report (report.md/.html) once every
+    run has finished. Ctrl-C returns at once with ``interrupted`` set (nothing half-written kept).
     """
     spec = source if isinstance(source, SweepSpec) else load_spec(source)
     folder = Path(out or spec.out or Path("results") / f"sweep-{spec.name}")
+    runner = make_executor("serial" if serial else executor, workers=workers, scheduler=scheduler,
+                           start_method=start_method)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
-    if serial:
-        execution = {"mode": "serial"}
-    elif scheduler:
-        execution = {"mode": "scheduler", "scheduler": scheduler}
-    else:
-        execution = {"mode": "local-cluster", "workers": int(workers or os.cpu_count() or 1),
-                     "start_method": start_method or default_start_method()}
-    atomic_write_json(folder / "config.json", {**spec.config(), "execution": execution, "machine": _machine()})
+    atomic_write_json(folder / "config.json", {**spec.config(), "execution": runner.execution(), "machine": _machine()})
     if spec.source:
         atomic_write_text(folder / "sweep.toml", spec.source)
     t_start = time.perf_counter()
     done = _finished(folder)
-    ids = [run_id(r) for r in spec.runs]
-    keep = {i for i in ids if i in done and (not retry_failed or done[i].get("status") != "error")}
-    pending = [(i, r) for i, r in zip(ids, spec.runs) if i not in keep]
-    if stop_after is not None:
-        pending = pending[:max(int(stop_after), 0)]
-    outcome = SweepOutcome(folder, len(ids), len(keep), 0, 0, 0, 0.0)
     _write_index(folder, spec, done)
-    bar = tqdm(total=len(ids), initial=len(keep), desc=f"sweep {spec.name}", unit="run", disable=not progress)
+    tasks = [Task(run_id(r), (r, str((folder / "runs" / run_id(r)).resolve()))) for r in spec.runs]
 
-    def store(rec: dict) -> None:
-        atomic_write_json(folder / "runs" / f"{rec['id']}.json", rec)
-        done[rec["id"]] = rec
-        outcome.computed += 1
-        outcome.errors += rec.get("status") == "error"
+    def stored(task: Task, record: dict) -> bool:
+        return not (retry_failed and record.get("status") == "error")
+
+    def finished(task: Task, record: dict) -> None:
+        done[task.key] = record
         _write_index(folder, spec, done)
-        bar.update()
-        bar.set_postfix(errors=outcome.errors, lost=outcome.lost)
         if on_result is not None:
-            on_result(rec)
-
-    def run_dir(rid: str) -> str:
-        return str((folder / "runs" / rid).resolve())
+            on_result(record)
 
     try:
-        if serial or not pending:
-            for rid, run in pending:
-                store(run_one(run, run_dir(rid)))
-        else:
-            _run_dask(pending, scheduler, workers, store, outcome, run_dir, start_method)
-    except KeyboardInterrupt:
-        outcome.interrupted = True
+        grid = run_grid(tasks, _sweep_work, folder, executor=runner, reuse=stored, stored=done, limit=stop_after,
+                        is_error=lambda record: record.get("status") == "error", on_result=finished,
+                        progress=progress, desc=f"sweep {spec.name}")
     finally:
-        bar.close()
-        outcome.wall_time_s = time.perf_counter() - t_start
         _write_index(folder, spec, done)
-    if report and not outcome.interrupted and all(i in done for i in ids):
+    outcome = SweepOutcome(folder, grid.total, grid.reused, grid.computed, grid.errors, grid.lost,
+                           time.perf_counter() - t_start, grid.interrupted)
+    if report and not outcome.interrupted and all(t.key in done for t in tasks):
         try:
             from workbench.report.renderers import render
             render(folder)
@@ -455,63 +446,16 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
     return outcome
 
 
-def default_start_method() -> str:
-    """How LocalCluster workers start: "fork" where the OS has it, else "spawn".
-
-    Measured on the 2-core development machine: a 2-worker cluster is ready in ≈ 0.3 s with
-    fork (the workers inherit the already-imported CasADi/workbench) against ≈ 3 s with dask's
-    default spawn (a fresh interpreter per worker importing everything, ≈ 1 s more on the first
-    task), which would eat most of a short sweep's parallel gain. Override with
-    ``start_method`` or dask's ``distributed.worker.multiprocessing-method``.
-    """
-    import multiprocessing
-    return "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-
-
-def _run_dask(pending, scheduler, workers, store, outcome: SweepOutcome, run_dir, start_method=None) -> None:
-    import logging
-
-    import dask
-    from dask.distributed import Client, LocalCluster, as_completed
-
-    cluster = None
-    method = start_method or default_start_method()
-    with dask.config.set({"distributed.worker.multiprocessing-method": method}):
-        if scheduler:
-            client = Client(scheduler)
-        else:
-            n = int(workers or os.cpu_count() or 1)
-            if n < 1:
-                raise ValueError(f"workers: expected >= 1, got {workers!r}")
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                   silence_logs=logging.CRITICAL)
-            client = Client(cluster)
-        try:
-            futures = {client.submit(run_one, run, run_dir(rid), key=f"run-{rid}", pure=False): rid
-                       for rid, run in pending}
-            for fut in as_completed(futures):
-                if fut.status == "finished":
-                    store(fut.result())
-                else:  # a killed worker or a lost connection: not a result, rerun on resume
-                    outcome.lost += 1
-                    try:
-                        exc = fut.exception()
-                    except Exception as e:  # noqa: BLE001
-                        exc = e
-                    print(f"sweep: run {futures[fut]} lost ({type(exc).__name__}: {exc}); it reruns on resume")
-                fut.release()
-        finally:  # the cluster first: its workers stop before the client's connections go away
-            if cluster is not None:
-                cluster.close()
-            client.close()
-
-
 def _machine() -> dict[str, Any]:
+    from importlib.metadata import PackageNotFoundError, version
+
     import casadi
-    import dask
-    import distributed
+
+    def ver(name: str) -> str | None:  # without importing dask (≈ 1.7 s) where it does not run
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return None
     return {"python": platform.python_version(), "platform": platform.platform(), "cpu_count": os.cpu_count(),
             "host": socket.gethostname(), "casadi": casadi.__version__, "numpy": np.__version__,
-            "pandas": pd.__version__, "dask": dask.__version__, "distributed": distributed.__version__}
-
-
+            "pandas": pd.__version__, "dask": ver("dask"), "distributed": ver("distributed")}
