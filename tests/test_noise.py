@@ -1,6 +1,7 @@
 """Chapter 4: noise models, the three filters, the UKF wrapper, the closed loop and the study runner."""
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -212,10 +213,13 @@ def test_fpi1_divergence_from_rest_is_reported_and_warmup_avoids_it():
 
 
 def test_study_resumes_without_recomputing(tmp_path):
+    import dataclasses
+
     from workbench.experiments.study import find_study, run_study
-    study = find_study("vdp-filters-vs-ukf")
+    from workbench.problems.vdp_noise.filters_vs_ukf import study_figures
+    study = dataclasses.replace(find_study("vdp-filters-vs-ukf"), figures=None)  # figures: below, without savefig
     opts = {"t_end": 0.6, "transient": 0.3, "trace_every": 50}
-    kw = dict(methods=["fpi-2", "ukf-thesis-2z"], conditions=["gaussian 1e-5"], seeds=2, workers=1,
+    kw = dict(methods=["fpi-2", "fpi-1-warmup"], conditions=["gaussian 1e-5"], seeds=2, workers=1,
               options=opts, progress=False)
     first = run_study(study, tmp_path, **kw)
     again = run_study(study, tmp_path, **kw)
@@ -223,4 +227,118 @@ def test_study_resumes_without_recomputing(tmp_path):
     assert first["rows"] == again["rows"]
     assert {r["error_on"] for r in first["rows"]} == {"true", "estimate"}
     assert (tmp_path / "study.md").exists() and (tmp_path / "study.json").exists()
-    assert set(METHODS) >= set(study.methods)
+    assert set(METHODS) >= set(find_study("vdp-filters-vs-ukf").methods)
+    # a changed case option is a different case: recomputed, the old files stay
+    other = run_study(study, tmp_path, **{**kw, "options": {**opts, "t_end": 0.7}, "seeds": 1})
+    assert other["computed"] == 2 and len(list((tmp_path / "runs").glob("*.json"))) == 6
+    # the figure hook: one figure per condition, first seed only, four panels with one curve per method
+    results = [json.loads(p.read_text()) for p in sorted((tmp_path / "runs").glob("*.json"))]
+    figs = study_figures([r for r in results if r["case"]["t_end"] == 0.6])
+    assert list(figs) == ["errors-gaussian_1e-5"]
+    axes = figs["errors-gaussian_1e-5"].axes
+    assert len(axes) == 4 and [len(ax.lines) for ax in axes] == [2, 2, 2, 3]  # + the nominal phase curve
+
+
+def test_saved_study_figures_are_whole_files(tmp_path):
+    from workbench.experiments.study import save_figures
+    from workbench.report.figures import new_figure
+
+    fig, ax = new_figure(figsize=(2, 2))
+    ax.plot([0, 1], [1, 0])
+    files = save_figures({"errors-x": fig}, tmp_path)
+    assert files == [str(tmp_path / "errors-x.png")]
+    assert (tmp_path / "errors-x.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["errors-x.png"]  # no temporary file left
+
+
+# ---------------------------------------------------------------- blocks chosen by name
+def test_filters_are_chosen_by_name_with_checked_options():
+    from workbench.blocks.filters import FILTERS, FilterLoop, make_filter
+    from workbench.blocks.filters.affine import AffineWindowCascade
+    from workbench.blocks.filters.ukf_filter import UKFFilter
+    from workbench.blocks.plant import Plant
+
+    assert set(FILTERS.names()) >= {"affine", "lowpass", "ukf", "none"}
+    model = build_vdp_model()
+    loop = FilterLoop(1e-3, 100, Plant(model, 1e-3, "exact", x0=[0.0, 0.0]), model, 1e-4)
+    assert make_filter("none", loop) is None
+    affine = make_filter("affine", loop, window=12)
+    assert isinstance(affine, AffineWindowCascade) and affine.window == 12
+    assert isinstance(make_filter("lowpass", loop, Lambda_filt=100.0), ThirdOrderLowPass)
+    ukf = make_filter("ukf", loop, config="ukf-thesis", repair=True)
+    assert isinstance(ukf, UKFFilter) and ukf.diagnostics()["failures"] == 0
+    assert ukf.config()["config"]["name"] == "ukf-thesis"
+    with pytest.raises(ValueError, match="filter 'kalman'.*known: affine"):
+        make_filter("kalman", loop)
+    with pytest.raises(ValueError, match="window"):
+        make_filter("lowpass", loop, window=3)
+    with pytest.raises(ValueError, match="reference"):  # Q from the model error needs the nominal motion
+        make_filter("ukf", loop, config="ukf-standard")
+
+
+def test_methods_build_their_blocks_and_a_case_may_override_the_filter_options():
+    from workbench.blocks.control import NoDeformation, RFPT, WarmupTracking
+    from workbench.problems.vdp_noise.methods import build_loop
+
+    case = {**SHORT, "noise": "none", "amplitude": 0.0, "seed": 0}
+    loop = build_loop({**case, "method": "fpi-2", "Lambda_filt": 100.0, "window": 7})  # window: not a low-pass option
+    assert isinstance(loop.filter, ThirdOrderLowPass) and loop.filter.Lambda == 100.0
+    assert isinstance(loop.controller, WarmupTracking) and isinstance(loop.controller.tracker.deformation, RFPT)
+    ukf = build_loop({**case, "method": "ukf-thesis", "ukf_discretisation": "symplectic"})
+    assert ukf.filter.estimator.discretisation == "symplectic"
+    assert isinstance(ukf.controller.tracker.deformation, NoDeformation) and ukf.steps == 1000
+    assert build_loop({**case, "method": "fpi-1-warmup"}).controller.warmup == 0.5
+    with pytest.raises(ValueError, match="method"):
+        build_loop({**case, "method": "fpi-3"})
+    with pytest.raises(ValueError, match="system"):
+        build_loop({**case, "method": "fpi-2", "system": "pendulum"})
+
+
+# ---------------------------------------------------------------- verdicts on the thesis' claims
+def _summary(values: dict, conditions=("no noise", "gaussian 1e-4", "logistic 1e-4")) -> dict:
+    """A study summary whose aggregate holds ``values[(condition, method)] = (mae_q, mse_q, mae_qd, mse_qd)``."""
+    agg: dict = {}
+    for (cond, method), vals in values.items():
+        cell = {"runs": 1, "diverged": 0, "filter_failures": 0,
+                **{k: {"mean": v, "std": 0.0, "min": v, "max": v, "n": 1}
+                   for k, v in zip(("mae_q", "mse_q", "mae_qd", "mse_qd"), vals)}}
+        for err in ("true", "estimate"):
+            agg.setdefault(err, {}).setdefault(cond, {})[method] = cell
+    return {"methods": sorted({m for _, m in values}), "conditions": list(conditions), "aggregate": agg}
+
+
+def test_chapter4_verdicts_follow_the_numbers_with_a_five_percent_margin():
+    from workbench.problems.vdp_noise import CLAIMS, verdicts
+
+    thesis_like = {  # the thesis' pattern: UKF best without noise, FPI-2 best with noise, UKF q̇ error grows most
+        ("no noise", "fpi-1"): (3e-3, 1e-5, 1e-2, 2e-4), ("no noise", "fpi-2"): (7e-4, 6e-7, 3e-3, 1e-5),
+        ("no noise", "ukf-thesis"): (3e-4, 1e-7, 3e-3, 1e-5),
+        ("gaussian 1e-4", "fpi-1"): (4e-3, 2e-5, 1.4e-2, 3e-4), ("gaussian 1e-4", "fpi-2"): (7e-4, 6e-7, 5e-3, 4e-5),
+        ("gaussian 1e-4", "ukf-thesis"): (2e-3, 7e-6, 6e-2, 7e-3),
+        ("logistic 1e-4", "fpi-1"): (4e-3, 2e-5, 1.6e-2, 4e-4), ("logistic 1e-4", "fpi-2"): (7e-4, 6e-7, 8e-3, 1e-4),
+        ("logistic 1e-4", "ukf-thesis"): (3e-3, 2e-5, 1.7e-1, 4e-2),
+    }
+    out = verdicts(_summary(thesis_like))
+    assert len(out) == 6 and all(v["holds"] is True for v in out), out
+    assert [v["claim"] for v in out[:3]] == [CLAIMS[1], CLAIMS[2], CLAIMS[3]]
+    assert out[0]["reason"].startswith("ukf-thesis: MAE 0.0003, MSE 1e-07; fpi-1: MAE 0.003")
+    # a UKF only 4 % better than FPI-2 without noise is a tie: claim 1 does not hold
+    tie = {**thesis_like, ("no noise", "ukf-thesis"): (7e-4 / 1.04, 6e-7 / 1.04, 3e-3, 1e-5)}
+    assert verdicts(_summary(tie))[0]["holds"] is False
+    # FPI-1 missing: FPI-1 is left out of the comparisons, a missing FPI-2 makes claim 2 n/a
+    no_fpi1 = {k: v for k, v in thesis_like.items() if k[1] != "fpi-1"}
+    assert verdicts(_summary(no_fpi1))[0]["holds"] is True
+    no_fpi2 = {k: v for k, v in thesis_like.items() if k[1] != "fpi-2"}
+    assert [v["holds"] for v in verdicts(_summary(no_fpi2))[:3]] == [True, None, True]
+
+
+def test_affine_verdicts_expect_adaptivity_to_win_except_for_very_slow_motion():
+    from workbench.problems.vdp_noise import affine_verdicts
+
+    values = {("fast: uniform", "affine-adaptive"): (1e-3, 1e-6, 0, 0), ("fast: uniform", "affine-pid"): (2e-3, 4e-6, 0, 0),
+              ("very-slow: uniform", "affine-adaptive"): (1e-3, 1e-6, 0, 0),
+              ("very-slow: uniform", "affine-pid"): (2e-3, 4e-6, 0, 0)}
+    out = affine_verdicts(_summary(values, ("fast: uniform", "very-slow: uniform")))
+    assert [(v["claim"], v["holds"]) for v in out[:2]] == [("fast: uniform: affine-adaptive better", True),
+                                                           ("very-slow: uniform: affine-pid better", False)]
+    assert out[0]["reason"] == "affine-adaptive: MAE 0.001, MSE 1e-06; affine-pid: MAE 0.002, MSE 4e-06"
