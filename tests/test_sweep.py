@@ -26,6 +26,52 @@ steps = [{steps}]
 """
 
 
+CART = textwrap.dedent('''
+    import os, time
+    from workbench import Model, HorizonProblem, costs
+    from workbench.experiments.catalog import ProblemDefinition, Scenario, Method
+
+    model = Model.from_inverse_dynamics("cart", ["x"], {"m": (2.0, "mass [kg]")},
+                                        lambda q, qd, qdd, p: [p["m"] * qdd[0]])
+
+    def build():
+        time.sleep(float(os.environ.get("CART_SLEEP", "0")))  # a slow run, for the interrupt tests
+        return HorizonProblem(model, 5, 0.01, lambda q, qr: costs.quadratic(qr - q, 1e-2),
+                              lambda u: costs.quadratic(u, 10.0), reference=lambda t: [0.1 * t])
+
+    PROBLEM = ProblemDefinition("cart", "a cart", {"default": Scenario("default", "ramp", build, steps=2)},
+                                methods=[Method("embedded", "gradient-newton"), Method("constrained", "ipopt")])
+''')
+
+
+@pytest.fixture()
+def cart(tmp_path) -> Path:
+    path = tmp_path / "cart.py"
+    path.write_text(CART)
+    return path
+
+
+def _cli(*args: str) -> list[str]:
+    """The `workbench` command in a fresh interpreter."""
+    return [sys.executable, "-c", "import sys; from workbench.cli import main; sys.exit(main(sys.argv[1:]))", *args]
+
+
+def _children_gone(children, timeout: float = 3.0) -> bool:
+    import psutil
+
+    def gone(p) -> bool:
+        try:
+            return p.status() == psutil.STATUS_ZOMBIE
+        except psutil.NoSuchProcess:
+            return True
+    deadline = time.monotonic() + timeout
+    while not all(gone(p) for p in children):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
 def _files(folder: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted((folder / "runs").glob("*.json")) if not p.name.startswith(".")}
 
@@ -92,67 +138,74 @@ def test_grid_union_and_method_expansion():
     assert len({run_id(r) for r in spec.runs}) == len(spec.runs)
 
 
-def test_serial_and_two_worker_cluster_give_the_same_results(tmp_path):
-    spec = load_spec(SMALL.format(steps=3))
-    a = run_sweep(spec, out=tmp_path / "serial", serial=True, progress=False)
-    b = run_sweep(spec, out=tmp_path / "cluster", workers=2, progress=False)
-    assert (a.computed, b.computed, a.errors, b.errors, b.lost) == (4, 4, 0, 0, 0)
-    sa, sb = load_sweep(tmp_path / "serial", "step"), load_sweep(tmp_path / "cluster", "step")
+def test_serial_processes_and_dask_give_the_same_results(tmp_path, cart):
+    spec = load_spec(f"[sweep]\nname='e'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 6]\n")
+    a = run_sweep(spec, out=tmp_path / "serial", serial=True, progress=False, report=False)
+    b = run_sweep(spec, out=tmp_path / "processes", workers=2, progress=False, report=False)
+    c = run_sweep(spec, out=tmp_path / "dask", workers=2, executor="dask", progress=False, report=False)
+    assert [(o.computed, o.errors, o.lost) for o in (a, b, c)] == [(4, 0, 0)] * 3
+    modes = [json.loads((tmp_path / f / "config.json").read_text())["execution"]["mode"]
+             for f in ("serial", "processes", "dask")]
+    assert modes == ["serial", "processes", "local-cluster"]
     key = ["id", "step"]
-    sa, sb = sa.sort_values(key).reset_index(drop=True), sb.sort_values(key).reset_index(drop=True)
-    assert list(sa["id"]) == list(sb["id"]) and len(sa) == 4 * 3
-    for col in ("success", "iterations", "status"):
-        assert list(sa[col]) == list(sb[col])
-    np.testing.assert_allclose(sa["cost"], sb["cost"], rtol=1e-12, atol=1e-300)
-    np.testing.assert_allclose(sa["max_violation"], sb["max_violation"], rtol=1e-9, atol=1e-14)
-    workers = {json.loads(p.read_text())["worker"] for p in (tmp_path / "cluster" / "runs").glob("*.json")}
-    assert len(workers) >= 1 and all(not w.endswith(f":{os.getpid()}") for w in workers)
+    sa = load_sweep(tmp_path / "serial", "step").sort_values(key).reset_index(drop=True)
+    for other in ("processes", "dask"):
+        sb = load_sweep(tmp_path / other, "step").sort_values(key).reset_index(drop=True)
+        assert list(sa["id"]) == list(sb["id"]) and len(sa) == 4 * 2
+        for col in ("success", "iterations", "status"):
+            assert list(sa[col]) == list(sb[col])
+        np.testing.assert_allclose(sa["cost"], sb["cost"], rtol=1e-12, atol=1e-300)
+        np.testing.assert_allclose(sa["max_violation"], sb["max_violation"], rtol=1e-9, atol=1e-14)
+        workers = {json.loads(p.read_text())["worker"] for p in (tmp_path / other / "runs").glob("*.json")}
+        assert len(workers) >= 1 and all(not w.endswith(f":{os.getpid()}") for w in workers)
     # one table; the cross-method gap: both methods reach the same optimum on these instances
-    t = load_sweep(tmp_path / "cluster")
+    t = load_sweep(tmp_path / "processes")
     assert len(t) == 4 and set(t["horizon"]) == {4, 6} and (t["status"] == "ok").all()
     assert (t["cost_gap_max"] < 1e-6).all()
-    ds = sweep_dataset(tmp_path / "cluster", ["solve_time_median_s", "cost_gap_median"])
-    assert ds["solve_time_median_s"].sizes["horizon"] == 2
-    # the sweep report is rendered from disk
-    html = (tmp_path / "cluster" / "report.html").read_text()
-    assert "data:image/png;base64," in html and "embedded/gradient-newton" in html
+    ds = sweep_dataset(tmp_path / "processes", ["solve_time_median_s", "cost_gap_median"])
+    assert ds["solve_time_median_s"].sizes["horizon"] == 2  # (the report of a sweep: tests/test_report.py)
 
 
-def test_interrupted_sweep_resumes_every_run_exactly_once(tmp_path):
-    spec = load_spec(SMALL.format(steps=2))
-    first = run_sweep(spec, out=tmp_path, serial=True, progress=False, stop_after=3)
+def test_interrupted_sweep_resumes_every_run_exactly_once(tmp_path, cart):
+    spec = load_spec(f"[sweep]\nname='r'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 6]\n")
+    first = run_sweep(spec, out=tmp_path, serial=True, progress=False, stop_after=3, report=False)
     assert first.computed == 3
     before = _files(tmp_path)
     index = json.loads((tmp_path / "index.json").read_text())
     assert index["finished"] == 3 and index["total"] == 4
     seen = []
-    second = run_sweep(spec, out=tmp_path, workers=2, progress=False, on_result=lambda r: seen.append(r["id"]))
+    second = run_sweep(spec, out=tmp_path, workers=2, progress=False, on_result=lambda r: seen.append(r["id"]),
+                       report=False)
     assert (second.skipped, second.computed) == (3, 1)
     after = _files(tmp_path)
     assert len(after) == 4 and all(after[k] == v for k, v in before.items())  # nothing recomputed
     assert seen == [i for i in map(run_id, spec.runs) if f"{i}.json" not in before]
-    third = run_sweep(spec, out=tmp_path, serial=True, progress=False)
+    third = run_sweep(spec, out=tmp_path, serial=True, progress=False, report=False)
     assert (third.skipped, third.computed) == (4, 0)
 
 
-def test_sweep_killed_with_sigkill_resumes(tmp_path):
+def test_sweep_killed_with_sigkill_leaves_no_worker_and_resumes(tmp_path, cart, monkeypatch):
+    import psutil
+
     sweep = tmp_path / "s.toml"
-    sweep.write_text(SMALL.format(steps=40).replace('horizon = [4, 6]', 'horizon = [4, 6, 8]'))
+    sweep.write_text(f"[sweep]\nname='k'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 5, 6]\n")
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli.main", "sweep", str(sweep), "--serial", "--quiet",
-                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(_cli("sweep", str(sweep), "--workers", "2", "--quiet", "--out", str(out)),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "CART_SLEEP": "0.4"})
     try:
         deadline = time.time() + 60
         while time.time() < deadline and len(_files(out) if (out / "runs").is_dir() else {}) < 1:
             time.sleep(0.02)
+        children = psutil.Process(proc.pid).children(recursive=True)
         proc.send_signal(signal.SIGKILL)
     finally:
         proc.wait()
+    assert len(children) == 2 and _children_gone(children), "a worker survived its driver"
     before = _files(out)
     assert 1 <= len(before) < 6, "the sweep was not interrupted midway"
     for rec in map(json.loads, before.values()):
-        assert rec["status"] == "ok" and rec["run"]["steps"] == 40  # complete files only
-    res = run_sweep(load_spec(sweep), out=out, serial=True, progress=False)
+        assert rec["status"] == "ok"  # complete files only
+    res = run_sweep(load_spec(sweep), out=out, serial=True, progress=False, report=False)
     assert res.skipped == len(before) and res.computed == 6 - len(before)
     after = _files(out)
     assert len(after) == 6 and all(after[k] == v for k, v in before.items())
@@ -194,8 +247,8 @@ def test_a_run_that_raises_is_stored_as_error_and_retried_on_request(tmp_path):
 
 
 def test_a_killed_worker_loses_nothing_and_an_existing_scheduler_is_used(tmp_path):
-    """A worker process dies in the middle of a run (os._exit): Dask reruns it elsewhere, the
-    driver stores every run exactly once. The same grid then runs on an existing scheduler."""
+    """A worker process dies in the middle of a run (os._exit): a fresh worker reruns it, the
+    driver stores every run exactly once. The same grid then runs on an existing Dask scheduler."""
     from dask.distributed import LocalCluster
 
     marker = tmp_path / "killed-once"
@@ -211,8 +264,7 @@ def test_a_killed_worker_loses_nothing_and_an_existing_scheduler_is_used(tmp_pat
 
         def build():
             marker = Path({str(marker)!r})
-            if os.environ.get("SWEEP_KILL") and not marker.exists() and "dask" in " ".join(
-                    __import__("sys").modules):
+            if os.environ.get("SWEEP_KILL", str(os.getpid())) != str(os.getpid()) and not marker.exists():
                 marker.write_text(str(os.getpid()))
                 os._exit(1)  # the worker process dies mid-run
             return HorizonProblem(model, 5, 0.01, lambda q, qr: costs.quadratic(qr - q, 1e-2),
@@ -221,8 +273,8 @@ def test_a_killed_worker_loses_nothing_and_an_existing_scheduler_is_used(tmp_pat
         PROBLEM = ProblemDefinition("cart", "a cart", {{"default": Scenario("default", "ramp", build, steps=2)}},
                                     methods=[Method("embedded", "gradient-newton"), Method("constrained", "ipopt")])
     '''))
-    spec = load_spec(f"[sweep]\nname='k'\n[grid]\nproblem=['{prob}']\nhorizon=[4, 5, 6]\n")
-    os.environ["SWEEP_KILL"] = "1"
+    spec = load_spec(f"[sweep]\nname='k'\njit=false\n[grid]\nproblem=['{prob}']\nhorizon=[4, 5, 6]\n")
+    os.environ["SWEEP_KILL"] = str(os.getpid())  # any process but this driver dies once
     try:
         res = run_sweep(spec, out=tmp_path / "o", workers=2, progress=False, report=False)
     finally:
@@ -272,20 +324,29 @@ def test_experiment_sweep_runs_each_experiment_into_its_own_folder(tmp_path):
     assert "Sweep: sat" in (tmp_path / "report.md").read_text()
 
 
-def test_ctrl_c_on_the_cluster_stops_cleanly_and_resumes(tmp_path):
+def test_ctrl_c_stops_within_two_seconds_and_resumes(tmp_path, cart):
     sweep = tmp_path / "s.toml"
-    sweep.write_text(SMALL.format(steps=60).replace('horizon = [4, 6]', 'horizon = [4, 6, 8]'))
+    sweep.write_text(f"[sweep]\nname='c'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 5, 6]\n")
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli.main", "sweep", str(sweep), "--workers", "2", "--quiet",
-                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(_cli("sweep", str(sweep), "--workers", "2", "--quiet", "--out", str(out)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            env={**os.environ, "CART_SLEEP": "0.4"})
     deadline = time.time() + 60
     while time.time() < deadline and len(_files(out) if (out / "runs").is_dir() else {}) < 1:
         time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
-    stdout, _ = proc.communicate(timeout=60)
+    tic = time.monotonic()
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the driver and its workers get it
+    stdout, stderr = proc.communicate(timeout=60)
+    stopped = time.monotonic() - tic
     before = _files(out)
     assert 1 <= len(before) < 6, "the sweep was not interrupted midway"
-    assert proc.returncode == 130 and "interrupted" in stdout
+    assert proc.returncode == 130 and stopped < 2.0, (proc.returncode, stopped, stderr)
+    assert "Traceback" not in stderr
+    assert stdout.split() and stdout.strip().splitlines() == [
+        f"interrupted: {len(before)} of 6 runs are stored in {out / 'runs'}; run the same command again to resume "
+        "(finished runs are not recomputed)"]
+    index = json.loads((out / "index.json").read_text())
+    assert index["finished"] == len(before) and index["total"] == 6
     res = run_sweep(load_spec(sweep), out=out, workers=2, progress=False, report=False)
     assert res.skipped == len(before) and res.computed == 6 - len(before)
     after = _files(out)
