@@ -1,15 +1,17 @@
-"""Sweep on a 2-worker LocalCluster against the serial path, end to end, in one process.
+"""A sweep on the grid runner's parallel executors against the serial path, end to end, in one process.
 
 Not a test. Run:  python benchmarks/bench_sweep.py [--file sweeps/furuta-horizon.toml] [--workers 2] [--rounds 3]
+                  [--executors processes,dask]
 
-Every round runs the whole sweep (16 Furuta comparison runs by default) twice into fresh folders —
-serially in this process and on a fresh LocalCluster of ``--workers`` processes — alternating which
-goes first, and prints the wall-time ratio cluster/serial (without rendering the report, which both
-would pay alike). The cluster time is end to end: it includes
-starting and closing the cluster (see ``workbench.experiments.sweep.default_start_method``). The serial path is
-warmed once first, so neither side pays the first import of CasADi/problems. The summed per-run
-``elapsed_s`` is printed as well: when it grows on the cluster, the workers were competing for the
-CPU (a shared machine), not waiting on Dask.
+Every round runs the whole sweep (16 Furuta comparison runs by default) into fresh folders —
+serially in this process and on each parallel executor of :mod:`workbench.experiments.grid`
+(``processes``: local worker processes; ``dask``: a fresh LocalCluster) with ``--workers``
+workers, rotating which goes first — and prints each wall-time ratio parallel/serial (without
+rendering the report, which all would pay alike). The parallel time is end to end: it includes
+starting and stopping the workers (see ``workbench.experiments.grid.default_start_method``). The
+serial path is warmed once first, so no side pays the first import of CasADi/problems. The summed
+per-run ``elapsed_s`` is printed as well: when it grows in parallel, the workers were competing
+for the CPU (a shared machine), not waiting on the executor.
 """
 from __future__ import annotations
 
@@ -41,29 +43,32 @@ def main() -> None:
     ap.add_argument("--file", type=Path, default=ROOT / "sweeps" / "furuta-horizon.toml")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--executors", default="processes,dask")
     args = ap.parse_args()
     spec = load_spec(args.file)
+    parallel = [e.strip() for e in args.executors.split(",") if e.strip()]
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     try:
         warm = load_spec(args.file.read_text().replace("steps = [50]", "steps = [1]"))
         run_sweep(warm, out=tmp / "warm", serial=True, progress=False)
         print(f"{spec.name}: {len(spec.runs)} runs, {args.workers} workers, cpu_count {os.cpu_count()}, "
               f"load average {tuple(round(x, 2) for x in os.getloadavg())}")
-        ratios = []
+        ratios: dict[str, list[float]] = {e: [] for e in parallel}
+        modes = ["serial", *parallel]
         for rnd in range(args.rounds):
-            order = ["serial", "cluster"] if rnd % 2 == 0 else ["cluster", "serial"]
+            order = modes[rnd % len(modes):] + modes[:rnd % len(modes)]
             out = {}
             for mode in order:
-                folder = tmp / f"{mode}-{rnd}"
-                out[mode] = timed(spec, folder, serial=(mode == "serial"),
-                                  workers=None if mode == "serial" else args.workers)
-            ratio = out["cluster"][0] / out["serial"][0]
-            ratios.append(ratio)
-            print(f"round {rnd + 1} ({order[0]} first): serial {out['serial'][0]:6.2f} s (runs {out['serial'][1]:6.2f} s)  "
-                  f"cluster {out['cluster'][0]:6.2f} s (runs {out['cluster'][1]:6.2f} s)  ratio {ratio:.2f}  "
-                  f"load {os.getloadavg()[0]:.2f}")
-        print(f"\ncluster/serial wall-time ratio: median {np.median(ratios):.2f}, min {np.min(ratios):.2f}, "
-              f"max {np.max(ratios):.2f} (target ≤ 0.70)")
+                kw = {"serial": True} if mode == "serial" else {"executor": mode, "workers": args.workers}
+                out[mode] = timed(spec, tmp / f"{mode}-{rnd}", **kw)
+            line = [f"round {rnd + 1} ({order[0]} first): serial {out['serial'][0]:6.2f} s (runs {out['serial'][1]:6.2f} s)"]
+            for mode in parallel:
+                ratios[mode].append(out[mode][0] / out["serial"][0])
+                line.append(f"{mode} {out[mode][0]:6.2f} s (runs {out[mode][1]:6.2f} s) ratio {ratios[mode][-1]:.2f}")
+            print("  ".join(line) + f"  load {os.getloadavg()[0]:.2f}")
+        for mode in parallel:
+            r = ratios[mode]
+            print(f"{mode}/serial wall-time ratio: median {np.median(r):.2f}, min {np.min(r):.2f}, max {np.max(r):.2f}")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
