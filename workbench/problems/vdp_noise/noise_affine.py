@@ -84,11 +84,18 @@ def _run_noise_affine(opts: NoiseAffineOptions, context: RunContext) -> Experime
     """The §4.4 grid (2 methods × 3 motions × {no noise, uniform 6e-3}) through the study runner."""
     import tempfile
 
+    from workbench.experiments.grid import GridInterrupted
     from workbench.experiments.study import run_study
     with tempfile.TemporaryDirectory() as tmp:
         work = context.workdir or Path(tmp)
-        summary = run_study(NOISE_AFFINE, work, seeds=opts.seeds, workers=opts.workers,
-                            options=opts.loop_options(), progress=context.progress)
+        try:
+            summary = run_study(NOISE_AFFINE, work, seeds=opts.seeds, workers=opts.workers,
+                                options=opts.loop_options(), progress=context.progress)
+        except GridInterrupted as exc:  # say where the runs are, or that none were kept
+            if context.workdir is None:
+                raise KeyboardInterrupt("interrupted: nothing kept (no output folder: give one to make the run "
+                                        "resumable)") from None
+            raise GridInterrupted(exc.outcome, f"run it again with the same output folder ({work})") from None
         artifacts = {name: (work / name).read_text() for name in ("study.json", "study.md")}
         figures = {Path(f).stem: Path(f).read_bytes() for f in summary["figures"]}
     out = {k: summary[k] for k in ("study", "aggregate", "verdicts", "figures", "wall_time_s", "out")}
