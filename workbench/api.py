@@ -134,13 +134,15 @@ def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bo
 
 def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: str | None = None,
               workers: int | None = None, serial: bool = False, progress: bool = True,
-              retry_failed: bool = False) -> Any:
+              retry_failed: bool = False, executor: str | None = None) -> Any:
     """Run (or resume) a sweep: ``spec`` is a path to a sweep file (TOML), its text, a mapping
     or a loaded spec. Every finished run is stored at once under OUT/runs, so a second call
     recomputes nothing that finished. scheduler: address of a Dask scheduler (more than one
-    machine); workers: local worker processes; serial: in this process. Returns the outcome
-    (folder, runs done, computed, errors); ``workbench.experiments.sweep.load_sweep(folder)``
-    reads the results as one table."""
+    machine); workers: local worker processes (1: in this process); serial: in this process;
+    executor: "serial" | "processes" | "dask" (None: dask on a scheduler, else processes; dask
+    without a scheduler starts a LocalCluster). Ctrl-C returns at once with ``interrupted`` set.
+    Returns the outcome (folder, runs done, computed, errors);
+    ``workbench.experiments.sweep.load_sweep(folder)`` reads the results as one table."""
     from workbench.experiments.sweep import run_sweep as run_grid
 
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -148,7 +150,7 @@ def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: s
     if out is not None:
         check_output_folder(out)
     return run_grid(spec, out=out, scheduler=scheduler, workers=workers, serial=serial, progress=progress,
-                    retry_failed=retry_failed)
+                    retry_failed=retry_failed, executor=executor)
 
 
 def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *, progress: bool = True,
