@@ -1,0 +1,417 @@
+"""Executors of the grid runner (:mod:`.grid`), chosen by name from :data:`EXECUTORS`:
+
+* ``serial`` — every run in this process (the reference path);
+* ``processes`` — local worker processes, one task at a time each; a worker that dies mid-run is
+  replaced and its run retried; the workers ignore SIGINT (the driver stops them) and die with
+  the driver even when it is killed with SIGKILL (Linux ``PR_SET_PDEATHSIG``, and a thread
+  watching the parent elsewhere);
+* ``dask`` — ``dask.distributed``: a LocalCluster, or any scheduler (the way to more than one
+  machine). Dask's own worker processes watch their parent the same way.
+
+An executor is started (``start(work, n)``), runs tasks (``run(tasks, deliver, lose)``) and is
+closed (``close(abort)``); a KeyboardInterrupt leaves ``run`` at once and ``close(abort=True)``
+stops the workers without waiting for the runs in flight.
+"""
+from __future__ import annotations
+
+import _thread
+import contextlib
+import os
+import signal
+import sys
+import threading
+import time
+import traceback
+from collections import deque
+from dataclasses import dataclass
+from typing import Any, Callable, Iterator, Sequence
+
+from workbench.core.registry import Registry
+
+__all__ = ["Task", "Work", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "EXECUTORS",
+           "make_executor", "default_start_method"]
+
+Work = Callable[[Any], dict]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run of a grid: ``key`` names its file ``runs/<key>.json``; ``payload`` is the
+    picklable argument of the worker function."""
+
+    key: str
+    payload: Any
+
+
+def default_start_method() -> str:
+    """How local workers start: "fork" where the OS has it, else "spawn".
+
+    Measured on the 2-core development machine: 2 Dask workers are ready in ≈ 0.3 s with fork
+    (the workers inherit the already-imported CasADi/workbench) against ≈ 3 s with spawn (a
+    fresh interpreter per worker importing everything), which would eat most of a short grid's
+    parallel gain.
+    """
+    import multiprocessing
+    return "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+
+
+class Executor:
+    """Runs tasks: ``start(work, n)``, then ``run(tasks, deliver, lose)`` calls
+    ``deliver(task, record)`` per finished run and ``lose(task, reason)`` per run the
+    infrastructure lost; ``close()`` always. A KeyboardInterrupt leaves ``run`` at once."""
+
+    name = "executor"
+
+    def execution(self) -> dict[str, Any]:
+        """How the grid runs (written into a sweep's config.json)."""
+        raise NotImplementedError
+
+    def start(self, work: Work, n_tasks: int) -> None:
+        self.work = work
+
+    def run(self, tasks: Sequence[Task], deliver: Callable[[Task, dict], None],
+            lose: Callable[[Task, str], None]) -> None:
+        raise NotImplementedError
+
+    def close(self, abort: bool = False) -> None:
+        """Release the workers (``abort``: at once, after an interruption)."""
+
+
+@contextlib.contextmanager
+def _interrupt_guard() -> Iterator[Callable[[], bool]]:
+    """Ctrl-C for work running in this process. CasADi turns a KeyboardInterrupt raised inside a
+    solve into a failed solve and carries on, so a run that saw Ctrl-C is never trusted: the
+    handler records the hit and, until the run has stopped, repeats the interrupt every 0.2 s
+    (one of them lands in Python code between solves). Yields ``hit() -> bool``."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) in (
+            signal.SIG_IGN, None):
+        yield lambda: False  # not ours to handle (a worker that ignores SIGINT stays so)
+        return
+    state: dict[str, Any] = {"hit": False, "armed": True, "nag": None}
+    stop = threading.Event()
+
+    def nag() -> None:
+        while not stop.wait(0.2):
+            _thread.interrupt_main()
+
+    def handler(signum, frame):  # noqa: ARG001
+        if not state["armed"]:
+            return
+        if not state["hit"]:
+            state["hit"] = True
+            state["nag"] = threading.Thread(target=nag, name="grid-interrupt", daemon=True)
+            state["nag"].start()
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield lambda: state["hit"]
+    finally:
+        state["armed"] = False
+        stop.set()
+        if state["nag"] is not None:
+            state["nag"].join()
+        with contextlib.suppress(KeyboardInterrupt):
+            time.sleep(0.01)  # a last repeated interrupt lands here, on the disarmed handler
+        signal.signal(signal.SIGINT, previous)
+
+
+class SerialExecutor(Executor):
+    """Every run in this process, one after the other (the reference path: same function, same
+    records as on workers)."""
+
+    name = "serial"
+
+    def execution(self) -> dict[str, Any]:
+        return {"mode": "serial"}
+
+    def run(self, tasks, deliver, lose) -> None:
+        with _interrupt_guard() as hit:
+            for task in tasks:
+                try:
+                    record = self.work(task.payload)
+                except Exception as exc:  # noqa: BLE001 — the work function failed itself: not a result
+                    if hit():
+                        raise KeyboardInterrupt from None
+                    lose(task, f"{type(exc).__name__}: {exc}")
+                    continue
+                if hit():  # the run saw Ctrl-C (and may have carried on): discard it
+                    raise KeyboardInterrupt
+                deliver(task, record)
+
+
+def _die_with_parent(parent: int) -> None:
+    """In a worker: end when the driver ends, even by SIGKILL."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:  # everywhere (and for a parent that died before prctl): poll the parent
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(0.25)
+
+    threading.Thread(target=watch, name="watch-parent", daemon=True).start()
+
+
+def _worker_main(conn, work: Work, parent: int) -> None:
+    """A ``processes`` worker: run the tasks the driver sends until it sends None or goes away."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
+    _die_with_parent(parent)
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        if message is None:
+            return
+        key, payload = message
+        try:
+            reply = ("ok", key, work(payload))
+        except BaseException as exc:  # noqa: BLE001 — reported to the driver as a lost run
+            reply = ("failed", key, f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=5)}")
+        try:
+            conn.send(reply)
+        except Exception as exc:  # noqa: BLE001 — e.g. an unpicklable result
+            conn.send(("failed", key, f"result not sendable: {type(exc).__name__}: {exc}"))
+
+
+class ProcessExecutor(Executor):
+    """Local worker processes, one task at a time each. A worker that dies mid-run (killed, a
+    crash in C) is replaced and its run retried up to ``retries`` times, then counted lost."""
+
+    name = "processes"
+
+    def __init__(self, workers: int | None = None, start_method: str | None = None, retries: int = 2) -> None:
+        self.workers = int(workers or os.cpu_count() or 1)
+        self.start_method = start_method or default_start_method()
+        self.retries = int(retries)
+        self._procs: list = []
+
+    def execution(self) -> dict[str, Any]:
+        return {"mode": "processes", "workers": self.workers, "start_method": self.start_method}
+
+    def start(self, work: Work, n_tasks: int) -> None:
+        import multiprocessing
+        self.work = work
+        self._ctx = multiprocessing.get_context(self.start_method)
+        self._slots: dict[Any, list] = {}  # connection → [process, task or None]
+        for _ in range(min(self.workers, n_tasks)):
+            self._spawn()
+
+    def _spawn(self) -> None:
+        parent_end, child_end = self._ctx.Pipe()
+        proc = self._ctx.Process(target=_worker_main, args=(child_end, self.work, os.getpid()),
+                                 name="workbench-grid-worker")
+        proc.start()
+        child_end.close()
+        self._procs.append(proc)
+        self._slots[parent_end] = [proc, None]
+
+    def _retire(self, conn) -> None:
+        proc, _ = self._slots.pop(conn)
+        with contextlib.suppress(Exception):
+            conn.close()
+        if proc.is_alive():
+            proc.kill()
+        proc.join(1.0)
+
+    def run(self, tasks, deliver, lose) -> None:
+        from multiprocessing.connection import wait
+
+        queue: deque[Task] = deque(tasks)
+        attempts: dict[str, int] = {}
+
+        def died(conn, task: Task | None) -> None:  # the worker died mid-run: a fresh one takes its task again
+            code = self._slots[conn][0].exitcode
+            self._retire(conn)
+            if task is not None:
+                attempts[task.key] = attempts.get(task.key, 0) + 1
+                if attempts[task.key] <= self.retries:
+                    queue.appendleft(task)
+                else:
+                    lose(task, f"its worker died {attempts[task.key]} times (exit code {code})")
+
+        def top_up() -> None:  # every idle worker gets a task; dead ones are replaced while work is left
+            for conn, slot in list(self._slots.items()):
+                if slot[1] is None and queue:
+                    slot[1] = queue.popleft()
+                    try:
+                        conn.send((slot[1].key, slot[1].payload))
+                    except OSError:
+                        died(conn, slot[1])
+            while queue and len(self._slots) < self.workers:
+                self._spawn()
+                top_up()
+
+        top_up()
+        while any(slot[1] is not None for slot in self._slots.values()):
+            sentinels = {slot[0].sentinel: conn for conn, slot in self._slots.items()}
+            for r in wait(list(self._slots) + list(sentinels), timeout=1.0):
+                conn = sentinels.get(r, r)
+                if conn not in self._slots:
+                    continue  # retired a moment ago (its pipe and its sentinel were both ready)
+                task = self._slots[conn][1]
+                if r is not conn:
+                    died(conn, task)
+                    continue
+                try:
+                    status, _, body = conn.recv()
+                except (EOFError, OSError):
+                    died(conn, task)
+                    continue
+                self._slots[conn][1] = None
+                if status == "ok":
+                    deliver(task, body)
+                else:
+                    lose(task, body.splitlines()[0] if body else status)
+            top_up()
+
+    def close(self, abort: bool = False) -> None:
+        """Stop the workers: idle ones are asked to end (killed after 1 s), all of them killed
+        at once on ``abort`` (an interruption: their runs are discarded anyway)."""
+        slots = getattr(self, "_slots", {})
+        if not abort:
+            for conn in slots:
+                with contextlib.suppress(Exception):
+                    conn.send(None)
+        deadline = time.monotonic() + (0.0 if abort else 1.0)
+        for proc in self._procs:
+            if not abort:
+                proc.join(max(0.0, deadline - time.monotonic()))
+            if proc.is_alive():
+                proc.kill()
+            proc.join(1.0)
+        for conn in slots:
+            with contextlib.suppress(Exception):
+                conn.close()
+        self._procs, self._slots = [], {}
+
+
+@contextlib.contextmanager
+def _sigint_held() -> Iterator[None]:
+    """SIGINT noted, not acted on, while local workers are forked: they inherit the handler, so
+    their event loops leave SIGINT alone (asyncio takes it over only from Python's default) and
+    a Ctrl-C in the terminal stops the driver alone, which then stops them. A Ctrl-C meanwhile is
+    raised afterwards."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    hits: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: hits.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if hits:
+        raise KeyboardInterrupt
+
+
+class DaskExecutor(Executor):
+    """``dask.distributed``: an existing scheduler (``scheduler="tcp://HOST:8786"``; the workers
+    need the workbench installed) or a LocalCluster of ``workers`` processes. A run lost to the
+    infrastructure (a killed worker, a lost connection) is not a result: it reruns on resume."""
+
+    name = "dask"
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, start_method: str | None = None) -> None:
+        self.scheduler = scheduler
+        self.workers = int(workers or os.cpu_count() or 1)
+        self.start_method = start_method or default_start_method()
+        self._cluster = self._client = None
+        self._procs: list = []
+
+    def execution(self) -> dict[str, Any]:
+        if self.scheduler:
+            return {"mode": "scheduler", "scheduler": self.scheduler}
+        return {"mode": "local-cluster", "workers": self.workers, "start_method": self.start_method}
+
+    def start(self, work: Work, n_tasks: int) -> None:
+        import logging
+
+        import dask
+        from dask.distributed import Client, LocalCluster
+
+        self.work = work
+        with dask.config.set({"distributed.worker.multiprocessing-method": self.start_method}):
+            if self.scheduler:
+                self._client = Client(self.scheduler)
+                return
+            import multiprocessing
+            before = set(multiprocessing.active_children())
+            with _sigint_held():  # forked workers inherit a handler that is not Python's default: Ctrl-C is ours
+                self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=":0", silence_logs=logging.CRITICAL)
+            self._procs = [p for p in multiprocessing.active_children() if p not in before]
+            self._client = Client(self._cluster)
+
+    def run(self, tasks, deliver, lose) -> None:
+        from dask.distributed import as_completed
+
+        futures = {self._client.submit(self.work, t.payload, key=f"run-{t.key}", pure=False): t for t in tasks}
+        try:
+            for fut in as_completed(futures):
+                if fut.status == "finished":
+                    deliver(futures[fut], fut.result())
+                else:
+                    try:
+                        exc = fut.exception()
+                    except Exception as e:  # noqa: BLE001
+                        exc = e
+                    lose(futures[fut], f"{type(exc).__name__}: {exc}")
+                fut.release()
+        except BaseException:
+            with contextlib.suppress(Exception):  # a remote cluster stops computing what nobody will store
+                self._client.cancel(list(futures))
+            raise
+
+    def close(self, abort: bool = False) -> None:
+        """The cluster first: its workers stop before the client's connections go away. On
+        ``abort`` a LocalCluster's worker processes are killed first (a graceful close would wait
+        for the runs in flight, which nobody will store)."""
+        if abort:
+            for proc in getattr(self, "_procs", []):
+                with contextlib.suppress(Exception):
+                    proc.kill()
+        with contextlib.ExitStack() as quiet:
+            if abort:  # the nannies of killed workers complain; the interruption line says it all
+                import logging
+                quiet.enter_context(contextlib.redirect_stderr(open(os.devnull, "w")))
+                logging.getLogger("distributed").setLevel(logging.CRITICAL)
+            if self._cluster is not None:
+                self._cluster.close(timeout=2 if abort else None)
+            if self._client is not None:
+                self._client.close(timeout=2 if abort else None)
+        self._cluster = self._client = None
+        self._procs = []
+
+
+EXECUTORS: Registry[Callable[..., Executor]] = Registry("executor")
+EXECUTORS.add("serial", lambda workers=None, scheduler=None, start_method=None: SerialExecutor())
+EXECUTORS.add("processes", lambda workers=None, scheduler=None, start_method=None:
+              ProcessExecutor(workers, start_method))
+EXECUTORS.add("dask", lambda workers=None, scheduler=None, start_method=None:
+              DaskExecutor(workers, scheduler, start_method))
+
+
+def make_executor(name: str | None = None, *, workers: int | None = None, scheduler: str | None = None,
+                  start_method: str | None = None) -> Executor:
+    """An executor by name (None: ``dask`` on a ``scheduler``, ``serial`` for one worker,
+    else ``processes`` on ``workers`` local processes, default the CPU count)."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers: must be a positive integer, got {workers!r}")
+    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+        raise ValueError(f"scheduler: expected an address such as tcp://HOST:8786, got {scheduler!r}")
+    if start_method is not None and start_method not in ("fork", "spawn", "forkserver"):
+        raise ValueError(f"start_method: expected fork, spawn or forkserver, got {start_method!r}")
+    if name is None:
+        name = "dask" if scheduler else ("serial" if workers == 1 else "processes")
+    if name not in EXECUTORS:
+        raise ValueError(f"executor: unknown {name!r}; known: {', '.join(EXECUTORS.names())}")
+    if scheduler and name != "dask":
+        raise ValueError(f"scheduler: only the dask executor connects to a scheduler (executor {name!r})")
+    return EXECUTORS.get(name)(workers=workers, scheduler=scheduler, start_method=start_method)
