@@ -111,7 +111,8 @@ def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bo
     (default results/study-NAME): every finished case is stored at once, so a second call
     recomputes nothing that finished. options: the study's options dataclass fields (methods,
     conditions, seeds, workers, fresh and its case options). Returns a Result whose summary is
-    the study.json dict."""
+    the study.json dict. Ctrl-C stops it at once: a
+    :class:`~workbench.experiments.grid.GridInterrupted` (a KeyboardInterrupt) says how to resume."""
     from pathlib import Path
 
     from workbench.experiments.study import find_study, run_study as run_grid
@@ -120,7 +121,8 @@ def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bo
     opts = study.options.create(options)
     folder = check_output_folder(out if out is not None else Path("results") / f"study-{study.name}")
     summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,
-                       workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh, progress=progress)
+                       workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh, progress=progress,
+                       scheduler=opts.scheduler)
     lines = [f"study {study.name}: {summary['computed']} runs computed, {summary['reused']} reused, "
              f"{summary['wall_time_s']:.1f} s, in {folder}"]
     for v in summary.get("verdicts", []):
@@ -132,13 +134,15 @@ def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bo
 
 def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: str | None = None,
               workers: int | None = None, serial: bool = False, progress: bool = True,
-              retry_failed: bool = False) -> Any:
+              retry_failed: bool = False, executor: str | None = None) -> Any:
     """Run (or resume) a sweep: ``spec`` is a path to a sweep file (TOML), its text, a mapping
     or a loaded spec. Every finished run is stored at once under OUT/runs, so a second call
     recomputes nothing that finished. scheduler: address of a Dask scheduler (more than one
-    machine); workers: local worker processes; serial: in this process. Returns the outcome
-    (folder, runs done, computed, errors); ``workbench.experiments.sweep.load_sweep(folder)``
-    reads the results as one table."""
+    machine); workers: local worker processes (1: in this process); serial: in this process;
+    executor: "serial" | "processes" | "dask" (None: dask on a scheduler, else processes; dask
+    without a scheduler starts a LocalCluster). Ctrl-C returns at once with ``interrupted`` set.
+    Returns the outcome (folder, runs done, computed, errors);
+    ``workbench.experiments.sweep.load_sweep(folder)`` reads the results as one table."""
     from workbench.experiments.sweep import run_sweep as run_grid
 
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -146,7 +150,7 @@ def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: s
     if out is not None:
         check_output_folder(out)
     return run_grid(spec, out=out, scheduler=scheduler, workers=workers, serial=serial, progress=progress,
-                    retry_failed=retry_failed)
+                    retry_failed=retry_failed, executor=executor)
 
 
 def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *, progress: bool = True,
