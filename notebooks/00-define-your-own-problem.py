@@ -116,10 +116,17 @@ assert round_trip < 1e-10, f"forward and inverse dynamics do not invert each oth
 # %% [markdown]
 # ## 2. One receding-horizon problem
 #
-# The horizon problem of eq. (3.27): $H_L$ grid points of $\Delta t$, explicit-Euler roll-out, the
-# tracking cost (3.29) $\Phi^q$ — quadratic inside $|q^N - q| \le \Delta q$, power $P_q$ outside —
-# plus a small force penalty. The optimiser uses the **heavy** variant; the initial state, the
-# reference window and the model parameters are NLP *parameters*, so one built NLP serves every step.
+# The horizon problem of eq. (3.27): $H_L$ grid points of $\Delta t$, explicit-Euler roll-out, a
+# quadratic tracking cost $|(q^N - q)/\Delta q|^2$ plus a small force penalty. The optimiser uses the
+# **heavy** variant; the initial state, the reference window and the model parameters are NLP
+# *parameters*, so one built NLP serves every step.
+#
+# Why not the thesis' cost (3.29) — quadratic inside $|q^N - q| \le \Delta q$, power $P_q$ outside?
+# For $P_q \ne 2$ its slope jumps at $|q^N - q| = \Delta q$ (from $2$ to $P_q$ in units of
+# $C_q/\Delta q$), and a minimiser can sit exactly on that kink, where a Newton-type method cannot
+# reach its tolerance. Measured on this arm with $P_q = 3$ over the full size's 60 steps: IPOPT and
+# gradient → Newton both hit their iteration limits at the same 11 steps. `costs` has (3.29) as
+# `quadratic_inside_power_outside`; notebook 01 runs it on Furuta.
 #
 # The same instance solved in two formulations — the dynamics embedded in the cost, or as equality
 # constraints — must give the same optimum: a first, independent check.
@@ -133,7 +140,7 @@ def reference(t):
 def build(horizon=6, dt=1e-3, penalty=1e-2):
     return HorizonProblem(
         arm, horizon, dt,
-        state_cost=lambda q, q_ref: costs.quadratic_inside_power_outside(q_ref - q, 1e-3, 3.0, 1.0),
+        state_cost=lambda q, q_ref: costs.quadratic(q_ref - q, 1e-3),
         control_cost=lambda u: costs.quadratic(u, 1.0, penalty),
         variant="heavy", reference=reference, name="two-link")
 
@@ -167,7 +174,7 @@ REDUCED_GRADIENT = Method("single-constraint", "reduced-gradient",
                                           "a2_min": 1e-12, "a2_max": 1e-3, "gtol": 1e-6, "max_iter": 300})
 definition = ProblemDefinition(
     name="two-link",
-    description="planar two-link arm, heavy model ×2, cost (3.29), HL = 6, dt = 1e-3 s",
+    description="planar two-link arm, heavy model ×2, quadratic tracking, HL = 6, dt = 1e-3 s",
     scenarios={"default": Scenario("default", "figure tracking with a small force penalty", build, steps=STEPS),
                "long": Scenario("long", "HL = 12", lambda: build(horizon=12), steps=STEPS)},
     methods=[Method("constrained", "ipopt"), Method("constrained", "sqp-osqp"), REDUCED_GRADIENT,

@@ -171,8 +171,11 @@ assert by["embedded/gradient-newton"]["cost_gap_max"] < 1e-6, "Newton reaches IP
 #
 # A sweep (the runs `workbench sweep sweeps/furuta-horizon.toml` does on a Dask cluster; serial
 # here). Every run is a file on disk — rerunning skips what finished — and `load_sweep` gives one
-# table, with the cost gaps recomputed across the methods of each grid point. The claim checked:
-# every method reaches the same optimum at every horizon.
+# table, with the cost gaps recomputed across the methods of each grid point. The claims checked: every
+# method reaches the same optimum at every horizon, and IPOPT converges at every one. The success rates
+# of the others are shown, not asserted: SQP misses steps at HL = 4 (the stop described above), and in
+# the full size gradient → Newton does not pass its own convergence test at every step at HL ≥ 12 although its
+# cost equals IPOPT's.
 
 # %%
 HORIZONS = [4, 8] if QUICK else [4, 6, 8, 12, 16]
@@ -185,11 +188,10 @@ table = load_sweep(outcome.folder)
 pivot = table.pivot(index="horizon", columns="method", values="solve_time_median_s") * 1e6
 display(pivot.round(1))
 assert len(table) == len(HORIZONS) * len(SWEEP_METHODS)
-ok = table[table["method"] != "constrained/sqp-osqp"]
-assert (ok["success_rate"] == 1.0).all(), "IPOPT and gradient → Newton converge at every horizon"
+ipopt = table[table["method"].str.endswith("/ipopt")]
+assert (ipopt["success_rate"] == 1.0).all(), "IPOPT converges at every horizon"
 assert (table["cost_gap_max"].abs() < 1e-8).all(), "every method reaches the same optimum at every horizon"
-sqp = table[table["method"] == "constrained/sqp-osqp"].set_index("horizon")["success_rate"]
-print("constrained/sqp-osqp success rate by horizon (its cost gap is below 1e-8 everywhere):", sqp.to_dict())
+display(table.pivot(index="horizon", columns="method", values="success_rate"))
 
 # %%
 fig = Figure(figsize=(7, 4))

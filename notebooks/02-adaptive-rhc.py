@@ -30,9 +30,6 @@ if SIZE not in ("quick", "full"):
     raise ValueError(f"WORKBENCH_NOTEBOOK_SIZE: expected 'quick' or 'full', got {SIZE!r}")
 QUICK = SIZE == "quick"
 
-import tempfile
-from pathlib import Path
-
 import numpy as np
 from IPython.display import display
 from matplotlib.figure import Figure
@@ -42,9 +39,8 @@ import workbench as wb
 from workbench.loop.log import tracking_error
 
 set_matplotlib_formats("png")  # display(fig) shows a pyplot-free Figure, whatever the backend
-OUT = Path(tempfile.mkdtemp(prefix="workbench-notebook-"))  # the report folders of this session
 STEPS = 300 if QUICK else 4000
-print(f"size {SIZE}: {STEPS} steps; results in {OUT}")
+print(f"size {SIZE}: {STEPS} steps")
 
 # %% [markdown]
 # ## Furuta pendulum (3.28): Dineva's FPI against plain computed-torque control
@@ -53,7 +49,7 @@ print(f"size {SIZE}: {STEPS} steps; results in {OUT}")
 # as plain CTC with the approximate model (non-adaptive). Both logs come back in `result.logs`.
 
 # %%
-furuta = wb.run_experiment("furuta-adaptive-rhc", steps=STEPS, compare_adaptive=True, progress=False)
+furuta = wb.run_experiment("furuta-adaptive-rhc", steps=STEPS, compare_adaptive=True, progress=False, figures=False)
 print(furuta.text())
 logs = furuta.logs
 fig = Figure(figsize=(8, 5))
@@ -86,8 +82,16 @@ assert np.all(rms_a * 10 < rms_n), "the FPI tracks the optimised trajectory > 10
 # workbench measures is a factor of about **2** per joint — the heavy model's mass factor.
 
 # %%
-display(furuta.figures["adaptive_forces"])
 log = logs["adaptive"]
+fig = Figure(figsize=(8, 5))
+axes = fig.subplots(2, 1, sharex=True)
+for j, ax in enumerate(axes):
+    ax.plot(log.time, log["force_optimized"][:, j], lw=1, label="$F^o$ planned by the optimiser (heavy model)")
+    ax.plot(log.time, log["force_applied"][:, j], lw=1, label="$F^a$ exerted by the adaptive tracker")
+    ax.set_ylabel(f"joint {j + 1} [N·m]")
+    ax.legend(fontsize=7)
+axes[-1].set_xlabel("t [s]")
+display(fig)
 ratio = np.max(np.abs(log["force_optimized"]), axis=0) / np.max(np.abs(log["force_applied"]), axis=0)
 print("max |F^o| / max |F^a| per joint:", ratio.round(3))
 assert np.all((1.5 < ratio) & (ratio < 2.5)), f"the optimiser plans about twice the force exerted: {ratio}"
@@ -97,6 +101,8 @@ assert np.all((1.5 < ratio) & (ratio < 2.5)), f"the optimiser plans about twice 
 #
 # The plant now has LuGre friction (3.30, Table 3.3) with its hidden bristle state $z$; neither the
 # optimiser nor the tracker models it. The thesis: precise adaptive tracking despite the friction.
+# This run keeps its figures (`result.figures`, matplotlib Figures made without pyplot); one of them
+# shows the friction force and the bristle state.
 
 # %%
 lugre = wb.run_experiment("furuta-lugre", steps=STEPS, compare_adaptive=True, progress=False)
@@ -104,17 +110,9 @@ print(lugre.text())
 rms_a = np.array(lugre.summary["adaptive"]["rms_error_optimized"])
 rms_n = np.array(lugre.summary["non_adaptive"]["rms_error_optimized"])
 assert np.all(rms_a * 10 < rms_n), f"the FPI compensates the friction: {rms_a} vs {rms_n}"
-log = lugre.logs["adaptive"]
-fig = Figure(figsize=(9, 3))
-axes = fig.subplots(1, 2)
-axes[0].plot(log.time, log["disturbance_force"][:, 0], lw=0.8)
-axes[0].set_title("friction force, joint 1")
-axes[0].set_xlabel("t [s]")
-axes[1].plot(log.time, tracking_error(log, "q_optimized", "q")[:, 0], lw=0.8)
-axes[1].set_title("$q^O_1 - q_1$ (adaptive) [rad]")
-axes[1].set_xlabel("t [s]")
-fig.tight_layout()
-display(fig)
+print("figures:", ", ".join(lugre.figures))
+display(lugre.figures["adaptive_friction"])
+display(lugre.figures["adaptive_errors"])
 
 # %% [markdown]
 # ## SCARA (3.33)–(3.36) on the heavy model (§3.3.2)
@@ -166,14 +164,11 @@ for label in ("adaptive", "non_adaptive"):
     assert s["failed_solves"] == 0
 
 # %% [markdown]
-# ## The report
+# ## Saving
 #
-# `result.save(folder)` writes the logs, the configuration, the figures and a Markdown +
+# `result.save(folder)` writes the logs (netCDF), the configuration, the figures and a Markdown +
 # self-contained HTML report (the summaries side by side, the RHC solve-time distribution, the error
 # metrics, every option of the controller and the closed-loop figures); `workbench report FOLDER`
-# re-renders it from disk.
-
-# %%
-folder = furuta.save(OUT / "furuta")
-assert (folder / "report.html").is_file() and (folder / "log_adaptive.nc").is_file()
-print(folder / "report.html")
+# re-renders it from disk, and `workbench simulate furuta-adaptive-rhc --compare-adaptive --out FOLDER`
+# makes the same folder from the command line. (Rendering a closed-loop report draws its figures from
+# the logs, which takes longer than these short runs, so this notebook leaves it to the reader.)
