@@ -85,22 +85,27 @@ comp = wb.compare("furuta", "default", steps=STEPS, jit=False, progress=False)
 print(comp.text())
 
 # %% [markdown]
-# The Newton-type methods — IPOPT and SQP on either formulation, gradient → Newton and its compiled
-# cycle on the embedded one — reach the same optimum at every step, to a cost gap far below the
+# The Newton-type methods — IPOPT and SQP on either formulation (and FATROP and SQP with HPIPM on the
+# constrained one), gradient → Newton, its compiled cycle and the Riccati-structured Newton step on the
+# embedded one — reach the same optimum at every step, to a cost gap far below the
 # solvers' tolerances, and IPOPT and the Newton methods report convergence at every step. (CasADi's
 # SQP can stop with `Search_Direction_Becomes_Too_Small` when its warm start is already optimal; the
 # workbench counts only a converged status as success, so such a step shows as failed although its
 # cost gap is zero — the penalised scenario and the sweep below show it.) The first-order methods (the
 # reduced gradients, the thesis' plain gradient descent) stop at their iteration budgets and are
-# reported as failures, with the gap they reached.
+# reported as failures, with the gap they reached. Peers — other libraries solving the same OCP their
+# own way, such as do-mpc's orthogonal collocation where it is installed — discretise differently, so
+# their cost differs slightly; they are shown, not held to the gap.
 
 # %%
 rows = {r["method"]: r for r in comp.rows}
 NEWTON = ["constrained/ipopt", "constrained/sqp-osqp", "embedded/ipopt", "embedded/sqp-osqp",
           "embedded/gradient-newton", "embedded/newton-compiled"]
+NEWTON += [n for n in ("constrained/fatrop", "constrained/sqp-hpipm", "embedded/riccati-newton") if n in rows]
 CONVERGED = ["constrained/ipopt", "embedded/ipopt", "embedded/gradient-newton", "embedded/newton-compiled"]
 FIRST_ORDER = ["constrained/reduced-gradient (sequential)", "single-constraint/reduced-gradient",
                "embedded/gradient-descent"]
+PEERS = [n for n in rows if n not in NEWTON + FIRST_ORDER]  # e.g. do-mpc, where installed
 for name in CONVERGED:
     assert rows[name]["success_rate"] == 1.0, f"{name} failed at some step"
 for name in NEWTON:
@@ -108,6 +113,7 @@ for name in NEWTON:
 verdict = comp.summary["verdict"]
 assert verdict["fastest"] in NEWTON and set(FIRST_ORDER) <= set(verdict["failed"])
 assert all(rows[n]["success_rate"] < 1.0 for n in FIRST_ORDER), "the first-order methods stop at their budgets"
+print(f"peers: {', '.join(PEERS) or 'none installed'}")
 print(f"{len(NEWTON)} Newton-type methods agree within {max(abs(rows[n]['cost_gap_max']) for n in NEWTON):.1e}; "
       f"not converged: {', '.join(verdict['failed'])}")
 
