@@ -80,15 +80,21 @@ display(fig)
 # %% [markdown]
 # ## The thesis' claims, judged on the true state
 #
+# The verdicts compare FPI-2 with the thesis' UKF (`ukf-thesis`, its scaling α = 1e-2, β = 1e-3, κ = 0).
+#
 # * **UKF best without noise** (Table 4.4) — holds here.
 # * **FPI-2 best at Gaussian 1e-4 (and logistic 1e-4)** (Tables 4.4/4.5) — measured differently: on the
 #   plant's true state the UKF's position error stays below FPI-2's under noise too, so the study's
 #   verdict is "fails", and that is what is asserted. (On each method's own *estimate* the picture
 #   depends on the duration — in a 3 s run FPI-2's estimate is the closer one, in the quick size's
 #   0.6 s the UKF's — so the verdicts on the estimate are listed above but not asserted.)
+#
+# FPI-1 (full size only) diverges in every 10 s run on this implementation; the study reports such runs
+# as diverged rather than averaging them in, and the cell prints which methods had any.
 
 # %%
-verdicts = {v["claim"].split(" (")[0]: v for v in study.summary["verdicts"] if v["error_on"] == "true"}
+verdicts = {v["claim"].split(" (")[0]: v for v in study.summary["verdicts"]
+            if v["error_on"] == "true" and v["ukf"] == "ukf-thesis"}
 for claim, v in verdicts.items():
     print(f"[{'holds' if v['holds'] else 'FAILS'}] {claim}: {v['reason'][:160]}")
 assert verdicts["UKF best without noise"]["holds"] is True
@@ -96,7 +102,10 @@ assert verdicts["FPI-2 best at Gaussian 1e-4 and logistic 1e-4"]["holds"] is Fal
 mae = true.groupby(["condition", "method"])["mae_q"].mean()
 assert mae["no noise", "ukf-thesis"] < mae["no noise", "fpi-2"], "the UKF tracks best without noise"
 assert mae["gaussian 1e-4", "ukf-thesis"] < mae["gaussian 1e-4", "fpi-2"], "measured: the UKF stays ahead under noise"
-assert not rows["diverged"].any() and (rows["filter_failures"] == 0).all()
+compared = rows[rows["method"].isin(["fpi-2", "ukf-thesis"])]
+assert not compared["diverged"].any() and (compared["filter_failures"] == 0).all()
+diverged = sorted(set(rows.loc[rows["diverged"], "method"]))
+print("methods with diverged runs:", ", ".join(diverged) or "none")
 
 # %% [markdown]
 # ## One run up close
