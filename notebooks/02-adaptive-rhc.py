@@ -36,7 +36,6 @@ from matplotlib.figure import Figure
 from matplotlib_inline.backend_inline import set_matplotlib_formats
 
 import workbench as wb
-from workbench.loop.log import tracking_error
 
 set_matplotlib_formats("png")  # display(fig) shows a pyplot-free Figure, whatever the backend
 STEPS = 300 if QUICK else 4000
@@ -55,7 +54,7 @@ logs = furuta.logs
 fig = Figure(figsize=(8, 5))
 axes = fig.subplots(2, 1, sharex=True)
 for label, log in logs.items():
-    err = tracking_error(log, "q_optimized", "q")
+    err = log["q_optimized"] - log["q"]
     for j, ax in enumerate(axes):
         ax.plot(log.time, err[:, j], lw=1, label=label.replace("_", "-"))
 for j, ax in enumerate(axes):
