@@ -37,11 +37,7 @@ DISCOVERY = {("workbench.experiments.catalog", "workbench.problems")}
 # Known violations in code other sessions are rebuilding right now. Each entry is one edge
 # (importer, imported), so the list can only shrink: an entry that no longer occurs fails
 # test_allow_list_is_current, a new violation fails test_layers_import_only_downward.
-EXPECTED_TO_BE_FIXED = {
-    # the grid runner (being merged with study.py) runs experiments through the API above it;
-    # also the only import circle (api.run_sweep → sweep)
-    ("workbench.experiments.sweep", "workbench.api"),
-}
+EXPECTED_TO_BE_FIXED: set[tuple[str, str]] = set()
 
 
 def _module_name(path: Path, root: Path) -> str:

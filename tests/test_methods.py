@@ -119,8 +119,14 @@ def _applicability(case: str) -> dict[tuple[str, str], str]:
     return out
 
 
-def _pairs() -> list[tuple[str, str, str]]:
-    return [(c, f, s) for c in CASES for (f, s), why in _applicability(c).items() if not why]
+def _is_peer(solver: str) -> bool:
+    """A peer (do-mpc) solves its own discretisation of the horizon problem, not this NLP."""
+    return bool(getattr(wb.SOLVERS.get(solver), "peer", False))
+
+
+def _pairs(peers: bool = False) -> list[tuple[str, str, str]]:
+    return [(c, f, s) for c in CASES for (f, s), why in _applicability(c).items()
+            if not why and _is_peer(s) == peers]
 
 
 @lru_cache(maxsize=None)
@@ -160,6 +166,19 @@ def test_method_reaches_the_optimum_or_reports_failure(case, formulation, solver
         assert res.success, f"did not converge: {where}"
 
 
+@pytest.mark.parametrize("case, formulation, solver", _pairs(peers=True) or [pytest.param(
+    "-", "-", "-", marks=pytest.mark.skip(reason="no peer installed (pip install 'ocp-workbench[peers]')"))],
+    ids=lambda v: v)
+def test_a_peer_never_beats_the_optimum_of_the_problem(case, formulation, solver):
+    """A peer's controls are costed on the workbench's own roll-out and J: whatever its own
+    discretisation, a feasible answer cannot be cheaper than J* (and success means feasible)."""
+    ref, res = _result(case, "constrained", "ipopt"), _result(case, formulation, solver)
+    assert res.finite, res.message
+    if res.success:
+        assert res.max_violation <= _problem(case).feasibility_tol
+        assert res.cost >= ref.cost * (1 - 1e-8), f"{case}: {solver} cost {res.cost} below J* {ref.cost}"
+
+
 def test_the_shared_optima_are_not_trivial():
     """J* > 0 with a real trade between tracking and effort, and the bound active where set."""
     for case in CASES:
@@ -174,7 +193,7 @@ def test_the_shared_optima_are_not_trivial():
 def test_every_formulation_and_solver_converges_on_some_case():
     reached = {(f, s) for c, f, s in _pairs() if _result(c, f, s).success and _reaches(c, _result(c, f, s))}
     assert not set(wb.FORMULATIONS.names()) - {f for f, _ in reached}
-    assert not set(wb.SOLVERS.names()) - {s for _, s in reached}
+    assert not {s for s in wb.SOLVERS.names() if not _is_peer(s)} - {s for _, s in reached}
 
 
 def test_refused_pairs_say_why():

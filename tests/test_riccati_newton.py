@@ -15,7 +15,7 @@ import pytest
 from workbench.core import costs
 from workbench.core.formulations import build_nlp
 from workbench.core.problem import HorizonProblem
-from workbench.core.solvers import SOLVERS, solve
+from workbench.core.solvers import solve
 from workbench.core.solvers.riccati_newton import whole_solve_function
 from workbench.core.stagewise import stage_functions
 from workbench.core.model import Model

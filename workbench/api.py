@@ -85,18 +85,8 @@ def run_experiment(name: str, *, out: "str | os.PathLike | None" = None, progres
     thesis' figures. Returns an :class:`~workbench.experiments.result.ExperimentResult` whose
     ``summary`` is exactly the JSON of ``workbench simulate NAME --json``.
     """
-    from pathlib import Path
-
-    from workbench.experiments.base import RunContext
-
-    experiment = find_experiment(name)
-    opts = experiment.options.create(options)
-    folder = check_output_folder(out) if out is not None else None
-    result = experiment.run(opts, RunContext(progress=bool(progress), figures=bool(figures),
-                                             workdir=Path(folder) if folder is not None else None))
-    if folder is not None:
-        result.save(folder)
-    return result
+    from workbench.experiments.run import run_named_experiment
+    return run_named_experiment(name, out=out, progress=progress, figures=figures, **options)
 
 
 def experiment_options(name: str) -> str:
@@ -113,23 +103,8 @@ def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bo
     conditions, seeds, workers, fresh and its case options). Returns a Result whose summary is
     the study.json dict. Ctrl-C stops it at once: a
     :class:`~workbench.experiments.grid.GridInterrupted` (a KeyboardInterrupt) says how to resume."""
-    from pathlib import Path
-
-    from workbench.experiments.study import find_study, run_study as run_grid
-
-    study = find_study(name)
-    opts = study.options.create(options)
-    folder = check_output_folder(out if out is not None else Path("results") / f"study-{study.name}")
-    summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,
-                       workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh, progress=progress,
-                       scheduler=opts.scheduler)
-    lines = [f"study {study.name}: {summary['computed']} runs computed, {summary['reused']} reused, "
-             f"{summary['wall_time_s']:.1f} s, in {folder}"]
-    for v in summary.get("verdicts", []):
-        state = "holds" if v["holds"] else ("n/a" if v["holds"] is None else "FAILS")
-        extra = f", {v['ukf']}" if v.get("ukf") else ""
-        lines.append(f"  [{state}] {v['claim']} (error on {v['error_on']}{extra})")
-    return Result("study", summary, {"study": study.name, "options": opts.to_dict()}, lines=lines[:15])
+    from workbench.experiments.run import run_named_study
+    return run_named_study(name, out=out, progress=progress, **options)
 
 
 def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: str | None = None,

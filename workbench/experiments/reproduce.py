@@ -422,7 +422,7 @@ CLAIMS: tuple[Claim, ...] = (
 
 
 def _run(run: Run, size: str, progress: bool):
-    from workbench.api import run_experiment, run_study
+    from workbench.experiments.run import run_named_experiment as run_experiment, run_named_study as run_study
     import tempfile
 
     if run.kind == "study":

@@ -363,7 +363,7 @@ def _run_compare(run: dict) -> dict[str, Any]:
 
 
 def _run_experiment(run: dict, out: str | None) -> dict[str, Any]:
-    from workbench.api import run_experiment
+    from workbench.experiments.run import run_named_experiment as run_experiment
 
     folder = Path(out) if out else Path("results") / f"sweep-run-{run_id(run)}"
     options, context = _split_context(run.get("options", {}))
