@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -26,7 +28,10 @@ def test_rhc_step_writes_rows_with_ratios(tmp_path):
     methods = {(r["formulation"], r["solver"]) for r in rows}
     assert {("constrained", "ipopt"), ("embedded", "gradient-newton"), ("embedded", "newton-compiled")} <= methods
     ipopt = next(r for r in rows if (r["formulation"], r["solver"]) == ("constrained", "ipopt"))
-    assert ipopt["ratio_vs_constrained_ipopt"] == 1.0
+    for r in rows:  # every ratio is IPOPT's median over the row's, measured in this one run
+        assert r["ratio_vs_constrained_ipopt"] == pytest.approx(ipopt["median_s"] / r["median_s"])
+    newton = next(r for r in rows if r["solver"] == "newton-compiled")
+    assert newton["cost_gap_median"] <= 1e-6  # the fast method reaches the same optimum
 
 
 def test_closed_loop_writes_runs_with_real_time_factors(tmp_path):

@@ -64,16 +64,20 @@ def test_vdp_short_adaptive_beats_ctc():
 
 
 def test_vdp_antiwindup_keeps_signals_bounded_and_windup_without(tmp_path):
-    out = {}
+    out, rms = {}, {}
     for antiwindup in (True, False):
         folder = tmp_path / ("on" if antiwindup else "off")
-        run("vdp-saturation", folder, steps=4000, amplitude="big", antiwindup=antiwindup)
+        rms[antiwindup] = run("vdp-saturation", folder, steps=4000, amplitude="big", antiwindup=antiwindup)[
+            "rms_error_nominal"][0]
         out["on" if antiwindup else "off"] = json.loads((folder / "metrics.json").read_text())["adaptive"]
     on, off = out["on"], out["off"]
-    assert on["max_abs_error_integral"][0] <= 0.05 + 1e-12
-    assert on["max_abs_qdd_model_input"][0] < 1e3
+    # the drive saturates at the big amplitude, so the scheme engages: the integral reaches its clamp …
+    assert on["max_abs_error_integral"][0] == pytest.approx(0.05, rel=1e-9)
+    # … without the scheme the integral and the deformed acceleration wind up …
+    assert off["max_abs_error_integral"][0] > 5 * 0.05
     assert off["max_abs_qdd_deformed"][0] > 10 * on["max_abs_qdd_deformed"][0]
-    assert off["max_abs_error_integral"][0] > 5 * on["max_abs_error_integral"][0]
+    # … and the tracking suffers for it (measured: RMS 0.78 m with the scheme, 1.17 m without)
+    assert rms[True] < 0.8 * rms[False]
 
 
 class _NaNController:

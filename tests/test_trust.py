@@ -194,3 +194,32 @@ def test_horizon_problem_rejects_bad_sizes(horizon, dt):
         wb.HorizonProblem(model, horizon, 1e-3, lambda q, r: ca.sumsqr(q - r))
     with pytest.raises(ValueError):
         wb.HorizonProblem(model, 6, dt, lambda q, r: ca.sumsqr(q - r))
+
+
+def test_report_on_an_incomplete_folder_says_so(tmp_path):
+    unfinished = tmp_path / "study-x"
+    (unfinished / "runs").mkdir(parents=True)
+    (unfinished / "runs" / "a.json").write_text("{}")
+    with pytest.raises(ValueError, match="incomplete.*1 runs stored.*resume"):
+        render(unfinished)
+    interrupted = tmp_path / ".run.partial-abc"
+    interrupted.mkdir()
+    with pytest.raises(ValueError, match="incomplete: a save that was interrupted"):
+        render(interrupted)
+
+
+def test_a_result_folder_appears_whole(tmp_path, monkeypatch):
+    """Result.save writes into a hidden temporary folder and renames it: a failure half-way
+    leaves no folder under the final name (and no temporary one)."""
+    res = wb.run_experiment("toy-gram-schmidt", rounds=1, progress=False, figures=False)
+    import workbench.report.renderers as renderers
+
+    def broken(folder):
+        raise RuntimeError("disk full")
+    monkeypatch.setattr(renderers, "render_kind", lambda folder, kind: broken(folder))
+    with pytest.raises(RuntimeError):
+        res.save(tmp_path / "out")
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    folder = res.save(tmp_path / "out")
+    assert {"config.json", "summary.json", "history.csv", "report.md", "report.html"} <= {p.name for p in folder.iterdir()}

@@ -96,8 +96,8 @@ class Result:
         def write(tmp: Path) -> None:
             self._write(tmp)
             if report:
-                from workbench.report.renderers import render
-                render(tmp)
+                from workbench.report import renderers
+                renderers.render_kind(tmp, self.kind)
         return write_folder(folder, write)
 
     def _write(self, folder: Path) -> None:

@@ -211,7 +211,7 @@ class UKFEstimator:
             raise ValueError(f"noise_std: must be finite and ≥ 0, got {noise_std!r}")
         if config.q_noise == "model" and sigma_a is None:
             raise ValueError("sigma_a: configuration with q_noise='model' needs the acceleration-error std σ_a")
-        self.model, self.config, self.dt = model, config, float(dt)
+        self.model, self.settings, self.dt = model, config, float(dt)
         self.params = model.parameter_values(variant)
         self.step_fn = _Buffered(euler_step_function(model, discretisation))
         self.qdd_fn = _Buffered(model.forward_dynamics)
@@ -237,17 +237,17 @@ class UKFEstimator:
         return x[:1].copy() if self.dim_z == 1 else np.array([x[1], x[0]])
 
     def _process_covariance(self) -> np.ndarray:
-        if self.config.q_noise == "model":
+        if self.settings.q_noise == "model":
             return Q_discrete_white_noise(dim=2, dt=self.dt, var=float(self.sigma_a) ** 2)
-        q_qd, q_q = self.config.q_noise  # thesis order [q̇, q]
+        q_qd, q_q = self.settings.q_noise  # thesis order [q̇, q]
         return np.diag([q_q, q_qd])
 
     def _measurement_covariance(self) -> np.ndarray:
-        if self.config.r_noise == "actual":
+        if self.settings.r_noise == "actual":
             var = max(self.noise_std**2, self.r_floor)
             diag = [var] if self.dim_z == 1 else [max(2 * self.noise_std**2 / self.dt**2, self.r_floor), var]
             return np.diag(diag)
-        return np.diag(self.config.r_noise)
+        return np.diag(self.settings.r_noise)
 
     # ------------------------------------------------------------------ running
     @property
@@ -291,7 +291,7 @@ class UKFEstimator:
         return {"type": "ukf", **self.report()}
 
     def report(self) -> dict:
-        return {"config": self.config.config(), "Q": self.ukf.Q.tolist(), "R": self.ukf.R.tolist(),
+        return {"config": self.settings.config(), "Q": self.ukf.Q.tolist(), "R": self.ukf.R.tolist(),
                 "discretisation": self.discretisation, "cholesky_failures": self.sqrt.failures,
                 "cholesky_repairs": self.sqrt.repairs, "resets": self.resets,
                 "messages": list(self.sqrt.messages)}

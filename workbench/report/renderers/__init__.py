@@ -28,7 +28,7 @@ from workbench.report.renderers import comparison, experiment, reproduce, simula
 from workbench.report.renderers.registry import RENDERERS, register_renderer
 from workbench.report.renderers.simulation import simulation_logs
 
-__all__ = ["render", "detect_kind", "renderers", "register_renderer", "RENDERERS"]
+__all__ = ["render", "render_kind", "detect_kind", "renderers", "register_renderer", "RENDERERS"]
 
 
 def renderers() -> list[str]:
@@ -41,6 +41,9 @@ def detect_kind(folder: str | Path) -> str:
     folder = Path(folder)
     if not folder.is_dir():
         raise ValueError(f"report: no such folder {str(folder)!r}")
+    if ".partial-" in folder.name:
+        raise ValueError(f"report: {folder} is incomplete: a save that was interrupted (the finished folder would "
+                         "have its name without '.partial-…'); run the experiment again")
     if (folder / "config.json").is_file():
         kind = read_config(folder).get("kind")
         if kind is not None:
@@ -50,12 +53,21 @@ def detect_kind(folder: str | Path) -> str:
             return kind
     if (folder / "study.json").is_file():
         return "study"
+    if (folder / "runs").is_dir():
+        done = sum(1 for p in (folder / "runs").glob("*.json") if not p.name.startswith("."))
+        raise ValueError(f"report: {folder} is incomplete: a study or sweep that has not finished ({done} runs "
+                         "stored in runs/); run the same command again to resume, then report")
     if simulation_logs(folder):
         return "simulation"
     if any(p for p in folder.glob("*.json") if not p.name.startswith(".")):
         return "experiment"
     raise ValueError(f"report: {folder} has no config.json with a 'kind', no simulation logs and no JSON results "
                      "(not a saved run)")
+
+
+def render_kind(folder: str | Path, kind: str) -> Path:
+    """Render a folder whose kind is known (a result being saved, still under its temporary name)."""
+    return RENDERERS.get(kind)(Path(folder))
 
 
 def render(folder: str | Path) -> Path:
