@@ -220,6 +220,11 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
     n_steps = int(steps or (scen.steps if horizon else repeats))
 
     runners, skipped = [], []
+    listed = {m.formulation for m in candidates}
+    for name in FORMULATIONS.names():  # a formulation the problem rules out is named, with the reason
+        ok, why = FORMULATIONS.get(name).applies_to(problem)
+        if name not in listed and not ok and not methods:
+            skipped.append({"method": f"{name}/*", "reason": why})
     for m in candidates:
         ok, why = FORMULATIONS.get(m.formulation).applies_to(problem)
         if not ok:
