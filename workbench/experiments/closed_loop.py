@@ -28,6 +28,7 @@ from workbench.experiments.result import ExperimentResult
 from workbench.loop.compiled import simulate_compiled, why_not_compiled
 from workbench.loop.log import error_metrics
 from workbench.loop.simulate import RunLog, simulate
+from workbench.report.document import duration
 from workbench.report.figures.closed_loop import closed_loop_figures
 
 __all__ = ["ClosedLoopRun", "ClosedLoopOptions", "RHCOptions", "summarize", "extra_metrics", "run_closed_loop",
@@ -216,18 +217,11 @@ def compact_lines(name: str, summaries: dict[str, dict]) -> list[str]:
         lines.append(f"{name} {s['scenario']} {label.replace('_', '-')}: {s['steps']} steps of {s['dt']:g} s, "
                      f"{state}, wall {s['wall_time_s']:.2f} s")
         lines.append(f"  RMS q^O − q  {_fmt(s['rms_error_optimized'], 3)}   RMS q^N − q  {_fmt(s['rms_error_nominal'], 3)}")
-        solve = (f", RHC solve median {_duration(s['solve_time_median_s'])}, failed solves {s['failed_solves']}"
+        solve = (f", RHC solve median {duration(s['solve_time_median_s'])}, failed solves {s['failed_solves']}"
                  if s["solve_time_median_s"] else "")
         lines.append(f"  max |F| exerted {_fmt(s['max_abs_force'], 3)}{solve}")
     return lines
 
-
-def _duration(seconds: float) -> str:
-    if seconds >= 1:
-        return f"{seconds:.2f} s"
-    if seconds >= 1e-3:
-        return f"{seconds * 1e3:.3g} ms"
-    return f"{seconds * 1e6:.3g} µs"
 
 
 def _fmt(values, digits: int = 4) -> str:

@@ -39,7 +39,7 @@ from workbench.core.io import atomic_write_json, atomic_write_text
 from workbench.core.solvers import SOLVERS, prepared
 from workbench.experiments.result import Result
 from workbench.experiments.verdict import comparison_verdict
-from workbench.report.document import speed_ratio
+from workbench.report.document import duration, speed_ratio
 
 __all__ = ["Comparison", "compare", "default_methods", "select_methods", "replay_instances"]
 
@@ -120,7 +120,7 @@ class Comparison(Result):
             if ratio not in ("as fast", "n/a") and ref:
                 ratio = f"{ratio} than constrained/ipopt"
             gap = "n/a" if v["cost_gap"] is None else f"{v['cost_gap']:.1e}"
-            head = (f"verdict: fastest converged method {v['fastest']} ({_duration(t[v['fastest']])} per solve, "
+            head = (f"verdict: fastest converged method {v['fastest']} ({duration(t[v['fastest']])} per solve, "
                     f"{ratio}, cost gap {gap})")
         failed = f"; failed: {', '.join(v['failed'])}" if v["failed"] else "; every method converged"
         return head + failed
@@ -348,10 +348,3 @@ def machine_info() -> dict[str, Any]:
             "osqp": getattr(osqp, "__version__", "?"), "pandas": pd.__version__,
             "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
 
-
-def _duration(seconds: float) -> str:
-    if seconds >= 1:
-        return f"{seconds:.2f} s"
-    if seconds >= 1e-3:
-        return f"{seconds * 1e3:.3g} ms"
-    return f"{seconds * 1e6:.3g} µs"

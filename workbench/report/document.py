@@ -18,7 +18,7 @@ import pandas as pd
 from workbench.core.io import atomic_write_bytes, atomic_write_text
 
 __all__ = ["Document", "GENERATED_PREFIX", "TOLERANCE_KEYS", "timing_table", "fmt", "us", "cell", "flatten",
-           "dist_row", "machine_table", "fig_bytes", "speed_ratio"]
+           "dist_row", "machine_table", "fig_bytes", "speed_ratio", "duration"]
 
 GENERATED_PREFIX = "generated "
 TOLERANCE_KEYS = re.compile(r"(tol|eps|gtol|xtol|ftol|max_iter|alpha|a1|a2|beta)", re.I)
@@ -285,6 +285,15 @@ def dist_row(label: str, v: np.ndarray) -> list[str]:
         return [label, "0", "n/a", "n/a", "n/a", "n/a", "n/a"]
     return [label, str(v.size), us(np.median(v)), us(np.percentile(v, 95)), us(v.min()), us(v.max()),
             fmt(float(v.sum()), "{:.3f}")]
+
+
+def duration(seconds: float) -> str:
+    """A time with a unit a reader takes in at once: 2.31 s, 4.5 ms, 9.03 µs."""
+    if seconds >= 1:
+        return f"{seconds:.2f} s"
+    if seconds >= 1e-3:
+        return f"{seconds * 1e3:.3g} ms"
+    return f"{seconds * 1e6:.3g} µs"
 
 
 def speed_ratio(time: float | None, reference: float | None) -> str:
