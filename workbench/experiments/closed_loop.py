@@ -91,7 +91,7 @@ class RHCOptions(ClosedLoopOptions):
         super().check()
         from workbench.core.formulations import FORMULATIONS
         from workbench.core.solvers import SOLVERS
-        if self.solver not in SOLVERS:
+        if self.solver is not None and self.solver not in SOLVERS:
             raise ValueError(f"solver: unknown solver {self.solver!r}; known: {', '.join(SOLVERS.names())}")
         if self.formulation not in FORMULATIONS:
             raise ValueError(f"formulation: unknown formulation {self.formulation!r}; known: "

@@ -37,6 +37,7 @@ from workbench.experiments.options import option
 from workbench.blocks.control import AbstractRotation, AdaptiveTracker, ComputedTorque, KinematicBlock
 from workbench.blocks.filters import ThirdOrderLowPass
 from workbench.core.model import Model
+from workbench.core.solvers import SOLVERS
 from workbench.blocks.plant import Plant
 from workbench.core.problem import HorizonProblem
 from workbench.loop.rhc import RecedingHorizon, RHCTracking
@@ -122,6 +123,12 @@ class ScaraRHCOptions(RHCOptions):
 
     set: int = option(1, "parameter set: 1 {dt 1e-4, 4000 steps, HL 12} or 2 {dt/2, 2× the steps, 2× HL}",
                       choices=(1, 2))
+    solver: str | None = option(None, "RHC solver (None: the set's: gradient-newton, the thesis' GD→Newton, for set 1; "
+                                "riccati-newton for set 2, whose dense HL = 24 Newton cannot be compiled — the Riccati "
+                                "recursion takes the same exact Newton step in O(HL))")
+    loop: str = option("auto", "python: the blocks as Python objects; compiled: the whole control cycle as one compiled "
+                       "Function (solvers with a whole-solve Function: newton-compiled, riccati-newton); auto: compiled "
+                       "where the solver allows it", choices=("python", "compiled", "auto"))
     alpha_min: float = option(TABLE_3_5["alpha_min"], "α_min, Table 3.5's 'stopping limit in minimum seeking' (1e-2; "
                               "1e-1 in §3.3.2 II/III), read as gradient-newton's step_stop, the smallest accepted "
                               "damped Newton step", low=0.0, low_open=True)
@@ -150,12 +157,15 @@ def make_run(opts: ScaraRHCOptions, adaptive: bool) -> ClosedLoopRun:
     problem = build(opts.set, opts.delta_u)
     model, dt = problem.model, problem.dt
     options = dict(opts.solver_options)
-    if opts.solver == "gradient-newton":
+    solver = opts.solver or ("gradient-newton" if opts.set == 1 else "riccati-newton")
+    if solver == "gradient-newton":
         options.setdefault("step_stop", opts.alpha_min)
         options.setdefault("max_iter", opts.max_iter)
-    if opts.solver in ("gradient-newton", "gradient-descent"):
+    if solver in ("gradient-newton", "gradient-descent"):
         options.setdefault("jit", opts.jit == "on" or (opts.jit == "auto" and problem.horizon <= 12))
-    rhc = RecedingHorizon(problem, opts.formulation, opts.solver, options, mode=opts.mode)
+    elif "jit" in SOLVERS.get(solver).options:  # a build that does not grow with HL: compiled unless told off
+        options.setdefault("jit", opts.jit != "off")
+    rhc = RecedingHorizon(problem, opts.formulation, solver, options, mode=opts.mode)
     kin = KinematicBlock(opts.Lambda, dt, 4, "PID", qdd_max=c["qdd_max_k"])
     deformation = AbstractRotation(opts.R_a, opts.lambda_a, qdd_max=c["qdd_max_a"], perp=opts.perp) if adaptive else None
     tracker = AdaptiveTracker(kin, ComputedTorque(model, "approximate"), deformation)
