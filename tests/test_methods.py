@@ -227,10 +227,7 @@ def _registries() -> dict[str, Registry]:
 
 # Plug-ins without a test yet, in code other sessions are moving now; (registry kind, name),
 # shrink-only: an entry that gets a test (or disappears) fails test_every_plugin_is_named_by_a_test.
-NOT_YET_TESTED = {
-    ("experiment", "vdp-noise-affine"),  # chapter-4 code being split into a package (branch grid)
-    ("study", "vdp-noise-affine"),
-}
+NOT_YET_TESTED: set[tuple[str, str]] = set()  # every plug-in is named by a test
 
 
 def test_every_plugin_is_named_by_a_test():
