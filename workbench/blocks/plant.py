@@ -14,7 +14,11 @@ deformations feed back.
 Interface (used by :mod:`workbench.loop.simulate` and by the noise / identification helpers):
 ``Plant.reset(x0)``, ``Plant.step(Q) -> x``, attributes ``x, q, qd, qdd_real, applied_force,
 disturbance_force``, ``Plant.parameters`` (swap with :meth:`Plant.set_parameters`),
-``Plant.hidden_state()`` (e.g. the LuGre z, for logs only).
+``Plant.hidden_state()`` (e.g. the LuGre z, for logs only), ``Plant.signals()`` (what the loop
+logs after a step).
+
+:class:`KinematicPlant` is the first-order plant of the inverse-kinematics runs: x = q, the
+control is q̇, q ← q + Δt q̇.
 """
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ import numpy as np
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.model import Model
 
-__all__ = ["LuGreFriction", "ActuatorLimit", "Plant", "TABLE_3_3", "TABLE_3_8"]
+__all__ = ["LuGreFriction", "ActuatorLimit", "Plant", "KinematicPlant", "TABLE_3_3", "TABLE_3_8"]
 
 # Table 3.3 (Furuta, §3.3.1.1) and Table 3.8 (van der Pol, §3.5.1.1): LuGre parameters of (3.30).
 TABLE_3_3 = {"sigma0": 20.0, "sigma1": 8.0, "F_C": 2.2, "F_S": 1.1, "F_v": 0.3, "v_s": 0.5}
@@ -256,8 +260,64 @@ class Plant:
             out.update(d.hidden_state())
         return out
 
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return tuple(self.model.coordinates)
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """What the closed loop logs of the last step (:data:`workbench.loop.signals.PLANT` and
+        the hidden state)."""
+        return {"force_applied": self.applied_force, "qdd_real": self.qdd_real,
+                "disturbance_force": self.disturbance_force, **self.hidden_state()}
+
     def config(self) -> dict:
         return {"model": self.model.name, "dt": self.dt,
                 "parameters": dict(zip(self.model.parameter_names, self.parameters.tolist())),
                 "disturbances": [d.config() for d in self.disturbances],
                 "actuator_limit": None if self.actuator_limit is None else self.actuator_limit.config()}
+
+
+class KinematicPlant:
+    """The kinematic plant of the IK runs (§2.2, §3.4): the state is the joint position x = q, the
+    control the joint rate q̇, advanced by explicit Euler q ← q + Δt q̇ — the same update for every
+    IK method, so they compare head to head.
+
+    coordinates: joint names; x0: the start pose. ``qd`` is the rate of the last step (zero after
+    :meth:`reset`); there is no realized acceleration (``qdd_real`` is None) and nothing else to
+    log after a step. The control is logged as ``"qdot"``."""
+
+    control_name = "qdot"
+    qdd_real = None
+
+    def __init__(self, coordinates: Sequence[str], dt: float, x0: Sequence[float] | None = None) -> None:
+        self.coordinates = tuple(str(c) for c in coordinates)
+        if not self.coordinates:
+            raise ValueError("coordinates: a kinematic plant needs at least one joint")
+        self.dt = _positive("dt", dt)
+        self.reset(np.zeros(len(self.coordinates)) if x0 is None else x0)
+
+    def reset(self, x0: Sequence[float]) -> np.ndarray:
+        x = np.asarray(x0, dtype=float).reshape(-1)
+        if x.size != len(self.coordinates) or not np.all(np.isfinite(x)):
+            raise ValueError(f"x0: expected {len(self.coordinates)} finite joint positions, got {x0}")
+        self.x = x.copy()
+        self.qd = np.zeros(x.size)
+        return self.x
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.x
+
+    def step(self, qdot: Sequence[float]) -> np.ndarray:
+        qdot = np.asarray(qdot, dtype=float).reshape(-1)
+        if qdot.size != self.x.size:
+            raise ValueError(f"qdot: expected {self.x.size} joint rates, got {qdot.size}")
+        self.x = self.x + self.dt * qdot
+        self.qd = qdot.copy()
+        return self.x
+
+    def signals(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def config(self) -> dict:
+        return {"type": "kinematic", "coordinates": list(self.coordinates), "dt": self.dt}

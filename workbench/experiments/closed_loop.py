@@ -25,9 +25,8 @@ import numpy as np
 from workbench.experiments.base import RunContext
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import ExperimentResult
-from workbench.loop.compiled import simulate_compiled, why_not_compiled
 from workbench.loop.log import error_metrics
-from workbench.loop.simulate import RunLog, simulate
+from workbench.loop.simulate import NotApplicable, RunLog, simulate
 from workbench.report.document import duration
 from workbench.report.figures.closed_loop import closed_loop_figures
 
@@ -182,17 +181,14 @@ def run_closed_loop(name: str, options: ClosedLoopOptions, context: RunContext,
                   "options": options.to_dict(), "plant": run.plant.config(), "controller": run.controller.config(),
                   "x0": np.asarray(run.x0).tolist(), **run.config}
         progress = context.label(f"{name} ({label})")
-        loop = getattr(options, "loop", "python")
-        reason = why_not_compiled(run.controller, run.sensor, run.filter) if loop != "python" else "not asked for"
-        if loop == "compiled" and reason is not None:
-            raise ValueError(f"loop compiled: {reason}")
-        if reason is None:
-            log = simulate_compiled(run.plant, run.controller, run.steps, run.x0, progress=progress, config=config)
-        else:
-            if loop == "auto":
-                notes.append(f"{label}: loop auto ran the Python loop ({reason})")
-            log = simulate(run.plant, run.controller, run.steps, run.x0, sensor=run.sensor, filter=run.filter,
-                           progress=progress, config=config)
+        loop = getattr(options, "loop", "python")  # the stepper of the one driver
+        try:
+            log = simulate(run.plant, run.controller, run.steps, run.x0, stepper=loop, sensor=run.sensor,
+                           filter=run.filter, progress=progress, config=config)
+        except NotApplicable as exc:
+            raise ValueError(f"loop {loop}: {exc.reason}") from None
+        if "loop_fallback" in log.config:
+            notes.append(f"{label}: loop auto ran the Python loop ({log.config['loop_fallback']})")
         summaries[label] = summarize(log, run.scenario)
         metrics[label] = extra_metrics(log, options.skip)
         logs[label] = log

@@ -1,6 +1,8 @@
-"""Run logs on disk and the error metrics of the reports.
+"""Closed-loop logs: the :class:`RunLog`, on disk, and the error metrics of the reports.
 
-* :func:`save_log` writes a :class:`~workbench.loop.simulate.RunLog` as ``NAME.nc`` (xarray/netCDF,
+* :class:`RunLog` — what :func:`workbench.loop.simulate.simulate` returns: time, signals by name
+  (the names of :mod:`workbench.loop.signals`), status and stop record, configuration.
+* :func:`save_log` writes a RunLog as ``NAME.nc`` (xarray/netCDF,
   labelled time × joint) and its full configuration as ``NAME.config.json``; both atomically
   (written to a temporary file in the same folder, then renamed), so a file is complete or absent.
 * :func:`load_log` reads them back into a RunLog.
@@ -12,15 +14,85 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from workbench.core.io import atomic_write_json, to_jsonable
-from workbench.loop.simulate import RunLog
+from workbench.loop.signals import SIGNALS
 
-__all__ = ["save_log", "load_log", "rms", "mae", "mse", "value_range", "error_metrics", "tracking_error"]
+__all__ = ["RunLog", "save_log", "load_log", "rms", "mae", "mse", "value_range", "error_metrics", "tracking_error"]
+
+
+@dataclass
+class RunLog:
+    """A closed-loop log: ``time`` (s) and ``signals`` name → array (steps × …), plus metadata.
+
+    coordinates: joint names (the ``joint`` dimension of every nq-sized signal);
+    status: "completed" | "stopped"; stop: {"step", "time", "signal", "reason"} when stopped;
+    config: the full configuration of the run (saved alongside by :func:`save_log`), with
+    ``"loop"``: the stepper that ran it; step_time: wall time of every step (s).
+    A text signal (e.g. an IK solve's status) is an array of strings.
+    """
+
+    time: np.ndarray
+    signals: dict[str, np.ndarray]
+    coordinates: tuple[str, ...]
+    dt: float
+    status: str = "completed"
+    stop: dict[str, Any] | None = None
+    config: dict[str, Any] = field(default_factory=dict)
+    wall_time: float = 0.0
+    step_time: np.ndarray | None = None
+
+    @property
+    def steps(self) -> int:
+        return int(self.time.size)
+
+    @property
+    def finite(self) -> bool:
+        return self.status == "completed"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.signals:
+            raise KeyError(f"signal {name!r} not in the log; logged: {sorted(self.signals)}")
+        return self.signals[name]
+
+    def to_dataset(self):
+        """The log as an ``xarray.Dataset`` with labelled dimensions (time × joint); every signal
+        of :data:`~workbench.loop.signals.SIGNALS` carries its meaning and unit as attributes."""
+        import xarray as xr
+
+        nq = len(self.coordinates)
+        data_vars = {}
+        for name, arr in self.signals.items():
+            if arr.ndim == 1:
+                data_vars[name] = (("time",), arr)
+            elif arr.ndim == 2 and arr.shape[1] == nq:
+                data_vars[name] = (("time", "joint"), arr)
+            else:
+                dims = ("time",) + tuple(f"{name}_dim{i}" for i in range(1, arr.ndim))
+                data_vars[name] = (dims, arr)
+        if self.step_time is not None:
+            data_vars["step_wall_time"] = (("time",), self.step_time)
+        ds = xr.Dataset(data_vars, coords={"time": self.time, "joint": list(self.coordinates)})
+        ds["time"].attrs["units"] = "s"
+        for name in self.signals:
+            if name in SIGNALS:
+                ds[name].attrs.update({"long_name": SIGNALS[name].meaning, "units": SIGNALS[name].unit})
+        ds.attrs.update({"dt": self.dt, "status": self.status, "wall_time_s": self.wall_time})
+        if self.stop:
+            ds.attrs.update({f"stop_{k}": str(v) for k, v in self.stop.items()})
+        return ds
+
+    def summary(self) -> str:
+        s = f"{self.steps} steps, dt = {self.dt:g} s, {self.status}"
+        if self.stop:
+            s += (f": stopped at step {self.stop['step']} (t = {self.stop['time']:.6g} s), "
+                  f"signal {self.stop['signal']!r}: {self.stop['reason']}")
+        return s
 
 
 def save_log(log: RunLog, folder: str | os.PathLike, name: str = "log", config: dict | None = None) -> Path:

@@ -3,7 +3,7 @@
 :class:`RecedingHorizon` solves one :class:`~workbench.core.problem.HorizonProblem` per cycle with any
 formulation × solver of the core (built once; the initial state, the reference window and the
 model parameters are NLP parameters), warm-started by shifting its own previous controls
-(u(2..M), u(M) repeated) through ``nlp.guess_from_controls``.
+(u(2..M), u(M) repeated, :func:`workbench.loop.warmstart.shift`) through ``nlp.guess_from_controls``.
 
 Modes
 -----
@@ -15,11 +15,13 @@ Modes
 
 Failures
 --------
-A solve that raises or returns non-finite values is *failed*: it is logged (``failed``, status,
-message) and replaced by the shifted previous solution, and the run continues. A solve that only
+A solve that raises or returns non-finite values is *failed* (:func:`~workbench.loop.warmstart.solve_failed`):
+it is logged (``failed``, status, message) and replaced by its warm start, the shifted previous
+solution (:func:`~workbench.loop.warmstart.fall_back`), and the run continues. A solve that only
 hits its iteration limit is *not converged*: its (improved) iterate is used and counted apart.
 
-:class:`RHCTracking` is the controller of Fig. 3.15 for :func:`workbench.loop.simulate.simulate`:
+:class:`RHCTracking` is the controller of Fig. 3.15 for :func:`workbench.loop.simulate.simulate`
+(either stepper: the Python blocks, or the cycle compiled whole by :mod:`workbench.loop.compiled`):
 RHC → optional third-order smoothing (3.32) → :class:`~workbench.blocks.control.AdaptiveTracker`
 (or, with ``apply="optimized-force"``, the optimized force u(1) exerted directly).
 """
@@ -36,6 +38,8 @@ from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations import build_nlp
 from workbench.core.problem import HorizonProblem
 from workbench.core.solvers import prepared
+from workbench.loop.signals import SOLVE, solve_row
+from workbench.loop.warmstart import fall_back, shift, solve_failed
 
 __all__ = ["HorizonStep", "RecedingHorizon", "RHCTracking"]
 
@@ -118,7 +122,7 @@ class RecedingHorizon:
     def _shifted(self, p: np.ndarray) -> np.ndarray:
         if self.U is None:  # first step: zero controls, mapped by each formulation (states by roll-out)
             return np.zeros((self.problem.model.nu, self.problem.n_controls))
-        return np.concatenate([self.U[:, 1:], self.U[:, -1:]], axis=1)
+        return shift(self.U)
 
     def _pack(self, x1: np.ndarray, t: float) -> np.ndarray:
         """``problem.pack(x1, problem.reference_window(reference, t), parameters)`` without
@@ -170,22 +174,20 @@ class RecedingHorizon:
         U_guess = self._shifted(p)
         w0 = self.nlp.guess_from_controls(U_guess, p)
         tic = time.perf_counter()
-        failed, status, message, iterations, converged = False, "", "", 0, False
+        solution, status, message, iterations, converged = None, "", "", 0, False
         try:
             res = self._solve(w0, p)
             status, message, iterations = res.status, res.message, res.iterations
-            if not res.finite or res.status == "non_finite":
-                failed = True
-            else:
+            if not solve_failed(res):
                 converged = bool(res.success)
-                U, cost = np.asarray(res.u, float), float(res.cost)
+                solution = (np.asarray(res.u, float), float(res.cost))
         except Exception as exc:  # logged and replaced by the shifted previous solution
-            failed, status, message = True, "exception", f"{type(exc).__name__}: {exc}"
+            status, message = "exception", f"{type(exc).__name__}: {exc}"
         solve_time = time.perf_counter() - tic
+        failed = solution is None
+        U, cost = fall_back(not failed, solution, (U_guess, float("nan")))
         if failed:
             self.failed_solves += 1
-            U = U_guess
-            cost = float("nan")
         elif not converged:
             self.not_converged += 1
         cyc = self._cycle
@@ -263,12 +265,8 @@ class RHCTracking:
         x_meas = np.concatenate([measurement.q, measurement.qd]) if self.rhc.mode == "classic" else None
         h = self.rhc.step(t, x_meas)
         sig = {"q_nominal": np.asarray(self.nominal(t), float), "q_optimized": h.q_opt, "qd_optimized": h.qd_opt,
-               "qdd_optimized": h.qdd_opt, "force_optimized": h.force_opt, "solve_time": h.solve_time,
-               "solve_failed": float(h.failed), "solve_converged": float(h.converged),
-               "solve_iterations": float(h.iterations),
-               # log10(1 + J): costs of 1e12 and more are normal here (C_u = 1e4 penalties) and must not
-               # trip the simulation's divergence check; 0 where the solve failed (see solve_failed)
-               "solve_cost_log10": float(np.log10(1.0 + h.cost)) if np.isfinite(h.cost) and h.cost >= 0 else 0.0}
+               "qdd_optimized": h.qdd_opt, "force_optimized": h.force_opt}
+        sig.update(zip(SOLVE, solve_row(h.solve_time, h.failed, h.converged, h.iterations, h.cost)))
         if self.smoother is not None:
             qs, qds, qdds = self.smoother.output
             self.smoother.step(h.q_opt)

@@ -1,284 +1,287 @@
-"""Fixed-step closed loop: plant → sensor hook → filter → controller → log.
+"""The fixed-step closed loop — ONE driver for every run: plant → stepper (controller) → plant step → observer → log.
 
 One step k (t_k = t0 + k·Δt) of :func:`simulate`:
 
-1. read the plant state (q, q̇) at t_k and the realized acceleration q̈^Real of the last step
-   (the response to the previous control, fed back by the FPI deformations);
-2. ``sensor(k, q)`` → q_o (e.g. :class:`workbench.blocks.sensors.Sensor`, or a callable; default q_o = q);
-3. ``filter.step(q_o)`` → (q, q̇, q̈) estimates (e.g. :class:`~workbench.blocks.filters.ThirdOrderLowPass`);
-   without a filter the controller gets q_o, the exact q̇ and the last q̈^Real;
-4. ``controller.step(t_k, Measurement) -> (Q, signals)``;
-5. ``plant.step(Q)``; every signal is logged against t_k.
+1. the stepper computes the control u of step k and the controller's signals
+   (:mod:`workbench.loop.steppers`: the Python blocks — sensor → filter → controller — or the
+   RHC + tracking cycle as one compiled Function; ``stepper="auto"`` picks the compiled one
+   where it applies and records why not in ``config["loop_fallback"]``);
+2. ``plant.step(u)``; the plant's signals of the step (``plant.signals()``: applied force,
+   q̈^Real, disturbances, hidden state) join the row;
+3. ``observer(k, t_k + Δt, plant)`` (optional) measures after the step, e.g. the task-space
+   pose of an IK run; its signals join the row;
+4. the row is logged against t_k.
 
-A controller is any object with ``reset()`` and ``step(t, measurement) -> (Q, dict of signals)``
-(e.g. :class:`workbench.blocks.control.ReferenceTracking`, :class:`workbench.loop.rhc.RHCTracking`).
+A controller is any object with ``reset()`` and ``step(t, measurement) -> (u, dict of signals)``
+(e.g. :class:`workbench.blocks.control.ReferenceTracking`, :class:`workbench.loop.rhc.RHCTracking`,
+the IK methods of :mod:`workbench.loop.ik`); ``prepare()``, where it has one, runs before the
+clock starts. A plant has ``dt``, ``x``, ``q``, ``qd``, ``qdd_real`` (None where it has none),
+``reset(x0)``, ``step(u)``, ``signals()``, and its joint names as ``coordinates`` or
+``model.coordinates`` (:class:`workbench.blocks.plant.Plant`, :class:`~workbench.blocks.plant.KinematicPlant`).
 
-Failures: if a controller signal, the force or the new plant state is non-finite (or exceeds
-``divergence_limit``) or the controller raises, the run stops and :class:`RunLog` records the
-step, the time, the signal and the reason; the log keeps every step before it.
+Stop rules (the same for every stepper): a non-finite value or one beyond ``divergence_limit``
+in the controller's signals or the control (checked before the plant sees it), in the plant's
+signals or its new state ("x_next"), or in the observer's signals stops the run; so does an
+exception of the controller ("controller"), the plant ("plant") or the observer ("observer").
+:class:`RunLog` records the step, the time, the signal and the reason, and keeps every step
+before it. Text signals (str values) are logged, never checked.
+
+Speed: once the first row is known, every signal of its layout is a view into one preallocated
+(steps × width) block; a stepper writes its part of a row in place and each check is one
+max|·| over a contiguous slice (the per-signal search only runs when something is wrong). A step
+whose signal names differ from the first row's takes the general path (same results).
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+import warnings
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["Measurement", "RunLog", "simulate"]
+from workbench.loop.log import RunLog
+from workbench.loop.steppers import STEPPERS, Measurement, NotApplicable, choose
+
+__all__ = ["Measurement", "RunLog", "NotApplicable", "STEPPERS", "simulate"]
+
+CONTROL, PLANT, OBSERVED = 0, 1, 2
+_EMPTY: Mapping[str, Any] = {}  # never written to
 
 
-@dataclass
-class Measurement:
-    """What the controller sees at t_k: q, q̇ and the response q̈ of the previous cycle (None at k = 0)."""
+class _Rows:
+    """The log while it runs: signals by name, laid out in one block once the first row is known."""
 
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray | None
-    q_measured: np.ndarray | None = None
+    def __init__(self, steps: int, limit: float) -> None:
+        self.steps, self.limit = steps, limit
+        self.arrays: dict[str, np.ndarray] = {}
+        self.block: np.ndarray | None = None
+        self.parts: list[tuple[tuple, list, slice]] = []  # per part: names, views, columns
 
+    def fix(self, parts: Sequence[Mapping[str, Any]], scratch: int) -> bool:
+        """Lay the numeric signals of the first row's ``parts`` out in one block, in order, with
+        ``scratch`` columns after the plant part (the new state, checked but not logged); a text
+        signal gets an array of its own. Not where a name repeats across parts (False)."""
+        names = [n for part in parts for n in part]
+        if len(set(names)) != len(names):
+            return False
+        shapes = [[None if isinstance(v, str) else np.shape(np.asarray(v, dtype=float)) for v in part.values()]
+                  for part in parts]
+        width = sum(int(np.prod(sh)) for part in shapes for sh in part if sh is not None) + scratch
+        block = np.full((self.steps, width), np.nan)
+        offset, layout = 0, []
+        for i, (part, part_shapes) in enumerate(zip(parts, shapes)):
+            start, views = offset, []
+            for name, shape in zip(part, part_shapes):
+                if shape is None:  # text: an object array, written like a view
+                    view = np.full(self.steps, "", dtype=object)
+                else:
+                    size = int(np.prod(shape))
+                    view = block[:, offset:offset + size].reshape((self.steps,) + shape)
+                    offset += size
+                self.arrays[name] = view
+                views.append(view)
+            if i == PLANT:
+                offset += scratch
+            layout.append((tuple(part), views, slice(start, offset)))
+        self.block, self.parts = block, layout
+        return True
 
-@dataclass
-class RunLog:
-    """A closed-loop log: ``time`` (s) and ``signals`` name → array (steps × …), plus metadata.
+    def record(self, k: int, row: Mapping[str, Any]) -> None:
+        """The general path: row k by name (a new name gets its own array, NaN elsewhere)."""
+        for name, value in row.items():
+            arr = self.arrays.get(name)
+            if isinstance(value, str):
+                if arr is None:
+                    arr = self.arrays[name] = np.full(self.steps, "", dtype=object)
+                arr[k] = value
+                continue
+            val = np.asarray(value, dtype=float)
+            if arr is None:
+                arr = self.arrays[name] = np.full((self.steps,) + val.shape, np.nan)
+            arr[k] = val
 
-    coordinates: joint names (the ``joint`` dimension of every nq-sized signal);
-    status: "completed" | "stopped"; stop: {"step", "time", "signal", "reason"} when stopped;
-    config: the full configuration of the run (saved alongside by :mod:`workbench.loop.log`).
-    """
+    def bad(self, row: Mapping[str, Any]) -> tuple[str, str] | None:
+        """(signal, reason) of the first non-finite or diverged value of ``row``, or None."""
+        values = [np.ravel(np.asarray(v, dtype=float)) for v in row.values() if not isinstance(v, str)]
+        flat = np.concatenate(values) if values else np.zeros(0)
+        with np.errstate(invalid="ignore"):
+            peak = float(np.max(np.abs(flat))) if flat.size else 0.0
+        if peak <= self.limit:  # False for NaN
+            return None
+        for name, value in row.items():
+            if isinstance(value, str):
+                continue
+            val = np.asarray(value, dtype=float)
+            if not np.all(np.isfinite(val)):
+                return name, "non-finite value"
+            if np.any(np.abs(val) > self.limit):
+                return name, f"diverged (|value| > {self.limit:g})"
+        return None
 
-    time: np.ndarray
-    signals: dict[str, np.ndarray]
-    coordinates: tuple[str, ...]
-    dt: float
-    status: str = "completed"
-    stop: dict[str, Any] | None = None
-    config: dict[str, Any] = field(default_factory=dict)
-    wall_time: float = 0.0
-    step_time: np.ndarray | None = None
+    def row(self, k: int, part: int) -> dict[str, Any]:
+        names, views, _ = self.parts[part]
+        return {name: view[k] for name, view in zip(names, views)}
 
-    @property
-    def steps(self) -> int:
-        return int(self.time.size)
-
-    @property
-    def finite(self) -> bool:
-        return self.status == "completed"
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        if name not in self.signals:
-            raise KeyError(f"signal {name!r} not in the log; logged: {sorted(self.signals)}")
-        return self.signals[name]
-
-    def to_dataset(self):
-        """The log as an ``xarray.Dataset`` with labelled dimensions (time × joint)."""
-        import xarray as xr
-
-        nq = len(self.coordinates)
-        data_vars = {}
-        for name, arr in self.signals.items():
-            if arr.ndim == 1:
-                data_vars[name] = (("time",), arr)
-            elif arr.ndim == 2 and arr.shape[1] == nq:
-                data_vars[name] = (("time", "joint"), arr)
+    def signals(self, done: int) -> dict[str, np.ndarray]:
+        out = {}
+        for name, arr in self.arrays.items():
+            if arr.dtype == object:
+                out[name] = np.array([str(v) for v in arr[:done]], dtype=str)
             else:
-                dims = ("time",) + tuple(f"{name}_dim{i}" for i in range(1, arr.ndim))
-                data_vars[name] = (dims, arr)
-        if self.step_time is not None:
-            data_vars["step_wall_time"] = (("time",), self.step_time)
-        ds = xr.Dataset(data_vars, coords={"time": self.time, "joint": list(self.coordinates)})
-        ds["time"].attrs["units"] = "s"
-        ds.attrs.update({"dt": self.dt, "status": self.status, "wall_time_s": self.wall_time})
-        if self.stop:
-            ds.attrs.update({f"stop_{k}": str(v) for k, v in self.stop.items()})
-        return ds
-
-    def summary(self) -> str:
-        s = f"{self.steps} steps, dt = {self.dt:g} s, {self.status}"
-        if self.stop:
-            s += (f": stopped at step {self.stop['step']} (t = {self.stop['time']:.6g} s), "
-                  f"signal {self.stop['signal']!r}: {self.stop['reason']}")
-        return s
+                out[name] = np.ascontiguousarray(arr[:done])
+        return out
 
 
-def _call_sensor(sensor, k: int, q: np.ndarray) -> np.ndarray:
-    if sensor is None:
-        return q
-    fn = getattr(sensor, "measure", sensor)
-    return np.asarray(fn(k, q), dtype=float).reshape(-1)
+def _plant_writer(plant, names: tuple, views: list, x_cols: np.ndarray) -> Callable[[int], bool]:
+    """write(k) → whether the plant's signals of the step fit the layout (then written in place,
+    the new state into the scratch columns). A plant without disturbances has a fixed
+    disturbance force 0: only the applied force and q̈^Real change."""
+    if (names == ("force_applied", "qdd_real", "disturbance_force") and not getattr(plant, "disturbances", True)):
+        fa, qr, df = views
+        df[:] = 0.0
+
+        def write(k: int) -> bool:
+            fa[k], qr[k] = plant.applied_force, plant.qdd_real
+            x_cols[k] = plant.x
+            return True
+        return write
+
+    def write_any(k: int) -> bool:
+        sig = plant.signals()
+        if tuple(sig) != names:
+            return False
+        for view, value in zip(views, sig.values()):
+            view[k] = value
+        x_cols[k] = plant.x
+        return True
+    return write_any
 
 
-def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *, sensor=None, filter=None,
-             t0: float = 0.0, divergence_limit: float = 1e12, progress: bool | str = True,
-             config: dict | None = None, callback: Callable[[int, dict], None] | None = None) -> RunLog:
+def _coordinates(plant) -> tuple[str, ...]:
+    names = getattr(plant, "coordinates", None)
+    return tuple(names if names is not None else plant.model.coordinates)
+
+
+def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *, stepper="python", sensor=None,
+             filter=None, observer: Callable[[int, float, Any], Mapping] | None = None, t0: float = 0.0,
+             divergence_limit: float = 1e12, progress: bool | str = True, config: dict | None = None,
+             callback: Callable[[int, dict], None] | None = None) -> RunLog:
     """Run the fixed-step closed loop for ``steps`` steps of ``plant.dt``; see the module docstring.
 
-    plant: a :class:`workbench.blocks.plant.Plant` (reset to x0 when given); controller: see module doc;
-    sensor: ``sensor.measure(k, q)`` or ``sensor(k, q)`` (None: exact q); filter: object with
-    ``reset()`` and ``step(q_o) -> (q, q̇, q̈)`` (None: no filter); progress: show a tqdm bar
-    (a string is used as its label); config: stored in the log; callback(k, row) after each step.
+    plant: see the module doc (reset to x0 when given); controller: see the module doc;
+    stepper: "python" | "compiled" | "auto" (compiled where it applies) or a stepper object
+    (:mod:`workbench.loop.steppers`, e.g. ``CompiledStepper(jit=False)``); sensor:
+    ``sensor.measure(k, q)`` or ``sensor(k, q)`` (None: exact q); filter: ``reset()``,
+    ``step(q_o) -> (q, q̇, q̈)`` (None: no filter); observer(k, t_k + Δt, plant) -> signals
+    measured after the step; progress: show a tqdm bar (a string is its label); config: stored
+    in the log (with ``"loop"``: the stepper that ran); callback(k, row) after each step.
     """
-    if isinstance(steps, bool) or int(steps) != steps or steps < 1:
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer, float)) or int(steps) != steps or steps < 1:
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
     steps = int(steps)
     if not (math.isfinite(divergence_limit) and divergence_limit > 0):
         raise ValueError(f"divergence_limit: must be a finite number > 0, got {divergence_limit}")
+    if not math.isfinite(t0):
+        raise ValueError(f"t0: must be a finite number, got {t0}")
+    if observer is not None and not callable(observer):
+        raise ValueError(f"observer: expected a callable (k, t, plant) -> signals, got {type(observer).__name__}")
+    stepper, fallback = choose(stepper, controller, sensor, filter)
     dt = float(plant.dt)
-    if x0 is not None:
-        plant.reset(x0)
-    else:
-        plant.reset(plant.x)
-    if hasattr(controller, "prepare"):  # build/compile solvers before the clock starts
-        controller.prepare()
-    controller.reset()
-    if filter is not None:
-        filter.reset()
-    arrays: dict[str, np.ndarray] = {}
+    plant.reset(x0 if x0 is not None else plant.x)
     times = t0 + dt * np.arange(steps)
+    stepper.start(plant, controller, sensor, filter, times)  # builds and compiles before the clock
+    rows = _Rows(steps, divergence_limit)
+    limit = divergence_limit
     step_time = np.full(steps, np.nan)
-    status, stop = "completed", None
+    stop = None
     bar = None
     if progress:
         from tqdm.auto import tqdm
-        bar = tqdm(total=steps, desc=progress if isinstance(progress, str) else "simulate", leave=False,
-                   mininterval=0.5)
-    start = time.perf_counter()
+        label = progress if isinstance(progress, str) else f"simulate ({stepper.name})"
+        bar = tqdm(total=steps, desc=label, leave=False, mininterval=0.5)
+    chunk = max(1, min(1000, steps // 100))
+    nx = int(np.size(plant.x))
+    control, perf = stepper.control, time.perf_counter
+    block = write_plant = None  # set once the first row fixed the layout
+    ctrl_cols = plant_cols = obs_cols = obs_names = obs_views = None
     done = 0
+    start = perf()
 
-    def record(k: int, row: dict) -> None:
-        for name, value in row.items():
-            val = np.asarray(value, dtype=float)
-            if name not in arrays:
-                arrays[name] = np.full((steps,) + val.shape, np.nan)
-            arrays[name][k] = val
-
-    # Hot path (steps k ≥ 1): once the first row is known, every signal of that row is a view
-    # into one preallocated (steps × width) block, so a step's row is written in place and both
-    # finiteness/divergence checks are one max|·| over a contiguous slice. A step whose signal
-    # names differ from the first row's takes the general path above (same results either way).
-    layout: dict | None = None
-
-    def make_row(q, qd, q_o, meas, signals: dict, Q) -> dict:
-        row = {"q": q, "qd": qd, "q_measured": q_o, "q_estimated": meas.q, "qd_estimated": meas.qd}
-        row.update({f"ctrl_{n}" if n in row else n: v for n, v in signals.items()})
-        row["force_command"] = Q
-        return row
-
-    def make_layout(row: dict, signal_names: list, after_names: list) -> dict | None:
-        names = tuple(row)
-        ctrl = ["q", "qd", "q_measured", "q_estimated", "qd_estimated"] + signal_names + ["force_command"]
-        # only a row whose names are exactly these, all distinct (no ctrl_ renaming, nothing overwritten)
-        if list(names) != ctrl + after_names or len(set(names)) != len(names):
-            return None
-        n_ctrl = len(ctrl)
-        shapes = [np.asarray(v, dtype=float).shape for v in row.values()]
-        sizes = [int(np.prod(sh)) for sh in shapes]
-        nx = int(np.asarray(plant.x).size)
-        width = sum(sizes) + nx  # the last nx columns: scratch for the x_next check (not logged)
-        block = np.full((steps, width), np.nan)
-        views, offset = [], 0
-        for shape, size in zip(shapes, sizes):
-            views.append(block[:, offset:offset + size].reshape((steps,) + shape))
-            offset += size
-        for name, view in zip(names, views):
-            arrays[name] = view
-        return {"signal_names": tuple(signal_names), "after_names": tuple(after_names), "block": block,
-                "ctrl_views": views[:5] + views[n_ctrl - 1:n_ctrl], "signal_views": views[5:n_ctrl - 1],
-                "after_views": views[n_ctrl:], "ctrl_width": sum(sizes[:n_ctrl]), "nx": nx}
-
-    def bad(row: dict) -> tuple[str, str] | None:
-        # one vectorised check per step; the per-signal search only runs when something is wrong
-        flat = np.concatenate([np.ravel(np.asarray(v, dtype=float)) for v in row.values()])
-        with np.errstate(invalid="ignore"):
-            peak = float(np.max(np.abs(flat))) if flat.size else 0.0
-        if peak <= divergence_limit:  # False for NaN
-            return None
-        for name, value in row.items():
-            val = np.asarray(value, dtype=float)
-            if not np.all(np.isfinite(val)):
-                return name, "non-finite value"
-            if np.any(np.abs(val) > divergence_limit):
-                return name, f"diverged (|value| > {divergence_limit:g})"
-        return None
+    def stopped(k: int, signal: str, reason: str) -> dict:
+        return {"step": k, "time": float(times[k]), "signal": signal, "reason": reason}
 
     for k in range(steps):
         t = times[k]
-        tic = time.perf_counter()
-        q, qd = plant.q.copy(), plant.qd.copy()
-        qdd_prev = plant.qdd_real.copy() if k > 0 else None
+        tic = perf()
+        after = seen = _EMPTY
         try:
-            q_o = _call_sensor(sensor, k, q)
-            if filter is not None:
-                qs, qds, qdds = filter.step(q_o)
-                meas = Measurement(np.asarray(qs, float), np.asarray(qds, float),
-                                   np.asarray(qdds, float) if k > 0 else None, q_o)
-            else:
-                meas = Measurement(q_o, qd, qdd_prev, q_o)
-            Q, signals = controller.step(t, meas)
-            Q = np.asarray(Q, dtype=float).reshape(-1)
+            u, row = control(k, t)  # row None: the stepper wrote its part of row k in place
         except Exception as exc:  # a controller failure stops the run but keeps the log
-            status, stop = "stopped", {"step": k, "time": float(t), "signal": "controller",
-                                       "reason": f"{type(exc).__name__}: {exc}"}
+            stop = stopped(k, "controller", f"{type(exc).__name__}: {exc}")
             break
-        fast = layout is not None and tuple(signals) == layout["signal_names"]
-        if fast:  # the first row's layout: write in place, check one slice (see make_layout)
-            row = None
-            line = layout["block"][k]
-            v = layout["ctrl_views"]
-            v[0][k], v[1][k], v[2][k], v[3][k], v[4][k], v[-1][k] = q, qd, q_o, meas.q, meas.qd, Q
-            for view, value in zip(layout["signal_views"], signals.values()):
-                view[k] = value
-            peak = float(np.abs(line[:layout["ctrl_width"]]).max())  # NaN-propagating, no warning
-            problem = None if peak <= divergence_limit else bad(make_row(q, qd, q_o, meas, signals, Q))
+        in_place = row is None
+        if in_place:
+            problem = None if float(np.abs(block[k, ctrl_cols]).max()) <= limit else rows.bad(rows.row(k, CONTROL))
         else:
-            row = make_row(q, qd, q_o, meas, signals, Q)
-            problem = bad(row)
+            problem = rows.bad(row)
         if problem is None:
             try:
-                plant.step(Q)
+                plant.step(u)
             except Exception as exc:
-                status, stop = "stopped", {"step": k, "time": float(t), "signal": "plant",
-                                           "reason": f"{type(exc).__name__}: {exc}"}
+                stop = stopped(k, "plant", f"{type(exc).__name__}: {exc}")
                 break
-            after = {"force_applied": plant.applied_force, "qdd_real": plant.qdd_real,
-                     "disturbance_force": plant.disturbance_force, **plant.hidden_state()}
-            if fast and tuple(after) == layout["after_names"]:
-                for view, value in zip(layout["after_views"], after.values()):
-                    view[k] = value
-                line[-layout["nx"]:] = plant.x
-                peak = float(np.abs(line[layout["ctrl_width"]:]).max())
-                if not peak <= divergence_limit:  # NaN too: the named search
-                    problem = bad({**after, "x_next": plant.x})
-                if callback is not None:
-                    row = make_row(q, qd, q_o, meas, signals, Q)
-                    row.update(after)
+            if in_place and write_plant(k):
+                if not float(np.abs(block[k, plant_cols]).max()) <= limit:  # NaN too: the named search
+                    problem = rows.bad({**rows.row(k, PLANT), "x_next": plant.x})
             else:
-                if row is None:
-                    row = make_row(q, qd, q_o, meas, signals, Q)
-                row.update(after)
-                problem = bad({**after, "x_next": plant.x})  # the controller's part was checked above
-                fast = False
+                if in_place:  # the plant's signals changed names: this step goes the general way
+                    row, in_place = rows.row(k, CONTROL), False
+                after = plant.signals()
+                problem = rows.bad({**after, "x_next": plant.x})
+        if problem is None and observer is not None:
+            try:
+                seen = observer(k, t + dt, plant)
+            except Exception as exc:
+                stop = stopped(k, "observer", f"{type(exc).__name__}: {exc}")
+                break
+            if in_place and tuple(seen) == obs_names:
+                for view, value in zip(obs_views, seen.values()):
+                    view[k] = value
+                if obs_cols.stop > obs_cols.start and not float(np.abs(block[k, obs_cols]).max()) <= limit:
+                    problem = rows.bad(seen)
+            else:
+                if in_place:
+                    row, after, in_place = rows.row(k, CONTROL), rows.row(k, PLANT), False
+                problem = rows.bad(seen)
         if problem is not None:
-            status, stop = "stopped", {"step": k, "time": float(t), "signal": problem[0], "reason": problem[1]}
+            stop = stopped(k, *problem)
             break
-        if not fast:
-            if k == 0:
-                layout = make_layout(row, list(signals), list(after))
-            record(k, row)  # into the block's views where the layout holds the name
-        step_time[k] = time.perf_counter() - tic
+        if not in_place:
+            if k == 0 and rows.fix((row, after, seen), nx):  # the first row fixes the layout
+                block = rows.block
+                (_, cviews, ctrl_cols), (pnames, pviews, plant_cols), (obs_names, obs_views, obs_cols) = rows.parts
+                write_plant = _plant_writer(plant, pnames, pviews, block[:, plant_cols.stop - nx:plant_cols.stop])
+                stepper.bind(rows.parts[CONTROL][0], cviews, block, ctrl_cols)
+            row = {**row, **after, **seen}
+            rows.record(k, row)
+        step_time[k] = perf() - tic
         done = k + 1
         if callback is not None:
-            callback(k, row)
-        if bar is not None:
-            bar.update(1)
-    wall = time.perf_counter() - start
+            callback(k, row if not in_place else {**rows.row(k, CONTROL), **rows.row(k, PLANT),
+                                                  **rows.row(k, OBSERVED)})
+        if bar is not None and done % chunk == 0:
+            bar.update(chunk)
+    wall = perf() - start
     if bar is not None:
+        bar.update(done - bar.n)
         bar.close()
-    signals = {n: np.ascontiguousarray(a[:done]) for n, a in arrays.items()}
-    log = RunLog(times[:done], signals, tuple(plant.model.coordinates), dt, status, stop,
-                 dict(config or {}), wall, step_time[:done])
+    signals = stepper.finish(rows.signals(done))
+    cfg = {**dict(config or {}), "loop": stepper.name, **stepper.info()}
+    if fallback is not None:
+        cfg["loop_fallback"] = fallback
+    log = RunLog(times[:done], signals, _coordinates(plant), dt, "completed" if stop is None else "stopped", stop,
+                 cfg, wall, step_time[:done])
     if stop is not None:
-        import warnings
         warnings.warn(f"simulation stopped: {log.summary()}", RuntimeWarning, stacklevel=2)
     return log
