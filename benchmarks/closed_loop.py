@@ -22,13 +22,15 @@ this process only (≈0.3 µs per wrapper; the uninstrumented run is the one tha
 real-time factor). The shares answer the issue's question whether the per-cycle work outside
 the solver dominates.
 
-A third run (``loop`` = "compiled") runs the same experiment with ``--loop compiled``
-(:mod:`workbench.loop.compiled`): the whole control cycle — RHC solve, x(2), q̈^O, smoothing,
+Both runs go through the one closed-loop driver :func:`workbench.loop.simulate.simulate`; the
+first with the Python stepper (``loop`` = "python"), a third run (``loop`` = "compiled") with
+``--loop compiled``, the compiled stepper (:mod:`workbench.loop.steppers`,
+:mod:`workbench.loop.compiled`): the whole control cycle — RHC solve, x(2), q̈^O, smoothing,
 FPI tracking, CTC — is one compiled call, the reference window slides, the log is preallocated;
 Python does the plant step and one row copy. Its breakdown splits the cycle into the compiled
 call ("solve" column: solve *and* smoothing and tracking), the plant step and the loop. It is
-checked against the ``workbench.simulate`` run (max |Δq|, |ΔQ|; in a loop that amplifies
-rounding — e.g. the C_F = 1000 Furuta run — the step where the two part is reported).
+checked against the Python-stepper run (max |Δq|, |ΔQ|; in a loop that amplifies rounding —
+e.g. the C_F = 1000 Furuta run — the step where the two part is reported).
 
 JSON (``--json``): {"runs": [{"scenario", "loop", "steps", "wall_time_s", "simulated_time_s",
 "real_time_factor", "cycle_median_s", "cycle_p95_s", "first_cycle_s", "solve_median_s",
@@ -54,6 +56,7 @@ from workbench.experiments.base import RunContext  # noqa: E402
 from workbench.experiments.catalog import all_experiments, find_experiment  # noqa: E402
 from workbench.experiments.compare import machine_info  # noqa: E402
 from workbench.loop.compiled import why_not_compiled  # noqa: E402
+from workbench.loop.steppers import choose  # noqa: E402
 from workbench.core.io import atomic_write_json  # noqa: E402
 
 #: (label, experiment, extra options of the experiment).
@@ -91,38 +94,33 @@ class _Clock:
 
 @contextlib.contextmanager
 def capture_simulations(instrument: bool = False):
-    """Patch :func:`workbench.experiments.closed_loop.simulate` and ``simulate_compiled`` (this process only)
-    to keep each RunLog; with ``instrument`` time the parts of every cycle."""
-    real, real_compiled = _closed_loop.simulate, _closed_loop.simulate_compiled
+    """Patch :func:`workbench.experiments.closed_loop.simulate` (the one driver, this process only)
+    to keep each RunLog; with ``instrument`` time the parts of every cycle (with the compiled
+    stepper only the plant step: the rest is one compiled call)."""
+    real = _closed_loop.simulate
     captured: list[tuple] = []
 
     def wrapper(plant, controller, steps, x0=None, **kw):
         clock = _Clock() if instrument else None
         if clock is not None:
-            rhc = getattr(controller, "rhc", None)
-            clock.wrap(rhc, "_solve", "solve")
-            clock.wrap(rhc, "step", "rhc")
-            clock.wrap(getattr(controller, "smoother", None), "step", "smoother")
-            clock.wrap(getattr(controller, "tracker", None), "step", "tracker")
-            clock.wrap(controller, "step", "controller")
+            stepper, _ = choose(kw.get("stepper", "python"), controller, kw.get("sensor"), kw.get("filter"))
+            if stepper.name != "compiled":
+                rhc = getattr(controller, "rhc", None)
+                clock.wrap(rhc, "_solve", "solve")
+                clock.wrap(rhc, "step", "rhc")
+                clock.wrap(getattr(controller, "smoother", None), "step", "smoother")
+                clock.wrap(getattr(controller, "tracker", None), "step", "tracker")
+                clock.wrap(controller, "step", "controller")
             clock.wrap(plant, "step", "plant")
         log = real(plant, controller, steps, x0, **kw)
         captured.append((log, clock, controller))
         return log
 
-    def wrapper_compiled(plant, controller, steps, x0=None, **kw):
-        clock = _Clock() if instrument else None
-        if clock is not None:
-            clock.wrap(plant, "step", "plant")
-        log = real_compiled(plant, controller, steps, x0, **kw)
-        captured.append((log, clock, controller))
-        return log
-
-    _closed_loop.simulate, _closed_loop.simulate_compiled = wrapper, wrapper_compiled
+    _closed_loop.simulate = wrapper
     try:
         yield captured
     finally:
-        _closed_loop.simulate, _closed_loop.simulate_compiled = real, real_compiled
+        _closed_loop.simulate = real
 
 
 def _options(experiment: str, extra: dict, solver: str, steps: int | None, solver_options: str | None):
@@ -180,10 +178,10 @@ def _row(label: str, experiment: str, extra: dict, solver: str, loop: str, log, 
 
 def run_case(label: str, experiment: str, extra: dict, solver: str, steps: int | None,
              solver_options: str | None, breakdown: bool, compiled: bool) -> list[dict]:
-    """The case through ``workbench.simulate`` (+ an instrumented run for the breakdown) and,
-    where it applies, with ``--loop compiled``, with the largest deviation between the two."""
+    """The case with the Python stepper (+ an instrumented run for the breakdown) and, where it
+    applies, with ``--loop compiled``, with the largest deviation between the two."""
     (log, _, controller), total = _run_experiment(experiment, extra, solver, steps, solver_options)
-    row = _row(label, experiment, extra, solver, "workbench.simulate", log, total)
+    row = _row(label, experiment, extra, solver, "python", log, total)
     if breakdown:
         (log2, clock, _), _ = _run_experiment(experiment, extra, solver, steps, solver_options, instrument=True)
         row["breakdown_median_s"] = _breakdown(log2, clock)
@@ -261,7 +259,7 @@ def print_row(r: dict) -> None:
         print(f"    outside the solver: {b['outside_solver_share']:.0%} of the cycle time")
     if "max_abs_deviation_q_vs_simulate" in r:
         first = r["first_step_deviation_above_1e-9"]
-        print(f"  same run as workbench.simulate: max |Δq| = {r['max_abs_deviation_q_vs_simulate']:.2e}, "
+        print(f"  same run as the Python stepper: max |Δq| = {r['max_abs_deviation_q_vs_simulate']:.2e}, "
               f"max |ΔQ| = {r['max_abs_deviation_force_vs_simulate']:.2e}"
               + (f" (|Δq| > 1e-9 from step {first} on: rounding differences grow where the loop is sensitive)"
                  if first is not None else ""))

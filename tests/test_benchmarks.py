@@ -40,7 +40,7 @@ def test_closed_loop_writes_runs_with_real_time_factors(tmp_path):
          '{"jit": false}', "--json", str(path))
     runs = json.loads(path.read_text())["runs"]
     keys = {"scenario", "steps", "wall_time_s", "simulated_time_s", "real_time_factor", "cycle_median_s"}
-    assert [r["loop"] for r in runs] == ["workbench.simulate", "compiled"]
+    assert [r["loop"] for r in runs] == ["python", "compiled"]
     for r in runs:
         assert keys <= set(r) and r["steps"] == 30 and r["status"] == "completed"
         assert r["real_time_factor"] > 0 and abs(r["simulated_time_s"] - 30 * r["dt"]) < 1e-12

@@ -1,6 +1,7 @@
-"""workbench.loop.compiled: the whole control cycle as one Function gives the Python loop's run.
+"""The compiled stepper (the whole control cycle as one Function, workbench.loop.compiled) gives
+the Python stepper's run through the same driver.
 
-Runs in CasADi's virtual machine (jit=False): the same Function the compiled loop compiles,
+Runs in CasADi's virtual machine (jit=False): the same Function the compiled stepper compiles,
 without a minute of gcc in the test suite.
 """
 from __future__ import annotations
@@ -12,8 +13,9 @@ import pytest
 
 import workbench as wb
 from workbench.experiments.catalog import find_experiment
-from workbench.loop.compiled import simulate_compiled, why_not_compiled
-from workbench.loop.simulate import simulate
+from workbench.loop.compiled import why_not_compiled
+from workbench.loop.simulate import NotApplicable, simulate
+from workbench.loop.steppers import CompiledStepper
 
 
 def _run(name: str, adaptive: bool = True, **options):
@@ -42,13 +44,19 @@ def _assert_same_run(a, b, rtol=1e-7):
 VM = {"jit": False}
 
 
+def compiled(run, steps=None, **kw):
+    return simulate(run.plant, run.controller, run.steps if steps is None else steps, run.x0,
+                    stepper=CompiledStepper(jit=False),
+                    progress=False, **kw)
+
+
 def test_scara_compiled_cycle_equals_the_python_loop():
     """Smoother (3.32) + abstract rotation (Alg. 1) + CTC on SCARA set 1 (heavy-model RHC)."""
     run = _run("scara-heavy-rhc", solver="newton-compiled", solver_options=VM, steps=40)
     a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
-    b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
+    b = compiled(run)
     _assert_same_run(a, b)
-    assert b.config["loop"] == "compiled" and np.all(b["solve_failed"] == 0)
+    assert a.config["loop"] == "python" and b.config["loop"] == "compiled" and np.all(b["solve_failed"] == 0)
     assert np.all(b["solve_converged"] == 1)
 
 
@@ -57,7 +65,7 @@ def test_furuta_compiled_cycle_equals_the_python_loop(adaptive):
     """No smoother; Dineva's FPI (3.20) or plain CTC."""
     run = _run("furuta-adaptive-rhc", adaptive, solver="newton-compiled", solver_options=VM, steps=150)
     a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
-    b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
+    b = compiled(run)
     _assert_same_run(a, b)
 
 
@@ -68,7 +76,7 @@ def test_classic_rhc_compiled_equals_the_python_loop():
     run = _run("furuta-adaptive-rhc", solver="newton-compiled", solver_options=VM, steps=100, mode="classic",
                apply="optimized-force", penalty=1000.0)
     a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
-    b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
+    b = compiled(run)
     assert "force" not in b.signals and "adaptation" not in b.signals
     np.testing.assert_allclose(b["force_command"], b["force_optimized"])
     assert a.status == b.status == "completed"
@@ -82,8 +90,10 @@ def test_compiled_loop_refuses_what_it_does_not_cover():
     run = _run("scara-heavy-rhc", steps=5)  # default solver: gradient-newton
     reason = why_not_compiled(run.controller)
     assert "newton-compiled" in reason
-    with pytest.raises(ValueError, match="newton-compiled"):
-        simulate_compiled(run.plant, run.controller, 5, run.x0, jit=False)
+    with pytest.raises(NotApplicable, match="'compiled' does not apply: the compiled cycle needs the embedded formulation"):
+        compiled(run, 5)
+    log = simulate(run.plant, run.controller, 3, run.x0, stepper="auto", progress=False)  # falls back, says why
+    assert log.config["loop"] == "python" and "newton-compiled" in log.config["loop_fallback"]
     run = _run("scara-heavy-rhc", solver="newton-compiled", solver_options=VM, steps=5)
     assert why_not_compiled(run.controller) is None
     assert "sensor" in why_not_compiled(run.controller, sensor=lambda k, q: q)
@@ -93,25 +103,39 @@ def test_compiled_loop_refuses_what_it_does_not_cover():
     assert "ContinuousFPI has no symbolic form" in why_not_compiled(run.controller)
     run.controller.tracker.deformation = kept
     with pytest.raises(ValueError, match="steps"):
-        simulate_compiled(run.plant, run.controller, 0, run.x0, jit=False)
+        compiled(run, 0)
+    with pytest.raises(ValueError, match="stepper: expected 'auto' or one of"):
+        simulate(run.plant, run.controller, 5, run.x0, stepper="numba", progress=False)
     with pytest.raises(ValueError, match="loop compiled: the compiled cycle needs the embedded formulation with a whole-solve"):
         wb.run_experiment("scara-heavy-rhc", steps=5, loop="compiled", progress=False, figures=False)
 
 
-def test_compiled_loop_stops_on_a_non_finite_reference_and_keeps_the_log():
-    run = _run("furuta-adaptive-rhc", solver="newton-compiled", solver_options=VM, steps=60)
-    rhc = run.controller.rhc
-    good = rhc.reference
+def test_both_steppers_stop_by_the_same_rules_and_keep_the_log():
+    """q^N becomes NaN from t = 0.03 s on (HL = 6, Δt = 1e-3). Compiled: from step 25 the window's
+    last point is NaN, every solve fails and is replaced by its warm start (the fallback inside
+    the Function) until q^N(t_k) itself, a logged signal, is NaN at step 30. Python: packing the
+    NaN window raises in the controller at step 25. Both logs keep every step before."""
+    logs = {}
+    for stepper in ("compiled", "python"):
+        run = _run("furuta-adaptive-rhc", solver="newton-compiled", solver_options=VM, steps=60)
+        rhc = run.controller.rhc
+        good = rhc.reference
 
-    def broken(t):  # q^N becomes NaN from t = 0.03 s on: the solve fails, the row is not finite
-        return np.full(2, np.nan) if t >= 0.03 else good(t)
-    rhc.reference = broken
-    run.controller.nominal = broken
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        log = simulate_compiled(run.plant, run.controller, 60, run.x0, jit=False)
-    assert log.status == "stopped" and log.stop["reason"] == "non-finite or diverged value"
-    assert 0 < log.steps < 60 and np.all(np.isfinite(log["q"])) and np.all(np.isfinite(log["force_applied"]))
+        def broken(t, good=good):
+            return np.full(2, np.nan) if t >= 0.03 else good(t)
+        rhc.reference = broken
+        run.controller.nominal = broken
+        with pytest.warns(RuntimeWarning, match="simulation stopped"):
+            logs[stepper] = (compiled(run, 60) if stepper == "compiled" else
+                             simulate(run.plant, run.controller, 60, run.x0, progress=False))
+    c, p = logs["compiled"], logs["python"]
+    assert c.status == "stopped" and c.stop == {"step": 30, "time": 0.03, "signal": "q_nominal",
+                                                 "reason": "non-finite value"}
+    np.testing.assert_array_equal(c["solve_failed"], [0.0] * 25 + [1.0] * 5)
+    assert p.stop["step"] == 25 and p.stop["signal"] == "controller" and "must be finite" in p.stop["reason"]
+    for log in (c, p):
+        assert np.all(np.isfinite(log["q"])) and np.all(np.isfinite(log["force_applied"]))
+    np.testing.assert_allclose(c["q"][:25], p["q"], rtol=0, atol=1e-9)
 
 
 def test_riccati_newton_runs_in_the_compiled_cycle():
@@ -120,9 +144,9 @@ def test_riccati_newton_runs_in_the_compiled_cycle():
     run = _run("scara-heavy-rhc", solver="riccati-newton", solver_options=VM, steps=30)
     assert why_not_compiled(run.controller) is None
     a = simulate(run.plant, run.controller, run.steps, run.x0, progress=False)
-    b = simulate_compiled(run.plant, run.controller, run.steps, run.x0, jit=False)
+    b = compiled(run)
     _assert_same_run(a, b)
     assert np.all(b["solve_converged"] == 1)
     dense = _run("scara-heavy-rhc", solver="newton-compiled", solver_options=VM, steps=30)
-    c = simulate_compiled(dense.plant, dense.controller, dense.steps, dense.x0, jit=False)
+    c = compiled(dense)
     assert np.max(np.abs(np.asarray(b["q"]) - np.asarray(c["q"]))) <= 1e-9

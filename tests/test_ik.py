@@ -8,7 +8,8 @@ import pytest
 
 from workbench.problems.arm7_ik import TRAJECTORIES, compare, make_chain
 from workbench.loop.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
-                          ReducedGradientIK, ReducedGradientSettings, RHCSettings, detect_jumps, run_ik, summarize)
+                               ReducedGradientIK, ReducedGradientSettings, RHCSettings, detect_jumps, ik_log, run_ik,
+                               simulate_ik, summarize)
 
 NO_JIT_RG = ReducedGradientSettings(jit=False)
 KEYS = {"scenario", "method", "steps", "position_error_range_m", "orientation_error_max", "max_joint_rate",
@@ -37,10 +38,10 @@ def test_all_methods_realise_the_commanded_tcp_velocity_away_from_singularities(
     qdot_ref = rng.uniform(-0.02, 0.02, 7)
     xdot = arm.twist(q, qdot_ref)
     traj = NominalTrajectory("simple", tuple(qdot_ref), q_start=tuple(q))
-    pinv = PseudoinverseIK(arm, traj, 1e-3, target="feedforward").step(q, 0.0)  # ẋ = J(q)ξ̇_ref
+    pinv = PseudoinverseIK(arm, traj, 1e-3, target="feedforward").solve(q, 0.0)  # ẋ = J(q)ξ̇_ref
     np.testing.assert_allclose(arm.twist(q, pinv.qdot), arm.twist(q, qdot_ref), atol=1e-9)
     rg = ReducedGradientIK(arm, traj, 1e-3, settings=NO_JIT_RG, target="feedforward")
-    res = rg.step(q, 0.0)
+    res = rg.solve(q, 0.0)
     assert not res.status.startswith("fallback")
     G = float(np.sum((arm.twist(q, res.qdot) - xdot) ** 2))
     assert G <= TABLE_2_2["mu"] * (1 + 1e-9)
@@ -98,6 +99,42 @@ def test_rhc_relaxed_has_smaller_rates_and_larger_error(arm):
         out[name] = (np.abs(log["qdot"]).max(), np.abs(log["position_error"]).max())
     assert out["relaxed"][0] < out["basic"][0]
     assert out["relaxed"][1] > out["basic"][1]
+
+
+def test_ik_runs_go_through_the_closed_loop_driver(arm):
+    """An IK run is the method as controller of a kinematic plant (ξ ← ξ + Δt ξ̇) with the
+    task-space observer: the log rows after each step are those of a hand-written Euler loop."""
+    traj, dt, _ = TRAJECTORIES["simple"]
+    log = simulate_ik(PseudoinverseIK(arm, traj, dt), arm, traj, 20, dt, progress=False)
+    assert log.config["loop"] == "python" and log.status == "completed" and log.steps == 20
+    assert set(log["solve_status"]) == {"ok"} and log["solve_status"].dtype.kind == "U"  # a text signal
+    m, q = PseudoinverseIK(arm, traj, dt), traj(0.0)
+    for k in range(20):  # the reference loop
+        q = q + dt * m.solve(q, k * dt).qdot
+        np.testing.assert_array_equal(log["q_next"][k], q)
+    np.testing.assert_array_equal(log["q"][1:], log["q_next"][:-1])  # row k: ξ(k); q_next: ξ(k+1)
+    d = ik_log(log, "pseudoinverse")
+    np.testing.assert_array_equal(d["t"], dt * np.arange(20) + dt)  # t_k + Δt, after the step
+    r, _ = arm.pose(log["q_next"][-1])
+    np.testing.assert_array_equal(d["position_error"][-1], arm.pose(traj(20 * dt))[0] - r)
+    assert np.all(np.isnan(d["a2"])) and d["iterations"].dtype.kind == "i" and not d["stopped"]
+
+
+class _Exploding(PseudoinverseIK):
+    def solve(self, q, t):
+        res = super().solve(q, t)
+        if t >= 5e-3:
+            res.qdot = res.qdot * np.inf
+        return res
+
+
+def test_ik_non_finite_rates_stop_the_run_before_the_arm_moves(arm):
+    traj, dt, _ = TRAJECTORIES["simple"]
+    log = run_ik(_Exploding(arm, traj, dt), arm, traj, 20, dt, progress=False)
+    assert len(log["t"]) == 5 and log["stopped"].startswith("non-finite value in")
+    assert np.all(np.isfinite(log["q"]))
+    s = summarize(log, "simple", "pseudoinverse")
+    assert s["steps"] == 5
 
 
 def test_jump_detection_reports_step_and_joint():

@@ -14,7 +14,11 @@
   ‖∇Φ‖ ≤ 1e-4). Gradients are exact (CasADi AD); the thesis used finite differences δq = 1e-3.
 
 Per control step k (t_k = kΔt) every method returns ξ̇(k) and the arm moves by Euler,
-ξ(k+1) = ξ(k) + Δt ξ̇(k) — the same update for all, so they can be compared head to head.
+ξ(k+1) = ξ(k) + Δt ξ̇(k) — the same update for all, so they can be compared head to head. The
+methods are controllers of the one closed-loop driver :func:`workbench.loop.simulate.simulate`
+on a :class:`~workbench.blocks.plant.KinematicPlant` (x = ξ, control ξ̇); :class:`TaskSpace`
+is its observer, measuring the pose errors and singularity indicators after each step, and
+:func:`run_ik` returns that run as the IK log dict the summaries and figures read.
 
 Reading (stated, selectable): the thesis does not say how the per-step target ẋ of §2.2 is
 formed. Default ``target="next-pose"``: ẋ moves the tool from the *actual* pose to the nominal
@@ -35,14 +39,18 @@ import numpy as np
 from workbench.core import costs
 from workbench.core.formulations import build_nlp
 from workbench.blocks.kinematics import SerialChain, orientation_error, skew_part_components, twist_to_goal
+from workbench.blocks.plant import KinematicPlant
 from workbench.core.model import Model
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core.fastcall import compiler_available
 from workbench.core.solvers import prepared
 from workbench.core.solvers.gradient_newton import derivative_functions
+from workbench.loop.log import RunLog
+from workbench.loop.warmstart import fall_back, shift
 
 __all__ = ["JointLimitCost", "ReducedGradientSettings", "RHCSettings", "NominalTrajectory",
-           "PseudoinverseIK", "ReducedGradientIK", "RecedingHorizonIK", "run_ik", "detect_jumps",
+           "IKMethod", "PseudoinverseIK", "ReducedGradientIK", "RecedingHorizonIK", "TaskSpace", "simulate_ik",
+           "ik_log", "run_ik", "detect_jumps",
            "summarize", "diagnostics", "TABLE_2_2", "TABLE_3_6_RHC"]
 
 # Table 2.2: reduced-gradient and cost-function parameters.
@@ -180,6 +188,31 @@ class StepResult:
     extra: dict = field(default_factory=dict)
 
 
+class IKMethod:
+    """A per-step IK method as a controller of :func:`workbench.loop.simulate.simulate`:
+    ``step(t, measurement)`` solves at the measured joint position (:meth:`solve`) and returns
+    ξ̇ with the signals solve_time, solve_iterations, solve_status (text) and, where the method
+    has them, constraint (G) and step_size (α2) — see :data:`workbench.loop.signals.SIGNALS`."""
+
+    name = "ik"
+    has_constraint = True  # the method reports G of its step
+
+    def reset(self) -> None:
+        pass
+
+    def solve(self, q: np.ndarray, t: float) -> StepResult:
+        raise NotImplementedError
+
+    def step(self, t: float, measurement) -> tuple[np.ndarray, dict]:
+        res = self.solve(measurement.q, t)
+        sig = {"solve_time": res.solve_time, "solve_iterations": float(res.iterations), "solve_status": res.status}
+        if self.has_constraint:
+            sig["constraint"] = res.constraint
+        if "a2" in res.extra:
+            sig["step_size"] = res.extra["a2"]
+        return res.qdot, sig
+
+
 class _TwistTarget:
     """The per-step target ẋ of the §2.2 methods (see the module docstring)."""
 
@@ -200,7 +233,7 @@ class _TwistTarget:
         return twist_to_goal(r, O, r_goal, O_goal, self.dt)
 
 
-class PseudoinverseIK:
+class PseudoinverseIK(IKMethod):
     """Moore–Penrose baseline (2.5): ξ̇ = J⁺ẋ, the minimum-norm joint rates."""
 
     name = "pseudoinverse"
@@ -209,13 +242,10 @@ class PseudoinverseIK:
         self.chain = chain
         self.twist = _TwistTarget(chain, trajectory, dt, target, getattr(trajectory, "rate", None))
 
-    def reset(self) -> None:
-        pass
-
     def config(self) -> dict:
         return {"method": self.name, "target": self.twist.target}
 
-    def step(self, q: np.ndarray, t: float) -> StepResult:
+    def solve(self, q: np.ndarray, t: float) -> StepResult:
         xdot = self.twist(q, t)
         t0 = time.perf_counter()
         J = self.chain.jacobian(q)
@@ -266,11 +296,13 @@ def reduced_gradient_step_problem(chain: SerialChain, cost: JointLimitCost, q=No
                          description="differential IK step, §2.2.2 cost, constraint (2.11)")
 
 
-class ReducedGradientIK:
+class ReducedGradientIK(IKMethod):
     """§2.2: single-constraint reduced gradient through the core (built once, reused per step).
 
     Warm start: the previous step's ξ̇ (zero at the first step, the arm starts at rest). A step
-    whose solver returns non-finite values falls back to the pseudoinverse solution and is logged
+    whose solver returns non-finite values falls back (:func:`~workbench.loop.warmstart.fall_back`)
+    to the pseudoinverse solution — not to its warm start: ξ̇ of the last step would not realise
+    this step's ẋ — and is logged
     (status ``fallback:<solver status>``); ``max_iter`` (500 steps without meeting μ) is the
     normal, thesis-conform stop and keeps the solution. A result whose constraint measure G
     exceeds ``fallback_factor``·μ (the Newton–Raphson projection lost the surface) also falls back.
@@ -301,7 +333,7 @@ class ReducedGradientIK:
                 "solver_options": self.settings.solver_options(), "cost": asdict(self.cost),
                 "target": self.twist.target}
 
-    def step(self, q: np.ndarray, t: float) -> StepResult:
+    def solve(self, q: np.ndarray, t: float) -> StepResult:
         xdot = self.twist(q, t)
         theta = np.concatenate([q, xdot])
         t0 = time.perf_counter()
@@ -309,9 +341,10 @@ class ReducedGradientIK:
         elapsed = time.perf_counter() - t0
         qdot, status = res.x, res.status
         G = float(np.sum((self.chain.jacobian(q) @ qdot - xdot) ** 2)) if np.all(np.isfinite(qdot)) else float("nan")
-        if not (np.all(np.isfinite(qdot)) and np.isfinite(G) and G <= self.fallback_factor * self.settings.mu):
-            qdot = np.linalg.pinv(self.chain.jacobian(q)) @ xdot
+        ok = bool(np.all(np.isfinite(qdot)) and np.isfinite(G) and G <= self.fallback_factor * self.settings.mu)
+        if not ok:
             status = f"fallback:{res.status}"
+            qdot = fall_back(ok, qdot, np.linalg.pinv(self.chain.jacobian(q)) @ xdot)
             G = float(np.sum((self.chain.jacobian(q) @ qdot - xdot) ** 2))
         self.previous = qdot.copy()
         return StepResult(qdot, elapsed, res.iterations, status, G,
@@ -395,15 +428,17 @@ def rhc_horizon_problem(chain: SerialChain, settings: RHCSettings, dt: float) ->
                           name=f"{chain.name}-rhc-ik-HL{s.horizon}")
 
 
-class RecedingHorizonIK:
+class RecedingHorizonIK(IKMethod):
     """§3.4: receding-horizon IK; the next start is ξ(2), the applied rate ξ̇(1).
 
-    Warm start: the previous optimised ξ̇(2..HL−1) shifted by one, the last repeated (zeros
-    at the first step: the arm starts at rest). α2 is carried from step to step (Fig. 3.31
-    shows its variation along the run).
+    Warm start: the previous optimised ξ̇(2..HL−1) shifted by one, the last repeated
+    (:func:`~workbench.loop.warmstart.shift`; zeros at the first step: the arm starts at rest).
+    A descent that ends non-finite falls back to that warm start (status ``fallback:…``) with α2
+    as before the step. α2 is carried from step to step (Fig. 3.31 shows its variation).
     """
 
     name = "receding-horizon"
+    has_constraint = False  # no hard constraint: G is not part of the method
 
     def __init__(self, chain: SerialChain, trajectory, dt: float = TABLE_3_6_RHC["dt"],
                  settings: RHCSettings | None = None):
@@ -443,80 +478,96 @@ class RecedingHorizonIK:
             gn = gn_new
         return w, int(s.max_steps), "max_iter" if np.isfinite(gn) else "non_finite"
 
-    def step(self, q: np.ndarray, t: float) -> StepResult:
+    def solve(self, q: np.ndarray, t: float) -> StepResult:
         window = self.problem.reference_window(self.trajectory, t)
         p = self.problem.pack(q, window)
-        U0 = np.concatenate([self.U[:, 1:], self.U[:, -1:]], axis=1)
-        w0 = U0.reshape(-1, order="F")
+        w0 = shift(self.U).reshape(-1, order="F")
         a2_before = self.a2
         t0 = time.perf_counter()
         w, iterations, status = self._descend(w0, p)
         elapsed = time.perf_counter() - t0
-        if not np.all(np.isfinite(w)):
-            w, status = w0, f"fallback:{status}"  # the shifted previous solution
-            self.a2 = a2_before
+        ok = bool(np.all(np.isfinite(w)))
+        w = fall_back(ok, w, w0)  # a non-finite descent: the shifted previous solution
+        if not ok:
+            status, self.a2 = f"fallback:{status}", a2_before
         self.U = w.reshape(self.chain.n, self.M, order="F")
         return StepResult(self.U[:, 0].copy(), elapsed, iterations, status, float("nan"), {"a2": self.a2})
 
 
 # ====================================================================== closed run
-def run_ik(method, chain: SerialChain, trajectory: Callable[[float], np.ndarray], steps: int, dt: float,
-           q_start: Sequence[float] | None = None, progress: bool = True, label: str = "") -> dict:
-    """Run ``steps`` control steps of an IK method along the nominal joint trajectory.
+class TaskSpace:
+    """Observer of an IK run (``simulate(..., observer=TaskSpace(chain, trajectory))``): after
+    each step, at t_{k+1}, the reached pose against the nominal one — q_next, q_nominal_next,
+    r, r_nominal, position_error (r^N − r) [m], orientation_error ((2.14) components),
+    manipulability √det(JJᵀ) and sigma_min σ_min(J) (:data:`workbench.loop.signals.TASK_SPACE`)."""
 
-    Returns a log of arrays on one time axis: t, q, qdot, q_nominal, r, r_nominal,
-    position_error (r^N − r) [m], orientation_error ((2.14) components), manipulability,
-    sigma_min, solve_time, iterations, status, constraint. A non-finite state stops the run with
-    ``log["stopped"]`` set and keeps what was logged.
-    """
-    from tqdm import tqdm
+    def __init__(self, chain: SerialChain, trajectory: Callable[[float], np.ndarray]) -> None:
+        self.chain, self.trajectory = chain, trajectory
 
-    if isinstance(steps, bool) or int(steps) != steps or steps < 1:
-        raise ValueError(f"steps: must be a positive integer, got {steps!r}")
-    steps = int(steps)
-    dt = _positive("dt", dt)
-    q = chain.check_q(trajectory(0.0) if q_start is None else q_start, "q_start")
-    method.reset()
-    n = chain.n
-    log = {k: [] for k in ("t", "q", "qdot", "q_nominal", "r", "r_nominal", "position_error",
-                           "orientation_error", "manipulability", "sigma_min", "solve_time", "iterations",
-                           "status", "constraint", "a2")}
-    stopped = ""
-    for k in tqdm(range(steps), desc=label or getattr(method, "name", "ik"), disable=not progress, leave=False):
-        t = k * dt
-        res = method.step(q, t)
-        qdot = np.asarray(res.qdot, float).reshape(n)
-        q_next = q + dt * qdot
-        if not (np.all(np.isfinite(qdot)) and np.all(np.isfinite(q_next))):
-            stopped = f"non-finite joint rates at step {k} (status {res.status})"
-            break
-        q = q_next
-        tn = t + dt
-        qn = trajectory(tn)
+    def __call__(self, k: int, t: float, plant) -> dict:
+        chain, q = self.chain, plant.q
+        qn = self.trajectory(t)
         r, O = chain.pose(q)
         rn, On = chain.pose(qn)
-        J = chain.jacobian(q)
-        sv = np.linalg.svd(J, compute_uv=False)
-        log["t"].append(tn)
-        log["q"].append(q.copy())
-        log["qdot"].append(qdot)
-        log["q_nominal"].append(qn)
-        log["r"].append(r)
-        log["r_nominal"].append(rn)
-        log["position_error"].append(rn - r)
-        log["orientation_error"].append(orientation_error(On, O))
-        log["manipulability"].append(float(np.prod(sv)))
-        log["sigma_min"].append(float(sv[-1]))
-        log["solve_time"].append(res.solve_time)
-        log["iterations"].append(res.iterations)
-        log["status"].append(res.status)
-        log["constraint"].append(res.constraint)
-        log["a2"].append(res.extra.get("a2", float("nan")))
-    out = {k: (np.asarray(v) if k != "status" else list(v)) for k, v in log.items()}
-    out["stopped"] = stopped
-    out["method"] = getattr(method, "name", "ik")
-    out["dt"] = dt
+        sv = np.linalg.svd(chain.jacobian(q), compute_uv=False)
+        return {"q_next": q, "q_nominal_next": qn, "r": r, "r_nominal": rn, "position_error": rn - r,
+                "orientation_error": orientation_error(On, O), "manipulability": float(np.prod(sv)),
+                "sigma_min": float(sv[-1])}
+
+
+def simulate_ik(method, chain: SerialChain, trajectory: Callable[[float], np.ndarray], steps: int, dt: float,
+                q_start: Sequence[float] | None = None, progress: bool | str = True) -> RunLog:
+    """``steps`` control steps of an IK method along the nominal joint trajectory through the
+    one closed-loop driver: the method is the controller of a :class:`KinematicPlant` (start:
+    ξ^N(0) or ``q_start``), :class:`TaskSpace` its observer."""
+    from workbench.loop.simulate import simulate
+
+    dt = _positive("dt", dt)
+    q = chain.check_q(trajectory(0.0) if q_start is None else q_start, "q_start")
+    plant = KinematicPlant([f"q{i + 1}" for i in range(chain.n)], dt, q)
+    return simulate(plant, method, steps, q, observer=TaskSpace(chain, trajectory), progress=progress,
+                    config={"method": getattr(method, "name", "ik")})
+
+
+def ik_log(log: RunLog, method: str = "ik") -> dict:
+    """The IK log dict of a :func:`simulate_ik` run, one entry per step on the time axis after
+    the step: t (= t_k + Δt), q (ξ(k+1)), qdot, q_nominal (ξ^N(t_{k+1})), r, r_nominal,
+    position_error [m], orientation_error, manipulability, sigma_min, solve_time, iterations,
+    status, constraint (NaN where the method has none), a2 (α2; NaN for the §2.2 methods), and
+    ``stopped`` (why the run stopped, "" where it completed)."""
+    S, n = log.signals, log.steps
+
+    def get(name: str, width: int | None = None) -> np.ndarray:
+        if name in S:
+            return S[name]
+        return np.full(n if width is None else (n, width), np.nan)
+    nq = len(log.coordinates)
+    out = {"t": log.time + log.dt, "q": get("q_next", nq), "qdot": get("qdot", nq), "q_nominal": get("q_nominal_next", nq),
+           "r": get("r", 3), "r_nominal": get("r_nominal", 3), "position_error": get("position_error", 3),
+           "orientation_error": get("orientation_error", 3), "manipulability": get("manipulability"),
+           "sigma_min": get("sigma_min"), "solve_time": get("solve_time"),
+           "iterations": get("solve_iterations").astype(int) if "solve_iterations" in S else np.zeros(n, int),
+           "status": [str(s) for s in S.get("solve_status", [])], "constraint": get("constraint"),
+           "a2": get("step_size")}
+    stop = log.stop
+    out["stopped"] = "" if stop is None else f"{stop['reason']} in {stop['signal']!r} at step {stop['step']}"
+    out["method"] = method
+    out["dt"] = log.dt
     return out
+
+
+def run_ik(method, chain: SerialChain, trajectory: Callable[[float], np.ndarray], steps: int, dt: float,
+           q_start: Sequence[float] | None = None, progress: bool = True, label: str = "") -> dict:
+    """Run ``steps`` control steps of an IK method along the nominal joint trajectory
+    (:func:`simulate_ik`) and return its IK log dict (:func:`ik_log`). A non-finite rate or
+    state stops the run with ``log["stopped"]`` set and keeps what was logged."""
+    import warnings
+
+    name = getattr(method, "name", "ik")
+    with warnings.catch_warnings():  # the driver's stop warning: here the stop is reported in log["stopped"]
+        warnings.filterwarnings("ignore", message="simulation stopped", category=RuntimeWarning)
+        log = simulate_ik(method, chain, trajectory, steps, dt, q_start, (label or name) if progress else False)
+    return ik_log(log, name)
 
 
 def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, merge: int = 5,
