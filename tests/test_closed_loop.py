@@ -147,12 +147,116 @@ def test_same_seed_same_log(tmp_path):
     assert set(m) == {"rms", "mae", "mse", "min", "max"}
 
 
+class _PD:
+    """u = −(2q + q̇); signals: the error, a text label and, from step ``extra_from`` on, one more."""
+
+    def __init__(self, extra_from: int | None = None, clash: bool = False):
+        self.extra_from, self.clash = extra_from, clash
+
+    def reset(self):
+        self.k = 0
+
+    def step(self, t, m):
+        u = -(2.0 * m.q + m.qd)
+        sig = {"e": -m.q, "mode": "pd" if self.k < 5 else "pd-late"}
+        if self.clash:
+            sig["q"] = m.q  # clashes with the driver's "q": logged as ctrl_q, general path
+        if self.extra_from is not None and self.k >= self.extra_from:
+            sig["late"] = 1.0
+        self.k += 1
+        return u, sig
+
+
+def _vdp_plant():
+    from workbench.problems.vdp import make_model
+    from workbench.blocks.plant import Plant
+    return Plant(make_model(), 1e-3)
+
+
+def test_driver_in_place_and_general_paths_log_the_same_rows():
+    """The block layout of the first row (in place) and the by-name path give the same log; a
+    signal appearing later gets NaN before; text signals are kept; the observer measures after
+    the step; the callback sees each row."""
+    seen_rows = []
+    base = simulate(_vdp_plant(), _PD(), 12, [0.5, 0.0], progress=False,
+                    observer=lambda k, t, plant: {"x_after": plant.x, "t_after": t},
+                    callback=lambda k, row: seen_rows.append((k, float(row["e"][0]), row["mode"])))
+    general = simulate(_vdp_plant(), _PD(clash=True), 12, [0.5, 0.0], progress=False,
+                       observer=lambda k, t, plant: {"x_after": plant.x, "t_after": t})
+    late = simulate(_vdp_plant(), _PD(extra_from=4), 12, [0.5, 0.0], progress=False)
+    assert base.status == general.status == late.status == "completed"
+    for name, arr in base.signals.items():
+        np.testing.assert_array_equal(general[name], arr, err_msg=name)
+        if name in late.signals:
+            np.testing.assert_array_equal(late[name], arr, err_msg=name)
+    np.testing.assert_array_equal(general["ctrl_q"], base["q"])
+    assert list(base["mode"]) == ["pd"] * 5 + ["pd-late"] * 7 and base["mode"].dtype.kind == "U"
+    assert np.all(np.isnan(late["late"][:4])) and np.all(late["late"][4:] == 1.0)
+    np.testing.assert_array_equal(base["x_after"][:-1, 0], base["q"][1:, 0])  # after step k = state at k+1
+    np.testing.assert_array_equal(base["t_after"], base.time + 1e-3)
+    assert [r[0] for r in seen_rows] == list(range(12)) and seen_rows[7][2] == "pd-late"
+    assert [r[1] for r in seen_rows] == base["e"][:, 0].tolist()
+    assert base.config["loop"] == "python" and "loop_fallback" not in base.config
+
+
+class _Raises:
+    def __init__(self, at):
+        self.at = at
+
+    def __call__(self, k, *args):
+        if k == self.at:
+            raise RuntimeError("boom")
+        return {}
+
+
+def test_driver_stops_on_plant_observer_and_divergence_with_their_names():
+    class BadPlant:
+        """A plant whose step raises at k = 3."""
+
+        def __init__(self):
+            self.inner = _vdp_plant()
+            self.k = 0
+
+        def __getattr__(self, name):
+            return getattr(self.inner, name)
+
+        def reset(self, x0):
+            self.k = 0
+            return self.inner.reset(x0)
+
+        def step(self, u):
+            self.k += 1
+            if self.k == 4:
+                raise RuntimeError("actuator fault")
+            return self.inner.step(u)
+
+    class Big(_PD):
+        def step(self, t, m):
+            u, sig = super().step(t, m)
+            return (u * 1e15 if t > 4e-3 else u), sig
+
+    with pytest.warns(RuntimeWarning, match="simulation stopped"):
+        a = simulate(BadPlant(), _PD(), 10, [0.5, 0.0], progress=False)
+        b = simulate(_vdp_plant(), _PD(), 10, [0.5, 0.0], progress=False, observer=_Raises(6))
+        c = simulate(_vdp_plant(), Big(), 10, [0.5, 0.0], progress=False)
+    assert (a.steps, a.stop["signal"], a.stop["reason"]) == (3, "plant", "RuntimeError: actuator fault")
+    assert (b.steps, b.stop["signal"], b.stop["reason"]) == (6, "observer", "RuntimeError: boom")
+    assert (c.steps, c.stop["signal"], c.stop["reason"]) == (5, "force_command", "diverged (|value| > 1e+12)")
+    assert np.all(np.abs(c["force_applied"]) < 1e3)  # the diverged force never reached the plant
+
+
 def test_bad_input_raises_value_error():
     from workbench.problems.vdp import make_model
     from workbench.blocks.plant import Plant
     plant = Plant(make_model(), 1e-3)
     with pytest.raises(ValueError, match="steps"):
         simulate(plant, _NaNController(1), 0, [0.0, 0.0], progress=False)
+    with pytest.raises(ValueError, match="divergence_limit"):
+        simulate(plant, _NaNController(1), 5, [0.0, 0.0], progress=False, divergence_limit=float("inf"))
+    with pytest.raises(ValueError, match="observer"):
+        simulate(plant, _NaNController(1), 5, [0.0, 0.0], progress=False, observer="pose")
+    with pytest.raises(ValueError, match="stepper"):
+        simulate(plant, _NaNController(1), 5, [0.0, 0.0], progress=False, stepper="compiled")
     with pytest.raises(ValueError, match="x0"):
         plant.reset([0.0])
     with pytest.raises(ValueError, match="amplitude"):

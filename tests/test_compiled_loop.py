@@ -14,6 +14,7 @@ import pytest
 import workbench as wb
 from workbench.experiments.catalog import find_experiment
 from workbench.loop.compiled import why_not_compiled
+from workbench.loop.signals import SIGNALS
 from workbench.loop.simulate import NotApplicable, simulate
 from workbench.loop.steppers import CompiledStepper
 
@@ -57,6 +58,7 @@ def test_scara_compiled_cycle_equals_the_python_loop():
     b = compiled(run)
     _assert_same_run(a, b)
     assert a.config["loop"] == "python" and b.config["loop"] == "compiled" and np.all(b["solve_failed"] == 0)
+    assert set(a.signals) | set(b.signals) <= set(SIGNALS)  # one table describes what both steppers log
     assert np.all(b["solve_converged"] == 1)
 
 
@@ -150,3 +152,20 @@ def test_riccati_newton_runs_in_the_compiled_cycle():
     dense = _run("scara-heavy-rhc", solver="newton-compiled", solver_options=VM, steps=30)
     c = compiled(dense)
     assert np.max(np.abs(np.asarray(b["q"]) - np.asarray(c["q"]))) <= 1e-9
+
+
+def test_warm_start_shift_and_fallback_are_the_same_numerically_and_symbolically():
+    """The one shift/fallback: NumPy and CasADi (matrix and vec U forms) give the same numbers."""
+    import casadi as ca
+    from workbench.loop.warmstart import fall_back, shift
+    U = np.arange(8.0).reshape(2, 4)
+    np.testing.assert_array_equal(shift(U), [[1, 2, 3, 3], [5, 6, 7, 7]])
+    w = U.reshape(-1, order="F")
+    np.testing.assert_array_equal(shift(w, 2), shift(U).reshape(-1, order="F"))
+    Us, ws, ok = ca.MX.sym("U", 2, 4), ca.MX.sym("w", 8), ca.MX.sym("ok")
+    f = ca.Function("f", [Us, ws, ok], [shift(Us), shift(ws, 2), fall_back(ok, ws, shift(ws, 2))])
+    a, b, c = (np.asarray(v) for v in f(U, w, 0.0))
+    np.testing.assert_array_equal(a, shift(U))
+    np.testing.assert_array_equal(b.ravel(), shift(w, 2))
+    np.testing.assert_array_equal(c.ravel(), fall_back(False, w, shift(w, 2)))
+    np.testing.assert_array_equal(np.asarray(f(U, w, 1.0)[2]).ravel(), w)

@@ -40,6 +40,7 @@ from workbench.core.solvers import SOLVERS, prepared
 from workbench.experiments.result import Result
 from workbench.experiments.verdict import comparison_verdict
 from workbench.report.document import duration, speed_ratio
+from workbench.loop.warmstart import shift as _shift  # the receding horizon's warm start, written once
 
 __all__ = ["Comparison", "compare", "default_methods", "select_methods", "replay_instances"]
 
@@ -196,11 +197,6 @@ def replay_instances(problem: HorizonProblem, scenario: Scenario, steps: int) ->
         U = res.u
         x1 = np.concatenate([res.q[:, 1], res.qd[:, 1]]) if problem.order == 2 else res.q[:, 1].copy()
     return ps
-
-
-def _shift(U: np.ndarray) -> np.ndarray:
-    """Warm start: drop the applied control, repeat the last one."""
-    return np.concatenate([U[:, 1:], U[:, -1:]], axis=1)
 
 
 def compare(definition: ProblemDefinition, scenario: str | None = None, methods: Sequence[str] | None = None,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
+from workbench.loop.signals import symbol
 from workbench.report.figures import new_figure
 
 __all__ = ["closed_loop_figures"]
@@ -38,12 +39,12 @@ def closed_loop_figures(log, title: str) -> dict[str, Any]:
         save(fig, what)
 
     def tracking(ax, j):
-        ax.plot(t, S["q_nominal"][:, j], "k--", lw=1, label="$q^N$")
+        ax.plot(t, S["q_nominal"][:, j], "k--", lw=1, label=symbol("q_nominal"))
         if "q_optimized" in S:
-            ax.plot(t, S["q_optimized"][:, j], lw=1, label="$q^O$")
+            ax.plot(t, S["q_optimized"][:, j], lw=1, label=symbol("q_optimized"))
         if "q_smoothed" in S:
-            ax.plot(t, S["q_smoothed"][:, j], lw=1, label="$q^{Os}$")
-        ax.plot(t, S["q"][:, j], lw=1, label="$q$")
+            ax.plot(t, S["q_smoothed"][:, j], lw=1, label=symbol("q_smoothed"))
+        ax.plot(t, S["q"][:, j], lw=1, label=symbol("q"))
 
     def errors(ax, j):
         if "q_optimized" in S:
@@ -56,19 +57,17 @@ def closed_loop_figures(log, title: str) -> dict[str, Any]:
 
     def forces(ax, j):
         if "force_optimized" in S:
-            ax.plot(t, S["force_optimized"][:, j], lw=1, label="$F^o$ (optimization)")
+            ax.plot(t, S["force_optimized"][:, j], lw=1, label=f"{symbol('force_optimized')} (optimization)")
         if "force_computed" in S:
-            ax.plot(t, S["force_computed"][:, j], lw=0.8, alpha=0.7, label="$Q$ computed")
-        ax.plot(t, S["force_applied"][:, j], lw=1, label="$F^a$ exerted")
+            ax.plot(t, S["force_computed"][:, j], lw=0.8, alpha=0.7, label=symbol("force_computed"))
+        ax.plot(t, S["force_applied"][:, j], lw=1, label=f"{symbol('force_applied')} exerted")
         if "friction_force" in S:
-            ax.plot(t, S["friction_force"][:, j], lw=0.8, label="friction")
+            ax.plot(t, S["friction_force"][:, j], lw=0.8, label=symbol("friction_force"))
 
     def accelerations(ax, j):
-        for key, lab in (("qdd_nominal", r"$\ddot q^N$"), ("qdd_optimized", r"$\ddot q^O$"),
-                         ("qdd_smoothed", r"$\ddot q^{Os}$"), ("qdd_desired", r"$\ddot q^{Des}$"),
-                         ("qdd_deformed", r"$\ddot q^{Def}$"), ("qdd_real", r"$\ddot q^{Real}$")):
+        for key in ("qdd_nominal", "qdd_optimized", "qdd_smoothed", "qdd_desired", "qdd_deformed", "qdd_real"):
             if key in S:
-                ax.plot(t, S[key][:, j], lw=0.8, label=lab)
+                ax.plot(t, S[key][:, j], lw=0.8, label=symbol(key))
 
     for what, draw in (("tracking", tracking), ("errors", errors), ("forces", forces),
                        ("accelerations", accelerations)):
@@ -103,10 +102,10 @@ def closed_loop_figures(log, title: str) -> dict[str, Any]:
     if "error_integral" in S and "weight" in S:
         fig, (a1, a2) = new_figure(1, 2, figsize=(9, 2.8))
         a1.plot(t, S["error_integral"], lw=0.8)
-        a1.set_ylabel("$e_{Int}$")
+        a1.set_ylabel(symbol("error_integral"))
         a1.set_xlabel("t [s]")
         a2.plot(t, S["weight"], lw=0.8)
-        a2.set_ylabel(r"$\lambda$")
+        a2.set_ylabel(symbol("weight"))
         a2.set_xlabel("t [s]")
         save(fig, "integral_weight")
     return figures
