@@ -102,6 +102,7 @@ class PythonStepper:
         return None
 
     def start(self, plant, controller, sensor, filter, times) -> None:
+        self.views = None  # until bind: a stepper object may run several times
         self.plant, self.controller, self.filter = plant, controller, filter
         self.measure = None if sensor is None else getattr(sensor, "measure", sensor)
         self.control_name = getattr(plant, "control_name", "force_command")
@@ -175,6 +176,7 @@ class CompiledStepper:
     def start(self, plant, controller, sensor, filter, times) -> None:
         from workbench.loop.compiled import CompiledCycle
 
+        self.block = None  # until bind: a stepper object may run several times (same controller)
         if self.cycle is None:
             self.cycle = CompiledCycle.build(controller, self.jit)
         fn = self.fn = self.cycle.function
