@@ -6,8 +6,6 @@ without a minute of gcc in the test suite.
 """
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
 

@@ -41,11 +41,12 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from workbench.loop.log import RunLog
+from workbench.loop.signals import PLANT
 from workbench.loop.steppers import STEPPERS, Measurement, NotApplicable, choose
 
 __all__ = ["Measurement", "RunLog", "NotApplicable", "STEPPERS", "simulate"]
 
-CONTROL, PLANT, OBSERVED = 0, 1, 2
+CONTROL, PLANT_PART, OBSERVED = 0, 1, 2  # the parts of a row, in order
 _EMPTY: Mapping[str, Any] = {}  # never written to
 
 
@@ -81,7 +82,7 @@ class _Rows:
                     offset += size
                 self.arrays[name] = view
                 views.append(view)
-            if i == PLANT:
+            if i == PLANT_PART:
                 offset += scratch
             layout.append((tuple(part), views, slice(start, offset)))
         self.block, self.parts = block, layout
@@ -137,7 +138,7 @@ def _plant_writer(plant, names: tuple, views: list, x_cols: np.ndarray) -> Calla
     """write(k) → whether the plant's signals of the step fit the layout (then written in place,
     the new state into the scratch columns). A plant without disturbances has a fixed
     disturbance force 0: only the applied force and q̈^Real change."""
-    if (names == ("force_applied", "qdd_real", "disturbance_force") and not getattr(plant, "disturbances", True)):
+    if names == PLANT and not getattr(plant, "disturbances", True):
         fa, qr, df = views
         df[:] = 0.0
 
@@ -233,7 +234,7 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
                 break
             if in_place and write_plant(k):
                 if not float(np.abs(block[k, plant_cols]).max()) <= limit:  # NaN too: the named search
-                    problem = rows.bad({**rows.row(k, PLANT), "x_next": plant.x})
+                    problem = rows.bad({**rows.row(k, PLANT_PART), "x_next": plant.x})
             else:
                 if in_place:  # the plant's signals changed names: this step goes the general way
                     row, in_place = rows.row(k, CONTROL), False
@@ -252,7 +253,7 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
                     problem = rows.bad(seen)
             else:
                 if in_place:
-                    row, after, in_place = rows.row(k, CONTROL), rows.row(k, PLANT), False
+                    row, after, in_place = rows.row(k, CONTROL), rows.row(k, PLANT_PART), False
                 problem = rows.bad(seen)
         if problem is not None:
             stop = stopped(k, *problem)
@@ -268,7 +269,7 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
         step_time[k] = perf() - tic
         done = k + 1
         if callback is not None:
-            callback(k, row if not in_place else {**rows.row(k, CONTROL), **rows.row(k, PLANT),
+            callback(k, row if not in_place else {**rows.row(k, CONTROL), **rows.row(k, PLANT_PART),
                                                   **rows.row(k, OBSERVED)})
         if bar is not None and done % chunk == 0:
             bar.update(chunk)

@@ -139,7 +139,7 @@ class PythonStepper:
             for view, value in zip(v[5:-1], signals.values()):
                 view[k] = value
             return u, None
-        row = {"q": q, "qd": qd, "q_measured": q_o, "q_estimated": meas.q, "qd_estimated": meas.qd}
+        row = dict(zip(MEASURED, (q, qd, q_o, meas.q, meas.qd)))
         row.update({f"ctrl_{n}" if n in row else n: value for n, value in signals.items()})
         row[self.control_name] = u
         return u, row
