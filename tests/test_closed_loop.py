@@ -173,7 +173,7 @@ def _vdp_plant():
     return Plant(make_model(), 1e-3)
 
 
-def test_driver_in_place_and_general_paths_log_the_same_rows():
+def test_driver_in_place_and_general_paths_log_the_same_rows(tmp_path):
     """The block layout of the first row (in place) and the by-name path give the same log; a
     signal appearing later gets NaN before; text signals are kept; the observer measures after
     the step; the callback sees each row."""
@@ -197,6 +197,12 @@ def test_driver_in_place_and_general_paths_log_the_same_rows():
     assert [r[0] for r in seen_rows] == list(range(12)) and seen_rows[7][2] == "pd-late"
     assert [r[1] for r in seen_rows] == base["e"][:, 0].tolist()
     assert base.config["loop"] == "python" and "loop_fallback" not in base.config
+    save_log(base, tmp_path, "pd")  # text signals and the table's units survive the netCDF file
+    back = load_log(tmp_path, "pd")
+    np.testing.assert_array_equal(back["mode"], base["mode"])
+    import xarray as xr
+    with xr.open_dataset(tmp_path / "pd.nc") as ds:
+        assert ds["qdd_real"].attrs["units"] == "[q]/s²" and "realized acceleration" in ds["qdd_real"].attrs["long_name"]
 
 
 class _Raises:
