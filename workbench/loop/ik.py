@@ -300,9 +300,9 @@ class ReducedGradientIK(IKMethod):
     """§2.2: single-constraint reduced gradient through the core (built once, reused per step).
 
     Warm start: the previous step's ξ̇ (zero at the first step, the arm starts at rest). A step
-    whose solver returns non-finite values falls back (:func:`~workbench.loop.warmstart.fall_back`)
-    to the pseudoinverse solution — not to its warm start: ξ̇ of the last step would not realise
-    this step's ẋ — and is logged
+    whose solver returns non-finite values falls back to the pseudoinverse solution — not to its
+    warm start as the horizon methods do (:mod:`workbench.loop.warmstart`): ξ̇ of the last step
+    would not realise this step's ẋ — and is logged
     (status ``fallback:<solver status>``); ``max_iter`` (500 steps without meeting μ) is the
     normal, thesis-conform stop and keeps the solution. A result whose constraint measure G
     exceeds ``fallback_factor``·μ (the Newton–Raphson projection lost the surface) also falls back.
@@ -342,9 +342,9 @@ class ReducedGradientIK(IKMethod):
         qdot, status = res.x, res.status
         G = float(np.sum((self.chain.jacobian(q) @ qdot - xdot) ** 2)) if np.all(np.isfinite(qdot)) else float("nan")
         ok = bool(np.all(np.isfinite(qdot)) and np.isfinite(G) and G <= self.fallback_factor * self.settings.mu)
-        if not ok:
+        if not ok:  # the pseudoinverse step replaces it (see the class docstring)
+            qdot = np.linalg.pinv(self.chain.jacobian(q)) @ xdot
             status = f"fallback:{res.status}"
-            qdot = fall_back(ok, qdot, np.linalg.pinv(self.chain.jacobian(q)) @ xdot)
             G = float(np.sum((self.chain.jacobian(q) @ qdot - xdot) ** 2))
         self.previous = qdot.copy()
         return StepResult(qdot, elapsed, res.iterations, status, G,
