@@ -208,51 +208,62 @@ class CompiledStepper:
         self.n_row = off
         applied = "force_optimized" if controller.apply == "optimized-force" else "force"
         self.f_apply = self.row_slices[CYCLE_ROW.index(applied)]
-        self.failed_solves = 0
+        self.counts = [0]  # failed solves
+        self.control = self._cycle()
 
     def bind(self, names, views, block, span) -> None:
         if tuple(names) == CYCLE_ROW + SOLVE and span.start == 0:
             self.block = block
 
     def control(self, k: int, t: float):
-        plant, nq, nx = self.plant, self.nq, self.nx
-        if k > 0:  # the previous cycle's outputs: shifted controls, controller state, x(2)
-            self.a_w[:] = self.o_wnext
-            self.a_state[:] = self.o_state
-            self.a_p[:nx] = self.o_xnext if self.hypothetical else plant.x
-            window = self.window
-            window[:-1] = window[1:]  # slide: one new q^N point per cycle
-            window[-1] = self.ref(self.times[k] + self.last)
-            self.a_meas[2 * nq:3 * nq] = plant.qdd_real
-            self.a_meas[3 * nq] = 1.0
-        self.a_meas[:nx] = plant.x
-        perf = time.perf_counter
-        tic = perf()
-        self.fn._eval()
-        seconds = perf() - tic
-        J, conv, iters, _, _, _, finite = self.o_info.tolist()
-        failed = finite == 0.0
-        self.failed_solves += failed
-        solve = solve_row(seconds, failed, conv, iters, J)
-        if self.block is not None:
-            line = self.block[k]
-            n = self.n_row
-            line[:n] = self.o_row
-            line[n:n + 5] = solve
-            return line[self.f_apply].copy(), None
-        o_row = self.o_row
-        row = {name: (o_row[sl].copy() if isinstance(sl, slice) else float(o_row[sl]))
-               for name, sl in zip(CYCLE_ROW, self.row_slices)}
-        row.update(zip(SOLVE, solve))
-        return o_row[self.f_apply].copy(), row
+        """Step k's cycle: one call of the compiled Function (``start`` replaces this method by
+        :meth:`_cycle`'s closure, which holds every buffer as a local: the per-cycle Python
+        work is a few slice copies)."""
+        raise RuntimeError("CompiledStepper: start() first")
+
+    def _cycle(self):
+        plant, nq, nx, times, ref, last = self.plant, self.nq, self.nx, self.times, self.ref, self.last
+        fn_eval, a_w, a_state, a_p, a_meas = self.fn._eval, self.a_w, self.a_state, self.a_p, self.a_meas
+        o_wnext, o_info, o_xnext, o_state, o_row = self.o_wnext, self.o_info, self.o_xnext, self.o_state, self.o_row
+        hypothetical, window, n, f_apply = self.hypothetical, self.window, self.n_row, self.f_apply
+        slices, perf, counts = self.row_slices, time.perf_counter, self.counts
+
+        def control(k: int, t: float):
+            if k > 0:  # the previous cycle's outputs: shifted controls, controller state, x(2)
+                a_w[:] = o_wnext
+                a_state[:] = o_state
+                a_p[:nx] = o_xnext if hypothetical else plant.x
+                window[:-1] = window[1:]  # slide: one new q^N point per cycle
+                window[-1] = ref(times[k] + last)
+                a_meas[2 * nq:3 * nq] = plant.qdd_real
+                a_meas[3 * nq] = 1.0
+            a_meas[:nx] = plant.x
+            tic = perf()
+            fn_eval()
+            seconds = perf() - tic
+            J, conv, iters, _, _, _, finite = o_info.tolist()
+            failed = finite == 0.0
+            counts[0] += failed
+            solve = solve_row(seconds, failed, conv, iters, J)
+            block = self.block
+            if block is not None:
+                line = block[k]
+                line[:n] = o_row
+                line[n:n + 5] = solve
+                return line[f_apply].copy(), None
+            row = {name: (o_row[sl].copy() if isinstance(sl, slice) else float(o_row[sl]))
+                   for name, sl in zip(CYCLE_ROW, slices)}
+            row.update(zip(SOLVE, solve))
+            return o_row[f_apply].copy(), row
+        return control
 
     def finish(self, signals: dict) -> dict:
         controller = self.controller
         rhc = controller.rhc
         done = len(next(iter(signals.values()))) if signals else 0
-        rhc.failed_solves = self.failed_solves
+        rhc.failed_solves = self.counts[0]
         converged = signals.get("solve_converged", np.zeros(0))
-        rhc.not_converged = int(done - self.failed_solves - np.sum(converged))
+        rhc.not_converged = int(done - rhc.failed_solves - np.sum(converged))
         applied = "force_optimized" if controller.apply == "optimized-force" else "force"
         if applied in signals:
             signals["force_command"] = signals[applied].copy()
