@@ -542,8 +542,8 @@ def ik_log(log: RunLog, method: str = "ik") -> dict:
             return S[name]
         return np.full(n if width is None else (n, width), np.nan)
     nq = len(log.coordinates)
-    out = {"t": log.time + log.dt, "q": get("q_next", nq), "qdot": get("qdot", nq), "q_nominal": get("q_nominal_next", nq),
-           "r": get("r", 3), "r_nominal": get("r_nominal", 3), "position_error": get("position_error", 3),
+    out = {"t": log.time + log.dt, "q": get("q_next", nq), "qdot": get("qdot", nq),
+           "q_nominal": get("q_nominal_next", nq), "r": get("r", 3), "r_nominal": get("r_nominal", 3), "position_error": get("position_error", 3),
            "orientation_error": get("orientation_error", 3), "manipulability": get("manipulability"),
            "sigma_min": get("sigma_min"), "solve_time": get("solve_time"),
            "iterations": get("solve_iterations").astype(int) if "solve_iterations" in S else np.zeros(n, int),

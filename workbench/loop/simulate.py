@@ -1,4 +1,4 @@
-"""The fixed-step closed loop — ONE driver for every run: plant → stepper (controller) → plant step → observer → log.
+"""The fixed-step closed loop, ONE driver for every run: stepper (controller) → plant → observer → log.
 
 One step k (t_k = t0 + k·Δt) of :func:`simulate`:
 
@@ -17,7 +17,8 @@ A controller is any object with ``reset()`` and ``step(t, measurement) -> (u, di
 the IK methods of :mod:`workbench.loop.ik`); ``prepare()``, where it has one, runs before the
 clock starts. A plant has ``dt``, ``x``, ``q``, ``qd``, ``qdd_real`` (None where it has none),
 ``reset(x0)``, ``step(u)``, ``signals()``, and its joint names as ``coordinates`` or
-``model.coordinates`` (:class:`workbench.blocks.plant.Plant`, :class:`~workbench.blocks.plant.KinematicPlant`).
+``model.coordinates`` (:class:`workbench.blocks.plant.Plant`,
+:class:`~workbench.blocks.plant.KinematicPlant`). Signal names: :mod:`workbench.loop.signals`.
 
 Stop rules (the same for every stepper): a non-finite value or one beyond ``divergence_limit``
 in the controller's signals or the control (checked before the plant sees it), in the plant's
