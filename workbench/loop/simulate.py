@@ -59,6 +59,7 @@ class _Rows:
         self.arrays: dict[str, np.ndarray] = {}
         self.block: np.ndarray | None = None
         self.parts: list[tuple[tuple, list, slice]] = []  # per part: names, views, columns
+        self.columns: dict[str, slice] = {}  # numeric signal → its columns in the block
 
     def fix(self, parts: Sequence[Mapping[str, Any]], scratch: int) -> bool:
         """Lay the numeric signals of the first row's ``parts`` out in one block, in order, with
@@ -80,6 +81,7 @@ class _Rows:
                 else:
                     size = int(np.prod(shape))
                     view = block[:, offset:offset + size].reshape((self.steps,) + shape)
+                    self.columns[name] = slice(offset, offset + size)
                     offset += size
                 self.arrays[name] = view
                 views.append(view)
@@ -135,27 +137,28 @@ class _Rows:
         return out
 
 
-def _plant_writer(plant, names: tuple, views: list, x_cols: np.ndarray) -> Callable[[int], bool]:
-    """write(k) → whether the plant's signals of the step fit the layout (then written in place,
-    the new state into the scratch columns). A plant without disturbances has a fixed
-    disturbance force 0: only the applied force and q̈^Real change."""
+def _plant_writer(plant, rows: _Rows, nx: int) -> Callable[[np.ndarray, int], bool]:
+    """write(line, k) → whether the plant's signals of the step fit the layout (then written into
+    the row ``line`` in place, the new state into the scratch columns). A plant without
+    disturbances has a fixed disturbance force 0: only the applied force and q̈^Real change."""
+    names, views, cols = rows.parts[PLANT_PART]
+    x_cols = slice(cols.stop - nx, cols.stop)
     if names == PLANT and not getattr(plant, "disturbances", True):
-        fa, qr, df = views
-        df[:] = 0.0
+        fa, qr = rows.columns["force_applied"], rows.columns["qdd_real"]
+        views[2][:] = 0.0
 
-        def write(k: int) -> bool:
-            fa[k], qr[k] = plant.applied_force, plant.qdd_real
-            x_cols[k] = plant.x
+        def write(line: np.ndarray, k: int) -> bool:
+            line[fa], line[qr], line[x_cols] = plant.applied_force, plant.qdd_real, plant.x
             return True
         return write
 
-    def write_any(k: int) -> bool:
+    def write_any(line: np.ndarray, k: int) -> bool:
         sig = plant.signals()
         if tuple(sig) != names:
             return False
         for view, value in zip(views, sig.values()):
             view[k] = value
-        x_cols[k] = plant.x
+        line[x_cols] = plant.x
         return True
     return write_any
 
@@ -224,7 +227,8 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
             break
         in_place = row is None
         if in_place:
-            problem = None if float(np.abs(block[k, ctrl_cols]).max()) <= limit else rows.bad(rows.row(k, CONTROL))
+            line = block[k]
+            problem = None if float(np.abs(line[ctrl_cols]).max()) <= limit else rows.bad(rows.row(k, CONTROL))
         else:
             problem = rows.bad(row)
         if problem is None:
@@ -233,8 +237,8 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
             except Exception as exc:
                 stop = stopped(k, "plant", f"{type(exc).__name__}: {exc}")
                 break
-            if in_place and write_plant(k):
-                if not float(np.abs(block[k, plant_cols]).max()) <= limit:  # NaN too: the named search
+            if in_place and write_plant(line, k):
+                if not float(np.abs(line[plant_cols]).max()) <= limit:  # NaN too: the named search
                     problem = rows.bad({**rows.row(k, PLANT_PART), "x_next": plant.x})
             else:
                 if in_place:  # the plant's signals changed names: this step goes the general way
@@ -250,7 +254,7 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
             if in_place and tuple(seen) == obs_names:
                 for view, value in zip(obs_views, seen.values()):
                     view[k] = value
-                if obs_cols.stop > obs_cols.start and not float(np.abs(block[k, obs_cols]).max()) <= limit:
+                if obs_cols.stop > obs_cols.start and not float(np.abs(line[obs_cols]).max()) <= limit:
                     problem = rows.bad(seen)
             else:
                 if in_place:
@@ -262,8 +266,8 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
         if not in_place:
             if k == 0 and rows.fix((row, after, seen), nx):  # the first row fixes the layout
                 block = rows.block
-                (_, cviews, ctrl_cols), (pnames, pviews, plant_cols), (obs_names, obs_views, obs_cols) = rows.parts
-                write_plant = _plant_writer(plant, pnames, pviews, block[:, plant_cols.stop - nx:plant_cols.stop])
+                (_, cviews, ctrl_cols), (_, _, plant_cols), (obs_names, obs_views, obs_cols) = rows.parts
+                write_plant = _plant_writer(plant, rows, nx)
                 stepper.bind(rows.parts[CONTROL][0], cviews, block, ctrl_cols)
             row = {**row, **after, **seen}
             rows.record(k, row)
