@@ -251,6 +251,27 @@ def test_driver_stops_on_plant_observer_and_divergence_with_their_names():
     assert np.all(np.abs(c["force_applied"]) < 1e3)  # the diverged force never reached the plant
 
 
+def test_divergence_limit_is_exact_for_many_large_values():
+    """30 signals of 0.9·limit each: Σv² exceeds limit², yet no value exceeds the limit — the run
+    goes on; one value of 1.1·limit stops it, named."""
+    class Large(_PD):
+        def __init__(self, factor):
+            super().__init__()
+            self.factor = factor
+
+        def step(self, t, m):
+            u, sig = super().step(t, m)
+            sig["large"] = np.full(30, 0.9e12)
+            if t > 2e-3:
+                sig["large"][7] = self.factor * 1e12
+            return u, sig
+    ok = simulate(_vdp_plant(), Large(0.95), 6, [0.5, 0.0], progress=False)
+    assert ok.status == "completed" and ok.steps == 6
+    with pytest.warns(RuntimeWarning, match="simulation stopped"):
+        bad = simulate(_vdp_plant(), Large(1.1), 6, [0.5, 0.0], progress=False)
+    assert (bad.steps, bad.stop["signal"], bad.stop["reason"]) == (3, "large", "diverged (|value| > 1e+12)")
+
+
 def test_bad_input_raises_value_error():
     from workbench.problems.vdp import make_model
     from workbench.blocks.plant import Plant

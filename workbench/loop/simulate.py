@@ -137,30 +137,41 @@ class _Rows:
         return out
 
 
-def _plant_writer(plant, rows: _Rows, nx: int) -> Callable[[np.ndarray, int], bool]:
-    """write(line, k) → whether the plant's signals of the step fit the layout (then written into
-    the row ``line`` in place, the new state into the scratch columns). A plant without
-    disturbances has a fixed disturbance force 0: only the applied force and q̈^Real change."""
+def _plant_writer(plant, rows: _Rows, nx: int) -> Callable[[int], bool]:
+    """write(k) → whether the plant's signals of the step fit the layout (then written into row k
+    in place, the new state into the scratch columns). A plant without disturbances has a fixed
+    disturbance force 0: only the applied force and q̈^Real change."""
     names, views, cols = rows.parts[PLANT_PART]
-    x_cols = slice(cols.stop - nx, cols.stop)
+    x_view = rows.block[:, cols.stop - nx:cols.stop]
     if names == PLANT and not getattr(plant, "disturbances", True):
-        fa, qr = rows.columns["force_applied"], rows.columns["qdd_real"]
-        views[2][:] = 0.0
+        fa, qr, df = views
+        df[:] = 0.0
 
-        def write(line: np.ndarray, k: int) -> bool:
-            line[fa], line[qr], line[x_cols] = plant.applied_force, plant.qdd_real, plant.x
+        def write(k: int) -> bool:
+            fa[k], qr[k], x_view[k] = plant.applied_force, plant.qdd_real, plant.x
             return True
         return write
 
-    def write_any(line: np.ndarray, k: int) -> bool:
+    def write_any(k: int) -> bool:
         sig = plant.signals()
         if tuple(sig) != names:
             return False
         for view, value in zip(views, sig.values()):
             view[k] = value
-        line[x_cols] = plant.x
+        x_view[k] = plant.x
         return True
     return write_any
+
+
+def _checker(limit: float) -> Callable[[np.ndarray], bool]:
+    """within(v) ⇔ every |v_i| ≤ limit (False for NaN). First the cheap v·v ≤ limit²(1 − 1e-9)
+    — Σ v_i² bounds every v_i², with a margin far above the rounding of the sum — and only
+    where that fails the exact max|v_i| (one dot product instead of abs + max per check)."""
+    bound = limit * limit * (1.0 - 1e-9) if limit < 1e150 else 0.0  # 0: always the exact test
+
+    def within(v: np.ndarray) -> bool:
+        return float(v.dot(v)) <= bound or float(np.abs(v).max()) <= limit
+    return within
 
 
 def _coordinates(plant) -> tuple[str, ...]:
@@ -207,7 +218,7 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
         bar = tqdm(total=steps, desc=label, leave=False, mininterval=0.5)
     chunk = max(1, min(1000, steps // 100))
     nx = int(np.size(plant.x))
-    control, perf = stepper.control, time.perf_counter
+    control, perf, within = stepper.control, time.perf_counter, _checker(limit)
     block = write_plant = None  # set once the first row fixed the layout
     ctrl_cols = plant_cols = obs_cols = obs_names = obs_views = None
     done = 0
@@ -217,18 +228,17 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
         return {"step": k, "time": float(times[k]), "signal": signal, "reason": reason}
 
     for k in range(steps):
-        t = times[k]
         tic = perf()
         after = seen = _EMPTY
+        line = None if block is None else block[k]  # row k of the layout, once the first row fixed it
         try:
-            u, row = control(k, t)  # row None: the stepper wrote its part of row k in place
+            u, row = control(k, line)  # row None: the stepper wrote its part of row k in place
         except Exception as exc:  # a controller failure stops the run but keeps the log
             stop = stopped(k, "controller", f"{type(exc).__name__}: {exc}")
             break
         in_place = row is None
         if in_place:
-            line = block[k]
-            problem = None if float(np.abs(line[ctrl_cols]).max()) <= limit else rows.bad(rows.row(k, CONTROL))
+            problem = None if within(line[ctrl_cols]) else rows.bad(rows.row(k, CONTROL))
         else:
             problem = rows.bad(row)
         if problem is None:
@@ -237,8 +247,8 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
             except Exception as exc:
                 stop = stopped(k, "plant", f"{type(exc).__name__}: {exc}")
                 break
-            if in_place and write_plant(line, k):
-                if not float(np.abs(line[plant_cols]).max()) <= limit:  # NaN too: the named search
+            if in_place and write_plant(k):
+                if not within(line[plant_cols]):  # NaN too: the named search
                     problem = rows.bad({**rows.row(k, PLANT_PART), "x_next": plant.x})
             else:
                 if in_place:  # the plant's signals changed names: this step goes the general way
@@ -247,14 +257,14 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
                 problem = rows.bad({**after, "x_next": plant.x})
         if problem is None and observer is not None:
             try:
-                seen = observer(k, t + dt, plant)
+                seen = observer(k, times[k] + dt, plant)
             except Exception as exc:
                 stop = stopped(k, "observer", f"{type(exc).__name__}: {exc}")
                 break
             if in_place and tuple(seen) == obs_names:
                 for view, value in zip(obs_views, seen.values()):
                     view[k] = value
-                if obs_cols.stop > obs_cols.start and not float(np.abs(line[obs_cols]).max()) <= limit:
+                if obs_cols.stop > obs_cols.start and not within(line[obs_cols]):
                     problem = rows.bad(seen)
             else:
                 if in_place:

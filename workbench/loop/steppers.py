@@ -18,9 +18,10 @@ controller and hands back the control and the controller's signals. Two are regi
 
 ``why_not(controller, sensor, filter) -> str | None``  (class method: None where it applies)
 ``start(plant, controller, sensor, filter, times)``    before the clock starts: build, reset
-``control(k, t) -> (u, row)``   the control of step k and the controller's signals: ``row`` a
-        dict (name → value, a str for a text signal), or None where they were written in place
-        into the layout given by ``bind``
+``control(k, line) -> (u, row)``   the control of step k (at ``times[k]``) and the controller's
+        signals: ``row`` a dict (name → value, a str for a text signal), or None where they were
+        written in place — into the layout given by ``bind``, whose row k is ``line`` (None
+        before the layout is fixed)
 ``bind(names, views, block, span) -> None``   the log layout fixed after the first step
 ``finish(signals) -> dict``     the signals of the finished run (renamed, pruned)
 ``info() -> dict``              entries for the run's configuration (e.g. the compile record)
@@ -103,7 +104,7 @@ class PythonStepper:
 
     def start(self, plant, controller, sensor, filter, times) -> None:
         self.views = None  # until bind: a stepper object may run several times
-        self.plant, self.controller, self.filter = plant, controller, filter
+        self.plant, self.controller, self.filter, self.times = plant, controller, filter, times
         self.measure = None if sensor is None else getattr(sensor, "measure", sensor)
         self.control_name = getattr(plant, "control_name", "force_command")
         if hasattr(controller, "prepare"):  # build/compile solvers before the clock starts
@@ -119,8 +120,8 @@ class PythonStepper:
             self.signal_names = tuple(names[n:-1])
             self.views = views
 
-    def control(self, k: int, t: float):
-        plant = self.plant
+    def control(self, k: int, line):
+        plant, t = self.plant, self.times[k]
         q, qd = plant.q.copy(), plant.qd.copy()
         qdd = plant.qdd_real
         qdd_prev = qdd.copy() if k > 0 and qdd is not None else None
@@ -166,7 +167,7 @@ class CompiledStepper:
 
     def __init__(self, jit: bool = True, cycle=None) -> None:
         self.jit, self.cycle = bool(jit), cycle
-        self.block = None
+        self.bound = False
 
     @classmethod
     def why_not(cls, controller, sensor=None, filter=None) -> str | None:
@@ -176,7 +177,7 @@ class CompiledStepper:
     def start(self, plant, controller, sensor, filter, times) -> None:
         from workbench.loop.compiled import CompiledCycle
 
-        self.block = None  # until bind: a stepper object may run several times (same controller)
+        self.bound = False  # until bind: a stepper object may run several times (same controller)
         if self.cycle is None:
             self.cycle = CompiledCycle.build(controller, self.jit)
         fn = self.fn = self.cycle.function
@@ -212,10 +213,9 @@ class CompiledStepper:
         self.control = self._cycle()
 
     def bind(self, names, views, block, span) -> None:
-        if tuple(names) == CYCLE_ROW + SOLVE and span.start == 0:
-            self.block = block
+        self.bound = tuple(names) == CYCLE_ROW + SOLVE and span.start == 0
 
-    def control(self, k: int, t: float):
+    def control(self, k: int, line):
         """Step k's cycle: one call of the compiled Function (``start`` replaces this method by
         :meth:`_cycle`'s closure, which holds every buffer as a local: the per-cycle Python
         work is a few slice copies)."""
@@ -228,7 +228,7 @@ class CompiledStepper:
         hypothetical, window, n, f_apply = self.hypothetical, self.window, self.n_row, self.f_apply
         slices, perf, counts = self.row_slices, time.perf_counter, self.counts
 
-        def control(k: int, t: float):
+        def control(k: int, line):
             if k > 0:  # the previous cycle's outputs: shifted controls, controller state, x(2)
                 a_w[:] = o_wnext
                 a_state[:] = o_state
@@ -245,9 +245,7 @@ class CompiledStepper:
             failed = finite == 0.0
             counts[0] += failed
             solve = solve_row(seconds, failed, conv, iters, J)
-            block = self.block
-            if block is not None:
-                line = block[k]
+            if line is not None and self.bound:
                 line[:n] = o_row
                 line[n:n + 5] = solve
                 return line[f_apply].copy(), None
