@@ -89,16 +89,17 @@ assert all(np.isfinite(s["max_joint_rate"]) for s in complex_.summary["methods"]
 
 # %% [markdown]
 # The receding-horizon IK is §3.4's method for motions sampled at Δt = 1 ms; at this trajectory's
-# Δt = 50 ms its gradient steps diverge, and the workbench reports every such step as non-finite rather
-# than hiding it (asserted on a few steps). The RHC IK's own motions (fast, slow, stopping) run with
-# `workbench.run_experiment("arm-ik-rhc", motion="fast")`.
+# Δt = 50 ms its gradient steps diverge at the first step, and the closed loop stops the run there and
+# says why (|q̇| beyond 1e12) rather than logging overflowing numbers. The RHC IK's own motions (fast,
+# slow, stopping) run with `workbench.run_experiment("arm-ik-rhc", motion="fast")`.
 
 # %%
 with np.errstate(over="ignore", invalid="ignore"):  # the divergence overflows, as it should
     rhc = wb.compare("arm7-ik", scenario="complex", methods=["receding-horizon"], steps=10, jit=False, progress=False)
-counts = rhc.artifacts["diagnostics.json"]["receding-horizon"]["status_counts"]
-print("receding-horizon at Δt = 50 ms:", counts)
-assert counts.get("non_finite", 0) > 0, "the RHC IK diverges at Δt = 50 ms"
+stopped = [line for line in rhc.lines if "stopped" in line]
+print("receding-horizon at Δt = 50 ms:", stopped[-1])
+assert rhc.summary["methods"]["receding-horizon"]["steps"] < 10 and "diverged" in stopped[-1], \
+    "the RHC IK diverges at Δt = 50 ms and the run stops"
 
 # %% [markdown]
 # `result.save(folder)` writes the logs, the diagnostics (condition of the Jacobian, manipulability,

@@ -240,6 +240,11 @@ def run_rhc(opts: RHCIKOptions, context: RunContext) -> ExperimentResult:
 
 
 # ---------------------------------------------------------------------- compare: three methods head to head
+def _cell(x: float | None, scale: float = 1.0, spec: str = ".3g") -> str:
+    """A table cell: ``x × scale`` formatted, "—" where a run that stopped at its first step left none."""
+    return "—" if x is None else format(x * scale, spec)
+
+
 def compare(scenario: str | None = None, methods=None, steps: int | None = None, jit: bool | None = None,
             progress: bool = True) -> ExperimentResult:
     """The three IK methods on one trajectory, in one process, one after the other with the same
@@ -271,14 +276,18 @@ def compare(scenario: str | None = None, methods=None, steps: int | None = None,
     for mname in methods:
         s, d = summaries[mname], diags[mname]
         lo, hi = s["position_error_range_m"]
-        ratio = (s["solve_time_median_s"] / base) if base else float("nan")
-        rows.append(f"| {mname} | {s['steps']} | {lo * 1e3:.4f} … {hi * 1e3:.4f} | {s['orientation_error_max']:.3g} | "
-                    f"{s['max_joint_rate']:.3g} | {len(s['jumps'])} | {s['solve_time_median_s'] * 1e3:.3f} | "
-                    f"{ratio:.1f} | {json.dumps(d['status_counts'])} |")
+        t = s["solve_time_median_s"]
+        ratio = t / base if base and t is not None else None
+        status = json.dumps(d["status_counts"]) + (f"; stopped: {logs[mname]['stopped']}" if logs[mname]["stopped"] else "")
+        rows.append(f"| {mname} | {s['steps']} | {_cell(lo, 1e3, '.4f')} … {_cell(hi, 1e3, '.4f')} | "
+                    f"{_cell(s['orientation_error_max'])} | {_cell(s['max_joint_rate'])} | {len(s['jumps'])} | "
+                    f"{_cell(t, 1e3, '.3f')} | {_cell(ratio, 1, '.1f')} | {status} |")
     table = "\n".join(rows)
     summary = {"problem": "arm7-ik", "scenario": name, "steps": steps, "dt": dt, "methods": summaries,
                "solve_time_median_s": {m: summaries[m]["solve_time_median_s"] for m in methods},
-               "solve_time_ratio_to_pseudoinverse": {m: (summaries[m]["solve_time_median_s"] / base if base else None)
+               "solve_time_ratio_to_pseudoinverse": {m: (summaries[m]["solve_time_median_s"] / base
+                                                         if base and summaries[m]["solve_time_median_s"] is not None
+                                                         else None)
                                                      for m in methods}}
     artifacts = {f"log-{n}.npz": _log_bytes(logs[n]) for n in methods}
     artifacts["diagnostics.json"] = diags
