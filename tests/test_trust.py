@@ -223,3 +223,27 @@ def test_a_result_folder_appears_whole(tmp_path, monkeypatch):
     monkeypatch.undo()
     folder = res.save(tmp_path / "out")
     assert {"config.json", "summary.json", "history.csv", "report.md", "report.html"} <= {p.name for p in folder.iterdir()}
+
+
+def test_a_log_file_appears_whole(tmp_path, monkeypatch):
+    """save_log writes the netCDF file through a synced temporary file: a writer failing half-way
+    leaves neither the log nor a temporary file; a completed save reads back equal."""
+    import numpy as np
+
+    from workbench.loop.log import RunLog, load_log, save_log
+
+    log = RunLog(np.arange(3) * 0.1, {"q": np.ones((3, 2))}, ("q1", "q2"), 0.1, "completed", None, {"seed": 1}, 0.0)
+    import xarray as xr
+
+    def half_written(self, path, *args, **kwargs):
+        open(path, "wb").write(b"CDF")
+        raise OSError("disk full")
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", half_written)
+    with pytest.raises(OSError, match="disk full"):
+        save_log(log, tmp_path)
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    save_log(log, tmp_path)
+    back = load_log(tmp_path)
+    assert np.array_equal(back.signals["q"], log.signals["q"]) and back.config["seed"] == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.config.json", "log.nc"]

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from workbench.core.io import atomic_write_json, to_jsonable
+from workbench.core.io import atomic_write_json, atomic_write_with, to_jsonable
 from workbench.loop.signals import SIGNALS
 
 __all__ = ["RunLog", "save_log", "load_log", "rms", "mae", "mse", "value_range", "error_metrics", "tracking_error"]
@@ -104,16 +103,7 @@ def save_log(log: RunLog, folder: str | os.PathLike, name: str = "log", config: 
             "coordinates": list(log.coordinates), "wall_time_s": log.wall_time}
     ds = log.to_dataset()
     ds.attrs["config_json"] = json.dumps(to_jsonable(cfg))
-    path = folder / f"{name}.nc"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    os.close(fd)
-    try:
-        ds.to_netcdf(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    path = atomic_write_with(folder / f"{name}.nc", ds.to_netcdf)
     atomic_write_json(folder / f"{name}.config.json", meta)
     return path
 
