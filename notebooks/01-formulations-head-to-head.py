@@ -208,6 +208,45 @@ ax.set_xlabel("horizon HL")
 display(fig)
 
 # %% [markdown]
+# ## Long horizons: where each formulation wins
+#
+# The thesis' horizon is short (HL = 6). At 25–200 steps the structure-exploiting solvers are the
+# real competition: **fatrop** (an interior point with a Riccati-structured KKT solve) on the
+# constrained formulation, and on the embedded one **riccati-newton**, the exact Newton step of
+# single shooting by a backward Riccati recursion over per-stage functions (its time linear in HL,
+# its build not growing with HL). The full size compiles every method (as `workbench compare` does);
+# the quick size runs them in CasADi's virtual machine, where riccati-newton's many small per-stage
+# calls are interpreted and its lead over fatrop shrinks with HL (≈ 4× at HL = 6, about even at 25 here),
+# so the quick table understates it.
+# `benchmarks/horizon_scaling.py` measures the whole picture up to HL = 200 (the README's table:
+# compiled riccati-newton 7–10× faster than fatrop from HL = 25 to 200, fatrop 2–3× IPOPT).
+# Asserted: every method reaches the same optimum at every horizon; times are shown, not asserted.
+
+# %%
+LONG = [6, 25] if QUICK else [6, 25, 50, 100]
+LONG_METHODS = ["constrained/ipopt", "constrained/fatrop", "embedded/riccati-newton"]
+long_spec = {"sweep": {"name": "furuta-long-horizons", "jit": not QUICK},
+             "grid": {"problem": ["furuta"], "method": LONG_METHODS, "horizon": LONG, "steps": [3 if QUICK else 20]}}
+long_runs = wb.run_sweep(long_spec, out=OUT / "long", serial=True, progress=False)
+assert long_runs.errors == 0, f"{long_runs.errors} runs failed"
+long_table = load_sweep(long_runs.folder)
+assert len(long_table) == len(LONG) * len(LONG_METHODS)
+assert (long_table["cost_gap_max"].abs() < 1e-6).all(), "every method reaches the same optimum at every horizon"
+long_pivot = long_table.pivot(index="horizon", columns="method", values="solve_time_median_s") * 1e6
+display(long_pivot.round(1))
+ratio = long_pivot["constrained/fatrop"] / long_pivot["embedded/riccati-newton"]
+print("fatrop / riccati-newton per solve:", ", ".join(f"HL {h}: {r:.1f}×" for h, r in ratio.items()))
+
+# %%
+fig = Figure(figsize=(7, 4))
+ax = fig.subplots()
+long_pivot.plot(ax=ax, marker="o", logx=True, logy=True)
+ax.set_ylabel("median solve time [µs]")
+ax.set_xlabel("horizon HL")
+ax.set_title("compiled" if not QUICK else "CasADi virtual machine (quick size)")
+display(fig)
+
+# %% [markdown]
 # **Reading the numbers.** They are measured on *this* machine, in one process, in the virtual machine
 # of CasADi (JIT off for every method, so none is compiled against another interpreted). `workbench compare
 # furuta` turns JIT on for every method where a C compiler exists. The thesis reports its own timings in

@@ -31,5 +31,7 @@ def test_reproduce_tiny_writes_one_row_per_claim(tmp_path, capsys):
         assert not r["ours"].startswith(("run failed", "could not judge")), r
     md = (out / "report.md").read_text()
     assert "claims" in md and rows[0]["claim"] in md
+    assert "did not record its machine" not in md  # the timing claims say where they were measured
+    assert json.loads((out / "config.json").read_text())["machine"]["cpu_count"] >= 1
     printed = capsys.readouterr().out
     assert "hold" in printed and str(out / "report.html") in printed

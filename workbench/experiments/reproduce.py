@@ -445,6 +445,8 @@ def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: 
             raise ValueError(f"only: unknown experiment(s) {unknown}; known: {', '.join(names)}")
     claims = [c for c in CLAIMS if only is None or c.experiment in only]
     needed = list(dict.fromkeys(k for c in claims for k in c.runs))
+    from workbench.experiments.compare import machine_info
+    machine = machine_info()  # load average at the start: the timing claims are ratios on this machine
     results: dict[str, Any] = {}
     errors: dict[str, str] = {}
     times: dict[str, float] = {}
@@ -491,5 +493,6 @@ def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: 
     config = {"size": size, "only": only, "run_times_s": times,
               "runs": {k: {"kind": RUNS[k].kind, "name": RUNS[k].name, "options": RUNS[k].options(size)}
                        for k in needed},
-              "errors": {k: v for k, v in errors.items() if not k.endswith(":traceback")}}
+              "errors": {k: v for k, v in errors.items() if not k.endswith(":traceback")},
+              "machine": machine}
     return Result("reproduce", summary, config, lines=lines)
