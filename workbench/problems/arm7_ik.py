@@ -33,22 +33,18 @@ Measured behaviour worth knowing (details in the run folders' diagnostics.json):
 """
 from __future__ import annotations
 
-import io
-import json
-import time
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
-from workbench.experiments.base import Experiment, RunContext, register_experiment
+from workbench.blocks.kinematics import SerialChain
+from workbench.experiments import arm_ik
+from workbench.experiments.base import Experiment, register_experiment
 from workbench.experiments.catalog import ProblemDefinition, Scenario
 from workbench.experiments.options import Options, option
-from workbench.experiments.result import ExperimentResult
-from workbench.loop.ik import (JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
-                          ReducedGradientIK, ReducedGradientSettings, RHCSettings, TABLE_2_2, TABLE_3_6_RHC,
-                          detect_jumps, diagnostics, reduced_gradient_step_problem,
-                          rhc_horizon_problem, run_ik, summarize)
-from workbench.blocks.kinematics import SerialChain, twist_to_goal
+from workbench.loop.ik import (TABLE_3_6_RHC, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
+                               ReducedGradientIK, ReducedGradientSettings, RHCSettings)
 
 # Tables 2.2 / 3.6: kinematic robot parameters [m].
 KINEMATICS = {"h": 1.0, "S": 2.0, "l": 1.0, "L": 0.5}
@@ -92,12 +88,6 @@ TRAJECTORIES = {
 METHODS = ("pseudoinverse", "reduced-gradient", "receding-horizon")
 
 
-def trajectory(name: str) -> tuple[NominalTrajectory, float, int]:
-    if name not in TRAJECTORIES:
-        raise ValueError(f"trajectory: expected one of {sorted(TRAJECTORIES)}, got {name!r}")
-    return TRAJECTORIES[name]
-
-
 def make_method(name: str, chain: SerialChain, traj: NominalTrajectory, dt: float, *, target: str = "next-pose",
                 limit_width: float | None = None, rhc: RHCSettings | None = None,
                 rg: ReducedGradientSettings | None = None, jit: bool | None = None):
@@ -113,45 +103,17 @@ def make_method(name: str, chain: SerialChain, traj: NominalTrajectory, dt: floa
     raise ValueError(f"methods: unknown IK method {name!r}; known: {', '.join(METHODS)}")
 
 
-# ---------------------------------------------------------------------- logs
-def _log_bytes(log: dict) -> bytes:
-    """An IK log as a compressed NumPy archive (``log-METHOD.npz``)."""
-    buf = io.BytesIO()
-    arrays = {k: np.asarray(v) for k, v in log.items() if isinstance(v, np.ndarray)}
-    arrays["status"] = np.asarray(log["status"], dtype=str)
-    np.savez_compressed(buf, **arrays)
-    return buf.getvalue()
+# ---------------------------------------------------------------------- the IK runs, bound to this arm
+ARM7 = arm_ik.IKProblem("arm7-ik", make_chain, TRAJECTORIES, make_method, METHODS, KINEMATICS)
+trajectory = ARM7.trajectory
+# the three IK methods head to head on one trajectory: compare(scenario=, methods=, steps=, jit=, progress=)
+compare = partial(arm_ik.compare, ARM7)
+# §2.2.3, what the thesis reports (stored beside the run in diagnostics.json)
+THESIS_2_2 = {"simple_position_error_mm": [-0.45, 0.01],
+              "complex_jumps": [{"step": 173, "joint": 2}, {"step": 665, "joint": 6}]}
 
 
-def _run(method, chain, traj, steps, dt, label: str, scenario: str, progress: bool,
-         notes: list[str]) -> tuple[dict, dict, dict]:
-    log = run_ik(method, chain, traj, steps, dt, progress=progress, label=label)
-    if log["stopped"]:
-        notes.append(f"{label}: stopped: {log['stopped']}")
-    return log, summarize(log, scenario, method.name), diagnostics(log)
-
-
-def _figure(logs: dict, title: str, jumps: dict):
-    from workbench.report.figures.ik import ik_figure
-    return ik_figure(logs, title, jumps)
-
-
-def _lines(name: str, summaries: dict) -> list[str]:
-    lines = []
-    for method, s in summaries.items():
-        lo, hi = s["position_error_range_m"]
-        rng = "n/a" if lo is None else f"{lo * 1e3:.3g} … {hi * 1e3:.3g} mm"
-        lines.append(f"{name} {s['scenario']} {method}: {s['steps']} steps, position error {rng}, "
-                     f"max orientation error {_num(s['orientation_error_max'])}, {len(s['jumps'])} jumps, "
-                     f"median solve {_num(s['solve_time_median_s'], 1e3, 'ms')}")
-    return lines
-
-
-def _num(v, scale: float = 1.0, unit: str = "") -> str:
-    return "n/a" if v is None else f"{v * scale:.3g}{' ' + unit if unit else ''}"
-
-
-# ---------------------------------------------------------------------- experiment: §2.2
+# ---------------------------------------------------------------------- experiment options
 @dataclass(frozen=True, kw_only=True)
 class IKOptions(Options):
     """Options the IK experiments share."""
@@ -186,148 +148,17 @@ class RHCIKOptions(IKOptions):
                               choices=("absolute", "relative"))
 
 
-def run_reduced_gradient(opts: ReducedGradientIKOptions, context: RunContext) -> ExperimentResult:
-    """§2.2: the reduced-gradient IK on the simple or complex trajectory (+ pseudoinverse baseline)."""
-    traj, dt0, steps0 = trajectory(opts.trajectory)
-    steps, dt = opts.steps or steps0, opts.dt or dt0
-    chain = make_chain()
-    names = ["reduced-gradient"] + (["pseudoinverse"] if opts.baseline else [])
-    logs, summaries, diags, configs, notes = {}, {}, {}, {}, []
-    for name in names:
-        m = make_method(name, chain, traj, dt, target=opts.target, limit_width=opts.limit_width, jit=opts.jit)
-        configs[name] = m.config()
-        logs[name], summaries[name], diags[name] = _run(m, chain, traj, steps, dt, name, opts.trajectory,
-                                                        context.progress, notes)
-    jumps = {n: detect_jumps(logs[n]["qdot"]) for n in names}
-    figures = {f"arm-ik-reduced-gradient-{opts.trajectory}": _figure(
-        logs, f"§2.2 {opts.trajectory} trajectory, Δt = {dt} s, {steps} steps", jumps)} if context.figures else {}
-    config = {"experiment": "arm-ik-reduced-gradient", "trajectory": opts.trajectory,
-              "trajectory_config": traj.config(), "dt": dt, "steps": steps, "kinematics": KINEMATICS,
-              "table_2_2": TABLE_2_2, "methods": configs}
-    artifacts = {f"log-{n}.npz": _log_bytes(logs[n]) for n in names}
-    artifacts["diagnostics.json"] = {"summaries": summaries, "diagnostics": diags,
-                                     "thesis": {"simple_position_error_mm": [-0.45, 0.01],
-                                                "complex_jumps": [{"step": 173, "joint": 2},
-                                                                  {"step": 665, "joint": 6}]}}
-    return ExperimentResult("experiment", summaries["reduced-gradient"], config, figures, artifacts,
-                            experiment="arm-ik-reduced-gradient", options=opts,
-                            lines=_lines("arm-ik-reduced-gradient", summaries) + notes)
-
-
-# ---------------------------------------------------------------------- experiment: §3.4
-def run_rhc(opts: RHCIKOptions, context: RunContext) -> ExperimentResult:
-    """§3.4: receding-horizon IK (HL = 3) on the fast / slow / stopping motion."""
-    traj, dt0, steps0 = trajectory(opts.motion)
-    steps, dt = opts.steps or steps0, opts.dt or dt0
-    chain = make_chain()
-    settings = (RHCSettings.relaxed(orientation=opts.orientation, jit=opts.jit) if opts.relaxed
-                else RHCSettings(orientation=opts.orientation, jit=opts.jit))
-    scenario = f"{opts.motion}{'-relaxed' if opts.relaxed else ''}"
-    m = RecedingHorizonIK(chain, traj, dt, settings)
-    notes: list[str] = []
-    log, summary, diag = _run(m, chain, traj, steps, dt, "receding-horizon", scenario, context.progress, notes)
-    figures = {f"arm-ik-rhc-{scenario}": _figure({"receding-horizon": log},
-                                                 f"§3.4 {scenario} motion, Δt = {dt} s, HL = {settings.horizon}",
-                                                 {"receding-horizon": detect_jumps(log["qdot"])})} if context.figures else {}
-    config = {"experiment": "arm-ik-rhc", "motion": opts.motion, "relaxed": bool(opts.relaxed),
-              "trajectory_config": traj.config(), "dt": dt, "steps": steps, "kinematics": KINEMATICS,
-              "method": m.config()}
-    diag["alpha2_range"] = [float(np.nanmin(log["a2"])), float(np.nanmax(log["a2"]))] if len(log["a2"]) else None
-    artifacts = {"log-receding-horizon.npz": _log_bytes(log),
-                 "diagnostics.json": {"summary": summary, "diagnostics": diag}}
-    return ExperimentResult("experiment", summary, config, figures, artifacts, experiment="arm-ik-rhc", options=opts,
-                            lines=_lines("arm-ik-rhc", {"receding-horizon": summary}) + notes)
-
-
-# ---------------------------------------------------------------------- compare: three methods head to head
-def _cell(x: float | None, scale: float = 1.0, spec: str = ".3g") -> str:
-    """A table cell: ``x × scale`` formatted, "—" where a run that stopped at its first step left none."""
-    return "—" if x is None else format(x * scale, spec)
-
-
-def compare(scenario: str | None = None, methods=None, steps: int | None = None, jit: bool | None = None,
-            progress: bool = True) -> ExperimentResult:
-    """The three IK methods on one trajectory, in one process, one after the other with the same
-    chain, the same start and the same per-step update; per-step solve times side by side.
-
-    scenario: a trajectory name (default "simple"); methods: a subset of METHODS (None: all);
-    steps: None → the trajectory's default."""
-    name = scenario or "simple"
-    traj, dt, steps0 = trajectory(name)
-    steps = steps or steps0
-    methods = list(methods) if methods else list(METHODS)
-    for mname in methods:
-        if mname not in METHODS:
-            raise ValueError(f"methods: unknown IK method {mname!r}; known: {', '.join(METHODS)}")
-    chain = make_chain()
-    logs, summaries, diags, configs, notes = {}, {}, {}, {}, []
-    for mname in methods:
-        m = make_method(mname, chain, traj, dt, jit=jit)
-        configs[mname] = m.config()
-        t0 = time.perf_counter()
-        logs[mname], summaries[mname], diags[mname] = _run(m, chain, traj, steps, dt, mname, name, progress, notes)
-        diags[mname]["run_wall_time_s"] = time.perf_counter() - t0
-    jumps = {n: detect_jumps(logs[n]["qdot"]) for n in methods}
-    figure = _figure(logs, f"arm7-ik, {name} trajectory, Δt = {dt} s", jumps)
-    base = summaries.get("pseudoinverse", {}).get("solve_time_median_s")
-    rows = ["| method | steps | position error range [mm] | max orientation error | max joint rate | jumps | "
-            "median solve time per step [ms] | × pseudoinverse | status |",
-            "|---|---|---|---|---|---|---|---|---|"]
-    for mname in methods:
-        s, d = summaries[mname], diags[mname]
-        lo, hi = s["position_error_range_m"]
-        t = s["solve_time_median_s"]
-        ratio = t / base if base and t is not None else None
-        status = json.dumps(d["status_counts"]) + (f"; stopped: {logs[mname]['stopped']}" if logs[mname]["stopped"] else "")
-        rows.append(f"| {mname} | {s['steps']} | {_cell(lo, 1e3, '.4f')} … {_cell(hi, 1e3, '.4f')} | "
-                    f"{_cell(s['orientation_error_max'])} | {_cell(s['max_joint_rate'])} | {len(s['jumps'])} | "
-                    f"{_cell(t, 1e3, '.3f')} | {_cell(ratio, 1, '.1f')} | {status} |")
-    table = "\n".join(rows)
-    summary = {"problem": "arm7-ik", "scenario": name, "steps": steps, "dt": dt, "methods": summaries,
-               "solve_time_median_s": {m: summaries[m]["solve_time_median_s"] for m in methods},
-               "solve_time_ratio_to_pseudoinverse": {m: (summaries[m]["solve_time_median_s"] / base
-                                                         if base and summaries[m]["solve_time_median_s"] is not None
-                                                         else None)
-                                                     for m in methods}}
-    artifacts = {f"log-{n}.npz": _log_bytes(logs[n]) for n in methods}
-    artifacts["diagnostics.json"] = diags
-    artifacts["compare.md"] = (f"# arm7-ik: three IK methods, {name} trajectory, Δt = {dt} s\n\n"
-                               f"Times measured side by side in one process on this machine.\n\n{table}\n")
-    config = {"problem": "arm7-ik", "trajectory": name, "trajectory_config": traj.config(), "dt": dt, "steps": steps,
-              "methods": configs}
-    return ExperimentResult("experiment", summary, config, {f"compare-arm7-ik-{name}": figure}, artifacts,
-                            experiment="compare arm7-ik", lines=[table] + notes)
-
-
-# ---------------------------------------------------------------------- scenarios (one step / one horizon)
-def _step_problem():
-    """One §2.2 reduced-gradient step at home on the simple trajectory (θ = [ξ; ẋ])."""
-    chain = make_chain()
-    traj, dt, _ = TRAJECTORIES["simple"]
-    r, O = chain.pose(traj(0.0))
-    r1, O1 = chain.pose(traj(dt))
-    return reduced_gradient_step_problem(chain, JointLimitCost(), traj(0.0), twist_to_goal(r, O, r1, O1, dt))
-
-
-def _horizon_problem(relaxed: bool = False):
-    chain = make_chain()
-    traj, dt, _ = TRAJECTORIES["fast"]
-    problem = rhc_horizon_problem(chain, RHCSettings.relaxed() if relaxed else RHCSettings(), dt)
-    problem.reference = traj
-    return problem
-
-
 PROBLEM = ProblemDefinition(
     name="arm7-ik",
     description="Redundant 7-DOF arm (r,r,r,s,r,r,r): IK by single-constraint reduced gradient (§2.2), "
                 "receding horizon (§3.4) and the Moore–Penrose pseudoinverse",
     scenarios={
         "ik-step": Scenario("ik-step", "one §2.2 step: min C(ξ, ξ̇) (§2.2.2) s.t. J(ξ)ξ̇ = ẋ, at home, simple trajectory",
-                            _step_problem),
+                            partial(ARM7.step_problem, "simple")),
         "rhc-horizon": Scenario("rhc-horizon", "one §3.4 horizon (HL = 3, Δt = 1e-3) on the fast motion, basic setting",
-                                _horizon_problem),
+                                partial(ARM7.horizon_problem, "fast")),
         "rhc-horizon-relaxed": Scenario("rhc-horizon-relaxed", "as rhc-horizon with Δx = 1e-2, Δq̇ = 0.4",
-                                        lambda: _horizon_problem(True)),
+                                        partial(ARM7.horizon_problem, "fast", relaxed=True)),
     },
     default_scenario="ik-step",
     compare=compare,
@@ -335,7 +166,8 @@ PROBLEM = ProblemDefinition(
 
 register_experiment(Experiment(
     "arm-ik-reduced-gradient", "§2.2: single-constraint reduced-gradient IK (Table 2.2), simple/complex trajectory, "
-    "with the Moore–Penrose baseline", ReducedGradientIKOptions, run_reduced_gradient, section="§2.2"))
+    "with the Moore–Penrose baseline", ReducedGradientIKOptions,
+    partial(arm_ik.run_reduced_gradient, "arm-ik-reduced-gradient", ARM7, reference=THESIS_2_2), section="§2.2"))
 register_experiment(Experiment(
     "arm-ik-rhc", "§3.4: receding-horizon IK (HL = 3, Δt = 1e-3, adaptive GD), fast/slow/stopping motion, optionally "
-    "relaxed", RHCIKOptions, run_rhc, section="§3.4"))
+    "relaxed", RHCIKOptions, partial(arm_ik.run_rhc, "arm-ik-rhc", ARM7), section="§3.4"))
