@@ -185,3 +185,45 @@ def test_experiments_and_compare_write_outputs(tmp_path):
     json.dumps(summary)
     with pytest.raises(ValueError, match="methods"):
         compare(steps=2, methods=["newton"], progress=False)
+
+
+def test_the_ik_compare_is_generic_a_planar_three_joint_chain():
+    """workbench.experiments.arm_ik on a chain that is not the thesis arm: three z-axis joints,
+    unit links, its own trajectory table and method factory. Both methods track the nominal
+    pose (checked by the chain's own forward kinematics at the logged joints), and, the chain
+    being non-redundant for a planar pose (J has full column rank), they find the same rates."""
+    import io
+
+    from workbench.blocks.kinematics import SerialChain
+    from workbench.experiments.arm_ik import IKProblem, compare as compare_ik
+
+    def planar():
+        return SerialChain(np.array([[0, 0, 0], [0, 0, 0], [1, 1, 1]], float),
+                           np.array([[0, 1, 1], [0, 0, 0], [0, 0, 0]], float), "rrr", (1.0, 0.0, 0.0, 1.0),
+                           name="planar3")
+
+    def make_method(name, chain, traj, dt, *, jit=None, **_):
+        if name == "pseudoinverse":
+            return PseudoinverseIK(chain, traj, dt)
+        if name == "reduced-gradient":
+            return ReducedGradientIK(chain, traj, dt, JointLimitCost(weights=(1.0, 2.0, 1.0)), NO_JIT_RG)
+        raise ValueError(f"methods: unknown IK method {name!r}")
+
+    traj = NominalTrajectory("sine", (0.3, -0.2, 0.25), (2.0, 3.0, 2.5), q_start=(0.3, 0.6, 0.5))
+    problem = IKProblem("planar3-ik", planar, {"wave": (traj, 1e-2, 40)}, make_method,
+                        ("pseudoinverse", "reduced-gradient"), {"link": 1.0}, default_trajectory="wave")
+    r = compare_ik(problem, progress=False)
+    assert (r.summary["problem"], r.summary["scenario"], r.summary["steps"]) == ("planar3-ik", "wave", 40)
+    assert set(r.summary["methods"]) == {"pseudoinverse", "reduced-gradient"}
+    assert r.artifacts["compare.md"].startswith("# planar3-ik: two IK methods, wave trajectory")
+    assert set(r.figures) == {"compare-planar3-ik-wave"}
+    chain = planar()
+    logs = {m: np.load(io.BytesIO(r.artifacts[f"log-{m}.npz"])) for m in problem.methods}
+    for m, log in logs.items():
+        assert log["q"].shape == (40, 3) and set(log["status"]) <= {"ok", "converged"}, m
+        miss = max(np.linalg.norm(chain.position(q) - chain.position(traj(t))) for q, t in zip(log["q"], log["t"]))
+        assert miss < 1e-4, (m, miss)  # < 0.1 mm while the tool travels ≈ 0.4 m
+        assert np.linalg.norm(chain.position(log["q"][-1]) - chain.position(traj(0.0))) > 0.1
+    np.testing.assert_allclose(logs["reduced-gradient"]["qdot"], logs["pseudoinverse"]["qdot"], atol=1e-9)
+    with pytest.raises(ValueError, match="known: pseudoinverse, reduced-gradient"):
+        compare_ik(problem, methods=["receding-horizon"], progress=False)
