@@ -247,3 +247,13 @@ def test_a_log_file_appears_whole(tmp_path, monkeypatch):
     back = load_log(tmp_path)
     assert np.array_equal(back.signals["q"], log.signals["q"]) and back.config["seed"] == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["log.config.json", "log.nc"]
+
+
+def test_a_saved_report_names_its_final_folder(tmp_path):
+    """The report is rendered inside the temporary folder before the rename; its title and text
+    name the folder the reader opens, never the hidden temporary one."""
+    res = wb.compare("arm7-ik", methods=["pseudoinverse"], steps=3, progress=False)
+    folder = res.save(tmp_path / "arm")
+    for name in ("report.md", "report.html"):
+        text = (folder / name).read_text()
+        assert ".partial-" not in text, f"{name} names the temporary folder"

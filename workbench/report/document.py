@@ -18,7 +18,7 @@ import pandas as pd
 from workbench.core.io import atomic_write_bytes, atomic_write_text
 
 __all__ = ["Document", "GENERATED_PREFIX", "TOLERANCE_KEYS", "timing_table", "fmt", "us", "cell", "flatten",
-           "dist_row", "machine_table", "fig_bytes", "speed_ratio", "duration"]
+           "dist_row", "machine_table", "fig_bytes", "speed_ratio", "duration", "folder_title"]
 
 GENERATED_PREFIX = "generated "
 TOLERANCE_KEYS = re.compile(r"(tol|eps|gtol|xtol|ftol|max_iter|alpha|a1|a2|beta)", re.I)
@@ -213,6 +213,13 @@ def timing_table(records: pd.DataFrame, by: str | Sequence[str] = "method") -> p
                      "solver_p95_s": s.quantile(0.95), "solver_min_s": s.min(),
                      "solver_share_median": (s / w).median()})
     return pd.DataFrame(rows)
+
+
+def folder_title(folder: Path) -> str:
+    """The folder's name as the reader will see it: ``Result.save`` renders inside the hidden
+    ``.NAME.partial-XXXX`` folder it renames to ``NAME`` afterwards, so the title says NAME."""
+    m = re.fullmatch(r"\.(.+)\.partial-[^.]+", folder.name)
+    return m.group(1) if m else folder.name
 
 
 def machine_table(doc: Document, machine: dict | None, note: str = "") -> None:

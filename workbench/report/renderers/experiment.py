@@ -5,7 +5,7 @@ import json
 from pathlib import Path
 
 
-from workbench.report.document import (TOLERANCE_KEYS, Document, cell, flatten, machine_table,
+from workbench.report.document import (TOLERANCE_KEYS, Document, cell, flatten, machine_table, folder_title,
                                        read_config, read_json)
 from workbench.report.renderers.registry import register_renderer
 
@@ -17,7 +17,7 @@ def render_experiment(folder: str | Path) -> Path:
     folder = Path(folder)
     files = sorted(p for p in folder.glob("*.json") if not p.name.startswith(".") and p.name != "config.json")
     cfg = read_config(folder) if (folder / "config.json").is_file() else {}
-    doc = Document(f"Experiment: {cfg.get('experiment') or folder.name}")
+    doc = Document(f"Experiment: {cfg.get('experiment') or folder_title(folder)}")
     for p in files:
         data = read_json(p)
         flat = flatten(data) if isinstance(data, dict) else {"value": data}

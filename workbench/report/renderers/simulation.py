@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.report.document import (Document, cell, dist_row, flatten, fig_bytes, machine_table,
+from workbench.report.document import (Document, cell, dist_row, flatten, fig_bytes, machine_table, folder_title,
                                        read_config, read_json)
 from workbench.report.renderers.registry import register_renderer
 from workbench.report.figures.closed_loop import closed_loop_figures
@@ -31,7 +31,7 @@ def render_simulation(folder: str | Path) -> Path:
     metrics = read_json(folder / "metrics.json") if (folder / "metrics.json").is_file() else {}
     logs = {n: load_log(folder, n) for n in names}
     first = next(iter(logs.values()))
-    title = first.config.get("experiment") or folder.name
+    title = first.config.get("experiment") or folder_title(folder)
     doc = Document(f"Closed-loop simulation: {title}")
     doc.bullets([f"{n}: {lg.config.get('scenario', '')} ({lg.config.get('variant', '')}), {lg.steps} steps of "
                  f"dt = {lg.dt:g} s, status {lg.status}" + (f" — stopped: {lg.stop}" if lg.stop else "")

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.report.document import (Document, fmt, machine_table,
+from workbench.report.document import (Document, fmt, machine_table, folder_title,
                                        read_json, timing_table)
 from workbench.report.renderers.registry import register_renderer
 
@@ -16,7 +16,7 @@ def render_study(folder: str | Path) -> Path:
     figure embedded, and the versions."""
     folder = Path(folder)
     summary = read_json(folder / "study.json")
-    doc = Document(f"Study: {summary.get('study') or summary.get('name') or folder.name}")
+    doc = Document(f"Study: {summary.get('study') or summary.get('name') or folder_title(folder)}")
     if (folder / "study.md").is_file():
         doc.add_markdown((folder / "study.md").read_text(), folder)
     cases = []
