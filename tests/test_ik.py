@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from workbench.problems.arm7_ik import TRAJECTORIES, compare, make_chain
+from workbench.experiments.ik_metrics import detect_jumps, summarize
 from workbench.loop.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
-                               ReducedGradientIK, ReducedGradientSettings, RHCSettings, detect_jumps, ik_log, run_ik,
-                               simulate_ik, summarize)
+                               ReducedGradientIK, ReducedGradientSettings, RHCSettings, ik_log, run_ik, simulate_ik)
 
 NO_JIT_RG = ReducedGradientSettings(jit=False)
 KEYS = {"scenario", "method", "steps", "position_error_range_m", "orientation_error_max", "max_joint_rate",

@@ -29,9 +29,10 @@ import numpy as np
 from workbench.blocks.kinematics import SerialChain, twist_to_goal
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.experiments.base import RunContext
+from workbench.experiments.ik_metrics import detect_jumps, diagnostics, summarize
 from workbench.experiments.result import ExperimentResult
-from workbench.loop.ik import (TABLE_2_2, IKMethod, JointLimitCost, NominalTrajectory, RHCSettings, detect_jumps,
-                               diagnostics, reduced_gradient_step_problem, rhc_horizon_problem, run_ik, summarize)
+from workbench.loop.ik import (TABLE_2_2, IKMethod, JointLimitCost, NominalTrajectory, RHCSettings,
+                               reduced_gradient_step_problem, rhc_horizon_problem, run_ik)
 
 __all__ = ["IKProblem", "compare", "log_bytes", "run_reduced_gradient", "run_rhc", "summary_lines"]
 
