@@ -1,6 +1,6 @@
 """Metrics of an IK run (experiment layer): the jumps in the joint rates, the ``--json``
 summary of one run and its diagnostics, read from the IK log dict of
-:func:`workbench.loop.ik.run_ik`.
+:func:`workbench.loop.ik.run.run_ik`.
 
 §2.2.3 names the jumps of the joint rates ξ̇ (Figs. 2.17, 2.18) but gives no criterion:
 :func:`detect_jumps` states the one used here.

@@ -102,7 +102,7 @@ PLANT = ("force_applied", "qdd_real", "disturbance_force")
 CYCLE_ROW = ("q", "qd", "q_nominal", "q_optimized", "qd_optimized", "qdd_optimized", "force_optimized",
              "q_smoothed", "qd_smoothed", "qdd_smoothed", "force", "qdd_desired", "qdd_deformed", "error",
              "error_integral", "adaptation")
-#: The task-space quantities an IK run measures after each step (see workbench.loop.ik.TaskSpace).
+#: The task-space quantities an IK run measures after each step (see workbench.loop.ik.run.TaskSpace).
 TASK_SPACE = ("q_next", "q_nominal_next", "r", "r_nominal", "position_error", "orientation_error",
               "manipulability", "sigma_min")
 #: What an IK controller logs per step (constraint and step_size only where the method has them).

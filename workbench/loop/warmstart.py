@@ -2,7 +2,7 @@
 
 * :func:`shift` — the next horizon starts from this one's controls moved by one step: u(2..M),
   u(M) repeated (§3.3). Works on NumPy arrays and CasADi matrices alike, so the Python blocks
-  (:class:`~workbench.loop.rhc.RecedingHorizon`, :class:`~workbench.loop.ik.RecedingHorizonIK`,
+  (:class:`~workbench.loop.rhc.RecedingHorizon`, :class:`~workbench.loop.ik.receding_horizon.RecedingHorizonIK`,
   the comparison harness) and the compiled cycle (:func:`~workbench.loop.compiled.cycle_function`)
   shift the same way.
 * :func:`solve_failed` — what a *failed* solve is: it raised, or returned non-finite values. A

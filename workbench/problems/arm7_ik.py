@@ -19,7 +19,7 @@ Readings where the thesis gives no value (all selectable on the command line):
 * §3.4 motions (Δt = 1e-3 s, 2000 steps): fast ξ^N = 0.5·sin(Ω t), Ω = (4, 5, …, 10) rad/s;
   slow the same with Ω = (1, 1.25, …, 2.5) rad/s; stopping ξ^N = 0.5·s·(1 − e^(−t/0.3 s)) with
   signs s = (1, −1, 1, 1, −1, 1, −1).
-* the §2.2 per-step target ẋ: "next-pose" feedback (see :mod:`workbench.loop.ik`).
+* the §2.2 per-step target ẋ: "next-pose" feedback (see :mod:`workbench.loop.ik.base`).
 
 Measured behaviour worth knowing (details in the run folders' diagnostics.json):
 
