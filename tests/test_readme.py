@@ -184,3 +184,11 @@ def test_readme_commands_on_a_problem_file_a_log_a_sweep_and_a_folder(tmp_path, 
     assert "html report:" in capsys.readouterr().out
     (run / "report.md").unlink()
     assert main(["report", str(run)]) == 0 and (run / "report.md").is_file()
+
+
+def test_every_relative_link_of_the_readme_resolves():
+    """A README link to a file of the repository (docs/reproduce.md, notebooks/…) names a file that exists."""
+    links = re.findall(r"\]\(([^)#:]+)\)", README)
+    assert links, "the README links docs/reproduce.md"
+    missing = [link for link in links if not (ROOT / link).exists()]
+    assert not missing, f"README links to missing files: {missing}"
