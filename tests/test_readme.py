@@ -45,7 +45,8 @@ def _check_cartpole(out, folder, text):
 
 
 def _check_toy(out, folder, text):
-    assert re.search(r"embedded/\S+ +not applicable", text)
+    listed = text.split("not applicable (", 1)[1]
+    assert re.search(r"^  embedded/\S+.* — ", listed, flags=re.M), "the embedded pairs are listed with the reason"
 
 
 def _check_furuta(out, folder, text):

@@ -89,8 +89,19 @@ class Comparison(Result):
                 txt = "nan" if v is None or (isinstance(v, float) and not np.isfinite(v)) else fmt.format(v)
                 cells.append(f"{txt:<{w}}" if i == 0 else f"{txt:>{w}}")
             lines.append(" ".join(cells))
+        return lines + self.not_applicable_lines()
+
+    def not_applicable_lines(self) -> list[str]:
+        """The pairs ``applies_to`` ruled out, one line per reason (a user's problem without a
+        method list tries every pair, and most are ruled out for one of a few reasons)."""
+        by_reason: dict[str, list[str]] = {}
         for sk in self.skipped:
-            lines.append(f"{sk['method']:<46} not applicable: {sk['reason']}")
+            by_reason.setdefault(sk["reason"], []).append(sk["method"])
+        if not by_reason:
+            return []
+        lines = [f"not applicable ({len(self.skipped)} {'pair' if len(self.skipped) == 1 else 'pairs'}):"]
+        for reason, methods in by_reason.items():
+            lines.append(f"  {', '.join(methods)} — {reason}")
         return lines
 
     def to_json(self) -> dict[str, Any]:
