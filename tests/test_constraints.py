@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 import pytest
 
 import workbench as wb
@@ -252,3 +253,14 @@ def test_comparison_verdict():
     assert comparison_verdict(rows[2:], 1e-6)["fastest"] is None
     with pytest.raises(ValueError, match="feasibility_tol"):
         comparison_verdict(rows, 0)
+    # the printed line states no speed-up over a constrained/IPOPT that did not converge
+    from workbench.experiments.compare import Comparison
+    config = {"problem": "p", "scenario": "s", "steps": 2, "feasibility_tol": 1e-6, "problem_kind": "horizon"}
+    full = [dict(r, iterations_median=1, cost_median=1.0, solve_time_p95_s=r["solve_time_median_s"],
+                 solver_time_median_s=None, build_time_s=0.0) for r in rows]
+    line = Comparison.of(config, pd.DataFrame(), full, [], pd.DataFrame()).verdict_line()
+    assert "100× faster than constrained/ipopt" in line
+    full[0]["success_rate"] = 0.1
+    line = Comparison.of(config, pd.DataFrame(), full, [], pd.DataFrame()).verdict_line()
+    assert "did not converge: no speed-up stated" in line and "faster" not in line
+    assert "failed: constrained/ipopt" in line

@@ -128,9 +128,14 @@ class Comparison(Result):
         else:
             t = {r["method"]: r["solve_time_median_s"] for r in self.rows}
             ref = t.get("constrained/ipopt")
-            ratio = speed_ratio(t[v["fastest"]], ref) if ref else "constrained/ipopt did not run"
-            if ratio not in ("as fast", "n/a") and ref:
-                ratio = f"{ratio} than constrained/ipopt"
+            if not ref:
+                ratio = "constrained/ipopt did not run"
+            elif v["ratio_vs_constrained_ipopt"] is None:  # a speed-up over a failed reference means nothing
+                ratio = "constrained/ipopt did not converge: no speed-up stated"
+            else:
+                ratio = speed_ratio(t[v["fastest"]], ref)
+                if ratio not in ("as fast", "n/a"):
+                    ratio = f"{ratio} than constrained/ipopt"
             gap = "n/a" if v["cost_gap"] is None else f"{v['cost_gap']:.1e}"
             head = (f"verdict: fastest converged method {v['fastest']} ({duration(t[v['fastest']])} per solve, "
                     f"{ratio}, cost gap {gap})")
