@@ -50,6 +50,13 @@ DRIVER = textwrap.dedent('''
     sys.exit(130 if out.interrupted else 0)
 ''')
 
+def _as_from_a_terminal() -> None:
+    """In the child before exec: SIGINT back to its default. A command started in the background
+    by a non-interactive shell (CI launched with `&`) inherits SIGINT ignored, and Python keeps an
+    ignored SIGINT ignored, so a Ctrl-C test would test the launcher, not the workbench."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 
 @pytest.fixture()
 def gridwork(tmp_path, monkeypatch):
@@ -70,7 +77,8 @@ def _start(tmp_path: Path, fn: str = "work", executor: str = "processes", worker
     script = DRIVER.format(folder=str(tmp_path), fn=fn, sleep=sleep, n=n, out=str(out), executor=executor,
                            workers=workers)
     proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # its own process group, as a shell gives a command
+                            start_new_session=True,
+                            preexec_fn=_as_from_a_terminal)  # its own process group, as a shell gives a command
     return proc, out
 
 
@@ -194,7 +202,8 @@ def _study(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     out = tmp_path / "study"
     cli = "import sys; from workbench.cli import main; sys.exit(main(sys.argv[1:]))"  # the `workbench` script
     proc = subprocess.Popen([sys.executable, "-c", cli, *STUDY, "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_as_from_a_terminal)
     return proc, out
 
 

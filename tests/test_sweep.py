@@ -26,6 +26,13 @@ steps = [{steps}]
 """
 
 
+def _as_from_a_terminal() -> None:
+    """In the child before exec: SIGINT back to its default. A command started in the background
+    by a non-interactive shell (CI launched with `&`) inherits SIGINT ignored, and Python keeps an
+    ignored SIGINT ignored, so a Ctrl-C test would test the launcher, not the workbench."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 CART = textwrap.dedent('''
     import os, time
     from workbench import Model, HorizonProblem, costs
@@ -330,6 +337,7 @@ def test_ctrl_c_stops_within_two_seconds_and_resumes(tmp_path, cart):
     out = tmp_path / "out"
     proc = subprocess.Popen(_cli("sweep", str(sweep), "--workers", "2", "--quiet", "--out", str(out)),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_as_from_a_terminal,
                             env={**os.environ, "CART_SLEEP": "0.4"})
     deadline = time.time() + 60
     while time.time() < deadline and len(_files(out) if (out / "runs").is_dir() else {}) < 1:
