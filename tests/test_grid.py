@@ -50,6 +50,7 @@ DRIVER = textwrap.dedent('''
     sys.exit(130 if out.interrupted else 0)
 ''')
 
+
 def _as_from_a_terminal() -> None:
     """In the child before exec: SIGINT back to its default. A command started in the background
     by a non-interactive shell (CI launched with `&`) inherits SIGINT ignored, and Python keeps an
