@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 from datetime import datetime
 from pathlib import Path
 
@@ -11,6 +12,14 @@ from workbench.core.io import atomic_write_json, to_jsonable
 from workbench.experiments.result import Result, check_output_folder
 
 __all__ = ["add_output_arguments", "check_paths", "default_out", "finish"]
+
+
+_ROLE = re.compile(r":(?:mod|class|func|data|attr|meth):`~?([^`]+)`")
+
+
+def plain(doc: str | None) -> str:
+    """A docstring as terminal text: ``code`` and :role:`name` markup dropped (help is read, not rendered)."""
+    return _ROLE.sub(r"\1", (doc or "").replace("``", "")).strip()
 
 
 def add_output_arguments(parser: argparse.ArgumentParser, what: str = "run", report: bool = True) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from workbench.cli.common import check_json_path
+from workbench.cli.common import check_json_path, plain
 from workbench.cli.options import HelpFormatter, add_options, options_from_namespace
 
 
@@ -31,7 +31,7 @@ def register(subparsers) -> None:
     from workbench.experiments.identify import IdentifyOptions
 
     p = subparsers.add_parser("identify", help="identify model parameters from a saved run's log (PSO 5.2)",
-                              description=__doc__, formatter_class=HelpFormatter)
+                              description=plain(__doc__), formatter_class=HelpFormatter)
     p.add_argument("model", help="identifiable model: robot3, vdp")
     p.add_argument("--log", required=True, type=Path, help="run folder or log file (.nc / .npz)")
     add_options(p, IdentifyOptions, "identification options")

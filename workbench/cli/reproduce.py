@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from workbench.cli.common import add_output_arguments, check_paths, finish
+from workbench.cli.common import add_output_arguments, check_paths, finish, plain
 
 
 def run(args: argparse.Namespace) -> int:
@@ -22,7 +22,7 @@ def run(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("reproduce", help="the thesis' claims against what the workbench measures",
-                              description=__doc__)
+                              description=plain(__doc__))
     p.add_argument("--size", choices=("tiny", "quick", "full"), default="quick",
                    help="quick: shortened runs (≤ 10 min on 2 cores); full: the thesis' setups; tiny: a smoke run")
     p.add_argument("--only", default=None, metavar="NAME,…", help="only these experiments (comma-separated)")

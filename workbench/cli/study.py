@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from workbench.cli.common import check_json_path
+from workbench.cli.common import check_json_path, plain
 from workbench.cli.options import HelpFormatter, add_options, options_from_namespace
 
 
@@ -38,7 +38,7 @@ def register(subparsers) -> None:
     from workbench.experiments.study import all_studies
 
     p = subparsers.add_parser("study", help="grid study: methods × conditions × seeds in parallel (resumable)",
-                              description=__doc__, formatter_class=HelpFormatter)
+                              description=plain(__doc__), formatter_class=HelpFormatter)
     names = p.add_subparsers(dest="study", metavar="NAME", required=True)
     for name, study in sorted(all_studies().items()):
         sub = names.add_parser(name, help=study.description.split(":")[0], description=study.description,
