@@ -245,7 +245,10 @@ def _scara_alpha(r):
     t1 = r["scara-1"].summary["solve_time_median_s"]
     t2 = r["scara-alpha-0.1"].summary["solve_time_median_s"]
     ratio = t1 / t2 if t2 else float("nan")
-    return (f"median solve α_min 1e-2: {t1 * 1e3:.3g} ms, α_min 1e-1: {t2 * 1e3:.3g} ms (ratio {ratio:.2f})",
+    qo = [np.asarray(r[k].logs["adaptive"].signals["q_optimized"], float) for k in ("scara-1", "scara-alpha-0.1")]
+    dq = float(np.max(np.abs(qo[0] - qo[1]))) if qo[0].shape == qo[1].shape else float("nan")
+    return (f"median solve α_min 1e-2: {t1 * 1e3:.3g} ms, α_min 1e-1: {t2 * 1e3:.3g} ms (ratio {ratio:.2f}); "
+            f"max |Δq^O| between the two runs {dq:.2g} rad",
             _verdict(ratio >= 2.0), "α_min read as gradient-newton's step_stop; 'much cheaper' = 2× or more")
 
 
