@@ -43,6 +43,7 @@ gtol/xtol the optimum is the one "gradient-newton" reaches by its Python loop.
 from __future__ import annotations
 
 import time
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -233,16 +234,17 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
 
 def _projected_line_search(f_J: ca.Function, n: int, n_p: int, armijo: float, backtracks: int,
-                           lb: np.ndarray, ub: np.ndarray) -> ca.Function:
+                           project: Callable[[ca.MX], ca.MX]) -> ca.Function:
     """Armijo backtracking on the projected arc w(t) = P(w + t·d), accepted when
-    J(w(t)) ≤ J0 + armijo·gᵀ(w(t) − w), as nested branches like :func:`_line_search`:
-    (w, d, J0, g, p) -> (w(t), J(w(t)), 1) for the first accepted t, or (w, J0, 0)."""
+    J(w(t)) ≤ J0 + armijo·gᵀ(w(t) − w) (P the identity: :func:`_line_search`'s test), as nested
+    branches like :func:`_line_search`: (w, d, J0, g, p) -> (w(t), J(w(t)), 1) for the first
+    accepted t, or (w, J0, 0). ``project`` maps an MX point onto the feasible box (the box
+    here, the per-stage control box in riccati-newton)."""
     w, d, J0, g, p = (ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p))
-    lo, hi = ca.DM(lb), ca.DM(ub)
     chain = None
     for i in reversed(range(backtracks)):
         t = 0.5 ** i
-        wt = ca.fmin(ca.fmax(w + t * d, lo), hi)
+        wt = project(w + t * d)
         Jt = f_J(wt, p)
         accept = ca.logic_and(Jt <= J0 + armijo * ca.dot(g, wt - w), Jt == Jt)
         if chain is None:
@@ -256,6 +258,12 @@ def _projected_line_search(f_J: ca.Function, n: int, n_p: int, armijo: float, ba
         chain = ca.Function(f"pline_search_{i}", [w, d, J0, g, p], list(outs), ["w", "d", "J0", "g", "p"],
                             ["w_out", "J_out", "accepted"])
     return chain
+
+
+def box_projection(lb: np.ndarray, ub: np.ndarray) -> Callable[[ca.MX], ca.MX]:
+    """P(v) = min(max(v, lb), ub) on MX, for :func:`_projected_line_search`."""
+    lo, hi = ca.DM(lb), ca.DM(ub)
+    return lambda v: ca.fmin(ca.fmax(v, lo), hi)
 
 
 def bounded_whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
@@ -294,7 +302,7 @@ def bounded_whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-
     directions = ca.Function.conditional(
         "directions_if", [_cholesky_directions(n, pd_tol, cauchy_radius, sp_H)],
         ca.Function("directions_skip", [gs, ca.SX.sym("H", sp_H), ws], [ca.SX.zeros(n), ca.SX(0), ca.SX.zeros(n)]))
-    line_search = _projected_line_search(f_J, n, n_p, armijo, int(backtracks), lb, ub)
+    line_search = _projected_line_search(f_J, n, n_p, armijo, int(backtracks), box_projection(lb, ub))
     search = ca.Function.conditional("pline_search_if", [line_search], _skip_like(line_search))
 
     z, pm = ca.MX.sym("z", n + 5), ca.MX.sym("p", n_p)

@@ -57,7 +57,7 @@ from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.problem import HorizonProblem
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
 from workbench.core.solvers.bounded import AL_OPTIONS, check_al_options
-from workbench.core.solvers.newton_compiled import NewtonCompiled, _nested_steps
+from workbench.core.solvers.newton_compiled import NewtonCompiled, _nested_steps, _projected_line_search
 from workbench.core.stagewise import StageFunctions, stage_functions
 
 __all__ = ["RiccatiNewton", "whole_solve_function"]
@@ -296,31 +296,6 @@ def _skip_search(n: int, n_p: int) -> ca.Function:
     """The branch of a line search that does not run: (w, d, J0, g, p) -> (w, J0, 0)."""
     w, d, J0, g, p = ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p)
     return ca.Function("line_search_skip", [w, d, J0, g, p], [w, J0, ca.MX(0)])
-
-
-def _projected_line_search(f_J: ca.Function, n: int, n_p: int, armijo: float, backtracks: int,
-                           project) -> ca.Function:
-    """Armijo backtracking t = 1, ½, … on the projected arc P(w + t·d), as nested branches:
-    accept where J(P(w + td)) ≤ J0 + armijo·∇Jᵀ(P(w + td) − w) (without bounds P is the
-    identity and this is newton-compiled's test J(w + td) ≤ J0 + armijo·t·∇Jᵀd).
-    (w, d, J0, g, p) -> (w_t, J(w_t), 1) for the first accepted t, or (w, J0, 0)."""
-    w, d, J0, g, p = ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p)
-    chain = None
-    for i in reversed(range(backtracks)):
-        wt = project(w + 0.5 ** i * d)
-        Jt = f_J(wt, p)
-        accept = ca.logic_and(Jt <= J0 + armijo * ca.dot(g, wt - w), Jt == Jt)  # Jt == Jt: not NaN
-        if chain is None:
-            outs = [ca.if_else(accept, wt, w), ca.if_else(accept, Jt, J0), accept]
-        else:
-            wa, Ja = ca.MX.sym("wt", n), ca.MX.sym("Jt")
-            args = [w, d, J0, g, p, wa, Ja]
-            later = ca.Function(f"backtrack_{i + 1}", args, chain(w, d, J0, g, p))
-            took = ca.Function(f"accepted_{i}", args, [wa, Ja, ca.MX(1)])
-            outs = ca.Function.conditional(f"trial_{i}_if", [later], took)(accept, w, d, J0, g, p, wt, Jt)
-        chain = ca.Function(f"projected_search_{i}", [w, d, J0, g, p], list(outs), ["w", "d", "J0", "g", "p"],
-                            ["w_out", "J_out", "accepted"])
-    return chain
 
 
 @SOLVERS.register("riccati-newton")
