@@ -56,8 +56,9 @@ from workbench.core.formulations.base import NLP
 from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.problem import HorizonProblem
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
-from workbench.core.solvers.bounded import AL_OPTIONS, check_al_options
-from workbench.core.solvers.newton_compiled import NewtonCompiled, _nested_steps, _projected_line_search
+from workbench.core.solvers.bounded import AL_OPTIONS
+from workbench.core.solvers.newton_compiled import NewtonCompiled, check_newton_options
+from workbench.core.solvers.newton_whole_solve import _nested_steps, _projected_line_search
 from workbench.core.stagewise import StageFunctions, stage_functions
 
 __all__ = ["RiccatiNewton", "whole_solve_function"]
@@ -145,7 +146,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
                          name: str = "riccati_newton_solve", with_trajectories: bool = True) -> ca.Function:
     """K = max_iter Riccati–Newton steps as one MX Function ``(w0, p) -> (w, info[, q, qd, u])``,
     info = [J, converged, steps, code, stationarity, max_violation, finite] exactly as
-    :func:`workbench.core.solvers.newton_compiled.whole_solve_function` (code 0 max_iter, 1 gtol,
+    :func:`workbench.core.solvers.newton_whole_solve.whole_solve_function` (code 0 max_iter, 1 gtol,
     2 xtol, 3 stalled, 4 Newton decrement); so the compiled closed loop can run either."""
     ok, why = _applies(nlp)
     if not ok:
@@ -317,16 +318,7 @@ class RiccatiNewton(NewtonCompiled):
 
     def __init__(self, **options) -> None:
         Solver.__init__(self, **options)
-        o = self.opts
-        for key in ("max_iter", "backtracks"):
-            if isinstance(o[key], bool) or int(o[key]) != o[key] or o[key] < 1:
-                raise ValueError(f"{key}: must be a positive integer, got {o[key]!r}")
-        for key in ("gtol", "xtol", "ftol", "armijo", "cauchy_radius", "eps_active"):
-            if not (np.isfinite(o[key]) and o[key] > 0):
-                raise ValueError(f"{key}: must be a finite number > 0, got {o[key]!r}")
-        if not (np.isfinite(o["pd_tol"]) and o["pd_tol"] >= 0):
-            raise ValueError(f"pd_tol: must be a finite number >= 0, got {o['pd_tol']!r}")
-        check_al_options(o)
+        check_newton_options(self.opts, ("gtol", "xtol", "ftol", "armijo", "cauchy_radius", "eps_active"))
 
     def key(self) -> str:
         return f"riccati-newton:{sorted((k, str(v)) for k, v in self.opts.items())}"
