@@ -14,8 +14,8 @@ import os
 
 import numpy as np
 
-from workbench.experiments.catalog import load_problem
-from workbench.experiments.compare import compare
+from workbench.experiments.problems import load_problem
+from workbench.experiments.compare.comparison import compare
 from workbench.core.fastcall import compiler_available
 
 

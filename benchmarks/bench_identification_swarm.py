@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-import workbench.problems.robot3 as robot3
+import workbench_problems.robot3 as robot3
 from workbench.blocks.identification import IdentificationCost, IdentificationData
 
 

@@ -4,11 +4,11 @@ Not a test. Run:  python benchmarks/bench_sweep.py [--file sweeps/furuta-horizon
                   [--executors processes,dask]
 
 Every round runs the whole sweep (16 Furuta comparison runs by default) into fresh folders —
-serially in this process and on each parallel executor of :mod:`workbench.experiments.grid`
+serially in this process and on each parallel executor of :mod:`workbench.experiments.grid.runner`
 (``processes``: local worker processes; ``dask``: a fresh LocalCluster) with ``--workers``
 workers, rotating which goes first — and prints each wall-time ratio parallel/serial (without
 rendering the report, which all would pay alike). The parallel time is end to end: it includes
-starting and stopping the workers (see ``workbench.experiments.grid.default_start_method``). The
+starting and stopping the workers (see ``workbench.experiments.grid.runner.default_start_method``). The
 serial path is warmed once first, so no side pays the first import of CasADi/problems. The summed
 per-run ``elapsed_s`` is printed as well: when it grows in parallel, the workers were competing
 for the CPU (a shared machine), not waiting on the executor.
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.experiments.sweep import load_spec, load_sweep, run_sweep
+from workbench.experiments.grid.sweep import load_spec, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

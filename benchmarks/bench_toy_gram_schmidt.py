@@ -15,7 +15,7 @@ import argparse
 import numpy as np
 
 import workbench as wb
-from workbench.problems.toy import RG, build
+from workbench_problems.toy import RG, build
 
 VARIANTS = [("sequential (K = 2 columns)", "constrained", {}), ("single G = Σg²", "single-constraint", {}),
             ("single G_β, β = 1.1", "single-constraint", {"beta": 1.1})]

@@ -7,7 +7,7 @@ parser, same defaults, no figures, no saved logs — with the RHC solver chosen 
 
 * ``furuta-adaptive-rhc`` (4000 steps, dt = 1e-3): C_F = 0 and C_F = 1000;
 * ``scara-heavy-rhc`` set 1 (4000 steps, dt = 1e-4): without and with the force limitation
-  (Δ_u = 500), once ``workbench/problems/scara.py`` provides the experiment.
+  (Δ_u = 500), once ``problems/scara.py`` provides the experiment.
 
 Real-time factor = simulated time (steps·dt) / wall time of the closed loop
 (:attr:`RunLog.wall_time`: the loop only; building the NLP and compiling happen before it and
@@ -51,10 +51,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import workbench.experiments.closed_loop as _closed_loop  # noqa: E402
-from workbench.experiments.base import RunContext  # noqa: E402
-from workbench.experiments.catalog import all_experiments, find_experiment  # noqa: E402
-from workbench.experiments.compare import machine_info  # noqa: E402
+import workbench.experiments.closed_loop.runner as _closed_loop  # noqa: E402
+from workbench.experiments.experiment import RunContext  # noqa: E402
+from workbench.experiments.problems import all_experiments, find_experiment  # noqa: E402
+from workbench.experiments.compare.comparison import machine_info  # noqa: E402
 from workbench.loop.compiled import why_not_compiled  # noqa: E402
 from workbench.loop.steppers import choose  # noqa: E402
 from workbench.core.io import atomic_write_json  # noqa: E402
@@ -94,7 +94,7 @@ class _Clock:
 
 @contextlib.contextmanager
 def capture_simulations(instrument: bool = False):
-    """Patch :func:`workbench.experiments.closed_loop.simulate` (the one driver, this process only)
+    """Patch :func:`workbench.experiments.closed_loop.runner.simulate` (the one driver, this process only)
     to keep each RunLog; with ``instrument`` time the parts of every cycle (with the compiled
     stepper only the plant step: the rest is one compiled call)."""
     real = _closed_loop.simulate

@@ -5,7 +5,7 @@ Not a test. Run:  python benchmarks/horizon_scaling.py --json results/horizon_sc
 Furuta (its default "tradeoff" scenario: (3.29) tracking + quadratic effort C_F = 1e-2 from
 t0 = 0.3 s; ``furuta.build(effort=..., horizon=HL)``) at HL ∈ {6, 25, 50, 100, 200}, optionally
 its "thesis" scenario (C_F = 0: every method reaches J* = 0 in one iteration; ``--thesis-horizons``)
-and SCARA (set 1 cost and dt = 1e-4, ``scara.build(1, horizon=HL)``) at HL ∈ {12, 24, 48}. At each horizon one :func:`workbench.experiments.compare.compare` run
+and SCARA (set 1 cost and dt = 1e-4, ``scara.build(1, horizon=HL)``) at HL ∈ {12, 24, 48}. At each horizon one :func:`workbench.experiments.compare.comparison.compare` run
 replays the same RHC instances to every method (same warm start from each method's shifted
 solution, build/compile time measured apart, cost gap against the best feasible cost of the
 step). Compiled methods are compiled (the solvers' ``jit`` on; riccati-newton also uncompiled, as
@@ -34,11 +34,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from workbench.experiments.catalog import Method, ProblemDefinition, Scenario  # noqa: E402
-from workbench.experiments.compare import compare, machine_info  # noqa: E402
+from workbench.experiments.problems import Method, ProblemDefinition, Scenario  # noqa: E402
+from workbench.experiments.compare.comparison import compare, machine_info  # noqa: E402
 from workbench.core.io import atomic_write_json  # noqa: E402
 from workbench.core.solvers import SOLVERS  # noqa: E402
-from workbench.problems import furuta, scara  # noqa: E402
+from workbench_problems import furuta, scara  # noqa: E402
 
 RG = furuta.RG_HORIZON
 #: Every method of the scaling runs: (Method, jit) — jit None for solvers without the option.

@@ -4,7 +4,7 @@ Not a test. Run:  python benchmarks/rhc_step.py [--steps 200] [--json PATH] [--n
 
 For Furuta HL = 6 (scenarios "default", C_F = 0, and "penalized", C_F = 1000) and, once
 SCARA HL = 12 (its scenarios), this replays the same sequence of
-RHC instances to every method with :func:`workbench.experiments.compare.compare` (same instances, same
+RHC instances to every method with :func:`workbench.experiments.compare.comparison.compare` (same instances, same
 warm start from each method's own shifted solution, build/compile time measured apart, cost gap
 against the best feasible cost of the step) and adds the whole-solve compiled solver
 "embedded/newton-compiled". JIT is switched on for every method that offers it (IPOPT's and
@@ -34,8 +34,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from workbench.experiments.catalog import Method, load_problem  # noqa: E402
-from workbench.experiments.compare import compare, machine_info  # noqa: E402
+from workbench.experiments.problems import Method, load_problem  # noqa: E402
+from workbench.experiments.compare.comparison import compare, machine_info  # noqa: E402
 from workbench.core.compile import COMPILE_LOG  # noqa: E402
 from workbench.core.io import atomic_write_json  # noqa: E402
 

@@ -40,7 +40,7 @@ from matplotlib.figure import Figure
 from matplotlib_inline.backend_inline import set_matplotlib_formats
 
 import workbench as wb
-from workbench.experiments.sweep import load_sweep
+from workbench.experiments.grid.sweep import load_sweep
 
 set_matplotlib_formats("png")  # display(fig) shows a pyplot-free Figure, whatever the backend
 OUT = Path(tempfile.mkdtemp(prefix="workbench-notebook-"))  # the report folders of this session

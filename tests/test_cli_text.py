@@ -7,8 +7,8 @@ import re
 import pytest
 
 from workbench.cli.main import main
-from workbench.experiments.catalog import all_experiments, find_experiment
-from workbench.experiments.study import all_studies, find_study
+from workbench.experiments.problems import all_experiments, find_experiment
+from workbench.experiments.grid.study import all_studies, find_study
 
 RST = re.compile(r"``|:(mod|class|func|data|attr):`")
 

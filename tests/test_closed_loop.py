@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.experiments.catalog import find_experiment
-from workbench.experiments.closed_loop import SUMMARY_KEYS
+from workbench.experiments.problems import find_experiment
+from workbench.experiments.closed_loop.runner import SUMMARY_KEYS
 from workbench.loop.log import error_metrics, load_log, rms, save_log
 from workbench.loop.simulate import simulate
 
@@ -48,7 +48,7 @@ def test_furuta_lugre_short():
 
 
 def test_scara_short_adaptive_tracks_the_smoothed_trajectory_better():
-    from workbench.problems.scara import make_run
+    from workbench_problems.scara import make_run
     errors = {}
     for adaptive in (True, False):
         r = make_run(options("scara-heavy-rhc", steps=200, jit="off"), adaptive)
@@ -94,7 +94,7 @@ class _NaNController:
 
 
 def test_non_finite_signal_stops_and_keeps_the_log():
-    from workbench.problems.vdp import make_model
+    from workbench_problems.vdp import make_model
     from workbench.blocks.plant import Plant
     plant = Plant(make_model(), 1e-3)
     with warnings.catch_warnings():
@@ -107,7 +107,7 @@ def test_non_finite_signal_stops_and_keeps_the_log():
 
 
 def test_rhc_failed_solve_is_logged_and_replaced_by_shifted_solution():
-    from workbench.problems.furuta import build, nominal
+    from workbench_problems.furuta import build, nominal
     from workbench.loop.rhc import RecedingHorizon
     prob = build()
     rhc = RecedingHorizon(prob)
@@ -129,7 +129,7 @@ def test_rhc_failed_solve_is_logged_and_replaced_by_shifted_solution():
 
 
 def test_same_seed_same_log(tmp_path):
-    from workbench.problems.vdp import make_run
+    from workbench_problems.vdp import make_run
     from workbench.blocks.sensors import NoiseModel, Sensor
     logs = []
     for _ in range(2):
@@ -168,7 +168,7 @@ class _PD:
 
 
 def _vdp_plant():
-    from workbench.problems.vdp import make_model
+    from workbench_problems.vdp import make_model
     from workbench.blocks.plant import Plant
     return Plant(make_model(), 1e-3)
 
@@ -273,7 +273,7 @@ def test_divergence_limit_is_exact_for_many_large_values():
 
 
 def test_bad_input_raises_value_error():
-    from workbench.problems.vdp import make_model
+    from workbench_problems.vdp import make_model
     from workbench.blocks.plant import Plant
     plant = Plant(make_model(), 1e-3)
     with pytest.raises(ValueError, match="steps"):
@@ -295,7 +295,7 @@ def test_bad_input_raises_value_error():
 def test_receding_horizon_runs_every_formulation_and_they_agree(formulation, solver):
     """RecedingHorizon works with any formulation (the warm start maps controls to each one's
     decision vector); constrained/IPOPT and embedded/Newton follow the same optimised path."""
-    from workbench.problems.furuta import build
+    from workbench_problems.furuta import build
     from workbench.loop.rhc import RecedingHorizon
     problem = build()
     opts = {"a1": 0.5, "eps": 1e-10, "a2": 1e-6, "adaptive_step": True, "a2_min": 1e-12, "a2_max": 1e-3,

@@ -4,9 +4,9 @@ import textwrap
 
 import pytest
 
-from workbench.experiments.catalog import load_problem
+from workbench.experiments.problems import load_problem
 from workbench.cli.main import main
-from workbench.experiments.compare import compare
+from workbench.experiments.compare.comparison import compare
 from workbench.report.renderers import render
 
 KEYS = {"formulation", "solver", "success_rate", "solve_time_median_s", "solve_time_p95_s", "iterations_median",
@@ -58,7 +58,7 @@ def test_a_user_problem_file_is_compared_by_path(tmp_path):
     path.write_text(textwrap.dedent('''
         import casadi as ca
         from workbench import Model, HorizonProblem, costs
-        from workbench.experiments.catalog import ProblemDefinition, Scenario, Method
+        from workbench.experiments.problems import ProblemDefinition, Scenario, Method
 
         model = Model.from_inverse_dynamics("cart", ["x"], {"m": (2.0, "mass [kg]"), "c": (0.1, "drag [N·s/m]")},
                                             lambda q, qd, qdd, p: [p["m"] * qdd[0] + p["c"] * qd[0]])

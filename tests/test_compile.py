@@ -85,7 +85,7 @@ def test_compiler_errors_are_raised_not_hidden(cache, monkeypatch):
 # ---------------------------------------------------------------------- newton-compiled
 @pytest.fixture(scope="module")
 def furuta_penalized():
-    from workbench.problems.furuta import build
+    from workbench_problems.furuta import build
     problem = build(penalty=1000.0)
     nlp = build_nlp(problem, "embedded")
     ps, x1 = [], problem.initial_state(None, 0.0)
@@ -150,7 +150,7 @@ def test_indefinite_hessian_takes_the_cauchy_fallback():
 
 
 def test_newton_compiled_refuses_constraints_and_bad_options(furuta_penalized):
-    from workbench.problems.furuta import build
+    from workbench_problems.furuta import build
     nlp_c = build_nlp(build(), "constrained")
     with pytest.raises(ValueError, match="unconstrained"):
         prepared(nlp_c, "newton-compiled")
@@ -164,7 +164,7 @@ def test_newton_compiled_refuses_constraints_and_bad_options(furuta_penalized):
 def test_newton_decrement_certifies_an_optimum_on_the_force_kink():
     # Far from the reference the C_F = 1000 |F| penalty holds the forces on its smoothed kink,
     # where ‖∇J‖∞ cannot reach gtol in floating point; the Newton decrement certifies it.
-    from workbench.problems.furuta import build
+    from workbench_problems.furuta import build
     problem = build(penalty=1000.0)
     nlp = build_nlp(problem, "embedded")
     p = problem.pack(np.array([1.0, 1.0, 0.0, 0.0]), problem.reference_window(None, 0.0))
@@ -206,7 +206,7 @@ def test_python_loop_solver_jit_is_compiled_once_and_cached_on_disk(furuta_penal
 def test_nlpsol_jit_goes_through_the_disk_cache(furuta_penalized, cache, monkeypatch, solver):
     """IPOPT's / sqpmethod's NLP Functions: generate_dependencies → compiled once → loaded from
     the cache by the next build; the same optimum as the virtual machine."""
-    from workbench.problems.furuta import build
+    from workbench_problems.furuta import build
     problem = build()
     nlp = build_nlp(problem, "constrained")
     p = problem.pack(problem.initial_state(None, 0.0), problem.reference_window(None, 0.0))

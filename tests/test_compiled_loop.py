@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.experiments.catalog import find_experiment
+from workbench.experiments.problems import find_experiment
 from workbench.loop.compiled import why_not_compiled
 from workbench.loop.signals import SIGNALS
 from workbench.loop.simulate import NotApplicable, simulate
@@ -20,9 +20,9 @@ from workbench.loop.steppers import CompiledStepper
 def _run(name: str, adaptive: bool = True, **options):
     args = find_experiment(name).options.create(options)
     if name.startswith("scara"):
-        from workbench.problems.scara import make_run
+        from workbench_problems.scara import make_run
     else:
-        from workbench.problems.furuta_closed_loop import _make_run
+        from workbench_problems.furuta_closed_loop import _make_run
         make_run = _make_run(False)
     return make_run(args, adaptive)
 

@@ -12,9 +12,9 @@ import workbench as wb
 from workbench.core import costs
 from workbench.core.model import Model
 from workbench.core.problem import HorizonProblem, StaticProblem
-from workbench.experiments.catalog import load_problem
-from workbench.experiments.compare import compare
-from workbench.problems.examples import cartpole
+from workbench.experiments.problems import load_problem
+from workbench.experiments.compare.comparison import compare
+from workbench_problems.examples import cartpole
 
 
 # ---------------------------------------------------------------------- 1. input matrix
@@ -165,7 +165,7 @@ def test_a_missing_status_is_a_failure():
 
 # ---------------------------------------------------------------------- 4. problem files, static expressions
 def test_static_problem_from_casadi_expressions_matches_the_callable_one():
-    from workbench.problems.toy import build
+    from workbench_problems.toy import build
     toy = build()
     x, th = ca.MX.sym("x", 3), ca.MX.sym("th", 4)
     R, a1, a2, a3 = th[0], th[1], th[2], th[3]
@@ -183,8 +183,8 @@ def test_a_problem_file_imports_its_neighbour(tmp_path):
     (tmp_path / "my_helper_mod_13.py").write_text("WEIGHT = 3.0\n")
     (tmp_path / "myproblem.py").write_text(
         "from my_helper_mod_13 import WEIGHT\n"
-        "from workbench.experiments.catalog import ProblemDefinition, Scenario\n"
-        "from workbench.problems.toy import build\n"
+        "from workbench.experiments.problems import ProblemDefinition, Scenario\n"
+        "from workbench_problems.toy import build\n"
         "PROBLEM = ProblemDefinition('mine', f'weight {WEIGHT}', {'default': Scenario('default', 'x', build)})\n")
     assert load_problem(str(tmp_path / "myproblem.py")).description == "weight 3.0"
 
@@ -214,7 +214,7 @@ def test_example_every_method_meets_constrained_ipopt_or_reports_failure(name):
 
 
 def test_examples_are_discovered_by_name():
-    from workbench.experiments.catalog import list_problems
+    from workbench.experiments.problems import list_problems
     assert {"cartpole", "two-link", "two-tanks"} <= {p.name for p in list_problems()}
     assert load_problem("two-link").name == "two-link" and load_problem("two-tanks").name == "two-tanks"
     assert load_problem("first_order").name == "two-tanks"  # by module name too
@@ -234,7 +234,7 @@ def test_furuta_default_scenario_trades_tracking_against_effort():
 
 
 def test_comparison_verdict():
-    from workbench.experiments.verdict import comparison_verdict
+    from workbench.experiments.compare.verdict import comparison_verdict
     rows = [
         {"method": "constrained/ipopt", "formulation": "constrained", "solver": "ipopt", "success_rate": 1.0,
          "solve_time_median_s": 1e-3, "cost_gap_median": 0.0, "max_violation": 1e-12},
@@ -254,7 +254,7 @@ def test_comparison_verdict():
     with pytest.raises(ValueError, match="feasibility_tol"):
         comparison_verdict(rows, 0)
     # the printed line states no speed-up over a constrained/IPOPT that did not converge
-    from workbench.experiments.compare import Comparison
+    from workbench.experiments.compare.comparison import Comparison
     config = {"problem": "p", "scenario": "s", "steps": 2, "feasibility_tol": 1e-6, "problem_kind": "horizon"}
     full = [dict(r, iterations_median=1, cost_median=1.0, solve_time_p95_s=r["solve_time_median_s"],
                  solver_time_median_s=None, build_time_s=0.0) for r in rows]

@@ -95,12 +95,12 @@ def test_anti_windup_limits_and_weight():
 
 
 def _vdp_model():
-    from workbench.problems.vdp import make_model
+    from workbench_problems.vdp import make_model
     return make_model()
 
 
 def test_ctc_exact_parameters_realise_the_deformed_acceleration_and_swap():
-    from workbench.problems.furuta import make_model
+    from workbench_problems.furuta import make_model
     model = make_model()
     ctc = ComputedTorque(model, "exact")
     plant = Plant(model, 1e-3, "exact", x0=[0.1, 0.2, 0.3, -0.1])
@@ -200,7 +200,7 @@ def test_tracker_nondeformation_is_plain_ctc():
 def test_tracker_compiled_step_equals_the_numpy_blocks(make):
     """AdaptiveTracker.step runs symbolic_step as one Function; compiled=False runs the NumPy
     blocks. Same signals over a closed loop on the SCARA model (4 joints, 3×3 mass block)."""
-    from workbench.problems.scara import make_model
+    from workbench_problems.scara import make_model
     model = make_model()
     outs = []
     for compiled in (True, False):

@@ -6,7 +6,7 @@ import pytest
 
 import workbench as wb
 from workbench import costs
-from workbench.problems.furuta import build
+from workbench_problems.furuta import build
 
 
 def _instance(prob, t0=0.3):
@@ -109,7 +109,7 @@ def test_first_order_model_goes_through_all_formulations():
 
 
 def test_failing_solver_returns_success_false_with_a_message():
-    from workbench.problems.toy import build as toy
+    from workbench_problems.toy import build as toy
     r = wb.solve(wb.build_nlp(toy(), "constrained"), "ipopt", max_iter=1)
     assert not r.success and "Maximum_Iterations" in r.message
     prob = build(penalty=1000.0)

@@ -14,7 +14,7 @@ from pathlib import Path
 import psutil
 import pytest
 
-from workbench.experiments.grid import GridInterrupted, Task, make_executor, run_grid
+from workbench.experiments.grid.runner import GridInterrupted, Task, make_executor, run_grid
 
 WORK = textwrap.dedent('''
     import os, time
@@ -43,7 +43,7 @@ DRIVER = textwrap.dedent('''
     import sys
     sys.path.insert(0, {folder!r})
     from gridwork import {fn} as work
-    from workbench.experiments.grid import Task, make_executor, run_grid
+    from workbench.experiments.grid.runner import Task, make_executor, run_grid
     tasks = [Task(f"t{{i:02d}}", {{"x": i, "sleep": {sleep}}}) for i in range({n})]
     out = run_grid(tasks, work, {out!r}, executor=make_executor({executor!r}, workers={workers}), progress=False)
     print(out.resume_hint() if out.interrupted else "done", flush=True)
@@ -182,10 +182,10 @@ def test_ctrl_c_in_this_process_discards_a_run_that_swallowed_it(tmp_path, gridw
 def test_a_study_interrupted_raises_with_the_resume_line(tmp_path, monkeypatch):
     """The study caller turns an interrupted grid into GridInterrupted (a KeyboardInterrupt) whose
     message is the one line the CLI prints; nothing but the finished runs is written."""
-    from workbench.experiments import study as study_module
+    from workbench.experiments.grid import study as study_module
 
     def interrupted(tasks, work, folder, **kw):
-        from workbench.experiments.grid import GridOutcome
+        from workbench.experiments.grid.runner import GridOutcome
         return GridOutcome(Path(folder), len(tasks), interrupted=True)
     monkeypatch.setattr(study_module, "run_grid", interrupted)
     with pytest.raises(GridInterrupted, match=r"interrupted: 0 of 2 runs are stored in .*run the same command again"):
@@ -209,7 +209,7 @@ def _study(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
 
 
 def test_study_ctrl_c_stops_at_once_and_resumes_without_recomputing(tmp_path):
-    from workbench.experiments.study import find_study, run_study
+    from workbench.experiments.grid.study import find_study, run_study
 
     proc, out = _study(tmp_path)
     _wait_for(lambda: len(_runs(out)) >= 1)

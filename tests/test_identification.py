@@ -7,14 +7,14 @@ import json
 import numpy as np
 import pytest
 
-import workbench.problems.robot3 as robot3
-import workbench.problems.vdp_pso as vdp
+import workbench_problems.robot3 as robot3
+import workbench_problems.vdp_pso as vdp
 from workbench.blocks.control import RFPT
 from workbench.blocks.identification import IdentificationCost, IdentificationData, ParticleSwarm, identifiability, pso
 from workbench.blocks.identification.baselines import (differential_evolution, least_squares, pyswarms_gbest,
                                                        run_baselines)
 from workbench.blocks.identification.offline import data_from_log
-from workbench.experiments.identification import load_data, run_online, save_log
+from workbench.experiments.identification.runs import load_data, run_online, save_log
 
 
 def _synthetic(model, reference, times):
@@ -196,7 +196,7 @@ def test_log_round_trip_gives_zero_cost_at_truth(tmp_path):
     np.testing.assert_array_equal(data.qdd, direct.qdd)
     assert ctl.cost(ctl.cost.theta_of("exact"), data) < 1e-8
     # the saved run identified by name (the registered "vdp-pso", found by its alias "vdp" too)
-    from workbench.experiments.identify import find_identifiable, identify_from_log
+    from workbench.experiments.identification.from_log import find_identifiable, identify_from_log
     assert find_identifiable("vdp").name == find_identifiable("van-der-pol").name == "vdp-pso"
     result = identify_from_log("vdp-pso", tmp_path, method="lsq", samples=150, progress=False)
     assert result.summary["cost"] < 1e-3 * result.summary["cost_at_initial_model"]

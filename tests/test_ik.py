@@ -1,4 +1,4 @@
-"""The three per-step IK methods on the 7-DOF arm (workbench.loop.ik, workbench/problems/arm7_ik.py)."""
+"""The three per-step IK methods on the 7-DOF arm (workbench.loop.ik, problems/arm7_ik.py)."""
 from __future__ import annotations
 
 import json
@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from workbench.problems.arm7_ik import TRAJECTORIES, compare, make_chain
-from workbench.experiments.ik_metrics import detect_jumps, summarize
+from workbench_problems.arm7_ik import TRAJECTORIES, compare, make_chain
+from workbench.experiments.ik.metrics import detect_jumps, summarize
 from workbench.loop.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
                                ReducedGradientIK, ReducedGradientSettings, RHCSettings, ik_log, run_ik, simulate_ik)
 
@@ -166,7 +166,7 @@ def test_bad_inputs_raise_value_errors(arm):
 
 def test_experiments_and_compare_write_outputs(tmp_path):
     import workbench as wb
-    from workbench.experiments.catalog import all_experiments
+    from workbench.experiments.problems import all_experiments
     assert {"arm-ik-reduced-gradient", "arm-ik-rhc"} <= set(all_experiments())
     r = wb.run_experiment("arm-ik-reduced-gradient", trajectory="simple", steps=5, jit=False, progress=False,
                           out=tmp_path / "rg")
@@ -188,14 +188,14 @@ def test_experiments_and_compare_write_outputs(tmp_path):
 
 
 def test_the_ik_compare_is_generic_a_planar_three_joint_chain():
-    """workbench.experiments.arm_ik on a chain that is not the thesis arm: three z-axis joints,
+    """workbench.experiments.ik.runs on a chain that is not the thesis arm: three z-axis joints,
     unit links, its own trajectory table and method factory. Both methods track the nominal
     pose (checked by the chain's own forward kinematics at the logged joints), and, the chain
     being non-redundant for a planar pose (J has full column rank), they find the same rates."""
     import io
 
     from workbench.blocks.kinematics import SerialChain
-    from workbench.experiments.arm_ik import IKProblem, compare as compare_ik
+    from workbench.experiments.ik.runs import IKProblem, compare as compare_ik
 
     def planar():
         return SerialChain(np.array([[0, 0, 0], [0, 0, 0], [1, 1, 1]], float),

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from workbench.problems.arm7_ik import KINEMATICS, make_chain
+from workbench_problems.arm7_ik import KINEMATICS, make_chain
 from workbench.blocks.kinematics import SerialChain, orientation_error, rodrigues, twist_to_goal
 
 RNG = np.random.default_rng(7)

@@ -32,7 +32,7 @@ ALLOWED = {
 
 # Not a layering violation: the catalogue *discovers* the built-in problems (pkgutil over the
 # package, then importlib by the names found) — how plug-ins are found; it names no problem.
-DISCOVERY = {("workbench.experiments.catalog", "workbench.problems")}
+DISCOVERY = {("workbench.experiments.problems", "workbench_problems")}
 
 # Known violations in code other sessions are rebuilding right now. Each entry is one edge
 # (importer, imported), so the list can only shrink: an entry that no longer occurs fails

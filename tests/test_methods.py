@@ -36,7 +36,7 @@ import pytest
 import workbench as wb
 from workbench import costs
 from workbench.core.registry import Registry
-from workbench.experiments.catalog import load_problem
+from workbench.experiments.problems import load_problem
 
 TOL_COST = 1e-6  # relative to |J*|
 TOL_U = 1e-5  # relative to max|u*| (max|x*| for a static problem)
@@ -210,7 +210,7 @@ def test_refused_pairs_say_why():
 def _import_everything() -> None:
     for info in pkgutil.walk_packages(wb.__path__, "workbench."):
         importlib.import_module(info.name)
-    from workbench.experiments.catalog import load_builtins
+    from workbench.experiments.problems import load_builtins
     load_builtins()
 
 
@@ -259,10 +259,10 @@ def _subclasses(cls: type) -> set[type]:
 
 
 def test_every_options_field_has_a_doc():
-    from workbench.experiments.catalog import all_experiments
-    from workbench.experiments.identify import IdentifyOptions
+    from workbench.experiments.problems import all_experiments
+    from workbench.experiments.identification.from_log import IdentifyOptions
     from workbench.experiments.options import Options
-    from workbench.experiments.study import all_studies
+    from workbench.experiments.grid.study import all_studies
 
     _import_everything()
     classes = {c for c in _subclasses(Options) if dataclasses.is_dataclass(c)}

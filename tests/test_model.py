@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from workbench import Model
-from workbench.problems.furuta import make_model
+from workbench_problems.furuta import make_model
 
 PENDULUM = {"m": (1.3, "mass [kg]"), "l": (0.7, "length [m]"), "b": (0.05, "damping [N·m·s]"), "g": (9.81, "[m/s²]")}
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from workbench.problems.vdp_noise import METHODS, build_drag_model, build_vdp_model, run_case
+from workbench_problems.vdp_noise import METHODS, build_drag_model, build_vdp_model, run_case
 from workbench.blocks.filters import ThirdOrderLowPass
 from workbench.blocks.filters.affine import AffineWindowCascade, line_end_weights
 from workbench.blocks.filters.ukf import UKF_CONFIGS, UKFEstimator
@@ -215,8 +215,8 @@ def test_fpi1_divergence_from_rest_is_reported_and_warmup_avoids_it():
 def test_study_resumes_without_recomputing(tmp_path):
     import dataclasses
 
-    from workbench.experiments.study import find_study, run_study
-    from workbench.problems.vdp_noise.filters_vs_ukf import study_figures
+    from workbench.experiments.grid.study import find_study, run_study
+    from workbench_problems.vdp_noise.filters_vs_ukf import study_figures
     study = dataclasses.replace(find_study("vdp-filters-vs-ukf"), figures=None)  # figures: below, without savefig
     opts = {"t_end": 0.6, "transient": 0.3, "trace_every": 50}
     kw = dict(methods=["fpi-2", "fpi-1-warmup"], conditions=["gaussian 1e-5"], seeds=2, workers=1,
@@ -240,7 +240,7 @@ def test_study_resumes_without_recomputing(tmp_path):
 
 
 def test_saved_study_figures_are_whole_files(tmp_path):
-    from workbench.experiments.study import save_figures
+    from workbench.experiments.grid.study import save_figures
     from workbench.report.figures import new_figure
 
     fig, ax = new_figure(figsize=(2, 2))
@@ -278,7 +278,7 @@ def test_filters_are_chosen_by_name_with_checked_options():
 
 def test_methods_build_their_blocks_and_a_case_may_override_the_filter_options():
     from workbench.blocks.control import NoDeformation, RFPT, WarmupTracking
-    from workbench.problems.vdp_noise.methods import build_loop
+    from workbench_problems.vdp_noise.methods import build_loop
 
     case = {**SHORT, "noise": "none", "amplitude": 0.0, "seed": 0}
     loop = build_loop({**case, "method": "fpi-2", "Lambda_filt": 100.0, "window": 7})  # window: not a low-pass option
@@ -308,7 +308,7 @@ def _summary(values: dict, conditions=("no noise", "gaussian 1e-4", "logistic 1e
 
 
 def test_chapter4_verdicts_follow_the_numbers_with_a_five_percent_margin():
-    from workbench.problems.vdp_noise import CLAIMS, verdicts
+    from workbench_problems.vdp_noise import CLAIMS, verdicts
 
     thesis_like = {  # the thesis' pattern: UKF best without noise, FPI-2 best with noise, UKF q̇ error grows most
         ("no noise", "fpi-1"): (3e-3, 1e-5, 1e-2, 2e-4), ("no noise", "fpi-2"): (7e-4, 6e-7, 3e-3, 1e-5),
@@ -333,7 +333,7 @@ def test_chapter4_verdicts_follow_the_numbers_with_a_five_percent_margin():
 
 
 def test_affine_verdicts_expect_adaptivity_to_win_except_for_very_slow_motion():
-    from workbench.problems.vdp_noise import affine_verdicts
+    from workbench_problems.vdp_noise import affine_verdicts
 
     values = {("fast: uniform", "affine-adaptive"): (1e-3, 1e-6, 0, 0), ("fast: uniform", "affine-pid"): (2e-3, 4e-6, 0, 0),
               ("very-slow: uniform", "affine-adaptive"): (1e-3, 1e-6, 0, 0),

@@ -4,7 +4,7 @@ import pytest
 
 import workbench as wb
 from workbench import costs
-from workbench.problems.furuta import build, make_model, nominal
+from workbench_problems.furuta import build, make_model, nominal
 
 
 def test_horizon_problem_bad_input():
@@ -71,5 +71,5 @@ def test_static_problem_bad_input():
     with pytest.raises(ValueError, match="x0: expected 2 values"):
         wb.StaticProblem("s", ["x", "y"], lambda x, th: x[0] ** 2, lambda x, th: [x[1]], x0=[0.0])
     with pytest.raises(ValueError, match="embedded.*does not apply"):
-        from workbench.problems.toy import build as toy
+        from workbench_problems.toy import build as toy
         wb.build_nlp(toy(), "embedded")

@@ -38,7 +38,7 @@ def _check_penalized(out, folder, capsys_text):
 
 
 def _check_cartpole(out, folder, text):
-    from workbench.experiments.catalog import load_problem
+    from workbench.experiments.problems import load_problem
     prob = load_problem("cartpole").scenario().build()
     assert prob.model.nu == 1 < prob.model.nq == 2  # underactuated
     assert _table(folder)["max_abs_control"].max() <= 2.0 + 1e-8  # |F| ≤ 2
@@ -50,7 +50,7 @@ def _check_toy(out, folder, text):
 
 
 def _check_furuta(out, folder, text):
-    from workbench.experiments.catalog import load_problem
+    from workbench.experiments.problems import load_problem
     assert load_problem("furuta").scenario().steps == 50  # "50 replayed RHC steps" by default
     assert "verdict: " in text and "html report:" in text
 
@@ -168,7 +168,7 @@ def test_readme_commands_on_a_problem_file_a_log_a_sweep_and_a_folder(tmp_path, 
     """The tour commands that name a user's file, a saved run or a sweep file."""
     monkeypatch.chdir(ROOT)
     mine = tmp_path / "my_problem.py"
-    mine.write_text((ROOT / "workbench" / "problems" / "examples" / "first_order.py").read_text()
+    mine.write_text((ROOT / "problems" / "examples" / "first_order.py").read_text()
                     .replace('name="two-tanks"', 'name="my-tanks"'))
     assert main(["compare", str(mine), "--steps", "2", "--no-jit", "--methods", "constrained/ipopt", "--quiet",
                  "--out", str(tmp_path / "mine")]) == 0

@@ -6,13 +6,13 @@ import re
 import numpy as np
 import pytest
 
-from workbench.experiments.catalog import load_problem
-from workbench.experiments.compare import compare
+from workbench.experiments.problems import load_problem
+from workbench.experiments.compare.comparison import compare
 from workbench.report.document import GENERATED_PREFIX, timing_table
 from workbench.report.renderers import detect_kind, register_renderer, render
 from workbench.loop.log import save_log
 from workbench.loop.simulate import RunLog
-from workbench.experiments.sweep import run_sweep
+from workbench.experiments.grid.sweep import run_sweep
 
 
 def _snapshot(folder):

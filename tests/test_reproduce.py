@@ -4,8 +4,8 @@ import json
 import shlex
 
 from workbench.cli.main import build_parser, main
-from workbench.experiments.catalog import all_experiments
-from workbench.experiments.reproduce import CLAIMS, RUNS, VERDICTS
+from workbench.experiments.problems import all_experiments
+from workbench.experiments.thesis.reproduce import CLAIMS, RUNS, VERDICTS
 
 
 def test_every_experiment_has_claims_and_every_claim_a_valid_command():

@@ -19,7 +19,7 @@ from workbench.core.solvers import solve
 from workbench.core.solvers.riccati_newton import whole_solve_function
 from workbench.core.stagewise import stage_functions
 from workbench.core.model import Model
-from workbench.problems import furuta
+from workbench_problems import furuta
 
 
 def furuta_with_control_cost(HL: int, bounds=None, control_points: str = "all", **extra) -> HorizonProblem:

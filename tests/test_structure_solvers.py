@@ -13,7 +13,7 @@ from workbench.core.formulations import build_nlp
 from workbench.core.solvers import SOLVERS, solve
 from workbench.core.solvers import do_mpc as do_mpc_solver
 from workbench.core.solvers.stage_order import stage_ordered
-from workbench.problems import furuta
+from workbench_problems import furuta
 
 from test_riccati_newton import furuta_with_control_cost, instance
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from workbench.cli.main import main
-from workbench.experiments.sweep import load_spec, load_sweep, run_id, run_sweep, sweep_dataset
+from workbench.experiments.grid.sweep import load_spec, load_sweep, run_id, run_sweep, sweep_dataset
 
 SMALL = """
 [sweep]
@@ -36,7 +36,7 @@ def _as_from_a_terminal() -> None:
 CART = textwrap.dedent('''
     import os, time
     from workbench import Model, HorizonProblem, costs
-    from workbench.experiments.catalog import ProblemDefinition, Scenario, Method
+    from workbench.experiments.problems import ProblemDefinition, Scenario, Method
 
     model = Model.from_inverse_dynamics("cart", ["x"], {"m": (2.0, "mass [kg]")},
                                         lambda q, qd, qdd, p: [p["m"] * qdd[0]])
@@ -223,7 +223,7 @@ def test_a_run_that_raises_is_stored_as_error_and_retried_on_request(tmp_path):
     prob.write_text(textwrap.dedent('''
         import os
         from workbench import Model, HorizonProblem, costs
-        from workbench.experiments.catalog import ProblemDefinition, Scenario, Method
+        from workbench.experiments.problems import ProblemDefinition, Scenario, Method
 
         model = Model.from_inverse_dynamics("cart", ["x"], {"m": (2.0, "mass [kg]")},
                                             lambda q, qd, qdd, p: [p["m"] * qdd[0]])
@@ -264,7 +264,7 @@ def test_a_killed_worker_loses_nothing_and_an_existing_scheduler_is_used(tmp_pat
         import os
         from pathlib import Path
         from workbench import Model, HorizonProblem, costs
-        from workbench.experiments.catalog import ProblemDefinition, Scenario, Method
+        from workbench.experiments.problems import ProblemDefinition, Scenario, Method
 
         model = Model.from_inverse_dynamics("cart", ["x"], {{"m": (2.0, "mass [kg]")}},
                                             lambda q, qd, qdd, p: [p["m"] * qdd[0]])

@@ -4,7 +4,7 @@ import pytest
 from scipy.optimize import minimize
 
 import workbench as wb
-from workbench.problems.toy import RG, build
+from workbench_problems.toy import RG, build
 
 
 def independent_optimum():

@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 import workbench as wb
 from workbench.cli.main import build_parser, main
 from workbench.cli.options import options_from_namespace
-from workbench.experiments.catalog import all_experiments
-from workbench.experiments.study import all_studies
+from workbench.experiments.problems import all_experiments
+from workbench.experiments.grid.study import all_studies
 from workbench.report.renderers import render
 
 EXPERIMENTS = all_experiments()
@@ -118,7 +118,7 @@ def test_problem_files_that_fail_to_load_are_named(tmp_path):
 
 def test_model_and_problem_mistakes_name_the_field():
     import casadi as ca
-    from workbench.problems.furuta import make_model
+    from workbench_problems.furuta import make_model
     m = make_model()
     with pytest.raises(ValueError, match="not parameters of model"):
         m.scaled_variant("x", 2.0, ["nope"])
@@ -188,7 +188,7 @@ def test_compare_rejects_bad_arguments_before_computing(steps, methods, jit):
        dt=st.one_of(st.floats(max_value=0.0), st.just(float("nan")), st.just(float("inf")), st.text(max_size=2)))
 def test_horizon_problem_rejects_bad_sizes(horizon, dt):
     import casadi as ca
-    from workbench.problems.furuta import make_model
+    from workbench_problems.furuta import make_model
     model = make_model()
     with pytest.raises(ValueError):
         wb.HorizonProblem(model, horizon, 1e-3, lambda q, r: ca.sumsqr(q - r))

@@ -11,11 +11,11 @@ from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core import costs
 from workbench.core.formulations import FORMULATIONS, NLP, build_nlp
 from workbench.core.solvers import SOLVERS, SolveResult, prepared, solve
-from workbench.experiments.catalog import Method, Scenario, ProblemDefinition, load_problem
-from workbench.experiments.base import Experiment, register_experiment
+from workbench.experiments.problems import Method, Scenario, ProblemDefinition, load_problem
+from workbench.experiments.experiment import Experiment, register_experiment
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import ExperimentResult, Result
-from workbench.experiments.compare import Comparison
+from workbench.experiments.compare.comparison import Comparison
 from workbench.api import compare, experiment_options, run_experiment, run_study, run_sweep, reproduce
 
 __all__ = ["Model", "Parameter", "HorizonProblem", "StaticProblem", "costs", "FORMULATIONS", "NLP",

@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 from typing import Any, Sequence
 
-from workbench.experiments.catalog import ProblemDefinition, find_experiment, load_problem
+from workbench.experiments.problems import ProblemDefinition, find_experiment, load_problem
 from workbench.experiments.result import ExperimentResult, Result, check_output_folder
 
 __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options"]
@@ -44,13 +44,13 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     replay (None: the scenario's, 50); jit: JIT-compile every method's functions where a C
     compiler exists (False: every method in CasADi's virtual machine); feasibility_tol: the
     violation below which a step counts as feasible; out: also save the report folder there.
-    Returns a :class:`~workbench.experiments.compare.Comparison` (``.summary`` is the ``--json``
+    Returns a :class:`~workbench.experiments.compare.comparison.Comparison` (``.summary`` is the ``--json``
     dict), or, for a problem with a head-to-head of its own (arm7-ik), that run's Result.
     """
     import math
 
     from workbench.core.fastcall import compiler_available
-    from workbench.experiments.compare import compare as run_compare
+    from workbench.experiments.compare.comparison import compare as run_compare
 
     definition = load_problem(problem)
     if scenario is not None and not isinstance(scenario, str):
@@ -102,7 +102,7 @@ def run_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bo
     recomputes nothing that finished. options: the study's options dataclass fields (methods,
     conditions, seeds, workers, fresh and its case options). Returns a Result whose summary is
     the study.json dict. Ctrl-C stops it at once: a
-    :class:`~workbench.experiments.grid.GridInterrupted` (a KeyboardInterrupt) says how to resume."""
+    :class:`~workbench.experiments.grid.runner.GridInterrupted` (a KeyboardInterrupt) says how to resume."""
     from workbench.experiments.run import run_named_study
     return run_named_study(name, out=out, progress=progress, **options)
 
@@ -117,8 +117,8 @@ def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: s
     executor: "serial" | "processes" | "dask" (None: dask on a scheduler, else processes; dask
     without a scheduler starts a LocalCluster). Ctrl-C returns at once with ``interrupted`` set.
     Returns the outcome (folder, runs done, computed, errors);
-    ``workbench.experiments.sweep.load_sweep(folder)`` reads the results as one table."""
-    from workbench.experiments.sweep import run_sweep as run_grid
+    ``workbench.experiments.grid.sweep.load_sweep(folder)`` reads the results as one table."""
+    from workbench.experiments.grid.sweep import run_sweep as run_grid
 
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers: must be a positive integer, got {workers!r}")
@@ -134,7 +134,7 @@ def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *,
     ``summary["rows"]`` = [{"experiment", "claim", "thesis", "ours", "verdict", "reading",
     "command"}], verdict ∈ {"holds", "fails", "depends on reading"}. size: "tiny" | "quick"
     (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names."""
-    from workbench.experiments.reproduce import reproduce as run_claims
+    from workbench.experiments.thesis.reproduce import reproduce as run_claims
 
     if out is not None:
         check_output_folder(out)

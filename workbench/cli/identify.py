@@ -15,7 +15,7 @@ from workbench.cli.options import HelpFormatter, add_options, options_from_names
 
 def run(args: argparse.Namespace) -> int:
     from workbench.core.io import atomic_write_json
-    from workbench.experiments.identify import IdentifyOptions, identify_from_log
+    from workbench.experiments.identification.from_log import IdentifyOptions, identify_from_log
 
     check_json_path(args.json)
     options = options_from_namespace(IdentifyOptions, args)
@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
-    from workbench.experiments.identify import IdentifyOptions
+    from workbench.experiments.identification.from_log import IdentifyOptions
 
     p = subparsers.add_parser("identify", help="identify model parameters from a saved run's log (PSO 5.2)",
                               description=plain(__doc__), formatter_class=HelpFormatter)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from workbench.cli import catalogue, compare, identify, report, reproduce, simulate, study, sweep
+from workbench.cli import listing, compare, identify, report, reproduce, simulate, study, sweep
 from workbench.cli.options import HelpFormatter
 
 __all__ = ["main", "build_parser"]
@@ -22,7 +22,7 @@ ocp-workbench: one CasADi model, three receding-horizon formulations, compared h
   workbench report results/RUN            regenerate a saved folder's report
 """
 
-COMMANDS = (catalogue, compare, simulate, report, study, identify, sweep, reproduce)
+COMMANDS = (listing, compare, simulate, report, study, identify, sweep, reproduce)
 
 
 class Parser(argparse.ArgumentParser):

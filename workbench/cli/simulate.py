@@ -9,8 +9,8 @@ from workbench.cli.options import HelpFormatter, add_options, options_from_names
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.experiments.base import RunContext
-    from workbench.experiments.catalog import find_experiment
+    from workbench.experiments.experiment import RunContext
+    from workbench.experiments.problems import find_experiment
 
     check_paths(args)
     experiment = find_experiment(args.experiment)
@@ -23,7 +23,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
-    from workbench.experiments.catalog import all_experiments
+    from workbench.experiments.problems import all_experiments
 
     experiments = all_experiments()
     p = subparsers.add_parser("simulate", help="run a named experiment (workbench list shows them)",

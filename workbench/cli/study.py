@@ -18,7 +18,7 @@ from workbench.cli.options import HelpFormatter, add_options, options_from_names
 def run(args: argparse.Namespace) -> int:
     from workbench.api import run_study
     from workbench.core.io import atomic_write_json
-    from workbench.experiments.study import find_study
+    from workbench.experiments.grid.study import find_study
 
     check_json_path(args.json)
     study = find_study(args.study)
@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
-    from workbench.experiments.study import all_studies
+    from workbench.experiments.grid.study import all_studies
 
     p = subparsers.add_parser("study", help="grid study: methods × conditions × seeds in parallel (resumable)",
                               description=plain(__doc__), formatter_class=HelpFormatter)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 def run(args: argparse.Namespace) -> int:
     from workbench.api import run_sweep
-    from workbench.experiments.sweep import load_spec, run_id
+    from workbench.experiments.grid.sweep import load_spec, run_id
 
     spec = load_spec(args.file)
     out = Path(args.out or spec.out or Path("results") / f"sweep-{spec.name}")
@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
         return 130
     print(f"sweep {spec.name}: {res.total} runs; {res.skipped} already done, {res.computed} computed now "
           f"({res.errors} raised), {res.lost} lost to the infrastructure; {res.wall_time_s:.1f} s")
-    print(f"data:        {res.folder}/  (load with workbench.experiments.sweep.load_sweep)")
+    print(f"data:        {res.folder}/  (load with workbench.experiments.grid.sweep.load_sweep)")
     if (res.folder / "report.html").is_file():
         print(f"html report: {res.folder / 'report.html'}")
     if res.errors:

@@ -7,8 +7,8 @@ import os
 from pathlib import Path
 from typing import Any
 
-from workbench.experiments.base import RunContext
-from workbench.experiments.catalog import find_experiment
+from workbench.experiments.experiment import RunContext
+from workbench.experiments.problems import find_experiment
 from workbench.experiments.result import ExperimentResult, Result, check_output_folder
 
 __all__ = ["run_named_experiment", "run_named_study"]
@@ -30,7 +30,7 @@ def run_named_experiment(name: str, *, out: "str | os.PathLike | None" = None, p
 def run_named_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bool = True,
                     **options: Any) -> Result:
     """See :func:`workbench.run_study`."""
-    from workbench.experiments.study import find_study, run_study as run_grid
+    from workbench.experiments.grid.study import find_study, run_study as run_grid
 
     study = find_study(name)
     opts = study.options.create(options)

@@ -6,7 +6,7 @@
   (exact CasADi Jacobian);
 * :mod:`.identifiability` — SVD of the residual Jacobian in log-parameters;
 * :mod:`.online` — the online-PSO controller of §5.1; :mod:`.offline` — the visited points of a
-  log and PSO on them (§5.2). The closed loops around them: :mod:`workbench.experiments.identification`.
+  log and PSO on them (§5.2). The closed loops around them: :mod:`workbench.experiments.identification.runs`.
 """
 from workbench.blocks.identification.cost import IdentificationCost, IdentificationData
 from workbench.blocks.identification.pso import ParticleSwarm, PSOResult, pso

@@ -1,7 +1,7 @@
 """Offline mode (thesis §5.2): FPI teaching run → PSO on its log → CTC with the identified model.
 
 This module holds the identification step (the visited points of a log, PSO (5.2) on them); the
-teaching and verification runs are closed loops, built by :mod:`workbench.experiments.identification`.
+teaching and verification runs are closed loops, built by :mod:`workbench.experiments.identification.runs`.
 
 1. *Teaching*: the abstract-rotation FPI controller (Algorithm 1) with the original
    (approximate, Table 5.1) model tracks a teaching trajectory; the plant is the exact model.

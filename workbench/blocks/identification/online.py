@@ -42,7 +42,7 @@ class OnlineIdentification:
 
     Pass :meth:`observe` as the closed loop's per-step ``callback`` so that every step's visited
     point (q, q̇, Q applied, q̈^Real) enters the window; the loop itself is built by
-    :func:`workbench.experiments.identification.run_online`.
+    :func:`workbench.experiments.identification.runs.run_online`.
     """
 
     def __init__(self, tracking: ReferenceTracking, cost: IdentificationCost, lower: Sequence[float],

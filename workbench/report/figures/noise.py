@@ -20,7 +20,7 @@ def _zoom(ax, peaks: list[float]) -> None:
 
 def condition_error_figures(results: list[dict], transient: float) -> dict[str, Any]:
     """One figure per condition (``errors-<condition>``) over the first seed's runs that carry a
-    ``trace`` (:func:`workbench.experiments.tracking.run_tracking`); the error axes zoom on the
+    ``trace`` (:func:`workbench.experiments.closed_loop.tracking.run_tracking`); the error axes zoom on the
     completed runs after ``transient``/2 (a diverged run would hide them)."""
     by_cond: dict[str, list[dict]] = {}
     for res in results:

@@ -11,7 +11,7 @@ from workbench.report.renderers.registry import register_renderer
 
 
 def render_study(folder: str | Path) -> Path:
-    """Report of a study folder (:mod:`workbench.experiments.study`: study.md, study.json, runs/*.json,
+    """Report of a study folder (:mod:`workbench.experiments.grid.study`: study.md, study.json, runs/*.json,
     figures): the study's own tables, the per-case wall-time distribution per method, every
     figure embedded, and the versions."""
     folder = Path(folder)

@@ -1,0 +1,28 @@
+"""``workbench list``: the built-in problems with their scenarios, the experiments and studies."""
+from __future__ import annotations
+
+import argparse
+
+
+def run(args: argparse.Namespace) -> int:
+    from workbench.experiments.problems import all_experiments, list_problems
+    from workbench.experiments.grid.study import all_studies
+
+    print("Problems (workbench compare NAME [--scenario S]):")
+    for prob in list_problems():
+        print(f"  {prob.name:14s} {prob.description}")
+        for s in prob.scenarios.values():
+            mark = " (default)" if s.name == prob.default_scenario else ""
+            print(f"      scenario {s.name}{mark}: {s.description}")
+    print("\nExperiments (workbench simulate NAME --help):")
+    for name, exp in sorted(all_experiments().items()):
+        print(f"  {name:26s} {exp.section:9s} {exp.description}")
+    print("\nStudies (workbench study NAME --help):")
+    for name, study in sorted(all_studies().items()):
+        print(f"  {name:26s} {study.description.split(':')[0]}")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("list", help="built-in problems, scenarios, experiments and studies")
+    p.set_defaults(func=run)

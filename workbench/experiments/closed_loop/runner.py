@@ -1,0 +1,253 @@
+"""Closed-loop experiments: adaptive vs non-adaptive side by side, summaries, figures.
+
+An experiment (in :mod:`workbench_problems`) supplies ``make_run(options, adaptive) ->
+ClosedLoopRun`` (plant, controller, initial state, steps, configuration) and an options class
+derived from :class:`ClosedLoopOptions` (or :class:`RHCOptions`); :func:`run_closed_loop` runs
+it (adaptive, or both with ``compare_adaptive``) and returns an ExperimentResult with every log,
+the figures the thesis shows and the summary
+
+    {"scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
+     "rms_error_optimized", "rms_error_nominal", "max_abs_force", "finite"}
+
+(or ``{"adaptive": {...}, "non_adaptive": {...}}``). Further numbers (error ranges, MAE, the
+optimization's forces, solve-time percentiles, windup indicators) go to ``metrics.json``.
+Without an optimized trajectory (plain tracking of q^N, e.g. vdp-saturation) the "optimized"
+error is the error against the tracked reference, i.e. equal to the nominal one, and
+``failed_solves`` = 0, ``solve_time_median_s`` = 0.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from workbench.experiments.experiment import RunContext
+from workbench.experiments.options import Options, option
+from workbench.experiments.result import ExperimentResult
+from workbench.loop.log import error_metrics
+from workbench.loop.simulate import NotApplicable, RunLog, simulate
+from workbench.report.document import duration
+from workbench.report.figures.closed_loop import closed_loop_figures
+
+__all__ = ["ClosedLoopRun", "ClosedLoopOptions", "RHCOptions", "summarize", "extra_metrics", "run_closed_loop",
+           "format_table", "SUMMARY_KEYS", "solver_options_with"]
+
+SUMMARY_KEYS = ("scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
+                "rms_error_optimized", "rms_error_nominal", "max_abs_force", "finite")
+
+
+@dataclass
+class ClosedLoopRun:
+    """Everything one closed-loop run needs."""
+
+    scenario: str
+    plant: Any
+    controller: Any
+    x0: np.ndarray
+    steps: int
+    config: dict = field(default_factory=dict)
+    sensor: Any = None
+    filter: Any = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClosedLoopOptions(Options):
+    """Options every closed-loop experiment shares."""
+
+    steps: int | None = option(None, "number of control steps (None: the scenario's)", low=1)
+    compare_adaptive: bool = option(False, "run adaptive and non-adaptive side by side (the summary holds both)")
+    non_adaptive: bool = option(False, "run only the non-adaptive controller (computed torque without deformation)")
+    skip: float = option(0.0, "initial transient left out of the extra metrics (not of the summary RMS)", unit="s",
+                         low=0.0)
+
+    def check(self) -> None:
+        if self.compare_adaptive and self.non_adaptive:
+            raise ValueError("compare_adaptive, non_adaptive: choose one (compare_adaptive runs both)")
+
+    def variants(self) -> list[tuple[str, bool]]:
+        """(label, adaptive) of the runs these options ask for."""
+        if self.compare_adaptive:
+            return [("adaptive", True), ("non_adaptive", False)]
+        return [("non_adaptive", False)] if self.non_adaptive else [("adaptive", True)]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RHCOptions(ClosedLoopOptions):
+    """Options of the closed loops whose trajectory comes from a receding-horizon optimisation."""
+
+    solver: str = option("gradient-newton", "RHC solver ('gradient-descent' is the thesis' §3.3.1 method)")
+    formulation: str = option("embedded", "RHC formulation")
+    mode: str = option("hypothetical", "hypothetical model (§3.3: the next x(1) is the optimised x(2)) or classic "
+                       "(the measured state)", choices=("hypothetical", "classic"))
+    apply: str = option("tracker", "drive the plant by the adaptive tracker along q^O, or exert the optimised force "
+                        "u(1) directly (classic RHC; pair with mode classic)", choices=("tracker", "optimized-force"))
+    loop: str = option("python", "python: the controller's blocks as Python objects; compiled: the whole control cycle "
+                       "(RHC solve, smoothing, FPI tracking) as one compiled Function (needs solver newton-compiled or riccati-newton); "
+                       "auto: compiled where it applies", choices=("python", "compiled", "auto"))
+
+    def check(self) -> None:
+        super().check()
+        from workbench.core.formulations import FORMULATIONS
+        from workbench.core.solvers import SOLVERS
+        if self.solver is not None and self.solver not in SOLVERS:
+            raise ValueError(f"solver: unknown solver {self.solver!r}; known: {', '.join(SOLVERS.names())}")
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation: unknown formulation {self.formulation!r}; known: "
+                             f"{', '.join(FORMULATIONS.names())}")
+
+
+def solver_options_with(base: dict, **defaults) -> dict:
+    """A copy of the user's solver options with ``defaults`` filled in where the user set none."""
+    out = dict(base)
+    for key, value in defaults.items():
+        out.setdefault(key, value)
+    return out
+
+
+def _error(log: RunLog, target: str) -> np.ndarray:
+    tgt = target if target in log.signals else "q_nominal"
+    return np.asarray(log[tgt]) - np.asarray(log["q"])
+
+
+def summarize(log: RunLog, scenario: str) -> dict:
+    """The summary of the issue, exactly :data:`SUMMARY_KEYS`."""
+    has = log.steps > 0
+    nq = len(log.coordinates)
+    st = log.signals.get("solve_time")
+    failed = log.signals.get("solve_failed")
+    return {
+        "scenario": scenario,
+        "steps": int(log.steps),
+        "dt": float(log.dt),
+        "wall_time_s": float(log.wall_time),
+        "failed_solves": int(np.sum(failed)) if failed is not None else 0,
+        "solve_time_median_s": float(np.median(st)) if st is not None and st.size else 0.0,
+        "rms_error_optimized": np.sqrt(np.mean(_error(log, "q_optimized") ** 2, axis=0)).tolist() if has else [None] * nq,
+        "rms_error_nominal": np.sqrt(np.mean(_error(log, "q_nominal") ** 2, axis=0)).tolist() if has else [None] * nq,
+        "max_abs_force": np.max(np.abs(log["force_applied"]), axis=0).tolist() if has else [None] * nq,
+        "finite": bool(log.finite),
+    }
+
+
+def extra_metrics(log: RunLog, skip: float = 0.0) -> dict:
+    """Error ranges / MAE / MSE, the optimization's forces, solve-time percentiles, peaks."""
+    out: dict[str, Any] = {"status": log.status, "stop": log.stop}
+    if log.steps == 0:
+        return out
+    t = log.time
+    out["error_nominal"] = error_metrics(_error(log, "q_nominal"), t, skip)
+    if "q_optimized" in log.signals:
+        out["error_optimized"] = error_metrics(_error(log, "q_optimized"), t, skip)
+        out["error_nominal_vs_optimized"] = error_metrics(log["q_nominal"] - log["q_optimized"], t, skip)
+        out["max_abs_force_optimized"] = np.max(np.abs(log["force_optimized"]), axis=0).tolist()
+    if "q_smoothed" in log.signals:
+        out["error_smoothed"] = error_metrics(log["q_smoothed"] - log["q"], t, skip)
+    if "solve_time" in log.signals:
+        st = log["solve_time"]
+        out["solve_time_s"] = {"median": float(np.median(st)), "p90": float(np.percentile(st, 90)),
+                               "p99": float(np.percentile(st, 99)), "max": float(np.max(st)),
+                               "mean": float(np.mean(st)), "total": float(np.sum(st))}
+        out["solve_converged_fraction"] = float(np.mean(log["solve_converged"]))
+        out["solve_iterations_mean"] = float(np.mean(log["solve_iterations"]))
+    for name in ("qdd_deformed", "qdd_model_input", "error_integral", "force_computed", "force_applied",
+                 "friction_z", "friction_force"):
+        if name in log.signals:
+            out[f"max_abs_{name}"] = np.max(np.abs(log[name]), axis=0).tolist()
+    if "weight" in log.signals:
+        out["weight_range"] = [float(np.min(log["weight"])), float(np.max(log["weight"]))]
+    return out
+
+
+def run_closed_loop(name: str, options: ClosedLoopOptions, context: RunContext,
+                    make_run: Callable[[Any, bool], ClosedLoopRun]) -> ExperimentResult:
+    """Run an experiment's variants (adaptive; non-adaptive; or both, see
+    :meth:`ClosedLoopOptions.variants`) through the closed-loop driver and return its result:
+    the summary (:data:`SUMMARY_KEYS`, or ``{"adaptive": …, "non_adaptive": …}``), the logs,
+    metrics.json and table.txt, and the thesis' figures."""
+    variants = options.variants()
+    summaries: dict[str, dict] = {}
+    metrics: dict[str, dict] = {}
+    logs: dict[str, RunLog] = {}
+    figures: dict[str, Any] = {}
+    notes: list[str] = []
+    scenario = ""
+    for label, adaptive in variants:
+        run = make_run(options, adaptive)
+        if run.steps < 1:
+            raise ValueError(f"steps: must be >= 1, got {run.steps}")
+        scenario = run.scenario
+        config = {"experiment": name, "scenario": run.scenario, "variant": label, "steps": run.steps,
+                  "options": options.to_dict(), "plant": run.plant.config(), "controller": run.controller.config(),
+                  "x0": np.asarray(run.x0).tolist(), **run.config}
+        progress = context.label(f"{name} ({label})")
+        loop = getattr(options, "loop", "python")  # the stepper of the one driver
+        try:
+            log = simulate(run.plant, run.controller, run.steps, run.x0, stepper=loop, sensor=run.sensor,
+                           filter=run.filter, progress=progress, config=config)
+        except NotApplicable as exc:
+            raise ValueError(f"loop {loop}: {exc.reason}") from None
+        if "loop_fallback" in log.config:
+            notes.append(f"{label}: loop auto ran the Python loop ({log.config['loop_fallback']})")
+        summaries[label] = summarize(log, run.scenario)
+        metrics[label] = extra_metrics(log, options.skip)
+        logs[label] = log
+        if context.figures:
+            title = f"{name} {run.scenario} ({label.replace('_', '-')})"
+            figures.update({f"{label}_{what}": fig for what, fig in closed_loop_figures(log, title).items()})
+        if log.stop:
+            notes.append(f"{label}: {log.summary()}")
+    summary = summaries if len(variants) > 1 else next(iter(summaries.values()))
+    return ExperimentResult("simulation", summary, {"experiment": name, "scenario": scenario,
+                                                    "options": options.to_dict()},
+                            figures, {"metrics.json": metrics, "table.txt": format_table(summaries, metrics)},
+                            experiment=name, options=options, logs=logs,
+                            lines=compact_lines(name, summaries) + notes)
+
+
+def compact_lines(name: str, summaries: dict[str, dict]) -> list[str]:
+    """A few lines per variant: the numbers that answer a closed-loop experiment's question."""
+    lines = []
+    for label, s in summaries.items():
+        state = "completed" if s["finite"] else "STOPPED (see the log)"
+        lines.append(f"{name} {s['scenario']} {label.replace('_', '-')}: {s['steps']} steps of {s['dt']:g} s, "
+                     f"{state}, wall {s['wall_time_s']:.2f} s")
+        lines.append(f"  RMS q^O − q  {_fmt(s['rms_error_optimized'], 3)}   RMS q^N − q  {_fmt(s['rms_error_nominal'], 3)}")
+        solve = (f", RHC solve median {duration(s['solve_time_median_s'])}, failed solves {s['failed_solves']}"
+                 if s["solve_time_median_s"] else "")
+        lines.append(f"  max |F| exerted {_fmt(s['max_abs_force'], 3)}{solve}")
+    return lines
+
+
+
+def _fmt(values, digits: int = 4) -> str:
+    if values is None:
+        return "-"
+    return " ".join("-" if v is None else f"{v:.{digits - 1}e}" for v in values)
+
+
+def format_table(summaries: dict[str, dict], metrics: dict[str, dict]) -> str:
+    """A plain-text side-by-side table of RMS errors, error ranges and forces."""
+    lines = []
+    for label, s in summaries.items():
+        m = metrics.get(label, {})
+        lines.append(f"== {label}: {s['scenario']}  steps={s['steps']} dt={s['dt']:g}  wall={s['wall_time_s']:.2f}s "
+                     f"finite={s['finite']} failed_solves={s['failed_solves']} "
+                     f"solve_median={1e3 * s['solve_time_median_s']:.3f}ms")
+        lines.append(f"   RMS q^O - q : {_fmt(s['rms_error_optimized'])}")
+        lines.append(f"   RMS q^N - q : {_fmt(s['rms_error_nominal'])}")
+        if "error_smoothed" in m:
+            lines.append(f"   RMS q^Os - q: {_fmt(m['error_smoothed']['rms'])}  (the smoothed trajectory the tracker follows)")
+        if "error_nominal_vs_optimized" in m:
+            lines.append(f"   RMS q^N - q^O: {_fmt(m['error_nominal_vs_optimized']['rms'])}")
+        if "error_optimized" in m:
+            lines.append(f"   range q^O-q : min {_fmt(m['error_optimized']['min'])} | max {_fmt(m['error_optimized']['max'])}")
+        if "error_nominal" in m:
+            lines.append(f"   range q^N-q : min {_fmt(m['error_nominal']['min'])} | max {_fmt(m['error_nominal']['max'])}")
+        lines.append(f"   max |F| exerted    : {_fmt(s['max_abs_force'])}")
+        if "max_abs_force_optimized" in m:
+            lines.append(f"   max |F| optimization: {_fmt(m['max_abs_force_optimized'])}")
+        if "max_abs_qdd_deformed" in m:
+            lines.append(f"   max |qdd_Def| : {_fmt(m['max_abs_qdd_deformed'])}   max |e_Int| : "
+                         f"{_fmt(m.get('max_abs_error_integral'))}")
+    return "\n".join(lines)

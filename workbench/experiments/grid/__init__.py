@@ -1,0 +1,2 @@
+"""Grids of runs: the one resumable runner (:mod:`.runner`) on its executors (:mod:`.executors`),
+and its two front ends, studies (:mod:`.study`) and sweeps (:mod:`.sweep`, files read by :mod:`.sweep_spec`)."""

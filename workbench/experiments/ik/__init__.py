@@ -1,0 +1,1 @@
+"""Inverse-kinematics experiments on any serial chain (:mod:`.runs`) and their metrics (:mod:`.metrics`)."""

@@ -1,0 +1,181 @@
+"""Problems and what they offer: scenarios and methods (for ``compare``), experiments and
+studies (registered by the problem modules, see :mod:`workbench.experiments.experiment`).
+
+A problem file is a module defining ``PROBLEM = ProblemDefinition(...)``. The built-ins are the
+modules of :mod:`workbench_problems` (sub-packages included); any path to a ``.py`` file works
+the same way, and such a file may import the modules beside it.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import os
+import pkgutil
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from workbench.core.registry import Registry
+
+__all__ = ["Method", "Scenario", "ProblemDefinition", "PROBLEMS", "load_problem", "list_problems",
+           "load_builtins", "find_experiment", "all_experiments"]
+
+
+@dataclass(frozen=True)
+class Method:
+    """A formulation × solver pair with its options."""
+
+    formulation: str
+    solver: str
+    formulation_options: dict = field(default_factory=dict)
+    solver_options: dict = field(default_factory=dict)
+    label: str = ""
+
+    @property
+    def name(self) -> str:
+        return self.label or f"{self.formulation}/{self.solver}"
+
+    def config(self) -> dict:
+        return {"name": self.name, "formulation": self.formulation, "solver": self.solver,
+                "formulation_options": dict(self.formulation_options), "solver_options": dict(self.solver_options)}
+
+
+@dataclass
+class Scenario:
+    """A named problem instance. ``build(**kwargs)`` returns a StaticProblem or HorizonProblem.
+
+    For horizon problems the comparison replays ``steps`` receding-horizon steps: the initial
+    states are produced once by ``reference_method`` in hypothetical-model mode (the next
+    x(1) is the optimised x(2)), starting on ``problem.reference`` at t0.
+    """
+
+    name: str
+    description: str
+    build: Callable[..., Any]
+    steps: int = 50
+    reference_method: Method = field(default_factory=lambda: Method("constrained", "ipopt"))
+    t0: float = 0.0
+    notes: str = ""
+
+
+@dataclass
+class ProblemDefinition:
+    """A problem for ``workbench compare``: scenarios, the methods to compare (None: every
+    applicable formulation × solver) and, optionally, a head-to-head of its own:
+    ``compare(scenario=, methods=, steps=, jit=, progress=) -> Result`` (e.g. the three IK
+    methods of arm7-ik, which are not formulation × solver pairs)."""
+
+    name: str
+    description: str
+    scenarios: dict[str, Scenario]
+    methods: list[Method] | None = None
+    default_scenario: str = "default"
+    compare: Callable[..., Any] | None = None
+
+    def scenario(self, name: str | None = None) -> Scenario:
+        name = name or self.default_scenario
+        if name not in self.scenarios:
+            raise ValueError(f"scenario: unknown scenario {name!r} of problem {self.name!r}; known: {', '.join(self.scenarios)}")
+        return self.scenarios[name]
+
+
+PROBLEMS: Registry[ProblemDefinition] = Registry("problem")
+_MODULE_NAMES: dict[str, str] = {}  # short module name ("first_order") → problem name
+_LOADED = False
+
+
+def load_builtins() -> None:
+    """Import every module of :mod:`workbench_problems` once; they register their problems,
+    experiments and studies."""
+    global _LOADED
+    if _LOADED:
+        return
+    _LOADED = True
+    package = importlib.import_module("workbench_problems")
+    for info in sorted(pkgutil.walk_packages(package.__path__, f"{package.__name__}."), key=lambda i: i.name):
+        if info.name.rsplit(".", 1)[-1].startswith("_"):
+            continue
+        module = importlib.import_module(info.name)
+        problem = getattr(module, "PROBLEM", None)
+        if isinstance(problem, ProblemDefinition) and problem.name not in PROBLEMS:
+            PROBLEMS.add(problem.name, problem)
+            _MODULE_NAMES[info.name.rsplit(".", 1)[-1]] = problem.name
+
+
+def _load_file(path: Path):
+    """Execute a user's problem file as a module; the folder it is in is importable meanwhile
+    (and stays so for the modules it imported lazily)."""
+    path = path.resolve()
+    digest = hashlib.sha1(str(path).encode()).hexdigest()[:12]
+    name = f"workbench_user_problem_{path.stem}_{digest}"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ValueError(f"problem: cannot load {str(path)!r} as a Python module")
+    module = importlib.util.module_from_spec(spec)
+    folder = str(path.parent)
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except SyntaxError as exc:
+        del sys.modules[name]
+        raise ValueError(f"problem: {path} line {exc.lineno}: syntax error: {exc.msg}") from None
+    except ImportError as exc:
+        del sys.modules[name]
+        raise ValueError(f"problem: {path}: cannot import {exc.name or exc} ({exc})") from None
+    except Exception as exc:
+        del sys.modules[name]
+        raise ValueError(f"problem: {path} raised {type(exc).__name__} while loading: {exc}") from None
+    return module
+
+
+def load_problem(problem: "str | os.PathLike | ProblemDefinition") -> ProblemDefinition:
+    """A problem by name (``furuta``), by path to a problem file, or a definition as it is."""
+    if isinstance(problem, ProblemDefinition):
+        return problem
+    if not isinstance(problem, (str, os.PathLike)):
+        raise ValueError(f"problem: expected a name, a path to a .py file or a ProblemDefinition, got "
+                         f"{type(problem).__name__}")
+    text = os.fspath(problem)
+    path = Path(text)
+    if path.suffix == ".py" or os.sep in text:
+        if path.suffix != ".py":
+            raise ValueError(f"problem: {text!r} is not a .py file")
+        if not path.is_file():
+            raise ValueError(f"problem: no such file {text!r}")
+        module = _load_file(path)
+        definition = getattr(module, "PROBLEM", None)
+        if not isinstance(definition, ProblemDefinition):
+            raise ValueError(f"problem: {text!r} does not define PROBLEM = ProblemDefinition(...)")
+        return definition
+    load_builtins()
+    for candidate in (text, text.replace("_", "-"), _MODULE_NAMES.get(text), _MODULE_NAMES.get(text.replace("-", "_"))):
+        if candidate in PROBLEMS:
+            return PROBLEMS.get(candidate)
+    raise ValueError(f"problem: unknown problem {text!r}; built-in: {', '.join(sorted(PROBLEMS.names()))} "
+                     f"(or give a path to a .py file defining PROBLEM)")
+
+
+def list_problems() -> list[ProblemDefinition]:
+    load_builtins()
+    return [PROBLEMS.get(n) for n in sorted(PROBLEMS.names())]
+
+
+def all_experiments() -> dict[str, Any]:
+    """Every registered experiment, name → :class:`~workbench.experiments.experiment.Experiment`."""
+    from workbench.experiments.experiment import EXPERIMENTS
+    load_builtins()
+    return dict(EXPERIMENTS.items())
+
+
+def find_experiment(name: str):
+    from workbench.experiments.experiment import EXPERIMENTS
+    load_builtins()
+    if not isinstance(name, str) or name not in EXPERIMENTS:
+        raise ValueError(f"experiment: unknown experiment {name!r}; known: {', '.join(sorted(EXPERIMENTS.names()))}")
+    return EXPERIMENTS.get(name)
