@@ -55,6 +55,29 @@ def test_reaches_the_ipopt_optimum(solver, bounded):
         assert np.any(np.isclose(np.abs(ref.u), limit, atol=1e-6))
 
 
+def test_fatrop_keeps_a_one_sided_wall():
+    """A one-sided state bound (x ≤ 1, below: none) active at the optimum: fatrop's own bound
+    relaxation must not let it breach the wall and report a cost below the true optimum. The
+    bounds handed over are tightened on the finite side only."""
+    from workbench import HorizonProblem, Model, costs
+    from workbench.core.solvers.fatrop import BOUND_RELAX, tightened_bounds
+
+    lo, hi = tightened_bounds(np.array([-np.inf, 0.0, -2.0]), np.array([1.0, np.inf, 2.0]))
+    assert lo[0] == -np.inf and hi[1] == np.inf
+    assert hi[0] == 1.0 - BOUND_RELAX and lo[1] == BOUND_RELAX and (lo[2], hi[2]) == (-2.0 + 2 * BOUND_RELAX, 2.0 - 2 * BOUND_RELAX)
+    model = Model.from_state_space("wall", ["x"], ["u"], {"a": (0.1, "leak [1/s]")}, lambda x, u, p: [-p["a"] * x[0] + u[0]])
+    prob = HorizonProblem(model, 8, 0.1, lambda x, r: costs.quadratic(x - r, 0.1), lambda u: costs.quadratic(u, 1.0, 1e-2),
+                          reference=lambda t: np.array([2.0]), state_bounds=([-np.inf], [1.0]))
+    nlp = build_nlp(prob, "constrained")
+    p = prob.pack(np.array([0.5]), prob.reference_window(None, 0.0))
+    ref, r = solve(nlp, "ipopt", p=p), solve(nlp, "fatrop", p=p)
+    assert ref.success and r.success, r.message
+    assert np.max(ref.q) == pytest.approx(1.0, abs=1e-9)       # the wall is active
+    assert np.max(r.q) <= 1.0 + 1e-12                            # and fatrop stays behind it
+    assert r.cost >= ref.cost * (1 - 1e-9)                       # so its cost is not below the optimum
+    assert abs(r.cost - ref.cost) <= 1e-8 * ref.cost
+
+
 @pytest.mark.parametrize("solver", ["fatrop", "sqp-hpipm"])
 def test_iteration_limit_is_a_failure(solver):
     prob = furuta_with_control_cost(12)

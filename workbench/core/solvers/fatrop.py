@@ -26,7 +26,11 @@ def tightened_bounds(lb: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray, np.nda
     """The bounds handed to fatrop: finite ones moved inwards by its relaxation, so the relaxed
     bounds are the problem's own (where a box is too narrow for that, it is left as it is)."""
     lo, hi = lb.copy(), ub.copy()
-    room = hi - lo > 2 * BOUND_RELAX * np.maximum(1.0, np.maximum(np.abs(lo), np.abs(hi)))
+    # the scale of a side is its own magnitude: a one-sided bound (the other side infinite) always
+    # has room, where max(|lo|, |hi|) = ∞ would compare ∞ with ∞ and leave it untightened
+    scale = np.maximum(1.0, np.maximum(np.where(np.isfinite(lo), np.abs(lo), 0.0),
+                                       np.where(np.isfinite(hi), np.abs(hi), 0.0)))
+    room = hi - lo > 2 * BOUND_RELAX * scale
     fin_lo, fin_hi = np.isfinite(lo) & room, np.isfinite(hi) & room
     lo[fin_lo] += BOUND_RELAX * np.maximum(1.0, np.abs(lo[fin_lo]))
     hi[fin_hi] -= BOUND_RELAX * np.maximum(1.0, np.abs(hi[fin_hi]))
