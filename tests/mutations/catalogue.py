@@ -1,0 +1,26 @@
+"""The deliberate breakages of :mod:`run_mutations`: each names a file, a text that must occur
+there exactly once, its broken replacement, the tests that must catch it and why it matters."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Mutation", "MUTATIONS"]
+
+
+@dataclass(frozen=True)
+class Mutation:
+    name: str
+    file: str
+    find: str
+    replace: str
+    tests: tuple[str, ...]
+    why: str
+
+
+MUTATIONS: list[Mutation] = [
+    Mutation("fatrop-one-sided-bounds", "workbench/core/solvers/fatrop.py",
+             "room = hi - lo > 2 * BOUND_RELAX * scale",
+             "room = hi - lo > 2 * BOUND_RELAX * np.maximum(1.0, np.maximum(np.abs(lo), np.abs(hi)))",
+             ("tests/test_structure_solvers.py",),
+             "fatrop's bound relaxation breaches a one-sided wall and reports a cost below the optimum"),
+]
