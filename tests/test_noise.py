@@ -167,6 +167,10 @@ def test_ukf_configurations_follow_table_4_2_and_its_two_readings():
     assert np.allclose(np.diag(two.ukf.R), [1e-2, 1e-3])           # z = [q̇, q]
     assert np.allclose(np.diag(scalar.ukf.Q), [1e-3, 1e-1])        # x = [q, q̇] ← thesis [q̇, q]
     assert standard.ukf.R[0, 0] == pytest.approx(1e-8)            # the actual noise variance
+    # the standard configuration's process noise: piecewise-constant white acceleration of
+    # variance σ_a² (σ_a = 2 here, so a standard deviation used as a variance is off by 2×)
+    dt, var = standard.dt, 2.0**2
+    assert np.allclose(standard.ukf.Q, var * np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]]), rtol=1e-12, atol=0)
     with pytest.raises(ValueError, match="config"):
         UKFEstimator(model, "ukf-nonsense")
 

@@ -23,4 +23,8 @@ MUTATIONS: list[Mutation] = [
              "room = hi - lo > 2 * BOUND_RELAX * np.maximum(1.0, np.maximum(np.abs(lo), np.abs(hi)))",
              ("tests/test_structure_solvers.py",),
              "fatrop's bound relaxation breaches a one-sided wall and reports a cost below the optimum"),
+    Mutation("ukf-process-noise-sigma", "workbench/blocks/filters/ukf.py",
+             "var=float(self.sigma_a) ** 2)", "var=float(self.sigma_a))",
+             ("tests/test_noise.py",),
+             "the standard UKF's process noise takes σ_a as the variance instead of σ_a²"),
 ]
