@@ -130,6 +130,23 @@ def test_control_bounds_by_projection_reach_the_bounded_optimum():
     assert abs(r.cost - ref.cost) <= 1e-6 * abs(ref.cost)
 
 
+def test_the_line_search_carries_it_from_far_away_like_the_dense_newton():
+    """The penalised scenario (C_F = 1000, the smoothed |F| kink) from w0 = 0.1 N·m everywhere: far
+    from the optimum the full Newton step overshoots (without the Armijo search it diverges); with
+    it riccati-newton takes the same iterates as the dense Newton to IPOPT's optimum."""
+    prob = furuta.build(penalty=furuta.COST_3_3_1["C_F"])
+    nlp = build_nlp(prob, "embedded")
+    p = prob.pack(prob.initial_state(None, 0.1), prob.reference_window(None, 0.1))
+    w0 = np.full(nlp.n_w, 0.1)
+    r = solve(nlp, "riccati-newton", w0=w0, p=p, jit=False, max_iter=60)
+    d = solve(nlp, "newton-compiled", w0=w0, p=p, jit=False, max_iter=60)
+    ref = solve(build_nlp(prob, "constrained"), "ipopt", p=p)
+    assert r.success and d.success and ref.success, (r.message, d.message)
+    assert r.iterations == d.iterations > 5  # a real globalisation path, not a two-step finish
+    assert np.max(np.abs(r.w - d.w)) <= 1e-9
+    assert abs(r.cost - ref.cost) <= 1e-6 * abs(ref.cost)
+
+
 def test_not_converged_is_reported_as_failure():
     prob = furuta_with_control_cost(10)
     nlp = build_nlp(prob, "embedded")
