@@ -1,3 +1,18 @@
 import os
 
+import pytest
+
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Under CI (``CI=true``, set by .ci/run, which installs every extra) a skipped test is a
+    failure: a skip there means a peer, a compiler or a browser the suite relies on went missing,
+    and a suite that silently skips tests proves less than it claims."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.skipped and os.environ.get("CI", "").lower() == "true" and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        report.outcome = "failed"
+        report.longrepr = f"skipped under CI=true (every skip is a failure in CI): {reason}"

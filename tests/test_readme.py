@@ -193,3 +193,13 @@ def test_every_relative_link_of_the_readme_resolves():
     assert links, "the README links docs/reproduce.md"
     missing = [link for link in links if not (ROOT / link).exists()]
     assert not missing, f"README links to missing files: {missing}"
+
+
+def test_ci_runs_the_readme_test_command_with_every_extra():
+    """The README's two set-up commands; CI (.ci/run) runs exactly the second, the peers extra
+    included, with CI=true so that a skipped test fails there (tests/conftest.py)."""
+    setup = README.split("## Set-up", 1)[1].split("\n## ", 1)[0]
+    commands = re.findall(r"```\n(.+?)\n```", setup)
+    assert commands == ['pip install -e . && workbench compare furuta', 'pip install -e ".[test,peers]" && python -m pytest']
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert commands[1].replace("pip install -e", "pip install -q -e") in ci and "export CI=true" in ci
