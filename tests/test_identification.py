@@ -98,7 +98,7 @@ def test_vertex_initialisation_follows_fig_5_23():
     pos = swarm.positions
     assert len({tuple(r) for r in pos}) == 8  # the 2^3 distinct vertices of one random box
     for i in range(3):
-        assert set(np.unique(pos[:, i])) and len(np.unique(pos[:, i])) == 2
+        assert len(np.unique(pos[:, i])) == 2  # each coordinate takes the box's two ends
         assert pos[:, i].min() < est[i] < pos[:, i].max()
 
 

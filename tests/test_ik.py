@@ -138,14 +138,14 @@ def test_ik_non_finite_rates_stop_the_run_before_the_arm_moves(arm):
 
 
 def test_jump_detection_reports_step_and_joint():
-    t = np.arange(400)
+    t = np.arange(800)
     qdot = 0.01 * np.sin(0.02 * t)[:, None] * np.ones((1, 7))
     qdot[172:, 1] += 0.5  # a jump of joint 2 at (1-based) step 173
-    qdot[664:, 5] -= 0.3
+    qdot[664:, 5] -= 0.3  # and one of joint 6 at step 665, both inside the array
+    qdot[300:, 3] += 1e-4  # a step far below the joint's own rate scale: not a jump
     jumps = detect_jumps(qdot)
-    assert [(j["step"], j["joint"]) for j in jumps] == [(173, 2), (665, 6)][: len(jumps)] or \
-        [(j["step"], j["joint"]) for j in jumps] == [(173, 2)]
-    assert (173, 2) in [(j["step"], j["joint"]) for j in jumps]
+    assert [(j["step"], j["joint"]) for j in jumps] == [(173, 2), (665, 6)]
+    assert np.allclose([j["size"] for j in jumps], [0.5, -0.3], atol=1e-3)  # the jump plus one sine step
 
 
 def test_bad_inputs_raise_value_errors(arm):
