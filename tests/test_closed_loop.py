@@ -302,10 +302,21 @@ def test_receding_horizon_runs_every_formulation_and_they_agree(formulation, sol
             "max_iter": 20} if solver == "reduced-gradient" else {}
     rhc = RecedingHorizon(problem, formulation, solver, opts)
     rhc.reset(problem.initial_state())
-    xs = [np.array(rhc.step(k * problem.dt).x_next, copy=True) for k in range(5)]
+    steps = [rhc.step(k * problem.dt) for k in range(5)]
+    xs = [np.array(s.x_next, copy=True) for s in steps]
     assert all(np.all(np.isfinite(x)) for x in xs)
+    ref = RecedingHorizon(problem, "embedded", "gradient-newton")
+    ref.reset(problem.initial_state())
+    exact = [np.array(ref.step(k * problem.dt).x_next, copy=True) for k in range(5)]
     if formulation != "single-constraint":
-        ref = RecedingHorizon(problem, "embedded", "gradient-newton")
-        ref.reset(problem.initial_state())
-        for k, x in enumerate(xs):
-            np.testing.assert_allclose(x, ref.step(k * problem.dt).x_next, atol=1e-9)
+        for x, e in zip(xs, exact):
+            np.testing.assert_allclose(x, e, atol=1e-9)
+    else:
+        # the single-constraint reduced gradient does not converge in 20 iterations here: every
+        # such step is reported as not converged (never counted as a solve), and the path it
+        # follows stays near the exact one (it moves towards the optimum, 7e-5 rad after 5 steps)
+        for s, x, e in zip(steps, xs, exact):
+            if s.converged:  # a converged step is at the optimum like the others
+                np.testing.assert_allclose(x, e, atol=1e-9)
+            else:
+                assert s.status == "max_iter" and np.max(np.abs(x - e)) < 1e-3

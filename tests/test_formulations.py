@@ -84,17 +84,18 @@ def test_control_bounds_are_respected_and_agree():
     prob = wb.HorizonProblem(prob.model, prob.horizon, prob.dt, prob.state_cost, variant="heavy",
                              control_bounds=(-5e-4, 5e-4), reference=prob.reference)
     p = _instance(prob, t0=0.0)
-    a = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt", p=p)
-    b = wb.solve(wb.build_nlp(prob, "embedded"), "ipopt", p=p)
+    # J* ≈ 1.5e-9 is below IPOPT's default absolute tol (1e-10 on its scaled NLP), where it stops
+    # 6 % above the optimum: its tolerance is set below the optimum's size, so the runs can agree
+    a = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt", p=p, tol=1e-16)
+    b = wb.solve(wb.build_nlp(prob, "embedded"), "ipopt", p=p, tol=1e-16)
     assert a.success and b.success
     assert np.max(np.abs(a.u)) <= 5e-4 + 1e-8 and np.max(np.abs(b.u)) <= 5e-4 + 1e-8
     assert a.cost > 1e-12  # the bounds bind: without them this instance is tracked exactly (J ≈ 1e-28)
-    assert a.cost == pytest.approx(b.cost, rel=1e-3)
-    # the Newton family projects onto the box (issue 13): same optimum, bounds exact
+    assert a.cost == pytest.approx(b.cost, rel=1e-8)
+    # the Newton family projects onto the box: the same optimum, bounds exact
     c = wb.solve(wb.build_nlp(prob, "embedded"), "gradient-newton", p=p)
     assert c.success and np.max(np.abs(c.u)) <= 5e-4
-    # J* ≈ 1.5e-9 is below IPOPT's absolute tol (1e-10 on the scaled NLP): it stops above it
-    assert c.cost <= min(a.cost, b.cost) * (1 + 1e-6)
+    assert c.cost == pytest.approx(a.cost, rel=1e-6)
 
 
 def test_first_order_model_goes_through_all_formulations():
