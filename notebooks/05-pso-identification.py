@@ -56,7 +56,7 @@ def parameter_table(summary):
 
 # %%
 offline = wb.run_experiment("robot3-pso-offline", baselines=False, progress=False,
-                            **(dict(duration=1, iterations=10) if QUICK else {}))
+                            **(dict(duration=1, iterations=500) if QUICK else {}))
 print(offline.text())
 s, details = offline.summary, offline.artifacts["details.json"]
 display(parameter_table(s))
@@ -68,7 +68,8 @@ display(offline.figures["tracking_errors"])
 #
 # * the swarm lowers the cost below that of the approximate model it starts from;
 # * the parameters: the thesis reports them "almost exactly identified" — in the full size (2000
-#   iterations) every one comes out within 1 %; the quick size's 10 iterations get within 50 %;
+#   iterations) every one comes out within 1 %; the quick size's 500 iterations on a 1 s run within 3 %
+#   (measured 1.1 %);
 # * the tracking with the identified model stays within the thesis' ranges (identification run
 #   −0.01…0.0075 m, non-adaptive CTC ±0.02 m, adaptive CTC −0.008…0.004 m). The workbench's errors
 #   are an order of magnitude smaller; in the full size the identification is so close that the
@@ -82,7 +83,7 @@ print(f"PSO cost {pso['cost']:.4g} (approximate model {pso['cost_at_initial_mode
       f"worst relative parameter error {worst:.1%}")
 print("max |q^N - q| per run:", {k: f"{v:.2e}" for k, v in ranges.items()})
 assert pso["non_finite"] == 0 and pso["cost"] < pso["cost_at_initial_model"], "the swarm improves on its start"
-assert worst < (0.5 if QUICK else 0.01), f"identified parameters off by {worst:.1%}"
+assert worst < (0.03 if QUICK else 0.01), f"identified parameters off by {worst:.1%}"
 assert all(v < 0.02 for v in ranges.values()), "every run tracks within the thesis' largest range (±0.02 m)"
 assert ranges["adaptive_ctc_identified"] < 0.008, "the adaptive CTC within the thesis' adaptive range"
 
