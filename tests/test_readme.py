@@ -82,6 +82,14 @@ def _check_summary(out, folder, text):
     assert "html report:" in text and (folder / "summary.json").is_file()
 
 
+def _check_same_optimum(out, folder, text):
+    """The long-horizon pair of the README: both converge on every step at the same optimum."""
+    results = {r["method"]: r for r in json.loads((folder / "summary.json").read_text())["results"]}
+    assert set(results) == {"embedded/riccati-newton", "constrained/fatrop"}
+    for r in results.values():
+        assert r["success_rate"] == 1.0 and r["max_violation"] <= 1e-6 and abs(r["cost_gap_median"]) <= 1e-6, r
+
+
 def _check_study(argv, folder, text, capsys=None):
     assert "1 runs computed" in text
     assert main(argv) == 0  # the same command again resumes: nothing is computed twice
@@ -99,7 +107,7 @@ CASES = {
     "workbench compare cartpole": (["--steps", "2", "--no-jit", "--methods", "constrained/ipopt,embedded/gradient-newton"],
                                    _check_cartpole),
     "workbench compare furuta --methods embedded/riccati-newton,constrained/fatrop --steps 100 --json out.json":
-        (["--steps", "2", "--no-jit"], _check_summary),
+        (["--steps", "2", "--no-jit"], _check_same_optimum),
     "workbench compare path/to/my_problem.py": ([], None),  # run below on a real file
     "workbench compare arm7-ik": (["--steps", "2", "--no-jit"], _check_ik),
     "workbench simulate toy-gram-schmidt": (["--rounds", "1"], _check_summary),
