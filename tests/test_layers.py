@@ -9,6 +9,12 @@ Read from the source with ``ast`` — every ``import`` statement, those inside f
 ``import a.b.c`` is an edge to the module ``a.b.c``; ``from a.b import c`` to ``a.b.c`` if that
 is a module, else to ``a.b``. The implicit import of parent packages is not an edge (it would
 make every module depend on ``workbench/__init__.py``).
+
+Plug-in discovery is not an edge either: a :class:`~workbench.core.registry.Registry` imports its
+*home* by name with :mod:`importlib` at run time (no import statement, so nothing here sees it),
+because the plug-ins import the registry, not the reverse. ``tests/test_registry.py`` checks what
+keeps that honest: a registry's module imports none of its plug-ins, and a home lies in the
+registry's own layer or is the built-in problems.
 """
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ import pytest
 from workbench.experiments.problems import load_problem
 from workbench.experiments.compare.comparison import compare
 from workbench.report.document import GENERATED_PREFIX, timing_table
-from workbench.report.renderers import detect_kind, register_renderer, render
+from workbench.report.renderers import RENDERERS, detect_kind, register_renderer, render
 from workbench.loop.log import save_log
 from workbench.loop.simulate import RunLog
 from workbench.experiments.grid.sweep import run_sweep
@@ -65,12 +65,14 @@ def test_render_dispatches_on_kind_and_accepts_plugins(tmp_path):
     with pytest.raises(ValueError, match="names the kind 'my-study', which has no renderer"):
         render(tmp_path)
 
-    @register_renderer("my-study")
-    def _render(folder):
-        (folder / "report.md").write_text("mine\n")
-        return folder / "report.md"
+    with RENDERERS.scope():  # the throw-away renderer is unregistered afterwards
+        @register_renderer("my-study")
+        def _render(folder):
+            (folder / "report.md").write_text("mine\n")
+            return folder / "report.md"
 
-    assert render(tmp_path).read_text() == "mine\n"
+        assert render(tmp_path).read_text() == "mine\n"
+    assert "my-study" not in RENDERERS
     with pytest.raises(ValueError, match="not a saved run"):
         detect_kind(tmp_path / "..")
     with pytest.raises(ValueError, match="no such folder"):

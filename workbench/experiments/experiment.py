@@ -50,7 +50,9 @@ class Experiment:
     tags: tuple[str, ...] = field(default_factory=tuple)
 
 
-EXPERIMENTS: Registry[Experiment] = Registry("experiment")
+#: home: the built-in problems (every module of :mod:`workbench_problems` is imported on the first
+#: lookup); a user's problem file registers its experiments when it is loaded.
+EXPERIMENTS: Registry[Experiment] = Registry("experiment", home="workbench_problems")
 
 
 def register_experiment(experiment: Experiment) -> Experiment:

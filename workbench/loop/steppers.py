@@ -39,7 +39,7 @@ from workbench.loop.signals import CYCLE_ROW, MEASURED, SOLVE, solve_row
 __all__ = ["Measurement", "NotApplicable", "STEPPERS", "PythonStepper", "CompiledStepper", "choose"]
 
 #: name → stepper class (``simulate(..., stepper=NAME)``).
-STEPPERS: Registry = Registry("stepper")
+STEPPERS: Registry = Registry("stepper", home=__name__)
 
 
 @dataclass(slots=True)

@@ -27,8 +27,10 @@ from typing import Callable, Sequence
 import casadi as ca
 import numpy as np
 
+from workbench.core.registry import Registry
+
 __all__ = ["Deformation", "NoDeformation", "RFPT", "Dineva", "AbstractRotation", "ContinuousFPI",
-           "SIGMOIDS", "iterate_static", "make_deformation"]
+           "SIGMOIDS", "iterate_static", "DEFORMATIONS", "make_deformation"]
 
 
 def _algebraic(x):
@@ -56,6 +58,10 @@ def _finite(name: str, value) -> float:
 def _vec(name: str, value) -> np.ndarray:
     arr = np.asarray(value, dtype=float).reshape(-1)
     return arr
+
+
+#: name → deformation class (``make_deformation(NAME, **params)``); the blocks of this module.
+DEFORMATIONS: Registry[type] = Registry("deformation", home=__name__)
 
 
 class Deformation:
@@ -108,6 +114,7 @@ class Deformation:
         return {"type": self.name}
 
 
+@DEFORMATIONS.register("none")
 class NoDeformation(Deformation):
     """Non-adaptive computed torque control: q̈^Def = q̈^Des (no iteration)."""
 
@@ -123,6 +130,7 @@ class NoDeformation(Deformation):
         return 0.0
 
 
+@DEFORMATIONS.register("rfpt")
 class RFPT(Deformation):
     """Robust Fixed Point Transformation, eq. (3.14), element-wise:
 
@@ -160,6 +168,7 @@ class RFPT(Deformation):
         return {"type": self.name, "K_c": self.K_c, "B_c": self.B_c, "A_c": self.A_c, "sigmoid": self.sigmoid_name}
 
 
+@DEFORMATIONS.register("dineva")
 class Dineva(Deformation):
     """Dineva's multivariable fixed point transformation, eq. (3.20):
 
@@ -205,6 +214,7 @@ class Dineva(Deformation):
         return {"type": self.name, "A": self.A, "D": self.D, "slope": self.slope}
 
 
+@DEFORMATIONS.register("abstract-rotation")
 class AbstractRotation(Deformation):
     """Abstract-rotation fixed point transformation, Algorithm 1 (§5.2; [92]), for n joints.
 
@@ -289,6 +299,7 @@ class AbstractRotation(Deformation):
                 "qdd_max": self.qdd_max, "perp": self.perp}
 
 
+@DEFORMATIONS.register("continuous")
 class ContinuousFPI(Deformation):
     """Continuous-time fixed point iteration, eqs. (4.2)/(4.4):
 
@@ -352,9 +363,8 @@ def iterate_static(deformation: Deformation, response: Callable[[np.ndarray], np
 
 
 def make_deformation(kind: str, **params) -> Deformation:
-    """A deformation by name: none | rfpt | dineva | abstract-rotation | continuous."""
-    table = {"none": NoDeformation, "rfpt": RFPT, "dineva": Dineva, "abstract-rotation": AbstractRotation,
-             "continuous": ContinuousFPI}
-    if kind not in table:
-        raise ValueError(f"deformation: expected one of {sorted(table)}, got {kind!r}")
-    return table[kind](**params)
+    """A deformation of :data:`DEFORMATIONS` by name: none | rfpt | dineva | abstract-rotation |
+    continuous."""
+    if kind not in DEFORMATIONS:
+        raise ValueError(f"deformation: expected one of {sorted(DEFORMATIONS.names())}, got {kind!r}")
+    return DEFORMATIONS.get(kind)(**params)

@@ -4,10 +4,14 @@ closed loop (None: the controller sees the measurement itself).
 
 A filter has ``reset()`` and ``step(q_measured) -> (q, q̇, q̈)`` (the interface of
 :func:`workbench.loop.simulate.simulate`); a filter that can fail and recover also offers
-``diagnostics() -> {"failures", "resets", "report"}``. A new filter is one registration::
+``diagnostics() -> {"failures", "resets", "report"}``. A new filter is one module of
+:mod:`workbench.blocks.filters` (the registry's home, imported whole on the first lookup) with
+one registration::
 
     FILTERS.add("median", FilterKind("median", lambda loop, width=5: MedianFilter(width, loop.dt),
                                      ("width",), "running median"))
+
+The built-in ones register here, their factories importing the filter modules when called.
 """
 from __future__ import annotations
 
@@ -47,7 +51,7 @@ class FilterKind:
     description: str = ""
 
 
-FILTERS: Registry[FilterKind] = Registry("filter")
+FILTERS: Registry[FilterKind] = Registry("filter", home="workbench.blocks.filters")
 
 
 def make_filter(name: str, loop: FilterLoop, **options: Any):

@@ -1,12 +1,11 @@
-"""Solvers: NLP → SolveResult. Every module of this package is imported, so a new solver is
-one file that registers itself with ``@SOLVERS.register(name)``."""
-import importlib as _importlib
-import pkgutil as _pkgutil
-
+"""Solvers: NLP → SolveResult. A new solver is one module of this package that registers
+itself with ``@SOLVERS.register(name)`` and decides in ``applies_to`` by the properties of the
+:class:`~workbench.core.formulations.base.NLP`; :data:`SOLVERS` finds it (its home is this
+package)."""
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, finish, prepared, solve
 
-for _m in sorted(_pkgutil.iter_modules(__path__), key=lambda m: m.name):
-    if _m.name != "base":
-        _importlib.import_module(f"{__name__}.{_m.name}")
+# Discovered at the package's import rather than at the first lookup so that the order of the
+# names (the order of a comparison's rows) never depends on which module was imported first.
+SOLVERS.discover()
 
 __all__ = ["SOLVERS", "Solver", "SolveResult", "finish", "prepared", "solve"]

@@ -108,7 +108,7 @@ class Solver:
         raise NotImplementedError
 
 
-SOLVERS: Registry[type[Solver]] = Registry("solver")
+SOLVERS: Registry[type[Solver]] = Registry("solver", home="workbench.core.solvers")
 
 
 def finish(nlp: NLP, solver: str, w: np.ndarray, p: np.ndarray, *, success: bool, status: str,

@@ -390,7 +390,7 @@ class DaskExecutor(Executor):
         self._procs = []
 
 
-EXECUTORS: Registry[Callable[..., Executor]] = Registry("executor")
+EXECUTORS: Registry[Callable[..., Executor]] = Registry("executor", home=__name__)
 EXECUTORS.add("serial", lambda workers=None, scheduler=None, start_method=None: SerialExecutor())
 EXECUTORS.add("processes", lambda workers=None, scheduler=None, start_method=None:
               ProcessExecutor(workers, start_method))

@@ -88,7 +88,8 @@ class StudyOptions(Options):
     fresh: bool = option(False, "recompute the runs already stored in OUT/runs")
 
 
-STUDIES: Registry[StudyDefinition] = Registry("study")
+#: home: the built-in problems (as :data:`~workbench.experiments.experiment.EXPERIMENTS`).
+STUDIES: Registry[StudyDefinition] = Registry("study", home="workbench_problems")
 
 
 def register_study(study: StudyDefinition) -> StudyDefinition:
@@ -102,8 +103,6 @@ def register_study(study: StudyDefinition) -> StudyDefinition:
 
 def all_studies() -> dict[str, StudyDefinition]:
     """Every registered study (the built-in problem modules register theirs)."""
-    from workbench.experiments.problems import load_builtins
-    load_builtins()
     return dict(STUDIES.items())
 
 

@@ -41,7 +41,8 @@ class Identifiable:
     aliases: tuple[str, ...] = ()
 
 
-IDENTIFIABLE: Registry[Identifiable] = Registry("identifiable model")
+#: home: the built-in problems (as :data:`~workbench.experiments.experiment.EXPERIMENTS`).
+IDENTIFIABLE: Registry[Identifiable] = Registry("identifiable model", home="workbench_problems")
 
 
 def register_identifiable(item: Identifiable) -> Identifiable:
@@ -50,8 +51,6 @@ def register_identifiable(item: Identifiable) -> Identifiable:
 
 
 def find_identifiable(name: str) -> Identifiable:
-    from workbench.experiments.problems import load_builtins
-    load_builtins()
     wanted = str(name).replace("_", "-").lower()
     for item in (IDENTIFIABLE.get(n) for n in IDENTIFIABLE.names()):
         if wanted in {item.name, *(a.lower() for a in item.aliases)}:

@@ -2,7 +2,8 @@
 
 ``render(folder)`` regenerates the report of *any* saved folder from its files alone — it never
 recomputes a run. The renderer is looked up by the ``kind`` in ``config.json`` in
-:data:`~workbench.report.renderers.registry.RENDERERS` (a folder never names code to run):
+:data:`~workbench.report.renderers.registry.RENDERERS` (a folder never names code to run; every
+module of this package that registers a renderer is found there, no list to edit):
 
 * ``"comparison"`` (``workbench compare``): timing distributions per method (median, p95, min,
   max of the end-to-end solve call beside the solver's own time), iterations, cost gaps,
@@ -24,7 +25,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from workbench.report.document import read_config
-from workbench.report.renderers import comparison, experiment, reproduce, simulation, study, sweep  # noqa: F401
 from workbench.report.renderers.registry import RENDERERS, register_renderer
 from workbench.report.renderers.simulation import simulation_logs
 
