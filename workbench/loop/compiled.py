@@ -51,10 +51,11 @@ def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
     from workbench.core.solvers import SOLVERS
 
     rhc = controller.rhc
-    if rhc.formulation != "embedded" or not hasattr(SOLVERS.get(rhc.solver), "whole_solve"):
+    nlp = getattr(rhc, "nlp", None)
+    if nlp is None or not nlp.controls_only or not hasattr(SOLVERS.get(rhc.solver), "whole_solve"):
         return (f"the compiled cycle needs the embedded formulation with a whole-solve solver "
                 f"(newton-compiled, riccati-newton), not {rhc.formulation}/{rhc.solver}")
-    if getattr(rhc, "nlp", None) is not None and rhc.nlp.n_h:
+    if nlp.n_h:
         return "path constraints / state bounds need the augmented-Lagrangian outer loop, which the compiled cycle lacks"
     if sensor is not None or filter is not None:
         return "sensor and filter stages are not part of the compiled cycle"

@@ -61,6 +61,26 @@ class NLP:
     roll-out), which is how every method is warm started alike.
     ``stages``: a :class:`StageLayout` where the NLP has the stage structure of multiple
     shooting (None otherwise).
+
+    **What the NLP has** — the properties a solver's ``applies_to`` reads (never the
+    formulation's name). The formulation sets the first three; a field left at its default
+    claims nothing:
+
+    * ``dynamics_defects``: the rows of g are the dynamics defects of a horizon problem one by
+      one, x(k+1) − x(k) − Δt·f(x(k), u(k)) = 0 (eq. 3.26: multiple shooting, the states are
+      decision variables);
+    * ``folded_constraint``: g is one aggregated row G = Σ|d_i|^β = 0 of the true defects d
+      (§2.1); ∇G vanishes on G = 0, so methods that linearise g (interior point, SQP) have no
+      constraint qualification;
+    * ``controls_only``: w is the controls alone, the states rolled out inside f and h
+      (eq. 3.27); no equality rows;
+    * ``stages`` (above): the stage layout structure-exploiting solvers permute into;
+    * derived from the symbols: ``n_g`` (equality rows), ``n_h`` / ``has_inequalities``
+      (inequality rows: path constraints, rolled-out state bounds), ``has_bounds`` (a finite
+      bound on w), ``is_horizon`` (a horizon problem, not a static one).
+
+    Inconsistent claims (a folded constraint that is not one row, controls-only with equality
+    rows, a stage layout without dynamics defects, …) raise ValueError when the NLP is made.
     """
 
     formulation: str
@@ -80,6 +100,25 @@ class NLP:
     h: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
     feasibility_tol: float = 1e-6
     stages: StageLayout | None = None
+    dynamics_defects: bool = False
+    folded_constraint: bool = False
+    controls_only: bool = False
+
+    def __post_init__(self) -> None:
+        claims = [k for k in ("dynamics_defects", "folded_constraint", "controls_only") if getattr(self, k)]
+        wrong = []
+        if len(claims) > 1:
+            wrong.append(f"{' and '.join(claims)} exclude each other")
+        if self.folded_constraint and self.n_g != 1:
+            wrong.append(f"folded_constraint needs exactly one equality row, g has {self.n_g}")
+        if self.controls_only and (self.n_g or not self.is_horizon):
+            wrong.append("controls_only needs a horizon problem and no equality rows")
+        if self.dynamics_defects and (not self.n_g or not self.is_horizon):
+            wrong.append("dynamics_defects needs a horizon problem with equality rows")
+        if self.stages is not None and not self.dynamics_defects:
+            wrong.append("a stage layout describes dynamics defects (set dynamics_defects)")
+        if wrong:
+            raise ValueError(f"NLP of formulation {self.formulation!r}: {'; '.join(wrong)}")
 
     @property
     def n_w(self) -> int:
@@ -139,7 +178,7 @@ class Formulation:
         return {**cls.options, **options}
 
 
-FORMULATIONS: Registry[type[Formulation]] = Registry("formulation")
+FORMULATIONS: Registry[type[Formulation]] = Registry("formulation", home="workbench.core.formulations")
 
 
 def build_nlp(problem, formulation: str, **options) -> NLP:

@@ -18,8 +18,9 @@ from workbench.core.formulations.base import (FORMULATIONS, NLP, Formulation, St
                    horizon_controls, rollout_function, trajectory_outputs)
 
 
-def static_nlp(problem: StaticProblem, formulation: str, g_of, options: dict) -> NLP:
-    """Shared by both constrained formulations of a static problem; ``g_of(g)`` folds the g_k."""
+def static_nlp(problem: StaticProblem, formulation: str, g_of, options: dict, folded: bool = False) -> NLP:
+    """Shared by both constrained formulations of a static problem; ``g_of(g)`` folds the g_k
+    (``folded``: into one row G)."""
     x, theta, f, g = problem.symbols()
     dfun = ca.Function("defects", [x, theta], [g])
     n = problem.n
@@ -29,6 +30,7 @@ def static_nlp(problem: StaticProblem, formulation: str, g_of, options: dict) ->
         decode=ca.Function("decode", [x, theta], [x]),
         guess_from_controls=lambda U, p: np.asarray(U, float).reshape(-1),
         default_guess=lambda p: problem.x0.copy(), options=options, feasibility_tol=problem.feasibility_tol,
+        folded_constraint=folded,
     )
 
 
@@ -86,4 +88,4 @@ class Constrained(Formulation):
         w, p, f, d, lbw, ubw, decode, gfc, dg, h = shooting_parts(problem)
         return NLP(cls.name, problem, w, p, f, d, lbw, ubw, ca.Function("defects", [w, p], [d]),
                    decode, gfc, dg, options, h=h, feasibility_tol=problem.feasibility_tol,
-                   stages=shooting_layout(problem))
+                   stages=shooting_layout(problem), dynamics_defects=True)

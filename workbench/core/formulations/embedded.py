@@ -50,5 +50,5 @@ class Embedded(Formulation):
             defects=ca.Function("defects", [w, p], [ca.SX(0, 1)]), decode=decode,
             guess_from_controls=lambda Uv, pv: np.asarray(Uv, float).reshape(-1, order="F"),
             default_guess=lambda pv: np.zeros(m.nu * M), options=options,
-            h=h, feasibility_tol=problem.feasibility_tol,
+            h=h, feasibility_tol=problem.feasibility_tol, controls_only=True,
         )

@@ -46,8 +46,8 @@ class SingleConstraint(Formulation):
             raise ValueError(f"beta: the single-constraint exponent must be in (1, 2], got {beta}")
         opts = {"beta": beta} if beta != 2 else {}
         if isinstance(problem, StaticProblem):
-            return static_nlp(problem, cls.name, lambda g: fold(g, beta, options["smoothing"]), opts)
+            return static_nlp(problem, cls.name, lambda g: fold(g, beta, options["smoothing"]), opts, folded=True)
         w, p, f, d, lbw, ubw, decode, gfc, dg, h = shooting_parts(problem)
         G = fold(d, beta, options["smoothing"])
         return NLP(cls.name, problem, w, p, f, G, lbw, ubw, ca.Function("defects", [w, p], [d]),
-                   decode, gfc, dg, opts, h=h, feasibility_tol=problem.feasibility_tol)
+                   decode, gfc, dg, opts, h=h, feasibility_tol=problem.feasibility_tol, folded_constraint=True)

@@ -55,7 +55,7 @@ class DoMpc(Solver):
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         if not do_mpc_available():
             return False, "do-mpc is not installed (pip install 'ocp-workbench[peers]')"
-        if nlp.formulation != "constrained" or not isinstance(nlp.problem, HorizonProblem):
+        if not nlp.dynamics_defects or not nlp.is_horizon:
             return False, "a peer of the whole horizon problem: offered once, on the constrained formulation"
         return True, ""
 

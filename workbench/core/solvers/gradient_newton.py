@@ -1,5 +1,6 @@
 """Gradient descent with adaptive step that hands over to Newton's method (§3.3.2, Thesis II),
-and the thesis' plain gradient descent (§3.3.1) — both for the constraint-free "embedded" NLP.
+and the thesis' plain gradient descent (§3.3.1) — both for an NLP without equality rows (the
+embedded formulation's).
 
 Derivatives are exact (CasADi AD): one Function returns J, ∇J and ∇²J, built once per NLP.
 """

@@ -44,8 +44,9 @@ def nlpsol_stats_result(nlp: NLP, name: str, sol: dict, stats: dict, w0, p, wall
 class Ipopt(Solver):
     """IPOPT (CasADi ``nlpsol('ipopt')``) on the constrained or the embedded NLP.
 
-    Not offered for "single-constraint": at every feasible point ∇G = 0 (β = 2) or is
-    undefined (β < 2), so the constraint qualification an interior-point method needs fails.
+    Not offered for an NLP with one folded constraint G = Σ|g|^β (``NLP.folded_constraint``): at
+    every feasible point ∇G = 0 (β = 2) or is undefined (β < 2), so the constraint qualification
+    an interior-point method needs fails.
     Path constraints enter as g rows with bounds (−inf, 0]; on an NLP with bounds or path
     constraints ``bound_relax_factor`` is 0 (IPOPT's default relaxes every bound by
     1e-8·max(1, |b|), more than the 1e-8 the comparisons ask of bounds); other NLPs keep IPOPT's
@@ -57,7 +58,7 @@ class Ipopt(Solver):
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
-        if nlp.formulation == "single-constraint":
+        if nlp.folded_constraint:
             return False, "G = Σ|g|^β has a vanishing gradient on its zero set (no constraint qualification)"
         return True, ""
 

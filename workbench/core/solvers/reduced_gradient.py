@@ -4,8 +4,10 @@ Columns [∂g_1/∂x | … | ∂g_K/∂x | −∂f/∂x] (eq. 2.3) are orthogona
 column then is the reduced (negative) gradient, tangent to the constraint surface, and the
 multipliers of (2.2) are never formed. A column whose norm becomes tiny is skipped (§2.1).
 
-* On the "constrained" NLP: the sequential version, one column per constraint g_k.
-* On the "single-constraint" NLP: the single reduction, one column ∂G/∂x.
+* On an NLP with the equality rows g_k themselves (multiple shooting, a static problem's g): the
+  sequential version, one column per constraint g_k.
+* On an NLP with one folded constraint G (``NLP.folded_constraint``): the single reduction, one
+  column ∂G/∂x.
 
 Each iteration: reduced-gradient step x ← x + a₂·r, then Newton–Raphson corrections
 x ← x − a₁·Jᵀ(JJᵀ)⁻¹c until the constraint measure is within ε (for G: |G| ≤ ε; for the
@@ -172,7 +174,7 @@ class ReducedGradient(Solver):
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         o = self.opts
-        single = nlp.n_g == 1 and nlp.formulation == "single-constraint"
+        single = nlp.folded_constraint
         hist = {"cost": [], "reduced_gradient_norm": [], "iteration_time": [], "corrections": []}
         tol = nlp.feasibility_tol
         self._tight = None

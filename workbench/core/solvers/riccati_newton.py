@@ -65,7 +65,7 @@ __all__ = ["RiccatiNewton", "whole_solve_function"]
 
 
 def _applies(nlp: NLP) -> tuple[bool, str]:
-    if nlp.formulation != "embedded" or not isinstance(nlp.problem, HorizonProblem):
+    if not nlp.controls_only or not nlp.is_horizon:
         return False, "needs the embedded formulation of a horizon problem (its stages)"
     if nlp.n_g:
         return False, "needs an NLP without equality constraints"

@@ -50,7 +50,7 @@ class SqpOsqp(Solver):
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
-        if nlp.formulation == "single-constraint":
+        if nlp.folded_constraint:
             return False, "G = Σ|g|^β has a vanishing gradient on its zero set; the linearised QP constraint is void"
         return True, ""
 
