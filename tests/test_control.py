@@ -58,6 +58,22 @@ def test_deformations_keep_the_fixed_point_and_start_at_desired():
         np.testing.assert_allclose(again, first, atol=1e-9)
 
 
+def test_deformations_are_made_by_name():
+    """make_deformation looks the name up in DEFORMATIONS; the block made is the one named."""
+    from workbench.blocks.control.fpi import DEFORMATIONS, make_deformation
+    made = {"none": make_deformation("none"), "rfpt": make_deformation("rfpt", K_c=1e6, B_c=-1.0, A_c=0.1 / 1e6),
+            "dineva": make_deformation("dineva", A=-2.0, D=0.3),
+            "abstract-rotation": make_deformation("abstract-rotation", R_a=1e6),
+            "continuous": make_deformation("continuous", A=-1, w=6, tau=1e-3)}
+    assert sorted(made) == sorted(DEFORMATIONS.names())
+    for name, block in made.items():
+        assert type(block) is DEFORMATIONS.get(name) and block.name == name
+    assert isinstance(made["rfpt"], RFPT) and isinstance(made["none"], NoDeformation)
+    with pytest.raises(ValueError, match=r"deformation: expected one of \['abstract-rotation', 'continuous', "
+                                         r"'dineva', 'none', 'rfpt'\], got 'rfp'"):
+        make_deformation("rfp")
+
+
 def test_abstract_rotation_as_printed_reading_is_selectable():
     with pytest.raises(ValueError, match="perp"):
         AbstractRotation(1e6, perp="other")
