@@ -196,21 +196,21 @@ print(comp.text())
 # gap it reached.
 
 # %%
-rows = {r["method"]: r for r in comp.rows}
+rows = {r.method: r for r in comp.rows}  # one MethodRow per method
 second_order = ["constrained/ipopt", "constrained/sqp-osqp", "embedded/ipopt", "embedded/sqp-osqp",
                 "embedded/gradient-newton"]
 for name in second_order:
     r = rows[name]
-    assert r["success_rate"] == 1.0, f"{name} failed at some step"
-    assert abs(r["cost_gap_max"]) < 1e-8, f"{name}: cost gap {r['cost_gap_max']:.1e}"
-    assert r["max_violation"] <= 1e-8, f"{name}: violation {r['max_violation']:.1e}"
+    assert r.success_rate == 1.0, f"{name} failed at some step"
+    assert abs(r.cost_gap_max) < 1e-8, f"{name}: cost gap {r.cost_gap_max:.1e}"
+    assert r.max_violation <= 1e-8, f"{name}: violation {r.max_violation:.1e}"
 rg = rows[REDUCED_GRADIENT.name]
-assert rg["success_rate"] < 1.0 and rg["iterations_median"] == 300, "the reduced gradient stops at its budget"
+assert rg.success_rate < 1.0 and rg.iterations_median == 300, "the reduced gradient stops at its budget"
 assert comp.summary["verdict"]["fastest"] in second_order
 assert REDUCED_GRADIENT.name in comp.summary["verdict"]["failed"]
 print(f"{len(second_order)} methods agree within a cost gap of "
-      f"{max(abs(rows[n]['cost_gap_max']) for n in second_order):.1e}; "
-      f"the reduced gradient reaches a median gap of {rg['cost_gap_median']:.1e} in 300 iterations")
+      f"{max(abs(rows[n].cost_gap_max) for n in second_order):.1e}; "
+      f"the reduced gradient reaches a median gap of {rg.cost_gap_median:.1e} in 300 iterations")
 
 # %% [markdown]
 # The per-step records are a table in memory (`comp.records`); the distributions behind the medians:
@@ -265,7 +265,7 @@ by_horizon = ProblemDefinition(
     scenarios={f"HL={h}": Scenario(f"HL={h}", f"HL = {h}", lambda h=h: build(horizon=h)) for h in HORIZONS},
     methods=[Method("constrained", "ipopt"), Method("embedded", "gradient-newton")],
     default_scenario=f"HL={HORIZONS[0]}")
-table = pd.DataFrame([{"horizon": h, **r}
+table = pd.DataFrame([{"horizon": h, **r.as_dict()}
                       for h in HORIZONS
                       for r in wb.compare(by_horizon, f"HL={h}", steps=4 if QUICK else 40, jit=False,
                                           progress=False).rows])

@@ -60,14 +60,14 @@ print(f"size {SIZE}; results in {OUT}")
 # %%
 toy = wb.compare("toy", steps=5 if QUICK else 50, jit=False, progress=False)  # steps: repeated solves
 print(toy.text())
-t = {r["method"]: r for r in toy.rows}
-costs = np.array([r["cost_median"] for r in toy.rows])
-assert all(r["success_rate"] == 1.0 for r in toy.rows), "every method converges on the toy problem"
+t = {r.method: r for r in toy.rows}  # one MethodRow per method
+costs = np.array([r.cost_median for r in toy.rows])
+assert all(r.success_rate == 1.0 for r in toy.rows), "every method converges on the toy problem"
 assert np.ptp(costs) < 1e-5 * costs.min() and 45 < costs.min() < 55, f"one optimum f ≈ 50: {costs}"
 applies, why = wb.FORMULATIONS.get("embedded").applies_to(wb.load_problem("toy").scenario().build())
 assert not applies, "embedded does not apply to a static problem"
-squared = t["single-constraint(β=2)/reduced-gradient"]["max_violation"]
-exact = max(t["constrained/ipopt"]["max_violation"], t["constrained/sqp-osqp"]["max_violation"])
+squared = t["single-constraint(β=2)/reduced-gradient"].max_violation
+exact = max(t["constrained/ipopt"].max_violation, t["constrained/sqp-osqp"].max_violation)
 assert exact < 1e-11 < squared <= toy.summary["feasibility_tol"], (exact, squared)
 print(f"\nf* = {costs.min():.6g} for every method; G = Σg² stops at a violation of {squared:.1e} "
       f"(within the tolerance), IPOPT and SQP reach {exact:.1e}\nembedded: {why}")
@@ -98,7 +98,7 @@ print(comp.text())
 # their cost differs slightly; they are shown, not held to the gap.
 
 # %%
-rows = {r["method"]: r for r in comp.rows}
+rows = {r.method: r for r in comp.rows}
 NEWTON = ["constrained/ipopt", "constrained/sqp-osqp", "embedded/ipopt", "embedded/sqp-osqp",
           "embedded/gradient-newton", "embedded/newton-compiled"]
 NEWTON += [n for n in ("constrained/fatrop", "constrained/sqp-hpipm", "embedded/riccati-newton") if n in rows]
@@ -107,14 +107,14 @@ FIRST_ORDER = ["constrained/reduced-gradient (sequential)", "single-constraint/r
                "embedded/gradient-descent"]
 PEERS = [n for n in rows if n not in NEWTON + FIRST_ORDER]  # e.g. do-mpc, where installed
 for name in CONVERGED:
-    assert rows[name]["success_rate"] == 1.0, f"{name} failed at some step"
+    assert rows[name].success_rate == 1.0, f"{name} failed at some step"
 for name in NEWTON:
-    assert abs(rows[name]["cost_gap_max"]) < 1e-8, f"{name}: cost gap {rows[name]['cost_gap_max']:.1e}"
+    assert abs(rows[name].cost_gap_max) < 1e-8, f"{name}: cost gap {rows[name].cost_gap_max:.1e}"
 verdict = comp.summary["verdict"]
 assert verdict["fastest"] in NEWTON and set(FIRST_ORDER) <= set(verdict["failed"])
-assert all(rows[n]["success_rate"] < 1.0 for n in FIRST_ORDER), "the first-order methods stop at their budgets"
+assert all(rows[n].success_rate < 1.0 for n in FIRST_ORDER), "the first-order methods stop at their budgets"
 print(f"peers: {', '.join(PEERS) or 'none installed'}")
-print(f"{len(NEWTON)} Newton-type methods agree within {max(abs(rows[n]['cost_gap_max']) for n in NEWTON):.1e}; "
+print(f"{len(NEWTON)} Newton-type methods agree within {max(abs(rows[n].cost_gap_max) for n in NEWTON):.1e}; "
       f"not converged: {', '.join(verdict['failed'])}")
 
 # %% [markdown]
@@ -134,10 +134,10 @@ display(timing.rename(columns={"wall_time_s": "median wall [µs]", "solver_time_
 fig = Figure(figsize=(7, 4))
 ax = fig.subplots()
 for i, r in enumerate(comp.rows):
-    gap = max(abs(r["cost_gap_max"]), 1e-18) if np.isfinite(r["cost_gap_max"]) else 1.0
-    converged = r["success_rate"] == 1.0
-    ax.scatter(r["solve_time_median_s"] * 1e6, gap, s=60, color=f"C{i}", facecolors=f"C{i}" if converged else "none")
-    ax.annotate(r["method"], (r["solve_time_median_s"] * 1e6, gap), fontsize=7, xytext=(4, 2),
+    gap = max(abs(r.cost_gap_max), 1e-18) if np.isfinite(r.cost_gap_max) else 1.0
+    converged = r.success_rate == 1.0
+    ax.scatter(r.solve_time_median_s * 1e6, gap, s=60, color=f"C{i}", facecolors=f"C{i}" if converged else "none")
+    ax.annotate(r.method, (r.solve_time_median_s * 1e6, gap), fontsize=7, xytext=(4, 2),
                 textcoords="offset points")
 ax.set_xscale("log")
 ax.set_yscale("log")
@@ -168,9 +168,9 @@ pen = wb.compare("furuta", "penalized", steps=STEPS, jit=False, progress=False,
                  methods=["constrained/ipopt", "constrained/sqp-osqp", "embedded/ipopt", "embedded/gradient-newton",
                           "embedded/gradient-descent"])
 print(pen.text())
-by = {r["method"]: r for r in pen.rows}
-assert by["embedded/gradient-newton"]["success_rate"] == 1.0
-assert by["embedded/gradient-newton"]["cost_gap_max"] < 1e-6, "Newton reaches IPOPT's optimum"
+by = {r.method: r for r in pen.rows}
+assert by["embedded/gradient-newton"].success_rate == 1.0
+assert by["embedded/gradient-newton"].cost_gap_max < 1e-6, "Newton reaches IPOPT's optimum"
 
 # %% [markdown]
 # ## How the picture changes with the horizon

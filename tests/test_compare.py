@@ -30,7 +30,7 @@ def test_compare_furuta_embedded_newton_matches_ipopt():
 
 def test_compare_toy_lists_embedded_as_not_applicable(tmp_path):
     comp = compare(load_problem("toy"), steps=2, progress=False)
-    methods = {r["method"] for r in comp.rows}
+    methods = {r.method for r in comp.rows}
     assert "constrained/ipopt" in methods and len(methods) == 5
     folder = comp.save(tmp_path / "toy")
     text = (folder / "report.md").read_text()

@@ -206,11 +206,11 @@ def test_example_every_method_meets_constrained_ipopt_or_reports_failure(name):
             if row["success"]:
                 assert abs(row["cost"] - j_ref) <= 1e-6 * abs(j_ref), (method, row["step"], row["cost"], j_ref)
                 assert row["max_violation"] <= 1e-8 and row["max_abs_control"] <= BOUNDS[name] + 1e-8, method
-    summary = {s["method"]: s for s in comp.rows}
+    summary = {s.method: s for s in comp.rows}
     for method in ("embedded/newton-compiled", "embedded/gradient-newton"):
-        assert summary[method]["success_rate"] == 1.0, method
+        assert summary[method].success_rate == 1.0, method
     # the bounds are active at the optimum
-    assert summary["constrained/ipopt"]["max_abs_control_median"] == pytest.approx(BOUNDS[name], rel=1e-8)
+    assert summary["constrained/ipopt"].max_abs_control_median == pytest.approx(BOUNDS[name], rel=1e-8)
 
 
 def test_examples_are_discovered_by_name():
@@ -254,13 +254,13 @@ def test_comparison_verdict():
     with pytest.raises(ValueError, match="feasibility_tol"):
         comparison_verdict(rows, 0)
     # the printed line states no speed-up over a constrained/IPOPT that did not converge
-    from workbench.experiments.compare.comparison import Comparison
+    from workbench.experiments.compare.comparison import Comparison, MethodRow
     config = {"problem": "p", "scenario": "s", "steps": 2, "feasibility_tol": 1e-6, "problem_kind": "horizon"}
     full = [dict(r, iterations_median=1, cost_median=1.0, solve_time_p95_s=r["solve_time_median_s"],
                  solver_time_median_s=None, build_time_s=0.0) for r in rows]
-    line = Comparison.of(config, pd.DataFrame(), full, [], pd.DataFrame()).verdict_line()
+    line = Comparison.of(config, pd.DataFrame(), [MethodRow.from_dict(r) for r in full], [], pd.DataFrame()).verdict_line()
     assert "100× faster than constrained/ipopt" in line
     full[0]["success_rate"] = 0.1
-    line = Comparison.of(config, pd.DataFrame(), full, [], pd.DataFrame()).verdict_line()
+    line = Comparison.of(config, pd.DataFrame(), [MethodRow.from_dict(r) for r in full], [], pd.DataFrame()).verdict_line()
     assert "did not converge: no speed-up stated" in line and "faster" not in line
     assert "failed: constrained/ipopt" in line

@@ -25,7 +25,7 @@ import platform
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -39,77 +39,52 @@ from workbench.core.io import atomic_write_json, atomic_write_text
 from workbench.core.solvers import SOLVERS, prepared
 from workbench.experiments.result import Result
 from workbench.experiments.compare.verdict import comparison_verdict
-from workbench.report.document import duration, speed_ratio
+from workbench.report.comparison_text import (MethodRow, comparison_text, not_applicable_lines, ranking_table,
+                                              tolerance_lines, verdict_line)
 from workbench.loop.warmstart import shift as _shift  # the receding horizon's warm start, written once
 
-__all__ = ["Comparison", "compare", "default_methods", "select_methods", "replay_instances"]
+__all__ = ["Comparison", "MethodRow", "Runner", "compare", "default_methods", "select_methods", "replay_instances"]
 
 FEASIBILITY_TOL = 1e-6
 
 
 @dataclass
 class Comparison(Result):
-    """What :func:`workbench.compare` returns: per-step ``records``, one row per method
-    (``rows``), the ``trajectories`` of every method, the full ``config``, and ``summary`` —
-    exactly the JSON of ``workbench compare --json``. ``save(folder)`` writes the report folder
-    (report.md, report.html with the figures, records.csv, summary.json, config.json)."""
+    """What :func:`workbench.compare` returns: per-step ``records``, one
+    :class:`~workbench.report.comparison_text.MethodRow` per method (``rows``), the pairs
+    ``applies_to`` ruled out (``skipped``: ``{"method", "reason"}``, the JSON's "not_applicable"),
+    the ``trajectories`` of every method, the full ``config``, and ``summary`` — exactly the JSON
+    of ``workbench compare --json``. ``save(folder)`` writes the report folder (report.md,
+    report.html with the figures, records.csv, summary.json, config.json). Its text comes from
+    :mod:`workbench.report.comparison_text`, as the report's does."""
 
     records: pd.DataFrame = field(default_factory=pd.DataFrame)
-    rows: list[dict[str, Any]] = field(default_factory=list)
+    rows: list[MethodRow] = field(default_factory=list)
     skipped: list[dict[str, str]] = field(default_factory=list)
     trajectories: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     @classmethod
-    def of(cls, config: dict[str, Any], records: pd.DataFrame, rows: list[dict[str, Any]],
+    def of(cls, config: dict[str, Any], records: pd.DataFrame, rows: Sequence[MethodRow],
            skipped: list[dict[str, str]], trajectories: pd.DataFrame) -> "Comparison":
+        rows = list(rows)
+        bad = [r for r in rows if not isinstance(r, MethodRow)]
+        if bad:
+            raise TypeError(f"rows: expected MethodRow objects (MethodRow.from_dict reads a dict), got "
+                            f"{type(bad[0]).__name__}")
         comp = cls("comparison", {}, config, records=records, rows=rows, skipped=skipped, trajectories=trajectories)
         comp.summary = comp.to_json()
         return comp
 
     def table(self) -> str:
         """Plain-text table of the per-method rows, with each method's tolerances."""
-        lines = self.table_rows() + ["", f"tolerances (feasible: max violation <= {self.config['feasibility_tol']:g}):"]
-        for m in self.config["methods"]:
-            tol = {k: v for k, v in m["effective_solver_options"].items()
-                   if any(t in k for t in ("tol", "eps", "max_iter")) and isinstance(v, (int, float))}
-            lines.append(f"  {m['name']}: " + ", ".join(f"{k}={v:g}" for k, v in tol.items()))
-        return "\n".join(lines)
-
-    def table_rows(self) -> list[str]:
-        """The ranking table (what ``workbench compare`` prints), one line per method."""
-        cols = [("method", "{}", 46), ("success", "{:.0%}", 8), ("t_med [µs]", "{:.1f}", 11), ("t_p95 [µs]", "{:.1f}", 11),
-                ("iter", "{:.0f}", 6), ("cost_med", "{:.4g}", 11), ("gap_med", "{:.2g}", 9), ("max_viol", "{:.2g}", 9)]
-        head = " ".join(f"{c[0]:>{c[2]}}" if i else f"{c[0]:<{c[2]}}" for i, c in enumerate(cols))
-        lines = [head, "-" * len(head)]
-        for s in self.rows:
-            vals = [s["method"], s["success_rate"], s["solve_time_median_s"] * 1e6, s["solve_time_p95_s"] * 1e6,
-                    s["iterations_median"], s["cost_median"], s["cost_gap_median"], s["max_violation"]]
-            cells = []
-            for i, ((_, fmt, w), v) in enumerate(zip(cols, vals)):
-                txt = "nan" if v is None or (isinstance(v, float) and not np.isfinite(v)) else fmt.format(v)
-                cells.append(f"{txt:<{w}}" if i == 0 else f"{txt:>{w}}")
-            lines.append(" ".join(cells))
-        return lines + self.not_applicable_lines()
-
-    def not_applicable_lines(self) -> list[str]:
-        """The pairs ``applies_to`` ruled out, one line per reason (a user's problem without a
-        method list tries every pair, and most are ruled out for one of a few reasons)."""
-        by_reason: dict[str, list[str]] = {}
-        for sk in self.skipped:
-            by_reason.setdefault(sk["reason"], []).append(sk["method"])
-        if not by_reason:
-            return []
-        lines = [f"not applicable ({len(self.skipped)} {'pair' if len(self.skipped) == 1 else 'pairs'}):"]
-        for reason, methods in by_reason.items():
-            lines.append(f"  {', '.join(methods)} — {reason}")
-        return lines
+        return "\n".join(ranking_table(self.rows) + not_applicable_lines(self.skipped) + [""]
+                         + tolerance_lines(self.config))
 
     def to_json(self) -> dict[str, Any]:
-        """The machine-readable summary of ``--json`` (keys fixed by the core issue)."""
-        keys = ["formulation", "solver", "success_rate", "solve_time_median_s", "solve_time_p95_s",
-                "iterations_median", "cost_median", "cost_gap_median", "max_violation"]
-        results = [{**{k: s[k] for k in keys}, "method": s["method"], "solver_time_median_s": s["solver_time_median_s"],
-                    "build_time_s": s["build_time_s"]} for s in self.rows]
+        """The machine-readable summary of ``--json``: problem, scenario, steps, one
+        :meth:`~workbench.report.comparison_text.MethodRow.result` per method ("results"),
+        "not_applicable", feasibility_tol and, for a horizon problem or any result, the verdict."""
+        results = [r.result() for r in self.rows]
         out = {"problem": self.config["problem"], "scenario": self.config["scenario"], "steps": self.config["steps"],
                "results": results, "not_applicable": self.skipped,
                "feasibility_tol": self.config["feasibility_tol"]}
@@ -120,41 +95,29 @@ class Comparison(Result):
     def verdict_line(self) -> str:
         """One line: the fastest converged method, its speed-up over constrained/IPOPT, its cost
         gap, and the methods that failed."""
-        v = self.summary.get("verdict")
-        if not v:
-            return ""
-        if v["fastest"] is None:
-            head = "verdict: no method converged on every step"
-        else:
-            t = {r["method"]: r["solve_time_median_s"] for r in self.rows}
-            ref = t.get("constrained/ipopt")
-            if not ref:
-                ratio = "constrained/ipopt did not run"
-            elif v["ratio_vs_constrained_ipopt"] is None:  # a speed-up over a failed reference means nothing
-                ratio = "constrained/ipopt did not converge: no speed-up stated"
-            else:
-                ratio = speed_ratio(t[v["fastest"]], ref)
-                if ratio not in ("as fast", "n/a"):
-                    ratio = f"{ratio} than constrained/ipopt"
-            gap = "n/a" if v["cost_gap"] is None else f"{v['cost_gap']:.1e}"
-            head = (f"verdict: fastest converged method {v['fastest']} ({duration(t[v['fastest']])} per solve, "
-                    f"{ratio}, cost gap {gap})")
-        failed = f"; failed: {', '.join(v['failed'])}" if v["failed"] else "; every method converged"
-        return head + failed
+        return verdict_line(self.summary.get("verdict"), self.rows)
 
     def _write(self, folder: Path) -> None:
         atomic_write_json(folder / "config.json", {"kind": "comparison", **self.config})
         atomic_write_text(folder / "records.csv", self.records.to_csv(index=False))
         if not self.trajectories.empty:
             atomic_write_text(folder / "trajectories.csv", self.trajectories.to_csv(index=False))
-        atomic_write_json(folder / "summary.json", self.summary | {"summary": self.rows})
+        atomic_write_json(folder / "summary.json", self.summary | {"summary": [r.as_dict() for r in self.rows]})
 
     def text(self) -> str:
-        head = (f"{self.config['problem']} / {self.config['scenario']}: {self.config['steps']} steps, JIT "
-                f"{'on' if self.config.get('jit') else 'off'} for every method")
-        lines = [head, "", *self.table_rows()]
-        verdict = self.verdict_line()
-        return "\n".join(lines + ([verdict] if verdict else []))
+        return comparison_text(self.config, self.rows, self.skipped, self.summary.get("verdict"))
+
+
+@dataclass
+class Runner:
+    """One method ready to solve: its Method, NLP and prepared solve, the build time (symbolic
+    derivation, solver creation, compilation) and its last controls U (the next warm start)."""
+
+    method: Method
+    nlp: Any
+    run: Callable[[np.ndarray, np.ndarray], Any]
+    build_time: float
+    U: np.ndarray | None = None
 
 
 def default_methods() -> list[Method]:
@@ -251,7 +214,7 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         if jit is not None and "jit" in SOLVERS.get(m.solver).options:
             m = Method(m.formulation, m.solver, m.formulation_options, {**m.solver_options, "jit": bool(jit)}, m.label)
         run = prepared(nlp, m.solver, **m.solver_options)
-        runners.append({"method": m, "nlp": nlp, "run": run, "build_time": time.perf_counter() - t0, "U": None})
+        runners.append(Runner(m, nlp, run, time.perf_counter() - t0))
 
     t_gen = time.perf_counter()
     ps = replay_instances(problem, scen, n_steps) if horizon else [problem.parameter_values()] * n_steps
@@ -261,17 +224,17 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
     bar = tqdm(total=n_steps * len(runners), desc=f"compare {definition.name}", disable=not progress, unit="solve")
     for r in runners:
         for k, p in enumerate(ps):
-            nlp = r["nlp"]
-            if horizon and r["U"] is not None and np.all(np.isfinite(r["U"])):
-                w0 = nlp.guess_from_controls(_shift(r["U"]), p)
+            nlp = r.nlp
+            if horizon and r.U is not None and np.all(np.isfinite(r.U)):
+                w0 = nlp.guess_from_controls(_shift(r.U), p)
             else:
                 w0 = nlp.default_guess(p)
-            res = r["run"](w0, p)
+            res = r.run(w0, p)
             if horizon:
-                r["U"] = res.u
-                traj.append({"method": r["method"].name, "step": k, "t": scen.t0 + (k + 1) * problem.dt,
+                r.U = res.u
+                traj.append({"method": r.method.name, "step": k, "t": scen.t0 + (k + 1) * problem.dt,
                              **{f"q{j + 1}": float(res.q[j, 1]) for j in range(problem.model.nq)}})
-            rows.append({"method": r["method"].name, "step": k, "success": res.success, "status": res.status,
+            rows.append({"method": r.method.name, "step": k, "success": res.success, "status": res.status,
                          "max_abs_control": float(np.max(np.abs(res.u))) if res.u is not None else float("nan"),
                          "cost": res.cost, "max_violation": res.max_violation, "iterations": res.iterations,
                          "wall_time_s": res.wall_time, "solver_time_s": res.solver_time})
@@ -295,16 +258,16 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         "instance_generation": (f"{scen.reference_method.name}, hypothetical-model mode, {gen_time:.2f} s" if horizon
                                 else f"{n_steps} repeated solves from the start point"),
         "problem_setup": describe_problem(problem),
-        "methods": [r["method"].config() | {"effective_solver_options": _solver_opts(r)} for r in runners],
+        "methods": [r.method.config() | {"effective_solver_options": _solver_opts(r)} for r in runners],
         "not_applicable": skipped,
         "machine": machine_info(),
     }
     return Comparison.of(config, records, summary, skipped, trajectories)
 
 
-def _solver_opts(runner) -> dict:
-    cls = SOLVERS.get(runner["method"].solver)
-    return {**cls.options, **runner["method"].solver_options}
+def _solver_opts(runner: Runner) -> dict:
+    cls = SOLVERS.get(runner.method.solver)
+    return {**cls.options, **runner.method.solver_options}
 
 
 def add_cost_gaps(records: pd.DataFrame, tol: float) -> pd.DataFrame:
@@ -316,26 +279,28 @@ def add_cost_gaps(records: pd.DataFrame, tol: float) -> pd.DataFrame:
     return records
 
 
-def summarise(records: pd.DataFrame, runners: list[dict]) -> list[dict[str, Any]]:
+def summarise(records: pd.DataFrame, runners: Sequence[Runner]) -> list[MethodRow]:
+    """One row per runner from its per-step records (with their cost gaps)."""
     out = []
     for r in runners:
-        m = r["method"]
+        m = r.method
         d = records[records["method"] == m.name]
-        out.append({
-            "method": m.name, "formulation": r["nlp"].label(), "solver": m.solver,
-            "success_rate": float(d["success"].mean()),
-            "solve_time_median_s": float(d["wall_time_s"].median()),
-            "solve_time_p95_s": float(d["wall_time_s"].quantile(0.95)),
-            "solve_time_min_s": float(d["wall_time_s"].min()),
-            "solver_time_median_s": float(d["solver_time_s"].median()),
-            "iterations_median": float(d["iterations"].median()),
-            "cost_median": float(d["cost"].median()),
-            "cost_gap_median": float(d["cost_gap"].median()) if d["cost_gap"].notna().any() else float("nan"),
-            "cost_gap_max": float(d["cost_gap"].max()) if d["cost_gap"].notna().any() else float("nan"),
-            "max_violation": float(d["max_violation"].max()),
-            "build_time_s": float(r["build_time"]),
-            "max_abs_control_median": float(d["max_abs_control"].median()),
-        })
+        gaps = d["cost_gap"].notna().any()
+        out.append(MethodRow(
+            method=m.name, formulation=r.nlp.label(), solver=m.solver,
+            success_rate=float(d["success"].mean()),
+            solve_time_median_s=float(d["wall_time_s"].median()),
+            solve_time_p95_s=float(d["wall_time_s"].quantile(0.95)),
+            solve_time_min_s=float(d["wall_time_s"].min()),
+            solver_time_median_s=float(d["solver_time_s"].median()),
+            iterations_median=float(d["iterations"].median()),
+            cost_median=float(d["cost"].median()),
+            cost_gap_median=float(d["cost_gap"].median()) if gaps else float("nan"),
+            cost_gap_max=float(d["cost_gap"].max()) if gaps else float("nan"),
+            max_violation=float(d["max_violation"].max()),
+            build_time_s=float(r.build_time),
+            max_abs_control_median=float(d["max_abs_control"].median()),
+        ))
     return out
 
 

@@ -124,7 +124,7 @@ def _run_compare(run: dict) -> dict[str, Any]:
     if not comp.rows:
         reason = comp.skipped[0]["reason"] if comp.skipped else "not applicable"
         return {"status": "not-applicable", "reason": reason, "config": comp.config}
-    summary = dict(comp.rows[0])
+    summary = comp.rows[0].as_dict()
     # Gaps within one single-method run are trivially 0; load_sweep recomputes them across methods.
     summary.pop("cost_gap_median", None), summary.pop("cost_gap_max", None)
     records = comp.records.drop(columns=["cost_gap"], errors="ignore")

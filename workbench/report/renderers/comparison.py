@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.report.document import (TOLERANCE_KEYS, Document, fmt, machine_table,
-                                       read_config, read_json, speed_ratio, timing_table, us)
+from workbench.report.comparison_text import not_applicable, rows_of, speed_ratios, summary_table, verdict_line
+from workbench.report.document import TOLERANCE_KEYS, Document, fmt, machine_table, read_config, read_json, timing_table, us
 from workbench.report.renderers.registry import register_renderer
 from workbench.report.figures.compare import cost_violation_figure, timing_figure, trajectory_figure
 
@@ -28,7 +28,8 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     """(Re)generate report.md, report.html and the PNG figures of a saved comparison folder."""
     folder = Path(folder)
     cfg = read_config(folder)
-    summary = read_json(folder / "summary.json")["summary"]
+    saved = read_json(folder / "summary.json")
+    rows = rows_of(saved["summary"])
     records = pd.read_csv(folder / "records.csv")
     traj = pd.read_csv(folder / "trajectories.csv") if (folder / "trajectories.csv").is_file() else None
     methods = list(dict.fromkeys(records["method"]))
@@ -47,19 +48,14 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     tt = timing_table(records)
     own = dict(zip(tt["method"], tt["solver_reports_own_time"]))
     doc.heading("Summary")
-    doc.table(["method", "success", "median [µs]", "p95 [µs]", "min [µs]", "solver's own median [µs]", "iterations",
-               "cost median", "gap median", "gap max", "max violation", "build [s]"],
-              [[s["method"], fmt(s["success_rate"], "{:.0%}"), us(s["solve_time_median_s"]),
-                us(s["solve_time_p95_s"]), us(s.get("solve_time_min_s")),
-                us(s["solver_time_median_s"]) if own.get(s["method"], True) else "= end-to-end*",
-                fmt(s["iterations_median"], "{:.0f}"), fmt(s["cost_median"], "{:.6g}"),
-                fmt(s["cost_gap_median"], "{:.2g}"), fmt(s.get("cost_gap_max"), "{:.2g}"),
-                fmt(s["max_violation"], "{:.2g}"), fmt(s["build_time_s"], "{:.2f}")] for s in summary])
-    ref = next((s for s in summary if s["method"] == "constrained/ipopt"), None)
-    if ref and ref["solve_time_median_s"] and ref["solve_time_median_s"] > 0:
+    doc.table(*summary_table(rows, own))
+    verdict = verdict_line(saved.get("verdict"), rows)
+    if verdict:
+        doc.para(verdict[0].upper() + verdict[1:])
+    ratios = speed_ratios(rows)
+    if ratios:
         doc.para("Median solve time relative to constrained/ipopt (measured in this run, one process):")
-        doc.bullets([f"{s['method']}: {speed_ratio(s['solve_time_median_s'], ref['solve_time_median_s'])}"
-                     for s in summary if s["method"] != "constrained/ipopt"])
+        doc.bullets(ratios)
 
     doc.heading("Timing distributions")
     doc.para(f"Per {unit}, over all {cfg['steps']} instances. End-to-end = the whole solve call from Python "
@@ -90,9 +86,10 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     if not failures.empty:
         doc.para("Failures (status counts):")
         doc.bullets([f"{m}: {st} × {n}" for (m, st), n in failures.groupby(["method", "status"]).size().items()])
-    if cfg.get("not_applicable"):
-        doc.para("Not applicable:")
-        doc.bullets([f"{x['method']}: {x['reason']}" for x in cfg["not_applicable"]])
+    title, items = not_applicable(cfg.get("not_applicable") or [])
+    if items:
+        doc.para(title[0].upper() + title[1:])
+        doc.bullets(items)
 
     _solver_options(doc, cfg["methods"])
     doc.heading("Setup")
