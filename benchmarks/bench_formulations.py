@@ -14,9 +14,7 @@ import os
 
 import numpy as np
 
-from workbench.experiments.problems import load_problem
-from workbench.experiments.compare.comparison import compare
-from workbench.core.fastcall import compiler_available
+import workbench as wb
 
 
 def main() -> None:
@@ -27,21 +25,21 @@ def main() -> None:
     ap.add_argument("--methods", default="constrained/ipopt,constrained/sqp-osqp,embedded/ipopt,embedded/sqp-osqp,"
                                          "embedded/gradient-newton")
     args = ap.parse_args()
-    definition = load_problem("furuta")
-    modes = [True, False] if compiler_available() else [False]
+    definition = wb.load_problem("furuta")
+    modes = [True, False] if wb.jit_available() else [False]
     print(f"furuta/{args.scenario}, {args.steps} replayed RHC steps, load average {os.getloadavg()}")
     table: dict[tuple[str, bool], list[float]] = {}
     gaps: dict[str, float] = {}
     for rnd in range(args.rounds):
         for jit in modes:
-            comp = compare(definition, scenario=args.scenario, methods=args.methods.split(","), steps=args.steps,
-                           progress=False, jit=jit)
-            ref = next(s for s in comp.rows if s["method"] == "constrained/ipopt")["solve_time_median_s"]
+            comp = wb.compare(definition, scenario=args.scenario, methods=args.methods.split(","), steps=args.steps,
+                              progress=False, jit=jit)
+            ref = next(s for s in comp.rows if s.method == "constrained/ipopt").solve_time_median_s
             for s in comp.rows:
-                table.setdefault((s["method"], jit), []).append(ref / s["solve_time_median_s"])
-                gaps[s["method"]] = max(gaps.get(s["method"], 0.0), s["cost_gap_median"])
-                print(f"round {rnd + 1} jit={jit!s:5} {s['method']:32s} median {s['solve_time_median_s'] * 1e6:9.1f} µs "
-                      f"ratio vs constrained/ipopt {ref / s['solve_time_median_s']:6.2f}×  gap {s['cost_gap_median']:.1e}")
+                table.setdefault((s.method, jit), []).append(ref / s.solve_time_median_s)
+                gaps[s.method] = max(gaps.get(s.method, 0.0), s.cost_gap_median)
+                print(f"round {rnd + 1} jit={jit!s:5} {s.method:32s} median {s.solve_time_median_s * 1e6:9.1f} µs "
+                      f"ratio vs constrained/ipopt {ref / s.solve_time_median_s:6.2f}×  gap {s.cost_gap_median:.1e}")
     print("\nspeed-up against constrained/ipopt (min … max over rounds):")
     for (method, jit), vals in table.items():
         print(f"  jit={jit!s:5} {method:32s} {np.min(vals):6.2f}× … {np.max(vals):6.2f}×   worst median cost gap {gaps[method]:.1e}")

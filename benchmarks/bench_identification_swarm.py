@@ -3,7 +3,7 @@
 Not a test. Run:  python benchmarks/bench_identification_swarm.py [--particles 32] [--samples 1000]
 
 The swarm cost is one CasADi call per PSO iteration (a particle map inside a sample map,
-JIT-compiled, :class:`workbench.blocks.identification.IdentificationCost`); this prints the best
+JIT-compiled, :class:`workbench.IdentificationCost`); this prints the best
 of ``--repeats`` calls against the per-particle Python loop it replaces (a reference, run once).
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 import workbench_problems.robot3 as robot3
-from workbench.blocks.identification import IdentificationCost, IdentificationData
+from workbench import IdentificationCost, IdentificationData
 
 
 def main() -> None:

@@ -4,11 +4,11 @@ Not a test. Run:  python benchmarks/bench_sweep.py [--file sweeps/furuta-horizon
                   [--executors processes,dask]
 
 Every round runs the whole sweep (16 Furuta comparison runs by default) into fresh folders —
-serially in this process and on each parallel executor of :mod:`workbench.experiments.grid.runner`
+serially in this process and on each parallel executor of :func:`workbench.run_sweep`
 (``processes``: local worker processes; ``dask``: a fresh LocalCluster) with ``--workers``
 workers, rotating which goes first — and prints each wall-time ratio parallel/serial (without
 rendering the report, which all would pay alike). The parallel time is end to end: it includes
-starting and stopping the workers (see ``workbench.experiments.grid.runner.default_start_method``). The
+starting and stopping the workers. The
 serial path is warmed once first, so no side pays the first import of CasADi/problems. The summed
 per-run ``elapsed_s`` is printed as well: when it grows in parallel, the workers were competing
 for the CPU (a shared machine), not waiting on the executor.
@@ -24,18 +24,18 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.experiments.grid.sweep import load_spec, load_sweep, run_sweep
+import workbench as wb
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def timed(spec, folder: Path, **kw) -> tuple[float, float]:
     t0 = time.perf_counter()
-    res = run_sweep(spec, out=folder, progress=False, report=False, **kw)
+    res = wb.run_sweep(spec, out=folder, progress=False, report=False, **kw)
     wall = time.perf_counter() - t0
     if res.computed != res.total or res.errors or res.lost:
         raise RuntimeError(f"sweep incomplete: {res}")
-    return wall, float(load_sweep(folder)["elapsed_s"].sum())
+    return wall, float(wb.load_sweep(folder)["elapsed_s"].sum())
 
 
 def main() -> None:
@@ -45,12 +45,12 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--executors", default="processes,dask")
     args = ap.parse_args()
-    spec = load_spec(args.file)
+    spec = wb.plan_sweep(args.file).spec
     parallel = [e.strip() for e in args.executors.split(",") if e.strip()]
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     try:
-        warm = load_spec(args.file.read_text().replace("steps = [50]", "steps = [1]"))
-        run_sweep(warm, out=tmp / "warm", serial=True, progress=False)
+        warm = wb.plan_sweep(args.file.read_text().replace("steps = [50]", "steps = [1]")).spec
+        wb.run_sweep(warm, out=tmp / "warm", serial=True, progress=False)
         print(f"{spec.name}: {len(spec.runs)} runs, {args.workers} workers, cpu_count {os.cpu_count()}, "
               f"load average {tuple(round(x, 2) for x in os.getloadavg())}")
         ratios: dict[str, list[float]] = {e: [] for e in parallel}

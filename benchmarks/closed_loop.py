@@ -51,13 +51,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import workbench.experiments.closed_loop.runner as _closed_loop  # noqa: E402
-from workbench.experiments.experiment import RunContext  # noqa: E402
-from workbench.experiments.problems import all_experiments, find_experiment  # noqa: E402
-from workbench.experiments.compare.comparison import machine_info  # noqa: E402
-from workbench.loop.compiled import why_not_compiled  # noqa: E402
-from workbench.loop.steppers import choose  # noqa: E402
-from workbench.core.io import atomic_write_json  # noqa: E402
+import workbench as wb  # noqa: E402
 
 #: (label, experiment, extra options of the experiment).
 CASES = [
@@ -94,38 +88,34 @@ class _Clock:
 
 @contextlib.contextmanager
 def capture_simulations(instrument: bool = False):
-    """Patch :func:`workbench.experiments.closed_loop.runner.simulate` (the one driver, this process only)
-    to keep each RunLog; with ``instrument`` time the parts of every cycle (with the compiled
-    stepper only the plant step: the rest is one compiled call)."""
-    real = _closed_loop.simulate
-    captured: list[tuple] = []
+    """Every closed loop the experiment runs (:func:`workbench.observe_closed_loops`, this process
+    only) as (RunLog, clock, controller); with ``instrument`` time the parts of every cycle (with
+    the compiled stepper only the plant step: the rest is one compiled call)."""
+    clocks: list[_Clock | None] = []
 
-    def wrapper(plant, controller, steps, x0=None, **kw):
+    def before(call) -> None:
         clock = _Clock() if instrument else None
         if clock is not None:
-            stepper, _ = choose(kw.get("stepper", "python"), controller, kw.get("sensor"), kw.get("filter"))
-            if stepper.name != "compiled":
+            controller = call.controller
+            if call.stepper != "compiled":
                 rhc = getattr(controller, "rhc", None)
                 clock.wrap(rhc, "_solve", "solve")
                 clock.wrap(rhc, "step", "rhc")
                 clock.wrap(getattr(controller, "smoother", None), "step", "smoother")
                 clock.wrap(getattr(controller, "tracker", None), "step", "tracker")
                 clock.wrap(controller, "step", "controller")
-            clock.wrap(plant, "step", "plant")
-        log = real(plant, controller, steps, x0, **kw)
-        captured.append((log, clock, controller))
-        return log
+            clock.wrap(call.plant, "step", "plant")
+        clocks.append(clock)
 
-    _closed_loop.simulate = wrapper
-    try:
+    captured: list[tuple] = []
+    with wb.observe_closed_loops(before) as calls:
         yield captured
-    finally:
-        _closed_loop.simulate = real
+        captured.extend((call.log, clock, call.controller) for call, clock in zip(calls, clocks))
 
 
 def _options(experiment: str, extra: dict, solver: str, steps: int | None, solver_options: str | None):
     """The experiment and its typed options for one case (the user's solver, steps, solver options)."""
-    exp = find_experiment(experiment)
+    exp = wb.list_experiments()[experiment]
     fields = {f.name for f in exp.options.fields()}
     opts = dict(extra)
     if "solver" in fields:
@@ -145,7 +135,7 @@ def _run_experiment(experiment, extra, solver, steps, solver_options, **capture)
     exp, opts = _options(experiment, extra, solver, steps, solver_options)
     t0 = time.perf_counter()
     with capture_simulations(**capture) as logs, contextlib.redirect_stdout(io.StringIO()):
-        exp.run(opts, RunContext(progress=False, figures=False))
+        wb.run_experiment(exp.name, opts, progress=False, figures=False)
     return logs[-1], time.perf_counter() - t0
 
 
@@ -180,16 +170,20 @@ def run_case(label: str, experiment: str, extra: dict, solver: str, steps: int |
              solver_options: str | None, breakdown: bool, compiled: bool) -> list[dict]:
     """The case with the Python stepper (+ an instrumented run for the breakdown) and, where it
     applies, with ``--loop compiled``, with the largest deviation between the two."""
-    (log, _, controller), total = _run_experiment(experiment, extra, solver, steps, solver_options)
+    (log, _, _), total = _run_experiment(experiment, extra, solver, steps, solver_options)
     row = _row(label, experiment, extra, solver, "python", log, total)
     if breakdown:
         (log2, clock, _), _ = _run_experiment(experiment, extra, solver, steps, solver_options, instrument=True)
         row["breakdown_median_s"] = _breakdown(log2, clock)
     rows = [row]
-    why = why_not_compiled(controller)
+    cextra = {**extra, "loop": "compiled"}
+    why = None
+    if compiled:
+        try:  # the compiled loop says at once (before running) when it does not apply to the case
+            (lg, _, _), total = _run_experiment(experiment, cextra, solver, steps, solver_options)
+        except ValueError as exc:
+            why = str(exc)
     if compiled and why is None:
-        cextra = {**extra, "loop": "compiled"}
-        (lg, _, _), total = _run_experiment(experiment, cextra, solver, steps, solver_options)
         lrow = _row(label, experiment, cextra, solver, "compiled", lg, total)
         n = min(lg.steps, log.steps)
         lrow["max_abs_deviation_q_vs_simulate"] = float(np.max(np.abs(lg["q"][:n] - log["q"][:n]))) if n else None
@@ -278,7 +272,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     if args.solver_options is not None:
         json.loads(args.solver_options)  # fail early on bad JSON
-    present = set(all_experiments())
+    present = set(wb.list_experiments())
     wanted = set(c.strip() for c in args.cases.split(",")) if args.cases else None
     load0 = os.getloadavg()
     print(f"load average at start {load0} on {os.cpu_count()} cores")
@@ -298,10 +292,10 @@ def main(argv: list[str] | None = None) -> dict:
         for row in rows:
             print_row(row)
         runs.extend(rows)
-    out = {"runs": runs, "machine": {**machine_info(), "load_average_start": list(load0),
+    out = {"runs": runs, "machine": {**wb.machine_info(), "load_average_start": list(load0),
                                      "load_average_end": list(os.getloadavg())}}
     if args.json:
-        atomic_write_json(args.json, out)
+        wb.write_json(args.json, out)
         print(f"\nwrote {args.json}")
     return out
 

@@ -5,7 +5,7 @@ Not a test. Run:  python benchmarks/horizon_scaling.py --json results/horizon_sc
 Furuta (its default "tradeoff" scenario: (3.29) tracking + quadratic effort C_F = 1e-2 from
 t0 = 0.3 s; ``furuta.build(effort=..., horizon=HL)``) at HL ∈ {6, 25, 50, 100, 200}, optionally
 its "thesis" scenario (C_F = 0: every method reaches J* = 0 in one iteration; ``--thesis-horizons``)
-and SCARA (set 1 cost and dt = 1e-4, ``scara.build(1, horizon=HL)``) at HL ∈ {12, 24, 48}. At each horizon one :func:`workbench.experiments.compare.comparison.compare` run
+and SCARA (set 1 cost and dt = 1e-4, ``scara.build(1, horizon=HL)``) at HL ∈ {12, 24, 48}. At each horizon one :func:`workbench.compare` run
 replays the same RHC instances to every method (same warm start from each method's shifted
 solution, build/compile time measured apart, cost gap against the best feasible cost of the
 step). Compiled methods are compiled (the solvers' ``jit`` on; riccati-newton also uncompiled, as
@@ -34,10 +34,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from workbench.experiments.problems import Method, ProblemDefinition, Scenario  # noqa: E402
-from workbench.experiments.compare.comparison import compare, machine_info  # noqa: E402
-from workbench.core.io import atomic_write_json  # noqa: E402
-from workbench.core.solvers import SOLVERS  # noqa: E402
+import workbench as wb  # noqa: E402
+from workbench import SOLVERS, Method, Scenario  # noqa: E402
 from workbench_problems import furuta, scara  # noqa: E402
 
 RG = furuta.RG_HORIZON
@@ -103,17 +101,17 @@ def run_horizon(problem: str, HL: int, steps: int, methods: list[Method]) -> tup
             runnable.append(m)
     scen = Scenario("default", f"{problem} at HL = {HL}", lambda: build(HL), t0=t0)
     definition = dataclasses.replace(definition, methods=runnable, scenarios={"default": scen})
-    comp = compare(definition, "default", steps=steps, progress=False, jit=None)
+    comp = wb.compare(definition, "default", steps=steps, progress=False, jit=None)
     rows = []
     rec = comp.records
     for s in comp.rows:
-        d = rec[(rec["method"] == s["method"]) & (rec["step"] >= 1)]
-        d = d if len(d) else rec[rec["method"] == s["method"]]
+        d = rec[(rec["method"] == s.method) & (rec["step"] >= 1)]
+        d = d if len(d) else rec[rec["method"] == s.method]
         t = d["wall_time_s"].to_numpy()
         gaps = d["cost_gap"].to_numpy()
         rows.append({
-            "problem": problem, "horizon": HL, "method": s["method"], "formulation": s["formulation"],
-            "solver": s["solver"], "build_s": s["build_time_s"], "median_s": float(np.median(t)),
+            "problem": problem, "horizon": HL, "method": s.method, "formulation": s.formulation,
+            "solver": s.solver, "build_s": s.build_time_s, "median_s": float(np.median(t)),
             "p95_s": float(np.percentile(t, 95)),
             "cost_gap_median": float(np.nanmedian(gaps)) if np.isfinite(gaps).any() else float("nan"),
             "cost_gap_max": float(np.nanmax(gaps)) if np.isfinite(gaps).any() else float("nan"),
@@ -233,10 +231,10 @@ def main(argv: list[str] | None = None) -> dict:
                   f"{(v['fatrop_median_s'] or float('nan')) * 1e6:.1f} µs → {ratio and round(ratio, 1)}×")
         print(f"  {problem} riccati-newton growth: " + ", ".join(f"{k} {v:.2f}×" for k, v in sm["riccati_newton_growth"].items()))
     out = {"rows": rows, "skipped": skipped, "summary": summary, "size_limits": {k: {**v[0], "reason": v[1]} for k, v in SIZE_LIMITS.items()},
-           "machine": {**machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
+           "machine": {**wb.machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
            "cache": "warm" if args.warm_cache else "fresh temporary", "jit": not args.no_jit}
     if args.json:
-        atomic_write_json(args.json, out)
+        wb.write_json(args.json, out)
         print(f"\nwrote {args.json}")
     figure = args.plot or (str(Path(args.json).with_suffix(".png")) if args.json else None)
     if figure and rows:

@@ -4,7 +4,7 @@ Not a test. Run:  python benchmarks/rhc_step.py [--steps 200] [--json PATH] [--n
 
 For Furuta HL = 6 (scenarios "default", C_F = 0, and "penalized", C_F = 1000) and, once
 SCARA HL = 12 (its scenarios), this replays the same sequence of
-RHC instances to every method with :func:`workbench.experiments.compare.comparison.compare` (same instances, same
+RHC instances to every method with :func:`workbench.compare` (same instances, same
 warm start from each method's own shifted solution, build/compile time measured apart, cost gap
 against the best feasible cost of the step) and adds the whole-solve compiled solver
 "embedded/newton-compiled". JIT is switched on for every method that offers it (IPOPT's and
@@ -34,10 +34,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from workbench.experiments.problems import Method, load_problem  # noqa: E402
-from workbench.experiments.compare.comparison import compare, machine_info  # noqa: E402
-from workbench.core.compile import COMPILE_LOG  # noqa: E402
-from workbench.core.io import atomic_write_json  # noqa: E402
+import workbench as wb  # noqa: E402
+from workbench import Method, load_problem  # noqa: E402
 
 REFERENCE = "constrained/ipopt"
 COMPILED = Method("embedded", "newton-compiled")
@@ -65,10 +63,10 @@ def bench_case(problem: str, scenario: str, steps: int, jit: bool, methods: list
     if not any(m.name == REFERENCE for m in base):
         base.insert(0, Method("constrained", "ipopt"))
     definition = dataclasses.replace(definition, methods=base)
-    comp = compare(definition, scenario=scenario, methods=methods, steps=steps, progress=False, jit=jit)
+    comp = wb.compare(definition, scenario=scenario, methods=methods, steps=steps, progress=False, jit=jit)
     rec = comp.records
     rows = []
-    by_method = {s["method"]: s for s in comp.rows}
+    by_method = {s.method: s for s in comp.rows}
     warm = {m: rec[(rec["method"] == m) & (rec["step"] >= 1)] for m in by_method}
     ref_median = float(np.median(warm[REFERENCE]["wall_time_s"])) if REFERENCE in warm and len(warm[REFERENCE]) else np.nan
     for name, s in by_method.items():
@@ -78,7 +76,7 @@ def bench_case(problem: str, scenario: str, steps: int, jit: bool, methods: list
         gaps = d["cost_gap"].to_numpy()
         rows.append({
             "problem": problem, "scenario": scenario, "method": name,
-            "formulation": s["formulation"], "solver": s["solver"],
+            "formulation": s.formulation, "solver": s.solver,
             "median_s": float(np.median(t)), "p95_s": float(np.percentile(t, 95)), "max_s": float(np.max(t)),
             "cold_start_s": float(cold.iloc[0]) if len(cold) else float("nan"),
             "solver_time_median_s": float(np.median(d["solver_time_s"])),
@@ -86,7 +84,7 @@ def bench_case(problem: str, scenario: str, steps: int, jit: bool, methods: list
             "cost_gap_median": float(np.nanmedian(gaps)) if np.isfinite(gaps).any() else float("nan"),
             "cost_gap_max": float(np.nanmax(gaps)) if np.isfinite(gaps).any() else float("nan"),
             "success_rate": float(d["success"].mean()), "iterations_median": float(d["iterations"].median()),
-            "max_violation": float(d["max_violation"].max()), "build_time_s": s["build_time_s"], "jit": jit,
+            "max_violation": float(d["max_violation"].max()), "build_time_s": s.build_time_s, "jit": jit,
             "steps": int(steps),
         })
     return rows
@@ -141,11 +139,11 @@ def main(argv: list[str] | None = None) -> dict:
             case_rows = bench_case(problem, scen, args.steps, not args.no_jit, methods, compiled_options)
             print_rows(case_rows)
             rows.extend(case_rows)
-    out = {"rows": rows, "machine": {**machine_info(), "load_average_start": list(load0),
+    out = {"rows": rows, "machine": {**wb.machine_info(), "load_average_start": list(load0),
                                      "load_average_end": list(os.getloadavg())},
-           "compile": [dataclasses.asdict(c) for c in COMPILE_LOG]}
+           "compile": wb.compile_log()}
     if args.json:
-        atomic_write_json(args.json, out)
+        wb.write_json(args.json, out)
         print(f"\nwrote {args.json}")
     return out
 

@@ -2,14 +2,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 from datetime import datetime
 from pathlib import Path
 
-from workbench.core.io import atomic_write_json, to_jsonable
-from workbench.experiments.result import Result, check_output_folder
+from workbench import Result
+from workbench.api import check_output_folder, write_json
 
 __all__ = ["add_output_arguments", "check_paths", "default_out", "finish"]
 
@@ -57,14 +56,15 @@ def check_paths(args: argparse.Namespace) -> None:
         check_output_folder(args.out, "--out")
 
 
-def finish(result: Result, args: argparse.Namespace, name: str) -> int:
-    """Save (unless --no-report), then print the compact summary and where everything is."""
-    folder = None
-    if not getattr(args, "no_report", False):
+def finish(result: Result, args: argparse.Namespace, name: str, saved: Path | None = None) -> int:
+    """Save (unless --no-report, or already ``saved`` there by the run), then print the compact
+    summary and where everything is."""
+    folder = saved
+    if folder is None and not getattr(args, "no_report", False):
         folder = result.save(args.out or default_out(name))
     print(result.text())
     if getattr(args, "print_json", False):
-        print(json.dumps(to_jsonable(result.summary), indent=2, ensure_ascii=False))
+        print(result.json(ensure_ascii=False), end="")
     if folder is not None:
         for file in ("report.html", "report.md"):
             if (folder / file).is_file():
@@ -72,6 +72,6 @@ def finish(result: Result, args: argparse.Namespace, name: str) -> int:
         print(f"data:        {folder}/ (summary.json, config.json" + (", logs" if any(folder.glob("*.nc")) else "")
               + ")")
     if args.json is not None:
-        atomic_write_json(args.json, result.summary)
+        write_json(args.json, result.summary)
         print(f"json:        {args.json}")
     return 0

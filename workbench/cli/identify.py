@@ -14,21 +14,20 @@ from workbench.cli.options import HelpFormatter, add_options, options_from_names
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.core.io import atomic_write_json
-    from workbench.experiments.identification.from_log import IdentifyOptions, identify_from_log
+    from workbench.api import IdentifyOptions, identify, write_json
 
     check_json_path(args.json)
     options = options_from_namespace(IdentifyOptions, args)
-    result = identify_from_log(args.model, args.log, progress=not args.quiet, **options.to_dict())
+    result = identify(args.model, args.log, options, progress=not args.quiet)
     print(result.text())
     if args.json:
-        atomic_write_json(args.json, result.summary)
+        write_json(args.json, result.summary)
         print(f"json: {args.json}")
     return 0
 
 
 def register(subparsers) -> None:
-    from workbench.experiments.identification.from_log import IdentifyOptions
+    from workbench.api import IdentifyOptions
 
     p = subparsers.add_parser("identify", help="identify model parameters from a saved run's log (PSO 5.2)",
                               description=plain(__doc__), formatter_class=HelpFormatter)

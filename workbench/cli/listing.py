@@ -5,8 +5,7 @@ import argparse
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.experiments.problems import all_experiments, list_problems
-    from workbench.experiments.grid.study import all_studies
+    from workbench.api import list_experiments, list_problems, list_studies
 
     print("Problems (workbench compare NAME [--scenario S]):")
     for prob in list_problems():
@@ -15,10 +14,10 @@ def run(args: argparse.Namespace) -> int:
             mark = " (default)" if s.name == prob.default_scenario else ""
             print(f"      scenario {s.name}{mark}: {s.description}")
     print("\nExperiments (workbench simulate NAME --help):")
-    for name, exp in sorted(all_experiments().items()):
+    for name, exp in list_experiments().items():
         print(f"  {name:26s} {exp.section:9s} {exp.description}")
     print("\nStudies (workbench study NAME --help):")
-    for name, study in sorted(all_studies().items()):
+    for name, study in list_studies().items():
         print(f"  {name:26s} {study.description.split(':')[0]}")
     return 0
 

@@ -7,7 +7,7 @@ import json
 import typing
 from typing import Any
 
-from workbench.experiments.options import Options, OptionInfo
+from workbench import Options
 
 __all__ = ["add_options", "options_from_namespace", "flag_of", "HelpFormatter"]
 
@@ -21,7 +21,8 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
         super().__init__(prog, max_help_position=32, width=100)
 
 
-def flag_of(info: OptionInfo) -> str:
+def flag_of(info: Any) -> str:
+    """The command-line flag of an option field (an entry of ``Options.fields()``)."""
     return info.cli_flag
 
 
@@ -55,7 +56,7 @@ def _names(text: str) -> tuple[str, ...]:
     return items
 
 
-def _help(info: OptionInfo) -> str:
+def _help(info: Any) -> str:
     text = info.doc
     if info.unit:
         text += f" [{info.unit}]"

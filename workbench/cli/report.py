@@ -6,9 +6,9 @@ from pathlib import Path
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.report.renderers import render
+    from workbench.api import render_report
 
-    path = render(args.folder)
+    path = render_report(args.folder)
     print(f"md   report: {path}")
     html = path.with_suffix(".html")
     if html.is_file():

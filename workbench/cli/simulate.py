@@ -9,23 +9,20 @@ from workbench.cli.options import HelpFormatter, add_options, options_from_names
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.experiments.experiment import RunContext
-    from workbench.experiments.problems import find_experiment
+    from workbench.api import list_experiments, run_experiment
 
     check_paths(args)
-    experiment = find_experiment(args.experiment)
+    experiment = list_experiments()[args.experiment]  # argparse chose among these names
     options = options_from_namespace(experiment.options, args)
-    if not args.no_report and args.out is None:
-        args.out = default_out(experiment.name)  # also the work folder of a resumable run inside
-    result = experiment.run(options, RunContext(progress=not args.quiet, figures=not args.no_figures,
-                                                workdir=args.out))
-    return finish(result, args, experiment.name)
+    out = None if args.no_report else args.out or default_out(experiment.name)  # also the work folder of a run
+    result = run_experiment(experiment.name, options, out=out, progress=not args.quiet, figures=not args.no_figures)
+    return finish(result, args, experiment.name, saved=out)
 
 
 def register(subparsers) -> None:
-    from workbench.experiments.problems import all_experiments
+    from workbench.api import list_experiments
 
-    experiments = all_experiments()
+    experiments = list_experiments()
     p = subparsers.add_parser("simulate", help="run a named experiment (workbench list shows them)",
                               formatter_class=HelpFormatter,
                               description="Run a named experiment of the thesis. "

@@ -16,31 +16,28 @@ from workbench.cli.options import HelpFormatter, add_options, options_from_names
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.api import run_study
-    from workbench.core.io import atomic_write_json
-    from workbench.experiments.grid.study import find_study
+    from workbench.api import list_studies, run_study, write_json
 
     check_json_path(args.json)
-    study = find_study(args.study)
+    study = list_studies()[args.study]  # argparse chose among these names
     options = options_from_namespace(study.options, args)
-    out = args.out or Path("results") / f"study-{study.name}"
-    result = run_study(study.name, out=out, progress=not args.quiet, **options.to_dict())
+    result = run_study(study.name, options, out=args.out, progress=not args.quiet)
     print(result.text())
-    print(f"md   report: {Path(out) / 'study.md'}")
-    print(f"data:        {out}/ (study.json, runs/)")
+    print(f"md   report: {result.folder / 'study.md'}")
+    print(f"data:        {result.folder}/ (study.json, runs/)")
     if args.json:
-        atomic_write_json(args.json, result.summary)
+        write_json(args.json, result.summary)
         print(f"json:        {args.json}")
     return 0
 
 
 def register(subparsers) -> None:
-    from workbench.experiments.grid.study import all_studies
+    from workbench.api import list_studies
 
     p = subparsers.add_parser("study", help="grid study: methods × conditions × seeds in parallel (resumable)",
                               description=plain(__doc__), formatter_class=HelpFormatter)
     names = p.add_subparsers(dest="study", metavar="NAME", required=True)
-    for name, study in sorted(all_studies().items()):
+    for name, study in list_studies().items():
         sub = names.add_parser(name, help=study.description.split(":")[0], description=study.description,
                                formatter_class=HelpFormatter)
         add_options(sub, study.options, "study options")

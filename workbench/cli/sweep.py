@@ -6,19 +6,16 @@ from pathlib import Path
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.api import run_sweep
-    from workbench.experiments.grid.sweep import load_spec, run_id
+    from workbench.api import plan_sweep, run_sweep
 
-    spec = load_spec(args.file)
-    out = Path(args.out or spec.out or Path("results") / f"sweep-{spec.name}")
+    plan = plan_sweep(args.file, out=args.out)
+    spec, out = plan.spec, plan.folder
     if args.dry_run:
-        done = {p.stem for p in (out / "runs").glob("*.json")} if (out / "runs").is_dir() else set()
-        print(f"sweep {spec.name} ({spec.kind}): {len(spec.runs)} runs, {sum(run_id(r) in done for r in spec.runs)} "
-              f"already in {out}")
-        for run_ in spec.runs:
-            mark = "done" if run_id(run_) in done else "todo"
-            print(f"  [{mark}] {run_id(run_)} " + " ".join(f"{k}={v}" for k, v in run_.items()
-                                                         if k != "kind" and v is not None))
+        runs = plan.runs()
+        print(f"sweep {spec.name} ({spec.kind}): {len(runs)} runs, {sum(done for _, _, done in runs)} already in {out}")
+        for rid, run_, done in runs:
+            print(f"  [{'done' if done else 'todo'}] {rid} " + " ".join(f"{k}={v}" for k, v in run_.items()
+                                                                       if k != "kind" and v is not None))
         return 0
     res = run_sweep(spec, out=out, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
                     progress=not args.quiet, retry_failed=args.retry_failed, executor=args.executor)
@@ -26,9 +23,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"\ninterrupted: {res.skipped + res.computed} of {res.total} runs are stored in {res.folder / 'runs'}; "
               "run the same command again to resume (finished runs are not recomputed)")
         return 130
-    print(f"sweep {spec.name}: {res.total} runs; {res.skipped} already done, {res.computed} computed now "
-          f"({res.errors} raised), {res.lost} lost to the infrastructure; {res.wall_time_s:.1f} s")
-    print(f"data:        {res.folder}/  (load with workbench.experiments.grid.sweep.load_sweep)")
+    print(res.text())
+    print(f"data:        {res.folder}/  (load with workbench.load_sweep)")
     if (res.folder / "report.html").is_file():
         print(f"html report: {res.folder / 'report.html'}")
     if res.errors:

@@ -34,7 +34,8 @@ def figure_png(fig: Any, dpi: int = 90) -> bytes:
 
 def check_output_folder(folder: str | os.PathLike, what: str = "out") -> Path:
     """``folder`` as a Path usable for results, or ValueError before any computation: not an
-    existing file, and its nearest existing parent is a writable folder."""
+    existing file, and its nearest existing parent is a writable folder. what: the argument's
+    name in the message (``out``, ``--out``)."""
     path = Path(folder)
     if str(folder) == "":
         raise ValueError(f"{what}: empty path")
@@ -108,9 +109,9 @@ class Result:
             atomic_write_bytes(folder / f"{name}.png", figure_png(fig))
         atomic_write_json(folder / "summary.json", self.summary)
 
-    def json(self) -> str:
-        """The summary as the JSON text ``--json`` writes."""
-        return json.dumps(to_jsonable(self.summary), indent=2) + "\n"
+    def json(self, ensure_ascii: bool = True) -> str:
+        """The summary as the JSON text ``--json`` writes (ensure_ascii=False: µ, ×, — as they are)."""
+        return json.dumps(to_jsonable(self.summary), indent=2, ensure_ascii=ensure_ascii) + "\n"
 
     def text(self) -> str:
         """A compact human summary: the few numbers that answer the run's question."""

@@ -34,10 +34,12 @@ whose signal names differ from the first row's takes the general path (same resu
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 import warnings
-from typing import Any, Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -45,7 +47,7 @@ from workbench.loop.log import RunLog
 from workbench.loop.signals import PLANT
 from workbench.loop.steppers import STEPPERS, Measurement, NotApplicable, choose
 
-__all__ = ["Measurement", "RunLog", "NotApplicable", "STEPPERS", "simulate"]
+__all__ = ["Measurement", "RunLog", "NotApplicable", "STEPPERS", "simulate", "LoopCall", "watch"]
 
 CONTROL, PLANT_PART, OBSERVED = 0, 1, 2  # the parts of a row, in order
 _EMPTY: Mapping[str, Any] = {}  # never written to
@@ -179,6 +181,38 @@ def _coordinates(plant) -> tuple[str, ...]:
     return tuple(names if names is not None else plant.model.coordinates)
 
 
+@dataclass
+class LoopCall:
+    """One closed loop seen by :func:`watch`: the plant, the controller, the name of the stepper
+    that runs it ("python", "compiled", …) and its log once :func:`simulate` returned (None before)."""
+
+    plant: Any
+    controller: Any
+    stepper: str
+    log: RunLog | None = None
+
+
+_WATCHERS: list[Callable[[LoopCall], None]] = []  # the open watch() blocks of this process
+
+
+@contextlib.contextmanager
+def watch(before: Callable[[LoopCall], None] | None = None) -> Iterator[list[LoopCall]]:
+    """Every :func:`simulate` call inside the ``with`` block, in order, as :class:`LoopCall`
+    entries of the list it yields; ``before(call)`` runs once the stepper is chosen and before
+    anything is built or timed (a profiler wraps the plant's or the controller's methods there)."""
+    calls: list[LoopCall] = []
+
+    def seen(call: LoopCall) -> None:
+        calls.append(call)
+        if before is not None:
+            before(call)
+    _WATCHERS.append(seen)
+    try:
+        yield calls
+    finally:
+        _WATCHERS.remove(seen)
+
+
 def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *, stepper="python", sensor=None,
              filter=None, observer: Callable[[int, float, Any], Mapping] | None = None, t0: float = 0.0,
              divergence_limit: float = 1e12, progress: bool | str = True, config: dict | None = None,
@@ -203,6 +237,9 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
     if observer is not None and not callable(observer):
         raise ValueError(f"observer: expected a callable (k, t, plant) -> signals, got {type(observer).__name__}")
     stepper, fallback = choose(stepper, controller, sensor, filter)
+    call = LoopCall(plant, controller, stepper.name) if _WATCHERS else None
+    for seen in list(_WATCHERS):
+        seen(call)
     dt = float(plant.dt)
     plant.reset(x0 if x0 is not None else plant.x)
     times = t0 + dt * np.arange(steps)
@@ -300,4 +337,6 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
                  cfg, wall, step_time[:done])
     if stop is not None:
         warnings.warn(f"simulation stopped: {log.summary()}", RuntimeWarning, stacklevel=2)
+    if call is not None:
+        call.log = log
     return log

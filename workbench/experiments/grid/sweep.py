@@ -55,28 +55,39 @@ import numpy as np
 import pandas as pd
 
 from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
+from workbench.experiments.grid.results import SweepResult
 from workbench.experiments.grid.runner import Task, default_start_method, make_executor, run_grid
 from workbench.experiments.grid.sweep_spec import COMPARE_AXES, SweepSpec, _split_context, expand_runs, load_spec, run_id
 from workbench.report.readers import finished_runs as _finished, load_sweep, sweep_dataset
 
-__all__ = ["SweepSpec", "SweepOutcome", "load_spec", "expand_runs", "run_id", "run_one", "run_sweep",
+__all__ = ["SweepSpec", "SweepResult", "SweepPlan", "plan_sweep", "sweep_folder", "load_spec", "expand_runs", "run_id", "run_one", "run_sweep",
            "load_sweep", "sweep_dataset", "default_start_method", "COMPARE_AXES"]
 
 
-@dataclass
-class SweepOutcome:
-    """What one invocation did: ``total`` runs in the grid, ``skipped`` (already on disk),
-    ``computed`` now, ``errors`` (runs that raised, stored), ``lost`` (infrastructure failures,
-    not stored, rerun next time), ``wall_time_s`` of this invocation."""
+@dataclass(frozen=True)
+class SweepPlan:
+    """A sweep before it runs: its spec, its folder and the ids of the runs already stored there."""
 
+    spec: SweepSpec
     folder: Path
-    total: int
-    skipped: int
-    computed: int
-    errors: int
-    lost: int
-    wall_time_s: float
-    interrupted: bool = False
+    done: frozenset[str]
+
+    def runs(self) -> list[tuple[str, dict[str, Any], bool]]:
+        """(id, run, already stored) for every run of the grid, in order."""
+        return [(run_id(r), r, run_id(r) in self.done) for r in self.spec.runs]
+
+
+def sweep_folder(spec: SweepSpec, out: str | os.PathLike | None = None) -> Path:
+    """Where a sweep's results go: ``out``, else the file's ``[sweep] out``, else results/sweep-NAME."""
+    return Path(out or spec.out or Path("results") / f"sweep-{spec.name}")
+
+
+def plan_sweep(source, out: str | os.PathLike | None = None) -> SweepPlan:
+    """The runs of a sweep (a file, its text, a mapping or a spec) and which of them are stored in its folder."""
+    spec = source if isinstance(source, SweepSpec) else load_spec(source)
+    folder = sweep_folder(spec, out)
+    runs = folder / "runs"
+    return SweepPlan(spec, folder, frozenset(p.stem for p in runs.glob("*.json")) if runs.is_dir() else frozenset())
 
 
 # ----------------------------------------------------------------------------- one run (worker side)
@@ -164,7 +175,7 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
               workers: int | None = None, serial: bool = False, progress: bool = True,
               retry_failed: bool = False, stop_after: int | None = None,
               on_result: Callable[[dict], None] | None = None, start_method: str | None = None,
-              report: bool = True, executor: str | None = None) -> SweepOutcome:
+              report: bool = True, executor: str | None = None) -> SweepResult:
     """Run (or resume) a sweep on the grid runner (:mod:`workbench.experiments.grid.runner`); every
     finished run is written at once to ``OUT/runs/<id>.json``.
 
@@ -178,7 +189,7 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
     run has finished. Ctrl-C returns at once with ``interrupted`` set (nothing half-written kept).
     """
     spec = source if isinstance(source, SweepSpec) else load_spec(source)
-    folder = Path(out or spec.out or Path("results") / f"sweep-{spec.name}")
+    folder = sweep_folder(spec, out)
     runner = make_executor("serial" if serial else executor, workers=workers, scheduler=scheduler,
                            start_method=start_method)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
@@ -205,8 +216,8 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
                         progress=progress, desc=f"sweep {spec.name}")
     finally:
         _write_index(folder, spec, done)
-    outcome = SweepOutcome(folder, grid.total, grid.reused, grid.computed, grid.errors, grid.lost,
-                           time.perf_counter() - t_start, grid.interrupted)
+    outcome = SweepResult.of(spec.name, folder, grid.total, grid.reused, grid.computed, grid.errors, grid.lost,
+                             time.perf_counter() - t_start, grid.interrupted)
     if report and not outcome.interrupted and all(t.key in done for t in tasks):
         try:
             from workbench.report.renderers import render

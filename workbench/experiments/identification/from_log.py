@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -18,7 +19,7 @@ from workbench.experiments.options import Options, option
 from workbench.experiments.result import Result
 
 __all__ = ["Identifiable", "IDENTIFIABLE", "register_identifiable", "find_identifiable", "IdentifyOptions",
-           "identify_from_log", "IDENTIFY_METHODS"]
+           "IdentificationResult", "identify_from_log", "IDENTIFY_METHODS"]
 
 IDENTIFY_METHODS = ("pso", "pyswarms", "de", "lsq")
 
@@ -61,7 +62,9 @@ def find_identifiable(name: str) -> Identifiable:
 
 @dataclass(frozen=True, kw_only=True)
 class IdentifyOptions(Options):
-    """Options of ``workbench identify``."""
+    """Options of ``workbench identify`` (:func:`workbench.identify`): the parameters to
+    identify, the method (the thesis' PSO (5.2), a library baseline, or all), the log samples in
+    the cost, the swarm's iterations and size, c4, the seed and the search box."""
 
     parameters: tuple[str, ...] | None = option(None, "parameters to identify (None: the model's)")
     method: str = option("pso", "the thesis' PSO (5.2), a library baseline, or all of them",
@@ -79,7 +82,37 @@ class IdentifyOptions(Options):
             raise ValueError(f"bounds: expected 0 < LOW < 1 < HIGH, got {self.bounds}")
 
 
-def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = True, **options: Any) -> Result:
+@dataclass
+class IdentificationResult(Result):
+    """What :func:`workbench.identify` (``workbench identify MODEL --log RUN``) returns.
+
+    model: the identifiable model's name; log: the log file the data came from; options: the
+    :class:`IdentifyOptions` it ran with; identifiability: the
+    :class:`~workbench.blocks.identification.IdentifiabilityReport` at the first method's
+    estimate; summary: exactly the ``--json`` dict — scenario, true_parameters (the exact
+    variant's values), identified, relative_errors, cost (the first method's), cost_at_exact_variant,
+    cost_at_initial_model, methods ({method: {"method", "identified", "cost", "relative_errors",
+    "wall_time"}}, in the order run) and identifiability (the report as a dict).
+    """
+
+    model: str = ""
+    log: Path | None = None
+    options: IdentifyOptions | None = None
+    identifiability: Any = None
+
+    @property
+    def identified(self) -> dict[str, float]:
+        """Parameter → value found by the first method."""
+        return dict(self.summary["identified"])
+
+    @property
+    def methods(self) -> dict[str, dict[str, Any]]:
+        """Method → its fit ({"method", "identified", "cost", "relative_errors", "wall_time"})."""
+        return dict(self.summary["methods"])
+
+
+def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = True,
+                      **options: Any) -> IdentificationResult:
     """Fit ``model``'s parameters to the visited points of a saved log (a run folder or a .nc/.npz)."""
     from workbench.blocks.identification import IdentificationCost, identifiability
     from workbench.blocks.identification.baselines import differential_evolution, least_squares, pyswarms_gbest
@@ -135,5 +168,6 @@ def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = 
         lines.append(f"  {m:9s} cost {r['cost']:.4g}, max |relative error| vs the exact variant {worst:.2e}, "
                      f"{r['wall_time']:.1f} s")
     lines += ["  " + line for line in report.text().splitlines()[:6]]
-    return Result("experiment", summary, {"experiment": "identify", "model": item.name, "log": str(path),
-                                          "options": opts.to_dict()}, lines=lines)
+    return IdentificationResult("experiment", summary, {"experiment": "identify", "model": item.name, "log": str(path),
+                                                        "options": opts.to_dict()}, lines=lines,
+                                model=item.name, log=Path(path), options=opts, identifiability=report)
