@@ -40,7 +40,6 @@ from matplotlib.figure import Figure
 from matplotlib_inline.backend_inline import set_matplotlib_formats
 
 import workbench as wb
-from workbench.experiments.grid.sweep import load_sweep
 
 set_matplotlib_formats("png")  # display(fig) shows a pyplot-free Figure, whatever the backend
 OUT = Path(tempfile.mkdtemp(prefix="workbench-notebook-"))  # the report folders of this session
@@ -190,7 +189,7 @@ spec = {"sweep": {"name": "furuta-horizon-notebook", "jit": False},
         "grid": {"problem": ["furuta"], "method": SWEEP_METHODS, "horizon": HORIZONS, "steps": [3 if QUICK else 50]}}
 outcome = wb.run_sweep(spec, out=OUT / "sweep", serial=True, progress=False)
 assert outcome.errors == 0, f"{outcome.errors} runs failed"
-table = load_sweep(outcome.folder)
+table = wb.load_sweep(outcome.folder)
 pivot = table.pivot(index="horizon", columns="method", values="solve_time_median_s") * 1e6
 display(pivot.round(1))
 assert len(table) == len(HORIZONS) * len(SWEEP_METHODS)
@@ -229,7 +228,7 @@ long_spec = {"sweep": {"name": "furuta-long-horizons", "jit": not QUICK},
              "grid": {"problem": ["furuta"], "method": LONG_METHODS, "horizon": LONG, "steps": [3 if QUICK else 20]}}
 long_runs = wb.run_sweep(long_spec, out=OUT / "long", serial=True, progress=False)
 assert long_runs.errors == 0, f"{long_runs.errors} runs failed"
-long_table = load_sweep(long_runs.folder)
+long_table = wb.load_sweep(long_runs.folder)
 assert len(long_table) == len(LONG) * len(LONG_METHODS)
 assert (long_table["cost_gap_max"].abs() < 1e-6).all(), "every method reaches the same optimum at every horizon"
 long_pivot = long_table.pivot(index="horizon", columns="method", values="solve_time_median_s") * 1e6

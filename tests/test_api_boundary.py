@@ -1,6 +1,7 @@
-"""The command line and the benchmarks call only the Python API: every file in workbench/cli/ and
-benchmarks/ imports from the workbench package only ``workbench`` (its ``__all__``) and
-``workbench.api`` (the cli also its own modules), and touches ``wb.NAME`` only for public names.
+"""The command line, the benchmarks and the notebooks call only the Python API: every file in
+workbench/cli/, benchmarks/ and notebooks/ imports from the workbench package only ``workbench``
+(its ``__all__``) and ``workbench.api`` (the cli also its own modules), and touches ``wb.NAME``
+only for public names.
 
 Read from the source with ``ast`` — every import statement, those inside functions included.
 Other packages (argparse, numpy, …) are free, and so is ``workbench_problems``: the built-in
@@ -21,7 +22,8 @@ import workbench
 import workbench.api as api
 
 ROOT = Path(__file__).resolve().parents[1]
-FILES = sorted((ROOT / "workbench" / "cli").glob("*.py")) + sorted((ROOT / "benchmarks").glob("*.py"))
+FILES = (sorted((ROOT / "workbench" / "cli").glob("*.py")) + sorted((ROOT / "benchmarks").glob("*.py"))
+         + sorted((ROOT / "notebooks").glob("[0-9][0-9]-*.py")))
 
 
 def violations(source: str, package: str, own: str | None = None) -> list[str]:
@@ -65,7 +67,7 @@ def violations(source: str, package: str, own: str | None = None) -> list[str]:
 @pytest.mark.parametrize("path", FILES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_cli_and_benchmarks_use_only_the_api(path):
     cli = path.parent.name == "cli"
-    package = "workbench.cli" if cli else "benchmarks"
+    package = "workbench.cli" if cli else path.parent.name
     found = violations(path.read_text(encoding="utf-8"), package, "workbench.cli" if cli else None)
     assert not found, f"{path.relative_to(ROOT)} reaches past workbench.api:\n  " + "\n  ".join(found)
 
