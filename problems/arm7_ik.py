@@ -38,13 +38,9 @@ from functools import partial
 
 import numpy as np
 
-from workbench.blocks.kinematics import SerialChain
-from workbench.experiments.ik import runs as arm_ik
-from workbench.experiments.experiment import Experiment, register_experiment
-from workbench.experiments.problems import ProblemDefinition, Scenario
-from workbench.experiments.options import Options, option
-from workbench.loop.ik import (TABLE_3_6_RHC, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
-                               ReducedGradientIK, ReducedGradientSettings, RHCSettings)
+from workbench import (IKProblem, NominalTrajectory, Options, ProblemDefinition, RecedingHorizonIKExperiment,
+                       ReducedGradientIKExperiment, Scenario, option)
+from workbench.blocks import SerialChain
 
 # Tables 2.2 / 3.6: kinematic robot parameters [m].
 KINEMATICS = {"h": 1.0, "S": 2.0, "l": 1.0, "L": 0.5}
@@ -73,41 +69,23 @@ def make_chain(**kinematics: float) -> SerialChain:
 
 
 HOME = (0.0,) * 7
+DT_3_4 = 1e-3  # Δt of §3.4.1 (Table 3.6)
 # name -> (trajectory, dt, steps); see the module docstring for the readings.
 TRAJECTORIES = {
     "simple": (NominalTrajectory("simple", (0.02,) * 7, q_start=HOME), 1e-3, 1000),
     "complex": (NominalTrajectory("complex", (0.1,) * 7, (0.020, 0.025, 0.030, 0.035, 0.030, 0.025, 0.020),
                                   q_start=HOME), 5e-2, 1000),
     "fast": (NominalTrajectory("sine", (0.5,) * 7, tuple(float(w) for w in range(4, 11)), q_start=HOME),
-             TABLE_3_6_RHC["dt"], 2000),
+             DT_3_4, 2000),
     "slow": (NominalTrajectory("sine", (0.5,) * 7, tuple(1.0 + 0.25 * j for j in range(7)), q_start=HOME),
-             TABLE_3_6_RHC["dt"], 2000),
+             DT_3_4, 2000),
     "stopping": (NominalTrajectory("stopping", tuple(0.5 * s for s in (1, -1, 1, 1, -1, 1, -1)), q_start=HOME,
-                                   tau=0.3), TABLE_3_6_RHC["dt"], 2000),
+                                   tau=0.3), DT_3_4, 2000),
 }
+# the IK methods (by their registered names) this arm offers, in the order compare runs them
 METHODS = ("pseudoinverse", "reduced-gradient", "receding-horizon")
-
-
-def make_method(name: str, chain: SerialChain, traj: NominalTrajectory, dt: float, *, target: str = "next-pose",
-                limit_width: float | None = None, rhc: RHCSettings | None = None,
-                rg: ReducedGradientSettings | None = None, jit: bool | None = None):
-    """One of METHODS with its thesis settings; ``jit`` (None: where a compiler exists) only
-    changes the speed of the CasADi functions, never the numbers."""
-    if name == "pseudoinverse":
-        return PseudoinverseIK(chain, traj, dt, target=target)
-    if name == "reduced-gradient":
-        return ReducedGradientIK(chain, traj, dt, JointLimitCost(limit_width=limit_width),
-                                 rg or ReducedGradientSettings(jit=jit), target=target)
-    if name == "receding-horizon":
-        return RecedingHorizonIK(chain, traj, dt, rhc or RHCSettings(jit=jit))
-    raise ValueError(f"methods: unknown IK method {name!r}; known: {', '.join(METHODS)}")
-
-
-# ---------------------------------------------------------------------- the IK runs, bound to this arm
-ARM7 = arm_ik.IKProblem("arm7-ik", make_chain, TRAJECTORIES, make_method, METHODS, KINEMATICS)
+ARM7 = IKProblem("arm7-ik", make_chain, TRAJECTORIES, METHODS, KINEMATICS)
 trajectory = ARM7.trajectory
-# the three IK methods head to head on one trajectory: compare(scenario=, methods=, steps=, jit=, progress=)
-compare = partial(arm_ik.compare, ARM7)
 # §2.2.3, what the thesis reports (stored beside the run in diagnostics.json)
 THESIS_2_2 = {"simple_position_error_mm": [-0.45, 0.01],
               "complex_jumps": [{"step": 173, "joint": 2}, {"step": 665, "joint": 6}]}
@@ -161,13 +139,15 @@ PROBLEM = ProblemDefinition(
                                         partial(ARM7.horizon_problem, "fast", relaxed=True)),
     },
     default_scenario="ik-step",
-    compare=compare,
+    compare=ARM7.compare,  # the three IK methods head to head on one trajectory
 )
 
-register_experiment(Experiment(
-    "arm-ik-reduced-gradient", "§2.2: single-constraint reduced-gradient IK (Table 2.2), simple/complex trajectory, "
-    "with the Moore–Penrose baseline", ReducedGradientIKOptions,
-    partial(arm_ik.run_reduced_gradient, "arm-ik-reduced-gradient", ARM7, reference=THESIS_2_2), section="§2.2"))
-register_experiment(Experiment(
-    "arm-ik-rhc", "§3.4: receding-horizon IK (HL = 3, Δt = 1e-3, adaptive GD), fast/slow/stopping motion, optionally "
-    "relaxed", RHCIKOptions, partial(arm_ik.run_rhc, "arm-ik-rhc", ARM7), section="§3.4"))
+EXPERIMENTS = [
+    ReducedGradientIKExperiment(
+        "arm-ik-reduced-gradient", "§2.2: single-constraint reduced-gradient IK (Table 2.2), simple/complex "
+        "trajectory, with the Moore–Penrose baseline", options=ReducedGradientIKOptions, section="§2.2", ik=ARM7,
+        reference=THESIS_2_2),
+    RecedingHorizonIKExperiment(
+        "arm-ik-rhc", "§3.4: receding-horizon IK (HL = 3, Δt = 1e-3, adaptive GD), fast/slow/stopping motion, "
+        "optionally relaxed", options=RHCIKOptions, section="§3.4", ik=ARM7),
+]

@@ -26,10 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.core import costs
-from workbench.experiments.problems import Method, ProblemDefinition, Scenario
-from workbench.core.model import Model
-from workbench.core.problem import HorizonProblem
+from workbench import HorizonProblem, Method, Model, ProblemDefinition, Scenario, costs
 
 TABLE_3_1 = {
     "b1": (1e-4, "viscous damping of joint 1 [N·m·s]"),

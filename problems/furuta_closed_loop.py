@@ -20,21 +20,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from workbench.blocks.control import AdaptiveTracker, ComputedTorque, Dineva, KinematicBlock
-from workbench.blocks.plant import TABLE_3_3, LuGreFriction, Plant
-from workbench.core import costs
-from workbench.core.problem import HorizonProblem
-from workbench.experiments.experiment import Experiment, register_experiment
-from workbench.experiments.closed_loop.runner import ClosedLoopRun, RHCOptions, run_closed_loop, solver_options_with
-from workbench.experiments.options import option
-from workbench.loop.rhc import RecedingHorizon, RHCTracking
+from workbench import ClosedLoopExperiment, ClosedLoopRun, HorizonProblem, RHCLoop, RHCOptions, costs, option
+from workbench.blocks import TABLE_3_3, AdaptiveTracker, ComputedTorque, Dineva, KinematicBlock, LuGreFriction, Plant
 from workbench_problems.furuta import COST_3_3_1, DT, HORIZON, READINGS, build, make_model, nominal
 
-# Per-cycle iteration budget of the gradient→Newton solver. With the |F|-type penalty (P_F = 1) the
-# optimum has forces at the smoothed kink of |F| where Newton steps stall; the core default (200)
-# then costs ~50 ms per cycle for no measurable change of the trajectory (checked on 400 steps of
-# furuta-lugre: RMS q^O − q equal to 3 digits with 30 and 200). The thesis capped its GD at 1000 steps.
-NEWTON_BUDGET = 30
 COST_LUGRE = {"C_q": 5.0, "delta_q": 1e-5, "P_q": 4.0, "C_F": 2.0, "delta_F": 0.01, "P_F": 1.0}
 
 
@@ -43,11 +32,8 @@ class FurutaRHCOptions(RHCOptions):
     """§3.3.1: heavy-model embedded RHC tracked by Dineva's FPI (3.20) on the exact plant."""
 
     steps: int = option(4000, "number of control steps", low=1)
-    solver_options: dict = option({}, "further solver options (a JSON object on the command line)")
-    max_iter: int | None = option(None, f"per-cycle iteration budget (None: {NEWTON_BUDGET} for gradient-newton, the "
-                                  "solver's own default otherwise, e.g. 1000 for gradient-descent)", low=0)
-    jit: bool = option(True, "JIT-compile J, ∇J, ∇²J where the cost has a force penalty (the solver then needs many "
-                       "iterations per cycle)")
+    jit: bool = option(True, "JIT-compile the solver's functions where the cost has a force penalty (the solver then "
+                       "needs many iterations per cycle; elsewhere the solver's default); off: never")
     horizon: int = option(HORIZON, "horizon length HL", low=2)
     dt: float = option(DT, "time step Δt", unit="s", low=0.0, low_open=True)
     reading: str = option("energy-consistent", "reading of eq. (3.28) (see problems/furuta.py)",
@@ -97,17 +83,9 @@ def _make_run(lugre: bool):
             problem = build(penalty=opts.penalty, control_points=opts.control_points, reading=opts.reading,
                             horizon=opts.horizon, dt=opts.dt)
             scenario = "penalized" if opts.penalty else "default"
-        solver_options = dict(opts.solver_options)
-        if opts.max_iter is not None:
-            solver_options["max_iter"] = opts.max_iter
-        elif opts.solver == "gradient-newton":
-            solver_options.setdefault("max_iter", NEWTON_BUDGET)
         penalized = lugre or bool(opts.penalty)
-        if opts.solver in ("gradient-newton", "gradient-descent") and penalized and opts.jit:
-            solver_options = solver_options_with(solver_options, jit=True)
         model = problem.model
         x0 = problem.initial_state(nominal, 0.0)
-        rhc = RecedingHorizon(problem, opts.formulation, opts.solver, solver_options, mode=opts.mode)
         kin = KinematicBlock(opts.Lambda, opts.dt, model.nq, "PID")
         deformation = Dineva(A=opts.A, D=opts.D, slope=0.5) if adaptive else None
         tracker = AdaptiveTracker(kin, ComputedTorque(model, "tracking"), deformation)
@@ -115,22 +93,24 @@ def _make_run(lugre: bool):
         if lugre and opts.lugre:
             disturbances.append(LuGreFriction.from_table(TABLE_3_3, joints=list(opts.lugre_joints)))
         plant = Plant(model, opts.dt, "exact", disturbances=disturbances)
-        controller = RHCTracking(rhc, tracker, smoother=None, x0=x0, nominal=nominal, apply=opts.apply)
+        # compiled where the cost has a force penalty (many iterations per cycle); jit off: never
+        jit = (True if penalized else None) if opts.jit else False
+        controller = RHCLoop(problem, tracker, x0, nominal=nominal, jit=jit)
         cost = COST_LUGRE if lugre else {**COST_3_3_1, "C_F": opts.penalty}
         return ClosedLoopRun(scenario, plant, controller, x0, opts.steps,
                              {"cost": cost, "nominal": "q1 = 0.5 sin 2t, q2 = 0.3 sin 3t"})
     return make
 
 
-register_experiment(Experiment(
-    "furuta-adaptive-rhc",
-    "§3.3.1: heavy-model embedded RHC (HL 6, dt 1e-3, 4000 steps) tracked by Dineva's FPI (D 0.3, A -2, Λ 12) "
-    "with the ×0.5 model; penalty 1000 for the force penalty",
-    FurutaRHCOptions, lambda opts, ctx: run_closed_loop("furuta-adaptive-rhc", opts, ctx, _make_run(False)),
-    section="§3.3.1"))
-register_experiment(Experiment(
-    "furuta-lugre",
-    "§3.3.1.1: as furuta-adaptive-rhc with LuGre friction (Table 3.3) in the plant, cost C_q 5, Δq 1e-5, P_q 4, "
-    "C_F 2, ΔF 0.01; D 0.15, A -5, Λ 15",
-    FurutaLuGreOptions, lambda opts, ctx: run_closed_loop("furuta-lugre", opts, ctx, _make_run(True)),
-    section="§3.3.1.1"))
+EXPERIMENTS = [
+    ClosedLoopExperiment(
+        "furuta-adaptive-rhc",
+        "§3.3.1: heavy-model embedded RHC (HL 6, dt 1e-3, 4000 steps) tracked by Dineva's FPI (D 0.3, A -2, Λ 12) "
+        "with the ×0.5 model; penalty 1000 for the force penalty",
+        options=FurutaRHCOptions, section="§3.3.1", make_run=_make_run(False)),
+    ClosedLoopExperiment(
+        "furuta-lugre",
+        "§3.3.1.1: as furuta-adaptive-rhc with LuGre friction (Table 3.3) in the plant, cost C_q 5, Δq 1e-5, P_q 4, "
+        "C_F 2, ΔF 0.01; D 0.15, A -5, Λ 15",
+        options=FurutaLuGreOptions, section="§3.3.1.1", make_run=_make_run(True)),
+]

@@ -29,7 +29,7 @@ Where the thesis is silent (named readings, selectable in the experiment)
 * PSO: search box [0.5, 2]× the approximate model (``IDENTIFICATION``), the Fig. 5.23 vertex
   initialisation with relative half-widths uniform in (0, 0.5), 2000 iterations on 500
   evenly spaced log samples, c4 = 2 — see :mod:`workbench.blocks.identification.offline`
-  (the experiment itself: :mod:`workbench.experiments.identification.pso_offline`).
+  (the experiment kind: :class:`workbench.OfflinePSOExperiment`).
 """
 from __future__ import annotations
 
@@ -39,13 +39,8 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from workbench.blocks.control import AbstractRotation
-from workbench.core.model import Model
-from workbench.experiments.experiment import Experiment, RunContext, register_experiment
-from workbench.experiments.identification.from_log import Identifiable, register_identifiable
-from workbench.experiments.options import Options, option
-from workbench.experiments.identification.pso_offline import OfflineSystem, run_offline_pso
-from workbench.experiments.result import ExperimentResult
+from workbench import Identifiable, Model, OfflinePSOExperiment, OfflineSystem, Options, option
+from workbench.blocks import AbstractRotation
 
 # Table 5.1: exact model and the approximate model of the adaptive controller.
 TABLE_5_1 = {
@@ -107,9 +102,6 @@ def build_model(reading: str = "as-printed") -> Model:
     return Model.from_inverse_dynamics(
         "robot3" if reading == "as-printed" else "robot3-textbook", ["q1", "q2", "q3"], TABLE_5_1,
         inverse_dynamics(reading), controls=["Q1", "Q2", "Q3"], variants={"approximate": APPROXIMATE_5_1})
-
-
-register_identifiable(Identifiable("robot3", build_model, IDENTIFIED, "approximate", (0.5, 2.0)))
 
 
 def teaching_trajectory(kind: str = "two-sines", duration: float = 10.0) -> Callable[[float], tuple]:
@@ -179,20 +171,21 @@ class PSOOfflineOptions(Options):
             raise ValueError(f"bounds: expected 0 < LOW < 1 < HIGH, got {self.bounds}")
 
 
-def run_offline(opts: PSOOfflineOptions, context: RunContext) -> ExperimentResult:
-    """§5.2: teaching run (Algorithm 1, approximate model) → PSO on the log → CTC runs."""
+def offline_system(opts: PSOOfflineOptions) -> OfflineSystem:
+    """§5.2's system for these options: the model, the teaching trajectory, Algorithm 1's deformation."""
     reference = teaching_trajectory(opts.trajectory)
     q0, qd0, _ = reference(0.0)
-    system = OfflineSystem(
+    return OfflineSystem(
         "robot3-pso-offline", build_model(opts.reading), reference,
         np.concatenate([q0, qd0 if opts.start == "nominal" else np.zeros_like(qd0)]),
         lambda: AbstractRotation(opts.R_a, opts.lambda_a, qdd_max=opts.qdd_max), IDENTIFIED,
         scenario=f"robot3-pso-offline: {opts.trajectory} teaching trajectory, {opts.duration:g} s, "
                  f"reading {opts.reading}, c4 = {opts.c4:g}, seed {opts.seed}",
         title=f"robot3-pso-offline ({opts.trajectory}, {opts.duration:g} s, reading {opts.reading})")
-    return run_offline_pso(system, opts, context)
 
 
-register_experiment(Experiment(
+EXPERIMENTS = [OfflinePSOExperiment(
     "robot3-pso-offline", "§5.2: abstract-rotation FPI teaching run, offline PSO (5.2) of Θ1, L2, L3, m2, m3, then "
-    "non-adaptive vs adaptive CTC with the identified model", PSOOfflineOptions, run_offline, section="§5.2"))
+    "non-adaptive vs adaptive CTC with the identified model", options=PSOOfflineOptions, section="§5.2",
+    system=offline_system)]
+IDENTIFIABLES = [Identifiable("robot3", build_model, IDENTIFIED, "approximate", IDENTIFICATION["bounds_factors"])]

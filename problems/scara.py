@@ -29,18 +29,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from workbench.core import costs
-from workbench.experiments.experiment import Experiment, register_experiment
-from workbench.experiments.problems import Method, ProblemDefinition, Scenario
-from workbench.experiments.closed_loop.runner import ClosedLoopRun, RHCOptions, run_closed_loop
-from workbench.experiments.options import option
-from workbench.blocks.control import AbstractRotation, AdaptiveTracker, ComputedTorque, KinematicBlock
-from workbench.blocks.filters import ThirdOrderLowPass
-from workbench.core.model import Model
-from workbench.core.solvers import SOLVERS
-from workbench.blocks.plant import Plant
-from workbench.core.problem import HorizonProblem
-from workbench.loop.rhc import RecedingHorizon, RHCTracking
+from workbench import (ClosedLoopExperiment, ClosedLoopRun, HorizonProblem, Method, Model, ProblemDefinition, RHCLoop,
+                       RHCOptions, Scenario, costs, option)
+from workbench.blocks import AbstractRotation, AdaptiveTracker, ComputedTorque, KinematicBlock, Plant, ThirdOrderLowPass
 
 TABLE_3_4 = {
     "M": (10.0, "component's mass [kg]"),
@@ -57,11 +48,11 @@ APPROXIMATE = {"M": 12.0, "m1": 21.0, "m2": 12.0, "M_load": 52.0, "g": 9.0, "The
 TABLE_3_5 = {"dt": 1e-4, "Lambda": 36.0, "Lambda_filt": 800.0, "C_q": (1.0, 2e6, 1.0, 1.0), "delta": 1e-5,
              "Delta": 2000 * 1e-5, "C_u": 1e4, "p": 1.1, "p_u": 1.5, "R_a": 1e6, "horizon": 12,
              "qdd_max_a": 1e4, "qdd_max_k": 1e7, "alpha_min": 1e-2, "lambda_a": 1.0}
-# Per-cycle budget of the gradient→Newton solver: without force penalty it converges in ~2
-# iterations; with the dead-zone penalty (p_u = 1.5, curvature jumps at ±Δ_u) Newton steps stall and
-# the core default of 200 iterations costs ~1 s per cycle (measured) for little change of q^O.
-NEWTON_BUDGET = 30
 SETS = {1: {"dt": 1e-4, "steps": 4000, "horizon": 12}, 2: {"dt": 0.5e-4, "steps": 8000, "horizon": 24}}
+# the RHC solver of each set: the thesis' GD→Newton for set 1; for set 2 (HL = 24) the Riccati
+# recursion, which takes the same exact Newton step in O(HL) where the dense HL = 24 Newton
+# cannot be compiled
+SET_SOLVERS = {1: "gradient-newton", 2: "riccati-newton"}
 
 
 def inverse_dynamics(q, qd, qdd, p):
@@ -134,10 +125,9 @@ class ScaraRHCOptions(RHCOptions):
                               "damped Newton step", low=0.0, low_open=True)
     delta_u: float | None = option(None, "Δ_u of the force penalty (495 or 500; None: no penalty)", unit="N",
                                    low=0.0)
-    solver_options: dict = option({}, "further solver options (a JSON object on the command line)")
-    max_iter: int = option(NEWTON_BUDGET, "per-cycle iteration budget of gradient-newton", low=0)
-    jit: str = option("auto", "JIT-compile J, ∇J, ∇²J (auto: on for set 1; off for set 2, whose HL = 24 Hessian is "
-                      "~15 MB of C that gcc needs more than ten minutes for)", choices=("auto", "on", "off"),
+    jit: str = option("auto", "JIT-compile the solver's functions (auto: where the build stays small — gradient-newton "
+                      "up to HL = 12, i.e. on for set 1, off for set 2, whose HL = 24 Hessian is ~15 MB of C that gcc "
+                      "needs more than ten minutes for)", choices=("auto", "on", "off"),
                       const_flags={"--no-jit": "off"})
     Lambda: float = option(TABLE_3_5["Lambda"], "Λ of the PID kinematic block (Table 3.5)", unit="1/s", low=0.0,
                            low_open=True)
@@ -156,16 +146,6 @@ def make_run(opts: ScaraRHCOptions, adaptive: bool) -> ClosedLoopRun:
     steps = opts.steps or s["steps"]
     problem = build(opts.set, opts.delta_u)
     model, dt = problem.model, problem.dt
-    options = dict(opts.solver_options)
-    solver = opts.solver or ("gradient-newton" if opts.set == 1 else "riccati-newton")
-    if solver == "gradient-newton":
-        options.setdefault("step_stop", opts.alpha_min)
-        options.setdefault("max_iter", opts.max_iter)
-    if solver in ("gradient-newton", "gradient-descent"):
-        options.setdefault("jit", opts.jit == "on" or (opts.jit == "auto" and problem.horizon <= 12))
-    elif "jit" in SOLVERS.get(solver).options:  # a build that does not grow with HL: compiled unless told off
-        options.setdefault("jit", opts.jit != "off")
-    rhc = RecedingHorizon(problem, opts.formulation, solver, options, mode=opts.mode)
     kin = KinematicBlock(opts.Lambda, dt, 4, "PID", qdd_max=c["qdd_max_k"])
     deformation = AbstractRotation(opts.R_a, opts.lambda_a, qdd_max=c["qdd_max_a"], perp=opts.perp) if adaptive else None
     tracker = AdaptiveTracker(kin, ComputedTorque(model, "approximate"), deformation)
@@ -176,7 +156,11 @@ def make_run(opts: ScaraRHCOptions, adaptive: bool) -> ClosedLoopRun:
     smoother.initial, smoother.initial_rate = x0[:4].copy(), x0[4:].copy()
     plant = Plant(model, dt, "exact")
     scenario = f"set{opts.set}-alpha_min{opts.alpha_min:g}" + (f"-delta_u{opts.delta_u:g}" if opts.delta_u is not None else "")
-    return ClosedLoopRun(scenario, plant, RHCTracking(rhc, tracker, smoother, x0=x0, nominal=nominal, apply=opts.apply), x0, steps,
+    # α_min is read as step_stop, an option of gradient-newton (other solvers do not take it)
+    controller = RHCLoop(problem, tracker, x0, smoother=smoother, nominal=nominal,
+                         solver=opts.solver or SET_SOLVERS[opts.set], solver_defaults={"step_stop": opts.alpha_min},
+                         jit={"on": True, "off": False, "auto": "auto"}[opts.jit])
+    return ClosedLoopRun(scenario, plant, controller, x0, steps,
                          {"set": s, "nominal": "(0.05 sin 4t, 0.1 sin 3t, 0.1 sin 4t, 0.2 sin 5t)"})
 
 
@@ -199,8 +183,8 @@ PROBLEM = ProblemDefinition(
              Method("embedded", "riccati-newton")],
 )
 
-register_experiment(Experiment(
+EXPERIMENTS = [ClosedLoopExperiment(
     "scara-heavy-rhc",
     "§3.3.2: heavy-model embedded RHC (GD→Newton), 3rd-order smoothing Λ_filt 800, abstract-rotation FPI tracking "
     "(Table 3.5); set 1|2, alpha_min, delta_u 495|500",
-    ScaraRHCOptions, lambda opts, ctx: run_closed_loop("scara-heavy-rhc", opts, ctx, make_run), section="§3.3.2"))
+    options=ScaraRHCOptions, section="§3.3.2", make_run=make_run)]

@@ -26,12 +26,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from workbench.experiments.experiment import Experiment, register_experiment
-from workbench.experiments.closed_loop.runner import ClosedLoopOptions, ClosedLoopRun, run_closed_loop
-from workbench.experiments.options import option
-from workbench.blocks.control import (AdaptiveTracker, AntiWindup, ComputedTorque, KinematicBlock, ReferenceTracking, RFPT)
-from workbench.core.model import Model
-from workbench.blocks.plant import TABLE_3_8, LuGreFriction, Plant
+from workbench import ClosedLoopExperiment, ClosedLoopOptions, ClosedLoopRun, Model, option
+from workbench.blocks import (TABLE_3_8, AdaptiveTracker, AntiWindup, ComputedTorque, KinematicBlock, LuGreFriction, Plant,
+                              ReferenceTracking, RFPT)
 
 TABLE_3_7 = {
     "m": (20.0, "mass [kg]"),
@@ -127,8 +124,8 @@ def make_run(opts: SaturationOptions, adaptive: bool) -> ClosedLoopRun:
                          {"nominal": f"q^N = {amp:g} sin({opts.omega:g} t)", "A_c": A_c})
 
 
-register_experiment(Experiment(
+EXPERIMENTS = [ClosedLoopExperiment(
     "vdp-saturation",
     "§3.5: RFPT adaptive PID on the modified van der Pol (3.38) with the approximate model (3.39), Q_max = 300, "
     "anti-windup scheme (antiwindup off to see the windup), small/big amplitude, lugre",
-    SaturationOptions, lambda opts, ctx: run_closed_loop("vdp-saturation", opts, ctx, make_run), section="§3.5"))
+    options=SaturationOptions, section="§3.5", make_run=make_run)]

@@ -23,7 +23,7 @@ Where the thesis is silent (named readings, all selectable)
 * Duration 10 s; swarm size 16 (= 2⁴, the vertex rule of Fig. 5.23 for n = 4); one PSO
   iteration per control step; bounds [p̂/5, 5 p̂]; a stored best keeps the cost it was found
   with (``--rescore`` re-evaluates on each window); see :mod:`workbench.blocks.identification.online`
-  (the experiment itself: :mod:`workbench.experiments.identification.pso_online`).
+  (the experiment kind: :class:`workbench.OnlinePSOExperiment`).
 * The error ranges of the summary are taken after ``--settle`` = 2 s (the thesis: "following
   the greater transient error, the tracking error was stabilized approximately in [−0.05,
   0.05]"); the whole-run range is in details.json.
@@ -38,13 +38,8 @@ from typing import Callable
 
 import numpy as np
 
-from workbench.blocks.control import RFPT
-from workbench.core.model import Model
-from workbench.experiments.experiment import Experiment, RunContext, register_experiment
-from workbench.experiments.identification.from_log import Identifiable, register_identifiable
-from workbench.experiments.options import Options, option
-from workbench.experiments.identification.pso_online import OnlineSystem, run_online_pso
-from workbench.experiments.result import ExperimentResult
+from workbench import Identifiable, Model, OnlinePSOExperiment, OnlineSystem, Options, option
+from workbench.blocks import RFPT
 
 EXACT_5_1_1 = {
     "k": (250.0, "spring constant [N·m⁻¹]"),
@@ -75,10 +70,6 @@ def build_model() -> Model:
     """The van der Pol oscillator (5.1) with variants ``exact`` and ``approximate`` (§5.1.1)."""
     return Model.from_inverse_dynamics("vdp", ["q"], EXACT_5_1_1, inverse_dynamics, controls=["u"],
                                        variants={"approximate": APPROXIMATE_5_1_1})
-
-
-register_identifiable(Identifiable("vdp-pso", build_model, IDENTIFIED, "approximate", (0.2, 5.0),
-                                   IDENTIFICATION["combinations"], aliases=IDENTIFICATION["aliases"]))
 
 
 def nominal_trajectory(kind: str = "sinusoid", shift: float = 0.0, amplitude: float | None = None,
@@ -169,23 +160,24 @@ class PSOOnlineOptions(Options):
             raise ValueError("K_c: must be non-zero (A_c = A_c_K_c / K_c)")
 
 
-def run_online_experiment(opts: PSOOnlineOptions, context: RunContext) -> ExperimentResult:
-    """§5.1.2: RFPT control with online PSO; then CTC / adaptive CTC with the final model."""
+def online_system(opts: PSOOnlineOptions) -> OnlineSystem:
+    """§5.1.2's system for these options: the model, the nominal trajectory, the RFPT deformation, c4."""
     c4 = (0.0 if opts.trajectory == "sinusoid" else 2.0) if opts.c4 is None else float(opts.c4)
     reference = nominal_trajectory(opts.trajectory, opts.shift)
     q0, qd0, _ = reference(0.0)
     x0 = np.concatenate([q0, qd0]) if opts.start == "nominal" else np.zeros(2)
-    system = OnlineSystem(
+    return OnlineSystem(
         "vdp-pso-online", build_model(), reference, x0,
         lambda: RFPT(opts.K_c, opts.B_c, opts.A_c_K_c / opts.K_c), IDENTIFIED, c4, combinations,
         IDENTIFICATION["combinations"],
         scenario=f"vdp-pso-online: {opts.trajectory}, shift {opts.shift:+g} m, c4 = {c4:g}, window {opts.window}, "
                  f"period {opts.period}, seed {opts.seed}",
         title=f"vdp-pso-online ({opts.trajectory}, shift {opts.shift:+g} m, c4 = {c4:g}): identified vs exact")
-    return run_online_pso(system, opts, context)
 
 
-register_experiment(Experiment(
+EXPERIMENTS = [OnlinePSOExperiment(
     "vdp-pso-online", "§5.1: RFPT control of the van der Pol oscillator (5.1) with online PSO (5.2) over the last 12 "
-    "points, model replaced every 30 steps; shift, trajectory, c4", PSOOnlineOptions, run_online_experiment,
-    section="§5.1"))
+    "points, model replaced every 30 steps; shift, trajectory, c4", options=PSOOnlineOptions, section="§5.1",
+    system=online_system)]
+IDENTIFIABLES = [Identifiable("vdp-pso", build_model, IDENTIFIED, "approximate", IDENTIFICATION["bounds_factors"],
+                              IDENTIFICATION["combinations"], aliases=IDENTIFICATION["aliases"])]

@@ -48,10 +48,10 @@ def test_furuta_lugre_short():
 
 
 def test_scara_short_adaptive_tracks_the_smoothed_trajectory_better():
-    from workbench_problems.scara import make_run
+    scara = find_experiment("scara-heavy-rhc")
     errors = {}
     for adaptive in (True, False):
-        r = make_run(options("scara-heavy-rhc", steps=200, jit="off"), adaptive)
+        r = scara.build_run(options("scara-heavy-rhc", steps=200, jit="off"), adaptive)
         log = simulate(r.plant, r.controller, r.steps, r.x0, progress=False)
         assert log.finite and log["solve_failed"].sum() == 0
         errors[adaptive] = rms(log["q_smoothed"] - log["q"])

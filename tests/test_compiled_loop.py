@@ -18,13 +18,8 @@ from workbench.loop.steppers import CompiledStepper
 
 
 def _run(name: str, adaptive: bool = True, **options):
-    args = find_experiment(name).options.create(options)
-    if name.startswith("scara"):
-        from workbench_problems.scara import make_run
-    else:
-        from workbench_problems.furuta_closed_loop import _make_run
-        make_run = _make_run(False)
-    return make_run(args, adaptive)
+    experiment = find_experiment(name)
+    return experiment.build_run(experiment.options.create(options), adaptive)
 
 
 def _assert_same_run(a, b, rtol=1e-7):

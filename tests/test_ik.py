@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from workbench_problems.arm7_ik import TRAJECTORIES, compare, make_chain
+from workbench_problems.arm7_ik import ARM7, TRAJECTORIES, make_chain
 from workbench.experiments.ik.metrics import detect_jumps, summarize
 from workbench.loop.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
                                ReducedGradientIK, ReducedGradientSettings, RHCSettings, ik_log, run_ik, simulate_ik)
@@ -184,7 +184,7 @@ def test_experiments_and_compare_write_outputs(tmp_path):
     assert (tmp_path / "cmp" / "compare.md").is_file() and (tmp_path / "cmp" / "report.html").is_file()
     json.dumps(summary)
     with pytest.raises(ValueError, match="methods"):
-        compare(steps=2, methods=["newton"], progress=False)
+        ARM7.compare(steps=2, methods=["newton"], progress=False)
 
 
 def test_the_ik_compare_is_generic_a_planar_three_joint_chain():
@@ -202,16 +202,13 @@ def test_the_ik_compare_is_generic_a_planar_three_joint_chain():
                            np.array([[0, 1, 1], [0, 0, 0], [0, 0, 0]], float), "rrr", (1.0, 0.0, 0.0, 1.0),
                            name="planar3")
 
-    def make_method(name, chain, traj, dt, *, jit=None, **_):
-        if name == "pseudoinverse":
-            return PseudoinverseIK(chain, traj, dt)
-        if name == "reduced-gradient":
-            return ReducedGradientIK(chain, traj, dt, JointLimitCost(weights=(1.0, 2.0, 1.0)), NO_JIT_RG)
-        raise ValueError(f"methods: unknown IK method {name!r}")
-
     traj = NominalTrajectory("sine", (0.3, -0.2, 0.25), (2.0, 3.0, 2.5), q_start=(0.3, 0.6, 0.5))
-    problem = IKProblem("planar3-ik", planar, {"wave": (traj, 1e-2, 40)}, make_method,
-                        ("pseudoinverse", "reduced-gradient"), {"link": 1.0}, default_trajectory="wave")
+    # the methods by their registered names; the chain's own joint weights as the method's setting
+    problem = IKProblem("planar3-ik", planar, {"wave": (traj, 1e-2, 40)}, ("pseudoinverse", "reduced-gradient"),
+                        {"link": 1.0}, default_trajectory="wave",
+                        settings={"reduced-gradient": {"cost": JointLimitCost(weights=(1.0, 2.0, 1.0)), "rg": NO_JIT_RG}})
+    assert isinstance(problem.make_method("reduced-gradient", planar(), traj, 1e-2), ReducedGradientIK)
+    assert isinstance(problem.make_method("pseudoinverse", planar(), traj, 1e-2), PseudoinverseIK)
     r = compare_ik(problem, progress=False)
     assert (r.summary["problem"], r.summary["scenario"], r.summary["steps"]) == ("planar3-ik", "wave", 40)
     assert set(r.summary["methods"]) == {"pseudoinverse", "reduced-gradient"}
@@ -227,3 +224,5 @@ def test_the_ik_compare_is_generic_a_planar_three_joint_chain():
     np.testing.assert_allclose(logs["reduced-gradient"]["qdot"], logs["pseudoinverse"]["qdot"], atol=1e-9)
     with pytest.raises(ValueError, match="known: pseudoinverse, reduced-gradient"):
         compare_ik(problem, methods=["receding-horizon"], progress=False)
+    with pytest.raises(ValueError, match="unknown IK method.*'newton'.*known: pseudoinverse"):
+        IKProblem("bad", planar, {"wave": (traj, 1e-2, 40)}, ("newton",), {}, default_trajectory="wave")

@@ -1,10 +1,13 @@
-"""The layers of workbench/ import only downward, and no modules import each other in a circle.
+"""The layers of workbench/ import only downward, no modules import each other in a circle, and
+the built-in problems (the top-level folder problems/) are data and wiring on the public API.
 
 Read from the source with ``ast`` — every ``import`` statement, those inside functions and
 ``if TYPE_CHECKING:`` blocks included, so a lazy import cannot hide a dependency:
 
     cli → api (workbench/__init__.py, api.py) → experiments / report → loop → blocks → core
-    problems → experiments, report, loop, blocks, core;  report ↛ experiments
+    report ↛ experiments
+    problems/ → the public names of ``workbench`` and ``workbench.blocks``, casadi, numpy, the
+                standard library and each other; no file over PROBLEM_MAX_LINES lines
 
 ``import a.b.c`` is an edge to the module ``a.b.c``; ``from a.b import c`` to ``a.b.c`` if that
 is a module, else to ``a.b``. The implicit import of parent packages is not an edge (it would
@@ -13,10 +16,13 @@ make every module depend on ``workbench/__init__.py``).
 from __future__ import annotations
 
 import ast
+import sys
 from functools import lru_cache
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1] / "workbench"
+PROBLEMS = ROOT.parent / "problems"
+PROBLEM_MAX_LINES = 250
 
 # layer -> the layers it may import (itself included)
 ALLOWED = {
@@ -25,7 +31,6 @@ ALLOWED = {
     "loop": {"loop", "blocks", "core"},
     "report": {"report", "loop", "blocks", "core"},
     "experiments": {"experiments", "report", "loop", "blocks", "core"},
-    "problems": {"problems", "experiments", "report", "loop", "blocks", "core"},
     "api": {"api", "experiments", "report", "loop", "blocks", "core"},
     "cli": {"cli", "api", "experiments", "report", "loop", "blocks", "core"},
 }
@@ -166,3 +171,81 @@ def test_the_checker_sees_lazy_relative_and_from_imports():
         == [["a", "b", "c"]]
     assert cycles({"a": frozenset({"b"}), "b": frozenset()}) == []
     assert _layer("workbench.blocks.identification.online") == "blocks" and _layer("workbench") == "api"
+
+
+# ---------------------------------------------------------------------- problems/: data and wiring
+#: third-party packages a problem file may import besides the workbench's public API
+PROBLEM_PACKAGES = {"casadi", "numpy"}
+
+
+def public_names() -> dict[str, set[str]]:
+    """The public namespaces a problem file may import from: module → its ``__all__``."""
+    import workbench
+    import workbench.blocks
+    return {"workbench": set(workbench.__all__), "workbench.blocks": set(workbench.blocks.__all__)}
+
+
+def problem_import_errors(source: str, public: dict[str, set[str]]) -> list[str]:
+    """What in ``source`` (a problem file) reaches past the public API: an import of a module that
+    is not a public namespace, the standard library, casadi/numpy or a sibling problem module; a
+    name that is not public; ``wb.X`` on the imported ``workbench`` for a non-public ``X``."""
+    errors, aliases = [], set()
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                top = a.name.split(".")[0]
+                if a.name in public:
+                    if a.name == "workbench":
+                        aliases.add(a.asname or "workbench")
+                elif not (top in sys.stdlib_module_names or top in PROBLEM_PACKAGES or top == "workbench_problems"):
+                    errors.append(f"line {node.lineno}: import {a.name}")
+        elif isinstance(node, ast.ImportFrom):
+            module = node.module or ""
+            top = module.split(".")[0]
+            if node.level or top == "workbench_problems" or top in PROBLEM_PACKAGES or top in sys.stdlib_module_names:
+                continue
+            if module not in public:
+                errors.append(f"line {node.lineno}: from {module} import …")
+                continue
+            errors += [f"line {node.lineno}: from {module} import {a.name} (not public)" for a in node.names
+                       if a.name not in public[module] and a.name != "*"]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in aliases \
+                and node.attr not in public["workbench"]:
+            errors.append(f"line {node.lineno}: {node.value.id}.{node.attr} (not public)")
+    return sorted(errors, key=lambda e: int(e.split(":")[0].split()[1]))
+
+
+def test_problems_import_only_the_public_api():
+    files = sorted(PROBLEMS.rglob("*.py"))
+    assert len(files) >= 15, f"problem files not found under {PROBLEMS}"
+    public = public_names()
+    found = {str(f.relative_to(PROBLEMS)): problem_import_errors(f.read_text(encoding="utf-8"), public) for f in files}
+    bad = {f: e for f, e in found.items() if e}
+    assert not bad, "problems/ reaching past the public API:\n" + "\n".join(
+        f"  {f}: {'; '.join(e)}" for f, e in sorted(bad.items()))
+
+
+def test_problem_files_are_small():
+    sizes = {str(f.relative_to(PROBLEMS)): len(f.read_text(encoding="utf-8").splitlines())
+             for f in sorted(PROBLEMS.rglob("*.py"))}
+    big = {f: n for f, n in sizes.items() if n > PROBLEM_MAX_LINES}
+    assert not big, f"problem files over {PROBLEM_MAX_LINES} lines: {big}"
+
+
+def test_the_problem_checker_refuses_internals_plotting_and_private_names():
+    public = {"workbench": {"Model", "costs", "verdicts"}, "workbench.blocks": {"Plant"}}
+    clean = ("from __future__ import annotations\nimport math\nfrom dataclasses import dataclass\n"
+             "import casadi as ca\nimport numpy as np\nimport workbench as wb\n"
+             "from workbench import Model, costs\nfrom workbench.blocks import Plant\n"
+             "from workbench_problems.furuta import build\nfrom . import sibling\nx = wb.verdicts.outperforms\n")
+    assert problem_import_errors(clean, public) == []
+    dirty = ("import matplotlib.pyplot as plt\nimport pandas as pd\n"
+             "from workbench.experiments.closed_loop.runner import run_closed_loop\n"
+             "def f():\n    from workbench.core.solvers import SOLVERS\n"
+             "from workbench.blocks.control import RFPT\nfrom workbench import Secret\n"
+             "import workbench as wb\ny = wb.experiments\n")
+    errors = problem_import_errors(dirty, public)
+    assert [e.split(":")[0] for e in errors] == [f"line {n}" for n in (1, 2, 3, 5, 6, 7, 9)], errors
+    assert "import matplotlib.pyplot" in errors[0] and "Secret (not public)" in errors[5] and "wb.experiments" in errors[6]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from workbench_problems.vdp_noise import METHODS, build_drag_model, build_vdp_model, run_case
+from workbench_problems.vdp_noise import FILTERS_VS_UKF, METHODS, NoiseCase, build_drag_model, build_vdp_model
 from workbench.blocks.filters import ThirdOrderLowPass
 from workbench.blocks.filters.affine import AffineWindowCascade, line_end_weights
 from workbench.blocks.filters.ukf import UKF_CONFIGS, UKFEstimator
@@ -189,6 +189,7 @@ def test_models_of_chapter_4():
 
 # ---------------------------------------------------------------- closed loop and study
 SHORT = {"system": "vdp", "t_end": 1.0, "transient": 0.5}
+run_case = FILTERS_VS_UKF.run_case  # a case dict → the study's stored result (typed, wired, run, judged)
 
 
 def test_same_seed_same_result_and_paired_noise():
@@ -216,8 +217,9 @@ def test_study_resumes_without_recomputing(tmp_path):
     import dataclasses
 
     from workbench.experiments.grid.study import find_study, run_study
-    from workbench_problems.vdp_noise.filters_vs_ukf import study_figures
+    study_figures = find_study("vdp-filters-vs-ukf").figures  # the tracking study's default figures
     study = dataclasses.replace(find_study("vdp-filters-vs-ukf"), figures=None)  # figures: below, without savefig
+    assert study.figures is None and study.run_case is not None
     opts = {"t_end": 0.6, "transient": 0.3, "trace_every": 50}
     kw = dict(methods=["fpi-2", "fpi-1-warmup"], conditions=["gaussian 1e-5"], seeds=2, workers=1,
               options=opts, progress=False)
@@ -280,18 +282,44 @@ def test_methods_build_their_blocks_and_a_case_may_override_the_filter_options()
     from workbench.blocks.control import NoDeformation, RFPT, WarmupTracking
     from workbench_problems.vdp_noise.methods import build_loop
 
+    def loop_of(case: dict):
+        return build_loop(NoiseCase.create(case))
+
     case = {**SHORT, "noise": "none", "amplitude": 0.0, "seed": 0}
-    loop = build_loop({**case, "method": "fpi-2", "Lambda_filt": 100.0, "window": 7})  # window: not a low-pass option
+    loop = loop_of({**case, "method": "fpi-2", "Lambda_filt": 100.0, "window": 7})  # window: not a low-pass option
     assert isinstance(loop.filter, ThirdOrderLowPass) and loop.filter.Lambda == 100.0
     assert isinstance(loop.controller, WarmupTracking) and isinstance(loop.controller.tracker.deformation, RFPT)
-    ukf = build_loop({**case, "method": "ukf-thesis", "ukf_discretisation": "symplectic"})
+    ukf = loop_of({**case, "method": "ukf-thesis", "ukf_discretisation": "symplectic"})
     assert ukf.filter.estimator.discretisation == "symplectic"
     assert isinstance(ukf.controller.tracker.deformation, NoDeformation) and ukf.steps == 1000
-    assert build_loop({**case, "method": "fpi-1-warmup"}).controller.warmup == 0.5
+    assert loop_of({**case, "method": "fpi-1-warmup"}).controller.warmup == 0.5
+    assert loop_of({**case, "method": "fpi-1-warmup", "warmup": 0.25}).controller.warmup == 0.25
     with pytest.raises(ValueError, match="method"):
-        build_loop({**case, "method": "fpi-3"})
+        loop_of({**case, "method": "fpi-3"})
     with pytest.raises(ValueError, match="system"):
-        build_loop({**case, "method": "fpi-2", "system": "pendulum"})
+        loop_of({**case, "method": "fpi-2", "system": "pendulum"})
+
+
+def test_a_case_is_typed_and_a_misspelt_key_is_refused_not_defaulted():
+    """A study stores its cases as dicts; made typed, every value is checked and a key that is
+    not a case key (a typo) is a ValueError naming it and the known keys — before any run."""
+    case = {**SHORT, "method": "fpi-2", "noise": "gaussian", "amplitude": 1e-4, "seed": 1}
+    typed = NoiseCase.create(case)
+    assert (typed.method, typed.seed, typed.t_end, typed.transient, typed.omega) == ("fpi-2", 1, 1.0, 0.5, 2.0)
+    assert typed.Lambda is None and typed.window is None  # not given: the method's own value
+    with pytest.raises(ValueError, match=r"omgea: not a case key of NoiseCase \(did you mean 'omega'\?\); known: .*"
+                                         r"Lambda.*omega.*seed"):
+        NoiseCase.create({**case, "omgea": 3.0})
+    with pytest.raises(ValueError, match="omgea: not a case key"):
+        run_case({**case, "omgea": 3.0})  # the study's run refuses it too, it does not run at omega = 2
+    with pytest.raises(ValueError, match="amplitude: must be ≥ 0"):
+        NoiseCase.create({**case, "amplitude": -1e-4})
+    with pytest.raises(ValueError, match="seed: expected an integer"):
+        NoiseCase.create({**case, "seed": 1.5})
+    with pytest.raises(ValueError, match="method: a value is required"):
+        NoiseCase.create({k: v for k, v in case.items() if k != "method"})
+    with pytest.raises(ValueError, match="method: a value is required"):
+        NoiseCase.create({**case, "method": None})
 
 
 # ---------------------------------------------------------------- verdicts on the thesis' claims

@@ -1,11 +1,31 @@
 """ocp-workbench: one CasADi model, three receding-horizon formulations, compared head to head.
 
-The public API (stable): the problem-definition layer (``Model``, ``HorizonProblem``,
-``StaticProblem``, ``costs``, ``build_nlp``, ``solve``, ``prepared``), the problem catalogue
-(``ProblemDefinition``, ``Scenario``, ``Method``, ``load_problem``) and the runs above it
-(``compare`` → ``Comparison``, ``run_experiment`` → ``ExperimentResult``), with the typed
-options of every experiment (``experiment_options(name)`` lists them).
+The public API (stable), in three groups:
+
+* **Defining a problem**: ``Model``, ``Parameter``, ``HorizonProblem``, ``StaticProblem``,
+  ``costs``, ``build_nlp``, ``solve``, ``prepared`` and the catalogue entries
+  ``ProblemDefinition``, ``Scenario``, ``Method``, ``load_problem``.
+* **Declaring experiments, studies and identifiable models** (what a problem file lists as
+  ``EXPERIMENTS = [...]``, ``STUDIES = [...]``, ``IDENTIFIABLES = [...]``): ``Experiment`` with
+  ``Options`` / ``option`` (or ``register_experiment``, the equivalent call) and the experiment
+  kinds, each taking the wiring, never a runner — ``ClosedLoopExperiment`` (``ClosedLoopRun``,
+  ``ClosedLoopOptions``, ``RHCOptions``, ``RHCLoop``), ``ReductionExperiment``,
+  ``ReducedGradientIKExperiment`` / ``RecedingHorizonIKExperiment`` (``IKProblem``,
+  ``NominalTrajectory``), ``OfflinePSOExperiment`` / ``OnlinePSOExperiment`` (``OfflineSystem``,
+  ``OnlineSystem``), ``TrackingCaseExperiment`` and ``StudyExperiment``; the studies
+  ``StudyDefinition`` / ``StudyOptions``, ``TrackingStudy`` (``TrackingCase``, ``TrackingLoop``);
+  ``Identifiable``; the judges of a study's claims ``verdicts``. The closed-loop building blocks
+  they wire (plant, sensors, filters, controllers, kinematics) are the public namespace
+  :mod:`workbench.blocks`.
+* **Running**: ``compare`` → ``Comparison``, ``run_experiment`` → ``ExperimentResult``,
+  ``run_study``, ``run_sweep``, ``reproduce``, with the typed options of every experiment
+  (``experiment_options(name)`` lists them); ``Result``, ``SolveResult``.
+
+The declaration names are imported on first use (``wb.ClosedLoopExperiment``), so ``import
+workbench`` stays light.
 """
+import importlib as _importlib
+
 from workbench.core.model import Model, Parameter
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core import costs
@@ -18,8 +38,43 @@ from workbench.experiments.result import ExperimentResult, Result
 from workbench.experiments.compare.comparison import Comparison
 from workbench.api import compare, experiment_options, run_experiment, run_study, run_sweep, reproduce
 
+_CL, _ID, _GRID = "workbench.experiments.closed_loop", "workbench.experiments.identification", "workbench.experiments.grid"
+#: declaration name -> the module that defines it (imported on first use)
+_DECLARATIONS = {
+    **dict.fromkeys(("ClosedLoopExperiment", "ClosedLoopRun", "ClosedLoopOptions", "RHCOptions"), f"{_CL}.runner"),
+    "RHCLoop": f"{_CL}.controller",
+    **dict.fromkeys(("TrackingStudy", "TrackingCase", "TrackingCaseExperiment"), f"{_CL}.tracking_study"),
+    "TrackingLoop": f"{_CL}.tracking",
+    "ReductionExperiment": "workbench.experiments.compare.reduction",
+    **dict.fromkeys(("IKProblem", "ReducedGradientIKExperiment", "RecedingHorizonIKExperiment"),
+                    "workbench.experiments.ik.runs"),
+    "NominalTrajectory": "workbench.loop.ik",
+    **dict.fromkeys(("OfflinePSOExperiment", "OfflineSystem"), f"{_ID}.pso_offline"),
+    **dict.fromkeys(("OnlinePSOExperiment", "OnlineSystem"), f"{_ID}.pso_online"),
+    "Identifiable": f"{_ID}.from_log",
+    **dict.fromkeys(("StudyDefinition", "StudyOptions"), f"{_GRID}.study"),
+    "StudyExperiment": f"{_GRID}.study_experiment",
+}
+_MODULES = {"verdicts": "workbench.experiments.verdicts"}
+
 __all__ = ["Model", "Parameter", "HorizonProblem", "StaticProblem", "costs", "FORMULATIONS", "NLP",
            "build_nlp", "SOLVERS", "SolveResult", "prepared", "solve", "Method", "Scenario", "ProblemDefinition",
            "load_problem", "Experiment", "register_experiment", "Options", "option", "Result", "ExperimentResult",
-           "Comparison", "compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options"]
+           "Comparison", "compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options",
+           *_DECLARATIONS, *_MODULES]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    if name in _MODULES:
+        value = _importlib.import_module(_MODULES[name])
+    elif name in _DECLARATIONS:
+        value = getattr(_importlib.import_module(_DECLARATIONS[name]), name)
+    else:
+        raise AttributeError(f"module 'workbench' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

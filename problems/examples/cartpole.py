@@ -18,10 +18,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from workbench.core import costs
-from workbench.core.model import Model
-from workbench.core.problem import HorizonProblem
-from workbench.experiments.problems import ProblemDefinition, Scenario
+from workbench import HorizonProblem, Model, ProblemDefinition, Scenario, costs
 
 PARAMETERS = {"M": (1.0, "cart mass [kg]"), "m": (0.2, "pole mass [kg]"), "l": (0.5, "pole length to its centre of mass [m]"),
               "b": (0.1, "cart viscous friction [N·s/m]"), "g": (9.81, "gravitational acceleration [m·s⁻²]")}

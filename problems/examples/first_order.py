@@ -13,10 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.core import costs
-from workbench.core.model import Model
-from workbench.core.problem import HorizonProblem
-from workbench.experiments.problems import ProblemDefinition, Scenario
+from workbench import HorizonProblem, Model, ProblemDefinition, Scenario, costs
 
 PARAMETERS = {"a": (1.0, "upper-tank outflow rate [1/s]"), "k": (2.0, "pump gain [1/s]"),
               "c": (0.5, "lower-tank linear outflow [1/s]"), "d": (0.5, "lower-tank cubic outflow [1/s]")}

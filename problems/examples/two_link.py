@@ -12,10 +12,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from workbench.core import costs
-from workbench.core.model import Model
-from workbench.core.problem import HorizonProblem
-from workbench.experiments.problems import ProblemDefinition, Scenario
+from workbench import HorizonProblem, Model, ProblemDefinition, Scenario, costs
 
 PARAMETERS = {"m1": (1.0, "mass at the end of link 1 [kg]"), "m2": (1.0, "mass at the end of link 2 [kg]"),
               "L1": (0.5, "length of link 1 [m]"), "L2": (0.5, "length of link 2 [m]"),

@@ -1,7 +1,8 @@
 """Chapter 4's named methods (filter → kinematic PID (3.3) with Λ → deformation → approximate
-CTC) and the wiring of one case: :func:`build_loop` puts the blocks together from the
-registries (:data:`~workbench.blocks.filters.FILTERS`, :func:`~workbench.blocks.control.make_deformation`),
-:func:`run_case` runs and judges it (:func:`workbench.experiments.closed_loop.tracking.run_tracking`).
+CTC), the typed case of a run (:class:`NoiseCase`) and its wiring: :func:`build_loop` puts the
+blocks together from the registries (:data:`~workbench.blocks.FILTERS`,
+:func:`~workbench.blocks.make_deformation`); the studies of :mod:`.filters_vs_ukf` and
+:mod:`.noise_affine` run and judge it (:class:`workbench.TrackingStudy`).
 
 Where the thesis is silent (defaults, all selectable): q^N = 0.5 sin(2t) + 0.08 for §4.5; 10 s;
 the first 2 s omitted from the metrics; the plant starts at rest at q = 0.
@@ -13,7 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench_problems.vdp_noise.models import build_drag_model, build_vdp_model
+from workbench import TrackingCase, TrackingLoop, option
+from workbench.blocks import NOISE_KINDS, SCALE_READINGS
+from workbench_problems.vdp_noise.models import DRAG_READINGS, build_drag_model, build_vdp_model
 
 DT = 1e-3            # δt = τ [s], §4.4/§4.5.2
 T_END = 10.0         # [s], thesis silent
@@ -77,8 +80,38 @@ UKF_METHODS = tuple(m for m in METHODS if METHODS[m].filter == "ukf")
 #: case keys that set a filter option (case key → option name); a key applies to the filters taking that option
 CASE_FILTER_KEYS = {"window": "window", "Lambda_filt": "Lambda_filt", "ukf_discretisation": "discretisation",
                     "ukf_repair": "repair"}
-SYSTEMS = {"vdp": lambda case: build_vdp_model(),
-           "drag": lambda case: build_drag_model(case.get("drag_reading", "units"))}
+SYSTEMS = {"vdp": lambda case: build_vdp_model(), "drag": lambda case: build_drag_model(case.drag_reading)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class NoiseCase(TrackingCase):
+    """One chapter-4 run, as a study stores it (a dict) made typed: the method, the noise, the
+    system and its nominal motion; every optional key None takes the method's own value."""
+
+    method: str = option(doc="a named method (METHODS)", choices=tuple(METHODS))
+    noise: str = option("none", "measurement noise shape", choices=NOISE_KINDS)
+    amplitude: float = option(0.0, "noise amplitude (see scale_reading)", unit="m", low=0.0)
+    scale_reading: str = option("std", "amplitude as standard deviation or as the distribution's parameter",
+                                choices=SCALE_READINGS)
+    system: str = option("vdp", "vdp: (4.21) with Table 4.3; drag: (3.38) with Table 4.1", choices=tuple(SYSTEMS))
+    drag_reading: str = option("units", "reading of (3.38)/Table 4.1 (system drag)", choices=DRAG_READINGS)
+    dt: float = option(DT, "time step δt", unit="s", low=0.0, low_open=True)
+    t_end: float = option(T_END, "duration", unit="s", low=0.0, low_open=True)
+    transient: float = option(TRANSIENT, "initial part omitted from the metrics", unit="s", low=0.0)
+    ampl: float = option(0.5, "Ampl of q^N = Ampl·sin(ωt) + Shift", unit="m")
+    omega: float = option(2.0, "ω of q^N", unit="rad/s", low=0.0)
+    shift: float = option(0.08, "Shift of q^N", unit="m")
+    q0: float = option(0.0, "initial position of the plant (at rest)", unit="m")
+    motion: str | None = option(None, "the motion's name (a label of the condition, not used by the wiring)")
+    Lambda: float | None = option(None, "Λ of the kinematic PID (None: the method's)", unit="1/s", low=0.0,
+                                  low_open=True)
+    window: int | None = option(None, "affine window L (None: the method's; for the filters taking it)", low=1)
+    Lambda_filt: float | None = option(None, "λ of the low pass (None: the method's; for the filters taking it)",
+                                       unit="1/s", low=0.0, low_open=True)
+    warmup: float | None = option(None, "adaptation switched on at this time (None: the method's)", unit="s", low=0.0)
+    ukf_discretisation: str | None = option(None, "Euler form of the UKF's process model (None: the filter's)",
+                                            choices=("explicit", "symplectic"))
+    ukf_repair: bool | None = option(None, "repair P on a Cholesky failure (None: the filter's default)")
 
 
 def nominal_sine(amplitude: float = 0.5, omega: float = 2.0, shift: float = 0.08):
@@ -91,53 +124,26 @@ def nominal_sine(amplitude: float = 0.5, omega: float = 2.0, shift: float = 0.08
     return reference
 
 
-def build_loop(case: dict):
-    """The :class:`~workbench.experiments.closed_loop.tracking.TrackingLoop` of one case (keys: :func:`run_case`)."""
-    from workbench.blocks.control import AdaptiveTracker, ComputedTorque, KinematicBlock, WarmupTracking, make_deformation
-    from workbench.blocks.filters import FILTERS, FilterLoop, make_filter
-    from workbench.blocks.plant import Plant
-    from workbench.blocks.sensors import NoiseModel, Sensor
-    from workbench.experiments.closed_loop.tracking import TrackingLoop
+def build_loop(case: NoiseCase) -> TrackingLoop:
+    """The blocks of one case: plant, sensor, the method's filter, the (warm-up) tracker."""
+    from workbench.blocks import (FILTERS, AdaptiveTracker, ComputedTorque, FilterLoop, KinematicBlock, NoiseModel, Plant,
+                                  Sensor, WarmupTracking, make_deformation, make_filter)
 
-    if case["method"] not in METHODS:
-        raise ValueError(f"method: unknown {case['method']!r}; known: {sorted(METHODS)}")
-    system = case.get("system", "vdp")
-    if system not in SYSTEMS:
-        raise ValueError(f"system: expected one of {sorted(SYSTEMS)}, got {system!r}")
-    method = METHODS[case["method"]]
-    dt, t_end = float(case.get("dt", DT)), float(case.get("t_end", T_END))
-    steps = int(round(t_end / dt))
-    model = SYSTEMS[system](case)
-    reference = nominal_sine(case.get("ampl", 0.5), case.get("omega", 2.0), case.get("shift", 0.08))
-    plant = Plant(model, dt, "exact", x0=[case.get("q0", 0.0), 0.0])
-    noise = NoiseModel(case.get("noise", "none"), case.get("amplitude", 0.0), case.get("scale_reading", "std"))
-    sensor = Sensor(noise, steps, int(case["seed"]))
+    method = METHODS[case.method]
+    dt = case.dt
+    steps = int(round(case.t_end / dt))
+    model = SYSTEMS[case.system](case)
+    reference = nominal_sine(case.ampl, case.omega, case.shift)
+    plant = Plant(model, dt, "exact", x0=[case.q0, 0.0])
+    noise = NoiseModel(case.noise, case.amplitude, case.scale_reading)
+    sensor = Sensor(noise, steps, case.seed)
     takes = FILTERS.get(method.filter).options
-    filter_options = {**method.filter_options,
-                      **{opt: case[key] for key, opt in CASE_FILTER_KEYS.items() if key in case and opt in takes}}
+    filter_options = {**method.filter_options, **{opt: getattr(case, key) for key, opt in CASE_FILTER_KEYS.items()
+                                                  if getattr(case, key) is not None and opt in takes}}
     filt = make_filter(method.filter, FilterLoop(dt, steps, plant, model, noise.std, reference), **filter_options)
-    Lambda = float(case.get("Lambda", method.Lambda))
+    Lambda = method.Lambda if case.Lambda is None else case.Lambda
     deformation = make_deformation(method.deformation, **method.deformation_options)
     tracker = AdaptiveTracker(KinematicBlock(Lambda, dt, 1, "PID"), ComputedTorque(model, "approximate"), deformation)
-    controller = WarmupTracking(tracker, reference, float(case.get("warmup", method.warmup)))
+    controller = WarmupTracking(tracker, reference, method.warmup if case.warmup is None else case.warmup)
     return TrackingLoop(plant, sensor, filt, controller, steps, {"method": method.config(), "noise": noise.config(),
                                                                  "Lambda": Lambda, "model": model.name})
-
-
-def run_case(case: dict, keep_log: bool = False) -> dict:
-    """One closed-loop run of chapter 4.
-
-    Keys of ``case``: method (a :data:`METHODS` name), noise (none | uniform | gaussian | logistic),
-    amplitude [m], scale_reading (std | parameter), seed; optional: system (vdp | drag),
-    drag_reading, dt, t_end, transient, ampl, omega, shift (q^N), q0, Lambda (override), window,
-    Lambda_filt, warmup [s], ukf_discretisation, ukf_repair, divergence_error [m], trace_every
-    (decimation of the stored trace; only for seed == trace_seed, default 0).
-    Returns metrics on both error measures, filter failures, divergence and (trace_every > 0) a
-    decimated trace for the figures.
-    """
-    from workbench.experiments.closed_loop.tracking import run_tracking
-
-    traced = int(case["seed"]) == int(case.get("trace_seed", 0))
-    return run_tracking(build_loop(case), float(case.get("transient", TRANSIENT)),
-                        float(case.get("divergence_error", 1.0)),
-                        int(case.get("trace_every", 0)) if traced else 0, keep_log=keep_log)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from workbench.core.model import Model
+from workbench import Model
 
 # Table 4.3 (§4.5): exact / approximate van der Pol (4.21)
 TABLE_4_3 = {

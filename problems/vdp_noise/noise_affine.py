@@ -8,15 +8,10 @@ very slow 0.5 sin(0.05t); the affine window L = 30 also in §4.4.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
-from workbench.experiments.experiment import Experiment, RunContext, register_experiment
-from workbench.experiments.verdicts import outperforms
-from workbench.experiments.options import option
-from workbench.experiments.result import ExperimentResult
-from workbench.experiments.grid.study import StudyDefinition, StudyOptions, register_study
-from workbench_problems.vdp_noise.filters_vs_ukf import study_figures
-from workbench_problems.vdp_noise.methods import METHODS, run_case
+import workbench as wb
+from workbench import StudyExperiment, StudyOptions, TrackingStudy, option
+from workbench_problems.vdp_noise.methods import METHODS, NoiseCase, build_loop
 from workbench_problems.vdp_noise.options import AffineLoopOptions
 
 MOTIONS = {"fast": 2.0, "slow": 0.5, "very-slow": 0.05}  # ω [rad/s] of q^N = 0.5 sin(ωt)
@@ -41,7 +36,7 @@ def affine_verdicts(summary: dict) -> list[dict]:
         for cond in summary["conditions"]:
             winner = EXPECTED_WINNER.get(cond.split(":")[0])
             other = "affine-pid" if winner == "affine-adaptive" else "affine-adaptive"
-            holds, reason = outperforms(summary, err, cond, winner, [other])
+            holds, reason = wb.verdicts.outperforms(summary, err, cond, winner, [other])
             out.append({"claim": f"{cond}: {winner} better", "error_on": err, "holds": holds, "reason": reason})
     return out
 
@@ -51,7 +46,7 @@ class AffineStudyOptions(StudyOptions, AffineLoopOptions):
     """§4.4 grid: continuous FPI + affine window against the non-adaptive PID over the motions."""
 
 
-NOISE_AFFINE = register_study(StudyDefinition(
+NOISE_AFFINE = TrackingStudy(
     name="vdp-noise-affine",
     description=("Thesis §4.2–4.4: continuous FPI (4.4) (A = −1, w = 6, τ = 1e-3, Λ = 6) with the affine "
                  "moving-window cascade (L = 30) against the non-adaptive PID (Λ = 6), modified van der Pol "
@@ -61,15 +56,15 @@ NOISE_AFFINE = register_study(StudyDefinition(
     methods=("affine-adaptive", "affine-pid"),
     known_methods=tuple(METHODS),
     conditions=affine_conditions(),
-    run_case=run_case,
+    case_type=NoiseCase,
+    build_loop=build_loop,
     seeds=3,
     deterministic_conditions=tuple(c for c in affine_conditions() if c.endswith("no noise")),
     base_case={"system": "drag", "shift": 0.0, "trace_every": 10, "scale_reading": "parameter"},
-    figures=study_figures,
     verdicts=affine_verdicts,
     options=AffineStudyOptions,
     case_options=lambda opts: opts.loop_options(),
-))
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -80,35 +75,8 @@ class NoiseAffineOptions(AffineLoopOptions):
     workers: int | None = option(None, "parallel worker processes (None: all cores)", low=1)
 
 
-def _run_noise_affine(opts: NoiseAffineOptions, context: RunContext) -> ExperimentResult:
-    """The §4.4 grid (2 methods × 3 motions × {no noise, uniform 6e-3}) through the study runner."""
-    import tempfile
-
-    from workbench.experiments.grid.runner import GridInterrupted
-    from workbench.experiments.grid.study import run_study
-    with tempfile.TemporaryDirectory() as tmp:
-        work = context.workdir or Path(tmp)
-        try:
-            summary = run_study(NOISE_AFFINE, work, seeds=opts.seeds, workers=opts.workers,
-                                options=opts.loop_options(), progress=context.progress)
-        except GridInterrupted as exc:  # say where the runs are, or that none were kept
-            if context.workdir is None:
-                raise KeyboardInterrupt("interrupted: nothing kept (no output folder: give one to make the run "
-                                        "resumable)") from None
-            raise GridInterrupted(exc.outcome, f"run it again with the same output folder ({work})") from None
-        artifacts = {name: (work / name).read_text() for name in ("study.json", "study.md")}
-        figures = {Path(f).stem: Path(f).read_bytes() for f in summary["figures"]}
-    out = {k: summary[k] for k in ("study", "aggregate", "verdicts", "figures", "wall_time_s", "out")}
-    lines = [f"vdp-noise-affine (§4.4): {summary['computed']} runs computed, {summary['reused']} reused, "
-             f"{summary['wall_time_s']:.1f} s"]
-    for v in summary.get("verdicts", []):
-        state = "holds" if v["holds"] else ("n/a" if v["holds"] is None else "FAILS")
-        lines.append(f"  [{state}] {v['claim']} (error on {v['error_on']})")
-    return ExperimentResult("experiment", out, {"experiment": "vdp-noise-affine", "options": opts.to_dict()},
-                            figures, artifacts, experiment="vdp-noise-affine", options=opts, lines=lines)
-
-
-register_experiment(Experiment(
+STUDIES = [NOISE_AFFINE]
+EXPERIMENTS = [StudyExperiment(
     "vdp-noise-affine", "§4.4: continuous FPI + affine window vs non-adaptive PID, fast / slow / very slow motion, "
-    "without and with uniform noise N_A = 6e-3 (one seed; the study runs more)", NoiseAffineOptions,
-    _run_noise_affine, section="§4.4"))
+    "without and with uniform noise N_A = 6e-3 (one seed; the study runs more)", options=NoiseAffineOptions,
+    section="§4.4", study=NOISE_AFFINE)]

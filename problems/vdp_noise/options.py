@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from workbench.blocks.sensors import SCALE_READINGS
-from workbench.experiments.options import Options, option
+from workbench import Options, option
+from workbench.blocks import SCALE_READINGS
 from workbench_problems.vdp_noise.methods import T_END, TRANSIENT
 from workbench_problems.vdp_noise.models import DRAG_READINGS
 

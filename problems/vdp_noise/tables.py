@@ -1,8 +1,8 @@
 """§4.5's noise conditions, the thesis' Tables 4.4 (position) and 4.5 (velocity) tracking errors,
-and its three claims judged on a study's aggregate (:mod:`workbench.experiments.verdicts`)."""
+and its three claims judged on a study's aggregate by the public judges (:mod:`workbench.verdicts`)."""
 from __future__ import annotations
 
-from workbench.experiments.verdicts import grows_least, outperforms, outperforms_everywhere
+import workbench as wb
 from workbench_problems.vdp_noise.methods import UKF_METHODS
 
 CONDITIONS = {
@@ -50,23 +50,22 @@ def verdicts(summary: dict) -> list[dict]:
     """Each claim × UKF configuration × error measure: holds / does not hold / n/a, with the numbers.
 
     FPI-1 is represented by ``fpi-1`` if it completed, else by ``fpi-1-warmup``. A comparison
-    counts only if the difference exceeds 5 % (:data:`workbench.experiments.verdicts.MARGIN`);
+    counts only if the difference exceeds 5 % (:data:`workbench.verdicts.MARGIN`);
     claim 3 compares the growth factors MAE_q̇(noisy)/MAE_q̇(no noise)."""
-    from workbench.experiments.verdicts import cell_mean
-
+    judge = wb.verdicts
     methods = summary["methods"]
     out = []
     for err in ("true", "estimate"):
         fpi1 = next((m for m in ("fpi-1", "fpi-1-warmup") if m in methods and
-                     all(cell_mean(summary, err, c, m, "mae_q") is not None for c in summary["conditions"])), None)
+                     all(judge.cell_mean(summary, err, c, m, "mae_q") is not None for c in summary["conditions"])), None)
         fpis = [m for m in (fpi1, "fpi-2") if m in methods and m is not None]
         conds = [c for c in NOISY if c in summary["conditions"]]
         for ukf in (m for m in methods if m in UKF_METHODS):
             judged = (
-                (1, outperforms(summary, err, "no noise", ukf, fpis)),
-                (2, outperforms_everywhere(summary, err, conds, "fpi-2", [m for m in (fpi1, ukf) if m is not None],
-                                           ALL_METRICS) if "fpi-2" in methods else (None, "missing runs")),
-                (3, grows_least(summary, err, "no noise", conds, fpis, ukf, "mae_qd", "MAE(q̇ error)")),
+                (1, judge.outperforms(summary, err, "no noise", ukf, fpis)),
+                (2, judge.outperforms_everywhere(summary, err, conds, "fpi-2", [m for m in (fpi1, ukf) if m is not None],
+                                                 ALL_METRICS) if "fpi-2" in methods else (None, "missing runs")),
+                (3, judge.grows_least(summary, err, "no noise", conds, fpis, ukf, "mae_qd", "MAE(q̇ error)")),
             )
             out += [{"claim": CLAIMS[n], "ukf": ukf, "error_on": err, "holds": holds, "reason": reason}
                     for n, (holds, reason) in judged]

@@ -1,9 +1,17 @@
-"""Experiments as typed objects: an :class:`Experiment` is a name, a description, an options
-dataclass (:mod:`workbench.experiments.options`) and a ``run(options, context)`` returning an
-:class:`~workbench.experiments.result.ExperimentResult`.
+"""Experiments as typed objects, and the registries of what problem modules declare.
 
-Problem modules register theirs in :data:`EXPERIMENTS` (``register_experiment(Experiment(…))``);
-:func:`workbench.run_experiment` and ``workbench simulate NAME`` look them up there by name.
+An :class:`Experiment` is a name, a description, an options dataclass
+(:mod:`workbench.experiments.options`) and a ``run(options, context)`` returning an
+:class:`~workbench.experiments.result.ExperimentResult`; the experiment kinds (closed loop,
+reduction, IK, PSO, tracking case, study) are subclasses that derive ``run`` from their data.
+
+A problem module *declares* its experiments, studies and identifiable models as module
+attributes ``EXPERIMENTS = [...]``, ``STUDIES = [...]``, ``IDENTIFIABLES = [...]``; the one loader
+(:func:`workbench.experiments.problems.register_declarations`, for the built-ins and for a user's
+file alike) registers them here in :data:`EXPERIMENTS`, :data:`STUDIES` and :data:`IDENTIFIABLE`.
+Calling :func:`register_experiment` (:func:`register_study`, :func:`register_identifiable`) in the
+module does the same. :func:`workbench.run_experiment` and ``workbench simulate NAME`` look the
+experiments up by name.
 """
 from __future__ import annotations
 
@@ -14,7 +22,8 @@ from typing import Any, Callable
 from workbench.core.registry import Registry
 from workbench.experiments.options import Options
 
-__all__ = ["Experiment", "RunContext", "EXPERIMENTS", "register_experiment"]
+__all__ = ["Experiment", "RunContext", "EXPERIMENTS", "STUDIES", "IDENTIFIABLE", "register_experiment",
+           "register_study", "register_identifiable"]
 
 
 @dataclass
@@ -61,3 +70,28 @@ def register_experiment(experiment: Experiment) -> Experiment:
         experiment.options.experiment = experiment.name
     EXPERIMENTS.add(experiment.name, experiment)
     return experiment
+
+
+#: grid studies by name (:class:`~workbench.experiments.grid.study.StudyDefinition`)
+STUDIES: Registry[Any] = Registry("study")  # typed by name only: grid.study imports this module
+#: identifiable models by name (:class:`~workbench.experiments.identification.from_log.Identifiable`)
+IDENTIFIABLE: Registry[Any] = Registry("identifiable model")
+
+
+def register_study(study: Any) -> Any:
+    """Add a :class:`~workbench.experiments.grid.study.StudyDefinition` to :data:`STUDIES` (its
+    options class learns the name for messages)."""
+    if getattr(study, "options", None) is None:
+        raise TypeError(f"study {getattr(study, 'name', study)!r}: needs an options class (a StudyOptions)")
+    if not study.options.experiment:
+        study.options.experiment = study.name
+    STUDIES.add(study.name, study)
+    return study
+
+
+def register_identifiable(item: Any) -> Any:
+    """Add an :class:`~workbench.experiments.identification.from_log.Identifiable` to :data:`IDENTIFIABLE`."""
+    if not (isinstance(getattr(item, "name", None), str) and callable(getattr(item, "build_model", None))):
+        raise TypeError(f"identifiable {item!r}: expected an Identifiable (a name and build_model)")
+    IDENTIFIABLE.add(item.name, item)
+    return item

@@ -107,6 +107,8 @@ class Options:
 
     #: the experiment's name, for messages (set by subclasses)
     experiment: ClassVar[str] = ""
+    #: what a field is called in messages ("an option"; a study's typed case says "a case key")
+    noun: ClassVar[str] = "an option"
 
     def __post_init__(self) -> None:
         for info in self.fields():
@@ -155,7 +157,10 @@ class Options:
             close = difflib.get_close_matches(name, list(infos), n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             what = f"experiment {cls.experiment!r}" if cls.experiment else cls.__name__
-            raise ValueError(f"{key}: not an option of {what}{hint}; known: {', '.join(sorted(infos))}")
+            raise ValueError(f"{key}: not {cls.noun} of {what}{hint}; known: {', '.join(sorted(infos))}")
+        missing = [name for name, info in infos.items() if info.default is _MISSING and name not in values]
+        if missing:
+            raise ValueError(f"{', '.join(missing)}: a value is required")
         return cls(**values)
 
     def to_dict(self) -> dict[str, Any]:

@@ -1,9 +1,12 @@
-"""Problems and what they offer: scenarios and methods (for ``compare``), experiments and
-studies (registered by the problem modules, see :mod:`workbench.experiments.experiment`).
+"""Problems and what they offer: scenarios and methods (for ``compare``), experiments, studies
+and identifiable models — and the one loader that reads them from a problem module.
 
-A problem file is a module defining ``PROBLEM = ProblemDefinition(...)``. The built-ins are the
-modules of :mod:`workbench_problems` (sub-packages included); any path to a ``.py`` file works
-the same way, and such a file may import the modules beside it.
+A problem file is a module defining ``PROBLEM = ProblemDefinition(...)`` and/or declaring
+``EXPERIMENTS = [...]``, ``STUDIES = [...]``, ``IDENTIFIABLES = [...]`` (see
+:mod:`workbench.experiments.experiment`). The built-ins are the modules of
+:mod:`workbench_problems` (the top-level folder ``problems/``, sub-packages included), walked
+once by :func:`load_builtins`; any path to a ``.py`` file is loaded by :func:`load_problem`, and
+such a file may import the modules beside it. Both go through :func:`register_declarations`.
 """
 from __future__ import annotations
 
@@ -18,9 +21,11 @@ from pathlib import Path
 from typing import Any, Callable
 
 from workbench.core.registry import Registry
+from workbench.experiments.experiment import (EXPERIMENTS, IDENTIFIABLE, STUDIES, Experiment, register_experiment,
+                                              register_identifiable, register_study)
 
-__all__ = ["Method", "Scenario", "ProblemDefinition", "PROBLEMS", "load_problem", "list_problems",
-           "load_builtins", "find_experiment", "all_experiments"]
+__all__ = ["Method", "Scenario", "ProblemDefinition", "PROBLEMS", "DECLARATIONS", "load_problem", "list_problems",
+           "load_builtins", "register_declarations", "find_experiment", "all_experiments"]
 
 
 @dataclass(frozen=True)
@@ -84,11 +89,49 @@ class ProblemDefinition:
 PROBLEMS: Registry[ProblemDefinition] = Registry("problem")
 _MODULE_NAMES: dict[str, str] = {}  # short module name ("first_order") → problem name
 _LOADED = False
+_REGISTERED: set[str] = set()  # modules whose declarations are registered
+
+#: module attribute → (registry, register function, what each item must be)
+DECLARATIONS = {"EXPERIMENTS": (EXPERIMENTS, register_experiment, "Experiment"),
+                "STUDIES": (STUDIES, register_study, "StudyDefinition"),
+                "IDENTIFIABLES": (IDENTIFIABLE, register_identifiable, "Identifiable")}
+
+
+def register_declarations(module: Any, where: str | None = None) -> ProblemDefinition | None:
+    """Register what a problem module declares and return its ``PROBLEM`` (None if it has none).
+
+    The one loader of the built-ins and of a user's file: reads ``EXPERIMENTS``, ``STUDIES`` and
+    ``IDENTIFIABLES`` (lists or tuples) and registers each item once; an item the module already
+    registered itself (``register_experiment(...)``, the equivalent spelling) is not registered
+    again. where: how messages name the module (default: its name). A declaration of the wrong
+    shape, or a name registered twice, is a ValueError naming the module.
+    """
+    where = where or module.__name__
+    problem = getattr(module, "PROBLEM", None)
+    if problem is not None and not isinstance(problem, ProblemDefinition):
+        raise ValueError(f"problem: {where}: PROBLEM must be a ProblemDefinition, got {type(problem).__name__}")
+    if module.__name__ in _REGISTERED:
+        return problem
+    for attr, (registry, register, kind) in DECLARATIONS.items():
+        items = getattr(module, attr, ())
+        if not isinstance(items, (list, tuple)):
+            raise ValueError(f"problem: {where}: {attr} must be a list of {kind} objects, got {type(items).__name__}")
+        for item in items:
+            if attr == "EXPERIMENTS" and not isinstance(item, Experiment):
+                raise ValueError(f"problem: {where}: {attr} holds a {type(item).__name__}, not an Experiment")
+            name = getattr(item, "name", None)
+            if name in registry and registry.get(name) is item:
+                continue  # the module registered it itself
+            try:
+                register(item)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"problem: {where}: {attr}: {exc}") from None
+    _REGISTERED.add(module.__name__)
+    return problem
 
 
 def load_builtins() -> None:
-    """Import every module of :mod:`workbench_problems` once; they register their problems,
-    experiments and studies."""
+    """Import every module of :mod:`workbench_problems` once and register what each declares."""
     global _LOADED
     if _LOADED:
         return
@@ -97,9 +140,8 @@ def load_builtins() -> None:
     for info in sorted(pkgutil.walk_packages(package.__path__, f"{package.__name__}."), key=lambda i: i.name):
         if info.name.rsplit(".", 1)[-1].startswith("_"):
             continue
-        module = importlib.import_module(info.name)
-        problem = getattr(module, "PROBLEM", None)
-        if isinstance(problem, ProblemDefinition) and problem.name not in PROBLEMS:
+        problem = register_declarations(importlib.import_module(info.name))
+        if problem is not None and problem.name not in PROBLEMS:
             PROBLEMS.add(problem.name, problem)
             _MODULE_NAMES[info.name.rsplit(".", 1)[-1]] = problem.name
 
@@ -149,8 +191,8 @@ def load_problem(problem: "str | os.PathLike | ProblemDefinition") -> ProblemDef
         if not path.is_file():
             raise ValueError(f"problem: no such file {text!r}")
         module = _load_file(path)
-        definition = getattr(module, "PROBLEM", None)
-        if not isinstance(definition, ProblemDefinition):
+        definition = register_declarations(module, where=text)
+        if definition is None:
             raise ValueError(f"problem: {text!r} does not define PROBLEM = ProblemDefinition(...)")
         return definition
     load_builtins()
@@ -168,13 +210,11 @@ def list_problems() -> list[ProblemDefinition]:
 
 def all_experiments() -> dict[str, Any]:
     """Every registered experiment, name → :class:`~workbench.experiments.experiment.Experiment`."""
-    from workbench.experiments.experiment import EXPERIMENTS
     load_builtins()
     return dict(EXPERIMENTS.items())
 
 
 def find_experiment(name: str):
-    from workbench.experiments.experiment import EXPERIMENTS
     load_builtins()
     if not isinstance(name, str) or name not in EXPERIMENTS:
         raise ValueError(f"experiment: unknown experiment {name!r}; known: {', '.join(sorted(EXPERIMENTS.names()))}")

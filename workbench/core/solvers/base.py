@@ -87,6 +87,12 @@ class Solver:
 
     name: str = ""
     options: dict[str, Any] = {}
+    #: iterations per cycle of a receding-horizon loop, where every solve starts warm from the
+    #: shifted previous solution (None: the solver's own ``max_iter``); read by the closed-loop runner
+    cycle_max_iter: int | None = None
+    #: the longest horizon HL whose JIT build (``jit`` option) is made by default in a closed loop
+    #: (None: any; the build of dense whole-horizon derivatives grows steeply with HL)
+    jit_max_horizon: int | None = None
 
     def __init__(self, **options: Any) -> None:
         unknown = set(options) - set(self.options)

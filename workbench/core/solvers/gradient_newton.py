@@ -162,6 +162,15 @@ class GradientNewton(Solver):
     options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
                "xtol": 1e-12, "decrement_tol": 1e-14, "armijo": 1e-4, "backtracks": 30, "step_stop": None,
                "jit": False, **AL_OPTIONS}
+    # In a closed loop each cycle starts warm; where the optimum sits at a kink of the force
+    # penalty (|F|-type P_F = 1, or the dead zone ±Δ_u with p_u = 1.5) the Newton steps stall and
+    # the default 200 iterations cost ~50 ms (Furuta) to ~1 s (SCARA) per cycle for no measurable
+    # change of the trajectory (400 steps of furuta-lugre: RMS q^O − q equal to 3 digits with 30
+    # and 200). The thesis capped its gradient descent at 1000 steps.
+    cycle_max_iter = 30
+    # J, ∇J and the dense ∇²J of the whole horizon in C: HL = 12 (SCARA set 1) compiles in
+    # seconds, HL = 24 (set 2) is ~15 MB of C that gcc needs more than ten minutes for
+    jit_max_horizon = 12
 
     def __init__(self, **options) -> None:
         super().__init__(**options)
@@ -250,6 +259,7 @@ class GradientDescent(Solver):
 
     options = {"alpha_max": 1e-8, "alpha_floor_ratio": 1e-2, "max_iter": 1000, "gtol": 1e-9, "jit": False,
                **AL_OPTIONS}
+    jit_max_horizon = GradientNewton.jit_max_horizon  # the same whole-horizon derivative Functions
 
     def __init__(self, **options) -> None:
         super().__init__(**options)

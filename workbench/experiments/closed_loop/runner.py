@@ -1,10 +1,13 @@
 """Closed-loop experiments: adaptive vs non-adaptive side by side, summaries, figures.
 
-An experiment (in :mod:`workbench_problems`) supplies ``make_run(options, adaptive) ->
-ClosedLoopRun`` (plant, controller, initial state, steps, configuration) and an options class
-derived from :class:`ClosedLoopOptions` (or :class:`RHCOptions`); :func:`run_closed_loop` runs
-it (adaptive, or both with ``compare_adaptive``) and returns an ExperimentResult with every log,
-the figures the thesis shows and the summary
+A problem file declares a :class:`ClosedLoopExperiment`: its options class (derived from
+:class:`ClosedLoopOptions`, or :class:`RHCOptions` for a receding-horizon trajectory) and
+``make_run(options, adaptive) -> ClosedLoopRun`` (plant, controller, initial state, steps,
+configuration). The controller is a block (e.g. ``ReferenceTracking``) or, for a receding-horizon
+trajectory, an :class:`~workbench.experiments.closed_loop.controller.RHCLoop` declaration that
+:meth:`ClosedLoopExperiment.build_run` turns into the controller with the options' formulation,
+solver and mode. :func:`run_closed_loop` runs it (adaptive, or both with ``compare_adaptive``)
+and returns an ExperimentResult with every log, the figures the thesis shows and the summary
 
     {"scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
      "rms_error_optimized", "rms_error_nominal", "max_abs_force", "finite"}
@@ -17,12 +20,13 @@ error is the error against the tracked reference, i.e. equal to the nominal one,
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numpy as np
 
-from workbench.experiments.experiment import RunContext
+from workbench.experiments.closed_loop.controller import RHCLoop, build_rhc_controller
+from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import ExperimentResult
 from workbench.loop.log import error_metrics
@@ -30,8 +34,8 @@ from workbench.loop.simulate import NotApplicable, RunLog, simulate
 from workbench.report.document import duration
 from workbench.report.figures.closed_loop import closed_loop_figures
 
-__all__ = ["ClosedLoopRun", "ClosedLoopOptions", "RHCOptions", "summarize", "extra_metrics", "run_closed_loop",
-           "format_table", "SUMMARY_KEYS", "solver_options_with"]
+__all__ = ["ClosedLoopRun", "ClosedLoopOptions", "RHCOptions", "ClosedLoopExperiment", "summarize", "extra_metrics",
+           "run_closed_loop", "format_table", "SUMMARY_KEYS"]
 
 SUMMARY_KEYS = ("scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
                 "rms_error_optimized", "rms_error_nominal", "max_abs_force", "finite")
@@ -39,7 +43,9 @@ SUMMARY_KEYS = ("scenario", "steps", "dt", "wall_time_s", "failed_solves", "solv
 
 @dataclass
 class ClosedLoopRun:
-    """Everything one closed-loop run needs."""
+    """Everything one closed-loop run needs: ``controller`` is a controller block or an
+    :class:`~workbench.experiments.closed_loop.controller.RHCLoop` (built by
+    :meth:`ClosedLoopExperiment.build_run`); ``config`` is stored with the run."""
 
     scenario: str
     plant: Any
@@ -85,9 +91,16 @@ class RHCOptions(ClosedLoopOptions):
     loop: str = option("python", "python: the controller's blocks as Python objects; compiled: the whole control cycle "
                        "(RHC solve, smoothing, FPI tracking) as one compiled Function (needs solver newton-compiled or riccati-newton); "
                        "auto: compiled where it applies", choices=("python", "compiled", "auto"))
+    max_iter: int | None = option(None, "per-cycle iteration budget of the RHC solver (None: the solver class's "
+                                  "closed-loop budget, 30 for gradient-newton, else the solver's own default)", low=0)
+    solver_options: dict = option({}, "further solver options (a JSON object on the command line); they win over "
+                                  "the experiment's solver defaults")
 
     def check(self) -> None:
         super().check()
+        if self.max_iter is not None and "max_iter" in self.solver_options:
+            raise ValueError("max_iter, solver_options: give the per-cycle iteration budget once (max_iter or "
+                             "solver_options['max_iter'])")
         from workbench.core.formulations import FORMULATIONS
         from workbench.core.solvers import SOLVERS
         if self.solver is not None and self.solver not in SOLVERS:
@@ -97,12 +110,29 @@ class RHCOptions(ClosedLoopOptions):
                              f"{', '.join(FORMULATIONS.names())}")
 
 
-def solver_options_with(base: dict, **defaults) -> dict:
-    """A copy of the user's solver options with ``defaults`` filled in where the user set none."""
-    out = dict(base)
-    for key, value in defaults.items():
-        out.setdefault(key, value)
-    return out
+@dataclass(frozen=True, kw_only=True)
+class ClosedLoopExperiment(Experiment):
+    """A closed-loop experiment declared by a problem file: name, description, options (a
+    :class:`ClosedLoopOptions` class), ``make_run(options, adaptive) -> ClosedLoopRun`` and the
+    thesis section; run by :func:`run_closed_loop`."""
+
+    make_run: Callable[[Any, bool], ClosedLoopRun]
+    run: Callable[[Any, RunContext], Any] = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not callable(self.make_run):
+            raise ValueError(f"experiment {self.name!r}: make_run must be callable (options, adaptive) -> ClosedLoopRun")
+        object.__setattr__(self, "run", self._run)
+
+    def _run(self, options: Any, context: RunContext):
+        return run_closed_loop(self.name, options, context, self.build_run)
+
+    def build_run(self, options: Any, adaptive: bool) -> ClosedLoopRun:
+        """``make_run(options, adaptive)`` with a declared :class:`RHCLoop` built into its controller."""
+        run = self.make_run(options, adaptive)
+        if isinstance(run.controller, RHCLoop):
+            run = replace(run, controller=build_rhc_controller(run.controller, options))
+        return run
 
 
 def _error(log: RunLog, target: str) -> np.ndarray:

@@ -1,7 +1,8 @@
 """Grid studies: methods × conditions × seeds, on the one resumable grid runner (:mod:`.grid`).
 
-A problem module registers its studies (``register_study(StudyDefinition(...))``);
-``workbench study NAME`` and :func:`workbench.run_study` run one:
+A problem module declares its studies (``STUDIES = [StudyDefinition(...)]``, registered by the
+problem loader, or ``register_study(...)``); ``workbench study NAME`` and :func:`workbench.run_study`
+run one:
 
 * every case (one method, one condition, one seed) is a plain dict handed to the study's
   ``run_case(case) -> dict`` by an executor of :mod:`.grid` (local processes by default, this
@@ -32,7 +33,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from workbench.core.io import atomic_write_bytes, atomic_write_json, atomic_write_text, to_jsonable
-from workbench.core.registry import Registry
+from workbench.experiments.experiment import STUDIES, register_study
 from workbench.experiments.grid.runner import GridInterrupted, Task, make_executor, run_grid
 from workbench.experiments.options import Options, option
 
@@ -86,18 +87,6 @@ class StudyOptions(Options):
     scheduler: str | None = option(None, "address of a Dask scheduler to run the cases on, e.g. tcp://HOST:8786 "
                                    "(None: local processes)")
     fresh: bool = option(False, "recompute the runs already stored in OUT/runs")
-
-
-STUDIES: Registry[StudyDefinition] = Registry("study")
-
-
-def register_study(study: StudyDefinition) -> StudyDefinition:
-    if study.options is None:
-        raise TypeError(f"study {study.name!r}: needs an options class (a StudyOptions)")
-    if not study.options.experiment:
-        study.options.experiment = study.name
-    STUDIES.add(study.name, study)
-    return study
 
 
 def all_studies() -> dict[str, StudyDefinition]:

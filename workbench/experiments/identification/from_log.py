@@ -3,7 +3,7 @@
 The visited points (q, q̇, Q applied, q̈^Real) of the log are fitted by the thesis' PSO (5.2)
 (and optionally the library baselines), and the identifiability of the parameters from that
 data is reported (SVD of the residual Jacobian in log-parameters). The identifiable models are
-registered by their problem modules (:func:`register_identifiable`), e.g. robot3 and vdp.
+declared by their problem modules (``IDENTIFIABLES = [Identifiable(...)]``), e.g. robot3 and vdp.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from workbench.core.registry import Registry
+from workbench.experiments.experiment import IDENTIFIABLE, register_identifiable
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import Result
 
@@ -39,14 +39,6 @@ class Identifiable:
     bounds_factors: tuple[float, float] = (0.5, 2.0)
     combinations: Any = None
     aliases: tuple[str, ...] = ()
-
-
-IDENTIFIABLE: Registry[Identifiable] = Registry("identifiable model")
-
-
-def register_identifiable(item: Identifiable) -> Identifiable:
-    IDENTIFIABLE.add(item.name, item)
-    return item
 
 
 def find_identifiable(name: str) -> Identifiable:

@@ -10,12 +10,13 @@
 Reported: identified vs exact parameters, the tracking-error ranges, the PSO's costs, the
 identifiability at the identified point and (``baselines``) pyswarms / differential
 evolution / least squares on the same cost with the same iteration budget. A problem file
-supplies an :class:`OfflineSystem` and its options (fields listed in :class:`OfflinePSOSettings`).
+declares an :class:`OfflinePSOExperiment`: its options (fields listed in :class:`OfflinePSOSettings`) and
+``system(options) -> OfflineSystem``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable, Protocol
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
 
 import numpy as np
 
@@ -24,11 +25,11 @@ from workbench.blocks.identification import IdentificationCost, identifiability
 from workbench.blocks.identification.baselines import run_baselines
 from workbench.blocks.identification.offline import data_from_log, identify
 from workbench.core.model import Model
-from workbench.experiments.experiment import RunContext
+from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.identification.runs import error_ranges_or_none, track
 from workbench.experiments.result import ExperimentResult
 
-__all__ = ["OfflineSystem", "OfflinePSOSettings", "run_offline_pso"]
+__all__ = ["OfflineSystem", "OfflinePSOSettings", "OfflinePSOExperiment", "run_offline_pso"]
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,21 @@ class OfflinePSOSettings(Protocol):
     baselines: bool
 
     def to_dict(self) -> dict: ...
+
+
+@dataclass(frozen=True, kw_only=True)
+class OfflinePSOExperiment(Experiment):
+    """The §5.2 experiment on the system a problem supplies: ``system(options) -> OfflineSystem``
+    (its model, trajectory, deformation and labels for these options), run by :func:`run_offline_pso`."""
+
+    system: Callable[[Any], OfflineSystem]
+    run: Callable[[Any, RunContext], Any] = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "run", self._run)
+
+    def _run(self, options: Any, context: RunContext) -> ExperimentResult:
+        return run_offline_pso(self.system(options), options, context)
 
 
 def run_offline_pso(system: OfflineSystem, opts: OfflinePSOSettings, context: RunContext) -> ExperimentResult:

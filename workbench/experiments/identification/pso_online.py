@@ -7,12 +7,12 @@ afterwards the non-adaptive CTC and the adaptive CTC track the same trajectory w
 model. Reported: identified vs exact parameters and the combinations the dynamics depend on,
 the tracking-error ranges after ``settle``, the identifiability of the last window and of the
 whole log, and (``baselines``) offline fits of the whole log by the thesis' PSO and the library
-baselines. A problem file supplies an :class:`OnlineSystem` and its options (fields listed in
-:class:`OnlinePSOSettings`).
+baselines. A problem file declares an :class:`OnlinePSOExperiment`: its options (fields listed in
+:class:`OnlinePSOSettings`) and ``system(options) -> OnlineSystem``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Protocol
 
 import numpy as np
@@ -22,11 +22,11 @@ from workbench.blocks.identification import identifiability
 from workbench.blocks.identification.baselines import run_baselines
 from workbench.blocks.identification.offline import data_from_log, identify
 from workbench.core.model import Model
-from workbench.experiments.experiment import RunContext
+from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.identification.runs import error_ranges, error_ranges_or_none, run_online, track
 from workbench.experiments.result import ExperimentResult
 
-__all__ = ["OnlineSystem", "OnlinePSOSettings", "run_online_pso"]
+__all__ = ["OnlineSystem", "OnlinePSOSettings", "OnlinePSOExperiment", "run_online_pso"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,21 @@ class OnlinePSOSettings(Protocol):
     baselines: bool
 
     def to_dict(self) -> dict: ...
+
+
+@dataclass(frozen=True, kw_only=True)
+class OnlinePSOExperiment(Experiment):
+    """The §5.1.2 experiment on the system a problem supplies: ``system(options) -> OnlineSystem``
+    (its model, trajectory, deformation and labels for these options), run by :func:`run_online_pso`."""
+
+    system: Callable[[Any], OnlineSystem]
+    run: Callable[[Any, RunContext], Any] = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "run", self._run)
+
+    def _run(self, options: Any, context: RunContext) -> ExperimentResult:
+        return run_online_pso(self.system(options), options, context)
 
 
 def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunContext) -> ExperimentResult:

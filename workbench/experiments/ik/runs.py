@@ -12,8 +12,10 @@ recorded in the configuration. Three runs use it:
   optionally beside the pseudoinverse baseline;
 * :func:`run_rhc` — §3.4: the receding-horizon IK (Table 3.6 settings, basic or relaxed).
 
-``problems/arm7_ik.py`` binds them to the 7-DOF arm of Fig. 2.10; a user's own chain
-gets the same runs by describing itself as an :class:`IKProblem`.
+A problem file declares its chain as an :class:`IKProblem` (``problems/arm7_ik.py``: the 7-DOF
+arm of Fig. 2.10) and its experiments as :class:`ReducedGradientIKExperiment` /
+:class:`RecedingHorizonIKExperiment`; ``IKProblem.compare`` is its head-to-head. The methods are
+looked up by name in :data:`~workbench.loop.ik.methods.IK_METHODS`.
 """
 from __future__ import annotations
 
@@ -21,20 +23,21 @@ import io
 import json
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from workbench.blocks.kinematics import SerialChain, twist_to_goal
 from workbench.core.problem import HorizonProblem, StaticProblem
-from workbench.experiments.experiment import RunContext
+from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.ik.metrics import detect_jumps, diagnostics, summarize
 from workbench.experiments.result import ExperimentResult
-from workbench.loop.ik import (TABLE_2_2, IKMethod, JointLimitCost, NominalTrajectory, RHCSettings,
-                               reduced_gradient_step_problem, rhc_horizon_problem, run_ik)
+from workbench.loop.ik import (IK_METHODS, TABLE_2_2, IKMethod, JointLimitCost, NominalTrajectory, RHCSettings,
+                               make_ik_method, reduced_gradient_step_problem, rhc_horizon_problem, run_ik)
 
-__all__ = ["IKProblem", "compare", "log_bytes", "run_reduced_gradient", "run_rhc", "summary_lines"]
+__all__ = ["IKProblem", "ReducedGradientIKExperiment", "RecedingHorizonIKExperiment", "compare", "log_bytes",
+           "run_reduced_gradient", "run_rhc", "summary_lines"]
 
 #: the method the solve-time ratios of :func:`compare` refer to (where it runs)
 BASELINE = "pseudoinverse"
@@ -48,27 +51,46 @@ class IKProblem:
     name: the problem's name (in summaries, titles and figure names, e.g. "arm7-ik");
     make_chain: ``make_chain() -> SerialChain``;
     trajectories: name → (NominalTrajectory ξ^N, Δt [s], default number of steps);
-    make_method: ``make_method(name, chain, trajectory, dt, *, target=, limit_width=, rhc=, rg=,
-    jit=) -> IKMethod`` for every name in ``methods`` (a ValueError for another name);
-    methods: the method names :func:`compare` runs by default, in this order;
+    methods: the :data:`~workbench.loop.ik.methods.IK_METHODS` names the chain offers, in the
+    order :func:`compare` runs them by default;
     kinematics: the chain's kinematic parameters, recorded in the configuration;
-    default_trajectory: the trajectory :func:`compare` uses when none is named.
+    default_trajectory: the trajectory :func:`compare` uses when none is named;
+    settings: per method, keyword settings of its factory that are the chain's own (e.g.
+    ``{"reduced-gradient": {"cost": JointLimitCost(weights=...)}}``); a run's options win.
     """
 
     name: str
     make_chain: Callable[[], SerialChain]
     trajectories: Mapping[str, tuple[NominalTrajectory, float, int]]
-    make_method: Callable[..., IKMethod]
     methods: tuple[str, ...]
     kinematics: Mapping[str, float]
     default_trajectory: str = "simple"
+    settings: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.methods:
             raise ValueError("methods: an IK problem needs at least one method name")
+        unknown = [m for m in (*self.methods, *self.settings) if m not in IK_METHODS]
+        if unknown:
+            raise ValueError(f"methods: unknown IK method(s) {unknown}; known: {', '.join(IK_METHODS.names())}")
         if self.default_trajectory not in self.trajectories:
             raise ValueError(f"default_trajectory: {self.default_trajectory!r} is not one of "
                              f"{sorted(self.trajectories)}")
+
+    def make_method(self, name: str, chain: SerialChain, trajectory: NominalTrajectory, dt: float,
+                    **settings: Any) -> IKMethod:
+        """The IK method ``name`` (one of :attr:`methods`) with its thesis settings; ``settings``:
+        target, limit_width, cost, rhc, rg, jit (see :mod:`workbench.loop.ik.methods`), over the
+        chain's own :attr:`settings`."""
+        if name not in self.methods:
+            raise ValueError(f"methods: unknown IK method {name!r}; known: {', '.join(self.methods)}")
+        return make_ik_method(name, chain, trajectory, dt, **{**self.settings.get(name, {}), **settings})
+
+    def compare(self, scenario: str | None = None, methods: Sequence[str] | None = None, steps: int | None = None,
+                jit: bool | None = None, progress: bool = True) -> ExperimentResult:
+        """The methods head to head on one trajectory (:func:`compare`), the signature of
+        :attr:`ProblemDefinition.compare <workbench.experiments.problems.ProblemDefinition.compare>`."""
+        return compare(self, scenario=scenario, methods=methods, steps=steps, jit=jit, progress=progress)
 
     def trajectory(self, name: str) -> tuple[NominalTrajectory, float, int]:
         """(ξ^N, Δt, steps) of the trajectory ``name``, or a ValueError listing the known ones."""
@@ -265,3 +287,36 @@ def compare(problem: IKProblem, scenario: str | None = None, methods: Sequence[s
               "steps": steps, "methods": configs}
     return ExperimentResult("experiment", summary, config, {f"compare-{problem.name}-{name}": figure}, artifacts,
                             experiment=f"compare {problem.name}", lines=[table] + notes)
+
+
+# ---------------------------------------------------------------------- the experiment kinds
+@dataclass(frozen=True, kw_only=True)
+class ReducedGradientIKExperiment(Experiment):
+    """§2.2 on ``ik``'s chain (:func:`run_reduced_gradient`): the options class has ``trajectory,
+    steps, dt, jit, target, limit_width, baseline``; reference: the thesis' values, stored
+    beside the run in diagnostics.json."""
+
+    ik: IKProblem
+    reference: Mapping[str, Any] | None = None
+    run: Callable[[Any, RunContext], Any] = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "run", self._run)
+
+    def _run(self, options: Any, context: RunContext) -> ExperimentResult:
+        return run_reduced_gradient(self.name, self.ik, options, context, reference=self.reference)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecedingHorizonIKExperiment(Experiment):
+    """§3.4 on ``ik``'s chain (:func:`run_rhc`): the options class has ``motion, steps, dt, jit,
+    relaxed, orientation``."""
+
+    ik: IKProblem
+    run: Callable[[Any, RunContext], Any] = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "run", self._run)
+
+    def _run(self, options: Any, context: RunContext) -> ExperimentResult:
+        return run_rhc(self.name, self.ik, options, context)

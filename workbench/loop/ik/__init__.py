@@ -12,7 +12,8 @@
 Per control step k every method returns ξ̇(k) and the arm moves by Euler, ξ(k+1) = ξ(k) + Δt ξ̇(k),
 on the one closed-loop driver :func:`workbench.loop.simulate.simulate` (:mod:`~workbench.loop.ik.run`:
 :class:`TaskSpace`, :func:`simulate_ik`, :func:`run_ik`). The metrics of a run (jumps, summary,
-diagnostics) are experiment-layer work: :mod:`workbench.experiments.ik.metrics`.
+diagnostics) are experiment-layer work: :mod:`workbench.experiments.ik.metrics`. The methods by
+name: :data:`~workbench.loop.ik.methods.IK_METHODS` (:func:`~workbench.loop.ik.methods.make_ik_method`).
 """
 from __future__ import annotations
 
@@ -22,9 +23,10 @@ from workbench.loop.ik.receding_horizon import (RecedingHorizonIK, RHCSettings, 
                                                 rhc_horizon_problem)
 from workbench.loop.ik.reduced_gradient import ReducedGradientIK, ReducedGradientSettings, reduced_gradient_step_problem
 from workbench.loop.ik.run import TaskSpace, ik_log, run_ik, simulate_ik
+from workbench.loop.ik.methods import IK_METHODS, make_ik_method
 
 __all__ = ["JointLimitCost", "ReducedGradientSettings", "RHCSettings", "NominalTrajectory",
            "IKMethod", "PseudoinverseIK", "ReducedGradientIK", "RecedingHorizonIK", "TaskSpace", "simulate_ik",
            "ik_log", "run_ik", "TABLE_2_2", "TABLE_3_6_RHC",
            "RELAXED", "StepResult", "power_in_out", "kinematic_model", "rhc_horizon_problem",
-           "reduced_gradient_step_problem"]
+           "reduced_gradient_step_problem", "IK_METHODS", "make_ik_method"]
