@@ -77,13 +77,13 @@ def test_a_malformed_declaration_names_the_file(tmp_path):
     bad.write_text("from workbench import ProblemDefinition, Scenario\n"
                    "PROBLEM = ProblemDefinition('bad-decl', 'b', {'default': Scenario('default', 'x', lambda: None)})\n"
                    "EXPERIMENTS = {'not': 'a list'}\n")
-    with pytest.raises(ValueError, match=r"bad\.py: EXPERIMENTS must be a list of Experiment objects, got dict"):
+    with pytest.raises(ValueError, match=r"bad\.py: EXPERIMENTS must be a list of experiment declarations, got dict"):
         wb.load_problem(bad)
     other = tmp_path / "other.py"
     other.write_text("from workbench import ProblemDefinition, Scenario\n"
                      "PROBLEM = ProblemDefinition('o', 'o', {'default': Scenario('default', 'x', lambda: None)})\n"
                      "EXPERIMENTS = [42]\n")
-    with pytest.raises(ValueError, match=r"other\.py: EXPERIMENTS holds a int, not an Experiment"):
+    with pytest.raises(ValueError, match=r"other\.py: EXPERIMENTS: expected an Experiment, got a int"):
         wb.load_problem(other)
 
 

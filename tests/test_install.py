@@ -39,6 +39,7 @@ def test_a_non_editable_install_runs_from_another_directory(tmp_path):
     if not _can_build_wheels():
         pytest.fail("building a wheel needs setuptools >= 70.1 or the 'wheel' package (pip install -e '.[test]')")
     src, target, elsewhere = tmp_path / "src", tmp_path / "site", tmp_path / "elsewhere"
+    before = sorted(p.name for p in ROOT.iterdir())  # an editable install's egg-info may be there already
     src.mkdir()
     elsewhere.mkdir()
     for name in SOURCES:  # a copy, so the build leaves nothing in the checkout
@@ -76,4 +77,4 @@ def test_a_non_editable_install_runs_from_another_directory(tmp_path):
     assert (summary["problem"], summary["scenario"], summary["steps"]) == ("furuta", "tradeoff", 2)
     converged = [r for r in summary["results"] if r["success_rate"] == 1.0]
     assert len(converged) >= 5, [(r["formulation"], r["solver"], r["success_rate"]) for r in summary["results"]]
-    assert not list(ROOT.glob("*.egg-info")) and not (ROOT / "build").exists()  # the checkout untouched
+    assert sorted(p.name for p in ROOT.iterdir()) == before  # the checkout untouched (built from the copy)

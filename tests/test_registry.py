@@ -34,9 +34,8 @@ from workbench.core.registry import Registry, home_modules
 ROOT = Path(__file__).resolve().parents[1]
 
 # Registries filled by another loader, with the reason; shrink-only (an entry that gets a home
-# fails test_every_library_registry_has_a_home).
-WITHOUT_HOME = {"problem": "filled by the problem loader (workbench.experiments.problems) from the PROBLEM of "
-                           "each module of workbench_problems and of a user's problem file"}
+# fails test_every_library_registry_has_a_home). Empty: every registry has a home.
+WITHOUT_HOME: dict[str, str] = {}
 
 
 # ---------------------------------------------------------------------------------------------- the mechanism
@@ -139,6 +138,7 @@ for reg in found.values():
     homes = home_modules(reg.home) if reg.home else []
     attr = next(a for a, v in vars(sys.modules[reg.module]).items() if v is reg)
     out.append({"kind": reg.kind, "module": reg.module, "attr": attr, "home": reg.home, "names": names,
+                "declared": reg.declared,
                 "origins": {n: reg.origin(n) for n in names}, "home_modules": homes,
                 "files": {m: sys.modules[m].__file__ for m in homes + [reg.module]}})
 print(json.dumps(out))
@@ -187,22 +187,32 @@ def _literal_name(call: ast.Call) -> str | None:
     return None
 
 
-def _static_registrations(path: str, attr: str, registrars: dict[str, ast.FunctionDef]) -> list[str | None]:
+def _static_registrations(path: str, attr: str, registrars: dict[str, ast.FunctionDef],
+                          declared: str | None = None) -> list[str | None]:
     """The registration calls for registry ``attr`` in a module's source (those inside the
-    registrar functions themselves left out), each with its literal name or None."""
+    registrar functions themselves left out), each with its literal name or None — and, for a
+    registry that reads declarations, each object of the module's top-level ``declared = [...]``
+    (or ``declared = Object(...)``) assignment."""
     tree = ast.parse(Path(path).read_text(encoding="utf-8"))
     inside = {id(n) for f in ast.walk(tree) if isinstance(f, ast.FunctionDef) and f.name in registrars
               for n in ast.walk(f)}
     wanted = {f"{attr}.add", f"{attr}.register", *registrars}
-    return [_literal_name(node) for node in ast.walk(tree) if isinstance(node, ast.Call) and id(node) not in inside
-            and (_dotted(node.func) in wanted or _dotted(node.func).rpartition(".")[2] in registrars)]
+    calls = [_literal_name(node) for node in ast.walk(tree) if isinstance(node, ast.Call) and id(node) not in inside
+             and (_dotted(node.func) in wanted or _dotted(node.func).rpartition(".")[2] in registrars)]
+    for node in tree.body if declared else ():
+        if isinstance(node, (ast.Assign, ast.AnnAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(isinstance(tg, ast.Name) and tg.id == declared for tg in targets):
+                items = node.value.elts if isinstance(node.value, (ast.List, ast.Tuple)) else [node.value]
+                calls += [_literal_name(item) if isinstance(item, ast.Call) else None for item in items]
+    return calls
 
 
 def test_every_library_registry_has_a_home():
     registries = _library_registries()
     kinds = {r["kind"] for r in registries}
     assert {"formulation", "solver", "report kind", "filter", "deformation", "stepper", "executor", "experiment",
-            "study", "identifiable model", "problem"} <= kinds, kinds
+            "study", "identifiable model", "problem", "IK method"} <= kinds, kinds
     homeless = {r["kind"] for r in registries if not r["home"]}
     assert homeless <= set(WITHOUT_HOME), f"registries without a home: {sorted(homeless - set(WITHOUT_HOME))}"
     assert not set(WITHOUT_HOME) - homeless, f"have a home now — remove from WITHOUT_HOME: {set(WITHOUT_HOME) - homeless}"
@@ -210,14 +220,15 @@ def test_every_library_registry_has_a_home():
 
 
 @pytest.mark.parametrize("kind", ["formulation", "solver", "report kind", "filter", "deformation", "stepper",
-                                  "executor", "experiment", "study", "identifiable model"])
+                                  "executor", "experiment", "study", "identifiable model", "problem", "IK method"])
 def test_the_names_found_are_the_plugin_modules_present(kind):
     """Runtime: which module registered each name. Source: which modules of the home contain a
     registration call for this registry. They agree, module for module and name for name."""
     reg = next(r for r in _library_registries() if r["kind"] == kind)
     assert reg["names"], f"{kind}: nothing found in {reg['home']}"
     registrars = _registrars(Path(reg["files"][reg["module"]]).read_text(encoding="utf-8"), reg["attr"])
-    static = {m: _static_registrations(reg["files"][m], reg["attr"], registrars) for m in reg["home_modules"]}
+    static = {m: _static_registrations(reg["files"][m], reg["attr"], registrars, reg["declared"])
+              for m in reg["home_modules"]}
     static = {m: calls for m, calls in static.items() if calls}
     by_origin: dict[str, list[str]] = {}
     for name, origin in reg["origins"].items():

@@ -9,6 +9,13 @@ package, sub-packages included, in name order, skipping names that start with ``
 a plug-in file needs no list edited anywhere. A name read from a file is looked up here, never
 imported.
 
+A home module may instead *declare* its plug-ins as data: a registry made with
+``declared="EXPERIMENTS"`` reads that module attribute (a list or tuple of objects with a
+``name``, or for a single declaration such as ``PROBLEM`` one object) from every home module it
+imports, and :meth:`Registry.read` reads it from any other module — a user's problem file loaded
+by path goes through the same call. ``admit`` checks (and prepares) an object before it is
+registered, whichever way it arrives.
+
 The home is named by a string and imported with :mod:`importlib` when first needed: the
 registry's module does not import its plug-ins (they import it), so discovery adds no edge to
 the import layers (``tests/test_layers.py`` reads ``import`` statements only).
@@ -19,7 +26,7 @@ import importlib
 import pkgutil
 import sys
 from contextlib import contextmanager
-from typing import Callable, Generic, Iterator, TypeVar
+from typing import Any, Callable, Generic, Iterator, TypeVar
 
 T = TypeVar("T")
 
@@ -57,14 +64,19 @@ class Registry(Generic[T]):
     """Plug-ins registered by name, looked up with a clear error for unknown names.
 
     ``home``: the package or module whose import registers the plug-ins (None: only explicit
-    registrations, e.g. in a test); ``module``: the module that made the registry. Lookups and listings (``get``, ``names``, ``items``, ``in``,
+    registrations, e.g. in a test); ``declared``: the module attribute through which home
+    modules declare plug-ins as data (``single``: it holds one object, not a list); ``admit``:
+    a check run on every object before it is registered; ``module``: the module that made the
+    registry. Lookups and listings (``get``, ``names``, ``items``, ``in``,
     ``len``, iteration) import it first, once. The order of the names is the order of
     registration (for a home imported whole: its modules by name, a module's own imports first).
     """
 
-    def __init__(self, kind: str, home: str | None = None) -> None:
+    def __init__(self, kind: str, home: str | None = None, declared: str | None = None, single: bool = False,
+                 admit: Callable[[T], None] | None = None) -> None:
         self.kind = kind
         self.home = home
+        self.declared, self.single, self.admit = declared, bool(single), admit
         self.module = sys._getframe(1).f_globals.get("__name__", "?")  # where the registry is defined
         self._items: dict[str, T] = {}
         self._origins: dict[str, str] = {}
@@ -79,12 +91,42 @@ class Registry(Generic[T]):
         self._state = "discovering"
         try:
             for name in home_modules(self.home):
-                importlib.import_module(name)
+                self.read(importlib.import_module(name))
         except BaseException:
             self._state = "new"
             raise
         self._state = "done"
         return self
+
+    def read(self, module: Any, where: str | None = None) -> list[T]:
+        """Register what ``module`` declares in the attribute :attr:`declared` (nothing when the
+        registry reads no attribute or the module has none) and return those objects. An
+        object already registered under its name (the module registered it itself, or was read
+        before) is not registered again. A declaration of the wrong shape, an object without a
+        name, one refused by ``admit`` or a name taken by another object is a ValueError that
+        names the module (``where``, default its name) and the attribute."""
+        if self.declared is None or not hasattr(module, self.declared):
+            return []
+        where = where or getattr(module, "__name__", "?")
+        value = getattr(module, self.declared)
+        if self.single:  # e.g. PROBLEM: one object (EXPERIMENTS: a list of them)
+            items = [] if value is None else [value]
+        elif isinstance(value, (list, tuple)):
+            items = list(value)
+        else:
+            raise ValueError(f"{where}: {self.declared} must be a list of {self.kind} declarations, "
+                             f"got {type(value).__name__}")
+        for item in items:
+            name = getattr(item, "name", None)
+            if name in self._items and self._items[name] is item:
+                continue
+            try:
+                if self.admit is not None:
+                    self.admit(item)
+                self._put(name, item, origin=getattr(module, "__name__", where))
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{where}: {self.declared}: {exc}") from None
+        return items
 
     def origin(self, name: str) -> str:
         """The module that registered ``name``."""
@@ -92,13 +134,13 @@ class Registry(Generic[T]):
         return self._origins[name]
 
     # ------------------------------------------------------------------ registration
-    def _put(self, name: str, obj: T) -> None:
+    def _put(self, name: str, obj: T, origin: str | None = None) -> None:
         if not isinstance(name, str) or not name:
             raise ValueError(f"{self.kind}: a plug-in name must be a non-empty string, got {name!r}")
         if name in self._items:
             raise ValueError(f"{self.kind} {name!r} is registered twice (first by {self._origins[name]})")
         self._items[name] = obj
-        self._origins[name] = _registering_module()
+        self._origins[name] = origin or _registering_module()
 
     def register(self, name: str) -> Callable[[T], T]:
         """Decorator: register the class or function under ``name`` and set its ``name``."""
@@ -109,7 +151,9 @@ class Registry(Generic[T]):
         return deco
 
     def add(self, name: str, obj: T) -> T:
-        """Register ``obj`` under ``name`` (no attribute is set on it)."""
+        """Register ``obj`` under ``name`` (no attribute is set on it; ``admit`` checks it first)."""
+        if self.admit is not None:
+            self.admit(obj)
         self._put(name, obj)
         return obj
 

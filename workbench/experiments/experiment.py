@@ -59,41 +59,56 @@ class Experiment:
     tags: tuple[str, ...] = field(default_factory=tuple)
 
 
-#: home: the built-in problems (every module of :mod:`workbench_problems` is imported on the first
-#: lookup); a user's problem file registers its experiments when it is loaded.
-EXPERIMENTS: Registry[Experiment] = Registry("experiment", home="workbench_problems")
-
-
-def register_experiment(experiment: Experiment) -> Experiment:
-    """Add an experiment to :data:`EXPERIMENTS` (its options class learns the name for messages)."""
+def _admit_experiment(experiment: Any) -> None:
+    if not isinstance(experiment, Experiment):
+        raise TypeError(f"expected an Experiment, got a {type(experiment).__name__}")
     if not (isinstance(experiment.options, type) and issubclass(experiment.options, Options)):
         raise TypeError(f"experiment {experiment.name!r}: options must be an Options dataclass")
-    if not experiment.options.experiment:
+    if not experiment.options.experiment:  # its options learn the name for their messages
         experiment.options.experiment = experiment.name
-    EXPERIMENTS.add(experiment.name, experiment)
-    return experiment
 
 
-#: grid studies by name (:class:`~workbench.experiments.grid.study.StudyDefinition`)
-STUDIES: Registry[Any] = Registry("study")  # typed by name only: grid.study imports this module
-#: identifiable models by name (:class:`~workbench.experiments.identification.from_log.Identifiable`)
-IDENTIFIABLE: Registry[Any] = Registry("identifiable model")
-
-
-def register_study(study: Any) -> Any:
-    """Add a :class:`~workbench.experiments.grid.study.StudyDefinition` to :data:`STUDIES` (its
-    options class learns the name for messages)."""
+def _admit_study(study: Any) -> None:
     if getattr(study, "options", None) is None:
         raise TypeError(f"study {getattr(study, 'name', study)!r}: needs an options class (a StudyOptions)")
     if not study.options.experiment:
         study.options.experiment = study.name
-    STUDIES.add(study.name, study)
+
+
+def _admit_identifiable(item: Any) -> None:
+    if not (isinstance(getattr(item, "name", None), str) and callable(getattr(item, "build_model", None))):
+        raise TypeError(f"identifiable {item!r}: expected an Identifiable (a name and build_model)")
+
+
+#: Home: the built-in problems; each module of :mod:`workbench_problems` declares its experiments
+#: in ``EXPERIMENTS = [...]`` (read on the first lookup), a user's problem file likewise when it is
+#: loaded (:func:`workbench.experiments.problems.load_problem`).
+EXPERIMENTS: Registry[Experiment] = Registry("experiment", home="workbench_problems", declared="EXPERIMENTS",
+                                             admit=_admit_experiment)
+#: grid studies by name (:class:`~workbench.experiments.grid.study.StudyDefinition`), ``STUDIES = [...]``
+STUDIES: Registry[Any] = Registry("study", home="workbench_problems", declared="STUDIES", admit=_admit_study)
+#: identifiable models by name (:class:`~workbench.experiments.identification.from_log.Identifiable`),
+#: ``IDENTIFIABLES = [...]``
+IDENTIFIABLE: Registry[Any] = Registry("identifiable model", home="workbench_problems", declared="IDENTIFIABLES",
+                                       admit=_admit_identifiable)
+
+
+def register_experiment(experiment: Experiment) -> Experiment:
+    """Add an experiment to :data:`EXPERIMENTS` — the call equivalent to listing it in the module's
+    ``EXPERIMENTS`` (its options class learns the name for messages)."""
+    EXPERIMENTS.add(getattr(experiment, "name", None), experiment)
+    return experiment
+
+
+def register_study(study: Any) -> Any:
+    """Add a :class:`~workbench.experiments.grid.study.StudyDefinition` to :data:`STUDIES` (the call
+    equivalent to listing it in ``STUDIES``)."""
+    STUDIES.add(getattr(study, "name", None), study)
     return study
 
 
 def register_identifiable(item: Any) -> Any:
-    """Add an :class:`~workbench.experiments.identification.from_log.Identifiable` to :data:`IDENTIFIABLE`."""
-    if not (isinstance(getattr(item, "name", None), str) and callable(getattr(item, "build_model", None))):
-        raise TypeError(f"identifiable {item!r}: expected an Identifiable (a name and build_model)")
-    IDENTIFIABLE.add(item.name, item)
+    """Add an :class:`~workbench.experiments.identification.from_log.Identifiable` to :data:`IDENTIFIABLE`
+    (the call equivalent to listing it in ``IDENTIFIABLES``)."""
+    IDENTIFIABLE.add(getattr(item, "name", None), item)
     return item

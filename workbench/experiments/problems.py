@@ -11,18 +11,15 @@ such a file may import the modules beside it. Both go through :func:`register_de
 from __future__ import annotations
 
 import hashlib
-import importlib
 import importlib.util
 import os
-import pkgutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 from workbench.core.registry import Registry
-from workbench.experiments.experiment import (EXPERIMENTS, IDENTIFIABLE, STUDIES, Experiment, register_experiment,
-                                              register_identifiable, register_study)
+from workbench.experiments.experiment import EXPERIMENTS, IDENTIFIABLE, STUDIES
 
 __all__ = ["Method", "Scenario", "ProblemDefinition", "PROBLEMS", "DECLARATIONS", "load_problem", "list_problems",
            "load_builtins", "register_declarations", "find_experiment", "all_experiments"]
@@ -86,64 +83,51 @@ class ProblemDefinition:
         return self.scenarios[name]
 
 
-PROBLEMS: Registry[ProblemDefinition] = Registry("problem")
-_MODULE_NAMES: dict[str, str] = {}  # short module name ("first_order") → problem name
-_LOADED = False
-_REGISTERED: set[str] = set()  # modules whose declarations are registered
+def _admit_problem(problem: Any) -> None:
+    if not isinstance(problem, ProblemDefinition):
+        raise TypeError(f"PROBLEM must be a ProblemDefinition, got {type(problem).__name__}")
 
-#: module attribute → (registry, register function, what each item must be)
-DECLARATIONS = {"EXPERIMENTS": (EXPERIMENTS, register_experiment, "Experiment"),
-                "STUDIES": (STUDIES, register_study, "StudyDefinition"),
-                "IDENTIFIABLES": (IDENTIFIABLE, register_identifiable, "Identifiable")}
+
+#: The built-in problems: the ``PROBLEM`` of each module of :mod:`workbench_problems`, read on the
+#: first lookup. A user's problem file is loaded by :func:`load_problem`, not added here.
+PROBLEMS: Registry[ProblemDefinition] = Registry("problem", home="workbench_problems", declared="PROBLEM",
+                                                 single=True, admit=_admit_problem)
+#: the registries a problem module declares into besides PROBLEMS (its EXPERIMENTS, STUDIES, IDENTIFIABLES)
+DECLARATIONS = (EXPERIMENTS, STUDIES, IDENTIFIABLE)
 
 
 def register_declarations(module: Any, where: str | None = None) -> ProblemDefinition | None:
     """Register what a problem module declares and return its ``PROBLEM`` (None if it has none).
 
-    The one loader of the built-ins and of a user's file: reads ``EXPERIMENTS``, ``STUDIES`` and
-    ``IDENTIFIABLES`` (lists or tuples) and registers each item once; an item the module already
-    registered itself (``register_experiment(...)``, the equivalent spelling) is not registered
-    again. where: how messages name the module (default: its name). A declaration of the wrong
-    shape, or a name registered twice, is a ValueError naming the module.
+    The one loader: every registry reads the module with :meth:`~workbench.core.registry.Registry.read`,
+    the call its discovery of the built-ins makes for each module of its home — ``EXPERIMENTS``,
+    ``STUDIES``, ``IDENTIFIABLES`` (lists), each item registered once (an item the module
+    registered itself with ``register_experiment(...)``, the equivalent spelling, is not
+    registered again). where: how messages name the module (default: its name). A declaration
+    of the wrong shape, or a name registered twice, is a ValueError naming the module.
     """
     where = where or module.__name__
     problem = getattr(module, "PROBLEM", None)
     if problem is not None and not isinstance(problem, ProblemDefinition):
         raise ValueError(f"problem: {where}: PROBLEM must be a ProblemDefinition, got {type(problem).__name__}")
-    if module.__name__ in _REGISTERED:
-        return problem
-    for attr, (registry, register, kind) in DECLARATIONS.items():
-        items = getattr(module, attr, ())
-        if not isinstance(items, (list, tuple)):
-            raise ValueError(f"problem: {where}: {attr} must be a list of {kind} objects, got {type(items).__name__}")
-        for item in items:
-            if attr == "EXPERIMENTS" and not isinstance(item, Experiment):
-                raise ValueError(f"problem: {where}: {attr} holds a {type(item).__name__}, not an Experiment")
-            name = getattr(item, "name", None)
-            if name in registry and registry.get(name) is item:
-                continue  # the module registered it itself
-            try:
-                register(item)
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"problem: {where}: {attr}: {exc}") from None
-    _REGISTERED.add(module.__name__)
+    for registry in DECLARATIONS:
+        try:
+            registry.read(module, where)
+        except ValueError as exc:
+            raise ValueError(f"problem: {exc}") from None
     return problem
 
 
 def load_builtins() -> None:
-    """Import every module of :mod:`workbench_problems` once and register what each declares."""
-    global _LOADED
-    if _LOADED:
-        return
-    _LOADED = True
-    package = importlib.import_module("workbench_problems")
-    for info in sorted(pkgutil.walk_packages(package.__path__, f"{package.__name__}."), key=lambda i: i.name):
-        if info.name.rsplit(".", 1)[-1].startswith("_"):
-            continue
-        problem = register_declarations(importlib.import_module(info.name))
-        if problem is not None and problem.name not in PROBLEMS:
-            PROBLEMS.add(problem.name, problem)
-            _MODULE_NAMES[info.name.rsplit(".", 1)[-1]] = problem.name
+    """Discover the built-ins: every registry a problem module declares into reads every module
+    of :mod:`workbench_problems` (once; later calls do nothing)."""
+    for registry in (PROBLEMS, *DECLARATIONS):
+        registry.discover()
+
+
+def _module_names() -> dict[str, str]:
+    """Short module name ("first_order") → the name of the problem it defines."""
+    return {PROBLEMS.origin(name).rsplit(".", 1)[-1]: name for name in PROBLEMS}
 
 
 def _load_file(path: Path):
@@ -196,7 +180,8 @@ def load_problem(problem: "str | os.PathLike | ProblemDefinition") -> ProblemDef
             raise ValueError(f"problem: {text!r} does not define PROBLEM = ProblemDefinition(...)")
         return definition
     load_builtins()
-    for candidate in (text, text.replace("_", "-"), _MODULE_NAMES.get(text), _MODULE_NAMES.get(text.replace("-", "_"))):
+    short = _module_names()
+    for candidate in (text, text.replace("_", "-"), short.get(text), short.get(text.replace("-", "_"))):
         if candidate in PROBLEMS:
             return PROBLEMS.get(candidate)
     raise ValueError(f"problem: unknown problem {text!r}; built-in: {', '.join(sorted(PROBLEMS.names()))} "

@@ -21,7 +21,7 @@ from workbench.loop.ik.reduced_gradient import ReducedGradientIK, ReducedGradien
 
 __all__ = ["IK_METHODS", "make_ik_method"]
 
-IK_METHODS: Registry[Callable[..., IKMethod]] = Registry("IK method")
+IK_METHODS: Registry[Callable[..., IKMethod]] = Registry("IK method", home=__name__)  # registered below
 
 
 def _pseudoinverse(chain: SerialChain, trajectory, dt: float, *, target: str = "next-pose", **_: Any) -> IKMethod:
