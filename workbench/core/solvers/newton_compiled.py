@@ -51,8 +51,8 @@ from workbench.core.compile import FAST_FLAGS, compile_function
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, finish
-from workbench.core.solvers.bounded import (AL_OPTIONS, augmented_lagrangian, augmented_nlp, check_al_options,
-                                            needs_bounded_path)
+from workbench.core.solvers.al_whole_solve import RESULT_STATUS, al_solve_function
+from workbench.core.solvers.bounded import AL_OPTIONS, augmented_nlp, check_al_options, needs_bounded_path
 from workbench.core.solvers.gradient_newton import _unconstrained_only
 from workbench.core.solvers.newton_whole_solve import (_CRITERION, _STATUS, bounded_whole_solve_function,
                                                       whole_solve_function)
@@ -118,20 +118,33 @@ class NewtonCompiled(Solver):
                                     o["pd_tol"], o["cauchy_radius"], o["ftol"], with_trajectories=with_trajectories,
                                     hessian=o["hessian"])
 
-    def prepare(self, nlp: NLP) -> None:
-        bounded = needs_bounded_path(nlp)
+    @classmethod
+    def inner_solve(cls, nlp: NLP, o: dict, with_trajectories: bool = True) -> ca.Function:
+        """The Newton solve of ``nlp`` with the options ``o`` (defaults filled in): projected
+        (:func:`bounded_whole_solve_function`) on the augmented subproblem (p → [p; λ; ρ]) where
+        there is a box or h, else :meth:`whole_solve`."""
+        if not needs_bounded_path(nlp):
+            return cls.whole_solve(nlp, o, with_trajectories)
+        return bounded_whole_solve_function(augmented_nlp(nlp), int(o["max_iter"]), o["gtol"], o["xtol"],
+                                            o["armijo"], int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"],
+                                            o["ftol"], o["eps_active"])
 
+    @classmethod
+    def solve_function(cls, nlp: NLP, options: dict) -> ca.Function:
+        """The whole solve as the ONE Function this solver compiles and calls (and
+        :mod:`workbench.export` writes as C): :meth:`inner_solve`, inside the
+        augmented-Lagrangian outer loop (:func:`al_solve_function`, at most al_max_outer
+        iterations) where the NLP has inequality rows h."""
+        o = {**cls.options, **options}
+        if not nlp.n_h:
+            return cls.inner_solve(nlp, o)
+        return al_solve_function(nlp, cls.inner_solve(nlp, o, with_trajectories=False), o)
+
+    def prepare(self, nlp: NLP) -> None:
         def build():
             o = self.opts
             t0 = time.perf_counter()
-            if bounded:  # box by projection; h by the AL outer loop around this Function (p → [p; λ; ρ])
-                fn = bounded_whole_solve_function(augmented_nlp(nlp), int(o["max_iter"]), o["gtol"], o["xtol"],
-                                                  o["armijo"], int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"],
-                                                  o["ftol"], o["eps_active"])
-            else:
-                fn = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"],
-                                          int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"],
-                                          hessian=o["hessian"])
+            fn = self.solve_function(nlp, o)
             build_time = time.perf_counter() - t0
             info = {"mode": "vm", "symbolic_time": build_time}
             if o["jit"]:
@@ -143,35 +156,33 @@ class NewtonCompiled(Solver):
         self._label = nlp.label()
 
     def _run_bounded(self, nlp: NLP, w0, p) -> SolveResult:
-        """Box and/or h: the compiled projected solve, inside the AL outer loop when h exists."""
+        """Box and/or h: the compiled projected solve, inside the AL outer loop when h exists
+        (both one compiled call)."""
         tic = time.perf_counter()
-        fn, t_solver = self._fn, [0.0]
-
-        def inner(w, pe):
-            fn.args[0][:] = w
-            fn.args[1][:] = pe
-            t = time.perf_counter()
-            fn._eval()
-            t_solver[0] += time.perf_counter() - t
-            J, conv, steps, code, gn, _, finite = fn.outputs[1].tolist()
-            status = "non_finite" if not finite else ("converged" if conv else _STATUS.get(int(code), "max_iter"))
-            return fn.outputs[0].copy(), bool(conv) and bool(finite), int(steps), status
-
+        fn = self._fn
+        fn.args[0][:] = w0
+        fn.args[1][:] = p
+        t = time.perf_counter()
+        fn._eval()
+        solver_time = time.perf_counter() - t
         if nlp.n_h:
-            al = augmented_lagrangian(nlp, inner, w0, p, self.opts)
-            w, ok, status, its = al["w"], al["converged"], al["status"], al["inner"]
-            extra = {"outer_iterations": al["outer"], "multipliers": al["multipliers"], "rho": al["rho"],
-                     "al_measure": al["measure"]}
+            ok, its, code, outer, measure, rho = fn.outputs[1].tolist()
+            status, ok = RESULT_STATUS[int(code)], bool(ok)
+            extra = {"outer_iterations": int(outer), "multipliers": fn.outputs[2].copy(), "rho": rho,
+                     "al_measure": measure}
         else:
-            w, ok, its, status = inner(w0, p)
+            J, conv, its, code, gn, _, finite = fn.outputs[1].tolist()
+            status = "non_finite" if not finite else ("converged" if conv else _STATUS.get(int(code), "max_iter"))
+            ok = bool(conv) and bool(finite)
             extra = {}
+        w = fn.outputs[0].copy()
         msg = {"converged": "converged (projected gradient / augmented Lagrangian tests)",
                "max_iter": f"not converged within {self.opts['max_iter']} Newton steps",
                "max_outer": f"augmented Lagrangian not converged within {self.opts['al_max_outer']} outer iterations",
                "stalled": "stalled: no decrease along the projected Newton or Cauchy direction",
                "non_finite": "non-finite cost or controls"}.get(status, status)
-        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=its,
-                      wall_time=time.perf_counter() - tic, solver_time=t_solver[0], compile=self.compile_info, **extra)
+        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=int(its),
+                      wall_time=time.perf_counter() - tic, solver_time=solver_time, compile=self.compile_info, **extra)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         if needs_bounded_path(nlp):

@@ -331,8 +331,13 @@ class RiccatiNewton(NewtonCompiled):
                                     o["pd_tol"], o["cauchy_radius"], o["ftol"], o["eps_active"],
                                     with_trajectories=with_trajectories)
 
+    @classmethod
+    def inner_solve(cls, nlp: NLP, o: dict, with_trajectories: bool = True) -> ca.Function:
+        """The staged solve itself: the box is projected inside it, p → [p; λ; ρ] where h exists."""
+        return cls.whole_solve(nlp, o, with_trajectories)
+
     def run(self, nlp: NLP, w0, p) -> SolveResult:
-        if nlp.n_h:  # the AL outer loop (Python, a handful of calls) around the compiled subproblem solve
+        if nlp.n_h:  # the AL outer loop (one compiled Function) around the staged subproblem solve
             return self._run_bounded(nlp, w0, p)
         return self._run_whole(nlp, w0, p)  # the box alone is projected inside the Function
 
@@ -340,7 +345,7 @@ class RiccatiNewton(NewtonCompiled):
         def build():
             o = self.opts
             t0 = time.perf_counter()
-            fn = self.whole_solve(nlp, o)
+            fn = self.solve_function(nlp, o)
             info = {"mode": "vm", "symbolic_time": time.perf_counter() - t0}
             if o["jit"]:
                 fn, ci = compile_function(fn, tuple(o["flags"]))
