@@ -5,6 +5,7 @@ Read from the source with ``ast`` — every ``import`` statement, those inside f
 
     cli → api (workbench/__init__.py, api.py) → experiments / report → loop → blocks → core
     problems → experiments, report, loop, blocks, core;  report ↛ experiments
+    export (standalone C of a compiled solve) → core; experiments, problems, api, cli → export
 
 ``import a.b.c`` is an edge to the module ``a.b.c``; ``from a.b import c`` to ``a.b.c`` if that
 is a module, else to ``a.b``. The implicit import of parent packages is not an edge (it would
@@ -24,10 +25,11 @@ ALLOWED = {
     "blocks": {"blocks", "core"},
     "loop": {"loop", "blocks", "core"},
     "report": {"report", "loop", "blocks", "core"},
-    "experiments": {"experiments", "report", "loop", "blocks", "core"},
-    "problems": {"problems", "experiments", "report", "loop", "blocks", "core"},
-    "api": {"api", "experiments", "report", "loop", "blocks", "core"},
-    "cli": {"cli", "api", "experiments", "report", "loop", "blocks", "core"},
+    "export": {"export", "core"},
+    "experiments": {"experiments", "report", "export", "loop", "blocks", "core"},
+    "problems": {"problems", "experiments", "report", "export", "loop", "blocks", "core"},
+    "api": {"api", "experiments", "report", "export", "loop", "blocks", "core"},
+    "cli": {"cli", "api", "experiments", "report", "export", "loop", "blocks", "core"},
 }
 
 # Not a layering violation: the catalogue *discovers* the built-in problems (pkgutil over the

@@ -3,7 +3,8 @@
 The public API (stable): the problem-definition layer (``Model``, ``HorizonProblem``,
 ``StaticProblem``, ``costs``, ``build_nlp``, ``solve``, ``prepared``), the problem catalogue
 (``ProblemDefinition``, ``Scenario``, ``Method``, ``load_problem``) and the runs above it
-(``compare`` → ``Comparison``, ``run_experiment`` → ``ExperimentResult``), with the typed
+(``compare`` → ``Comparison``, ``run_experiment`` → ``ExperimentResult``, ``export`` →
+``ExportResult``: a compiled solve as standalone C), with the typed
 options of every experiment (``experiment_options(name)`` lists them).
 """
 from workbench.core.model import Model, Parameter
@@ -16,10 +17,12 @@ from workbench.experiments.experiment import Experiment, register_experiment
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import ExperimentResult, Result
 from workbench.experiments.compare.comparison import Comparison
-from workbench.api import compare, experiment_options, run_experiment, run_study, run_sweep, reproduce
+from workbench.export import ExportResult
+from workbench.api import compare, experiment_options, export, run_experiment, run_study, run_sweep, reproduce
 
 __all__ = ["Model", "Parameter", "HorizonProblem", "StaticProblem", "costs", "FORMULATIONS", "NLP",
            "build_nlp", "SOLVERS", "SolveResult", "prepared", "solve", "Method", "Scenario", "ProblemDefinition",
            "load_problem", "Experiment", "register_experiment", "Options", "option", "Result", "ExperimentResult",
-           "Comparison", "compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options"]
+           "Comparison", "compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options",
+           "export", "ExportResult"]
 __version__ = "0.1.0"

@@ -19,7 +19,7 @@ from typing import Any, Sequence
 from workbench.experiments.problems import ProblemDefinition, find_experiment, load_problem
 from workbench.experiments.result import ExperimentResult, Result, check_output_folder
 
-__all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options"]
+__all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options", "export"]
 
 
 def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
@@ -35,7 +35,8 @@ def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
 
 def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | None = None,
             methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: bool = True, *,
-            feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None) -> Result:
+            feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None,
+            c_timing: bool = False) -> Result:
     """Run every applicable formulation × solver of ``problem`` head to head on one scenario.
 
     problem: a built-in name (``"furuta"``), a path to a problem file, or a ProblemDefinition;
@@ -43,8 +44,9 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     (None: the problem's list, else every applicable pair); steps: receding-horizon steps to
     replay (None: the scenario's, 50); jit: JIT-compile every method's functions where a C
     compiler exists (False: every method in CasADi's virtual machine); feasibility_tol: the
-    violation below which a step counts as feasible; out: also save the report folder there.
-    Returns a :class:`~workbench.experiments.compare.comparison.Comparison` (``.summary`` is the ``--json``
+    violation below which a step counts as feasible; out: also save the report folder there;
+    c_timing: also export every exportable method as standalone C and report its time per solve
+    measured in C (``c_time_median_s``; needs a C compiler and make). Returns a :class:`~workbench.experiments.compare.comparison.Comparison` (``.summary`` is the ``--json``
     dict), or, for a problem with a head-to-head of its own (arm7-ik), that run's Result.
     """
     import math
@@ -64,12 +66,20 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
         raise ValueError(f"feasibility_tol: must be a finite number > 0, got {feasibility_tol!r}")
     if out is not None:
         check_output_folder(out)
+    if not isinstance(c_timing, bool):
+        raise ValueError(f"c_timing: expected True or False, got {c_timing!r}")
+    if c_timing:
+        from workbench.export.build import why_not_buildable
+        if why_not_buildable():
+            raise ValueError(f"c_timing: cannot build C here: {why_not_buildable()}")
+        if definition.compare is not None:
+            raise ValueError(f"c_timing: problem {definition.name!r} runs a head-to-head of its own, without exportable methods")
     jit_on = jit and compiler_available()
     if definition.compare is not None:
         result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on, progress=progress)
     else:
         result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress, jit=jit_on,
-                             feasibility_tol=feasibility_tol)
+                             feasibility_tol=feasibility_tol, c_timing=c_timing)
     if out is not None:
         result.save(out)
     return result
@@ -142,3 +152,42 @@ def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *,
     if out is not None:
         result.save(out)
     return result
+
+
+def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "str | os.PathLike",
+           scenario: str | None = None, *, steps: int | None = None, name: str | None = None, build: bool = True,
+           repeats: int = 1) -> Any:
+    """Export ``method`` of ``problem`` as standalone C into the folder ``out``: ``<name>.h`` (one
+    entry point ``<name>_solve``, sizes, work-space and status macros, the documented input
+    layout), the generated solver with a static work space, ``main.c``, a ``Makefile``,
+    ``instances.csv`` (the scenario's replayed instances with the warm starts the Python solve
+    used), ``python_solutions.csv`` and ``README.md``; with ``build`` (a C compiler and make
+    present) it builds ``out/<name>_example``, runs it on the instances and checks every control,
+    status and iteration count against the Python solve.
+
+    problem: a built-in name, a path to a problem file, or a ProblemDefinition; method: one of its
+    methods ("embedded/riccati-newton", or a name matching exactly one) whose solve is one CasADi
+    Function (newton-compiled, riccati-newton; others raise ValueError with the reason); scenario:
+    its name (None: the default); steps: instances to record (None: the scenario's); name: the C
+    prefix (None: problem_solver); repeats: timed solves per instance in C. Returns an
+    :class:`~workbench.export.ExportResult` (C and Python-side time per solve, the check).
+    """
+    from workbench.experiments.compare.deploy import export_method
+    from workbench.export import check_name
+
+    definition = load_problem(problem)
+    if not isinstance(method, str) or not method.strip():
+        raise ValueError(f"method: expected a method name such as 'embedded/riccati-newton', got {method!r}")
+    if scenario is not None and not isinstance(scenario, str):
+        raise ValueError(f"scenario: expected a name, got {scenario!r}")
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+        raise ValueError(f"steps: must be a positive integer, got {steps!r}")
+    if name is not None:
+        check_name(name)
+    if not isinstance(build, bool):
+        raise ValueError(f"build: expected True or False, got {build!r}")
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise ValueError(f"repeats: must be a positive integer, got {repeats!r}")
+    check_output_folder(out)
+    return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
+                         repeats=repeats)

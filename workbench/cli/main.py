@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from workbench.cli import listing, compare, identify, report, reproduce, simulate, study, sweep
+from workbench.cli import listing, compare, export, identify, report, reproduce, simulate, study, sweep
 from workbench.cli.options import HelpFormatter
 
 __all__ = ["main", "build_parser"]
@@ -20,9 +20,10 @@ ocp-workbench: one CasADi model, three receding-horizon formulations, compared h
   workbench compare furuta                every formulation x solver on the Furuta pendulum
   workbench simulate NAME --help          the options of one experiment of the thesis
   workbench report results/RUN            regenerate a saved folder's report
+  workbench export furuta --method embedded/riccati-newton --out DIR   the solve as standalone C
 """
 
-COMMANDS = (listing, compare, simulate, report, study, identify, sweep, reproduce)
+COMMANDS = (listing, compare, simulate, report, study, identify, sweep, reproduce, export)
 
 
 class Parser(argparse.ArgumentParser):

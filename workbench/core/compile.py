@@ -43,7 +43,7 @@ import casadi as ca
 from workbench.core.io import atomic_write_text
 
 __all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
-           "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol"]
+           "generate_source", "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol"]
 
 #: Flags for Functions the workbench compiles by default: fast to build, well optimised.
 DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
@@ -119,7 +119,9 @@ def _check_flags(flags: Sequence[str]) -> tuple[str, ...]:
     return flags
 
 
-def _generate(fn: ca.Function) -> str:
+def generate_source(fn: ca.Function) -> str:
+    """The C source :func:`compile_function` compiles for ``fn`` (CasADi's code generator, double
+    and long long int; the exported symbols carry ``fn``'s name)."""
     cg = ca.CodeGenerator(f"{fn.name()}_gen", {"with_header": False, "casadi_real": "double",
                                                 "casadi_int": "long long int"})
     cg.add(fn)
@@ -179,7 +181,7 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
         COMPILE_LOG.append(info)
         return fn, info
     t0 = time.perf_counter()
-    source = _generate(fn)
+    source = generate_source(fn)
     codegen_time = time.perf_counter() - t0
     lib, key, mode, compile_time = _library(name, source, cc, flags, cache)
     if mode == "memory":
