@@ -13,7 +13,7 @@ def run(args: argparse.Namespace) -> int:
     check_paths(args)
     t0 = time.perf_counter()
     result = compare(args.problem, scenario=args.scenario, methods=args.methods, steps=args.steps, jit=args.jit,
-                     progress=not args.quiet)
+                     progress=not args.quiet, c_timing=args.c_timing)
     name = f"compare-{result.summary.get('problem', args.problem)}"
     finish(result, args, name)
     print(f"wall time {time.perf_counter() - t0:.1f} s")
@@ -33,5 +33,8 @@ def register(subparsers) -> None:
                    help="receding-horizon steps to replay (default: the scenario's, 50)")
     p.add_argument("--jit", action=argparse.BooleanOptionalAction, default=True,
                    help="JIT-compile every method's CasADi functions where a C compiler exists (default: on)")
+    p.add_argument("--c-timing", action="store_true",
+                   help="also export every exportable method as standalone C and report its time per solve measured "
+                        "in C (a t_C column; needs a C compiler and make)")
     add_output_arguments(p, "comparison")
     p.set_defaults(func=run)

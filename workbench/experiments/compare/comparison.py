@@ -37,6 +37,7 @@ from workbench.core.formulations import FORMULATIONS, build_nlp
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core.io import atomic_write_json, atomic_write_text
 from workbench.core.solvers import SOLVERS, prepared
+from workbench.export import c_timing, exportable
 from workbench.experiments.result import Result
 from workbench.experiments.compare.verdict import comparison_verdict
 from workbench.report.document import duration, speed_ratio
@@ -79,11 +80,17 @@ class Comparison(Result):
         """The ranking table (what ``workbench compare`` prints), one line per method."""
         cols = [("method", "{}", 46), ("success", "{:.0%}", 8), ("t_med [µs]", "{:.1f}", 11), ("t_p95 [µs]", "{:.1f}", 11),
                 ("iter", "{:.0f}", 6), ("cost_med", "{:.4g}", 11), ("gap_med", "{:.2g}", 9), ("max_viol", "{:.2g}", 9)]
+        with_c = any("c_time_median_s" in s for s in self.rows)
+        if with_c:
+            cols.insert(4, ("t_C [µs]", "{:.1f}", 9))
         head = " ".join(f"{c[0]:>{c[2]}}" if i else f"{c[0]:<{c[2]}}" for i, c in enumerate(cols))
         lines = [head, "-" * len(head)]
         for s in self.rows:
             vals = [s["method"], s["success_rate"], s["solve_time_median_s"] * 1e6, s["solve_time_p95_s"] * 1e6,
                     s["iterations_median"], s["cost_median"], s["cost_gap_median"], s["max_violation"]]
+            if with_c:
+                c = s.get("c_time_median_s")
+                vals.insert(4, None if c is None else c * 1e6)
             cells = []
             for i, ((_, fmt, w), v) in enumerate(zip(cols, vals)):
                 txt = "nan" if v is None or (isinstance(v, float) and not np.isfinite(v)) else fmt.format(v)
@@ -109,7 +116,8 @@ class Comparison(Result):
         keys = ["formulation", "solver", "success_rate", "solve_time_median_s", "solve_time_p95_s",
                 "iterations_median", "cost_median", "cost_gap_median", "max_violation"]
         results = [{**{k: s[k] for k in keys}, "method": s["method"], "solver_time_median_s": s["solver_time_median_s"],
-                    "build_time_s": s["build_time_s"]} for s in self.rows]
+                    "build_time_s": s["build_time_s"],
+                    **{k: s[k] for k in ("c_time_median_s", "c_time_p95_s") if k in s}} for s in self.rows]
         out = {"problem": self.config["problem"], "scenario": self.config["scenario"], "steps": self.config["steps"],
                "results": results, "not_applicable": self.skipped,
                "feasibility_tol": self.config["feasibility_tol"]}
@@ -217,11 +225,15 @@ def replay_instances(problem: HorizonProblem, scenario: Scenario, steps: int) ->
 
 def compare(definition: ProblemDefinition, scenario: str | None = None, methods: Sequence[str] | None = None,
             steps: int | None = None, repeats: int = 20, feasibility_tol: float = FEASIBILITY_TOL,
-            progress: bool = True, jit: bool | None = None) -> Comparison:
+            progress: bool = True, jit: bool | None = None, c_timing: bool = False) -> Comparison:
     """Run every applicable method of ``definition`` on one scenario, interleaved step by step.
 
     ``jit`` (True/False) sets JIT compilation for *every* method whose solver offers it, so no
     method is compared compiled against another interpreted; None keeps the methods' own options.
+    ``c_timing``: also export every exportable method of a horizon problem as standalone C
+    (:mod:`workbench.export`), run it on the same instances and warm starts and add its time per
+    solve measured in C (``c_time_median_s``, ``c_time_p95_s``, ``c_max_control_difference``; None
+    for the other methods) to the rows — without it the rows are unchanged.
     """
     scen = definition.scenario(scenario)
     problem = build_scenario(definition, scen)
@@ -267,6 +279,8 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
             else:
                 w0 = nlp.default_guess(p)
             res = r["run"](w0, p)
+            if c_timing:
+                r.setdefault("solves", []).append(((p, w0), res))
             if horizon:
                 r["U"] = res.u
                 traj.append({"method": r["method"].name, "step": k, "t": scen.t0 + (k + 1) * problem.dt,
@@ -287,6 +301,8 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         trajectories = pd.DataFrame()
     records = add_cost_gaps(records, feasibility_tol)
     summary = summarise(records, runners)
+    if c_timing:
+        add_c_times(summary, runners, definition.name, scen.name, horizon)
     config = {
         "problem": definition.name, "scenario": scen.name, "scenario_description": scen.description,
         "scenario_notes": scen.notes,
@@ -299,7 +315,24 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         "not_applicable": skipped,
         "machine": machine_info(),
     }
+    if c_timing:
+        config["c_timing"] = True
     return Comparison.of(config, records, summary, skipped, trajectories)
+
+
+def add_c_times(summary: list[dict[str, Any]], runners: list[dict], problem: str, scenario: str, horizon: bool) -> None:
+    """The C time per solve of every exportable method (its solves exported, built and run on the
+    same instances); None for the others."""
+    for row, r in zip(summary, runners):
+        row.update(c_time_median_s=None, c_time_p95_s=None, c_max_control_difference=None)
+        m = r["method"]
+        if not horizon or not exportable(m.solver)[0] or not r.get("solves"):
+            continue
+        instances, results = zip(*r["solves"])
+        res = c_timing(r["nlp"], m.solver, dict(m.solver_options), list(instances), list(results), method=m.name,
+                       problem=problem, scenario=scenario)
+        row.update(c_time_median_s=res.c_time_median_s, c_time_p95_s=res.c_time_p95_s,
+                   c_max_control_difference=res.max_control_difference)
 
 
 def _solver_opts(runner) -> dict:

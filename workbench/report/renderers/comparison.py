@@ -47,14 +47,22 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     tt = timing_table(records)
     own = dict(zip(tt["method"], tt["solver_reports_own_time"]))
     doc.heading("Summary")
-    doc.table(["method", "success", "median [µs]", "p95 [µs]", "min [µs]", "solver's own median [µs]", "iterations",
+    with_c = any("c_time_median_s" in s for s in summary)  # compare(..., c_timing=True)
+    doc.table(["method", "success", "median [µs]", "p95 [µs]", "min [µs]", "solver's own median [µs]"]
+              + (["C median [µs]"] if with_c else []) + ["iterations",
                "cost median", "gap median", "gap max", "max violation", "build [s]"],
               [[s["method"], fmt(s["success_rate"], "{:.0%}"), us(s["solve_time_median_s"]),
                 us(s["solve_time_p95_s"]), us(s.get("solve_time_min_s")),
-                us(s["solver_time_median_s"]) if own.get(s["method"], True) else "= end-to-end*",
-                fmt(s["iterations_median"], "{:.0f}"), fmt(s["cost_median"], "{:.6g}"),
+                us(s["solver_time_median_s"]) if own.get(s["method"], True) else "= end-to-end*"]
+               + ([us(s["c_time_median_s"]) if s.get("c_time_median_s") is not None else "not exportable"]
+                  if with_c else [])
+               + [fmt(s["iterations_median"], "{:.0f}"), fmt(s["cost_median"], "{:.6g}"),
                 fmt(s["cost_gap_median"], "{:.2g}"), fmt(s.get("cost_gap_max"), "{:.2g}"),
                 fmt(s["max_violation"], "{:.2g}"), fmt(s["build_time_s"], "{:.2f}")] for s in summary])
+    if with_c:
+        doc.para("C median: the same method exported as standalone C (workbench export), run on the same instances "
+                 "and warm starts and timed in C around its entry point — the end-to-end median minus it is the "
+                 "Python-side call overhead.")
     ref = next((s for s in summary if s["method"] == "constrained/ipopt"), None)
     if ref and ref["solve_time_median_s"] and ref["solve_time_median_s"] > 0:
         doc.para("Median solve time relative to constrained/ipopt (measured in this run, one process):")
