@@ -82,6 +82,14 @@ def _check_summary(out, folder, text):
     assert "html report:" in text and (folder / "summary.json").is_file()
 
 
+def _check_export(argv, folder, text):
+    from workbench.export.build import why_not_buildable
+    assert (folder / "furuta_riccati_newton.h").is_file() and (folder / "instances.csv").is_file()
+    if why_not_buildable() is None:
+        assert "check against Python: identical" in text and "per solve" in text
+        assert (folder / "furuta_riccati_newton_example").is_file()
+
+
 def _check_study(argv, folder, text, capsys=None):
     assert "1 runs computed" in text
     assert main(argv) == 0  # the same command again resumes: nothing is computed twice
@@ -127,6 +135,7 @@ CASES = {
     "workbench sweep sweeps/furuta-horizon.toml": (["--workers", "1"], None),
     "workbench report results/RUN": ([], None),
     "workbench reproduce --size quick": (["--only", "toy-gram-schmidt"], _check_reproduce),
+    "workbench export furuta --method embedded/riccati-newton --out exports/furuta": (["--steps", "3"], _check_export),
 }
 
 
