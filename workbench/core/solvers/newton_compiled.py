@@ -32,9 +32,11 @@ finished steps cost nothing):
 
 Bounds and path constraints: a box lbw ≤ w ≤ ubw switches to :func:`bounded_whole_solve_function`
 (projected Newton, one compiled Function as well); inequality rows h ≤ 0 are handled by the
-augmented-Lagrangian outer loop of :mod:`workbench.core.solvers.bounded`, which calls that one
-compiled Function with [p; λ; ρ] (λ, ρ are parameters, so it is compiled once). Without bounds
-and h the Function below is built exactly as before.
+augmented-Lagrangian outer loop of :mod:`workbench.core.solvers.bounded`, written as one Function
+around the projected solve (:mod:`workbench.core.solvers.al_whole_solve`: λ, ρ enter it as
+parameters [p; λ; ρ], at most al_max_outer outer iterations), so a solve is still one compiled
+call — and one Function :mod:`workbench.export` can write as C (:meth:`NewtonCompiled.solve_function`).
+Without bounds and h the Function below is built exactly as before.
 
 ``converged`` is true only if ‖∇J(w*)‖∞ ≤ gtol or the Newton step criterion held; otherwise
 the result has success=False (status "max_iter" or "stalled") — never hidden. With the same
