@@ -19,7 +19,7 @@ from workbench.core.solvers import prepared
 from workbench.experiments.compare.comparison import replay_instances
 from workbench.experiments.compare.deploy import record_solves
 from workbench.export import CHECK_TOLERANCE, export_function
-from workbench.export.build import why_not_buildable
+from workbench.export.build import build, compare_solutions, read_solutions, run_example, why_not_buildable
 from workbench.export.function import RESULT_STATUS
 
 NO_BUILD = why_not_buildable()
@@ -123,6 +123,13 @@ def test_a_user_problem_with_control_bounds_and_a_path_constraint_exports(tmp_pa
     assert (c["outer_iterations"] > 1).any()  # the outer loop ran, more than once somewhere
     assert np.isclose(py[[f"u[{i}]" for i in range(6)]].abs().to_numpy().max(), 1.0)  # torque limit active
     assert py["success"].mean() >= 0.8
+    # where make is missing the Makefile's recipes run directly: the same binary, the same solutions
+    for f in ("pendulum_example", "solutions.csv", "main.o", "pendulum.o", "pendulum_casadi.o", "pendulum_result.o"):
+        (tmp_path / f).unlink()
+    binary, how = build(tmp_path, "pendulum", tuple(res.flags), use_make=False)
+    assert "directly" in how and binary.is_file()
+    run_example(tmp_path, "pendulum")
+    assert compare_solutions(read_solutions(tmp_path / "solutions.csv"), py, 6) == (0.0, 0, 0)
 
 
 def test_the_exported_function_reads_the_result_as_the_python_solver(pendulum_file):

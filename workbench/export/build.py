@@ -6,6 +6,7 @@ tool's output; a missing compiler or ``make`` is reported by :func:`why_not_buil
 from __future__ import annotations
 
 import re
+import shlex
 import shutil
 import subprocess
 from pathlib import Path
@@ -14,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.core.compile import find_compiler
+from workbench.export.example import build_steps
 
 __all__ = ["why_not_buildable", "build", "run_example", "read_solutions", "linked_libraries", "allocation_symbols",
            "compare_solutions"]
@@ -24,11 +26,9 @@ _TIMES = re.compile(r"median ([0-9.eE+-]+) µs, p95 ([0-9.eE+-]+) µs per solve"
 
 
 def why_not_buildable() -> str | None:
-    """None where a C compiler and ``make`` exist, else what is missing."""
+    """None where a C compiler exists, else why nothing can be built."""
     if find_compiler() is None:
         return "no C compiler found (set $CC or install gcc/clang)"
-    if shutil.which("make") is None:
-        return "make not found"
     return None
 
 
@@ -40,12 +40,18 @@ def _run(cmd: list[str], cwd: Path, what: str, timeout: float = 600) -> str:
     return out.stdout
 
 
-def build(folder: Path, name: str) -> Path:
+def build(folder: Path, name: str, flags: tuple[str, ...], use_make: bool = True) -> tuple[Path, str]:
     """``make`` in ``folder`` with the compiler :func:`workbench.core.compile.find_compiler` finds
-    (the Makefile's ``cc`` where that is the one); returns the example binary."""
+    (the Makefile's ``cc`` where that is the one); where ``make`` is missing (or not ``use_make``)
+    the Makefile's recipes run directly (:func:`build_steps`). Returns the example binary and how
+    it was built."""
     cc = find_compiler()
-    _run(["make", "-s", f"CC={cc}", f"{name}_example"], folder, "building the exported solver")
-    return folder / f"{name}_example"
+    if use_make and shutil.which("make"):
+        _run(["make", "-s", f"CC={cc}", f"{name}_example"], folder, "building the exported solver")
+        return folder / f"{name}_example", "make"
+    for args in build_steps(name, flags):
+        _run([*shlex.split(cc), *args], folder, "building the exported solver")
+    return folder / f"{name}_example", "the Makefile's recipes run directly (no make)"
 
 
 def run_example(folder: Path, name: str, repeats: int = 1) -> tuple[float, float, str]:

@@ -2,7 +2,7 @@
 solutions.csv, the time per solve measured in C) and the ``Makefile`` (texts only)."""
 from __future__ import annotations
 
-__all__ = ["main_c", "makefile"]
+__all__ = ["main_c", "makefile", "build_steps"]
 
 
 def main_c(name: str) -> str:
@@ -180,3 +180,15 @@ clean:
 
 .PHONY: clean
 """
+
+
+def build_steps(name: str, flags: tuple[str, ...]) -> list[list[str]]:
+    """The Makefile's recipes as compiler arguments (after ``cc``), in build order: what
+    :func:`workbench.export.build.build` runs where ``make`` is missing."""
+    opt = list(flags)
+    objects = ["main.o", f"{name}.o", f"{name}_casadi.o", f"{name}_result.o"]
+    return [[*opt, "-std=c99", "-c", "main.c", "-o", "main.o"],
+            [*opt, "-std=c99", "-c", f"{name}.c", "-o", f"{name}.o"],
+            [*opt, "-fPIC", "-c", f"{name}_casadi.c", "-o", f"{name}_casadi.o"],
+            [*opt, "-fPIC", "-c", f"{name}_result.c", "-o", f"{name}_result.o"],
+            [*opt, "-o", f"{name}_example", *objects, "-lm"]]

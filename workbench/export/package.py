@@ -135,8 +135,8 @@ def _build_and_check(result: ExportResult, folder: Path, lay: InputLayout, repea
     if why:
         result.build_note = why
         return
-    binary = tools.build(folder, result.name)
-    result.built = True
+    binary, how = tools.build(folder, result.name, tuple(result.flags))
+    result.built, result.build_note = True, f"built with {how}"
     result.c_time_median_s, result.c_time_p95_s, _ = tools.run_example(folder, result.name, repeats)
     worst, status, its = tools.compare_solutions(tools.read_solutions(folder / "solutions.csv"),
                                                  tools.read_solutions(folder / "python_solutions.csv"), lay.n_controls)

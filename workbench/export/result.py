@@ -86,7 +86,7 @@ class ExportResult:
         else:
             alloc = ("not checked (nm missing)" if self.allocation_symbols is None
                      else ", ".join(self.allocation_symbols) or "none")
-            lines.append(f"built {Path(self.folder, self.name + '_example')} ({' '.join(self.flags)}); links "
+            lines.append(f"{self.build_note}: {Path(self.folder, self.name + '_example')} ({' '.join(self.flags)}); links "
                          f"{', '.join(self.needed_libraries) or 'nothing'}; allocation in the solve: "
                          f"{alloc}")
             verdict = "identical" if self.matches else "DIFFERENT"
