@@ -33,7 +33,8 @@ def test_the_json_is_made_from_the_typed_rows(toy):
     saved = json.loads((folder / "summary.json").read_text())
     # the contract: the "results" keys in their order; summary.json's rows are the fields, in order
     assert [list(r) for r in saved["results"]] == [list(RESULT_KEYS)] * len(comp.rows)
-    assert [list(r) for r in saved["summary"]] == [[f.name for f in dataclasses.fields(MethodRow)]] * len(comp.rows)
+    fields = [f.name for f in dataclasses.fields(MethodRow) if f.name != "c_timing"]  # C keys only when timed in C
+    assert [list(r) for r in saved["summary"]] == [fields] * len(comp.rows)
     same = [to_jsonable(r.as_dict()) for r in rows_of(saved["summary"])]
     assert same == [to_jsonable(r.as_dict()) for r in comp.rows]  # read back: the same rows (NaN → null → NaN)
 

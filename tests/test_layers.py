@@ -8,6 +8,7 @@ Read from the source with ``ast`` — every ``import`` statement, those inside f
     report ↛ experiments
     problems/ → the public names of ``workbench`` and ``workbench.blocks``, casadi, numpy, the
                 standard library and each other; no file over PROBLEM_MAX_LINES lines
+    export (standalone C of a compiled solve) → core; experiments, api, cli → export
 
 ``import a.b.c`` is an edge to the module ``a.b.c``; ``from a.b import c`` to ``a.b.c`` if that
 is a module, else to ``a.b``. The implicit import of parent packages is not an edge (it would
@@ -36,9 +37,10 @@ ALLOWED = {
     "blocks": {"blocks", "core"},
     "loop": {"loop", "blocks", "core"},
     "report": {"report", "loop", "blocks", "core"},
-    "experiments": {"experiments", "report", "loop", "blocks", "core"},
-    "api": {"api", "experiments", "report", "loop", "blocks", "core"},
-    "cli": {"cli", "api", "experiments", "report", "loop", "blocks", "core"},
+    "export": {"export", "core"},
+    "experiments": {"experiments", "report", "export", "loop", "blocks", "core"},
+    "api": {"api", "experiments", "report", "export", "loop", "blocks", "core"},
+    "cli": {"cli", "api", "experiments", "report", "export", "loop", "blocks", "core"},
 }
 
 # Not a layering violation: the catalogue *discovers* the built-in problems (pkgutil over the

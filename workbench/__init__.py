@@ -19,7 +19,8 @@ The public API (stable), in three groups:
   :mod:`workbench.blocks`.
 * **Running**: ``compare`` → ``Comparison`` with one ``MethodRow`` per method,
   ``run_experiment`` → ``ExperimentResult``, ``run_study`` → ``StudyResult``, ``run_sweep`` →
-  ``SweepResult``, ``identify`` → ``IdentificationResult``, ``reproduce``, with the typed options
+  ``SweepResult``, ``identify`` → ``IdentificationResult``, ``reproduce``, ``export`` → ``ExportResult`` (a
+  compiled solve as standalone C), with the typed options
   of every experiment (``experiment_options(name)`` lists them); ``Result``, ``SolveResult``; and
   the functions of :mod:`workbench.api` the command line and the benchmarks are made of (listings,
   reports, sweeps, closed-loop observation, JSON).
@@ -42,8 +43,9 @@ from workbench.experiments.compare.comparison import Comparison, MethodRow
 from workbench.experiments.grid.results import StudyResult, SweepResult
 from workbench.experiments.identification.from_log import IdentificationResult
 from workbench.blocks.identification import IdentificationCost, IdentificationData
-from workbench.api import (IdentifyOptions, check_output_folder, compare, compile_log, experiment_options, identify,
-                           jit_available, list_experiments, list_problems, list_studies, load_sweep, machine_info,
+from workbench.export import ExportResult
+from workbench.api import (IdentifyOptions, check_output_folder, compare, compile_log, experiment_options, export,
+                           identify, jit_available, list_experiments, list_problems, list_studies, load_sweep, machine_info,
                            observe_closed_loops, plan_sweep, render_report, reproduce, run_experiment, run_study,
                            run_sweep, write_json)
 
@@ -75,7 +77,7 @@ __all__ = ["Model", "Parameter", "HorizonProblem", "StaticProblem", "costs", "FO
            "compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options", "list_problems",
            "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report", "plan_sweep",
            "load_sweep", "observe_closed_loops", "machine_info", "jit_available", "compile_log", "write_json",
-           "check_output_folder",
+           "check_output_folder", "export", "ExportResult",
            *_DECLARATIONS, *_MODULES]
 __version__ = "0.1.0"
 

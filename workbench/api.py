@@ -29,7 +29,7 @@ from workbench.experiments.result import ExperimentResult, Result, check_output_
 __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options",
            "list_problems", "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report",
            "plan_sweep", "load_sweep", "observe_closed_loops", "machine_info", "jit_available", "compile_log",
-           "write_json", "check_output_folder"]
+           "write_json", "check_output_folder", "export"]
 
 
 def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
@@ -63,7 +63,8 @@ def _path(value: Any, what: str) -> Path:
 
 def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | None = None,
             methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: bool | None = True, *,
-            feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None) -> Result:
+            feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None,
+            c_timing: bool = False) -> Result:
     """Run every applicable formulation × solver of ``problem`` head to head on one scenario.
 
     problem: a built-in name (``"furuta"``), a path to a problem file, or a ProblemDefinition;
@@ -72,7 +73,9 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     replay (None: the scenario's, 50); jit: JIT-compile every method's functions where a C
     compiler exists (False: every method in CasADi's virtual machine; None: each method's own
     solver options decide); feasibility_tol: the violation below which a step counts as
-    feasible; progress: a progress bar; out: also save the report folder there.
+    feasible; progress: a progress bar; out: also save the report folder there; c_timing: also
+    export every exportable method as standalone C and report its time per solve measured in C
+    (``c_time_median_s``; needs a C compiler).
     Returns a :class:`~workbench.experiments.compare.comparison.Comparison` (``.summary`` is the
     ``--json`` dict, ``.rows`` one :class:`~workbench.report.comparison_text.MethodRow` per
     method, ``.records`` every solve), or, for a problem with a head-to-head of its own
@@ -93,12 +96,20 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
         raise ValueError(f"feasibility_tol: must be a finite number > 0, got {feasibility_tol!r}")
     if out is not None:
         check_output_folder(out)
+    if not isinstance(c_timing, bool):
+        raise ValueError(f"c_timing: expected True or False, got {c_timing!r}")
+    if c_timing:
+        from workbench.export.build import why_not_buildable
+        if why_not_buildable():
+            raise ValueError(f"c_timing: cannot build C here: {why_not_buildable()}")
+        if definition.compare is not None:
+            raise ValueError(f"c_timing: problem {definition.name!r} runs a head-to-head of its own, without exportable methods")
     jit_on = None if jit is None else jit and compiler_available()
     if definition.compare is not None:
         result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on, progress=progress)
     else:
         result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress, jit=jit_on,
-                             feasibility_tol=feasibility_tol)
+                             feasibility_tol=feasibility_tol, c_timing=c_timing)
     if out is not None:
         result.save(out)
     return result
@@ -306,3 +317,42 @@ def write_json(path: "str | os.PathLike", data: Any) -> Path:
     if not os.access(parent, os.W_OK):
         raise ValueError(f"path: the folder {str(parent)!r} is not writable")
     return atomic_write_json(target, data)
+
+
+def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "str | os.PathLike",
+           scenario: str | None = None, *, steps: int | None = None, name: str | None = None, build: bool = True,
+           repeats: int = 1) -> Any:
+    """Export ``method`` of ``problem`` as standalone C into the folder ``out``: ``<name>.h`` (one
+    entry point ``<name>_solve``, sizes, work-space and status macros, the documented input
+    layout), the generated solver with a static work space, ``main.c``, a ``Makefile``,
+    ``instances.csv`` (the scenario's replayed instances with the warm starts the Python solve
+    used), ``python_solutions.csv`` and ``README.md``; with ``build`` (a C compiler and make
+    present) it builds ``out/<name>_example``, runs it on the instances and checks every control,
+    status and iteration count against the Python solve.
+
+    problem: a built-in name, a path to a problem file, or a ProblemDefinition; method: one of its
+    methods ("embedded/riccati-newton", or a name matching exactly one) whose solve is one CasADi
+    Function (newton-compiled, riccati-newton; others raise ValueError with the reason); scenario:
+    its name (None: the default); steps: instances to record (None: the scenario's); name: the C
+    prefix (None: problem_solver); repeats: timed solves per instance in C. Returns an
+    :class:`~workbench.export.ExportResult` (C and Python-side time per solve, the check).
+    """
+    from workbench.experiments.compare.deploy import export_method
+    from workbench.export import check_name
+
+    definition = load_problem(problem)
+    if not isinstance(method, str) or not method.strip():
+        raise ValueError(f"method: expected a method name such as 'embedded/riccati-newton', got {method!r}")
+    if scenario is not None and not isinstance(scenario, str):
+        raise ValueError(f"scenario: expected a name, got {scenario!r}")
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+        raise ValueError(f"steps: must be a positive integer, got {steps!r}")
+    if name is not None:
+        check_name(name)
+    if not isinstance(build, bool):
+        raise ValueError(f"build: expected True or False, got {build!r}")
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise ValueError(f"repeats: must be a positive integer, got {repeats!r}")
+    check_output_folder(out)
+    return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
+                         repeats=repeats)

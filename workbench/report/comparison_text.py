@@ -18,12 +18,15 @@ from typing import Any, Mapping, Sequence
 
 from workbench.report.document import duration, fmt, speed_ratio, us
 
-__all__ = ["MethodRow", "RESULT_KEYS", "REFERENCE_METHOD", "rows_of", "ranking_table", "not_applicable",
+__all__ = ["MethodRow", "C_KEYS", "C_NOTE", "RESULT_KEYS", "REFERENCE_METHOD", "rows_of", "ranking_table", "not_applicable",
            "not_applicable_lines", "verdict_line", "tolerance_lines", "headline", "comparison_text",
            "summary_table", "speed_ratios"]
 
 #: The method every speed-up is stated against.
 REFERENCE_METHOD = "constrained/ipopt"
+
+#: The optional keys of a row timed in C (``compare(..., c_timing=True)``).
+C_KEYS = ("c_time_median_s", "c_time_p95_s", "c_max_control_difference")
 
 #: The keys of a ``--json`` "results" entry, in their order (a contract: scripts read them).
 RESULT_KEYS = ("formulation", "solver", "success_rate", "solve_time_median_s", "solve_time_p95_s",
@@ -45,6 +48,11 @@ class MethodRow:
     build_time_s: symbolic derivation, solver creation and compilation, apart from the solves;
     max_abs_control_median: the median over steps of max |u|. A number that does not exist
     (a method without feasible steps has no gap) is NaN in memory and null in the JSON.
+
+    c_timing: only where the comparison was asked for it (``compare(..., c_timing=True)``), the
+    method exported as standalone C and timed in C on the same instances: {"c_time_median_s",
+    "c_time_p95_s", "c_max_control_difference"} (None values for a method that cannot be
+    exported); None otherwise, and then the row's dicts carry no C keys at all.
     """
 
     method: str
@@ -62,6 +70,7 @@ class MethodRow:
     max_violation: float
     build_time_s: float
     max_abs_control_median: float
+    c_timing: dict[str, float | None] | None = None
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "MethodRow":
@@ -72,8 +81,12 @@ class MethodRow:
         if missing:
             raise ValueError(f"comparison row: {', '.join(missing)} missing or not text in {dict(d)!r}")
         values: dict[str, Any] = {}
+        if any(k in d for k in C_KEYS):
+            values["c_timing"] = {k: None if d.get(k) is None else float(d[k]) for k in C_KEYS}
         for f in dataclasses.fields(cls):
             v = d.get(f.name)
+            if f.name == "c_timing":
+                continue
             if f.name in ("method", "formulation", "solver"):
                 values[f.name] = v
             else:
@@ -84,12 +97,23 @@ class MethodRow:
         return cls(**values)
 
     def as_dict(self) -> dict[str, Any]:
-        """Every field, in order (``summary.json``'s "summary" entry)."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        """Every field, in order (``summary.json``'s "summary" entry), the C timing's keys last
+        where there is one."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "c_timing"}
+        return out | (dict(self.c_timing) if self.c_timing is not None else {})
 
     def result(self) -> dict[str, Any]:
-        """The ``--json`` "results" entry: :data:`RESULT_KEYS`, in that order."""
-        return {k: getattr(self, k) for k in RESULT_KEYS}
+        """The ``--json`` "results" entry: :data:`RESULT_KEYS`, in that order (then the C times,
+        where the comparison measured them)."""
+        out = {k: getattr(self, k) for k in RESULT_KEYS}
+        if self.c_timing is not None:
+            out |= {k: self.c_timing.get(k) for k in ("c_time_median_s", "c_time_p95_s")}
+        return out
+
+    @property
+    def c_time_median_s(self) -> float | None:
+        """The median time per solve measured in C (None: not measured or not exportable)."""
+        return None if self.c_timing is None else self.c_timing.get("c_time_median_s")
 
 
 def rows_of(entries: Sequence[Mapping[str, Any]]) -> list[MethodRow]:
@@ -103,14 +127,19 @@ _COLUMNS = [("method", "{}", 46), ("success", "{:.0%}", 8), ("t_med [µs]", "{:.
 
 
 def ranking_table(rows: Sequence[MethodRow]) -> list[str]:
-    """The ranking table ``workbench compare`` prints: a header, a rule, one line per method."""
-    head = " ".join(f"{c[0]:>{c[2]}}" if i else f"{c[0]:<{c[2]}}" for i, c in enumerate(_COLUMNS))
+    """The ranking table ``workbench compare`` prints: a header, a rule, one line per method (with
+    a ``t_C`` column of the time measured in C where the comparison measured it)."""
+    with_c = any(s.c_timing is not None for s in rows)
+    columns = _COLUMNS[:4] + [("t_C [µs]", "{:.1f}", 9)] + _COLUMNS[4:] if with_c else _COLUMNS
+    head = " ".join(f"{c[0]:>{c[2]}}" if i else f"{c[0]:<{c[2]}}" for i, c in enumerate(columns))
     lines = [head, "-" * len(head)]
     for s in rows:
         vals = [s.method, s.success_rate, s.solve_time_median_s * 1e6, s.solve_time_p95_s * 1e6,
                 s.iterations_median, s.cost_median, s.cost_gap_median, s.max_violation]
+        if with_c:
+            vals.insert(4, None if s.c_time_median_s is None else s.c_time_median_s * 1e6)
         cells = []
-        for i, ((_, form, w), v) in enumerate(zip(_COLUMNS, vals)):
+        for i, ((_, form, w), v) in enumerate(zip(columns, vals)):
             txt = "nan" if v is None or (isinstance(v, float) and not math.isfinite(v)) else form.format(v)
             cells.append(f"{txt:<{w}}" if i == 0 else f"{txt:>{w}}")
         lines.append(" ".join(cells))
@@ -190,16 +219,28 @@ SUMMARY_HEADER = ["method", "success", "median [µs]", "p95 [µs]", "min [µs]",
                   "cost median", "gap median", "gap max", "max violation", "build [s]"]
 
 
+#: The report's note under a summary with a C column.
+C_NOTE = ("C median: the same method exported as standalone C (workbench export), run on the same instances and warm "
+          "starts and timed in C around its entry point — the end-to-end median minus it is the Python-side call "
+          "overhead.")
+
+
 def summary_table(rows: Sequence[MethodRow], own_time: Mapping[str, bool]) -> tuple[list[str], list[list[str]]]:
     """(header, cells) of the report's per-method summary; ``own_time``: method → whether its
     solver reports a time of its own (else that column says so instead of repeating the
-    end-to-end time)."""
-    cells = [[s.method, fmt(s.success_rate, "{:.0%}"), us(s.solve_time_median_s), us(s.solve_time_p95_s),
-              us(s.solve_time_min_s), us(s.solver_time_median_s) if own_time.get(s.method, True) else "= end-to-end*",
-              fmt(s.iterations_median, "{:.0f}"), fmt(s.cost_median, "{:.6g}"), fmt(s.cost_gap_median, "{:.2g}"),
-              fmt(s.cost_gap_max, "{:.2g}"), fmt(s.max_violation, "{:.2g}"), fmt(s.build_time_s, "{:.2f}")]
-             for s in rows]
-    return list(SUMMARY_HEADER), cells
+    end-to-end time); a "C median" column where the comparison timed the methods in C."""
+    with_c = any(s.c_timing is not None for s in rows)
+    cells = []
+    for s in rows:
+        row = [s.method, fmt(s.success_rate, "{:.0%}"), us(s.solve_time_median_s), us(s.solve_time_p95_s),
+               us(s.solve_time_min_s), us(s.solver_time_median_s) if own_time.get(s.method, True) else "= end-to-end*"]
+        if with_c:
+            row.append(us(s.c_time_median_s) if s.c_time_median_s is not None else "not exportable")
+        cells.append(row + [fmt(s.iterations_median, "{:.0f}"), fmt(s.cost_median, "{:.6g}"),
+                            fmt(s.cost_gap_median, "{:.2g}"), fmt(s.cost_gap_max, "{:.2g}"),
+                            fmt(s.max_violation, "{:.2g}"), fmt(s.build_time_s, "{:.2f}")])
+    header = SUMMARY_HEADER[:6] + (["C median [µs]"] if with_c else []) + SUMMARY_HEADER[6:]
+    return header, cells
 
 
 def speed_ratios(rows: Sequence[MethodRow]) -> list[str]:

@@ -37,10 +37,11 @@ from workbench.core.formulations import FORMULATIONS, build_nlp
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core.io import atomic_write_json, atomic_write_text
 from workbench.core.solvers import SOLVERS, prepared
+from workbench.export import c_timing as time_in_c, exportable
 from workbench.experiments.result import Result
 from workbench.experiments.compare.verdict import comparison_verdict
-from workbench.report.comparison_text import (MethodRow, comparison_text, not_applicable_lines, ranking_table,
-                                              tolerance_lines, verdict_line)
+from workbench.report.comparison_text import (C_KEYS, MethodRow, comparison_text, not_applicable_lines,
+                                              ranking_table, tolerance_lines, verdict_line)
 from workbench.loop.warmstart import shift as _shift  # the receding horizon's warm start, written once
 
 __all__ = ["Comparison", "MethodRow", "Runner", "compare", "default_methods", "select_methods", "replay_instances"]
@@ -111,13 +112,15 @@ class Comparison(Result):
 @dataclass
 class Runner:
     """One method ready to solve: its Method, NLP and prepared solve, the build time (symbolic
-    derivation, solver creation, compilation) and its last controls U (the next warm start)."""
+    derivation, solver creation, compilation), its last controls U (the next warm start) and, for
+    a comparison timed in C, its ((p, w0), result) solves."""
 
     method: Method
     nlp: Any
     run: Callable[[np.ndarray, np.ndarray], Any]
     build_time: float
     U: np.ndarray | None = None
+    solves: list = field(default_factory=list)
 
 
 def default_methods() -> list[Method]:
@@ -180,11 +183,15 @@ def replay_instances(problem: HorizonProblem, scenario: Scenario, steps: int) ->
 
 def compare(definition: ProblemDefinition, scenario: str | None = None, methods: Sequence[str] | None = None,
             steps: int | None = None, repeats: int = 20, feasibility_tol: float = FEASIBILITY_TOL,
-            progress: bool = True, jit: bool | None = None) -> Comparison:
+            progress: bool = True, jit: bool | None = None, c_timing: bool = False) -> Comparison:
     """Run every applicable method of ``definition`` on one scenario, interleaved step by step.
 
     ``jit`` (True/False) sets JIT compilation for *every* method whose solver offers it, so no
     method is compared compiled against another interpreted; None keeps the methods' own options.
+    ``c_timing``: also export every exportable method of a horizon problem as standalone C
+    (:mod:`workbench.export`), run it on the same instances and warm starts and add its time per
+    solve measured in C (``c_time_median_s``, ``c_time_p95_s``, ``c_max_control_difference``; None
+    for the other methods) to the rows — without it the rows are unchanged.
     """
     scen = definition.scenario(scenario)
     problem = build_scenario(definition, scen)
@@ -230,6 +237,8 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
             else:
                 w0 = nlp.default_guess(p)
             res = r.run(w0, p)
+            if c_timing:
+                r.solves.append(((p, w0), res))
             if horizon:
                 r.U = res.u
                 traj.append({"method": r.method.name, "step": k, "t": scen.t0 + (k + 1) * problem.dt,
@@ -250,6 +259,8 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         trajectories = pd.DataFrame()
     records = add_cost_gaps(records, feasibility_tol)
     summary = summarise(records, runners)
+    if c_timing:
+        add_c_times(summary, runners, definition.name, scen.name, horizon)
     config = {
         "problem": definition.name, "scenario": scen.name, "scenario_description": scen.description,
         "scenario_notes": scen.notes,
@@ -262,7 +273,24 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         "not_applicable": skipped,
         "machine": machine_info(),
     }
+    if c_timing:
+        config["c_timing"] = True
     return Comparison.of(config, records, summary, skipped, trajectories)
+
+
+def add_c_times(rows: list[MethodRow], runners: Sequence[Runner], problem: str, scenario: str, horizon: bool) -> None:
+    """The C time per solve of every exportable method (its solves exported, built and run on the
+    same instances and warm starts) into each row's ``c_timing``; None values for the others."""
+    for row, r in zip(rows, runners):
+        row.c_timing = dict.fromkeys(C_KEYS)
+        m = r.method
+        if not horizon or not exportable(m.solver)[0] or not r.solves:
+            continue
+        instances, results = zip(*r.solves)
+        res = time_in_c(r.nlp, m.solver, dict(m.solver_options), list(instances), list(results), method=m.name,
+                       problem=problem, scenario=scenario)
+        row.c_timing = {"c_time_median_s": res.c_time_median_s, "c_time_p95_s": res.c_time_p95_s,
+                        "c_max_control_difference": res.max_control_difference}
 
 
 def _solver_opts(runner: Runner) -> dict:

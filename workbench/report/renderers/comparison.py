@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.report.comparison_text import not_applicable, rows_of, speed_ratios, summary_table, verdict_line
+from workbench.report.comparison_text import C_NOTE, not_applicable, rows_of, speed_ratios, summary_table, verdict_line
 from workbench.report.document import TOLERANCE_KEYS, Document, fmt, machine_table, read_config, read_json, timing_table, us
 from workbench.report.renderers.registry import register_renderer
 from workbench.report.figures.compare import cost_violation_figure, timing_figure, trajectory_figure
@@ -49,6 +49,8 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     own = dict(zip(tt["method"], tt["solver_reports_own_time"]))
     doc.heading("Summary")
     doc.table(*summary_table(rows, own))
+    if any(r.c_timing is not None for r in rows):  # compare(..., c_timing=True)
+        doc.para(C_NOTE)
     verdict = verdict_line(saved.get("verdict"), rows)
     if verdict:
         doc.para(verdict[0].upper() + verdict[1:])
