@@ -146,7 +146,7 @@ def test_grid_union_and_method_expansion():
 
 
 def test_serial_processes_and_dask_give_the_same_results(tmp_path, cart):
-    spec = load_spec(f"[sweep]\nname='e'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 6]\n")
+    spec = load_spec(f"[sweep]\nname='e'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 6]\n", [cart])
     a = run_sweep(spec, out=tmp_path / "serial", serial=True, progress=False, report=False)
     b = run_sweep(spec, out=tmp_path / "processes", workers=2, progress=False, report=False)
     c = run_sweep(spec, out=tmp_path / "dask", workers=2, executor="dask", progress=False, report=False)
@@ -174,20 +174,21 @@ def test_serial_processes_and_dask_give_the_same_results(tmp_path, cart):
 
 
 def test_interrupted_sweep_resumes_every_run_exactly_once(tmp_path, cart):
-    spec = load_spec(f"[sweep]\nname='r'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 6]\n")
-    first = run_sweep(spec, out=tmp_path, serial=True, progress=False, stop_after=3, report=False)
+    spec = load_spec(f"[sweep]\nname='r'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 6]\n", [cart])
+    out = tmp_path / "o"
+    first = run_sweep(spec, out=out, serial=True, progress=False, stop_after=3, report=False)
     assert first.computed == 3
-    before = _files(tmp_path)
-    index = json.loads((tmp_path / "index.json").read_text())
+    before = _files(out)
+    index = json.loads((out / "index.json").read_text())
     assert index["finished"] == 3 and index["total"] == 4
     seen = []
-    second = run_sweep(spec, out=tmp_path, workers=2, progress=False, on_result=lambda r: seen.append(r["id"]),
+    second = run_sweep(spec, out=out, workers=2, progress=False, on_result=lambda r: seen.append(r["id"]),
                        report=False)
     assert (second.skipped, second.computed) == (3, 1)
-    after = _files(tmp_path)
+    after = _files(out)
     assert len(after) == 4 and all(after[k] == v for k, v in before.items())  # nothing recomputed
     assert seen == [i for i in map(run_id, spec.runs) if f"{i}.json" not in before]
-    third = run_sweep(spec, out=tmp_path, serial=True, progress=False, report=False)
+    third = run_sweep(spec, out=out, serial=True, progress=False, report=False)
     assert (third.skipped, third.computed) == (4, 0)
 
 
@@ -197,7 +198,8 @@ def test_sweep_killed_with_sigkill_leaves_no_worker_and_resumes(tmp_path, cart, 
     sweep = tmp_path / "s.toml"
     sweep.write_text(f"[sweep]\nname='k'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 5, 6]\n")
     out = tmp_path / "out"
-    proc = subprocess.Popen(_cli("sweep", str(sweep), "--workers", "2", "--quiet", "--out", str(out)),
+    proc = subprocess.Popen(_cli("sweep", str(sweep), "--workers", "2", "--quiet", "--out", str(out),
+                                 "--problem-file", str(cart)),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "CART_SLEEP": "0.4"})
     try:
         deadline = time.time() + 60
@@ -212,7 +214,7 @@ def test_sweep_killed_with_sigkill_leaves_no_worker_and_resumes(tmp_path, cart, 
     assert 1 <= len(before) < 6, "the sweep was not interrupted midway"
     for rec in map(json.loads, before.values()):
         assert rec["status"] == "ok"  # complete files only
-    res = run_sweep(load_spec(sweep), out=out, serial=True, progress=False, report=False)
+    res = run_sweep(load_spec(sweep, [cart]), out=out, serial=True, progress=False, report=False)
     assert res.skipped == len(before) and res.computed == 6 - len(before)
     after = _files(out)
     assert len(after) == 6 and all(after[k] == v for k, v in before.items())
@@ -238,7 +240,7 @@ def test_a_run_that_raises_is_stored_as_error_and_retried_on_request(tmp_path):
                                     methods=[Method("embedded", "gradient-newton")])
     '''))
     text = f"[sweep]\nname='f'\n[grid]\nproblem=['{prob}']\nhorizon=[4, 5]\n"
-    spec = load_spec(text)
+    spec = load_spec(text, [prob])  # a problem file only when given explicitly
     os.environ["FLAKY_FAIL"] = "1"
     try:
         res = run_sweep(spec, out=tmp_path / "o", serial=True, progress=False)
@@ -280,7 +282,7 @@ def test_a_killed_worker_loses_nothing_and_an_existing_scheduler_is_used(tmp_pat
         PROBLEM = ProblemDefinition("cart", "a cart", {{"default": Scenario("default", "ramp", build, steps=2)}},
                                     methods=[Method("embedded", "gradient-newton"), Method("constrained", "ipopt")])
     '''))
-    spec = load_spec(f"[sweep]\nname='k'\njit=false\n[grid]\nproblem=['{prob}']\nhorizon=[4, 5, 6]\n")
+    spec = load_spec(f"[sweep]\nname='k'\njit=false\n[grid]\nproblem=['{prob}']\nhorizon=[4, 5, 6]\n", [prob])
     os.environ["SWEEP_KILL"] = str(os.getpid())  # any process but this driver dies once
     try:
         res = run_sweep(spec, out=tmp_path / "o", workers=2, progress=False, report=False)
@@ -335,7 +337,8 @@ def test_ctrl_c_stops_within_two_seconds_and_resumes(tmp_path, cart):
     sweep = tmp_path / "s.toml"
     sweep.write_text(f"[sweep]\nname='c'\njit=false\n[grid]\nproblem=['{cart}']\nhorizon=[4, 5, 6]\n")
     out = tmp_path / "out"
-    proc = subprocess.Popen(_cli("sweep", str(sweep), "--workers", "2", "--quiet", "--out", str(out)),
+    proc = subprocess.Popen(_cli("sweep", str(sweep), "--workers", "2", "--quiet", "--out", str(out),
+                                 "--problem-file", str(cart)),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
                             preexec_fn=_as_from_a_terminal,
                             env={**os.environ, "CART_SLEEP": "0.4"})
@@ -355,7 +358,7 @@ def test_ctrl_c_stops_within_two_seconds_and_resumes(tmp_path, cart):
         "(finished runs are not recomputed)"]
     index = json.loads((out / "index.json").read_text())
     assert index["finished"] == len(before) and index["total"] == 6
-    res = run_sweep(load_spec(sweep), out=out, workers=2, progress=False, report=False)
+    res = run_sweep(load_spec(sweep, [cart]), out=out, workers=2, progress=False, report=False)
     assert res.skipped == len(before) and res.computed == 6 - len(before)
     after = _files(out)
     assert len(after) == 6 and all(after[k] == v for k, v in before.items())

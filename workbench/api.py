@@ -8,7 +8,12 @@
     res.summary, res.log, res.figures                            # -> ExperimentResult
     res.save("results/far")                                      # log, config, figures, report
 
-Every function checks its arguments before computing (a ``ValueError`` naming the argument);
+Every function checks its arguments before computing (a ``ValueError`` naming the argument),
+and the sizes of the run against what the machine holds (refused past a limit unless
+``force=True``: :mod:`workbench.experiments.budget`); a results folder ``out`` is new or empty,
+or replaced whole with ``overwrite=True``, and held by one run at a time
+(:mod:`workbench.experiments.folders`); Ctrl-C ends any of them as a KeyboardInterrupt, with
+nothing of the interrupted step stored (:mod:`workbench.core.interrupt`);
 options of an experiment are the fields of its options dataclass
 (``wb.experiment_options("furuta-adaptive-rhc")`` lists them with their documentation), given
 as keywords or as one typed instance (``options=``). The command line (:mod:`workbench.cli`) and
@@ -21,10 +26,12 @@ import os
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
+from workbench.core.interrupt import interruptible
+from workbench.experiments.folders import check_output_folder, claim_folder
 from workbench.experiments.identification.from_log import IdentificationResult, IdentifyOptions
 from workbench.experiments.options import Options
 from workbench.experiments.problems import ProblemDefinition, find_experiment, load_problem
-from workbench.experiments.result import ExperimentResult, Result, check_output_folder
+from workbench.experiments.result import ExperimentResult, Result
 
 __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options",
            "list_problems", "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report",
@@ -56,15 +63,31 @@ def _typed(cls: type[Options], options: Any, values: Mapping[str, Any], what: st
 
 
 def _path(value: Any, what: str) -> Path:
-    if not isinstance(value, (str, os.PathLike)) or not os.fspath(value):
+    if not isinstance(value, (str, os.PathLike)) or not os.fspath(value).strip():
         raise ValueError(f"{what}: expected a path, got {value!r}")
     return Path(value)
 
 
+def _flag(value: Any, what: str) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"{what}: expected True or False, got {value!r}")
+    return value
+
+
+def _out(out: Any, overwrite: Any, owner: tuple[str, str] | None = None) -> Path | None:
+    """``out`` checked and made absolute (a problem file that changes the working directory moves
+    nothing), or None."""
+    _flag(overwrite, "overwrite")
+    if out is None:
+        return None
+    return check_output_folder(out, overwrite=overwrite, owner=owner).absolute()
+
+
+@interruptible
 def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | None = None,
             methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: bool | None = True, *,
             feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None,
-            c_timing: bool = False) -> Result:
+            c_timing: bool = False, overwrite: bool = False, force: bool = False) -> Result:
     """Run every applicable formulation × solver of ``problem`` head to head on one scenario.
 
     problem: a built-in name (``"furuta"``), a path to a problem file, or a ProblemDefinition;
@@ -75,7 +98,8 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     solver options decide); feasibility_tol: the violation below which a step counts as
     feasible; progress: a progress bar; out: also save the report folder there; c_timing: also
     export every exportable method as standalone C and report its time per solve measured in C
-    (``c_time_median_s``; needs a C compiler).
+    (``c_time_median_s``; needs a C compiler); overwrite: replace a folder ``out`` that holds
+    files (else refused); force: run sizes past what the machine holds.
     Returns a :class:`~workbench.experiments.compare.comparison.Comparison` (``.summary`` is the
     ``--json`` dict, ``.rows`` one :class:`~workbench.report.comparison_text.MethodRow` per
     method, ``.records`` every solve), or, for a problem with a head-to-head of its own
@@ -84,39 +108,53 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     from workbench.core.fastcall import compiler_available
     from workbench.experiments.compare.comparison import compare as run_compare
 
-    definition = load_problem(problem)
-    if scenario is not None and not isinstance(scenario, str):
+    out = _out(out, overwrite)  # before the problem file is loaded: it cannot move the folder
+    _flag(force, "force")
+    if scenario is not None and (not isinstance(scenario, str) or not scenario.strip()):
         raise ValueError(f"scenario: expected a name, got {scenario!r}")
     names = _methods(methods)
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
     if jit is not None and not isinstance(jit, bool):
         raise ValueError(f"jit: expected True, False or None, got {jit!r}")
-    if not (isinstance(feasibility_tol, (int, float)) and math.isfinite(feasibility_tol) and feasibility_tol > 0):
+    if isinstance(feasibility_tol, bool) or not (isinstance(feasibility_tol, (int, float))
+                                                 and math.isfinite(feasibility_tol) and feasibility_tol > 0):
         raise ValueError(f"feasibility_tol: must be a finite number > 0, got {feasibility_tol!r}")
-    if out is not None:
-        check_output_folder(out)
-    if not isinstance(c_timing, bool):
-        raise ValueError(f"c_timing: expected True or False, got {c_timing!r}")
+    _flag(c_timing, "c_timing")
+    definition = load_problem(problem)
     if c_timing:
         from workbench.export.build import why_not_buildable
         if why_not_buildable():
             raise ValueError(f"c_timing: cannot build C here: {why_not_buildable()}")
         if definition.compare is not None:
             raise ValueError(f"c_timing: problem {definition.name!r} runs a head-to-head of its own, without exportable methods")
+    if definition.compare is not None and feasibility_tol != 1e-6:
+        raise ValueError(f"feasibility_tol: problem {definition.name!r} runs a head-to-head of its own, which has no "
+                         "feasibility tolerance to set")
     jit_on = None if jit is None else jit and compiler_available()
-    if definition.compare is not None:
-        result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on, progress=progress)
-    else:
-        result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress, jit=jit_on,
-                             feasibility_tol=feasibility_tol, c_timing=c_timing)
-    if out is not None:
-        result.save(out)
+    with claim_folder(out, overwrite=overwrite) if out is not None else _nothing():
+        if definition.compare is not None:
+            from workbench.experiments.budget import check_resources, estimate_compare
+            check_resources(estimate_compare(f"compare {definition.name}", int(steps or 1), len(names or [1, 2, 3])),
+                            force)
+            result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on, progress=progress)
+        else:
+            result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress,
+                                 jit=jit_on, feasibility_tol=feasibility_tol, c_timing=c_timing, force=force)
+        if out is not None:
+            result.save(out, overwrite=overwrite)
     return result
 
 
+def _nothing():
+    import contextlib
+    return contextlib.nullcontext()
+
+
+@interruptible
 def run_experiment(name: str, options: Options | None = None, *, out: "str | os.PathLike | None" = None,
-                   progress: bool = True, figures: bool = True, **values: Any) -> ExperimentResult:
+                   progress: bool = True, figures: bool = True, overwrite: bool = False, force: bool = False,
+                   **values: Any) -> ExperimentResult:
     """Run the experiment ``name`` (``workbench list`` shows them).
 
     options: its options as one instance of its options dataclass
@@ -124,14 +162,21 @@ def run_experiment(name: str, options: Options | None = None, *, out: "str | os.
     instead (an unknown name is a ValueError that lists the known ones; values are checked
     before anything runs); out: save the result folder there (log, configuration, figures,
     report; also the work folder of a resumable run inside); progress: progress bars; figures:
-    make the thesis' figures. Returns an :class:`~workbench.experiments.result.ExperimentResult`
-    whose ``summary`` is exactly the JSON of ``workbench simulate NAME --json``.
+    make the thesis' figures; overwrite: replace a folder ``out`` that holds another run's files
+    (else refused; an experiment that resumes in its folder — one running a study — resumes in a
+    folder of its own); force: run sizes past what the machine holds. Returns an
+    :class:`~workbench.experiments.result.ExperimentResult` whose ``summary`` is exactly the JSON
+    of ``workbench simulate NAME --json``.
     """
     from workbench.experiments.run import run_named_experiment
 
     experiment = find_experiment(name)
+    owner = ("experiment", experiment.name) if experiment.resumes else None
+    out = _out(out, overwrite, owner)
+    _flag(force, "force")
     typed = _typed(experiment.options, options, values, f"experiment {experiment.name!r}")
-    return run_named_experiment(name, out=out, progress=progress, figures=figures, typed=typed, **values)
+    return run_named_experiment(name, out=out, progress=_flag(progress, "progress"), figures=_flag(figures, "figures"),
+                                typed=typed, overwrite=overwrite, force=force, **values)
 
 
 def experiment_options(name: str) -> str:
@@ -160,8 +205,9 @@ def list_studies() -> dict[str, Any]:
     return dict(sorted(all_studies().items()))
 
 
+@interruptible
 def run_study(name: str, options: Options | None = None, *, out: "str | os.PathLike | None" = None,
-              progress: bool = True, **values: Any) -> Result:
+              progress: bool = True, overwrite: bool = False, force: bool = False, **values: Any) -> Result:
     """Run (or resume) the grid study ``name`` (``workbench list`` shows them) in ``out``
     (default results/study-NAME): every finished case is stored at once, so a second call
     recomputes nothing that finished. options: one instance of the study's options dataclass
@@ -169,17 +215,23 @@ def run_study(name: str, options: Options | None = None, *, out: "str | os.PathL
     conditions, seeds, workers, fresh and its case options); progress: a progress bar. Returns a
     :class:`~workbench.experiments.grid.results.StudyResult` whose summary is the study.json
     dict. Ctrl-C stops it at once: a :class:`~workbench.experiments.grid.runner.GridInterrupted`
-    (a KeyboardInterrupt) says how to resume."""
+    (a KeyboardInterrupt) says how to resume. The folder is the study's own: a folder of another
+    run is refused unless ``overwrite`` (replaced whole); force: run sizes past what the
+    machine holds."""
     from workbench.experiments.grid.study import find_study
     from workbench.experiments.run import run_named_study
 
     study = find_study(name)
+    out = _out(out, overwrite, ("study", study.name))
+    _flag(force, "force")
     typed = _typed(study.options, options, values, f"study {study.name!r}")
-    return run_named_study(name, out=out, progress=progress, typed=typed, **values)
+    return run_named_study(name, out=out, progress=_flag(progress, "progress"), typed=typed, overwrite=overwrite,
+                           force=force, **values)
 
 
+@interruptible
 def identify(model: str, log: "str | os.PathLike", options: IdentifyOptions | None = None, *, progress: bool = True,
-             **values: Any) -> IdentificationResult:
+             force: bool = False, **values: Any) -> IdentificationResult:
     """Identify ``model``'s parameters (an identifiable model: robot3, vdp) from the visited
     points of a saved run's ``log`` (a run folder or a .nc/.npz log) by the thesis' PSO (5.2)
     and, optionally, the library baselines (``workbench identify``). options: an
@@ -189,16 +241,21 @@ def identify(model: str, log: "str | os.PathLike", options: IdentifyOptions | No
     is exactly the JSON of ``workbench identify --json``."""
     from workbench.experiments.identification.from_log import identify_from_log
 
-    if not isinstance(model, str) or not model:
+    from workbench.experiments.budget import check_resources, estimate_options
+
+    if not isinstance(model, str) or not model.strip():
         raise ValueError(f"model: expected the name of an identifiable model, got {model!r}")
     path = _path(log, "log")
     typed = _typed(IdentifyOptions, options, values, "identify")
-    return identify_from_log(model, path, progress=progress, **(typed.to_dict() if typed is not None else values))
+    opts = typed if typed is not None else IdentifyOptions.create(values)
+    check_resources(estimate_options(opts, f"identify {model}"), _flag(force, "force"))
+    return identify_from_log(model, path, progress=_flag(progress, "progress"), **opts.to_dict())
 
 
 def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: str | None = None,
               workers: int | None = None, serial: bool = False, progress: bool = True,
-              retry_failed: bool = False, executor: str | None = None, report: bool = True) -> Result:
+              retry_failed: bool = False, executor: str | None = None, report: bool = True,
+              problem_files: "Sequence[str | os.PathLike]" = (), overwrite: bool = False, force: bool = False) -> Result:
     """Run (or resume) a sweep: ``spec`` is a path to a sweep file (TOML), its text, a mapping
     or a loaded spec (:func:`plan_sweep` ``.spec``). Every finished run is stored at once under
     OUT/runs, so a second call recomputes nothing that finished. out: its folder (None: the
@@ -207,29 +264,45 @@ def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: s
     serial: in this process; executor: "serial" | "processes" | "dask" (None: dask on a
     scheduler, else processes; dask without a scheduler starts a LocalCluster); progress: a
     progress bar; retry_failed: rerun the runs stored with status "error"; report: render the
-    sweep's report once every run finished. Ctrl-C returns at once with ``interrupted`` set.
-    Returns a :class:`~workbench.experiments.grid.results.SweepResult` (folder, runs done,
-    computed, errors); :func:`load_sweep` reads the results as one table."""
+    sweep's report once every run finished; problem_files: problem files (paths) the sweep may
+    name — a sweep file names registered problems only, a file only when it is given here (by
+    its path or its problem's name); overwrite: replace a folder of another run (a folder of the
+    same sweep is resumed); force: run sizes past what the machine holds. Ctrl-C returns at once
+    with ``interrupted`` set. Returns a :class:`~workbench.experiments.grid.results.SweepResult`
+    (folder, runs done, computed, errors); :func:`load_sweep` reads the results as one table."""
     from workbench.experiments.grid.sweep import run_sweep as run_grid
 
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers: must be a positive integer, got {workers!r}")
-    if out is not None:
-        check_output_folder(out)
+    for value, what in ((serial, "serial"), (progress, "progress"), (retry_failed, "retry_failed"),
+                        (report, "report"), (force, "force")):
+        _flag(value, what)
+    out = _out(out, overwrite)
     return run_grid(spec, out=out, scheduler=scheduler, workers=workers, serial=serial, progress=progress,
-                    retry_failed=retry_failed, executor=executor, report=bool(report))
+                    retry_failed=retry_failed, executor=executor, report=report,
+                    problem_files=_problem_files(problem_files), overwrite=overwrite, force=force)
 
 
-def plan_sweep(spec: Any, out: "str | os.PathLike | None" = None) -> Any:
+def _problem_files(files: Any) -> tuple[str, ...]:
+    if isinstance(files, (str, os.PathLike)):
+        files = [files]
+    if not isinstance(files, (list, tuple)):
+        raise ValueError(f"problem_files: expected a list of paths to problem files, got {files!r}")
+    return tuple(str(_path(f, "problem_files")) for f in files)
+
+
+def plan_sweep(spec: Any, out: "str | os.PathLike | None" = None, *,
+               problem_files: "Sequence[str | os.PathLike]" = ()) -> Any:
     """A sweep before it runs (``workbench sweep --dry-run``): ``spec`` as for :func:`run_sweep`
     (parsed and checked here, nothing runs); out: its folder (None: the file's ``[sweep] out``,
-    else results/sweep-NAME). Returns a :class:`~workbench.experiments.grid.sweep.SweepPlan`:
-    ``.spec`` (name, kind, runs), ``.folder``, and ``.runs()`` → (id, run, already stored) per run."""
+    else results/sweep-NAME); problem_files: as for :func:`run_sweep`. Returns a
+    :class:`~workbench.experiments.grid.sweep.SweepPlan`: ``.spec`` (name, kind, runs),
+    ``.folder``, and ``.runs()`` → (id, run, already stored: a readable run record) per run."""
     from workbench.experiments.grid.sweep import plan_sweep as plan
 
     if out is not None:
-        check_output_folder(out)
-    return plan(spec, out)
+        _path(out, "out")
+    return plan(spec, out, problem_files=_problem_files(problem_files))
 
 
 def load_sweep(folder: "str | os.PathLike", level: str = "run") -> Any:
@@ -248,20 +321,22 @@ def render_report(folder: "str | os.PathLike") -> Path:
     return render(_path(folder, "folder"))
 
 
+@interruptible
 def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *, progress: bool = True,
-              out: "str | os.PathLike | None" = None) -> Result:
+              out: "str | os.PathLike | None" = None, overwrite: bool = False) -> Result:
     """Every claim the thesis makes about its experiments against what the workbench measures:
     ``summary["rows"]`` = [{"experiment", "claim", "thesis", "ours", "verdict", "reading",
     "command"}], verdict ∈ {"holds", "fails", "depends on reading"}. size: "tiny" | "quick"
     (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names (None: all);
-    progress: a progress bar; out: also save the result folder (with its report) there."""
+    progress: a progress bar; out: also save the result folder (with its report) there;
+    overwrite: replace a folder ``out`` that holds files (else refused)."""
     from workbench.experiments.thesis.reproduce import reproduce as run_claims
 
-    if out is not None:
-        check_output_folder(out)
-    result = run_claims(size, only, progress=progress)
-    if out is not None:
-        result.save(out)
+    out = _out(out, overwrite)
+    with claim_folder(out, overwrite=overwrite) if out is not None else _nothing():
+        result = run_claims(size, only, progress=_flag(progress, "progress"))
+        if out is not None:
+            result.save(out, overwrite=overwrite)
     return result
 
 
@@ -319,9 +394,10 @@ def write_json(path: "str | os.PathLike", data: Any) -> Path:
     return atomic_write_json(target, data)
 
 
+@interruptible
 def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "str | os.PathLike",
            scenario: str | None = None, *, steps: int | None = None, name: str | None = None, build: bool = True,
-           repeats: int = 1) -> Any:
+           repeats: int = 1, overwrite: bool = False) -> Any:
     """Export ``method`` of ``problem`` as standalone C into the folder ``out``: ``<name>.h`` (one
     entry point ``<name>_solve``, sizes, work-space and status macros, the documented input
     layout), the generated solver with a static work space, ``main.c``, a ``Makefile``,
@@ -334,12 +410,17 @@ def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "
     methods ("embedded/riccati-newton", or a name matching exactly one) whose solve is one CasADi
     Function (newton-compiled, riccati-newton; others raise ValueError with the reason); scenario:
     its name (None: the default); steps: instances to record (None: the scenario's); name: the C
-    prefix (None: problem_solver); repeats: timed solves per instance in C. Returns an
+    prefix (None: problem_solver); repeats: timed solves per instance in C; overwrite: replace a
+    folder ``out`` that holds files (else refused). Returns an
     :class:`~workbench.export.ExportResult` (C and Python-side time per solve, the check).
     """
     from workbench.experiments.compare.deploy import export_method
+    from workbench.experiments.folders import replace_contents
     from workbench.export import check_name
 
+    if out is None:
+        raise ValueError("out: expected a folder path, got None")
+    out = _out(out, overwrite)
     definition = load_problem(problem)
     if not isinstance(method, str) or not method.strip():
         raise ValueError(f"method: expected a method name such as 'embedded/riccati-newton', got {method!r}")
@@ -353,6 +434,7 @@ def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "
         raise ValueError(f"build: expected True or False, got {build!r}")
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
         raise ValueError(f"repeats: must be a positive integer, got {repeats!r}")
-    check_output_folder(out)
-    return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
-                         repeats=repeats)
+    with claim_folder(out, overwrite=overwrite):
+        replace_contents(out)  # an export writes (and builds) in its folder: it starts empty
+        return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
+                             repeats=repeats)

@@ -4,19 +4,19 @@ from __future__ import annotations
 import argparse
 import time
 
-from workbench.cli.common import add_output_arguments, check_paths, finish
+from workbench.cli.common import add_output_arguments, check_paths, finish, human
 
 
 def run(args: argparse.Namespace) -> int:
     from workbench.api import compare
 
-    check_paths(args)
+    out = check_paths(args, f"compare-{args.problem}")  # before the problem file is loaded
     t0 = time.perf_counter()
     result = compare(args.problem, scenario=args.scenario, methods=args.methods, steps=args.steps, jit=args.jit,
-                     progress=not args.quiet, c_timing=args.c_timing)
-    name = f"compare-{result.summary.get('problem', args.problem)}"
-    finish(result, args, name)
-    print(f"wall time {time.perf_counter() - t0:.1f} s")
+                     progress=not args.quiet, c_timing=args.c_timing, out=out, overwrite=args.overwrite,
+                     force=args.force)
+    finish(result, args, "compare", saved=out)
+    print(f"wall time {time.perf_counter() - t0:.1f} s", file=human(args))
     return 0
 
 

@@ -7,8 +7,11 @@ import argparse
 def run(args: argparse.Namespace) -> int:
     from workbench.api import export
 
-    result = export(args.problem, args.method, args.out, scenario=args.scenario, steps=args.steps, name=args.name,
-                    build=not args.no_build, repeats=args.repeats)
+    from workbench.api import check_output_folder
+
+    out = check_output_folder(args.out, "--out", overwrite=args.overwrite).absolute()  # before the problem file loads
+    result = export(args.problem, args.method, out, scenario=args.scenario, steps=args.steps, name=args.name,
+                    build=not args.no_build, repeats=args.repeats, overwrite=args.overwrite)
     print(result.text())
     return 0 if result.matches or not result.built else 1
 
@@ -31,4 +34,6 @@ def register(subparsers) -> None:
     p.add_argument("--name", default=None, help="C prefix of every exported symbol (default: PROBLEM_SOLVER)")
     p.add_argument("--repeats", type=int, default=1, metavar="R", help="timed C solves per instance (default 1)")
     p.add_argument("--no-build", action="store_true", help="write the folder only (no make, no check)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing, non-empty folder DIR whole "
+                   "(without it such a folder is refused)")
     p.set_defaults(func=run)

@@ -9,20 +9,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from workbench.cli.common import check_json_path, plain
+from workbench.cli.common import add_json_argument, check_json_path, emit_json, human, plain
 from workbench.cli.options import HelpFormatter, add_options, options_from_namespace
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.api import IdentifyOptions, identify, write_json
+    from workbench.api import IdentifyOptions, identify
 
-    check_json_path(args.json)
+    args.json = check_json_path(args.json)
     options = options_from_namespace(IdentifyOptions, args)
-    result = identify(args.model, args.log, options, progress=not args.quiet)
-    print(result.text())
-    if args.json:
-        write_json(args.json, result.summary)
-        print(f"json: {args.json}")
+    result = identify(args.model, args.log, options, progress=not args.quiet, force=args.force)
+    print(result.text(), file=human(args))
+    emit_json(args, result.summary, "json:")
     return 0
 
 
@@ -34,6 +32,7 @@ def register(subparsers) -> None:
     p.add_argument("model", help="identifiable model: robot3, vdp")
     p.add_argument("--log", required=True, type=Path, help="run folder or log file (.nc / .npz)")
     add_options(p, IdentifyOptions, "identification options")
-    p.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the summary JSON here")
+    add_json_argument(p, "write the summary JSON here (- : standard output)")
+    p.add_argument("--force", action="store_true", help="run even where the sizes exceed what this machine holds")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

@@ -5,18 +5,18 @@ from __future__ import annotations
 import argparse
 import time
 
-from workbench.cli.common import add_output_arguments, check_paths, finish, plain
+from workbench.cli.common import add_output_arguments, check_paths, finish, human, plain
 
 
 def run(args: argparse.Namespace) -> int:
     from workbench.api import reproduce
 
-    check_paths(args)
+    out = check_paths(args, f"reproduce-{args.size}")
     t0 = time.perf_counter()
     only = [n.strip() for n in args.only.split(",")] if args.only is not None else None
-    result = reproduce(args.size, only, progress=not args.quiet)
-    finish(result, args, f"reproduce-{args.size}")
-    print(f"wall time {time.perf_counter() - t0:.0f} s")
+    result = reproduce(args.size, only, progress=not args.quiet, out=out, overwrite=args.overwrite)
+    finish(result, args, "reproduce", saved=out)
+    print(f"wall time {time.perf_counter() - t0:.0f} s", file=human(args))
     return 0
 
 

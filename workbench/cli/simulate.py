@@ -4,18 +4,19 @@ from __future__ import annotations
 
 import argparse
 
-from workbench.cli.common import add_output_arguments, check_paths, default_out, finish
+from workbench.cli.common import add_output_arguments, check_paths, finish
 from workbench.cli.options import HelpFormatter, add_options, options_from_namespace
 
 
 def run(args: argparse.Namespace) -> int:
     from workbench.api import list_experiments, run_experiment
 
-    check_paths(args)
     experiment = list_experiments()[args.experiment]  # argparse chose among these names
+    owner = ("experiment", experiment.name) if experiment.resumes else None
+    out = check_paths(args, experiment.name, owner)  # also the work folder of a run that resumes
     options = options_from_namespace(experiment.options, args)
-    out = None if args.no_report else args.out or default_out(experiment.name)  # also the work folder of a run
-    result = run_experiment(experiment.name, options, out=out, progress=not args.quiet, figures=not args.no_figures)
+    result = run_experiment(experiment.name, options, out=out, progress=not args.quiet, figures=not args.no_figures,
+                            overwrite=args.overwrite, force=args.force)
     return finish(result, args, experiment.name, saved=out)
 
 

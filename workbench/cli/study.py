@@ -11,23 +11,25 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from workbench.cli.common import check_json_path, plain
+from workbench.cli.common import add_json_argument, add_run_arguments, check_paths, emit_json, human, plain
 from workbench.cli.options import HelpFormatter, add_options, options_from_namespace
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.api import list_studies, run_study, write_json
+    from workbench.api import list_studies, run_study
 
-    check_json_path(args.json)
     study = list_studies()[args.study]  # argparse chose among these names
+    if args.out is None:
+        args.out = Path("results") / f"study-{study.name}"
+    out = check_paths(args, owner=("study", study.name))  # the study's own folder resumes
     options = options_from_namespace(study.options, args)
-    result = run_study(study.name, options, out=args.out, progress=not args.quiet)
-    print(result.text())
-    print(f"md   report: {result.folder / 'study.md'}")
-    print(f"data:        {result.folder}/ (study.json, runs/)")
-    if args.json:
-        write_json(args.json, result.summary)
-        print(f"json:        {args.json}")
+    result = run_study(study.name, options, out=out, progress=not args.quiet, overwrite=args.overwrite,
+                       force=args.force)
+    where = human(args)
+    print(result.text(), file=where)
+    print(f"md   report: {result.folder / 'study.md'}", file=where)
+    print(f"data:        {result.folder}/ (study.json, runs/)", file=where)
+    emit_json(args, result.summary)
     return 0
 
 
@@ -42,7 +44,10 @@ def register(subparsers) -> None:
                                formatter_class=HelpFormatter)
         add_options(sub, study.options, "study options")
         g = sub.add_argument_group("output")
-        g.add_argument("--json", type=Path, default=None, metavar="PATH", help="also write the summary JSON here")
-        g.add_argument("--out", type=Path, default=None, metavar="DIR", help="study folder (default results/study-NAME)")
+        add_json_argument(g)
+        g.add_argument("--out", type=Path, default=None, metavar="DIR",
+                       help="study folder (default results/study-NAME); the same study resumes in it, a folder of "
+                            "another run is refused unless --overwrite")
+        add_run_arguments(g, "run")
         g.add_argument("--quiet", action="store_true", help="no progress bar")
         sub.set_defaults(func=run)

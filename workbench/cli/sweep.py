@@ -6,10 +6,14 @@ from pathlib import Path
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.api import plan_sweep, run_sweep
+    from workbench.api import check_output_folder, plan_sweep, run_sweep
 
-    plan = plan_sweep(args.file, out=args.out)
-    spec, out = plan.spec, plan.folder
+    if args.out is not None:  # resolved before anything is read: nothing the run does moves it
+        args.out = args.out.absolute()
+    plan = plan_sweep(args.file, out=args.out, problem_files=args.problem_file or ())
+    spec, out = plan.spec, plan.folder.absolute()
+    if not args.dry_run:
+        check_output_folder(out, "--out", overwrite=args.overwrite, owner=("sweep", spec.name))
     if args.dry_run:
         runs = plan.runs()
         print(f"sweep {spec.name} ({spec.kind}): {len(runs)} runs, {sum(done for _, _, done in runs)} already in {out}")
@@ -18,7 +22,8 @@ def run(args: argparse.Namespace) -> int:
                                                                        if k != "kind" and v is not None))
         return 0
     res = run_sweep(spec, out=out, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
-                    progress=not args.quiet, retry_failed=args.retry_failed, executor=args.executor)
+                    progress=not args.quiet, retry_failed=args.retry_failed, executor=args.executor,
+                    problem_files=args.problem_file or (), overwrite=args.overwrite, force=args.force)
     if res.interrupted:
         print(f"\ninterrupted: {res.skipped + res.computed} of {res.total} runs are stored in {res.folder / 'runs'}; "
               "run the same command again to resume (finished runs are not recomputed)")
@@ -31,6 +36,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"{res.errors} run(s) raised: see 'error' in load_sweep(...) or runs/<id>.json; "
               "--retry-failed reruns them")
     return 0 if res.lost == 0 and res.errors == 0 else 1
+
+
+def _files(text: str) -> tuple[str, ...]:
+    items = tuple(t.strip() for t in text.split(","))
+    if not all(items):
+        raise argparse.ArgumentTypeError(f"expected comma-separated paths of problem files, got {text!r}")
+    return items
 
 
 def register(subparsers) -> None:
@@ -47,5 +59,11 @@ def register(subparsers) -> None:
     p.add_argument("--dry-run", action="store_true", help="list the runs (and which are done) without running")
     p.add_argument("--out", type=Path, default=None, help="results folder (default: [sweep] out or results/sweep-NAME)")
     p.add_argument("--retry-failed", action="store_true", help="rerun runs stored with status 'error'")
+    p.add_argument("--problem-file", default=None, type=_files, metavar="PATH,…",
+                   help="problem files (comma-separated .py paths) the sweep file may name, by path or by their "
+                        "problem's name; a sweep file alone names registered problems only")
+    p.add_argument("--overwrite", action="store_true", help="replace a results folder of another run whole (a "
+                   "folder of the same sweep is resumed, not replaced)")
+    p.add_argument("--force", action="store_true", help="run even where the sizes exceed what this machine holds")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

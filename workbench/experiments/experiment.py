@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, ClassVar
 
 from workbench.core.registry import Registry
 from workbench.experiments.options import Options
@@ -57,6 +57,9 @@ class Experiment:
     run: Callable[[Any, RunContext], Any]
     section: str = ""
     tags: tuple[str, ...] = field(default_factory=tuple)
+    #: whether a run keeps work in its output folder and resumes from it (a study inside): the
+    #: folder is then the run's own, resumed by the same experiment, not refused as another run's
+    resumes: ClassVar[bool] = False
 
 
 def _admit_experiment(experiment: Any) -> None:

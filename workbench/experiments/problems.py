@@ -146,6 +146,7 @@ def _load_file(path: Path):
     if folder not in sys.path:
         sys.path.insert(0, folder)
     sys.modules[name] = module
+    cwd = os.getcwd()
     try:
         spec.loader.exec_module(module)
     except SyntaxError as exc:
@@ -154,9 +155,21 @@ def _load_file(path: Path):
     except ImportError as exc:
         del sys.modules[name]
         raise ValueError(f"problem: {path}: cannot import {exc.name or exc} ({exc})") from None
+    except SystemExit as exc:  # a problem file does not end the program that loads it
+        del sys.modules[name]
+        raise ValueError(f"problem: {path} called sys.exit({exc.code!r}) while loading; a problem file defines "
+                         "things, it does not end the program") from None
     except Exception as exc:
         del sys.modules[name]
         raise ValueError(f"problem: {path} raised {type(exc).__name__} while loading: {exc}") from None
+    finally:
+        moved = os.getcwd() != cwd
+        if moved:
+            os.chdir(cwd)  # the caller's relative paths keep their meaning
+    if moved:
+        del sys.modules[name]
+        raise ValueError(f"problem: {path} changed the working directory while loading (os.chdir); a problem file "
+                         "must not — use paths relative to its own folder (Path(__file__).parent) instead")
     return module
 
 

@@ -4,21 +4,21 @@ A :class:`Result` is data in memory — the summary dict (exactly the JSON that 
 writes), the labelled logs, the figures (``matplotlib.figure.Figure`` objects, made without
 pyplot, so nothing global is touched) and further artifacts — plus :meth:`Result.save`,
 which writes all of it to a folder that appears whole or not at all (written under a hidden
-temporary name beside it, then renamed), together with its full configuration, and renders
-the folder's report (``report.md`` and a self-contained ``report.html``).
+temporary name beside it, then renamed; a folder holding another run's files is refused unless
+``overwrite``: :mod:`workbench.experiments.folders`), together with its full configuration, and
+renders the folder's report (``report.md`` and a self-contained ``report.html``).
 """
 from __future__ import annotations
 
 import io
 import json
 import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from workbench.core.io import atomic_write_bytes, atomic_write_json, atomic_write_text, to_jsonable
+from workbench.experiments.folders import OWNER_FILE, check_output_folder, write_folder
 
 __all__ = ["Result", "ExperimentResult", "check_output_folder", "figure_png", "write_folder"]
 
@@ -30,52 +30,6 @@ def figure_png(fig: Any, dpi: int = 90) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
     return buf.getvalue()
-
-
-def check_output_folder(folder: str | os.PathLike, what: str = "out") -> Path:
-    """``folder`` as a Path usable for results, or ValueError before any computation: not an
-    existing file, and its nearest existing parent is a writable folder. what: the argument's
-    name in the message (``out``, ``--out``)."""
-    path = Path(folder)
-    if str(folder) == "":
-        raise ValueError(f"{what}: empty path")
-    if path.exists() and not path.is_dir():
-        raise ValueError(f"{what}: {str(path)!r} is a file, not a folder")
-    parent = path if path.exists() else next((p for p in path.absolute().parents if p.exists()), None)
-    if parent is None or not parent.is_dir():
-        raise ValueError(f"{what}: {str(path)!r}: no existing parent folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"{what}: {str(parent)!r} is not writable")
-    return path
-
-
-def write_folder(folder: str | os.PathLike, write: Any) -> Path:
-    """Run ``write(tmp)`` into a hidden temporary folder beside ``folder`` and move the result
-    into place: a new (or empty) folder appears at once, whole; into an existing folder every
-    file is moved by an atomic rename, the report last. ``folder`` is returned."""
-    folder = check_output_folder(folder)
-    parent = folder.absolute().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.partial-", dir=parent))
-    try:
-        write(tmp)
-        if not folder.exists() or (folder.is_dir() and not any(folder.iterdir())):
-            if folder.exists():
-                folder.rmdir()
-            os.replace(tmp, folder)
-            return folder
-        last = ("report.md", "report.html", "summary.json")
-        entries = sorted(tmp.rglob("*"), key=lambda p: (p.name in last, last.index(p.name) if p.name in last else 0))
-        for src in entries:
-            if src.is_dir():
-                continue
-            dst = folder / src.relative_to(tmp)
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(src, dst)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-    return folder
 
 
 @dataclass
@@ -92,14 +46,19 @@ class Result:
     artifacts: dict[str, Any] = field(default_factory=dict)
     lines: list[str] = field(default_factory=list)
 
-    def save(self, folder: str | os.PathLike, report: bool = True) -> Path:
-        """Write the result into ``folder`` (whole or not at all) and render its report."""
+    def save(self, folder: str | os.PathLike, report: bool = True, *, overwrite: bool = False,
+             owner: tuple[str, str] | None = None) -> Path:
+        """Write the result into ``folder`` (whole or not at all) and render its report. A folder
+        that already holds files is refused (ValueError naming it) unless ``overwrite``, which
+        replaces it whole (:mod:`workbench.experiments.folders`); owner: the (kind, name) of a
+        resumable run that worked in ``folder`` itself (replaced whole, its ``runs/`` kept)."""
         def write(tmp: Path) -> None:
             self._write(tmp)
             if report:
                 from workbench.report import renderers
                 renderers.render_kind(tmp, self.kind)
-        return write_folder(folder, write)
+        keep = ("runs", OWNER_FILE) if owner is not None else ()
+        return write_folder(folder, write, overwrite=overwrite, owner=owner, keep=keep)
 
     def _write(self, folder: Path) -> None:
         atomic_write_json(folder / "config.json", {"kind": self.kind, **self.config, "figures": sorted(self.figures)})

@@ -11,34 +11,45 @@ from workbench.experiments.experiment import RunContext
 from workbench.experiments.problems import find_experiment
 from workbench.experiments.grid.results import StudyResult
 from workbench.experiments.options import Options
-from workbench.experiments.result import ExperimentResult, check_output_folder
+from workbench.experiments.budget import check_resources, estimate_options
+from workbench.experiments.folders import claim_folder
+from workbench.experiments.result import ExperimentResult
 
 __all__ = ["run_named_experiment", "run_named_study"]
 
 
 def run_named_experiment(name: str, *, out: "str | os.PathLike | None" = None, progress: bool = True,
-                         figures: bool = True, typed: Options | None = None, **options: Any) -> ExperimentResult:
+                         figures: bool = True, typed: Options | None = None, overwrite: bool = False,
+                         force: bool = False, **options: Any) -> ExperimentResult:
     """See :func:`workbench.run_experiment`; ``typed``: the options as one checked instance
     (then ``options`` must be empty)."""
     experiment = find_experiment(name)
     opts = typed if typed is not None else experiment.options.create(options)
-    folder = check_output_folder(out) if out is not None else None
-    result = experiment.run(opts, RunContext(progress=bool(progress), figures=bool(figures),
-                                             workdir=Path(folder) if folder is not None else None))
-    if folder is not None:
-        result.save(folder)
+    check_resources(estimate_options(opts, f"experiment {experiment.name!r}"), force)
+    if out is None:
+        return experiment.run(opts, RunContext(progress=bool(progress), figures=bool(figures)))
+    owner = ("experiment", experiment.name) if experiment.resumes else None
+    with claim_folder(out, overwrite=overwrite, owner=owner) as folder:
+        result = experiment.run(opts, RunContext(progress=bool(progress), figures=bool(figures),
+                                                 workdir=folder if owner else None))
+        result.save(folder, overwrite=overwrite, owner=owner)
     return result
 
 
 def run_named_study(name: str, *, out: "str | os.PathLike | None" = None, progress: bool = True,
-                    typed: Options | None = None, **options: Any) -> StudyResult:
-    """See :func:`workbench.run_study`; ``typed`` as for :func:`run_named_experiment`."""
-    from workbench.experiments.grid.study import find_study, run_study as run_grid
+                    typed: Options | None = None, overwrite: bool = False, force: bool = False,
+                    **options: Any) -> StudyResult:
+    """See :func:`workbench.run_study`; ``typed`` as for :func:`run_named_experiment`. The study
+    owns its folder: rerun with the same folder, it resumes; a folder of another run is refused
+    unless ``overwrite`` (which replaces it whole)."""
+    from workbench.experiments.grid.study import estimate_study, find_study, run_study as run_grid
 
     study = find_study(name)
     opts = typed if typed is not None else study.options.create(options)
-    folder = check_output_folder(out if out is not None else Path("results") / f"study-{study.name}")
-    summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,
-                       workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh, progress=progress,
-                       scheduler=opts.scheduler)
+    check_resources(estimate_study(study, opts), force)
+    target = out if out is not None else Path("results") / f"study-{study.name}"
+    with claim_folder(target, overwrite=overwrite, owner=("study", study.name)) as folder:
+        summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,
+                           workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh,
+                           progress=progress, scheduler=opts.scheduler)
     return StudyResult.of(study.name, opts, folder, summary)

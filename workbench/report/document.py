@@ -245,24 +245,21 @@ def render_machine() -> dict[str, Any]:
 
 
 def read_config(folder: Path) -> dict[str, Any]:
-    """A saved folder's config.json (ValueError naming the file when it is missing or unreadable)."""
-    import json
+    """A saved folder's config.json, an object (ValueError naming the file when it is missing,
+    unreadable or of the wrong shape: :mod:`workbench.report.schemas`)."""
+    from workbench.core.schemas import read_json as read
+    from workbench.report.schemas import CONFIG
+
     path = Path(folder) / "config.json"
     if not path.is_file():
         raise ValueError(f"report: {folder} has no config.json (not a saved run)")
-    try:
-        return json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"report: {path} is not valid JSON ({exc})") from None
+    return read(path, CONFIG, f"report: {path}")
 
 
 def read_json(path: Path) -> Any:
-    """A JSON file of a saved folder (ValueError naming the file when it is unreadable)."""
-    import json
-    try:
-        return json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"report: {path} is not valid JSON ({exc})") from None
+    """A JSON file of a saved folder (ValueError naming the file when it is missing or unreadable)."""
+    from workbench.core.schemas import read_json as read
+    return read(path, None, f"report: {path}")
 
 
 def flatten(d: dict, prefix: str = "") -> dict[str, Any]:

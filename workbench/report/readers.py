@@ -2,7 +2,6 @@
 Dataset over its grid axes (:func:`sweep_dataset`)."""
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -13,16 +12,32 @@ import pandas as pd
 __all__ = ["finished_runs", "load_sweep", "sweep_dataset"]
 
 
-def finished_runs(folder: Path) -> dict[str, dict]:
+def finished_runs(folder: Path, strict: bool = False, quiet: bool = False) -> dict[str, dict]:
+    """id → record of the runs stored in a sweep folder's ``runs/`` that read back whole through
+    :data:`~workbench.report.schemas.SWEEP_RUN` under their own name. Anything else (an empty
+    file, a foreign one, a record of another shape) is never a finished run: ``strict`` raises a
+    ValueError naming the file and the field; otherwise it is left out — a resume recomputes it
+    — with one line on stderr (none if ``quiet``)."""
+    import sys
+
+    from workbench.core.schemas import read_json
+    from workbench.report.schemas import SWEEP_RUN
+
     runs = {}
-    for path in sorted((folder / "runs").glob("*.json")):
+    for path in sorted((Path(folder) / "runs").glob("*.json")):
         if path.name.startswith("."):
             continue
         try:
-            rec = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError):
-            continue  # cannot happen with atomic writes; a foreign file is simply ignored
-        runs[rec.get("id", path.stem)] = rec
+            rec = read_json(path, SWEEP_RUN, f"{path}")
+            if rec["id"] != path.stem:
+                raise ValueError(f"{path}: id: {rec['id']!r} is not the file's name")
+        except ValueError as exc:
+            if strict:
+                raise
+            if not quiet:
+                print(f"sweep: {exc}; not a finished run (it is recomputed)", file=sys.stderr)
+            continue
+        runs[rec["id"]] = rec
     return runs
 
 
@@ -53,7 +68,7 @@ def load_sweep(folder: str | os.PathLike, level: str = "run") -> pd.DataFrame:
     if level not in ("run", "step"):
         raise ValueError(f"level: expected 'run' or 'step', got {level!r}")
     rows, steps = [], []
-    for rid, rec in finished_runs(folder).items():
+    for rid, rec in finished_runs(folder, strict=True).items():
         run = rec.get("run", {})
         base = {"id": rid, **{k: v for k, v in run.items() if k not in ("options",)}}
         base.update(_flat("", run.get("options", {})))

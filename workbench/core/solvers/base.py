@@ -9,6 +9,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from workbench.core import interrupt
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP, violation_expression
 from workbench.core.validation import finite_vector
@@ -179,8 +180,15 @@ def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.n
     inst = cls(**options)
     p = finite_vector("p", p if p is not None else _default_p(nlp), int(nlp.p.numel()))
     w0 = finite_vector("w0", nlp.default_guess(p) if w0 is None else w0, nlp.n_w)
-    inst.prepare(nlp)
-    return inst.run(nlp, w0, p)
+    n0 = interrupt.since()
+    try:
+        inst.prepare(nlp)
+        res = inst.run(nlp, w0, p)
+    except Exception:
+        interrupt.check(n0)  # CasADi's RuntimeError stands for the Ctrl-C it caught
+        raise
+    interrupt.check(n0)  # a solve that saw Ctrl-C returned a status, not a result
+    return res
 
 
 def _default_p(nlp: NLP) -> np.ndarray:
@@ -232,6 +240,13 @@ class PreparedSolver:
             self.ready = True
 
     def __call__(self, w0, p) -> SolveResult:
-        if not self.ready:
-            self.prepare()
-        return self.solver.run(self.nlp, np.asarray(w0, float).reshape(-1), np.asarray(p, float).reshape(-1))
+        n0 = interrupt.since()
+        try:
+            if not self.ready:
+                self.prepare()
+            res = self.solver.run(self.nlp, np.asarray(w0, float).reshape(-1), np.asarray(p, float).reshape(-1))
+        except Exception:
+            interrupt.check(n0)  # CasADi's RuntimeError stands for the Ctrl-C it caught
+            raise
+        interrupt.check(n0)  # a solve that saw Ctrl-C returned a status (NonIpopt_Exception_Thrown …), not a result
+        return res

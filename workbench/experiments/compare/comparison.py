@@ -38,6 +38,7 @@ from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core.io import atomic_write_json, atomic_write_text
 from workbench.core.solvers import SOLVERS, prepared
 from workbench.export import c_timing as time_in_c, exportable
+from workbench.experiments.budget import check_resources, estimate_compare
 from workbench.experiments.result import Result
 from workbench.experiments.compare.verdict import comparison_verdict
 from workbench.report.comparison_text import (C_KEYS, MethodRow, comparison_text, not_applicable_lines,
@@ -183,7 +184,7 @@ def replay_instances(problem: HorizonProblem, scenario: Scenario, steps: int) ->
 
 def compare(definition: ProblemDefinition, scenario: str | None = None, methods: Sequence[str] | None = None,
             steps: int | None = None, repeats: int = 20, feasibility_tol: float = FEASIBILITY_TOL,
-            progress: bool = True, jit: bool | None = None, c_timing: bool = False) -> Comparison:
+            progress: bool = True, jit: bool | None = None, c_timing: bool = False, force: bool = False) -> Comparison:
     """Run every applicable method of ``definition`` on one scenario, interleaved step by step.
 
     ``jit`` (True/False) sets JIT compilation for *every* method whose solver offers it, so no
@@ -191,7 +192,8 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
     ``c_timing``: also export every exportable method of a horizon problem as standalone C
     (:mod:`workbench.export`), run it on the same instances and warm starts and add its time per
     solve measured in C (``c_time_median_s``, ``c_time_p95_s``, ``c_max_control_difference``; None
-    for the other methods) to the rows — without it the rows are unchanged.
+    for the other methods) to the rows — without it the rows are unchanged. ``force``: run even
+    where the sizes exceed what the machine holds (:mod:`workbench.experiments.budget`).
     """
     scen = definition.scenario(scenario)
     problem = build_scenario(definition, scen)
@@ -200,6 +202,10 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
     horizon = isinstance(problem, HorizonProblem)
     n_steps = int(steps or (scen.steps if horizon else repeats))
+    check_resources(estimate_compare(f"compare {definition.name}", n_steps, len(candidates),
+                                     problem.horizon if horizon else None,
+                                     problem.model.nu if horizon else 1,
+                                     problem.n_parameters if horizon else 0), force)
 
     runners, skipped = [], []
     listed = {m.formulation for m in candidates}

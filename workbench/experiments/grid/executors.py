@@ -17,6 +17,7 @@ from __future__ import annotations
 import _thread
 import contextlib
 import os
+import re
 import signal
 import sys
 import threading
@@ -26,12 +27,14 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Sequence
 
+from workbench.core import interrupt
 from workbench.core.registry import Registry
 
 __all__ = ["Task", "Work", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "EXECUTORS",
            "make_executor", "default_start_method"]
 
 Work = Callable[[Any], dict]
+_ADDRESS = re.compile(r"^(?:[a-z][a-z0-9+.-]*://[^\s/:][^\s]*|[^\s:/]+(?::\d{1,5})?)$")
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,7 @@ def _interrupt_guard() -> Iterator[Callable[[], bool]]:
     def handler(signum, frame):  # noqa: ARG001
         if not state["armed"]:
             return
+        interrupt.note()  # a solve's check sees it too
         if not state["hit"]:
             state["hit"] = True
             state["nag"] = threading.Thread(target=nag, name="grid-interrupt", daemon=True)
@@ -302,13 +306,36 @@ def _sigint_held() -> Iterator[None]:
         yield
         return
     hits: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: hits.append(signum))
+    def held(signum, frame):  # noqa: ARG001
+        interrupt.note()
+        hits.append(signum)
+
+    previous = signal.signal(signal.SIGINT, held)
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
     if hits:
         raise KeyboardInterrupt
+
+
+#: how long to wait for a Dask scheduler to answer before saying it is unreachable [s]
+SCHEDULER_TIMEOUT_S = 5.0
+
+
+def connect(address: str, timeout: float = SCHEDULER_TIMEOUT_S) -> Any:
+    """A ``dask.distributed`` Client of the scheduler at ``address``, or a ValueError within
+    ``timeout`` seconds saying it cannot be reached (one line, not a traceback)."""
+    import logging
+
+    from dask.distributed import Client
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the connection errors: said below, once
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"scheduler: cannot reach a dask scheduler at {address} within {timeout:g} s "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'no answer'})") from None
 
 
 class DaskExecutor(Executor):
@@ -339,7 +366,7 @@ class DaskExecutor(Executor):
         self.work = work
         with dask.config.set({"distributed.worker.multiprocessing-method": self.start_method}):
             if self.scheduler:
-                self._client = Client(self.scheduler)
+                self._client = connect(self.scheduler)
                 return
             import multiprocessing
             before = set(multiprocessing.active_children())
@@ -404,7 +431,7 @@ def make_executor(name: str | None = None, *, workers: int | None = None, schedu
     else ``processes`` on ``workers`` local processes, default the CPU count)."""
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers: must be a positive integer, got {workers!r}")
-    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+    if scheduler is not None and (not isinstance(scheduler, str) or not _ADDRESS.match(scheduler.strip())):
         raise ValueError(f"scheduler: expected an address such as tcp://HOST:8786, got {scheduler!r}")
     if start_method is not None and start_method not in ("fork", "spawn", "forkserver"):
         raise ValueError(f"start_method: expected fork, spawn or forkserver, got {start_method!r}")

@@ -20,13 +20,12 @@ processes watch their parent the same way.
 """
 from __future__ import annotations
 
-import json
 import os
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from workbench.core.io import atomic_write_json, to_jsonable
 from workbench.experiments.grid.executors import (EXECUTORS, DaskExecutor, Executor, ProcessExecutor, SerialExecutor, Task,
@@ -68,26 +67,34 @@ class GridInterrupted(KeyboardInterrupt):
         self.outcome = outcome
 
 
-def _stored(path: Path) -> dict | None:
+def _stored(path: Path, schema: Mapping[str, Any] | None = None) -> dict | None:
+    """The record stored at ``path`` if it reads back whole (through ``schema``), else None: an
+    absent file is a run to do, and so is an unreadable one (empty, foreign, of another shape —
+    never counted as done; a line on stderr says so)."""
+    if not path.is_file():
+        return None
     try:
-        record = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None  # absent, or not ours: recompute (atomic writes leave no half files)
-    return record if isinstance(record, dict) else None
+        from workbench.core.schemas import read_json
+        record = read_json(path, schema if schema is not None else {"type": "object"})
+    except ValueError as exc:
+        print(f"grid: {exc}; not a finished run (it is recomputed)", file=sys.stderr)
+        return None
+    return record
 
 
 def run_grid(tasks: Sequence[Task], work: Work, folder: str | os.PathLike, *, executor: Executor | None = None,
              reuse: Callable[[Task, dict], bool] | None = None, is_error: Callable[[dict], bool] | None = None,
              stored: dict[str, dict] | None = None, limit: int | None = None,
              on_result: Callable[[Task, dict], None] | None = None, progress: bool = True,
-             desc: str = "grid") -> GridOutcome:
+             desc: str = "grid", schema: Mapping[str, Any] | None = None) -> GridOutcome:
     """Run (or resume) ``tasks`` with ``work`` in ``folder`` (see the module docstring).
 
     reuse(task, record): whether a stored record stands for the task (default: any readable
     record); stored: the records already read from ``runs/`` (key → record; None: read them
     here); is_error(record): whether a computed run raised (counted in ``errors``); limit:
     compute at most that many runs now (a controlled interruption, for tests and chunked work);
-    on_result(task, record): called after each run is stored. Keys must be unique.
+    on_result(task, record): called after each run is stored; schema: the JSON Schema a stored
+    record must match to count as finished (default: any JSON object). Keys must be unique.
     """
     from tqdm.auto import tqdm
 
@@ -101,7 +108,7 @@ def run_grid(tasks: Sequence[Task], work: Work, folder: str | os.PathLike, *, ex
     outcome = GridOutcome(folder, len(tasks))
     pending = []
     for task in tasks:
-        record = stored.get(task.key) if stored is not None else _stored(runs / f"{task.key}.json")
+        record = stored.get(task.key) if stored is not None else _stored(runs / f"{task.key}.json", schema)
         if record is not None and (reuse is None or reuse(task, record)):
             outcome.records[task.key] = record
         else:

@@ -38,7 +38,7 @@ from workbench.experiments.grid.runner import GridInterrupted, Task, make_execut
 from workbench.experiments.options import Options, option
 
 __all__ = ["StudyDefinition", "StudyOptions", "STUDIES", "register_study", "all_studies", "find_study", "case_key",
-           "run_case_task", "run_study", "aggregate", "markdown_tables"]
+           "run_case_task", "run_study", "aggregate", "markdown_tables", "estimate_study"]
 
 
 @dataclass
@@ -123,6 +123,21 @@ def run_case_task(task: dict) -> dict:
     return result
 
 
+def estimate_study(study: StudyDefinition, opts: Any) -> Any:
+    """The resources a run of ``study`` with options ``opts`` needs (:mod:`workbench.experiments.budget`):
+    its cases (methods × conditions × seeds, a deterministic condition once) × one case's work."""
+    from workbench.experiments.budget import Estimate, estimate_options
+
+    methods = len(opts.methods or study.methods)
+    conditions = list(opts.conditions or study.conditions)
+    seeds = int(opts.seeds or study.seeds)
+    cases = methods * sum(1 if c in study.deterministic_conditions else seeds for c in conditions)
+    one = estimate_options(opts, f"study {study.name!r}", exclude=("seeds",))
+    return Estimate(one.what, one.memory_bytes + 2e3 * cases, one.seconds * cases,
+                    f"{cases} cases ({methods} methods × {len(conditions)} conditions × {seeds} seeds) × {one.counted}",
+                    "seeds" if seeds > methods * len(conditions) else one.field)
+
+
 def build_cases(study: StudyDefinition, methods: Sequence[str], conditions: Sequence[str], seeds: int,
                 options: dict | None = None) -> list[dict]:
     unknown = [m for m in methods if study.known_methods and m not in study.known_methods]
@@ -159,9 +174,11 @@ def run_study(study: StudyDefinition, out: Path, methods: Sequence[str] | None =
     tasks = [Task(case_key(case), {"study": study.name, "case": case}) for case in cases]
     workers = max(1, int(workers or os.cpu_count() or 1))
     executor = make_executor(workers=workers, scheduler=scheduler)
+    from workbench.report.schemas import STUDY_RUN
+
     grid = run_grid(tasks, run_case_task, out, executor=executor, progress=progress, desc=f"study {study.name}",
                     reuse=lambda task, stored: not fresh and stored.get("case") == to_jsonable(task.payload["case"]),
-                    is_error=lambda record: "error" in record)
+                    is_error=lambda record: "error" in record, schema=STUDY_RUN)
     if grid.interrupted:
         raise GridInterrupted(grid)
     results = [grid.records[t.key] for t in tasks if t.key in grid.records]

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, ClassVar
 
 from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.grid.study import StudyDefinition
@@ -21,6 +21,7 @@ class StudyExperiment(Experiment):
     the study's ``case_options(options)`` reads."""
 
     study: StudyDefinition
+    resumes: ClassVar[bool] = True
     run: Callable[[Any, RunContext], Any] = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -40,6 +40,7 @@ connection) is not stored and is rerun next time.
 """
 from __future__ import annotations
 
+import json
 import os
 import platform
 import socket
@@ -49,12 +50,14 @@ import dataclasses
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
 from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
+from workbench.experiments.budget import check_resources
+from workbench.experiments.folders import claim_folder
 from workbench.experiments.grid.results import SweepResult
 from workbench.experiments.grid.runner import Task, default_start_method, make_executor, run_grid
 from workbench.experiments.grid.sweep_spec import COMPARE_AXES, SweepSpec, _split_context, expand_runs, load_spec, run_id
@@ -82,12 +85,12 @@ def sweep_folder(spec: SweepSpec, out: str | os.PathLike | None = None) -> Path:
     return Path(out or spec.out or Path("results") / f"sweep-{spec.name}")
 
 
-def plan_sweep(source, out: str | os.PathLike | None = None) -> SweepPlan:
-    """The runs of a sweep (a file, its text, a mapping or a spec) and which of them are stored in its folder."""
-    spec = source if isinstance(source, SweepSpec) else load_spec(source)
+def plan_sweep(source, out: str | os.PathLike | None = None, problem_files: Sequence[str] = ()) -> SweepPlan:
+    """The runs of a sweep (a file, its text, a mapping or a spec) and which of them are stored in
+    its folder (a run record that reads back whole: an empty or foreign file is not a run done)."""
+    spec = source if isinstance(source, SweepSpec) else load_spec(source, problem_files)
     folder = sweep_folder(spec, out)
-    runs = folder / "runs"
-    return SweepPlan(spec, folder, frozenset(p.stem for p in runs.glob("*.json")) if runs.is_dir() else frozenset())
+    return SweepPlan(spec, folder, frozenset(_finished(folder, quiet=True)))
 
 
 # ----------------------------------------------------------------------------- one run (worker side)
@@ -149,7 +152,8 @@ def _run_experiment(run: dict, out: str | None) -> dict[str, Any]:
     folder = Path(out) if out else Path("results") / f"sweep-run-{run_id(run)}"
     options, context = _split_context(run.get("options", {}))
     context["progress"] = False  # a worker has no terminal
-    result = run_experiment(run["experiment"], out=folder, **context, **options)
+    # the run's own folder: its record (runs/<id>.json) says whether it finished, so a rerun replaces it
+    result = run_experiment(run["experiment"], out=folder, overwrite=True, **context, **options)
     return {"status": "ok", "summary": to_jsonable(result.summary), "files": str(folder)}
 
 
@@ -175,7 +179,8 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
               workers: int | None = None, serial: bool = False, progress: bool = True,
               retry_failed: bool = False, stop_after: int | None = None,
               on_result: Callable[[dict], None] | None = None, start_method: str | None = None,
-              report: bool = True, executor: str | None = None) -> SweepResult:
+              report: bool = True, executor: str | None = None, problem_files: Sequence[str] = (),
+              overwrite: bool = False, force: bool = False) -> SweepResult:
     """Run (or resume) a sweep on the grid runner (:mod:`workbench.experiments.grid.runner`); every
     finished run is written at once to ``OUT/runs/<id>.json``.
 
@@ -187,11 +192,51 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
     ``stop_after`` stops after that many runs of this invocation (a controlled interruption, for
     tests and for chunked work). ``report``: render the sweep report (report.md/.html) once every
     run has finished. Ctrl-C returns at once with ``interrupted`` set (nothing half-written kept).
+    The folder is the sweep's own (:mod:`workbench.experiments.folders`): rerun on it, the sweep
+    resumes; a folder of another run is refused unless ``overwrite`` (replaced whole).
+    ``problem_files``: problem files the sweep file may name (:func:`load_spec`); ``force``: run
+    sizes past what the machine holds (:mod:`workbench.experiments.budget`).
     """
-    spec = source if isinstance(source, SweepSpec) else load_spec(source)
+    spec = source if isinstance(source, SweepSpec) else load_spec(source, problem_files)
     folder = sweep_folder(spec, out)
     runner = make_executor("serial" if serial else executor, workers=workers, scheduler=scheduler,
                            start_method=start_method)
+    check_resources(estimate_sweep(spec), force)
+    _adopt(folder, spec.name)
+    with claim_folder(folder, "out", overwrite=overwrite, owner=("sweep", spec.name)) as folder:
+        return _run_claimed(spec, folder, runner, retry_failed, stop_after, on_result, progress, report)
+
+
+def _adopt(folder: Path, name: str) -> None:
+    """A sweep folder written before folders had owners (its config.json names this sweep) is its own."""
+    from workbench.experiments.folders import OWNER_FILE, folder_owner
+
+    if folder_owner(folder) is None and (folder / "config.json").is_file():
+        try:
+            cfg = json.loads((folder / "config.json").read_text())
+        except (OSError, ValueError):
+            return
+        if isinstance(cfg, dict) and cfg.get("kind") == "sweep" and cfg.get("name") == name:
+            atomic_write_json(folder / OWNER_FILE, {"kind": "sweep", "name": name})
+
+
+def estimate_sweep(spec: SweepSpec) -> Any:
+    """What the sweep's runs need together (:mod:`workbench.experiments.budget`): the sum of its
+    runs' estimates (a comparison's steps and horizon, an experiment's sizes)."""
+    from workbench.experiments.budget import Estimate, estimate_compare, estimate_options
+
+    memory = seconds = 0.0
+    for run in spec.runs:
+        if run["kind"] == "compare":
+            one = estimate_compare("", int(run.get("steps") or 50), 1, run.get("horizon"), 1, 0)
+        else:
+            one = estimate_options(_split_context(run.get("options", {}))[0], "")
+        memory, seconds = max(memory, one.memory_bytes), seconds + one.seconds
+    return Estimate(f"sweep {spec.name!r}", memory, seconds, f"{len(spec.runs)} runs", "grid")
+
+
+def _run_claimed(spec: SweepSpec, folder: Path, runner: Any, retry_failed: bool, stop_after: int | None,
+                 on_result: Callable[[dict], None] | None, progress: bool, report: bool) -> SweepResult:
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     atomic_write_json(folder / "config.json", {**spec.config(), "execution": runner.execution(), "machine": _machine()})
     if spec.source:

@@ -15,15 +15,14 @@ import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from workbench.core.io import to_jsonable
+from workbench.core.schemas import BOOLEAN, STRING, obj, validate
 
-__all__ = ["SweepSpec", "load_spec", "expand_runs", "run_id", "COMPARE_AXES", "KINDS"]
+__all__ = ["SweepSpec", "load_spec", "expand_runs", "run_id", "COMPARE_AXES", "KINDS", "SWEEP_FILE_SCHEMA"]
 
 COMPARE_AXES = ("problem", "scenario", "method", "horizon", "dt", "seed", "steps")
-SWEEP_KEYS = {"name", "description", "kind", "out", "jit", "feasibility_tol"}
-TOP_KEYS = {"sweep", "grid", "args"}
 KINDS = ("compare", "experiment")
 
 
@@ -67,76 +66,127 @@ def _check_dt(key: str, v: Any) -> float:
     return float(v)
 
 
-def load_spec(source: str | os.PathLike | Mapping[str, Any]) -> SweepSpec:
+def _one_or_list(item: dict) -> dict:
+    return {"anyOf": [item, {"type": "array", "items": item, "minItems": 1}]}
+
+
+_SCALAR = {"type": ["string", "number", "boolean"]}
+#: the sweep file's structure (its names and values are checked against the registries after)
+SWEEP_FILE_SCHEMA = obj({
+    "sweep": obj({"name": {"type": "string", "minLength": 1, "pattern": "^[^/]*\\S[^/]*$"},
+                  "description": STRING, "kind": {"enum": list(KINDS)}, "out": {"type": "string", "minLength": 1},
+                  "jit": BOOLEAN, "feasibility_tol": {"type": "number", "exclusiveMinimum": 0}},
+                 required=["name"], extra=False),
+    "grid": {"type": ["object", "array"], "items": {"type": "object"}, "minItems": 1},
+    "args": {"type": "object"},
+}, required=["sweep", "grid"], extra=False)
+COMPARE_GRID_SCHEMA = obj({
+    "problem": _one_or_list({"type": "string", "minLength": 1}), "scenario": _one_or_list({"type": "string"}),
+    "method": _one_or_list({"type": "string", "minLength": 1}), "horizon": _one_or_list({"type": "integer"}),
+    "dt": _one_or_list({"type": "number"}), "seed": _one_or_list({"type": "integer"}),
+    "steps": _one_or_list({"type": "integer"})}, required=["problem"], extra=False)
+EXPERIMENT_GRID_SCHEMA = {"type": "object", "required": ["experiment"],
+                          "properties": {"experiment": _one_or_list({"type": "string", "minLength": 1})},
+                          "additionalProperties": _one_or_list(_SCALAR)}
+#: the most runs one sweep file may expand to (a product of its axes' lengths)
+MAX_RUNS = 100_000
+
+
+def _read_source(source: str | os.PathLike) -> str:
+    """The TOML text of a sweep given as a path or as text (a string with a newline, or one that
+    looks like TOML; anything else is a path)."""
+    if isinstance(source, str) and ("\n" in source or ("=" in source and "[" in source)):
+        return source
+    path = Path(source)
+    if not path.is_file():
+        raise ValueError(f"sweep: no such file {str(path)!r}" if not path.exists() else
+                         f"sweep: {str(path)!r} is not a file")
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"sweep: cannot read {str(path)!r} ({type(exc).__name__}: {exc})") from None
+
+
+def load_spec(source: str | os.PathLike | Mapping[str, Any], problem_files: Sequence[str] = ()) -> SweepSpec:
     """Parse and validate a sweep: a path to a TOML file, TOML text, or the parsed mapping.
 
-    Every problem, scenario, method, horizon and experiment option is checked here, before any
-    run starts; a bad entry raises ValueError naming its key (e.g. ``grid.horizon``).
+    The structure is checked against :data:`SWEEP_FILE_SCHEMA` (and the grid's against the
+    kind's schema), then every problem, scenario, method, horizon and experiment option against
+    what is registered, before any run starts; a bad entry raises ValueError naming its key
+    (e.g. ``grid.horizon``). A problem is a registered name (``workbench list``); a problem file
+    only when it is one of ``problem_files`` (given on the command line: its path or its
+    problem's name) — a sweep file never names code to import.
     """
     text = ""
     if isinstance(source, Mapping):
         data = dict(source)
-    else:
-        path = Path(source) if not (isinstance(source, str) and "\n" in source) else None
-        if path is not None and path.suffix == ".toml":
-            if not path.is_file():
-                raise ValueError(f"sweep: no such file {str(path)!r}")
-            text = path.read_text()
-        else:
-            text = str(source)
+    elif isinstance(source, (str, os.PathLike)):
+        text = _read_source(source)
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"sweep: not valid TOML ({exc})") from None
-    for key in data:
-        if key not in TOP_KEYS:
-            raise ValueError(f"{key}: unknown table; a sweep file has [sweep], [grid] (or [[grid]]) and [args]")
-    head = data.get("sweep", {})
-    if not isinstance(head, dict):
-        raise ValueError("sweep: expected a table [sweep]")
-    for key in head:
-        if key not in SWEEP_KEYS:
-            raise ValueError(f"sweep.{key}: unknown key; known: {', '.join(sorted(SWEEP_KEYS))}")
-    name = head.get("name")
-    if not isinstance(name, str) or not name.strip() or "/" in name:
-        raise ValueError(f"sweep.name: expected a non-empty name without '/', got {name!r}")
-    kind = head.get("kind", "compare")
-    if kind not in KINDS:
-        raise ValueError(f"sweep.kind: expected one of {KINDS}, got {kind!r}")
-    options: dict[str, Any] = {}
-    if "jit" in head:
-        if not isinstance(head["jit"], bool):
-            raise ValueError(f"sweep.jit: expected true or false, got {head['jit']!r}")
-        options["jit"] = head["jit"]
-    if "feasibility_tol" in head:
-        tol = head["feasibility_tol"]
-        if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
-            raise ValueError(f"sweep.feasibility_tol: expected a number > 0, got {tol!r}")
-        options["feasibility_tol"] = float(tol)
-    out = head.get("out")
-    if out is not None and not isinstance(out, str):
-        raise ValueError(f"sweep.out: expected a folder path, got {out!r}")
-    grids = data.get("grid")
-    if grids is None:
+    else:
+        raise ValueError(f"sweep: expected a path to a TOML file, its text or a mapping, got {type(source).__name__}")
+    if "grid" not in data and isinstance(data.get("sweep"), dict):
         raise ValueError("grid: missing; a sweep needs a [grid] table")
+    validate(data, SWEEP_FILE_SCHEMA, "sweep file")
+    head = data["sweep"]
+    name = head["name"]
+    kind = head.get("kind", "compare")
+    options = {k: (float(head[k]) if k == "feasibility_tol" else head[k]) for k in ("jit", "feasibility_tol")
+               if k in head}
+    out = head.get("out")
+    grids = data["grid"]
     grids = [grids] if isinstance(grids, dict) else grids
-    if not isinstance(grids, list) or not all(isinstance(g, dict) for g in grids):
-        raise ValueError("grid: expected a [grid] table or [[grid]] tables")
     args = data.get("args", {})
-    if not isinstance(args, dict):
-        raise ValueError("args: expected a table [args]")
     if kind == "compare" and args:
         raise ValueError(f"args.{next(iter(args))}: [args] is for kind = \"experiment\" only")
+    size = 0
+    for i, grid in enumerate(grids):
+        label = "grid" if len(grids) == 1 else f"grid[{i}]"
+        for key, value in grid.items():
+            if isinstance(value, list) and not value:
+                raise ValueError(f"{label}.{key}: the list of values is empty")
+        validate(grid, COMPARE_GRID_SCHEMA if kind == "compare" else EXPERIMENT_GRID_SCHEMA, "sweep file",
+                 at=[label])
+        size += math.prod(len(v) if isinstance(v, list) else 1 for v in grid.values())
+    if size > MAX_RUNS:
+        raise ValueError(f"grid: the sweep expands to {size} runs, more than {MAX_RUNS}; split it into several files")
+    allowed = _problem_files(problem_files)
     runs: list[dict[str, Any]] = []
     for i, grid in enumerate(grids):
         label = "grid" if len(grids) == 1 else f"grid[{i}]"
-        expanded = _expand_compare(grid, label, options) if kind == "compare" else _expand_experiment(grid, label, args)
+        expanded = (_expand_compare(grid, label, options, allowed) if kind == "compare"
+                    else _expand_experiment(grid, label, args))
         runs.extend(r for r in expanded if r not in runs)
+    if not runs:
+        raise ValueError("grid: the sweep has no runs")
     return SweepSpec(name=name, kind=kind, runs=runs, options=options, out=out,
                      description=str(head.get("description", "")), source=text)
 
 
-def _expand_compare(grid: dict, label: str, options: dict) -> list[dict]:
+def _problem_files(files: Sequence[str]) -> dict[str, str]:
+    """Problem files the command line allows: every spelling a sweep may use (the path as given,
+    its resolved path, its problem's name) → the resolved path the runs load."""
+    from workbench.experiments.problems import load_problem
+
+    allowed: dict[str, str] = {}
+    for f in files:
+        path = Path(f)
+        if path.suffix != ".py" or not path.is_file():
+            raise ValueError(f"problem_files: {str(f)!r} is not a problem file (.py)")
+        resolved = str(path.resolve())
+        definition = load_problem(resolved)
+        allowed.update({str(f): resolved, resolved: resolved, definition.name: resolved})
+    return allowed
+
+
+def _looks_like_a_file(name: str) -> bool:
+    return name.endswith(".py") or "/" in name or os.sep in name or name.startswith(".")
+
+
+def _expand_compare(grid: dict, label: str, options: dict, allowed: Mapping[str, str] | None = None) -> list[dict]:
     from workbench.experiments.problems import load_problem
     from workbench.experiments.compare.comparison import default_methods, select_methods
     from workbench.core.problem import HorizonProblem
@@ -152,9 +202,16 @@ def _expand_compare(grid: dict, label: str, options: dict) -> list[dict]:
     steps = [_check_int(f"{label}.steps", v, 1) for v in axes.get("steps", [None]) if v is not None] or [None]
     seeds = [_check_int(f"{label}.seed", v, 0) for v in axes.get("seed", [0])]
     runs = []
+    allowed = allowed or {}
     for prob_name in axes["problem"]:
         if not isinstance(prob_name, str):
             raise ValueError(f"{label}.problem: expected names, got {prob_name!r}")
+        if prob_name in allowed:
+            prob_name = allowed[prob_name]  # a problem file given on the command line: the runs load its path
+        elif _looks_like_a_file(prob_name):
+            raise ValueError(f"{label}.problem: {prob_name!r} is a file; a sweep file names registered problems only "
+                             "(workbench list) — to sweep a problem file, give it on the command line "
+                             "(--problem-file PATH; problem_files=[PATH])")
         try:
             definition = load_problem(prob_name)
         except ValueError as exc:

@@ -71,6 +71,17 @@ def render_kind(folder: str | Path, kind: str) -> Path:
 
 
 def render(folder: str | Path) -> Path:
-    """Regenerate the report of a saved folder (dispatch on its kind); returns the Markdown path."""
+    """Regenerate the report of a saved folder (dispatch on its kind); returns the Markdown path.
+    Its files are read through their kind's schemas first (:mod:`workbench.report.schemas`), and
+    the folder must be writable (the report is written into it)."""
+    import os
+
+    from workbench.report.schemas import check_folder
+
     folder = Path(folder)
-    return RENDERERS.get(detect_kind(folder))(folder)
+    kind = detect_kind(folder)
+    check_folder(folder, kind)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"report: {folder} is not writable (the report is written into the folder); copy it "
+                         "somewhere writable first")
+    return RENDERERS.get(kind)(folder)
