@@ -352,8 +352,8 @@ def test_ctrl_c_stops_within_two_seconds_and_resumes(tmp_path, cart):
     before = _files(out)
     assert 1 <= len(before) < 6, "the sweep was not interrupted midway"
     assert proc.returncode == 130 and stopped < 2.0, (proc.returncode, stopped, stderr)
-    assert "Traceback" not in stderr
-    assert stdout.split() and stdout.strip().splitlines() == [
+    assert "Traceback" not in stderr and not stdout.strip()
+    assert [line for line in stderr.strip().splitlines() if "%|" not in line] == [
         f"interrupted: {len(before)} of 6 runs are stored in {out / 'runs'}; run the same command again to resume "
         "(finished runs are not recomputed)"]
     index = json.loads((out / "index.json").read_text())

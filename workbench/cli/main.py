@@ -80,16 +80,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class _QuietInterrupts:
-    """sys.stderr without CasADi's warning that it caught a KeyboardInterrupt inside a solver:
-    the interrupt is re-raised (:mod:`workbench.core.interrupt`) and reported in one line."""
+    """sys.stderr without CasADi's warning that it caught a KeyboardInterrupt inside a solver
+    (``CasADi - … WARNING("KeyboardInterruptException") …``, written in pieces): the interrupt
+    is re-raised (:mod:`workbench.core.interrupt`) and reported in one line. A CasADi message is
+    held until its line is complete; everything else passes at once."""
 
     def __init__(self, stream) -> None:
-        self._stream = stream
+        self._stream, self._held = stream, ""
 
     def write(self, text: str) -> int:
-        if "KeyboardInterruptException" in text:
-            return len(text)
-        return self._stream.write(text)
+        if not self._held and not text.startswith("CasADi - "):
+            return self._stream.write(text)
+        self._held += text
+        if "\n" in self._held or len(self._held) > 4096:
+            line, self._held = self._held, ""
+            if "KeyboardInterruptException" not in line:
+                self._stream.write(line)
+        return len(text)
 
     def __getattr__(self, name: str):
         return getattr(self._stream, name)
@@ -107,8 +114,7 @@ def main(argv: list[str] | None = None) -> int:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
             return int(exc.code or 0) if isinstance(exc.code, int) else 2
-        with interrupt.interruptible():
-            return int(args.func(args) or 0)
+        return int(args.func(args) or 0)  # every run of the API is interruptible itself
     except ValueError as exc:
         print(f"error: {exc}", file=stderr)
         return 2

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 
@@ -24,9 +25,10 @@ def run(args: argparse.Namespace) -> int:
     res = run_sweep(spec, out=out, scheduler=args.scheduler, workers=args.workers, serial=args.serial,
                     progress=not args.quiet, retry_failed=args.retry_failed, executor=args.executor,
                     problem_files=args.problem_file or (), overwrite=args.overwrite, force=args.force)
-    if res.interrupted:
-        print(f"\ninterrupted: {res.skipped + res.computed} of {res.total} runs are stored in {res.folder / 'runs'}; "
-              "run the same command again to resume (finished runs are not recomputed)")
+    if res.interrupted:  # one line on stderr, as every interruption
+        print(("\n" if sys.stderr.isatty() else "") + f"interrupted: {res.skipped + res.computed} of {res.total} runs are "
+              f"stored in {res.folder / 'runs'}; run the same command again to resume (finished runs are not "
+              "recomputed)", file=sys.stderr)
         return 130
     print(res.text())
     print(f"data:        {res.folder}/  (load with workbench.load_sweep)")

@@ -1,7 +1,9 @@
 """Typed reading of files: every file the workbench reads back (a results folder's config.json,
 summary.json, records.csv, a log's configuration, a sweep file, a stored run record) is checked
-against a JSON Schema (`jsonschema`, Draft 2020-12) before it is used, so a file of the wrong
-shape is one ValueError naming the file and the field —
+against a JSON Schema (draft 7, compiled once per schema by ``fastjsonschema`` — a maintained
+validator that imports in milliseconds; ``jsonschema`` itself pulls in format checkers that take
+seconds to import) before it is used, so a file of the wrong shape is one ValueError naming the
+file and the field —
 
     summary.json: results[0].solve_time_median_s: expected a number, got 'abc'
 
@@ -10,12 +12,13 @@ beside the code that writes the files; this module holds the reader and the mess
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
-import jsonschema
+import fastjsonschema
 
 __all__ = ["validate", "read_json", "read_csv", "schema_error", "NUMBER", "NUMBER_OR_NULL", "STRING", "INTEGER",
            "BOOLEAN", "obj", "array_of"]
@@ -44,7 +47,10 @@ def array_of(items: Mapping[str, Any], min_items: int = 0) -> dict:
 def _field(path: Sequence[Any]) -> str:
     out = ""
     for part in path:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+        if isinstance(part, int) or (isinstance(part, str) and part.isdigit()):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
     return out
 
 
@@ -53,45 +59,67 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "…"
 
 
-def schema_error(error: jsonschema.ValidationError, at: Sequence[Any] = ()) -> str:
+def _describe(schema: Any) -> str:
+    """A schema in words ("an integer or a list of integers")."""
+    if not isinstance(schema, Mapping):
+        return "a value"
+    if "anyOf" in schema:
+        return " or ".join(_describe(s) for s in schema["anyOf"])
+    if "enum" in schema:
+        return "one of " + ", ".join(map(str, schema["enum"]))
+    if "const" in schema:
+        return repr(schema["const"])
+    kind = schema.get("type")
+    kinds = kind if isinstance(kind, list) else [kind] if kind else []
+    if kinds == ["array"] and isinstance(schema.get("items"), Mapping):
+        inner = _describe(schema["items"])
+        return "a list of " + (inner.split(" ", 1)[1] + "s" if inner.startswith(("a ", "an ")) else inner)
+    return " or ".join(_TYPE_WORDS.get(k, k) for k in kinds) or "a value"
+
+
+@functools.lru_cache(maxsize=None)
+def _compiled(text: str) -> Callable[[Any], Any]:
+    return fastjsonschema.compile(json.loads(text))
+
+
+def schema_error(error: "fastjsonschema.JsonSchemaValueException", at: Sequence[Any] = ()) -> str:
     """``field: what was expected, what was found`` for one validation error (``at``: the path of
     the validated value inside its file)."""
-    path = list(at) + list(error.absolute_path)
-    kind = error.validator
-    if kind == "required":
-        missing = [k for k in error.validator_value if isinstance(error.instance, dict) and k not in error.instance]
-        name = missing[0] if missing else str(error.message)
-        return f"{_field(path + [name])}: missing"
-    if kind == "additionalProperties":
-        allowed = sorted(error.schema.get("properties", {}))
-        extra = sorted(k for k in error.instance if k not in allowed) if isinstance(error.instance, dict) else []
-        return (f"{_field(path + [extra[0]]) if extra else _field(path) or 'file'}: unknown key; known: "
-                f"{', '.join(allowed)}")
+    path = list(at) + list(error.path[1:])  # error.path starts with "data"
+    rule, definition, value = error.rule, error.rule_definition, error.value
+    if rule == "required":
+        missing = [k for k in definition if isinstance(value, dict) and k not in value]
+        return f"{_field(path + [missing[0] if missing else '?'])}: missing"
+    if rule == "additionalProperties":
+        allowed = sorted((error.definition or {}).get("properties", {}))
+        extra = sorted(k for k in value if k not in allowed) if isinstance(value, dict) else []
+        return f"{_field(path + extra[:1]) or 'file'}: unknown key; known: {', '.join(allowed)}"
     where = _field(path) or "the file"
-    if kind == "type":
-        types = error.validator_value if isinstance(error.validator_value, list) else [error.validator_value]
-        expected = " or ".join(_TYPE_WORDS.get(t, t) for t in types)
-        return f"{where}: expected {expected}, got {_shown(error.instance)}"
-    if kind == "enum":
-        return f"{where}: expected one of {', '.join(map(str, error.validator_value))}, got {_shown(error.instance)}"
-    if kind == "const":
-        return f"{where}: expected {error.validator_value!r}, got {_shown(error.instance)}"
-    if kind in ("minItems", "minLength"):
-        return f"{where}: empty (at least {error.validator_value} expected)"
-    if kind in ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"):
-        sign = {"minimum": "≥", "exclusiveMinimum": ">", "maximum": "≤", "exclusiveMaximum": "<"}[kind]
-        return f"{where}: must be {sign} {error.validator_value}, got {_shown(error.instance)}"
-    return f"{where}: {error.message}"
+    if isinstance(error.definition, Mapping) and "description" in error.definition:
+        return f"{where}: expected {error.definition['description']}, got {_shown(value)}"
+    if rule == "type":
+        return f"{where}: expected {_describe({'type': definition})}, got {_shown(value)}"
+    if rule in ("enum", "const", "anyOf"):
+        schema = error.definition if rule == "anyOf" else {rule: definition}
+        return f"{where}: expected {_describe(schema)}, got {_shown(value)}"
+    if rule in ("minItems", "minLength"):
+        return f"{where}: empty (at least {definition} expected)"
+    if rule in ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"):
+        sign = {"minimum": "≥", "exclusiveMinimum": ">", "maximum": "≤", "exclusiveMaximum": "<"}[rule]
+        return f"{where}: must be {sign} {definition}, got {_shown(value)}"
+    if rule == "pattern":
+        return f"{where}: not a valid value, got {_shown(value)}"
+    return f"{where}: {error.message.replace('data', where, 1)}"
 
 
 def validate(data: Any, schema: Mapping[str, Any], where: str, at: Sequence[Any] = ()) -> Any:
-    """``data`` if it matches ``schema``, else ValueError ``where: field: message`` (the most
-    relevant error of all, :func:`jsonschema.exceptions.best_match`; ``at``: the path of ``data``
-    inside its file, prefixed to the field)."""
-    validator = jsonschema.Draft202012Validator(schema)
-    error = jsonschema.exceptions.best_match(validator.iter_errors(data))
-    if error is not None:
-        raise ValueError(f"{where}: {schema_error(error, at)}" if where else schema_error(error, at))
+    """``data`` if it matches ``schema``, else ValueError ``where: field: message`` (``at``: the
+    path of ``data`` inside its file, prefixed to the field)."""
+    try:
+        _compiled(json.dumps(schema, sort_keys=True))(data)
+    except fastjsonschema.JsonSchemaValueException as error:
+        text = schema_error(error, at)
+        raise ValueError(f"{where}: {text}" if where else text) from None
     return data
 
 

@@ -12,11 +12,11 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from workbench.core.schemas import (BOOLEAN, INTEGER, NUMBER, NUMBER_OR_NULL, STRING, array_of, obj, read_csv,
-                                    read_json, validate)
+                                    read_json)
 
 __all__ = ["CONFIG", "COMPARISON_CONFIG", "COMPARISON_SUMMARY", "COMPARISON_RECORDS", "SWEEP_CONFIG", "SWEEP_RUN",
-           "STUDY_SUMMARY", "STUDY_RUN", "REPRODUCE_SUMMARY", "LOG_META", "FOLDER_FILES", "check_folder",
-           "read_run_record"]
+           "STUDY_SUMMARY", "STUDY_RUN", "STUDY_RUN_REPORTED", "REPRODUCE_SUMMARY", "LOG_META", "FOLDER_FILES",
+           "check_folder"]
 
 OBJECT = {"type": "object"}
 OBJECT_OR_NULL = {"type": ["object", "null"]}
@@ -52,13 +52,16 @@ SWEEP_RUN = obj({"id": STRING, "run": obj({"kind": {"enum": ["compare", "experim
                  "config": OBJECT_OR_NULL, "records": OBJECT_OR_NULL, "error": STRING, "elapsed_s": NUMBER},
                 required=["id", "run", "status"])
 
+#: study.json: what a report reads of it (a study writes much more: rows, aggregate, verdicts …)
 STUDY_SUMMARY = obj({"study": STRING, "methods": array_of(STRING), "conditions": array_of(STRING),
-                     "rows": {"type": "array"}, "aggregate": OBJECT}, required=["study", "rows", "aggregate"])
+                     "rows": {"type": "array"}, "aggregate": OBJECT, "machine": OBJECT_OR_NULL})
 #: one stored case of a study (runs/<key>.json), as :func:`workbench.experiments.grid.study.run_case_task` writes it
 STUDY_RUN = obj({"case": obj({"method": STRING, "condition": STRING, "seed": INTEGER},
                              required=["method", "condition", "seed"]),
                  "metrics": OBJECT, "wall_time": NUMBER, "diverged": BOOLEAN, "error": STRING},
                 required=["case", "metrics", "wall_time"])
+#: what a study's report reads of each stored case
+STUDY_RUN_REPORTED = obj({"case": obj({"method": STRING}), "wall_time": NUMBER_OR_NULL, "sim_wall_time": NUMBER_OR_NULL})
 
 REPRODUCE_SUMMARY = obj({"size": STRING, "rows": array_of(obj(
     {"experiment": STRING, "claim": STRING, "verdict": {"enum": ["holds", "fails", "depends on reading"]},
@@ -74,7 +77,7 @@ FOLDER_FILES: dict[str, dict[str, tuple[Mapping[str, Any], bool]]] = {
     "comparison": {"config.json": (COMPARISON_CONFIG, True), "summary.json": (COMPARISON_SUMMARY, True),
                    "records.csv": (COMPARISON_RECORDS, True)},
     "sweep": {"config.json": (SWEEP_CONFIG, True)},
-    "study": {"study.json": (STUDY_SUMMARY, True)},
+    "study": {"study.json": (STUDY_SUMMARY, True), "runs/*.json": (STUDY_RUN_REPORTED, False)},
     "reproduce": {"config.json": (CONFIG, True), "summary.json": (REPRODUCE_SUMMARY, True)},
     "simulation": {"config.json": (CONFIG, False), "summary.json": (OBJECT, False), "metrics.json": (OBJECT, False)},
     "experiment": {"config.json": (CONFIG, False)},
@@ -86,18 +89,14 @@ def check_folder(folder: str | Path, kind: str) -> None:
     folder, the file and the field at the first that does not fit)."""
     folder = Path(folder)
     for name, (schema, required) in FOLDER_FILES.get(kind, {}).items():
-        path = folder / name
-        where = f"report: {path}"
-        if not path.is_file():
-            if required:
-                raise ValueError(f"{where}: missing (a {kind} folder has {', '.join(FOLDER_FILES[kind])})")
-            continue
-        if name.endswith(".csv"):
-            read_csv(path, schema, where)
-        else:
-            read_json(path, schema, where)
-
-
-def read_run_record(path: Path, schema: Mapping[str, Any]) -> dict:
-    """A stored run record read through ``schema`` (ValueError naming the file and the field)."""
-    return validate(read_json(path, where=str(path)), schema, str(path))
+        paths = sorted(p for p in folder.glob(name) if not p.name.startswith(".")) if "*" in name else [folder / name]
+        for path in paths:
+            where = f"report: {path}"
+            if not path.is_file():
+                if required:
+                    raise ValueError(f"{where}: missing (a {kind} folder has {', '.join(FOLDER_FILES[kind])})")
+                continue
+            if name.endswith(".csv"):
+                read_csv(path, schema, where)
+            else:
+                read_json(path, schema, where)

@@ -73,7 +73,8 @@ def _one_or_list(item: dict) -> dict:
 _SCALAR = {"type": ["string", "number", "boolean"]}
 #: the sweep file's structure (its names and values are checked against the registries after)
 SWEEP_FILE_SCHEMA = obj({
-    "sweep": obj({"name": {"type": "string", "minLength": 1, "pattern": "^[^/]*\\S[^/]*$"},
+    "sweep": obj({"name": {"type": "string", "minLength": 1, "pattern": "^[^/]*[^/\\s][^/]*$",
+                          "description": "a non-empty name without '/'"},
                   "description": STRING, "kind": {"enum": list(KINDS)}, "out": {"type": "string", "minLength": 1},
                   "jit": BOOLEAN, "feasibility_tol": {"type": "number", "exclusiveMinimum": 0}},
                  required=["name"], extra=False),
