@@ -24,7 +24,7 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.core.validation import ParameterSymbols, call_user, finite_vector
+from workbench.core.validation import ParameterSymbols, Returns, call_user, finite_vector
 from workbench.core.linalg import structured_solve
 
 __all__ = ["Parameter", "Model"]
@@ -42,25 +42,42 @@ class Parameter:
 ParamSpec = Mapping[str, "float | tuple[float, str] | Parameter"]
 
 
+def _number(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"parameters: {name!r}: expected a number (or (number, description)), got {value!r}")
+    return float(value)
+
+
 def _as_parameters(spec: ParamSpec) -> dict[str, Parameter]:
+    if not isinstance(spec, Mapping):
+        raise ValueError(f"parameters: expected a mapping name → value (or (value, description)), e.g. "
+                         f"{{'m': (1.0, 'mass [kg]')}}, got a {type(spec).__name__}")
     out: dict[str, Parameter] = {}
     for name, item in spec.items():
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ValueError(f"parameters: names must be identifiers such as 'm' or 'L1', got {name!r}")
         if isinstance(item, Parameter):
-            par = item
+            par = Parameter(name, _number(name, item.value), item.description)
         elif isinstance(item, tuple):
             if len(item) != 2:
-                raise ValueError(f"parameter {name!r}: expected (value, description), got {item!r}")
-            par = Parameter(name, float(item[0]), str(item[1]))
+                raise ValueError(f"parameters: {name!r}: expected (value, description), got {item!r}")
+            par = Parameter(name, _number(name, item[0]), str(item[1]))
         else:
-            par = Parameter(name, float(item))
+            par = Parameter(name, _number(name, item))
         if not math.isfinite(par.value):
-            raise ValueError(f"parameter {name!r}: value must be finite, got {par.value}")
+            raise ValueError(f"parameters: {name!r}: value must be finite, got {par.value}")
         out[name] = par
     return out
 
 
 def _check_names(kind: str, names: Sequence[str]) -> tuple[str, ...]:
-    names = tuple(str(n) for n in names)
+    if isinstance(names, str):
+        raise ValueError(f"{kind}: expected a list of names, got the string {names!r} (write [{names!r}] for one name)")
+    if names is None or not isinstance(names, (list, tuple)):
+        raise ValueError(f"{kind}: expected a list of names, got {names!r}")
+    if not all(isinstance(n, str) and n.strip() for n in names):
+        raise ValueError(f"{kind}: every name must be a non-empty string, got {list(names)!r}")
+    names = tuple(names)
     if not names:
         raise ValueError(f"{kind}: at least one name is required")
     if len(set(names)) != len(names):
@@ -136,9 +153,8 @@ class Model:
         q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
         p = ca.SX.sym("p", len(pars))
         pdict = ParameterSymbols({k: p[i] for i, k in enumerate(pars)})
-        u = ca.vertcat(*_to_list(call_user("inverse_dynamics", inverse_dynamics, q, qd, qdd, pdict)))
-        if u.shape != (n, 1):
-            raise ValueError(f"inverse_dynamics: expected {n} generalized forces, got shape {u.shape}")
+        u = call_user("inverse_dynamics", inverse_dynamics, q, qd, qdd, pdict,
+                      returns=Returns("column", n, what=f"generalized forces (one per coordinate {', '.join(coords)})"))
         H = ca.jacobian(u, qdd)
         if ca.depends_on(H, qdd):
             raise ValueError("inverse_dynamics: the forces must be affine in the accelerations q̈")
@@ -189,9 +205,8 @@ class Model:
         x, u = ca.SX.sym("x", len(sts)), ca.SX.sym("u", len(ctrls))
         p = ca.SX.sym("p", len(pars))
         pdict = ParameterSymbols({k: p[i] for i, k in enumerate(pars)})
-        xdot = ca.vertcat(*_to_list(call_user("rhs", rhs, x, u, pdict)))
-        if xdot.shape != (len(sts), 1):
-            raise ValueError(f"rhs: expected {len(sts)} state derivatives, got shape {xdot.shape}")
+        xdot = call_user("rhs", rhs, x, u, pdict,
+                         returns=Returns("column", len(sts), what=f"state derivatives (one per state {', '.join(sts)})"))
         model = cls(
             name=name, coordinates=sts, controls=ctrls, parameters=pars, order=1,
             _xdot=ca.Function(f"{_ident(name)}_xdot", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"]),
@@ -200,15 +215,21 @@ class Model:
         return model
 
     def _set_variants(self, variants: Mapping[str, Mapping[str, float]]) -> None:
+        if not isinstance(variants, Mapping):
+            raise ValueError(f"variants: expected a mapping name → {{parameter: value}}, got {type(variants).__name__}")
         self.variants = {"exact": {}}
         for vname, values in variants.items():
-            self.variants[str(vname)] = dict(self._validated_overrides(values, f"variant {vname!r}"))
+            self.add_variant(vname, values)
 
     def _validated_overrides(self, values: Mapping[str, float], where: str) -> dict[str, float]:
+        if not isinstance(values, Mapping):
+            raise ValueError(f"{where}: expected a mapping parameter → value, got {values!r}")
         out = {}
         for k, v in values.items():
             if k not in self.parameters:
                 raise ValueError(f"{where}: unknown parameter {k!r}; known: {sorted(self.parameters)}")
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise ValueError(f"{where}: parameter {k!r}: expected a number, got {v!r}")
             v = float(v)
             if not math.isfinite(v):
                 raise ValueError(f"{where}: parameter {k!r} must be finite, got {v}")
@@ -216,7 +237,13 @@ class Model:
         return out
 
     def add_variant(self, name: str, values: Mapping[str, float]) -> None:
-        """Register another named parameter set (unknown names or NaN raise ValueError)."""
+        """Register another named parameter set (unknown names or NaN raise ValueError; "exact"
+        is the nominal set itself and cannot be redefined)."""
+        if not isinstance(name, str) or not name.strip():
+            raise ValueError(f"variants: a variant needs a non-empty name, got {name!r}")
+        if name == "exact":
+            raise ValueError("variants: 'exact' is the nominal parameter set (the values given in parameters); give "
+                             "other values another name, or change the parameters themselves")
         self.variants[name] = self._validated_overrides(values, f"variant {name!r}")
 
     def scaled_variant(self, name: str, factor: float, names: Sequence[str]) -> None:
@@ -282,6 +309,9 @@ class Model:
     def parameter_values(self, variant: "str | Mapping[str, float]" = "exact", **overrides: float) -> np.ndarray:
         """Parameter vector (in :attr:`parameter_names` order) of a named variant or a mapping
         of values, with optional overrides. Unknown names and non-finite values raise."""
+        if not isinstance(variant, (str, Mapping)):
+            raise ValueError(f"variant: expected a variant name ({', '.join(sorted(self.variants))}) or a mapping "
+                             f"parameter → value, got {variant!r}")
         if isinstance(variant, str):
             if variant not in self.variants:
                 raise ValueError(f"variant: unknown variant {variant!r} of model {self.name!r}; known: {sorted(self.variants)}")
@@ -365,12 +395,15 @@ def _ident(name: str) -> str:
 def _input_matrix(spec, q: ca.SX, pdict: dict, n: int, nu: int) -> ca.SX:
     """B as an SX (nq × nu) from numbers or a callable B(q, p); shape and finiteness checked."""
     if callable(spec):
-        B = spec(q, pdict)
-        if isinstance(B, (list, tuple)):
-            B = ca.vertcat(*[ca.horzcat(*row) if isinstance(row, (list, tuple)) else row for row in B])
-        B = ca.SX(B)
+        B = call_user("input_matrix", spec, q, pdict, returns=Returns("matrix", shape=(n, nu), what=f"{n}×{nu}: "
+                                                                                                 "coordinates × controls"))
+        B = ca.SX(B) if not isinstance(B, ca.SX) else B
     else:
-        arr = np.asarray(spec, dtype=float)
+        try:
+            arr = np.asarray(spec, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"input_matrix: expected a finite {n}×{nu} matrix of numbers or a function B(q, p), got "
+                             f"{spec!r}") from None
         if arr.ndim == 1 and nu == 1:
             arr = arr.reshape(-1, 1)
         if arr.ndim != 2 or not np.all(np.isfinite(arr)):
@@ -379,9 +412,3 @@ def _input_matrix(spec, q: ca.SX, pdict: dict, n: int, nu: int) -> ca.SX:
     if B.shape != (n, nu):
         raise ValueError(f"input_matrix: expected shape {n}×{nu} (coordinates × controls), got {B.shape[0]}×{B.shape[1]}")
     return B
-
-
-def _to_list(expr) -> list:
-    if isinstance(expr, (list, tuple)):
-        return list(expr)
-    return [expr]

@@ -25,16 +25,19 @@ import casadi as ca
 import numpy as np
 
 from workbench.core.model import Model
-from workbench.core.validation import ParameterSymbols, call_user, finite_vector
+from workbench.core.validation import ParameterSymbols, Returns, call_user, check_expression, finite_vector
 
 __all__ = ["StaticProblem", "HorizonProblem"]
 
 
 def _tolerance(value) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(value) and value > 0):
         raise ValueError(f"feasibility_tol: must be a finite number > 0, got {value!r}")
-    return value
+    return float(value)
+
+
+COST = Returns("scalar", meaning="cost", what="a scalar cost expression")
 
 StateCost = Callable[[ca.SX, ca.SX], ca.SX]  # (q, q_ref) -> scalar
 ControlCost = Callable[[ca.SX], ca.SX]  # (u) -> scalar
@@ -65,27 +68,32 @@ class StaticProblem:
     feasibility_tol: float = 1e-6
 
     def __post_init__(self) -> None:
+        if isinstance(self.variables, str) or not isinstance(self.variables, (list, tuple)):
+            raise ValueError(f"variables: expected a list of names, got {self.variables!r}")
         self.variables = tuple(self.variables)
+        if not all(isinstance(v, str) and v.strip() for v in self.variables):
+            raise ValueError(f"variables: every name must be a non-empty string, got {list(self.variables)!r}")
+        if len(set(self.variables)) != len(self.variables):
+            twice = sorted({v for v in self.variables if self.variables.count(v) > 1})
+            raise ValueError(f"variables: names must be unique; given twice: {', '.join(twice)}")
         self.feasibility_tol = _tolerance(self.feasibility_tol)
         if not self.variables:
             raise ValueError("variables: at least one decision variable is required")
         self.x0 = finite_vector("x0", self.x0, len(self.variables))
+        if not isinstance(self.parameters, Mapping):
+            raise ValueError(f"parameters: expected a mapping name → value, got {type(self.parameters).__name__}")
+        for k, v in dict(self.parameters).items():
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+                raise ValueError(f"parameters: {k!r} must be a finite number, got {v!r}")
         self.parameters = {k: float(v) for k, v in dict(self.parameters).items()}
-        for k, v in self.parameters.items():
-            if not math.isfinite(v):
-                raise ValueError(f"parameters: {k!r} must be finite, got {v}")
         x = ca.SX.sym("x", len(self.variables))
         theta = ca.SX.sym("theta", len(self.parameters))
         objective, constraints = self._callable("objective", self.objective), self._callable("constraints", self.constraints)
-        f = objective(x, theta)
-        if not isinstance(f, (ca.SX, ca.MX, ca.DM)):
-            f = ca.SX(f)
-        if f.numel() != 1:
-            raise ValueError(f"objective: must be scalar, got shape {f.shape}")
+        f = call_user("objective", objective, x, theta, returns=COST)
         if not ca.depends_on(f, x):
             raise ValueError("objective: the cost does not depend on the decision variables")
-        g = constraints(x, theta)
-        g = ca.vertcat(*g) if isinstance(g, (list, tuple)) else ca.vec(g)
+        g = call_user("constraints", constraints, x, theta,
+                      returns=Returns("column", meaning="equality", what="equality constraints g(x) = 0"))
         self._x, self._theta, self._f, self._g = x, theta, f, g
 
     def _callable(self, what: str, spec):
@@ -93,6 +101,8 @@ class StaticProblem:
         turned into (x, θ) -> expression, shapes checked."""
         if callable(spec):
             return spec
+        if spec is None and what == "constraints":
+            return lambda x, th: ca.SX(0, 1)
         if isinstance(spec, (list, tuple)):
             spec = ca.vertcat(*spec) if spec else ca.SX(0, 1)
         if not isinstance(spec, (ca.SX, ca.MX, ca.DM)):
@@ -212,19 +222,20 @@ class HorizonProblem:
         self.name = self.name or f"{self.model.name}-HL{self.horizon}"
         # Check the cost once here, so a bad cost fails at the API boundary.
         q, qr, u = ca.SX.sym("q", self.model.nq), ca.SX.sym("qr", self.model.nq), ca.SX.sym("u", self.model.nu)
-        phi = self._scalar(call_user("state_cost", self.state_cost, q, qr), "state_cost")
+        phi = call_user("state_cost", self.state_cost, q, qr, returns=COST)
         dep = ca.depends_on(phi, q)
         if self.control_cost is not None:
-            psi = self._scalar(call_user("control_cost", self.control_cost, u), "control_cost")
+            psi = call_user("control_cost", self.control_cost, u, returns=COST)
             dep = dep or ca.depends_on(psi, u)
         if not dep:
             raise ValueError("state_cost/control_cost: the cost does not depend on the decision variables")
         qd = ca.SX.sym("qd", self.model.nq if self.order == 2 else 0)
         pm = ca.SX.sym("p", self.model.n_parameters)
+        checks = [("state_cost", [q, qr], phi)] + ([("control_cost", [u], psi)] if self.control_cost is not None else [])
         if self.terminal_cost is not None:
             if not callable(self.terminal_cost):
                 raise ValueError("terminal_cost: expected a callable (q, qd, q_ref) -> scalar")
-            self._scalar(call_user("terminal_cost", self.terminal_cost, q, qd, qr), "terminal_cost")
+            call_user("terminal_cost", self.terminal_cost, q, qd, qr, returns=COST)
         if self.path_constraints is not None:
             if not callable(self.path_constraints):
                 raise ValueError("path_constraints: expected a callable (q, qd, u, p) -> expression(s) <= 0")
@@ -233,30 +244,78 @@ class HorizonProblem:
                 raise ValueError("path_constraints: returned no expression")
             if not ca.depends_on(c, ca.vertcat(q, qd, u)):
                 raise ValueError("path_constraints: the constraints depend on neither the state nor the controls")
+            checks.append(("path_constraints", [q, qd, u, pm], c))
+        self._check_at_start(checks)
 
-    @staticmethod
-    def _scalar(expr, what: str) -> ca.SX:
-        if not isinstance(expr, (ca.SX, ca.MX, ca.DM)):
+    def _check_at_start(self, checks: list) -> None:
+        """The model and the problem's functions at its initial state (on the reference at t = 0,
+        else x = 0) with the default parameters: finite dynamics, a mass matrix that is
+        numerically invertible, finite costs and constraints — a ValueError naming the model and
+        the point otherwise, before any NLP is built."""
+        m = self.model
+        x0 = self.initial_state() if self.reference is not None else np.zeros(m.nx)
+        pm, u0 = self.default_parameters, np.zeros(m.nu)
+        point = f"x = {np.array2string(x0, precision=4)}, u = 0, parameters {self.variant!r}"
+        where = f"model {m.name!r} at the initial state of problem {self.name!r} ({point})"
+        if m.order == 2:
+            H = np.asarray(m.mass_matrix(x0[:m.nq], x0[m.nq:], pm), float)
+            if not np.all(np.isfinite(H)):
+                raise ValueError(f"model: the mass matrix H(q) = ∂Q/∂q̈ is not finite at {where}: {H.tolist()}")
+            cond = np.linalg.cond(H) if H.size else 1.0
+            if not np.isfinite(cond) or cond > 1e12:
+                raise ValueError(f"model: the mass matrix H(q) = ∂Q/∂q̈ is singular (condition number {cond:.3g}) at "
+                                 f"{where}, so q̈ = H⁻¹(Q − h) does not exist; check the inverse dynamics (every "
+                                 "coordinate needs an acceleration term)")
+            if m.input_matrix is not None:
+                B = np.asarray(m.input_matrix(x0[:m.nq], pm), float)
+                if not np.all(np.isfinite(B)):
+                    raise ValueError(f"model: the input matrix B(q) is not finite at {where}: {B.tolist()}")
+        xdot = np.asarray(m.xdot(x0, u0, pm), float).ravel()
+        if not np.all(np.isfinite(xdot)):
+            raise ValueError(f"model: the dynamics ẋ = f(x, u) are not finite at {where}: ẋ = {xdot}")
+        if self.reference is None:
+            return
+        nq = m.nq
+        q, qd = x0[:nq], (x0[nq:] if self.order == 2 else np.zeros(0))
+        ref = self.reference_window(None, 0.0)[:, 0]
+        numbers = {"state_cost": [q, ref], "control_cost": [u0], "path_constraints": [q, qd, u0, pm]}
+        for name, symbols, expr in checks:  # the expressions the user functions built, evaluated at the point
             try:
-                expr = ca.SX(expr)
-            except Exception:
-                raise ValueError(f"{what}: must return a scalar CasADi expression, got {type(expr).__name__}") from None
-        if expr.numel() != 1:
-            raise ValueError(f"{what}: must return a scalar, got shape {expr.shape}")
-        return expr
+                arr = np.asarray(ca.Function("check", symbols, [expr])(*numbers[name]).full(), float).ravel()
+            except RuntimeError:  # pragma: no cover - free symbols outside the arguments: refused elsewhere
+                continue
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"{name}: not finite at the initial state of problem {self.name!r} ({point}, "
+                                 f"q^N = {np.array2string(ref, precision=4)}): {arr}")
 
     def _bounds(self, bounds, what: str = "control_bounds", size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         nu = self.model.nu if size is None else size
         if bounds is None:
             return np.full(nu, -np.inf), np.full(nu, np.inf)
-        if len(bounds) != 2:
-            raise ValueError(f"{what}: expected (lower, upper)")
-        lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (nu,)).copy() if np.ndim(bounds[0]) == 0 else np.asarray(bounds[0], float)
-        hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (nu,)).copy() if np.ndim(bounds[1]) == 0 else np.asarray(bounds[1], float)
-        if lo.shape != (nu,) or hi.shape != (nu,):
-            raise ValueError(f"{what}: expected scalars or {nu} values each, got shapes {lo.shape}, {hi.shape}")
+        if isinstance(bounds, (str, bytes, dict)) or not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+            raise ValueError(f"{what}: expected (lower, upper), each a number or {nu} numbers (±inf for none), got "
+                             f"{bounds!r}")
+        sides = []
+        for side, value in zip(("lower", "upper"), bounds):
+            if isinstance(value, (ca.SX, ca.MX)):
+                raise ValueError(f"{what}: the {side} bound is an expression ({value}); bounds are numbers — a bound "
+                                 "that depends on the state is a path constraint h ≤ 0")
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{what}: the {side} bound must be a number or {nu} numbers, got {value!r}") from None
+            if arr.dtype == bool or (isinstance(value, bool)):
+                raise ValueError(f"{what}: the {side} bound must be a number, got {value!r}")
+            arr = np.broadcast_to(arr, (nu,)).copy() if arr.ndim == 0 else arr
+            if arr.shape != (nu,):
+                raise ValueError(f"{what}: expected a number or {nu} values for the {side} bound, got shape {arr.shape}")
+            sides.append(arr)
+        lo, hi = sides
         if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
             raise ValueError(f"{what}: need lower <= upper and no NaN, got {lo}, {hi}")
+        if np.any(lo == np.inf) or np.any(hi == -np.inf):
+            raise ValueError(f"{what}: a lower bound of +inf or an upper bound of -inf leaves no admissible value, got "
+                             f"{lo}, {hi}; use -inf / +inf for 'no bound' on that side")
         return lo, hi
 
     # ------------------------------------------------------------------ sizes
@@ -314,11 +373,15 @@ class HorizonProblem:
         reference = reference or self.reference
         if reference is None:
             raise ValueError("reference: this problem has no reference trajectory; pass one")
-        cols = [np.asarray(reference(t0 + k * self.dt), dtype=float).reshape(-1) for k in range(self.horizon)]
-        out = np.stack(cols, axis=1)
-        if out.shape[0] != self.model.nq:
-            raise ValueError(f"reference: must return {self.model.nq} values, got {out.shape[0]}")
-        return out
+        spec = Returns("numbers", self.model.nq, what=f"q^N(t): {', '.join(self.model.coordinates)}")
+        cols = []
+        for k in range(self.horizon):
+            t = t0 + k * self.dt
+            try:
+                cols.append(call_user("reference", reference, t, returns=spec))
+            except ValueError as exc:
+                raise ValueError(f"{exc} (at t = {t:g} s)") from exc.__cause__
+        return np.stack(cols, axis=1)
 
     def unpack_symbols(self, p: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
         """Split the symbolic parameter vector into x(1), q^N (nq × HL) and p_model."""
@@ -368,11 +431,8 @@ class HorizonProblem:
         if self.path_constraints is None:
             return ca.SX(0, 1)
         pdict = ParameterSymbols({k: pm[i] for i, k in enumerate(self.model.parameter_names)})
-        c = call_user("path_constraints", self.path_constraints, q, qd, u, pdict)
-        c = ca.vertcat(*c) if isinstance(c, (list, tuple)) else c
-        if not isinstance(c, (ca.SX, ca.MX, ca.DM)):
-            c = ca.SX(c)
-        return ca.vec(c)
+        return call_user("path_constraints", self.path_constraints, q, qd, u, pdict,
+                         returns=Returns("column", meaning="inequality", what="path constraints h ≤ 0"))
 
     def path_rows(self, xs: list, us: list, pm) -> ca.SX:
         """All path constraints c(x(i+1), u(i)) ≤ 0, i = 1..M, stacked."""

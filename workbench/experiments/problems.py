@@ -35,6 +35,16 @@ class Method:
     solver_options: dict = field(default_factory=dict)
     label: str = ""
 
+    def __post_init__(self) -> None:
+        for what in ("formulation", "solver"):
+            if not isinstance(getattr(self, what), str) or not getattr(self, what).strip():
+                raise ValueError(f"Method: {what}: expected a name, got {getattr(self, what)!r}")
+        for what in ("formulation_options", "solver_options"):
+            if not isinstance(getattr(self, what), dict):
+                raise ValueError(f"Method: {what}: expected a dict of options, got {getattr(self, what)!r}")
+        if not isinstance(self.label, str):
+            raise ValueError(f"Method: label: expected a string, got {self.label!r}")
+
     @property
     def name(self) -> str:
         return self.label or f"{self.formulation}/{self.solver}"
@@ -61,6 +71,21 @@ class Scenario:
     t0: float = 0.0
     notes: str = ""
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ValueError(f"Scenario: name: expected a non-empty string, got {self.name!r}")
+        where = f"Scenario {self.name!r}"
+        if not callable(self.build):
+            raise ValueError(f"{where}: build: expected a function returning the problem, got "
+                             f"{type(self.build).__name__}")
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
+            raise ValueError(f"{where}: steps: must be a positive integer, got {self.steps!r}")
+        if not isinstance(self.reference_method, Method):
+            raise ValueError(f"{where}: reference_method: expected a Method, got {type(self.reference_method).__name__}")
+        if isinstance(self.t0, bool) or not isinstance(self.t0, (int, float)) or self.t0 != self.t0 \
+                or abs(self.t0) == float("inf"):
+            raise ValueError(f"{where}: t0: expected a finite number [s], got {self.t0!r}")
+
 
 @dataclass
 class ProblemDefinition:
@@ -76,7 +101,34 @@ class ProblemDefinition:
     default_scenario: str = "default"
     compare: Callable[..., Any] | None = None
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ValueError(f"ProblemDefinition: name: expected a non-empty string, got {self.name!r}")
+        where = f"ProblemDefinition {self.name!r}"
+        if not isinstance(self.scenarios, dict) or not self.scenarios:
+            raise ValueError(f"{where}: scenarios: expected a dict name → Scenario with at least one entry, got "
+                             f"{self.scenarios!r}")
+        bad = [k for k, v in self.scenarios.items() if not isinstance(v, Scenario)]
+        if bad:
+            raise ValueError(f"{where}: scenarios: {bad[0]!r} is a {type(self.scenarios[bad[0]]).__name__}, expected "
+                             "a Scenario")
+        if self.methods is not None and (not isinstance(self.methods, list)
+                                         or not all(isinstance(m, Method) for m in self.methods)):
+            raise ValueError(f"{where}: methods: expected a list of Method (or None: every applicable pair)")
+        if self.methods is not None and len({m.name for m in self.methods}) != len(self.methods):
+            raise ValueError(f"{where}: methods: two methods have the same name; give one a label")
+        if self.default_scenario not in self.scenarios and len(self.scenarios) == 1 and self.default_scenario == "default":
+            self.default_scenario = next(iter(self.scenarios))
+        if self.default_scenario not in self.scenarios:
+            raise ValueError(f"{where}: default_scenario: {self.default_scenario!r} is not one of its scenarios "
+                             f"({', '.join(self.scenarios)})")
+        if self.compare is not None and not callable(self.compare):
+            raise ValueError(f"{where}: compare: expected a function or None")
+
     def scenario(self, name: str | None = None) -> Scenario:
+        if name is not None and (not isinstance(name, str) or not name.strip()):
+            raise ValueError(f"scenario: expected a scenario name of problem {self.name!r} ({', '.join(self.scenarios)}),"
+                             f" got {name!r}")
         name = name or self.default_scenario
         if name not in self.scenarios:
             raise ValueError(f"scenario: unknown scenario {name!r} of problem {self.name!r}; known: {', '.join(self.scenarios)}")

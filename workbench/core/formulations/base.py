@@ -184,6 +184,14 @@ FORMULATIONS: Registry[type[Formulation]] = Registry("formulation", home="workbe
 def build_nlp(problem, formulation: str, **options) -> NLP:
     """Build the NLP of ``problem`` under a registered formulation (ValueError if unknown or
     not applicable)."""
+    from workbench.core.problem import HorizonProblem, StaticProblem
+
+    if not isinstance(problem, (StaticProblem, HorizonProblem)):
+        hint = (" (a problem's name: wb.compare(name), or load_problem(name).scenario().build() for its problem)"
+                if isinstance(problem, str) else "")
+        raise ValueError(f"problem: expected a StaticProblem or a HorizonProblem, got {type(problem).__name__}{hint}")
+    if not isinstance(formulation, str):
+        raise ValueError(f"formulation: expected a name such as 'constrained', got {formulation!r}")
     cls = FORMULATIONS.get(formulation)
     ok, why = cls.applies_to(problem)
     if not ok:

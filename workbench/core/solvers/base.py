@@ -173,6 +173,9 @@ def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.n
     ``w0`` defaults to the formulation's default guess; ``p`` is required when the NLP has
     parameters. Bad shapes raise ValueError; a solver that fails returns success=False.
     """
+    _check_nlp(nlp)
+    if not isinstance(solver, str):
+        raise ValueError(f"solver: expected a name such as 'ipopt', got {solver!r}")
     cls = SOLVERS.get(solver)
     ok, why = cls.applies_to(nlp)
     if not ok:
@@ -189,6 +192,13 @@ def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.n
         raise
     interrupt.check(n0)  # a solve that saw Ctrl-C returned a status, not a result
     return res
+
+
+def _check_nlp(nlp: Any) -> None:
+    if not isinstance(nlp, NLP):
+        hint = (" — build it first: build_nlp(problem, FORMULATION)"
+                if type(nlp).__name__ in ("HorizonProblem", "StaticProblem") else "")
+        raise ValueError(f"nlp: expected an NLP (from build_nlp), got {type(nlp).__name__}{hint}")
 
 
 def _default_p(nlp: NLP) -> np.ndarray:
@@ -218,6 +228,7 @@ def prepared(nlp: NLP, solver: str, lazy: bool = False, **options: Any):
     ``lazy``: check the options now but build on the first call (a closed loop that may never
     call it — :mod:`workbench.loop.compiled` compiles its own cycle — pays nothing).
     """
+    _check_nlp(nlp)
     cls = SOLVERS.get(solver)
     ok, why = cls.applies_to(nlp)
     if not ok:
