@@ -140,6 +140,7 @@ def claim_folder(folder: str | os.PathLike, what: str = "out", *, overwrite: boo
                 lock.unlink()  # stale: its run is gone
     else:  # pragma: no cover - a third run took the stale lock between our two attempts
         raise ValueError(f"{what}: {str(path)!r} is being written by another run; give another folder")
+    made = not path.exists()
     try:
         with os.fdopen(fd, "w") as fh:
             json.dump({"pid": os.getpid(), "host": socket.gethostname()}, fh)
@@ -150,9 +151,24 @@ def claim_folder(folder: str | os.PathLike, what: str = "out", *, overwrite: boo
             if folder_owner(path) != tuple(owner):
                 atomic_write_json(path / OWNER_FILE, {"kind": owner[0], "name": owner[1]})
         yield path
+    except BaseException:
+        if made and path.is_dir() and _only_bookkeeping(path):  # a run that stored nothing leaves no folder
+            shutil.rmtree(path, ignore_errors=True)
+        raise
     finally:
         with contextlib.suppress(OSError):
             lock.unlink()
+
+
+def _only_bookkeeping(path: Path) -> bool:
+    """Whether ``path`` holds nothing but its owner file and an empty runs/ (a run that stored nothing)."""
+    for entry in path.iterdir():
+        if entry.name == OWNER_FILE:
+            continue
+        if entry.name == "runs" and entry.is_dir() and not any(entry.iterdir()):
+            continue
+        return False
+    return True
 
 
 def _remove_whole(path: Path) -> None:

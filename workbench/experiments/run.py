@@ -42,11 +42,13 @@ def run_named_study(name: str, *, out: "str | os.PathLike | None" = None, progre
     """See :func:`workbench.run_study`; ``typed`` as for :func:`run_named_experiment`. The study
     owns its folder: rerun with the same folder, it resumes; a folder of another run is refused
     unless ``overwrite`` (which replaces it whole)."""
-    from workbench.experiments.grid.study import estimate_study, find_study, run_study as run_grid
+    from workbench.experiments.grid.study import build_cases, estimate_study, find_study, run_study as run_grid
 
     study = find_study(name)
     opts = typed if typed is not None else study.options.create(options)
     check_resources(estimate_study(study, opts), force)
+    build_cases(study, list(opts.methods or study.methods), list(opts.conditions or study.conditions),
+                opts.seeds or study.seeds, study.case_options(opts))  # every name checked before the folder is made
     target = out if out is not None else Path("results") / f"study-{study.name}"
     with claim_folder(target, overwrite=overwrite, owner=("study", study.name)) as folder:
         summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,

@@ -77,8 +77,9 @@ def identifiability(cost: IdentificationCost, theta: Sequence[float], data: Iden
         raise ValueError(f"rtol: expected 0 < rtol < 1, got {rtol}")
     _, J = cost.residuals(th, data)
     J_log = J * th[None, :]
-    _, s, Vt = np.linalg.svd(J_log, full_matrices=False)
-    rel = s / s[0] if s[0] > 0 else np.zeros_like(s)
+    _, s, Vt = np.linalg.svd(J_log, full_matrices=True)  # every direction, also where the data are too few
+    s = np.concatenate([s, np.zeros(max(0, cost.n - s.size))])  # a direction without data has σ = 0
+    rel = s / s[0] if s.size and s[0] > 0 else np.zeros_like(s)
     report = IdentifiabilityReport(
         names=cost.names, singular_values=s, directions=Vt, relative=rel, rank=int(np.sum(rel > rtol)), rtol=rtol,
         n_samples=data.n_samples,

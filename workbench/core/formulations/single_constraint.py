@@ -36,6 +36,13 @@ class SingleConstraint(Formulation):
     options = {"beta": 2.0, "smoothing": 1e-12}
 
     @classmethod
+    def applies_to(cls, problem) -> tuple[bool, str]:
+        from workbench.core.problem import StaticProblem
+        if isinstance(problem, StaticProblem) and problem.n_constraints == 0:
+            return False, "the problem has no constraints to fold into one"
+        return True, ""
+
+    @classmethod
     def build(cls, problem, **options) -> NLP:
         try:
             beta = float(options["beta"])

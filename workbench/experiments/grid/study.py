@@ -140,6 +140,10 @@ def estimate_study(study: StudyDefinition, opts: Any) -> Any:
 
 def build_cases(study: StudyDefinition, methods: Sequence[str], conditions: Sequence[str], seeds: int,
                 options: dict | None = None) -> list[dict]:
+    for what, names in (("methods", methods), ("conditions", conditions)):
+        twice = sorted({n for n in names if list(names).count(n) > 1})
+        if twice:
+            raise ValueError(f"{what}: given twice: {', '.join(map(str, twice))}; name each once")
     unknown = [m for m in methods if study.known_methods and m not in study.known_methods]
     if unknown:
         raise ValueError(f"methods: unknown {unknown}; known: {list(study.known_methods)}")

@@ -124,6 +124,10 @@ def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = 
     if data.q.shape[1] != built.nq:
         raise ValueError(f"log: {path} has {data.q.shape[1]} coordinates, model {built.name!r} has {built.nq}")
     data = data.subsample(opts.samples)
+    if data.n_samples * built.nq < len(names):
+        need = -(-len(names) // built.nq)
+        raise ValueError(f"samples: {data.n_samples} sample(s) × {built.nq} coordinate(s) give {data.n_samples * built.nq} "
+                         f"equation(s) for {len(names)} parameters ({', '.join(names)}); use at least {need} samples")
     cost = IdentificationCost(built, names, base=item.initial_variant)
     theta0 = cost.theta_of(item.initial_variant)
     reference = cost.theta_of("exact")

@@ -255,6 +255,9 @@ def compare(problem: IKProblem, scenario: str | None = None, methods: Sequence[s
     ``make_method`` (None: where a compiler exists). The signature (after ``problem``) is that of
     :attr:`ProblemDefinition.compare <workbench.experiments.problems.ProblemDefinition.compare>`."""
     name = scenario or problem.default_trajectory
+    if name not in problem.trajectories:  # a comparison's scenarios are the problem's trajectories
+        raise ValueError(f"scenario: unknown scenario {name!r} of problem {problem.name!r}; known: "
+                         f"{', '.join(sorted(problem.trajectories))}")
     traj, dt, steps0 = problem.trajectory(name)
     steps = steps or steps0
     methods = list(methods) if methods else list(problem.methods)
