@@ -236,7 +236,8 @@ def identify(model: str, log: "str | os.PathLike", options: IdentifyOptions | No
     points of a saved run's ``log`` (a run folder or a .nc/.npz log) by the thesis' PSO (5.2)
     and, optionally, the library baselines (``workbench identify``). options: an
     :class:`IdentifyOptions`, or values: its fields as keywords (parameters, method, samples,
-    iterations, particles, c4, seed, bounds); progress: a progress bar. Returns an
+    iterations, particles, c4, seed, bounds); progress: a progress bar; force: run sizes past
+    what the machine holds (swarm × iterations × samples). Returns an
     :class:`~workbench.experiments.identification.from_log.IdentificationResult` whose summary
     is exactly the JSON of ``workbench identify --json``."""
     from workbench.experiments.identification.from_log import identify_from_log

@@ -121,18 +121,15 @@ def human(args: argparse.Namespace):
     return sys.stderr if getattr(args, "json", None) == STDOUT else sys.stdout
 
 
-def emit_json(args: argparse.Namespace, summary: dict, label: str = "json:       ") -> None:
-    """Write the summary where ``--json`` says: a file (atomically), or stdout for ``-``."""
+def emit_json(args: argparse.Namespace, result: Result, label: str = "json:       ") -> None:
+    """Write the result's summary where ``--json`` says: a file (atomically), or stdout for ``-``."""
     if args.json is None:
         return
     if args.json == STDOUT:
-        import json
-
-        from workbench.core.io import to_jsonable
-        sys.stdout.write(json.dumps(to_jsonable(summary), indent=2, ensure_ascii=False) + "\n")
+        sys.stdout.write(result.json(ensure_ascii=False))
         sys.stdout.flush()
         return
-    write_json(args.json, summary)
+    write_json(args.json, result.summary)
     print(f"{label} {args.json}", file=human(args))
 
 
@@ -150,5 +147,5 @@ def finish(result: Result, args: argparse.Namespace, name: str, saved: Path | No
                 print(f"{file.split('.')[1]:4s} report: {folder / file}", file=out)
         print(f"data:        {folder}/ (summary.json, config.json" + (", logs" if any(folder.glob("*.nc")) else "")
               + ")", file=out)
-    emit_json(args, result.summary)
+    emit_json(args, result)
     return 0

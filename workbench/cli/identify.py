@@ -20,7 +20,7 @@ def run(args: argparse.Namespace) -> int:
     options = options_from_namespace(IdentifyOptions, args)
     result = identify(args.model, args.log, options, progress=not args.quiet, force=args.force)
     print(result.text(), file=human(args))
-    emit_json(args, result.summary, "json:")
+    emit_json(args, result, "json:")
     return 0
 
 

@@ -104,9 +104,6 @@ class _QuietInterrupts:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    from workbench.core import interrupt
-
-    interrupt.install()
     stderr, sys.stderr = sys.stderr, _QuietInterrupts(sys.stderr)
     try:
         try:

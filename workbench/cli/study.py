@@ -29,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
     print(result.text(), file=where)
     print(f"md   report: {result.folder / 'study.md'}", file=where)
     print(f"data:        {result.folder}/ (study.json, runs/)", file=where)
-    emit_json(args, result.summary)
+    emit_json(args, result)
     return 0
 
 

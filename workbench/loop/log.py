@@ -108,18 +108,33 @@ def save_log(log: RunLog, folder: str | os.PathLike, name: str = "log", config: 
     return path
 
 
+#: NAME.config.json beside a log NAME.nc, as :func:`save_log` writes it (read back through it)
+LOG_META = {"type": "object", "properties": {
+    "config": {"type": "object"}, "status": {"type": "string"}, "stop": {"type": ["object", "null"]},
+    "dt": {"type": "number"}, "steps": {"type": "integer"}, "coordinates": {"type": "array", "items": {"type": "string"}},
+    "wall_time_s": {"type": "number"}}}
+
+
 def load_log(folder: str | os.PathLike, name: str = "log") -> RunLog:
     """Read a log written by :func:`save_log` (signals, time, coordinates, status, configuration)."""
     import xarray as xr
+
+    from workbench.core.schemas import read_json
 
     folder = Path(folder)
     path = folder / f"{name}.nc"
     if not path.is_file():
         raise ValueError(f"folder: no log {path}")
     meta_path = folder / f"{name}.config.json"
-    meta: dict[str, Any] = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
-    with xr.open_dataset(path) as ds:
-        ds = ds.load()
+    meta: dict[str, Any] = read_json(meta_path, LOG_META) if meta_path.is_file() else {}
+    try:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+    except (OSError, ValueError, RuntimeError) as exc:  # truncated, not netCDF, or another format
+        raise ValueError(f"{path}: not a readable log ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})") from None
+    missing = [k for k in ("time", "joint") if k not in ds.coords] + ([] if "dt" in ds.attrs else ["dt (attribute)"])
+    if missing:
+        raise ValueError(f"{path}: not a workbench log: missing {', '.join(missing)}")
     step_time = ds["step_wall_time"].values if "step_wall_time" in ds else None
     signals = {n: ds[n].values for n in ds.data_vars if n != "step_wall_time"}
     cfg = meta.get("config") or json.loads(ds.attrs.get("config_json", "{}"))

@@ -68,9 +68,8 @@ REPRODUCE_SUMMARY = obj({"size": STRING, "rows": array_of(obj(
      "reading": STRING, "command": STRING},
     required=["experiment", "claim", "thesis", "ours", "verdict", "reading", "command"]))}, required=["size", "rows"])
 
-#: NAME.config.json beside a log NAME.nc (:func:`workbench.loop.log.save_log`)
-LOG_META = obj({"config": OBJECT, "status": STRING, "stop": OBJECT_OR_NULL, "dt": NUMBER, "steps": INTEGER,
-                "coordinates": array_of(STRING), "wall_time_s": NUMBER})
+#: NAME.config.json beside a log NAME.nc: its schema lives beside the writer (workbench.loop.log.save_log)
+from workbench.loop.log import LOG_META  # noqa: E402
 
 #: kind → file → schema (a dict: JSON; a mapping of columns: CSV) and whether the file must exist
 FOLDER_FILES: dict[str, dict[str, tuple[Mapping[str, Any], bool]]] = {
