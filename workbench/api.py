@@ -278,7 +278,8 @@ def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: s
     for value, what in ((serial, "serial"), (progress, "progress"), (retry_failed, "retry_failed"),
                         (report, "report"), (force, "force")):
         _flag(value, what)
-    out = _out(out, overwrite)
+    _flag(overwrite, "overwrite")
+    out = None if out is None else _path(out, "out").absolute()  # checked against the sweep's own name when claimed
     return run_grid(spec, out=out, scheduler=scheduler, workers=workers, serial=serial, progress=progress,
                     retry_failed=retry_failed, executor=executor, report=report,
                     problem_files=_problem_files(problem_files), overwrite=overwrite, force=force)

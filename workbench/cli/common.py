@@ -98,20 +98,23 @@ def check_paths(args: argparse.Namespace, name: str | None = None, owner: tuple[
     anything runs or any problem file is loaded — a run is never lost to a bad path, and --json
     never lands among the folder's own files. Sets ``args.json`` / ``args.out``; returns the
     results folder (``name``: the default one's name; None: --no-report or no folder)."""
-    args.json = check_json_path(getattr(args, "json", None))
-    out = getattr(args, "out", None)
+    out, json_path = getattr(args, "out", None), getattr(args, "json", None)
     if getattr(args, "no_report", False):
         if out is not None:
             raise ValueError("--out, --no-report: choose one (--no-report writes no results folder)")
+        args.json = check_json_path(json_path)
         return None
     if out is None and name is not None:
         out = default_out(name)
     if out is None:
+        args.json = check_json_path(json_path)
         return None
-    folder = check_output_folder(out, "--out", overwrite=getattr(args, "overwrite", False), owner=owner).absolute()
-    if isinstance(args.json, Path) and _inside(args.json, folder):
-        raise ValueError(f"--json: {str(args.json)!r} is inside the results folder {str(folder)!r}, which has its "
+    folder = Path(out).absolute()
+    if isinstance(json_path, Path) and _inside(json_path.absolute(), folder):
+        raise ValueError(f"--json: {str(json_path)!r} is inside the results folder {str(out)!r}, which has its "
                          "own summary.json; write it outside the folder (or use - for standard output)")
+    check_output_folder(out, "--out", overwrite=getattr(args, "overwrite", False), owner=owner)
+    args.json = check_json_path(json_path)
     args.out = folder
     return folder
 
