@@ -94,6 +94,10 @@ class StaticProblem:
             raise ValueError("objective: the cost does not depend on the decision variables")
         g = call_user("constraints", constraints, x, theta,
                       returns=Returns("column", meaning="equality", what="equality constraints g(x) = 0"))
+        free = [i for i in range(g.numel()) if not ca.depends_on(g[i], x)]
+        if free:
+            raise ValueError(f"constraints: entry {free[0]} ({g[free[0]]}) does not depend on the variables; a constant "
+                             "constraint g = 0 either always holds or never does — leave it out")
         self._x, self._theta, self._f, self._g = x, theta, f, g
 
     def _callable(self, what: str, spec):
