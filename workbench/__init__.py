@@ -17,7 +17,10 @@ The public API (stable), in three groups:
   ``Identifiable``; the judges of a study's claims ``verdicts``. The closed-loop building blocks
   they wire (plant, sensors, filters, controllers, kinematics) are the public namespace
   :mod:`workbench.blocks`.
-* **Running**: ``compare`` → ``Comparison`` with one ``MethodRow`` per method,
+* **Running**: ``compare`` → ``Comparison`` with one ``MethodRow`` per method, ``benchmark`` →
+  ``BenchmarkResult`` (every method on every problem of a collection: ``BenchmarkRow`` per
+  (problem, method), performance profiles; collections are ``ProblemCollection`` of
+  ``CollectionEntry``, listed by ``list_collections``),
   ``run_experiment`` → ``ExperimentResult``, ``run_study`` → ``StudyResult``, ``run_sweep`` →
   ``SweepResult``, ``identify`` → ``IdentificationResult``, ``reproduce``, ``export`` → ``ExportResult`` (a
   compiled solve as standalone C), with the typed options
@@ -44,8 +47,9 @@ from workbench.experiments.grid.results import StudyResult, SweepResult
 from workbench.experiments.identification.from_log import IdentificationResult
 from workbench.blocks.identification import IdentificationCost, IdentificationData
 from workbench.export import ExportResult
-from workbench.api import (IdentifyOptions, check_output_folder, compare, compile_log, experiment_options, export,
-                           identify, jit_available, list_experiments, list_problems, list_studies, load_sweep, machine_info,
+from workbench.api import (IdentifyOptions, benchmark, check_output_folder, compare, compile_log, experiment_options, export,
+                           identify, jit_available, list_collections, list_experiments, list_problems, list_studies,
+                           load_sweep, machine_info,
                            observe_closed_loops, plan_sweep, render_report, reproduce, run_experiment, run_study,
                            run_sweep, write_json)
 
@@ -65,6 +69,9 @@ _DECLARATIONS = {
     "Identifiable": f"{_ID}.from_log",
     **dict.fromkeys(("StudyDefinition", "StudyOptions"), f"{_GRID}.study"),
     "StudyExperiment": f"{_GRID}.study_experiment",
+    **dict.fromkeys(("ProblemCollection", "CollectionEntry"), "workbench.experiments.compare.collection"),
+    "BenchmarkResult": "workbench.experiments.compare.benchmark",
+    "BenchmarkRow": "workbench.report.benchmark_text",
 }
 _MODULES = {"verdicts": "workbench.experiments.verdicts"}
 
@@ -77,7 +84,7 @@ __all__ = ["Model", "Parameter", "HorizonProblem", "StaticProblem", "costs", "FO
            "compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options", "list_problems",
            "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report", "plan_sweep",
            "load_sweep", "observe_closed_loops", "machine_info", "jit_available", "compile_log", "write_json",
-           "check_output_folder", "export", "ExportResult",
+           "check_output_folder", "export", "ExportResult", "benchmark", "list_collections",
            *_DECLARATIONS, *_MODULES]
 __version__ = "0.1.0"
 

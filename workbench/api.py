@@ -29,7 +29,7 @@ from workbench.experiments.result import ExperimentResult, Result, check_output_
 __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options",
            "list_problems", "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report",
            "plan_sweep", "load_sweep", "observe_closed_loops", "machine_info", "jit_available", "compile_log",
-           "write_json", "check_output_folder", "export"]
+           "write_json", "check_output_folder", "export", "benchmark", "list_collections"]
 
 
 def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
@@ -356,3 +356,62 @@ def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "
     check_output_folder(out)
     return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
                          repeats=repeats)
+
+
+def list_collections() -> dict[str, Any]:
+    """name → :class:`~workbench.experiments.compare.collection.ProblemCollection` (its
+    ``entries``: problem, scenario, horizon, steps, source) for every problem collection the
+    built-in problems declare (``workbench benchmark COLLECTION``), sorted by name."""
+    from workbench.experiments.compare.benchmark import list_collections as collections
+    return collections()
+
+
+def benchmark(collection: str = "standard", problems: "Sequence[str | os.PathLike] | str | os.PathLike" = (),
+              methods: "Sequence[str] | str | None" = None, size: str = "quick", *,
+              out: "str | os.PathLike | None" = None, jit: bool | None = None, workers: int | None = 1,
+              scheduler: str | None = None, executor: str | None = None, progress: bool = True,
+              report: bool = True) -> Any:
+    """Every applicable method on every problem of a collection (``workbench benchmark``), judged
+    as solver benchmarks are: performance profiles of solve time, iterations and build time
+    (over all problems and per kind), solved counts, shifted geometric means, and the speed ratio
+    of the best embedded method over constrained/fatrop and constrained/ipopt per problem with a
+    bootstrap 95 % interval — under the timing protocol the report states (same instances,
+    warm-ups excluded, methods interleaved round by round, load recorded, a noise estimate).
+
+    collection: a collection name (:func:`list_collections`; "none": only ``problems``);
+    problems: paths of problem files that join the run (each at its default scenario);
+    methods: names as for :func:`compare` (None: every non-peer formulation × solver pair, each
+    tried on every problem); size: "tiny" (the tests'), "quick" (≤ 10 min on 2 cores) or "full";
+    out: the folder (None: results/benchmark-COLLECTION-SIZE) — a rerun resumes there, stored
+    problems are not recomputed; jit: JIT for every method (None: the size's, off for tiny);
+    workers: local worker processes (1: in this process, the default, so no two problems are
+    timed at once); scheduler: a Dask scheduler address; executor: "serial" | "processes" |
+    "dask"; progress: a progress bar; report: render report.md/report.html.
+    Returns a :class:`~workbench.experiments.compare.benchmark.BenchmarkResult` whose summary is
+    ``benchmark.json`` (rows, "profiles": {metric: {method: [[τ, ρ], …]}}, "solved_rule", …).
+    Ctrl-C stops it at once: a :class:`~workbench.experiments.grid.runner.GridInterrupted` says
+    how to resume.
+    """
+    from workbench.core.fastcall import compiler_available
+    from workbench.experiments.compare.benchmark import run_benchmark
+    from workbench.experiments.compare.collection import check_size
+
+    if not isinstance(collection, str) or not collection:
+        raise ValueError(f"collection: expected a collection name, got {collection!r}")
+    files = [problems] if isinstance(problems, (str, os.PathLike)) else list(problems or ())
+    for f in files:
+        if not isinstance(f, (str, os.PathLike)):
+            raise ValueError(f"problems: expected paths of problem files, got {f!r}")
+    check_size(size)
+    if jit is not None and not isinstance(jit, bool):
+        raise ValueError(f"jit: expected True, False or None, got {jit!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers: must be a positive integer, got {workers!r}")
+    if out is not None:
+        check_output_folder(out)
+    if jit is None:
+        from workbench.experiments.compare.collection import SIZES
+        jit = SIZES[size].jit
+    return run_benchmark(collection, [os.fspath(f) for f in files], _methods(methods), size, out=out,
+                         jit=bool(jit) and compiler_available(), workers=workers, scheduler=scheduler,
+                         executor=executor, progress=progress, report=report)

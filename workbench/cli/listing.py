@@ -1,11 +1,11 @@
-"""``workbench list``: the built-in problems with their scenarios, the experiments and studies."""
+"""``workbench list``: the built-in problems with their scenarios, the experiments, studies and problem collections."""
 from __future__ import annotations
 
 import argparse
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.api import list_experiments, list_problems, list_studies
+    from workbench.api import list_collections, list_experiments, list_problems, list_studies
 
     print("Problems (workbench compare NAME [--scenario S]):")
     for prob in list_problems():
@@ -19,6 +19,9 @@ def run(args: argparse.Namespace) -> int:
     print("\nStudies (workbench study NAME --help):")
     for name, study in list_studies().items():
         print(f"  {name:26s} {study.description.split(':')[0]}")
+    print("\nProblem collections (workbench benchmark NAME --size tiny|quick|full):")
+    for name, coll in list_collections().items():
+        print(f"  {name:26s} {len(coll.entries)} problems: {coll.description}")
     return 0
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from workbench.cli import listing, compare, export, identify, report, reproduce, simulate, study, sweep
+from workbench.cli import benchmark, listing, compare, export, identify, report, reproduce, simulate, study, sweep
 from workbench.cli.options import HelpFormatter
 
 __all__ = ["main", "build_parser"]
@@ -18,12 +18,13 @@ ocp-workbench: one CasADi model, three receding-horizon formulations, compared h
 
   workbench list                          problems, scenarios, experiments, studies
   workbench compare furuta                every formulation x solver on the Furuta pendulum
+  workbench benchmark --size quick        every method on every problem: performance profiles, ratios with intervals
   workbench simulate NAME --help          the options of one experiment of the thesis
   workbench report results/RUN            regenerate a saved folder's report
   workbench export furuta --method embedded/riccati-newton --out DIR   the solve as standalone C
 """
 
-COMMANDS = (listing, compare, simulate, report, study, identify, sweep, reproduce, export)
+COMMANDS = (listing, compare, benchmark, simulate, report, study, identify, sweep, reproduce, export)
 
 
 class Parser(argparse.ArgumentParser):

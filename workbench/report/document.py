@@ -7,10 +7,11 @@ import html
 import io
 import platform
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Iterator, Sequence
 
 import numpy as np
 import pandas as pd
@@ -49,6 +50,16 @@ class Document:
 
     def figure(self, name: str, caption: str, png: bytes) -> None:
         self.blocks.append(("fig", name, caption, png))
+
+    @contextmanager
+    def collapsed(self, summary: str) -> Iterator[None]:
+        """``with doc.collapsed("Options"): …``: the blocks added inside are one section a reader
+        opens on demand (HTML ``<details>``, which Markdown viewers render too)."""
+        self.blocks.append(("details", summary))
+        try:
+            yield
+        finally:
+            self.blocks.append(("/details",))
 
     def add_markdown(self, text: str, folder: Path | None = None, skip_title: bool = True) -> None:
         """Append a Markdown text written by someone else (headings, tables, lists, code, images,
@@ -122,6 +133,10 @@ class Document:
                 out += [f"```{b[2]}", b[1].rstrip("\n"), "```", ""]
             elif b[0] == "fig":
                 out += [f"![{b[2]}]({b[1]})", ""]
+            elif b[0] == "details":
+                out += [f"<details><summary>{html.escape(b[1])}</summary>", ""]
+            elif b[0] == "/details":
+                out += ["</details>", ""]
         out.append(f"_{footer}_")
         return "\n".join(out) + "\n"
 
@@ -133,6 +148,7 @@ class Document:
                "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}td:first-child,th:first-child"
                "{text-align:left}th{background:#f0f0f0}pre{background:#f6f6f6;padding:0.6em;overflow-x:auto;"
                "font-size:0.8em}figure{margin:1em 0}img{max-width:100%}figcaption{font-size:0.9em;color:#444}"
+               "details{margin:1em 0;border:1px solid #ddd;padding:0.3em 0.8em}summary{cursor:pointer;font-weight:600}"
                "</style></head><body>", f"<h1>{e(self.title)}</h1>"]
         for b in self.blocks:
             if b[0] == "h":
@@ -151,6 +167,10 @@ class Document:
                 data = base64.b64encode(b[3]).decode("ascii")
                 out.append(f"<figure><img alt=\"{e(b[2])}\" src=\"data:image/png;base64,{data}\">"
                            f"<figcaption>{e(b[2])}</figcaption></figure>")
+            elif b[0] == "details":
+                out.append(f"<details><summary>{e(b[1])}</summary>")
+            elif b[0] == "/details":
+                out.append("</details>")
         out += [f"<p><em>{e(footer)}</em></p>", "</body></html>"]
         return "\n".join(out) + "\n"
 

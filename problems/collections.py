@@ -1,0 +1,52 @@
+"""Problem collections for ``workbench benchmark``: which problem, at which scenario, horizon HL
+and number of replayed steps (the full size; ``--size quick`` replays at most 10).
+
+``standard``: the thesis' problems at their scenarios, the example problems, the planar
+quadrotor and the equality-constrained Hock–Schittkowski NLPs. A new problem joins with one
+line: ``CollectionEntry("name", "scenario", horizon=HL, steps=N, source="…")``.
+"""
+from __future__ import annotations
+
+from workbench import CollectionEntry, ProblemCollection
+
+ALL = ("tiny", "quick", "full")
+DENSE = "the dense whole-horizon Newton (newton-compiled) needs minutes of symbolic derivation and gcc at HL ≥ 25"
+HS = "Hock & Schittkowski (1981), problem {}"
+
+COLLECTIONS = [ProblemCollection("standard", "thesis problems, examples, quadrotor, Hock–Schittkowski NLPs", [
+    # horizon problems: the thesis'
+    CollectionEntry("furuta", "tradeoff", horizon=6, steps=50, source="thesis §3.3.1, eq. (3.28)-(3.29) + effort",
+                    thesis=True),
+    CollectionEntry("furuta", "penalized", horizon=6, steps=50, source="thesis §3.3.1, force penalty C_F = 1000",
+                    thesis=True),
+    CollectionEntry("furuta", "tradeoff", horizon=25, steps=50, source="thesis §3.3.1 model at an MPC horizon",
+                    thesis=True, skip={"embedded/newton-compiled": DENSE}),
+    CollectionEntry("scara", "default", horizon=12, steps=50, source="thesis §3.3.2, set 1", thesis=True),
+    CollectionEntry("scara", "limit-500", horizon=12, steps=50, source="thesis §3.3.2, |F| ≤ 500 N", thesis=True),
+    # horizon problems: not from the thesis
+    CollectionEntry("cartpole", "default", horizon=12, steps=20, sizes=ALL,
+                    source="cart-pole, |F| ≤ 2 N (problems/examples)"),
+    CollectionEntry("cartpole", "default", horizon=40, steps=20, source="cart-pole at a long horizon",
+                    skip={"embedded/newton-compiled": DENSE}),
+    CollectionEntry("two-link", "default", horizon=10, steps=20, source="two-link arm, |τ| ≤ 0.8 N·m (problems/examples)"),
+    CollectionEntry("two-tanks", "default", horizon=15, steps=20, sizes=ALL,
+                    source="two tanks, input and state bounds (problems/examples)"),
+    CollectionEntry("quadrotor", "default", horizon=20, steps=20,
+                    source="planar quadrotor (Tedrake, Underactuated Robotics), thrust bounds"),
+    CollectionEntry("quadrotor", "tilt-limit", horizon=20, steps=20,
+                    source="planar quadrotor with |θ| ≤ 0.15 rad as a path constraint"),
+    CollectionEntry("two-link", "unbounded", horizon=30, steps=20, source="two-link arm without limits, long horizon",
+                    skip={"embedded/newton-compiled": DENSE}),
+    # static NLPs
+    CollectionEntry("toy", "default", source="thesis eq. (2.4), Table 2.1", thesis=True),
+    CollectionEntry("hock-schittkowski", "hs006", source=HS.format(6)),
+    CollectionEntry("hock-schittkowski", "hs007", source=HS.format(7)),
+    CollectionEntry("hock-schittkowski", "hs027", source=HS.format(27), sizes=("full",)),
+    CollectionEntry("hock-schittkowski", "hs028", source=HS.format(28), sizes=ALL),
+    CollectionEntry("hock-schittkowski", "hs039", source=HS.format(39), sizes=("full",)),
+    CollectionEntry("hock-schittkowski", "hs040", source=HS.format(40)),
+    CollectionEntry("hock-schittkowski", "hs048", source=HS.format(48), sizes=("full",)),
+    CollectionEntry("hock-schittkowski", "hs077", source=HS.format(77), sizes=("full",)),
+    CollectionEntry("hock-schittkowski", "hs078", source=HS.format(78)),
+    CollectionEntry("hock-schittkowski", "hs079", source=HS.format(79), sizes=("full",)),
+])]
