@@ -18,8 +18,10 @@ def run(args: argparse.Namespace) -> int:
     if args.serial and (args.workers not in (None, 1) or args.scheduler):
         raise ValueError("--serial: runs in this process; give no --workers above 1 and no --scheduler with it")
     workers = 1 if args.serial else args.workers
+    if workers is None and not (args.scheduler or args.executor):
+        workers = 1  # the default: one problem at a time, in this process
     result = benchmark(args.collection, args.problems or (), args.methods, args.size, out=args.out, jit=args.jit,
-                       workers=workers if (workers or args.scheduler or args.executor) else 1,
+                       workers=workers,
                        scheduler=args.scheduler, executor=args.executor, progress=not args.quiet,
                        report=not args.no_report)
     print(result.text())
@@ -31,7 +33,9 @@ def run(args: argparse.Namespace) -> int:
     if args.json is not None:
         write_json(args.json, result.summary)
         print(f"json:        {args.json}")
-    return 0
+    for e in result.summary.get("errors", []):
+        print(f"error: {e['problem']}: {e['error']} (runs/ holds its traceback; it reruns next time)")
+    return 1 if result.summary.get("errors") else 0
 
 
 def register(subparsers) -> None:

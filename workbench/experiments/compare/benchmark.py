@@ -19,13 +19,13 @@ from typing import Any, Sequence
 
 import pandas as pd
 
-from workbench.core.io import atomic_write_json, atomic_write_text
+from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
 from workbench.core.problem import HorizonProblem
 from workbench.experiments.compare.benchmark_summary import solves_frame, summarise_benchmark
 from workbench.experiments.compare.collection import (COLLECTIONS, NO_COLLECTION, CollectionEntry, SIZES, Size,
                                                       entry_key)
-from workbench.experiments.compare.comparison import machine_info
-from workbench.experiments.compare.protocol import NOISE_METHOD, resolve_problem, time_problem
+from workbench.experiments.compare.comparison import machine_info, select_methods
+from workbench.experiments.compare.protocol import NOISE_METHOD, all_pairs, resolve_problem, time_problem
 from workbench.experiments.grid.results import FolderResult
 from workbench.experiments.grid.runner import GridInterrupted, Task, make_executor, run_grid
 from workbench.experiments.problems import load_builtins
@@ -89,6 +89,8 @@ def plan_problems(collection: str, files: Sequence[str], size: Size, methods: Se
     """Every problem of the run, built once here so that a bad entry (an unknown problem or
     scenario, a horizon on a static problem) is a ValueError before anything is timed: its name,
     metadata and the payload its grid run gets."""
+    if methods:
+        select_methods(all_pairs(), methods)  # an unknown name is a ValueError now, not in every run
     out, seen = [], set()
     for entry in _entries(collection, files, size):
         try:
@@ -139,7 +141,9 @@ def _protocol(size: Size, jit: bool | None, execution: dict[str, Any]) -> dict[s
         "time_limit_s": size.limit_s,
         "time_limit": "a solve longer than the limit fails (status time_limit) and its method solves nothing more on "
                       "that problem (as public solver benchmarks count a timeout)",
-        "jit": jit, "execution": execution,
+        "jit": f"{jit}: for every method whose solver offers it, except above the horizon its solver class declares "
+               "as the largest worth compiling (jit_max_horizon); each method's effective options are in runs/",
+        "execution": execution,
         "load": "the load average is recorded at the start and the end of every problem (runs/<problem>.json)",
     }
 
@@ -194,6 +198,7 @@ def run_benchmark(collection: str = "standard", problems: Sequence[str] = (), me
                    computed=grid.computed, reused=grid.reused, wall_time_s=time.perf_counter() - t0, command=command)
     frames = [solves_frame(p["name"], records[p["name"]]) for p in done]
     atomic_write_text(folder / "records.csv", (pd.concat(frames) if frames else pd.DataFrame()).to_csv(index=False))
+    summary = to_jsonable(summary)  # exactly benchmark.json (NaN → null)
     atomic_write_json(folder / "benchmark.json", summary)
     result = BenchmarkResult("benchmark", summary, config, folder=folder, collection=collection, size=size,
                              rows=rows_from(summary["rows"]))

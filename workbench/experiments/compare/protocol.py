@@ -102,14 +102,14 @@ def _pass(runner: dict, ps: Sequence[np.ndarray], horizon: bool, phase: str, rnd
     nlp, run, U = runner["nlp"], runner["run"], None
     for k, p in enumerate(ps):
         if runner.get("stopped"):
-            out.append((runner["name"], phase, rnd, k, False, "time_limit", np.nan, np.nan, 0, np.nan, np.nan))
+            out.append((runner["name"], phase, rnd, k, False, "time_limit", np.nan, np.nan, np.nan, np.nan, np.nan))
             continue
         w0 = nlp.guess_from_controls(shift(U), p) if (horizon and U is not None) else nlp.default_guess(p)
         try:
             res = run(w0, p)
         except Exception as exc:  # noqa: BLE001 — a solve that raises is a failed solve, named
             runner.setdefault("errors", []).append(f"{type(exc).__name__}: {exc}"[:300])
-            out.append((runner["name"], phase, rnd, k, False, f"error: {type(exc).__name__}", np.nan, np.nan, 0,
+            out.append((runner["name"], phase, rnd, k, False, f"error: {type(exc).__name__}", np.nan, np.nan, np.nan,
                         np.nan, np.nan))
             U = None
             continue
@@ -163,9 +163,10 @@ def _time_problem(spec: dict[str, Any]) -> dict[str, Any]:
             if not ok:
                 skipped.append({"method": m.name, "reason": why})
                 continue
-            opts = dict(m.solver_options)
-            if jit is not None and "jit" in SOLVERS.get(m.solver).options:
-                opts["jit"] = bool(jit)
+            opts, cls = dict(m.solver_options), SOLVERS.get(m.solver)
+            if jit is not None and "jit" in cls.options:  # on for all, but where the solver says its build explodes
+                opts["jit"] = bool(jit) and (cls.jit_max_horizon is None or not horizon
+                                             or problem.horizon <= cls.jit_max_horizon)
             run = prepared(nlp, m.solver, **opts)
             build = time.perf_counter() - t0
         except Exception as exc:  # noqa: BLE001 — a method that cannot be built fails this problem
