@@ -126,19 +126,23 @@ class RHCIKOptions(IKOptions):
                               choices=("absolute", "relative"))
 
 
+_TRAJECTORY_TEXT = {"simple": "§2.2.3 simple trajectory ξ^N = 0.02·t, Δt = 1e-3 s, 1000 steps",
+                    "complex": "§2.2.3 complex trajectory ξ^N = sin(Ω t), Δt = 0.05 s, 1000 steps",
+                    "fast": "§3.4.1 fast motion 0.5·sin(Ω t), Ω = 4…10 rad/s, Δt = 1e-3 s, 2000 steps",
+                    "slow": "§3.4.1 slow motion 0.5·sin(Ω t), Ω = 1…2.5 rad/s, Δt = 1e-3 s, 2000 steps",
+                    "stopping": "§3.4.1 stopping motion 0.5·s·(1 − e^(−t/0.3 s)), Δt = 1e-3 s, 2000 steps"}
+
+# `workbench compare arm7-ik --scenario TRAJECTORY`: the three IK methods head to head along one
+# trajectory (a scenario's problem is one step of it: a §2.2 IK step or a §3.4 horizon); the
+# formulation × solver comparison of one such step is the problem arm7-ik-step (arm7_ik_step.py).
 PROBLEM = ProblemDefinition(
     name="arm7-ik",
     description="Redundant 7-DOF arm (r,r,r,s,r,r,r): IK by single-constraint reduced gradient (§2.2), "
-                "receding horizon (§3.4) and the Moore–Penrose pseudoinverse",
-    scenarios={
-        "ik-step": Scenario("ik-step", "one §2.2 step: min C(ξ, ξ̇) (§2.2.2) s.t. J(ξ)ξ̇ = ẋ, at home, simple trajectory",
-                            partial(ARM7.step_problem, "simple")),
-        "rhc-horizon": Scenario("rhc-horizon", "one §3.4 horizon (HL = 3, Δt = 1e-3) on the fast motion, basic setting",
-                                partial(ARM7.horizon_problem, "fast")),
-        "rhc-horizon-relaxed": Scenario("rhc-horizon-relaxed", "as rhc-horizon with Δx = 1e-2, Δq̇ = 0.4",
-                                        partial(ARM7.horizon_problem, "fast", relaxed=True)),
-    },
-    default_scenario="ik-step",
+                "receding horizon (§3.4) and the Moore–Penrose pseudoinverse, head to head along a trajectory",
+    scenarios={name: Scenario(name, text, partial(ARM7.step_problem if name in ("simple", "complex")
+                                                  else ARM7.horizon_problem, name), steps=TRAJECTORIES[name][2])
+               for name, text in _TRAJECTORY_TEXT.items()},
+    default_scenario="simple",
     compare=ARM7.compare,  # the three IK methods head to head on one trajectory
 )
 

@@ -13,20 +13,16 @@ problems from the same start, and is held to constrained/IPOPT's optimum J*, u*:
 The cases: the toy problem (2.4) and Furuta's default scenario with the methods' options as
 those problems configure them, and a damped pendulum with a control penalty (HL = 5), once free
 and once with an active control bound. Then the meta-tests: every formulation and solver
-converges on some case, every other registered plug-in is named by a test, and every field of
+converges on some case (every other plug-in kind is run by tests/test_plugins_run.py), and every field of
 every options class is documented.
 """
 from __future__ import annotations
 
-import ast
 import dataclasses
 import importlib
 import pkgutil
-import re
-import sys
 from dataclasses import dataclass, field
 from functools import lru_cache
-from pathlib import Path
 from typing import Any, Callable
 
 import casadi as ca
@@ -35,12 +31,10 @@ import pytest
 
 import workbench as wb
 from workbench import costs
-from workbench.core.registry import Registry
 from workbench.experiments.problems import load_problem
 
 TOL_COST = 1e-6  # relative to |J*|
 TOL_U = 1e-5  # relative to max|u*| (max|x*| for a static problem)
-TESTS = Path(__file__).resolve().parent
 
 
 @dataclass(frozen=True)
@@ -212,43 +206,6 @@ def _import_everything() -> None:
         importlib.import_module(info.name)
     from workbench.experiments.problems import load_builtins
     load_builtins()
-
-
-def _registries() -> dict[str, Registry]:
-    _import_everything()
-    found: dict[int, tuple[str, Registry]] = {}
-    for name, module in sorted(sys.modules.items()):
-        if name.startswith("workbench"):
-            for attr, value in vars(module).items():
-                if isinstance(value, Registry):
-                    found.setdefault(id(value), (f"{name}.{attr}", value))
-    return dict(found.values())
-
-
-# Plug-ins without a test yet, in code other sessions are moving now; (registry kind, name),
-# shrink-only: an entry that gets a test (or disappears) fails test_every_plugin_is_named_by_a_test.
-NOT_YET_TESTED: set[tuple[str, str]] = set()  # every plug-in is named by a test
-
-
-def test_every_plugin_is_named_by_a_test():
-    registries = _registries()
-    kinds = {r.kind for r in registries.values()}
-    assert {"formulation", "solver", "experiment", "study", "problem", "report kind"} <= kinds, kinds
-    texts = []
-    for path in sorted(TESTS.glob("test_*.py")):
-        if path.name != Path(__file__).name:
-            texts += [n.value for n in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
-                      if isinstance(n, ast.Constant) and isinstance(n.value, str)]
-    text = "\n".join(texts)
-    missing = set()
-    for registry in registries.values():
-        if registry.kind in ("formulation", "solver"):
-            continue  # bound by the cases above
-        missing |= {(registry.kind, n) for n in registry.names()
-                    if not re.search(rf"(?<![\w-]){re.escape(n)}(?![\w-])", text)}
-    assert not missing - NOT_YET_TESTED, f"registered but named by no test: {sorted(missing - NOT_YET_TESTED)}"
-    tested = sorted(NOT_YET_TESTED - missing)
-    assert not tested, f"tested now — remove from NOT_YET_TESTED: {tested}"
 
 
 def _subclasses(cls: type) -> set[type]:
