@@ -302,3 +302,22 @@ def test_the_standard_collection_has_the_numbers_the_benchmark_promises():
     tiny = plan_problems("standard", [], SIZES["tiny"], None, False)
     assert {p["kind"] for p in tiny} == {"horizon", "static"} and len(tiny) <= 4
     assert all(p["steps"] <= 3 for p in tiny)
+
+
+# ---------------------------------------------------------------------------------------------- one look per method
+def test_every_method_has_one_distinct_look_in_every_figure():
+    from pathlib import Path
+
+    from workbench import FORMULATIONS, SOLVERS
+    from workbench.report.figures.style import KNOWN, method_style
+    pairs = [f"{f}/{s}" for f in FORMULATIONS.names() for s in SOLVERS.names()]
+    looks = [tuple(sorted(method_style(p).items())) for p in pairs]
+    assert len(set(looks)) == len(pairs)  # no two methods drawn alike
+    assert len(set(KNOWN.values())) == len(KNOWN) and set(KNOWN) <= set(pairs)  # the known pairs: a colour each
+    assert method_style("embedded/riccati-newton") == method_style("embedded/riccati-newton")  # by name alone
+    assert {method_style(f"{f}/ipopt")["linestyle"] for f in FORMULATIONS.names()} == {"-", "--", ":"}
+    label = method_style("single-constraint(β=1.1)/reduced-gradient")
+    assert label["linestyle"] == ":" and label["marker"] == "v"
+    figures = Path(__file__).resolve().parents[1] / "workbench" / "report" / "figures"
+    for module in ("compare.py", "sweep.py", "noise.py", "benchmark.py"):  # the figures that draw methods
+        assert "method_style(" in (figures / module).read_text(), module

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
+import workbench_problems
 
 import workbench as wb
 
@@ -96,6 +98,9 @@ def saved_folders(tmp_path_factory):
     spec = {"sweep": {"name": "kinds", "kind": "compare", "jit": False},
             "grid": {"problem": ["cartpole"], "method": ["constrained/ipopt"], "steps": [1]}}
     wb.run_sweep(spec, out=root / "sweep", serial=True, progress=False)
+    two_tanks = Path(workbench_problems.__file__).parent / "examples" / "first_order.py"  # a problem file by path
+    wb.benchmark("none", [two_tanks], ["constrained/ipopt", "embedded/riccati-newton"], "tiny", out=root / "benchmark",
+                 progress=False)
     from workbench.report.renderers import detect_kind
     return {detect_kind(f): f for f in root.iterdir() if f.is_dir() and not f.name.startswith(".")}
 
@@ -109,3 +114,34 @@ def test_every_report_kind_renders_a_saved_folder(kind, saved_folders):
     path = wb.render_report(folder)
     assert path.is_file() and path.read_text().startswith("# "), kind
     assert (folder / "report.html").is_file()
+
+
+@pytest.mark.parametrize("kind", sorted(__import__("workbench.report.renderers", fromlist=["renderers"]).renderers()))
+def test_every_report_kind_reads_in_a_real_browser(kind, saved_folders):
+    """The report as a person opens it: headless Chromium loads report.html, every image decodes
+    to a picture, no link leads nowhere, and figures come before any collapsed section."""
+    from browser import broken_links, chromium, open_in_browser
+    if chromium() is None:
+        pytest.skip("Debian's chromium is not installed (.ci/run installs it with apt-get)")
+    report = saved_folders[kind] / "report.html"
+    page = open_in_browser(report)
+    assert page["title"], kind
+    assert all(img["ok"] and img["width"] > 50 for img in page["images"]), (kind, page["images"])
+    assert not broken_links(report, page), (kind, broken_links(report, page))
+    order = page["order"]
+    if "figure" in order and "details" in order:
+        assert order.index("figure") < order.index("details"), (kind, order)
+
+
+def test_the_browser_probe_sees_a_broken_image_and_a_dead_link(tmp_path):
+    from browser import broken_links, chromium, open_in_browser
+    if chromium() is None:
+        pytest.skip("Debian's chromium is not installed (.ci/run installs it with apt-get)")
+    page_file = tmp_path / "report.html"
+    page_file.write_text('<!DOCTYPE html><html><head><title>t</title></head><body><h2 id="a">A</h2>'
+                         '<img alt="bad" src="data:image/png;base64,AAAA"><img alt="gone" src="missing.png">'
+                         '<a href="#a">ok</a><a href="#nowhere">x</a><a href="missing.csv">y</a>'
+                         '<a href="https://example.org/">z</a></body></html>')
+    page = open_in_browser(page_file)
+    assert [img["ok"] for img in page["images"]] == [False, False]
+    assert [b.split(":")[0] for b in broken_links(page_file, page)] == ["#nowhere", "missing.csv", "https"]

@@ -9,6 +9,7 @@ import pandas as pd
 
 from workbench.report.document import fig_bytes
 from workbench.report.figures import new_figure
+from workbench.report.figures.style import method_style
 
 __all__ = ["timing_figure", "cost_violation_figure", "trajectory_figure"]
 
@@ -47,8 +48,9 @@ def cost_violation_figure(records: pd.DataFrame, methods: list[str]) -> bytes:
     fig, axes = new_figure(2, 1, figsize=(9, 6), sharex=True)
     for m in methods:
         d = records[records["method"] == m]
-        axes[0].semilogy(d["step"], np.maximum(d["cost_gap"].abs(), 1e-18), ".-", label=m, ms=3)
-        axes[1].semilogy(d["step"], np.maximum(d["max_violation"], 1e-18), ".-", label=m, ms=3)
+        st = method_style(m)
+        axes[0].semilogy(d["step"], np.maximum(d["cost_gap"].abs(), 1e-18), label=m, ms=3, lw=1, **st)
+        axes[1].semilogy(d["step"], np.maximum(d["max_violation"], 1e-18), label=m, ms=3, lw=1, **st)
     axes[0].set_ylabel("|cost gap| (floored at 1e-18)")
     axes[1].set_ylabel("max violation (floored at 1e-18)")
     axes[1].set_xlabel("step")
@@ -75,10 +77,11 @@ def trajectory_figure(traj: pd.DataFrame, reference_method: str = "constrained/i
             if base is not None and m != base:
                 other = by[base].reindex(d.index)
                 dev = np.abs(d[c].to_numpy(float) - other[c].to_numpy(float))
-                left.semilogy(d["t"], np.maximum(dev, 1e-16), lw=1, label=m)
+                left.semilogy(d["t"], np.maximum(dev, 1e-16), lw=1, label=m, ms=3, markevery=max(1, len(dev) // 10),
+                              **method_style(m))
             if refd is not None:
                 err = d[c].to_numpy(float) - refd.reindex(d.index)[c].to_numpy(float)
-                right.plot(d["t"], err, lw=1, label=m)
+                right.plot(d["t"], err, lw=1, label=m, ms=3, markevery=max(1, len(err) // 10), **method_style(m))
         left.set_ylabel(f"|{c} − {c} of {base}|" if base else c, fontsize=8)
         right.set_ylabel(f"{c} − {c}^N", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from workbench.report.figures import new_figure
+from workbench.report.figures.style import method_style
 
 __all__ = ["condition_error_figures", "tracking_run_figure"]
 
@@ -33,10 +34,12 @@ def condition_error_figures(results: list[dict], transient: float) -> dict[str, 
         for res in sorted(runs, key=lambda r: r["case"]["method"]):
             tr = {k: np.asarray(v, dtype=float) for k, v in res["trace"].items()}
             lab = res["case"]["method"] + (" (diverged)" if res.get("diverged") else "")
-            axes[0, 0].plot(tr["t"], tr["q_nominal"] - tr["q"], label=lab, lw=0.8)
-            axes[0, 1].plot(tr["t"], tr["qd_nominal"] - tr["qd"], label=lab, lw=0.8)
-            axes[1, 0].plot(tr["t"], tr["q_nominal"] - tr["q_estimated"], label=lab, lw=0.8)
-            axes[1, 1].plot(tr["q"], tr["qd"], label=lab, lw=0.8)
+            st = method_style(res["case"]["method"])  # a method's colour and line style in every figure
+            st = {"color": st["color"], "linestyle": st["linestyle"]}
+            axes[0, 0].plot(tr["t"], tr["q_nominal"] - tr["q"], label=lab, lw=0.8, **st)
+            axes[0, 1].plot(tr["t"], tr["qd_nominal"] - tr["qd"], label=lab, lw=0.8, **st)
+            axes[1, 0].plot(tr["t"], tr["q_nominal"] - tr["q_estimated"], label=lab, lw=0.8, **st)
+            axes[1, 1].plot(tr["q"], tr["qd"], label=lab, lw=0.8, **st)
         axes[1, 1].plot(tr["q_nominal"], tr["qd_nominal"], "k--", lw=0.8, label="nominal")
         for lim, key in ((axes[1, 1].set_xlim, "q_nominal"), (axes[1, 1].set_ylim, "qd_nominal")):
             lo, hi = float(np.min(tr[key])), float(np.max(tr[key]))

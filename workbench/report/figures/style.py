@@ -47,6 +47,6 @@ def method_style(name: str) -> dict[str, Any]:
         return {"color": KNOWN[text], "marker": MARKERS.get(solver, "o"), "linestyle": linestyle}
     h = int.from_bytes(hashlib.sha1(text.encode()).digest()[:8], "big")
     base = solver.split(" ")[0]
-    marker = MARKERS.get(base) if base in MARKERS and formulation in LINESTYLES else None
+    marker = MARKERS.get(base) if any(formulation.startswith(f) for f in LINESTYLES) else None
     return {"color": PALETTE[h % len(PALETTE)], "marker": marker or _MORE_MARKERS[(h // len(PALETTE)) % len(_MORE_MARKERS)],
             "linestyle": linestyle}

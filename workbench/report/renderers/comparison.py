@@ -36,6 +36,9 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     unit = "RHC step" if cfg.get("problem_kind", "horizon") == "horizon" else "solve"
 
     doc = Document(f"Head-to-head comparison: {cfg['problem']} / {cfg['scenario']}")
+    verdict = verdict_line(saved.get("verdict"), rows)
+    if verdict:  # the answer first, then what it rests on
+        doc.para(f"**{verdict[0].upper() + verdict[1:]}**")
     if cfg.get("scenario_description"):
         doc.para(cfg["scenario_description"])
     doc.bullets([
@@ -51,13 +54,12 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     doc.table(*summary_table(rows, own))
     if any(r.c_timing is not None for r in rows):  # compare(..., c_timing=True)
         doc.para(C_NOTE)
-    verdict = verdict_line(saved.get("verdict"), rows)
-    if verdict:
-        doc.para(verdict[0].upper() + verdict[1:])
     ratios = speed_ratios(rows)
     if ratios:
         doc.para("Median solve time relative to constrained/ipopt (measured in this run, one process):")
         doc.bullets(ratios)
+    if figures:
+        _figures(doc, records, methods, unit, traj)
 
     doc.heading("Timing distributions")
     doc.para(f"Per {unit}, over all {cfg['steps']} instances. End-to-end = the whole solve call from Python "
@@ -93,21 +95,25 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
         doc.para(title[0].upper() + title[1:])
         doc.bullets(items)
 
-    _solver_options(doc, cfg["methods"])
-    doc.heading("Setup")
-    doc.code(json.dumps(cfg["problem_setup"], indent=2), "json")
-    machine_table(doc, cfg.get("machine"), "recorded by the run")
-    if figures:
-        doc.heading("Figures")
-        doc.figure("solve_time.png", "Solve-time distribution per method (end-to-end and solver's own)",
-                   timing_figure(records, methods, unit))
-        doc.figure("cost_violation.png", "Cost gap and true constraint violation per step",
-                   cost_violation_figure(records, methods))
-        if traj is not None and not traj.empty:
-            doc.figure("trajectories.png", "What separates the methods: deviation of each method's optimised q(2) "
-                       "from constrained/IPOPT's, and the tracking error against the reference",
-                       trajectory_figure(traj))
+    with doc.collapsed("Solver options and tolerances"):
+        _solver_options(doc, cfg["methods"])
+    with doc.collapsed("Setup of the problem"):
+        doc.code(json.dumps(cfg["problem_setup"], indent=2), "json")
+    with doc.collapsed("Machine and library versions"):
+        machine_table(doc, cfg.get("machine"), "recorded by the run")
     return doc.write(folder)
+
+
+def _figures(doc: Document, records: pd.DataFrame, methods: list[str], unit: str, traj: pd.DataFrame | None) -> None:
+    doc.heading("Figures")
+    doc.figure("solve_time.png", "Solve-time distribution per method (end-to-end and solver's own)",
+               timing_figure(records, methods, unit))
+    doc.figure("cost_violation.png", "Cost gap and true constraint violation per step",
+               cost_violation_figure(records, methods))
+    if traj is not None and not traj.empty:
+        doc.figure("trajectories.png", "What separates the methods: deviation of each method's optimised q(2) "
+                   "from constrained/IPOPT's, and the tracking error against the reference",
+                   trajectory_figure(traj))
 
 
 register_renderer("comparison")(render_comparison)
