@@ -3,7 +3,10 @@ and number of replayed steps (the full size; ``--size quick`` replays at most 10
 
 ``standard``: the thesis' problems at their scenarios, the example problems, the planar
 quadrotor and the equality-constrained Hock–Schittkowski NLPs. A new problem joins with one
-line: ``CollectionEntry("name", "scenario", horizon=HL, steps=N, source="…")``.
+line: ``CollectionEntry("name", "scenario", horizon=HL, steps=N, source="…")``. ``sizes`` says
+which sizes include an entry: the longest horizons and half of the NLPs only at full size (the
+dense embedded builds at HL 30–40 take minutes of gcc on a cold compile cache), the tiny size
+— the tests' — three problems.
 """
 from __future__ import annotations
 
@@ -23,11 +26,15 @@ COLLECTIONS = [ProblemCollection("standard", "thesis problems, examples, quadrot
                     thesis=True, skip={"embedded/newton-compiled": DENSE}),
     CollectionEntry("scara", "default", horizon=12, steps=50, source="thesis §3.3.2, set 1", thesis=True),
     CollectionEntry("scara", "limit-500", horizon=12, steps=50, source="thesis §3.3.2, |F| ≤ 500 N", thesis=True),
+    CollectionEntry("vdp-rhc", "default", horizon=10, steps=20, thesis=True,
+                    source="thesis §3.5 model (3.38), Table 3.7, |Q| ≤ Q_max = 300 N, as an RHC"),
+    CollectionEntry("robot3-rhc", "default", horizon=8, steps=20, thesis=True,
+                    source="thesis §5.2.1 arm (5.6)-(5.8), Table 5.1, |Q| ≤ 100 N·m, as an RHC"),
     # horizon problems: not from the thesis
     CollectionEntry("cartpole", "default", horizon=12, steps=20, sizes=ALL,
                     source="cart-pole, |F| ≤ 2 N (problems/examples)"),
     CollectionEntry("cartpole", "default", horizon=40, steps=20, source="cart-pole at a long horizon",
-                    skip={"embedded/newton-compiled": DENSE}),
+                    sizes=("full",), skip={"embedded/newton-compiled": DENSE}),
     CollectionEntry("two-link", "default", horizon=10, steps=20, source="two-link arm, |τ| ≤ 0.8 N·m (problems/examples)"),
     CollectionEntry("two-tanks", "default", horizon=15, steps=20, sizes=ALL,
                     source="two tanks, input and state bounds (problems/examples)"),
@@ -36,7 +43,7 @@ COLLECTIONS = [ProblemCollection("standard", "thesis problems, examples, quadrot
     CollectionEntry("quadrotor", "tilt-limit", horizon=20, steps=20,
                     source="planar quadrotor with |θ| ≤ 0.15 rad as a path constraint"),
     CollectionEntry("two-link", "unbounded", horizon=30, steps=20, source="two-link arm without limits, long horizon",
-                    skip={"embedded/newton-compiled": DENSE}),
+                    sizes=("full",), skip={"embedded/newton-compiled": DENSE}),
     # static NLPs
     CollectionEntry("toy", "default", source="thesis eq. (2.4), Table 2.1", thesis=True),
     CollectionEntry("hock-schittkowski", "hs006", source=HS.format(6)),

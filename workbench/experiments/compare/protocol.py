@@ -108,6 +108,7 @@ def _pass(runner: dict, ps: Sequence[np.ndarray], horizon: bool, phase: str, rnd
         try:
             res = run(w0, p)
         except Exception as exc:  # noqa: BLE001 — a solve that raises is a failed solve, named
+            _reraise_interrupt(exc)
             runner.setdefault("errors", []).append(f"{type(exc).__name__}: {exc}"[:300])
             out.append((runner["name"], phase, rnd, k, False, f"error: {type(exc).__name__}", np.nan, np.nan, np.nan,
                         np.nan, np.nan))
@@ -119,6 +120,13 @@ def _pass(runner: dict, ps: Sequence[np.ndarray], horizon: bool, phase: str, rnd
         U = res.u if (horizon and res.u is not None and np.all(np.isfinite(res.u))) else None
         out.append((runner["name"], phase, rnd, k, success, status, float(res.cost), float(res.max_violation),
                     int(res.iterations), float(res.wall_time), float(res.solver_time)))
+
+
+def _reraise_interrupt(exc: Exception) -> None:
+    """CasADi turns a Ctrl-C inside a call it makes back into Python (a compile during a build, a
+    callback) into a RuntimeError naming KeyboardInterrupt: that is an interruption, not a failure."""
+    if "KeyboardInterrupt" in f"{type(exc).__name__}: {exc}":
+        raise KeyboardInterrupt from None
 
 
 def _load() -> list[float] | None:
@@ -170,6 +178,7 @@ def _time_problem(spec: dict[str, Any]) -> dict[str, Any]:
             run = prepared(nlp, m.solver, **opts)
             build = time.perf_counter() - t0
         except Exception as exc:  # noqa: BLE001 — a method that cannot be built fails this problem
+            _reraise_interrupt(exc)
             skipped.append({"method": m.name, "reason": f"building it raised {type(exc).__name__}: {exc}"[:300],
                             "error": True})
             continue
