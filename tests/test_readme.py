@@ -19,7 +19,7 @@ README = (ROOT / "README.md").read_text()
 def readme_commands() -> list[str]:
     """The `workbench …` lines of the README's code blocks, without their comments."""
     out = []
-    for block in re.findall(r"```\n(.*?)```", README, flags=re.S):
+    for block in re.findall(r"^```[^\n]*\n(.*?)^```", README, flags=re.S | re.M):  # every fenced block, any language
         for line in block.splitlines():
             line = line.split(" #")[0].strip()
             if line.startswith("workbench "):
@@ -104,6 +104,13 @@ def _check_study(argv, folder, text, capsys=None):
     assert "0 runs computed, 1 reused" in capsys.readouterr().out
 
 
+def _check_benchmark(argv, folder, text):
+    summary = json.loads((folder / "benchmark.json").read_text())
+    assert summary["size"] == "tiny" and summary["rows"] and "verdict: " in text
+    assert set(summary["profiles"]) == {"solve_time_median_s", "iterations_median", "build_s"}
+    assert (folder / "report.html").is_file() and "Timing protocol" in (folder / "report.md").read_text()
+
+
 #: README command → (extra arguments that make it small, check(argv, folder, printed text))
 CASES = {
     "workbench list": ([], _check_list),
@@ -143,6 +150,9 @@ CASES = {
     "workbench sweep sweeps/furuta-horizon.toml": (["--workers", "1"], None),
     "workbench report results/RUN": ([], None),
     "workbench reproduce --size quick": (["--only", "toy-gram-schmidt"], _check_reproduce),
+    "workbench benchmark --size quick": (["--quiet"], _check_benchmark),
+    "workbench benchmark none --problems path/to/my_problem.py --methods embedded/riccati-newton,constrained/fatrop,"
+    "constrained/ipopt": ([], None),  # run below on a real file
     "workbench export furuta --method embedded/riccati-newton --out exports/furuta": (["--steps", "3"], _check_export),
 }
 
@@ -190,6 +200,10 @@ def test_readme_commands_on_a_problem_file_a_log_a_sweep_and_a_folder(tmp_path, 
     assert main(["compare", str(mine), "--steps", "2", "--no-jit", "--methods", "constrained/ipopt", "--quiet",
                  "--out", str(tmp_path / "mine")]) == 0
     assert "my-tanks" in capsys.readouterr().out
+    assert main(["benchmark", "none", "--problems", str(mine), "--methods", "embedded/riccati-newton,constrained/fatrop,"
+                 "constrained/ipopt", "--size", "tiny", "--quiet", "--out", str(tmp_path / "bench")]) == 0
+    bench = json.loads((tmp_path / "bench" / "benchmark.json").read_text())
+    assert [p["problem"] for p in bench["problems"]] == ["my-tanks"] and len(bench["rows"]) == 3
     run = tmp_path / "r3"
     assert main(["simulate", "robot3-pso-offline", "--duration", "0.3", "--iterations", "10", "--no-baselines",
                  "--no-figures", "--quiet", "--out", str(run)]) == 0

@@ -136,7 +136,7 @@ class Size:
 
 SIZES = {
     "tiny": Size("tiny", steps=3, repeats=1, rounds=1, warmup=1, jit=False, limit_s=2.0, resamples=500),
-    "quick": Size("quick", steps=10, repeats=2, rounds=3, warmup=1, jit=True, limit_s=2.0),
+    "quick": Size("quick", steps=10, repeats=2, rounds=3, warmup=1, jit=True, limit_s=0.5),
     "full": Size("full", steps=None, repeats=5, rounds=5, warmup=2, jit=True, limit_s=10.0),
 }
 
