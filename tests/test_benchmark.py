@@ -321,3 +321,28 @@ def test_every_method_has_one_distinct_look_in_every_figure():
     figures = Path(__file__).resolve().parents[1] / "workbench" / "report" / "figures"
     for module in ("compare.py", "sweep.py", "noise.py", "benchmark.py"):  # the figures that draw methods
         assert "method_style(" in (figures / module).read_text(), module
+
+
+# ---------------------------------------------------------------------------------------------- the problems written for it
+def test_every_hock_schittkowski_problem_reaches_its_published_optimum():
+    import workbench as wb
+    from workbench_problems.hock_schittkowski import OPTIMA
+    definition = wb.load_problem("hock-schittkowski")
+    assert set(definition.scenarios) == set(OPTIMA) and len(OPTIMA) >= 4
+    for name, f_star in OPTIMA.items():
+        problem = definition.scenario(name).build()
+        res = wb.solve(wb.build_nlp(problem, "constrained"), "ipopt")
+        assert res.success and res.max_violation <= 1e-8, name
+        assert abs(res.cost - f_star) <= 1e-7 * max(1.0, abs(f_star)), (name, res.cost, f_star)
+
+
+@pytest.mark.parametrize("problem, scenario, bound", [("quadrotor", "default", 1.1 * 0.486 * 9.81 / 2),
+                                                       ("vdp-rhc", "default", 300.0), ("robot3-rhc", "default", 100.0)])
+def test_the_new_horizon_problems_have_their_bounds_active(problem, scenario, bound):
+    import workbench as wb
+    comp = wb.compare(problem, scenario=scenario, methods=["constrained/ipopt"], steps=20, jit=False, progress=False)
+    assert comp.rows[0].success_rate == 1.0
+    assert comp.records["max_abs_control"].max() == pytest.approx(bound, rel=1e-6)  # the optimum sits on the bound
+    unbounded = "unbounded"
+    free = wb.compare(problem, scenario=unbounded, methods=["constrained/ipopt"], steps=20, jit=False, progress=False)
+    assert free.records["max_abs_control"].max() > 1.2 * bound  # without it the optimum goes beyond
