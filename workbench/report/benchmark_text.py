@@ -15,7 +15,7 @@ from typing import Any, Mapping, Sequence
 from workbench.report.document import duration, fmt
 
 __all__ = ["BenchmarkRow", "ROW_KEYS", "METRICS", "SHIFTS", "FLOORS", "SOLVED_RULE", "PAIRS", "EMBEDDED",
-           "rows_from", "solved_table", "ratio_lines", "verdict_line", "benchmark_text", "value_text"]
+           "rows_from", "solved_table", "ratio_lines", "ratio_words", "verdict_line", "benchmark_text", "value_text"]
 
 #: profile metric (a row field) → (what it is, unit)
 METRICS = {"solve_time_median_s": ("solve time (median per problem)", "s"),
@@ -111,6 +111,11 @@ def solved_table(summary: Mapping[str, Any], kind: str = "all") -> tuple[list[st
     return header, rows
 
 
+def ratio_words(ratio: float) -> str:
+    """"12.3× faster than" for a ratio above 1, "3.66× slower than" below (never "0.27× faster")."""
+    return f"{ratio:.3g}× faster than" if ratio >= 1 else f"{1 / ratio:.3g}× slower than"
+
+
 def ratio_lines(summary: Mapping[str, Any]) -> list[str]:
     """One line per speed ratio: problem, faster method, baseline, ratio with its 95 % interval."""
     out = []
@@ -118,8 +123,8 @@ def ratio_lines(summary: Mapping[str, Any]) -> list[str]:
         if r.get("ratio") is None:
             out.append(f"{r['problem']}: {r['faster'] or 'no embedded method'} vs {r['baseline']}: {r['reason']}")
             continue
-        out.append(f"{r['problem']}: {r['faster']} {r['ratio']:.3g}× faster than {r['baseline']} "
-                   f"(95 % CI {r['ci95'][0]:.3g}–{r['ci95'][1]:.3g}, {r['instances']} instances)")
+        out.append(f"{r['problem']}: {r['faster']} {ratio_words(r['ratio'])} {r['baseline']} "
+                   f"(ratio {r['ratio']:.3g}, 95 % CI {r['ci95'][0]:.3g}–{r['ci95'][1]:.3g}, {r['instances']} instances)")
     return out
 
 
@@ -129,11 +134,12 @@ def verdict_line(summary: Mapping[str, Any]) -> str:
         return "verdict: no method solved any problem"
     parts = [f"{', '.join(v['most_solved'])} solved the most problems ({v['solved']} of {v['of']})"]
     if v.get("fastest_most_often"):
-        parts.append(f"{', '.join(v['fastest_most_often'])} was the fastest on the most problems "
+        parts.append(f"{', '.join(v['fastest_most_often'])} {'was' if len(v['fastest_most_often']) == 1 else 'were'} "
+                     "the fastest on the most problems "
                      f"(ρ(1) = {v['rho_1']:.0%})")
     for pair in v.get("pairs", []):
-        parts.append(f"the best embedded method was {pair['low']:.3g}–{pair['high']:.3g}× faster than "
-                     f"{pair['baseline']} (median {pair['median']:.3g}× over {pair['problems']} problems)")
+        parts.append(f"the best embedded method's speed ratio over {pair['baseline']} was {pair['median']:.3g} "
+                     f"(median over {pair['problems']} problems, range {pair['low']:.3g}–{pair['high']:.3g})")
     return "verdict: " + "; ".join(parts)
 
 

@@ -126,9 +126,9 @@ def noise_estimate(names: Sequence[str], frames: Mapping[str, pd.DataFrame], met
         end = df[df["phase"] == "noise-end"]["wall_time_s"].astype(float)
         if not (len(start) and len(end)):
             continue
-        s, e = float(start.median()), float(end.median())
+        s, e = float(start.median()), float(end.median())  # NaN where the method hit its time limit
         per.append({"problem": name, "method": methods.get(name), "start_median_s": s, "end_median_s": e,
-                    "drift": e / s if s > 0 else math.nan})
+                    "drift": e / s if s > 0 and math.isfinite(e) else math.nan})
     changes = [abs(p["drift"] - 1.0) for p in per if math.isfinite(p["drift"])]
     return {"per_problem": per, "median_abs_change": float(np.median(changes)) if changes else None,
             "max_abs_change": float(max(changes)) if changes else None,

@@ -6,6 +6,7 @@ the machine and the methods that did not run in collapsed sections. Everything i
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from workbench.report.benchmark_text import METRICS, SHIFTS, rows_from, solved_table, value_text, verdict_line
@@ -15,6 +16,10 @@ from workbench.report.renderers.registry import register_renderer
 
 KIND_TITLES = {"all": "all problems", "horizon": "horizon problems (receding-horizon instances)",
                "static": "static NLPs"}
+
+
+def _duration(v) -> str:
+    return "n/a" if v is None or not math.isfinite(float(v)) else duration(float(v))
 
 
 def _grouped_reasons(items: list[dict]) -> list[str]:
@@ -86,7 +91,7 @@ def render_benchmark(folder: str | Path) -> Path:
             best[r.problem] = r
     doc.table(["problem", "kind", "system", "constrained", "HL", "instances", "source", "fastest solver (median)"],
               [[p["name"], p["kind"], p["system"], "yes" if p["constrained"] else "no", p["horizon"] or "-", p["steps"],
-                p["source"] or "-", f"{best[p['name']].method} ({duration(best[p['name']].solve_time_median_s)})"
+                p["source"] or "-", f"{best[p['name']].method} ({_duration(best[p['name']].solve_time_median_s)})"
                 if p["name"] in best else "none solved it"] for p in s["problems"]])
 
     doc.heading("Timing protocol")
@@ -99,16 +104,14 @@ def render_benchmark(folder: str | Path) -> Path:
                  f"largest {fmt(noise['max_abs_change'], '{:.1%}')}: differences between methods smaller than that are "
                  "not resolved by this run.")
         doc.table(["problem", "method", "start median", "end median", "drift"],
-                  [[p["problem"], p["method"], duration(p["start_median_s"]), duration(p["end_median_s"]),
+                  [[p["problem"], p["method"], _duration(p["start_median_s"]), _duration(p["end_median_s"]),
                     fmt(p["drift"], "{:.3f}")] for p in noise["per_problem"]])
 
     with doc.collapsed(f"All {len(rows)} rows (problem × method)"):
         doc.table(["problem", "method", "success", "median", "p95", "iter", "gap median", "max viol", "build", "status"],
-                  [[r.problem, r.method, fmt(r.success_rate, "{:.0%}"), duration(r.solve_time_median_s)
-                    if r.solve_time_median_s == r.solve_time_median_s else "n/a",
-                    duration(r.solve_time_p95_s) if r.solve_time_p95_s == r.solve_time_p95_s else "n/a",
-                    fmt(r.iterations_median, "{:g}"), fmt(r.cost_gap_median, "{:.2g}"), fmt(r.max_violation, "{:.2g}"),
-                    duration(r.build_s), ", ".join(f"{k} × {v}" for k, v in r.status_counts.items())] for r in rows])
+                  [[r.problem, r.method, fmt(r.success_rate, "{:.0%}"), _duration(r.solve_time_median_s),
+                    _duration(r.solve_time_p95_s), fmt(r.iterations_median, "{:g}"), fmt(r.cost_gap_median, "{:.2g}"),
+                    fmt(r.max_violation, "{:.2g}"), _duration(r.build_s), ", ".join(f"{k} × {v}" for k, v in r.status_counts.items())] for r in rows])
     if s.get("not_applicable"):
         with doc.collapsed(f"Methods not run on a problem ({len(s['not_applicable'])} pairs, ratio ∞ there)"):
             doc.bullets(_grouped_reasons(s["not_applicable"]))
