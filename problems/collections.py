@@ -15,6 +15,9 @@ from workbench import CollectionEntry, ProblemCollection
 ALL = ("tiny", "quick", "full")
 DENSE = "the dense whole-horizon Newton (newton-compiled) needs minutes of symbolic derivation and gcc at HL ≥ 25"
 HS = "Hock & Schittkowski (1981), problem {}"
+RG = ("constrained/reduced-gradient", "single-constraint/reduced-gradient")
+SLOW_RG = ("at its default 20000 iterations the reduced gradient's Python loop is far beyond the time limit on SCARA, "
+           "and a solve cannot be stopped once started (a quick run spent ≈ 16 min in this problem's untimed first solves)")
 
 COLLECTIONS = [ProblemCollection("standard", "thesis problems, examples, quadrotor, Hock–Schittkowski NLPs", [
     # horizon problems: the thesis'
@@ -24,7 +27,8 @@ COLLECTIONS = [ProblemCollection("standard", "thesis problems, examples, quadrot
                     thesis=True),
     CollectionEntry("furuta", "tradeoff", horizon=25, steps=50, source="thesis §3.3.1 model at an MPC horizon",
                     thesis=True, skip={"embedded/newton-compiled": DENSE}),
-    CollectionEntry("scara", "default", horizon=12, steps=50, source="thesis §3.3.2, set 1", thesis=True),
+    CollectionEntry("scara", "default", horizon=12, steps=50, source="thesis §3.3.2, set 1", thesis=True,
+                    skip=dict.fromkeys(RG, SLOW_RG)),
     CollectionEntry("scara", "limit-500", horizon=12, steps=50, source="thesis §3.3.2, |F| ≤ 500 N", thesis=True),
     CollectionEntry("vdp-rhc", "default", horizon=10, steps=20, thesis=True,
                     source="thesis §3.5 model (3.38), Table 3.7, |Q| ≤ Q_max = 300 N, as an RHC"),

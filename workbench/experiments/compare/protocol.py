@@ -13,7 +13,8 @@ measured side by side.
 Order of the solves (all methods start every pass from their default guess at instance 0 and
 shift their own previous solution after that, so every pass sees the same warm starts):
 
-1. warm-up: ``warmup`` untimed solves of instance 0 per method (loads compiled code, fills caches);
+1. warm-up: ``warmup`` solves of instance 0 per method (loads compiled code, fills caches), recorded
+   with phase "warmup" and never counted in a row;
 A solve longer than the time limit (``limit_s``) fails with status "time_limit", and the method is
 then out of this problem (its remaining solves are recorded as "time_limit" without running).
 
@@ -190,9 +191,9 @@ def _time_problem(spec: dict[str, Any]) -> dict[str, Any]:
     ps = replay_instances(problem, scen, steps) if horizon else [problem.parameter_values()] * steps
     generation = time.perf_counter() - t_gen
     solves: list[tuple] = []
-    for r in runners:  # 1. warm-up, not recorded
+    for r in runners:  # 1. warm-up: recorded as such, never in a row
         for _ in range(int(spec.get("warmup", 1))):
-            _pass(r, ps[:1], horizon, "warmup", -1, [], limit)
+            _pass(r, ps[:1], horizon, "warmup", -1, solves, limit)
     noise = next((r for r in runners if r["name"] == NOISE_METHOD), runners[0] if runners else None)
     if noise is not None:  # 2. the noise method at the start
         _pass(noise, ps, horizon, "noise-start", -1, solves, limit)
