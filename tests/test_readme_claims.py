@@ -9,7 +9,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 SAVED = ROOT / "docs" / "benchmark" / "benchmark.json"
-TABLE_HEAD = "| problem | best embedded method | over constrained/fatrop (95 % CI) | over constrained/ipopt (95 % CI) |"
+TABLE_HEAD = ("| problem | best embedded method | speed ratio over constrained/fatrop (95 % CI) | "
+              "speed ratio over constrained/ipopt (95 % CI) |")
 
 
 def _section(title: str) -> str:
