@@ -10,8 +10,8 @@ import pytest
 
 import workbench as wb
 from workbench.experiments.problems import find_experiment
-from workbench.experiments.closed_loop.runner import SUMMARY_KEYS
-from workbench.loop.log import error_metrics, load_log, rms, save_log
+from workbench.loop.log import load_log, save_log
+from workbench.metrics.closed_loop import SUMMARY_KEYS, error_metrics, rms
 from workbench.loop.simulate import simulate
 
 

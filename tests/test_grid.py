@@ -224,7 +224,7 @@ def test_study_ctrl_c_stops_at_once_and_resumes_without_recomputing(tmp_path):
     assert lines[0].startswith(f"interrupted: {len(before)} of 10 runs are stored") and "to resume" in lines[0]
     assert not (out / "study.json").exists() and 1 <= len(before) < 10
     # resume with the same case options as the command (figures off: they take longer than the runs)
-    study = dataclasses.replace(find_study("vdp-filters-vs-ukf"), figures=None)
+    study = dataclasses.replace(find_study("vdp-filters-vs-ukf"), figures=())
     opts = study.options.create({"t_end": 0.4, "transient": 0.2})
     res = run_study(study, out, methods=["fpi-2"], seeds=3, workers=2, options=study.case_options(opts), progress=False)
     assert (res["reused"], res["computed"]) == (len(before), 10 - len(before))

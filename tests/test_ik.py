@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from workbench_problems.arm7_ik import ARM7, TRAJECTORIES, make_chain
-from workbench.experiments.ik.metrics import detect_jumps, summarize
+from workbench.metrics.ik import detect_jumps, summarize
 from workbench.loop.ik import (TABLE_2_2, JointLimitCost, NominalTrajectory, PseudoinverseIK, RecedingHorizonIK,
                                ReducedGradientIK, ReducedGradientSettings, RHCSettings, ik_log, run_ik, simulate_ik)
 
@@ -69,7 +69,7 @@ def test_simple_trajectory_error_small_and_seeded_runs_equal(arm):
     s = summarize(logs[0], "simple", "reduced-gradient")
     assert set(s) == KEYS
     lo, hi = s["position_error_range_m"]
-    assert -5e-4 <= lo <= hi <= 5e-4  # the issue's ±0.5 mm
+    assert -5e-4 <= lo <= hi <= 5e-4  # ±0.5 mm: the thesis' −0.45 … +0.01 mm, read as 'small'
     assert not logs[0]["stopped"]
 
 
@@ -203,12 +203,12 @@ def test_the_ik_compare_is_generic_a_planar_three_joint_chain():
                            name="planar3")
 
     traj = NominalTrajectory("sine", (0.3, -0.2, 0.25), (2.0, 3.0, 2.5), q_start=(0.3, 0.6, 0.5))
-    # the methods by their registered names; the chain's own joint weights as the method's setting
+    # the IK methods by their registered names; the chain's own joint weights as the method's setting
     problem = IKProblem("planar3-ik", planar, {"wave": (traj, 1e-2, 40)}, ("pseudoinverse", "reduced-gradient"),
                         {"link": 1.0}, default_trajectory="wave",
                         settings={"reduced-gradient": {"cost": JointLimitCost(weights=(1.0, 2.0, 1.0)), "rg": NO_JIT_RG}})
-    assert isinstance(problem.make_method("reduced-gradient", planar(), traj, 1e-2), ReducedGradientIK)
-    assert isinstance(problem.make_method("pseudoinverse", planar(), traj, 1e-2), PseudoinverseIK)
+    assert isinstance(problem.make_ik_method("reduced-gradient", planar(), traj, 1e-2), ReducedGradientIK)
+    assert isinstance(problem.make_ik_method("pseudoinverse", planar(), traj, 1e-2), PseudoinverseIK)
     r = compare_ik(problem, progress=False)
     assert (r.summary["problem"], r.summary["scenario"], r.summary["steps"]) == ("planar3-ik", "wave", 40)
     assert set(r.summary["methods"]) == {"pseudoinverse", "reduced-gradient"}

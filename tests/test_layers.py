@@ -4,8 +4,8 @@ the built-in problems (the top-level folder problems/) are data and wiring on th
 Read from the source with ``ast`` — every ``import`` statement, those inside functions and
 ``if TYPE_CHECKING:`` blocks included, so a lazy import cannot hide a dependency:
 
-    cli → api (workbench/__init__.py, api.py) → experiments / report → loop → blocks → core
-    report ↛ experiments
+    cli → api (workbench/__init__.py, api.py) → experiments / report → loop → blocks → metrics → core
+    report ↛ experiments; metrics: pure functions of a run's data (numbers in, numbers out)
     problems/ → the public names of ``workbench`` and ``workbench.blocks``, casadi, numpy, the
                 standard library and each other; no file over PROBLEM_MAX_LINES lines
     export (standalone C of a compiled solve) → core; experiments, api, cli → export
@@ -34,13 +34,14 @@ PROBLEM_MAX_LINES = 250
 # layer -> the layers it may import (itself included)
 ALLOWED = {
     "core": {"core"},
-    "blocks": {"blocks", "core"},
-    "loop": {"loop", "blocks", "core"},
-    "report": {"report", "loop", "blocks", "core"},
+    "metrics": {"metrics", "core"},
+    "blocks": {"blocks", "metrics", "core"},
+    "loop": {"loop", "blocks", "metrics", "core"},
+    "report": {"report", "loop", "blocks", "metrics", "core"},
     "export": {"export", "core"},
-    "experiments": {"experiments", "report", "export", "loop", "blocks", "core"},
-    "api": {"api", "experiments", "report", "export", "loop", "blocks", "core"},
-    "cli": {"cli", "api", "experiments", "report", "export", "loop", "blocks", "core"},
+    "experiments": {"experiments", "report", "export", "loop", "blocks", "metrics", "core"},
+    "api": {"api", "experiments", "report", "export", "loop", "blocks", "metrics", "core"},
+    "cli": {"cli", "api", "experiments", "report", "export", "loop", "blocks", "metrics", "core"},
 }
 
 # Not a layering violation: the catalogue *discovers* the built-in problems (pkgutil over the

@@ -1,13 +1,12 @@
 """Chapter 4: noise models, the three filters, the UKF wrapper, the closed loop and the study runner."""
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 
-from workbench_problems.vdp_noise import FILTERS_VS_UKF, METHODS, NoiseCase, build_drag_model, build_vdp_model
+from workbench_problems.vdp_noise import CONTROLLERS, FILTERS_VS_UKF, NoiseCase, build_drag_model, build_vdp_model
 from workbench.blocks.filters import ThirdOrderLowPass
 from workbench.blocks.filters.affine import AffineWindowCascade, line_end_weights
 from workbench.blocks.filters.ukf import UKF_CONFIGS, UKFEstimator
@@ -218,12 +217,11 @@ def test_fpi1_divergence_from_rest_is_reported_and_warmup_avoids_it():
 
 
 def test_study_resumes_without_recomputing(tmp_path):
-    import dataclasses
-
     from workbench.experiments.grid.study import find_study, run_study
-    study_figures = find_study("vdp-filters-vs-ukf").figures  # the tracking study's default figures
-    study = dataclasses.replace(find_study("vdp-filters-vs-ukf"), figures=None)  # figures: below, without savefig
-    assert study.figures is None and study.run_case is not None
+    from workbench.report.figures.data import ResultData
+    from workbench.report.figures.registry import draw_figures
+    study = find_study("vdp-filters-vs-ukf")
+    assert study.figures == ("condition-errors",) and study.run_case is not None
     opts = {"t_end": 0.6, "transient": 0.3, "trace_every": 50}
     kw = dict(methods=["fpi-2", "fpi-1-warmup"], conditions=["gaussian 1e-5"], seeds=2, workers=1,
               options=opts, progress=False)
@@ -233,28 +231,17 @@ def test_study_resumes_without_recomputing(tmp_path):
     assert first["rows"] == again["rows"]
     assert {r["error_on"] for r in first["rows"]} == {"true", "estimate"}
     assert (tmp_path / "study.md").exists() and (tmp_path / "study.json").exists()
-    assert set(METHODS) >= set(find_study("vdp-filters-vs-ukf").methods)
+    assert first["figures"] == ["condition-errors"] and not list(tmp_path.glob("*.png"))  # drawn by the report
+    assert set(CONTROLLERS) >= set(study.methods)
     # a changed case option is a different case: recomputed, the old files stay
     other = run_study(study, tmp_path, **{**kw, "options": {**opts, "t_end": 0.7}, "seeds": 1})
     assert other["computed"] == 2 and len(list((tmp_path / "runs").glob("*.json"))) == 6
-    # the figure hook: one figure per condition, first seed only, four panels with one curve per method
-    results = [json.loads(p.read_text()) for p in sorted((tmp_path / "runs").glob("*.json"))]
-    figs = study_figures([r for r in results if r["case"]["t_end"] == 0.6])
+    # the figure set, drawn from the stored runs of the first grid: one figure per condition, first
+    # seed only, four panels with one curve per controller
+    figs = draw_figures(study.figures, ResultData(first, folder=tmp_path))
     assert list(figs) == ["errors-gaussian_1e-5"]
     axes = figs["errors-gaussian_1e-5"].axes
     assert len(axes) == 4 and [len(ax.lines) for ax in axes] == [2, 2, 2, 3]  # + the nominal phase curve
-
-
-def test_saved_study_figures_are_whole_files(tmp_path):
-    from workbench.experiments.grid.study import save_figures
-    from workbench.report.figures import new_figure
-
-    fig, ax = new_figure(figsize=(2, 2))
-    ax.plot([0, 1], [1, 0])
-    files = save_figures({"errors-x": fig}, tmp_path)
-    assert files == [str(tmp_path / "errors-x.png")]
-    assert (tmp_path / "errors-x.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert [p.name for p in tmp_path.iterdir()] == ["errors-x.png"]  # no temporary file left
 
 
 # ---------------------------------------------------------------- blocks chosen by name
@@ -282,9 +269,9 @@ def test_filters_are_chosen_by_name_with_checked_options():
         make_filter("ukf", loop, config="ukf-standard")
 
 
-def test_methods_build_their_blocks_and_a_case_may_override_the_filter_options():
+def test_controllers_build_their_blocks_and_a_case_may_override_the_filter_options():
     from workbench.blocks.control import NoDeformation, RFPT, WarmupTracking
-    from workbench_problems.vdp_noise.methods import build_loop
+    from workbench_problems.vdp_noise.controllers import build_loop
 
     def loop_of(case: dict):
         return build_loop(NoiseCase.create(case))
@@ -339,8 +326,14 @@ def _summary(values: dict, conditions=("no noise", "gaussian 1e-4", "logistic 1e
     return {"methods": sorted({m for _, m in values}), "conditions": list(conditions), "aggregate": agg}
 
 
+def verdicts(summary: dict) -> list[dict]:
+    from workbench.experiments.grid.claims import judge_claims
+    from workbench_problems.vdp_noise import CLAIMS
+    return judge_claims(CLAIMS, summary)
+
+
 def test_chapter4_verdicts_follow_the_numbers_with_a_five_percent_margin():
-    from workbench_problems.vdp_noise import CLAIMS, verdicts
+    from workbench_problems.vdp_noise import CLAIM_TEXTS as CLAIMS
 
     thesis_like = {  # the thesis' pattern: UKF best without noise, FPI-2 best with noise, UKF q̇ error grows most
         ("no noise", "fpi-1"): (3e-3, 1e-5, 1e-2, 2e-4), ("no noise", "fpi-2"): (7e-4, 6e-7, 3e-3, 1e-5),
@@ -365,7 +358,11 @@ def test_chapter4_verdicts_follow_the_numbers_with_a_five_percent_margin():
 
 
 def test_affine_verdicts_expect_adaptivity_to_win_except_for_very_slow_motion():
-    from workbench_problems.vdp_noise import affine_verdicts
+    from workbench.experiments.grid.claims import judge_claims
+    from workbench_problems.vdp_noise import AFFINE_CLAIMS
+
+    def affine_verdicts(summary):
+        return judge_claims(AFFINE_CLAIMS, summary)
 
     values = {("fast: uniform", "affine-adaptive"): (1e-3, 1e-6, 0, 0), ("fast: uniform", "affine-pid"): (2e-3, 4e-6, 0, 0),
               ("very-slow: uniform", "affine-adaptive"): (1e-3, 1e-6, 0, 0),

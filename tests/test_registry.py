@@ -211,16 +211,17 @@ def _static_registrations(path: str, attr: str, registrars: dict[str, ast.Functi
 def test_every_library_registry_has_a_home():
     registries = _library_registries()
     kinds = {r["kind"] for r in registries}
-    assert {"formulation", "solver", "report kind", "filter", "deformation", "stepper", "executor", "experiment",
-            "study", "identifiable model", "problem", "IK method"} <= kinds, kinds
+    assert {"formulation", "solver", "report kind", "figure set", "filter", "deformation", "stepper", "executor",
+            "experiment", "study", "identifiable model", "problem", "IK method"} <= kinds, kinds
     homeless = {r["kind"] for r in registries if not r["home"]}
     assert homeless <= set(WITHOUT_HOME), f"registries without a home: {sorted(homeless - set(WITHOUT_HOME))}"
     assert not set(WITHOUT_HOME) - homeless, f"have a home now — remove from WITHOUT_HOME: {set(WITHOUT_HOME) - homeless}"
     assert len({r["kind"] for r in registries}) == len(registries), "two registries of one kind"
 
 
-@pytest.mark.parametrize("kind", ["formulation", "solver", "report kind", "filter", "deformation", "stepper",
-                                  "executor", "experiment", "study", "identifiable model", "problem", "IK method"])
+@pytest.mark.parametrize("kind", ["formulation", "solver", "report kind", "figure set", "filter", "deformation",
+                                  "stepper", "executor", "experiment", "study", "identifiable model", "problem",
+                                  "IK method"])
 def test_the_names_found_are_the_plugin_modules_present(kind):
     """Runtime: which module registered each name. Source: which modules of the home contain a
     registration call for this registry. They agree, module for module and name for name."""

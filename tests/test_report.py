@@ -8,7 +8,8 @@ import pytest
 
 from workbench.experiments.problems import load_problem
 from workbench.experiments.compare.comparison import compare
-from workbench.report.document import GENERATED_PREFIX, timing_table
+from workbench.metrics.comparison import timing_distribution
+from workbench.report.document import GENERATED_PREFIX
 from workbench.report.renderers import RENDERERS, detect_kind, register_renderer, render
 from workbench.loop.log import save_log
 from workbench.loop.simulate import RunLog
@@ -53,7 +54,7 @@ def test_html_is_self_contained_with_timing_tolerances_and_versions(toy_report):
                  "tol=1e-10", "Machine and library versions", "casadi", "Cost gaps and violations"):
         assert text in md, text
     # the numbers in the table are the records' own statistics
-    tt = timing_table(comp.records)
+    tt = timing_distribution(comp.records)
     ipopt = tt[tt["method"] == "constrained/ipopt"].iloc[0]
     rec = comp.records[comp.records["method"] == "constrained/ipopt"]["wall_time_s"]
     assert ipopt["wall_median_s"] == rec.median() and ipopt["wall_min_s"] == rec.min()

@@ -13,8 +13,10 @@ The public API (stable), in three groups:
   ``ReducedGradientIKExperiment`` / ``RecedingHorizonIKExperiment`` (``IKProblem``,
   ``NominalTrajectory``), ``OfflinePSOExperiment`` / ``OnlinePSOExperiment`` (``OfflineSystem``,
   ``OnlineSystem``), ``TrackingCaseExperiment`` and ``StudyExperiment``; the studies
-  ``StudyDefinition`` / ``StudyOptions``, ``TrackingStudy`` (``TrackingCase``, ``TrackingLoop``);
-  ``Identifiable``; the judges of a study's claims ``verdicts``. The closed-loop building blocks
+  ``StudyDefinition`` / ``StudyOptions``, ``TrackingStudy`` (``TrackingCase``, ``TrackingLoop``)
+  and what a study claims about its aggregate, as data — ``Outperforms``, ``GrowsMost`` with the
+  roles ``EachOf``, ``FirstCompleted``; ``Identifiable``; ``Verdict`` and the judge combinators
+  ``verdicts`` (the margin rule, readings) every verdict is made with. The closed-loop building blocks
   they wire (plant, sensors, filters, controllers, kinematics) are the public namespace
   :mod:`workbench.blocks`.
 * **Running**: ``compare`` → ``Comparison`` with one ``MethodRow`` per method,
@@ -65,6 +67,8 @@ _DECLARATIONS = {
     "Identifiable": f"{_ID}.from_log",
     **dict.fromkeys(("StudyDefinition", "StudyOptions"), f"{_GRID}.study"),
     "StudyExperiment": f"{_GRID}.study_experiment",
+    **dict.fromkeys(("Outperforms", "GrowsMost", "EachOf", "FirstCompleted"), f"{_GRID}.claims"),
+    "Verdict": "workbench.experiments.verdicts",
 }
 _MODULES = {"verdicts": "workbench.experiments.verdicts"}
 

@@ -1,5 +1,5 @@
 """§4.5 wiring: the study ``vdp-filters-vs-ukf`` (FPI-1, FPI-2 and the UKFs over the noise
-conditions and seeds, Tables 4.4/4.5) and the experiment of the same name (one method, one
+conditions and seeds, Tables 4.4/4.5) and the experiment of the same name (one controller, one
 noise condition, one seed)."""
 from __future__ import annotations
 
@@ -7,12 +7,12 @@ from dataclasses import dataclass
 
 from workbench import StudyOptions, TrackingCaseExperiment, TrackingStudy, option
 from workbench.blocks import NOISE_KINDS
-from workbench_problems.vdp_noise.methods import METHODS, NoiseCase, build_loop
+from workbench_problems.vdp_noise.controllers import CONTROLLERS, NoiseCase, build_loop
 from workbench_problems.vdp_noise.options import LoopOptions
-from workbench_problems.vdp_noise.tables import CONDITIONS, THESIS_TABLES, thesis_family, verdicts
+from workbench_problems.vdp_noise.tables import CLAIMS, CONDITIONS, THESIS_TABLES, thesis_family
 
 # default grid (≈ 4 min on 2 cores); the other equal-gain variants via --methods
-MAIN_METHODS = ("fpi-1", "fpi-1-warmup", "fpi-2", "ukf-thesis", "ukf-thesis-2z", "ukf-standard", "ukf-thesis-2z-L12")
+MAIN_CONTROLLERS = ("fpi-1", "fpi-1-warmup", "fpi-2", "ukf-thesis", "ukf-thesis-2z", "ukf-standard", "ukf-thesis-2z-L12")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -32,8 +32,8 @@ FILTERS_VS_UKF = TrackingStudy(
                  "and FilterPy's UKF feeding a computed-torque PID, on the van der Pol oscillator (4.21), "
                  "Table 4.3; q^N = 0.5 sin(2t) + 0.08, 10 s from rest, first 2 s omitted; MAE/MSE of the "
                  "position and velocity tracking errors on the true plant state and on each method's estimate."),
-    methods=MAIN_METHODS,
-    known_methods=tuple(METHODS),
+    methods=MAIN_CONTROLLERS,
+    known_methods=tuple(CONTROLLERS),
     conditions=CONDITIONS,
     case_type=NoiseCase,
     build_loop=build_loop,
@@ -42,7 +42,7 @@ FILTERS_VS_UKF = TrackingStudy(
     base_case={"system": "vdp", "trace_every": 10},
     thesis=THESIS_TABLES,
     thesis_key=thesis_family,
-    verdicts=verdicts,
+    claims=CLAIMS,
     options=FiltersStudyOptions,
     case_options=_study_options,
 )
@@ -50,9 +50,9 @@ FILTERS_VS_UKF = TrackingStudy(
 
 @dataclass(frozen=True, kw_only=True)
 class FiltersVsUKFOptions(LoopOptions):
-    """§4.5: one chapter-4 method under one noise condition and seed."""
+    """§4.5: one chapter-4 controller under one noise condition and seed."""
 
-    method: str = option("fpi-2", "controller + filter (a named method)", choices=tuple(sorted(METHODS)))
+    method: str = option("fpi-2", "controller + filter (a named controller)", choices=tuple(sorted(CONTROLLERS)))
     noise: str = option("gaussian", "measurement noise shape", choices=NOISE_KINDS)
     amplitude: float = option(1e-4, "noise amplitude (see scale_reading)", unit="m", low=0.0)
     seed: int = option(0, "noise seed (the same seed gives every method the same noise)", low=0)
@@ -67,6 +67,6 @@ def one_case(opts: FiltersVsUKFOptions) -> dict:
 
 STUDIES = [FILTERS_VS_UKF]
 EXPERIMENTS = [TrackingCaseExperiment(
-    "vdp-filters-vs-ukf", "§4.5: one chapter-4 method under one noise condition and seed (the study "
+    "vdp-filters-vs-ukf", "§4.5: one chapter-4 controller under one noise condition and seed (the study "
     "`workbench study vdp-filters-vs-ukf` runs the whole grid)", options=FiltersVsUKFOptions, section="§4.5",
     study=FILTERS_VS_UKF, case=one_case)]

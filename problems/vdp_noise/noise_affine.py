@@ -9,9 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import workbench as wb
-from workbench import StudyExperiment, StudyOptions, TrackingStudy, option
-from workbench_problems.vdp_noise.methods import METHODS, NoiseCase, build_loop
+from workbench import Outperforms, StudyExperiment, StudyOptions, TrackingStudy, option
+from workbench_problems.vdp_noise.controllers import CONTROLLERS, NoiseCase, build_loop
 from workbench_problems.vdp_noise.options import AffineLoopOptions
 
 MOTIONS = {"fast": 2.0, "slow": 0.5, "very-slow": 0.05}  # ω [rad/s] of q^N = 0.5 sin(ωt)
@@ -28,17 +27,15 @@ def affine_conditions(amplitude: float = NA_4_4) -> dict:
     return out
 
 
-def affine_verdicts(summary: dict) -> list[dict]:
-    """§4.4's outcome per condition and error measure (:data:`EXPECTED_WINNER`), judged on MAE and
-    MSE of the position error."""
-    out = []
-    for err in ("true", "estimate"):
-        for cond in summary["conditions"]:
-            winner = EXPECTED_WINNER.get(cond.split(":")[0])
-            other = "affine-pid" if winner == "affine-adaptive" else "affine-adaptive"
-            holds, reason = wb.verdicts.outperforms(summary, err, cond, winner, [other])
-            out.append({"claim": f"{cond}: {winner} better", "error_on": err, "holds": holds, "reason": reason})
-    return out
+def expected_outcome(condition: str) -> Outperforms:
+    """§4.4's claim for one condition: its motion's expected winner (:data:`EXPECTED_WINNER`) below
+    the other controller on MAE and MSE of the position error."""
+    winner = EXPECTED_WINNER[condition.split(":")[0]]
+    other = "affine-pid" if winner == "affine-adaptive" else "affine-adaptive"
+    return Outperforms(f"{condition}: {winner} better", winner=winner, rivals=(other,), conditions=(condition,))
+
+
+AFFINE_CLAIMS = tuple(expected_outcome(c) for c in affine_conditions())
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -54,14 +51,14 @@ NOISE_AFFINE = TrackingStudy(
                  "'parameter' by default: N_A is the width, as §4.4 writes it); q^N = 0.5 sin(ωt), ω = 2 / 0.5 "
                  "/ 0.05 rad/s for fast / slow / very slow motion."),
     methods=("affine-adaptive", "affine-pid"),
-    known_methods=tuple(METHODS),
+    known_methods=tuple(CONTROLLERS),
     conditions=affine_conditions(),
     case_type=NoiseCase,
     build_loop=build_loop,
     seeds=3,
     deterministic_conditions=tuple(c for c in affine_conditions() if c.endswith("no noise")),
     base_case={"system": "drag", "shift": 0.0, "trace_every": 10, "scale_reading": "parameter"},
-    verdicts=affine_verdicts,
+    claims=AFFINE_CLAIMS,
     options=AffineStudyOptions,
     case_options=lambda opts: opts.loop_options(),
 )
@@ -69,7 +66,7 @@ NOISE_AFFINE = TrackingStudy(
 
 @dataclass(frozen=True, kw_only=True)
 class NoiseAffineOptions(AffineLoopOptions):
-    """§4.4: the 2 methods × 3 motions × {no noise, uniform 6e-3} grid, through the study runner."""
+    """§4.4: the 2 controllers × 3 motions × {no noise, uniform 6e-3} grid, through the study runner."""
 
     seeds: int = option(1, "noise seeds per noisy condition (0, 1, …)", low=1)
     workers: int | None = option(None, "parallel worker processes (None: all cores)", low=1)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from workbench import Options, option
 from workbench.blocks import SCALE_READINGS
-from workbench_problems.vdp_noise.methods import T_END, TRANSIENT
+from workbench_problems.vdp_noise.controllers import T_END, TRANSIENT
 from workbench_problems.vdp_noise.models import DRAG_READINGS
 
 
@@ -18,7 +18,7 @@ class LoopOptions(Options):
     scale_reading: str = option("std", "'std': amplitude = standard deviation (logistic s = std·√3/π, uniform N_A = "
                                 "std·√12); 'parameter': the distribution's own parameter (uniform N_A, Gaussian σ, "
                                 "logistic s)", choices=SCALE_READINGS)
-    warmup: float | None = option(None, "switch adaptation on at this time (None: the method's; 0 = from rest)",
+    warmup: float | None = option(None, "switch adaptation on at this time (None: the controller's; 0 = from rest)",
                                   unit="s", low=0.0)
     t_end: float = option(T_END, "duration", unit="s", low=0.0, low_open=True)
     transient: float = option(TRANSIENT, "initial part omitted from the metrics", unit="s", low=0.0)

@@ -1,9 +1,10 @@
 """§4.5's noise conditions, the thesis' Tables 4.4 (position) and 4.5 (velocity) tracking errors,
-and its three claims judged on a study's aggregate by the public judges (:mod:`workbench.verdicts`)."""
+and its three claims, declared for the study's aggregate (:class:`workbench.Outperforms`,
+:class:`workbench.GrowsMost`; judged by the framework with its 5 % margin)."""
 from __future__ import annotations
 
-import workbench as wb
-from workbench_problems.vdp_noise.methods import UKF_METHODS
+from workbench import EachOf, FirstCompleted, GrowsMost, Outperforms
+from workbench_problems.vdp_noise.controllers import UKF_CONTROLLERS
 
 CONDITIONS = {
     "no noise": {"noise": "none", "amplitude": 0.0},
@@ -30,43 +31,26 @@ THESIS_TABLES = {
 }
 
 
-def thesis_family(method: str) -> str | None:
-    """The column of Tables 4.4/4.5 a method stands for: FPI-2 exactly, FPI-1 and UKF by prefix."""
-    if method == "fpi-2":
+def thesis_family(controller: str) -> str | None:
+    """The column of Tables 4.4/4.5 a controller stands for: FPI-2 exactly, FPI-1 and UKF by prefix."""
+    if controller == "fpi-2":
         return "FPI-2"
-    return next((fam for prefix, fam in (("fpi-1", "FPI-1"), ("ukf", "UKF")) if method.startswith(prefix)), None)
+    return next((fam for prefix, fam in (("fpi-1", "FPI-1"), ("ukf", "UKF")) if controller.startswith(prefix)), None)
 
 
-CLAIMS = {
+CLAIM_TEXTS = {
     1: "UKF best without noise (position error, Table 4.4)",
     2: "FPI-2 best at Gaussian 1e-4 and logistic 1e-4 (position and velocity, Tables 4.4/4.5)",
     3: "the UKF's velocity error grows most with noise (Table 4.5)",
 }
 NOISY = ("gaussian 1e-4", "logistic 1e-4")  # the conditions of claims 2 and 3
 ALL_METRICS = ("mae_q", "mse_q", "mae_qd", "mse_qd")
-
-
-def verdicts(summary: dict) -> list[dict]:
-    """Each claim × UKF configuration × error measure: holds / does not hold / n/a, with the numbers.
-
-    FPI-1 is represented by ``fpi-1`` if it completed, else by ``fpi-1-warmup``. A comparison
-    counts only if the difference exceeds 5 % (:data:`workbench.verdicts.MARGIN`);
-    claim 3 compares the growth factors MAE_q̇(noisy)/MAE_q̇(no noise)."""
-    judge = wb.verdicts
-    methods = summary["methods"]
-    out = []
-    for err in ("true", "estimate"):
-        fpi1 = next((m for m in ("fpi-1", "fpi-1-warmup") if m in methods and
-                     all(judge.cell_mean(summary, err, c, m, "mae_q") is not None for c in summary["conditions"])), None)
-        fpis = [m for m in (fpi1, "fpi-2") if m in methods and m is not None]
-        conds = [c for c in NOISY if c in summary["conditions"]]
-        for ukf in (m for m in methods if m in UKF_METHODS):
-            judged = (
-                (1, judge.outperforms(summary, err, "no noise", ukf, fpis)),
-                (2, judge.outperforms_everywhere(summary, err, conds, "fpi-2", [m for m in (fpi1, ukf) if m is not None],
-                                                 ALL_METRICS) if "fpi-2" in methods else (None, "missing runs")),
-                (3, judge.grows_least(summary, err, "no noise", conds, fpis, ukf, "mae_qd", "MAE(q̇ error)")),
-            )
-            out += [{"claim": CLAIMS[n], "ukf": ukf, "error_on": err, "holds": holds, "reason": reason}
-                    for n, (holds, reason) in judged]
-    return out
+#: one verdict per UKF configuration the study ran; FPI-1 is fpi-1 if it completed, else fpi-1-warmup
+UKF = EachOf("ukf", UKF_CONTROLLERS)
+FPI_1 = FirstCompleted(("fpi-1", "fpi-1-warmup"))
+CLAIMS = (
+    Outperforms(CLAIM_TEXTS[1], winner=UKF, rivals=(FPI_1, "fpi-2"), conditions=("no noise",)),
+    Outperforms(CLAIM_TEXTS[2], winner="fpi-2", rivals=(FPI_1, UKF), conditions=NOISY, metrics=ALL_METRICS),
+    GrowsMost(CLAIM_TEXTS[3], subject=UKF, rivals=(FPI_1, "fpi-2"), baseline="no noise", conditions=NOISY,
+              metric="mae_qd", label="MAE(q̇ error)"),
+)

@@ -30,12 +30,12 @@ __all__ = ["Experiment", "RunContext", "EXPERIMENTS", "STUDIES", "IDENTIFIABLE",
 class RunContext:
     """How a run is carried out, not what it computes (so never part of the summary).
 
-    progress: show progress bars; figures: make the figures; workdir: a folder for work that
-    must survive an interruption (a study inside an experiment resumes from it), or None.
+    progress: show progress bars; workdir: a folder for work that must survive an interruption
+    (a study inside an experiment resumes from it), or None. (Figures are no part of a run: a
+    result names its figure sets, drawn from its data when asked for or saved.)
     """
 
     progress: bool = True
-    figures: bool = True
     workdir: Path | None = None
 
     def label(self, text: str) -> str | bool:

@@ -19,12 +19,15 @@ __all__ = ["run_named_experiment", "run_named_study"]
 def run_named_experiment(name: str, *, out: "str | os.PathLike | None" = None, progress: bool = True,
                          figures: bool = True, typed: Options | None = None, **options: Any) -> ExperimentResult:
     """See :func:`workbench.run_experiment`; ``typed``: the options as one checked instance
-    (then ``options`` must be empty)."""
+    (then ``options`` must be empty); ``figures=False``: the result draws no figures (in memory
+    or in its folder)."""
     experiment = find_experiment(name)
     opts = typed if typed is not None else experiment.options.create(options)
     folder = check_output_folder(out) if out is not None else None
-    result = experiment.run(opts, RunContext(progress=bool(progress), figures=bool(figures),
+    result = experiment.run(opts, RunContext(progress=bool(progress),
                                              workdir=Path(folder) if folder is not None else None))
+    if not figures:
+        result.draw = ()
     if folder is not None:
         result.save(folder)
     return result
@@ -41,4 +44,6 @@ def run_named_study(name: str, *, out: "str | os.PathLike | None" = None, progre
     summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,
                        workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh, progress=progress,
                        scheduler=opts.scheduler)
+    from workbench.report import renderers
+    renderers.render_kind(folder, "study")  # the report, its figures drawn from runs/
     return StudyResult.of(study.name, opts, folder, summary)

@@ -1,83 +1,144 @@
-"""Verdicts of a study on a thesis' claims, from its aggregate table (:func:`.study.aggregate`).
+"""Verdicts: one type for every judgement the workbench makes of a claim — the comparison's
+(did a method converge), a study's (does one controller beat another on the aggregate) and the
+thesis audit's (does the thesis' outcome hold here).
 
-Each judge returns ``(holds, reason)`` with ``holds`` None when runs are missing (a cell absent,
-or every run of it diverged). A comparison counts only when the difference exceeds
-:data:`MARGIN`: "a better than b" needs a·MARGIN < b, so differences under 5 % are ties, not
-verdicts.
+A :class:`Verdict` is an outcome — :data:`HOLDS`, :data:`FAILS`, :data:`DEPENDS` (holds under
+one named reading of an ambiguous setup, not under another), :data:`MISSING` (inconclusive:
+runs missing, diverged or failed) or :data:`NOT_TESTABLE` (the claim cannot be tested as the
+experiment is set up) — with its reason (what was measured, in words), the reading it was judged
+under and the numbers it rests on.
+
+A *judge* is a pure function of numbers returning a Verdict, so it can be tested on synthetic
+numbers on both sides of its threshold. The judges are built from the combinators here:
+
+* the margin rule, stated once: "a is better (lower) than b" needs a·:data:`MARGIN` < b, so a
+  difference under 5 % is a tie, not a verdict (:func:`better`);
+* :func:`times_lower` ("k× below"), :func:`within` (a band), :func:`close` (relative distance);
+* :meth:`Verdict.check` (one condition), :func:`over_readings` (one condition per named reading),
+  :func:`all_hold` (every part must hold), :meth:`Verdict.missing`, :meth:`Verdict.not_testable`.
 """
 from __future__ import annotations
 
-from typing import Sequence
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Iterable, Mapping
 
-__all__ = ["MARGIN", "better", "cell_mean", "outperforms", "outperforms_everywhere", "grows_least"]
+__all__ = ["Verdict", "HOLDS", "FAILS", "DEPENDS", "MISSING", "NOT_TESTABLE", "OUTCOMES", "MARGIN", "better",
+           "times_lower", "within", "close", "finite", "over_readings", "all_hold"]
 
+HOLDS = "holds"
+FAILS = "fails"
+DEPENDS = "depends on reading"
+MISSING = "missing"
+NOT_TESTABLE = "not testable as set up"
+OUTCOMES = (HOLDS, FAILS, DEPENDS, MISSING, NOT_TESTABLE)
+
+#: "a better than b" needs a·MARGIN < b: differences under 5 % are ties, not verdicts
 MARGIN = 1.05
-LABELS = {"mae_q": "MAE", "mse_q": "MSE", "mae_qd": "MAE", "mse_qd": "MSE"}
 
 
+@dataclass(frozen=True)
+class Verdict:
+    """outcome: one of :data:`OUTCOMES`; reason: what was measured, in words (a thesis row's
+    "ours", a study verdict's "reason"); reading: the reading and the threshold it was judged
+    under; numbers: the numbers it rests on; readings: for :data:`DEPENDS` (and every verdict
+    over named readings) each reading's own outcome."""
+
+    outcome: str
+    reason: str = ""
+    reading: str = ""
+    numbers: Mapping[str, Any] = field(default_factory=dict)
+    readings: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.outcome not in OUTCOMES:
+            raise ValueError(f"outcome: expected one of {', '.join(OUTCOMES)}, got {self.outcome!r}")
+
+    @classmethod
+    def check(cls, ok: bool, reason: str = "", reading: str = "", **numbers: Any) -> "Verdict":
+        """:data:`HOLDS` if ``ok`` else :data:`FAILS`."""
+        return cls(HOLDS if ok else FAILS, reason, reading, numbers)
+
+    @classmethod
+    def missing(cls, reason: str = "missing runs", reading: str = "n/a", **numbers: Any) -> "Verdict":
+        """Inconclusive: the runs it needs are missing, diverged or failed (``reason`` says which)."""
+        return cls(MISSING, reason, reading, numbers)
+
+    @classmethod
+    def not_testable(cls, reason: str, reading: str = "", **numbers: Any) -> "Verdict":
+        """The claim cannot be tested as the experiment is set up; ``reason`` says why."""
+        return cls(NOT_TESTABLE, reason, reading, numbers)
+
+    @property
+    def holds(self) -> bool | None:
+        """True (holds), False (fails), None (anything else: depends, missing, not testable)."""
+        return {HOLDS: True, FAILS: False}.get(self.outcome)
+
+    @property
+    def decided(self) -> bool:
+        """Whether the numbers decided it (holds, fails or depends on reading)."""
+        return self.outcome in (HOLDS, FAILS, DEPENDS)
+
+    def with_reason(self, reason: str) -> "Verdict":
+        return replace(self, reason=reason)
+
+    def with_reading(self, reading: str) -> "Verdict":
+        return replace(self, reading=reading)
+
+
+# ---------------------------------------------------------------------------------------------- comparisons
 def better(a: float, b: float, margin: float = MARGIN) -> bool:
-    """a is lower than b by more than the margin."""
+    """a is lower than b by more than the margin: a·margin < b."""
     return a * margin < b
 
 
-def cell_mean(summary: dict, err: str, cond: str, method: str, metric: str) -> float | None:
-    """The mean over seeds of one cell of ``summary["aggregate"]`` (None: absent or all diverged)."""
-    cell = summary["aggregate"].get(err, {}).get(cond, {}).get(method)
-    if cell is None or cell["diverged"] == cell["runs"]:
-        return None
-    return cell[metric]["mean"]
+def times_lower(a: float, b: float, factor: float) -> bool:
+    """a is at least ``factor`` times below b: a·factor ≤ b."""
+    return a * factor <= b
 
 
-def outperforms(summary: dict, err: str, cond: str, winner: str, rivals: Sequence[str],
-                metrics: Sequence[str] = ("mae_q", "mse_q")) -> tuple[bool | None, str]:
-    """``winner`` below every rival on every metric in one condition; the reason lists the values
-    ("m: MAE …, MSE …; …", winner first)."""
-    names = [winner, *rivals]
-    vals = {m: [cell_mean(summary, err, cond, m, k) for k in metrics] for m in names}
-    if not rivals or any(v is None for vs in vals.values() for v in vs):
-        return None, "missing runs"
-    holds = all(better(vals[winner][i], vals[r][i]) for r in rivals for i in range(len(metrics)))
-    reason = "; ".join(f"{m}: " + ", ".join(f"{LABELS.get(k, k)} {v:.3g}" for k, v in zip(metrics, vals[m]))
-                       for m in names)
-    return holds, reason
+def within(x: float, low: float, high: float, *, closed: bool = True) -> bool:
+    """low ≤ x ≤ high (``closed=False``: low < x < high); False for NaN."""
+    return (low <= x <= high) if closed else (low < x < high)
 
 
-def outperforms_everywhere(summary: dict, err: str, conditions: Sequence[str], winner: str, rivals: Sequence[str],
-                           metrics: Sequence[str]) -> tuple[bool | None, str]:
-    """``winner`` below every rival on every metric in every condition; the reason lists the
-    comparisons that fail (or says it is below them all)."""
-    failures, missing = [], False
-    for c in conditions:
-        for k in metrics:
-            mine = cell_mean(summary, err, c, winner, k)
-            for r in rivals:
-                theirs = cell_mean(summary, err, c, r, k)
-                if mine is None or theirs is None:
-                    missing = True
-                elif not better(mine, theirs):
-                    failures.append(f"{c} {k}: {winner} {mine:.3g} vs {r} {theirs:.3g}")
-    if missing or not conditions or not rivals:
-        return None, "missing runs"
-    return not failures, ("; ".join(failures) if failures else
-                          f"{winner} below {', '.join(rivals)} on all {len(metrics)} metrics in {', '.join(conditions)}")
+def close(a: float, b: float, relative: float) -> bool:
+    """|a − b| ≤ ``relative``·a (a > 0: the reference; a tiny a is floored at 1e-300)."""
+    return abs(a - b) / max(a, 1e-300) <= relative
 
 
-def grows_least(summary: dict, err: str, baseline: str, conditions: Sequence[str], methods: Sequence[str],
-                against: str, metric: str, label: str) -> tuple[bool | None, str]:
-    """Each of ``methods`` grows less than ``against`` from the ``baseline`` condition to every
-    one of ``conditions`` (growth = metric(condition) / metric(baseline)); i.e. ``against``'s
-    error grows most. ``label`` names the metric in the reason."""
-    growth, missing = {}, False
-    for m in [against, *methods]:
-        base = cell_mean(summary, err, baseline, m, metric)
-        for c in conditions:
-            v = cell_mean(summary, err, c, m, metric)
-            if base is None or v is None or base <= 0:
-                missing = True
-            else:
-                growth[(m, c)] = v / base
-    if missing or not conditions or not methods:
-        return None, "missing runs"
-    holds = all(better(growth[(f, c)], growth[(against, c)]) for f in methods for c in conditions)
-    reason = "; ".join(f"{c}: " + ", ".join(f"{m} ×{growth[(m, c)]:.3g}" for m in [against, *methods]) for c in conditions)
-    return holds, f"{label} relative to {baseline} — " + reason
+# ---------------------------------------------------------------------------------------------- combinations
+def over_readings(results: Mapping[str, "bool | Verdict"], reason: str = "", suffix: str = "",
+                  **numbers: Any) -> Verdict:
+    """One verdict over named readings of an ambiguous setup (name → holds?): :data:`HOLDS` if
+    every reading holds, :data:`FAILS` if none does, else :data:`DEPENDS`. The reading text
+    names each ("name: holds; other: fails") followed by ``suffix``. No reading at all, or one
+    given as a Verdict that is not decided, makes the whole :data:`MISSING`."""
+    if not results:
+        return Verdict.missing(reason or "nothing to judge", **numbers)
+    held: dict[str, bool] = {}
+    for name, value in results.items():
+        if isinstance(value, Verdict):
+            if value.holds is None:
+                return Verdict.missing(reason or f"{name}: {value.reason}", **numbers)
+            value = value.holds
+        held[name] = bool(value)
+    outcome = HOLDS if all(held.values()) else FAILS if not any(held.values()) else DEPENDS
+    each = {k: HOLDS if v else FAILS for k, v in held.items()}
+    reading = "; ".join(f"{k}: {v}" for k, v in each.items()) + suffix
+    return Verdict(outcome, reason, reading, numbers, each)
+
+
+def all_hold(parts: Iterable[Verdict], reason: str = "", reading: str = "", **numbers: Any) -> Verdict:
+    """:data:`HOLDS` if every part holds, :data:`MISSING` if a part is undecided (missing or not
+    testable), else :data:`FAILS`; no parts: :data:`FAILS`."""
+    parts = list(parts)
+    if any(p.outcome in (MISSING, NOT_TESTABLE) for p in parts):
+        return Verdict.missing(reason or next(p.reason for p in parts if p.outcome in (MISSING, NOT_TESTABLE)),
+                               **numbers)
+    return Verdict.check(bool(parts) and all(p.outcome == HOLDS for p in parts), reason, reading, **numbers)
+
+
+def finite(*values: float | None) -> bool:
+    """Every value is a finite number (not None, not NaN)."""
+    return all(v is not None and isinstance(v, (int, float)) and math.isfinite(v) for v in values)

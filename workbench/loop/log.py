@@ -1,4 +1,5 @@
-"""Closed-loop logs: the :class:`RunLog`, on disk, and the error metrics of the reports.
+"""Closed-loop logs: the :class:`RunLog` and its files on disk (its metrics:
+:mod:`workbench.metrics.closed_loop`).
 
 * :class:`RunLog` — what :func:`workbench.loop.simulate.simulate` returns: time, signals by name
   (the names of :mod:`workbench.loop.signals`), status and stop record, configuration.
@@ -6,8 +7,6 @@
   labelled time × joint) and its full configuration as ``NAME.config.json``; both atomically
   (written to a temporary file in the same folder, then renamed), so a file is complete or absent.
 * :func:`load_log` reads them back into a RunLog.
-* metrics: :func:`rms`, :func:`mae`, :func:`mse`, :func:`value_range` per joint, and
-  :func:`error_metrics` (all of them for one error signal, optionally skipping an initial transient).
 """
 from __future__ import annotations
 
@@ -22,7 +21,7 @@ import numpy as np
 from workbench.core.io import atomic_write_json, atomic_write_with, to_jsonable
 from workbench.loop.signals import SIGNALS
 
-__all__ = ["RunLog", "save_log", "load_log", "rms", "mae", "mse", "value_range", "error_metrics", "tracking_error"]
+__all__ = ["RunLog", "save_log", "load_log"]
 
 
 @dataclass
@@ -127,47 +126,3 @@ def load_log(folder: str | os.PathLike, name: str = "log") -> RunLog:
                   meta.get("status", ds.attrs.get("status", "completed")), meta.get("stop"), cfg,
                   float(meta.get("wall_time_s", ds.attrs.get("wall_time_s", 0.0))), step_time)
 
-
-def _window(err: np.ndarray, time: np.ndarray | None, skip: float) -> np.ndarray:
-    err = np.asarray(err, float)
-    if skip and time is not None:
-        err = err[np.asarray(time) >= time[0] + skip]
-    if err.size == 0:
-        raise ValueError("skip: the transient to skip covers the whole run")
-    return err
-
-
-def rms(err, time=None, skip: float = 0.0) -> np.ndarray:
-    """Root mean square per joint, √(mean e²)."""
-    e = _window(err, time, skip)
-    return np.sqrt(np.mean(e**2, axis=0))
-
-
-def mse(err, time=None, skip: float = 0.0) -> np.ndarray:
-    """Mean squared error per joint."""
-    e = _window(err, time, skip)
-    return np.mean(e**2, axis=0)
-
-
-def mae(err, time=None, skip: float = 0.0) -> np.ndarray:
-    """Mean absolute error per joint."""
-    e = _window(err, time, skip)
-    return np.mean(np.abs(e), axis=0)
-
-
-def value_range(err, time=None, skip: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """(min, max) per joint — the error ranges the thesis quotes (e.g. −0.01…0.0075 m)."""
-    e = _window(err, time, skip)
-    return np.min(e, axis=0), np.max(e, axis=0)
-
-
-def tracking_error(log: RunLog, target: str = "q_optimized", actual: str = "q") -> np.ndarray:
-    """target − actual (e.g. q^O − q, q^N − q) from a log."""
-    return np.asarray(log[target]) - np.asarray(log[actual])
-
-
-def error_metrics(err, time=None, skip: float = 0.0) -> dict[str, list]:
-    """{"rms", "mae", "mse", "min", "max"} per joint, as lists (JSON-ready)."""
-    lo, hi = value_range(err, time, skip)
-    return {"rms": rms(err, time, skip).tolist(), "mae": mae(err, time, skip).tolist(),
-            "mse": mse(err, time, skip).tolist(), "min": lo.tolist(), "max": hi.tolist()}

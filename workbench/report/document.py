@@ -17,7 +17,7 @@ import pandas as pd
 
 from workbench.core.io import atomic_write_bytes, atomic_write_text
 
-__all__ = ["Document", "GENERATED_PREFIX", "TOLERANCE_KEYS", "timing_table", "fmt", "us", "cell", "flatten",
+__all__ = ["Document", "GENERATED_PREFIX", "TOLERANCE_KEYS", "fmt", "us", "cell", "flatten",
            "dist_row", "machine_table", "fig_bytes", "speed_ratio", "duration", "folder_title"]
 
 GENERATED_PREFIX = "generated "
@@ -194,25 +194,6 @@ def fmt(v, fmt: str) -> str:
 
 def us(v) -> str:
     return fmt(None if v is None else float(v) * 1e6, "{:.1f}")
-
-
-def timing_table(records: pd.DataFrame, by: str | Sequence[str] = "method") -> pd.DataFrame:
-    """Per-group timing distribution of per-step records: n, end-to-end (``wall_time_s``) median,
-    p95, min, max and the solver's own (``solver_time_s``) median, p95, min [s], and the share of
-    the end-to-end time the solver itself reports (median of solver/wall)."""
-    by = [by] if isinstance(by, str) else list(by)
-    rows = []
-    for key, d in records.groupby(by, sort=False):
-        key = key if isinstance(key, tuple) else (key,)
-        w = d["wall_time_s"].astype(float)
-        s = d["solver_time_s"].astype(float) if "solver_time_s" in d else pd.Series(np.nan, index=d.index)
-        own = bool(np.any(np.isfinite(s) & (s != w)))  # a solver without its own clock falls back to wall
-        rows.append({**dict(zip(by, key)), "n": len(d), "solver_reports_own_time": own,
-                     "wall_median_s": w.median(), "wall_p95_s": w.quantile(0.95),
-                     "wall_min_s": w.min(), "wall_max_s": w.max(), "solver_median_s": s.median(),
-                     "solver_p95_s": s.quantile(0.95), "solver_min_s": s.min(),
-                     "solver_share_median": (s / w).median()})
-    return pd.DataFrame(rows)
 
 
 def folder_title(folder: Path) -> str:

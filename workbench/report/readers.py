@@ -7,8 +7,9 @@ import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import numpy as np
 import pandas as pd
+
+from workbench.metrics.comparison import cost_gaps
 
 __all__ = ["finished_runs", "load_sweep", "sweep_dataset"]
 
@@ -83,10 +84,7 @@ def load_sweep(folder: str | os.PathLike, level: str = "run") -> pd.DataFrame:
                  if k in step_table.columns]
         tol = step_table["feasibility_tol"] if "feasibility_tol" in step_table.columns else 1e-6
         tol = pd.Series(tol, index=step_table.index).fillna(1e-6)
-        feasible = (step_table["max_violation"] <= tol) & np.isfinite(step_table["cost"])
-        keyed = step_table[group].apply(lambda col: col.map(repr))  # None/NaN axes are keys too
-        best = step_table["cost"].where(feasible).groupby([keyed[c] for c in group]).transform("min")
-        step_table["cost_gap"] = (step_table["cost"] - best) / np.maximum(best.abs(), 1.0)
+        step_table["cost_gap"] = cost_gaps(step_table, tol, by=group)  # None/NaN axes are keys too
         if not table.empty:
             gaps = step_table.groupby("id")["cost_gap"].agg(cost_gap_median="median", cost_gap_max="max")
             table = table.merge(gaps, left_on="id", right_index=True, how="left")

@@ -1,4 +1,4 @@
-"""Maintained-library baselines on the same identification problem (issue item 2).
+"""Maintained-library baselines on the same identification problem (scipy, pyswarms: the yardsticks of the thesis' PSO (5.2)).
 
 The cost is the same :class:`~.cost.IdentificationCost` object (one CasADi call per swarm):
 
@@ -29,6 +29,7 @@ import numpy as np
 
 from workbench.blocks.identification.cost import IdentificationCost, IdentificationData
 from workbench.blocks.identification.pso import PSOResult
+from workbench.metrics.identification import relative_errors
 
 __all__ = ["pyswarms_gbest", "differential_evolution", "least_squares", "run_baselines"]
 
@@ -158,7 +159,6 @@ def run_baselines(cost: IdentificationCost, data: IdentificationData, lower, upp
         entry = {"method": res.method, "identified": dict(zip(cost.names, res.x.tolist())), "cost": res.cost,
                  "n_evaluations": res.n_evaluations, "wall_time": res.wall_time}
         if truth is not None:
-            tr = np.asarray(truth, float)
-            entry["relative_errors"] = dict(zip(cost.names, ((res.x - tr) / tr).tolist()))
+            entry["relative_errors"] = relative_errors(cost.names, res.x, truth)
         out[name] = entry
     return out

@@ -1,4 +1,4 @@
-"""Closed-loop experiments: adaptive vs non-adaptive side by side, summaries, figures.
+"""Closed-loop experiments: adaptive vs non-adaptive side by side, their summaries and metrics.
 
 A problem file declares a :class:`ClosedLoopExperiment`: its options class (derived from
 :class:`ClosedLoopOptions`, or :class:`RHCOptions` for a receding-horizon trajectory) and
@@ -7,13 +7,15 @@ configuration). The controller is a block (e.g. ``ReferenceTracking``) or, for a
 trajectory, an :class:`~workbench.experiments.closed_loop.controller.RHCLoop` declaration that
 :meth:`ClosedLoopExperiment.build_run` turns into the controller with the options' formulation,
 solver and mode. :func:`run_closed_loop` runs it (adaptive, or both with ``compare_adaptive``)
-and returns an ExperimentResult with every log, the figures the thesis shows and the summary
+and returns an ExperimentResult with every log, the summary
 
     {"scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
      "rms_error_optimized", "rms_error_nominal", "max_abs_force", "finite"}
 
-(or ``{"adaptive": {...}, "non_adaptive": {...}}``). Further numbers (error ranges, MAE, the
-optimization's forces, solve-time percentiles, windup indicators) go to ``metrics.json``.
+(or ``{"adaptive": {...}, "non_adaptive": {...}}``; :mod:`workbench.metrics.closed_loop`
+computes it). Further numbers (error ranges, MAE, the optimization's forces, solve-time
+percentiles, windup indicators) go to ``metrics.json``; the thesis' figures are the figure set
+``closed-loop``, drawn from the logs.
 Without an optimized trajectory (plain tracking of q^N, e.g. vdp-saturation) the "optimized"
 error is the error against the tracked reference, i.e. equal to the nominal one, and
 ``failed_solves`` = 0, ``solve_time_median_s`` = 0.
@@ -29,16 +31,12 @@ from workbench.experiments.closed_loop.controller import RHCLoop, build_rhc_cont
 from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import ExperimentResult
-from workbench.loop.log import error_metrics
+from workbench.metrics.closed_loop import extra_metrics, summarize
 from workbench.loop.simulate import NotApplicable, RunLog, simulate
 from workbench.report.document import duration
-from workbench.report.figures.closed_loop import closed_loop_figures
 
-__all__ = ["ClosedLoopRun", "ClosedLoopOptions", "RHCOptions", "ClosedLoopExperiment", "summarize", "extra_metrics",
-           "run_closed_loop", "format_table", "SUMMARY_KEYS"]
-
-SUMMARY_KEYS = ("scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
-                "rms_error_optimized", "rms_error_nominal", "max_abs_force", "finite")
+__all__ = ["ClosedLoopRun", "ClosedLoopOptions", "RHCOptions", "ClosedLoopExperiment", "run_closed_loop",
+           "format_table"]
 
 
 @dataclass
@@ -135,71 +133,16 @@ class ClosedLoopExperiment(Experiment):
         return run
 
 
-def _error(log: RunLog, target: str) -> np.ndarray:
-    tgt = target if target in log.signals else "q_nominal"
-    return np.asarray(log[tgt]) - np.asarray(log["q"])
-
-
-def summarize(log: RunLog, scenario: str) -> dict:
-    """The summary of the issue, exactly :data:`SUMMARY_KEYS`."""
-    has = log.steps > 0
-    nq = len(log.coordinates)
-    st = log.signals.get("solve_time")
-    failed = log.signals.get("solve_failed")
-    return {
-        "scenario": scenario,
-        "steps": int(log.steps),
-        "dt": float(log.dt),
-        "wall_time_s": float(log.wall_time),
-        "failed_solves": int(np.sum(failed)) if failed is not None else 0,
-        "solve_time_median_s": float(np.median(st)) if st is not None and st.size else 0.0,
-        "rms_error_optimized": np.sqrt(np.mean(_error(log, "q_optimized") ** 2, axis=0)).tolist() if has else [None] * nq,
-        "rms_error_nominal": np.sqrt(np.mean(_error(log, "q_nominal") ** 2, axis=0)).tolist() if has else [None] * nq,
-        "max_abs_force": np.max(np.abs(log["force_applied"]), axis=0).tolist() if has else [None] * nq,
-        "finite": bool(log.finite),
-    }
-
-
-def extra_metrics(log: RunLog, skip: float = 0.0) -> dict:
-    """Error ranges / MAE / MSE, the optimization's forces, solve-time percentiles, peaks."""
-    out: dict[str, Any] = {"status": log.status, "stop": log.stop}
-    if log.steps == 0:
-        return out
-    t = log.time
-    out["error_nominal"] = error_metrics(_error(log, "q_nominal"), t, skip)
-    if "q_optimized" in log.signals:
-        out["error_optimized"] = error_metrics(_error(log, "q_optimized"), t, skip)
-        out["error_nominal_vs_optimized"] = error_metrics(log["q_nominal"] - log["q_optimized"], t, skip)
-        out["max_abs_force_optimized"] = np.max(np.abs(log["force_optimized"]), axis=0).tolist()
-    if "q_smoothed" in log.signals:
-        out["error_smoothed"] = error_metrics(log["q_smoothed"] - log["q"], t, skip)
-    if "solve_time" in log.signals:
-        st = log["solve_time"]
-        out["solve_time_s"] = {"median": float(np.median(st)), "p90": float(np.percentile(st, 90)),
-                               "p99": float(np.percentile(st, 99)), "max": float(np.max(st)),
-                               "mean": float(np.mean(st)), "total": float(np.sum(st))}
-        out["solve_converged_fraction"] = float(np.mean(log["solve_converged"]))
-        out["solve_iterations_mean"] = float(np.mean(log["solve_iterations"]))
-    for name in ("qdd_deformed", "qdd_model_input", "error_integral", "force_computed", "force_applied",
-                 "friction_z", "friction_force"):
-        if name in log.signals:
-            out[f"max_abs_{name}"] = np.max(np.abs(log[name]), axis=0).tolist()
-    if "weight" in log.signals:
-        out["weight_range"] = [float(np.min(log["weight"])), float(np.max(log["weight"]))]
-    return out
-
-
 def run_closed_loop(name: str, options: ClosedLoopOptions, context: RunContext,
                     make_run: Callable[[Any, bool], ClosedLoopRun]) -> ExperimentResult:
     """Run an experiment's variants (adaptive; non-adaptive; or both, see
     :meth:`ClosedLoopOptions.variants`) through the closed-loop driver and return its result:
     the summary (:data:`SUMMARY_KEYS`, or ``{"adaptive": …, "non_adaptive": …}``), the logs,
-    metrics.json and table.txt, and the thesis' figures."""
+    metrics.json and table.txt; figures: the set ``closed-loop``."""
     variants = options.variants()
     summaries: dict[str, dict] = {}
     metrics: dict[str, dict] = {}
     logs: dict[str, RunLog] = {}
-    figures: dict[str, Any] = {}
     notes: list[str] = []
     scenario = ""
     for label, adaptive in variants:
@@ -222,15 +165,12 @@ def run_closed_loop(name: str, options: ClosedLoopOptions, context: RunContext,
         summaries[label] = summarize(log, run.scenario)
         metrics[label] = extra_metrics(log, options.skip)
         logs[label] = log
-        if context.figures:
-            title = f"{name} {run.scenario} ({label.replace('_', '-')})"
-            figures.update({f"{label}_{what}": fig for what, fig in closed_loop_figures(log, title).items()})
         if log.stop:
             notes.append(f"{label}: {log.summary()}")
     summary = summaries if len(variants) > 1 else next(iter(summaries.values()))
     return ExperimentResult("simulation", summary, {"experiment": name, "scenario": scenario,
-                                                    "options": options.to_dict()},
-                            figures, {"metrics.json": metrics, "table.txt": format_table(summaries, metrics)},
+                                                    "options": options.to_dict()}, ("closed-loop",),
+                            {"metrics.json": metrics, "table.txt": format_table(summaries, metrics)},
                             experiment=name, options=options, logs=logs,
                             lines=compact_lines(name, summaries) + notes)
 

@@ -34,10 +34,11 @@ def run_tracking(loop: TrackingLoop, transient: float, divergence_error: float =
     exceeds it after the transient counts as diverged, as does one the driver stopped (its
     1e6 divergence limit); trace_every > 0: keep every n-th sample of :data:`TRACE_SIGNALS`;
     keep_log: return the log itself under ``"log"``. Returns status, stop, steps, filter
-    failures/resets/report, diverged (+ divergence: why), metrics and sim_wall_time.
+    failures/resets/report, diverged (+ divergence: why), metrics, the transient they omit and
+    sim_wall_time.
     """
-    from workbench.experiments.closed_loop.metrics import tracking_metrics
     from workbench.loop.simulate import simulate
+    from workbench.metrics.closed_loop import tracking_metrics
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -55,6 +56,7 @@ def run_tracking(loop: TrackingLoop, transient: float, divergence_error: float =
         result["divergence"] = (log.summary() if not complete else
                                 f"|q^N − q| reached {metrics['true']['max_abs_q']:.3g} m > {divergence_error:g} m")
     result["metrics"] = metrics
+    result["transient"] = float(transient)
     if trace_every > 0 and log.steps:
         sl = slice(0, None, int(trace_every))
         result["trace"] = {"t": log.time[sl], **{k: log[k][sl, 0] for k in TRACE_SIGNALS}}

@@ -1,23 +1,24 @@
 """Studies of noisy tracking runs, declared by a problem: a typed case, the wiring of its loop,
 and the runs the framework makes of them.
 
-* :class:`TrackingCase` — the keys every case has (the grid's study, method, condition, seed;
+* :class:`TrackingCase` — the keys every case has (the grid's study, method (the controller),
+  condition, seed;
   how the run is judged: transient, divergence_error, trace_every, trace_seed); a problem's case
   class adds its own typed fields. A case is stored as a plain dict (``OUT/runs/*.json``) and
   made typed by :meth:`TrackingCase.create`, which checks every value and refuses an unknown
   key with a ValueError naming it and the known ones — a typo never silently takes a default.
 * :class:`TrackingStudy` — a :class:`~workbench.experiments.grid.study.StudyDefinition` whose
   ``run_case`` is :func:`run_tracking_case` on the problem's ``build_loop(case) -> TrackingLoop``
-  and whose figures are the per-condition error panels of :mod:`workbench.report.figures.noise`.
+  and whose figures are the per-condition error panels (the figure set ``condition-errors``).
 * :class:`TrackingCaseExperiment` — one case of such a study as an experiment, with its log, the
-  four panels of the run and the thesis' values of the method's family under its condition.
+  four panels of the run (the set ``tracking-run``) and the thesis' values of the controller's
+  family under its condition.
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Any, Callable, ClassVar, Mapping
+from typing import Any, Callable, ClassVar, Mapping, Sequence
 
 from workbench.experiments.closed_loop.tracking import TrackingLoop, run_tracking
 from workbench.experiments.experiment import Experiment, RunContext
@@ -25,7 +26,7 @@ from workbench.experiments.grid.study import StudyDefinition
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import ExperimentResult
 
-__all__ = ["TrackingCase", "TrackingStudy", "TrackingCaseExperiment", "run_tracking_case", "tracking_study_figures"]
+__all__ = ["TrackingCase", "TrackingStudy", "TrackingCaseExperiment", "run_tracking_case"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -34,7 +35,7 @@ class TrackingCase(Options):
 
     noun: ClassVar[str] = "a case key"
 
-    method: str = option(doc="the method's name")
+    method: str = option(doc="the controller's name (a study's method)")
     seed: int = option(doc="noise seed", low=0)
     study: str | None = option(None, "the study the case belongs to (set by the grid)")
     condition: str | None = option(None, "the condition's label (set by the grid)")
@@ -43,10 +44,6 @@ class TrackingCase(Options):
                                      low=0.0, low_open=True)
     trace_every: int = option(0, "keep every n-th sample of the trace for the figures (0: none)", low=0)
     trace_seed: int = option(0, "the seed whose runs keep a trace", low=0)
-
-
-def _default(case_type: type[TrackingCase], name: str) -> Any:
-    return next(f.default for f in dataclasses.fields(case_type) if f.name == name)
 
 
 def run_tracking_case(case_type: type[TrackingCase], build_loop: Callable[[Any], TrackingLoop], case: Mapping,
@@ -60,28 +57,16 @@ def run_tracking_case(case_type: type[TrackingCase], build_loop: Callable[[Any],
                         typed.trace_every if traced else 0, keep_log=keep_log)
 
 
-def tracking_study_figures(case_type: type[TrackingCase], results: list[dict]) -> dict:
-    """Per condition (first seed) the error panels of :func:`~workbench.report.figures.noise.condition_error_figures`."""
-    from workbench.report.figures.noise import condition_error_figures
-
-    transient = case_type.create(results[0]["case"]).transient if results else _default(case_type, "transient")
-    return condition_error_figures(results, transient)
-
-
-#: the default ``figures`` of a :class:`TrackingStudy`: the per-condition error panels
-CONDITION_FIGURES = "condition-figures"
-
-
 @dataclass(kw_only=True)
 class TrackingStudy(StudyDefinition):
     """A grid study of tracking runs: ``case_type`` (a :class:`TrackingCase`), ``build_loop(case)
     -> TrackingLoop`` (the problem's wiring); ``run_case`` follows, and ``figures`` defaults to
-    the per-condition error panels (:func:`tracking_study_figures`; None: no figures)."""
+    the per-condition error panels (the figure set ``condition-errors``; (): no figures)."""
 
     case_type: type[TrackingCase]
     build_loop: Callable[[Any], TrackingLoop]
     run_case: Callable[[dict], dict] = field(default=None, init=False)
-    figures: Any = CONDITION_FIGURES
+    figures: Sequence[str] = ("condition-errors",)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.case_type, type) and issubclass(self.case_type, TrackingCase)):
@@ -89,8 +74,6 @@ class TrackingStudy(StudyDefinition):
         if not callable(self.build_loop):
             raise TypeError(f"study {self.name!r}: build_loop must be callable (case) -> TrackingLoop")
         self.run_case = partial(run_tracking_case, self.case_type, self.build_loop)
-        if isinstance(self.figures, str) and self.figures == CONDITION_FIGURES:
-            self.figures = partial(tracking_study_figures, self.case_type)
 
     def condition_of(self, case: Mapping) -> str:
         """The label of the condition whose values ``case`` has ("" if none)."""
@@ -101,8 +84,8 @@ class TrackingStudy(StudyDefinition):
 class TrackingCaseExperiment(Experiment):
     """One case of ``study`` as an experiment: ``case(options) -> dict`` (the case as the grid
     would store it). Summary: the case, status, divergence, filter failures and report, the
-    metrics on both error measures and the thesis' values of the method's family under the
-    case's condition (None where the thesis has none)."""
+    metrics on both error measures and the thesis' values of the controller's family under the
+    case's condition (None where the thesis has none); its figure: the set ``tracking-run``."""
 
     study: TrackingStudy
     case: Callable[[Any], dict]
@@ -120,16 +103,12 @@ class TrackingCaseExperiment(Experiment):
         condition = study.condition_of(case)
         family = study.thesis_key(typed.method)
         thesis = study.thesis.get(condition, {}).get(family or "", None)
-        figures = {}
-        if context.figures:
-            from workbench.report.figures.noise import tracking_run_figure
-            title = f"{typed.method}, {condition or 'own condition'}, seed {typed.seed}"
-            figures["run"] = tracking_run_figure(log, title, typed.transient)
+        title = f"{typed.method}, {condition or 'own condition'}, seed {typed.seed}"
         summary = {"experiment": name, "case": case, "status": result["status"],
                    "diverged": result["diverged"], "divergence": result.get("divergence"),
                    "filter_failures": result["filter_failures"], "filter_resets": result["filter_resets"],
                    "metrics": result["metrics"], "thesis": thesis,
-                   "filter_report": result["filter_report"], "files": ["log.nc"] + (["run.png"] if figures else [])}
+                   "filter_report": result["filter_report"], "files": ["log.nc", "run.png"]}
         m = result["metrics"].get("true", {})
         state = f"DIVERGED ({result.get('divergence')})" if result["diverged"] else "completed"
         lines = [f"{name} {typed.method}, {condition or 'own condition'}, seed {typed.seed}: {state}"]
@@ -140,5 +119,6 @@ class TrackingCaseExperiment(Experiment):
                          f"MAE q̇ {thesis['mae_qd']:.3g}")
         if result["filter_failures"]:
             lines.append(f"  filter failures: {result['filter_failures']} (resets {result['filter_resets']})")
-        return ExperimentResult("experiment", summary, {"experiment": name, "case": case}, figures,
-                                experiment=name, options=opts, logs={"log": log}, lines=lines)
+        config = {"experiment": name, "case": case, "title": title, "transient": typed.transient}
+        return ExperimentResult("experiment", summary, config, ("tracking-run",), experiment=name, options=opts,
+                                logs={"log": log}, lines=lines)

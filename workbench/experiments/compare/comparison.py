@@ -42,6 +42,7 @@ from workbench.experiments.result import Result
 from workbench.experiments.compare.verdict import comparison_verdict
 from workbench.report.comparison_text import (C_KEYS, MethodRow, comparison_text, not_applicable_lines,
                                               ranking_table, tolerance_lines, verdict_line)
+from workbench.metrics.comparison import cost_gaps, method_statistics
 from workbench.loop.warmstart import shift as _shift  # the receding horizon's warm start, written once
 
 __all__ = ["Comparison", "MethodRow", "Runner", "compare", "default_methods", "select_methods", "replay_instances"]
@@ -72,7 +73,8 @@ class Comparison(Result):
         if bad:
             raise TypeError(f"rows: expected MethodRow objects (MethodRow.from_dict reads a dict), got "
                             f"{type(bad[0]).__name__}")
-        comp = cls("comparison", {}, config, records=records, rows=rows, skipped=skipped, trajectories=trajectories)
+        comp = cls("comparison", {}, config, ("comparison",), records=records, rows=rows, skipped=skipped,
+                   trajectories=trajectories)
         comp.summary = comp.to_json()
         return comp
 
@@ -97,6 +99,12 @@ class Comparison(Result):
         """One line: the fastest converged method, its speed-up over constrained/IPOPT, its cost
         gap, and the methods that failed."""
         return verdict_line(self.summary.get("verdict"), self.rows)
+
+    def data(self) -> Any:
+        """What its figures (the set ``comparison``) draw from: the records and the trajectories."""
+        from workbench.report.figures.data import ResultData
+        return ResultData(self.summary, {"kind": self.kind, **self.config}, {},
+                          {"records.csv": self.records, "trajectories.csv": self.trajectories})
 
     def _write(self, folder: Path) -> None:
         atomic_write_json(folder / "config.json", {"kind": "comparison", **self.config})
@@ -299,11 +307,9 @@ def _solver_opts(runner: Runner) -> dict:
 
 
 def add_cost_gaps(records: pd.DataFrame, tol: float) -> pd.DataFrame:
+    """The records with their ``cost_gap`` (:func:`workbench.metrics.comparison.cost_gaps`, per step)."""
     records = records.copy()
-    feasible = (records["max_violation"] <= tol) & np.isfinite(records["cost"])
-    best = records[feasible].groupby("step")["cost"].min()
-    jb = records["step"].map(best)
-    records["cost_gap"] = (records["cost"] - jb) / np.maximum(np.abs(jb), 1.0)
+    records["cost_gap"] = cost_gaps(records, tol)
     return records
 
 
@@ -313,22 +319,8 @@ def summarise(records: pd.DataFrame, runners: Sequence[Runner]) -> list[MethodRo
     for r in runners:
         m = r.method
         d = records[records["method"] == m.name]
-        gaps = d["cost_gap"].notna().any()
-        out.append(MethodRow(
-            method=m.name, formulation=r.nlp.label(), solver=m.solver,
-            success_rate=float(d["success"].mean()),
-            solve_time_median_s=float(d["wall_time_s"].median()),
-            solve_time_p95_s=float(d["wall_time_s"].quantile(0.95)),
-            solve_time_min_s=float(d["wall_time_s"].min()),
-            solver_time_median_s=float(d["solver_time_s"].median()),
-            iterations_median=float(d["iterations"].median()),
-            cost_median=float(d["cost"].median()),
-            cost_gap_median=float(d["cost_gap"].median()) if gaps else float("nan"),
-            cost_gap_max=float(d["cost_gap"].max()) if gaps else float("nan"),
-            max_violation=float(d["max_violation"].max()),
-            build_time_s=float(r.build_time),
-            max_abs_control_median=float(d["max_abs_control"].median()),
-        ))
+        out.append(MethodRow(method=m.name, formulation=r.nlp.label(), solver=m.solver, **method_statistics(d),
+                             build_time_s=float(r.build_time)))
     return out
 
 

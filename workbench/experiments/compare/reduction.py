@@ -7,8 +7,8 @@ A problem file declares a :class:`ReductionExperiment` (its static problem, the 
 reduced-gradient settings, the thesis' values); the run solves each variant ``rounds`` times,
 all alternating in this one process, and reports per variant the cost after the projection and
 at the end, the constraint values, the iterations and the median time per iteration with its
-ratio to the first variant's (ratios, not absolute times, are the result). The figure is drawn
-from the history table (:func:`workbench.report.figures.reduction.reduction_figure`).
+ratio to the first variant's (ratios, not absolute times, are the result). The figure (the
+set ``reduction``) is drawn from the history table and the reference optimum.
 """
 from __future__ import annotations
 
@@ -101,12 +101,10 @@ def run_reduction(experiment: ReductionExperiment, opts: Any, context: RunContex
         for k, (c, n) in enumerate(zip(res.history["cost"], res.history["reduced_gradient_norm"])):
             rows.append({"variant": label, "iteration": k, "cost": c, "reduced_gradient_norm": n})
     out["thesis"] = dict(experiment.thesis)
-    figures = {}
-    if context.figures:
-        from workbench.report.figures.reduction import reduction_figure
-        figures[name.replace("-", "_")] = reduction_figure(rows, reference.cost, ref.solver.upper(), experiment.title)
-    return ExperimentResult("experiment", out, {"experiment": name, "settings": out["settings"], "rounds": rounds},
-                            figures, {"history.csv": pd.DataFrame(rows)}, experiment=name, options=opts,
+    config = {"experiment": name, "settings": out["settings"], "rounds": rounds, "reference_solver": ref.solver,
+              "title": experiment.title}
+    return ExperimentResult("experiment", out, config, ("reduction",), {"history.csv": pd.DataFrame(rows)},
+                            experiment=name, options=opts,
                             lines=_lines(experiment, out, baseline, ref.solver))
 
 

@@ -1,12 +1,15 @@
 """The verdict of a comparison: which converged method was fastest, how it compares with the
 reference method constrained/IPOPT, and which methods failed — a pure function of the per-method
-rows of ``Comparison.to_json()["results"]``."""
+rows of ``Comparison.to_json()["results"]``. Whether a method converged is a
+:class:`~workbench.experiments.verdicts.Verdict` (:func:`converged`), as every judgement is."""
 from __future__ import annotations
 
 import math
 from typing import Any, Sequence
 
-__all__ = ["comparison_verdict", "REFERENCE"]
+from workbench.experiments.verdicts import Verdict, finite
+
+__all__ = ["comparison_verdict", "converged", "REFERENCE"]
 
 REFERENCE = ("constrained", "ipopt")
 
@@ -20,9 +23,16 @@ def _num(row: dict, key: str) -> float:
     return v
 
 
-def _converged(row: dict, feasibility_tol: float) -> bool:
-    """Every step succeeded and no step was infeasible."""
-    return _num(row, "success_rate") == 1.0 and _num(row, "max_violation") <= feasibility_tol
+def converged(row: dict, feasibility_tol: float) -> Verdict:
+    """A method converged: every step succeeded and no step was infeasible (max violation ≤ the
+    tolerance); missing where its row has no success rate or violation."""
+    rate, violation = _num(row, "success_rate"), _num(row, "max_violation")
+    if not finite(rate) or math.isnan(violation):
+        return Verdict.missing(f"{row.get('method')}: no success rate or violation recorded")
+    return Verdict.check(rate == 1.0 and violation <= feasibility_tol,
+                         f"{row.get('method')}: success rate {rate:.0%}, max violation {violation:.2g}",
+                         f"converged = every step succeeded, violation ≤ {feasibility_tol:g}",
+                         success_rate=rate, max_violation=violation)
 
 
 def _is_reference(row: dict) -> bool:
@@ -48,8 +58,9 @@ def comparison_verdict(results: Sequence[dict[str, Any]], feasibility_tol: float
     for i, r in enumerate(rows):
         if not isinstance(r, dict) or "method" not in r:
             raise ValueError(f"results[{i}]: expected a dict with at least 'method', got {r!r}")
-    ok = [r for r in rows if _converged(r, tol) and math.isfinite(_num(r, "solve_time_median_s"))]
-    failed = [r["method"] for r in rows if not _converged(r, tol)]
+    verdicts = [converged(r, tol) for r in rows]
+    ok = [r for r, v in zip(rows, verdicts) if v.holds and math.isfinite(_num(r, "solve_time_median_s"))]
+    failed = [r["method"] for r, v in zip(rows, verdicts) if not v.holds]
     if not ok:
         return {"fastest": None, "ratio_vs_constrained_ipopt": None, "cost_gap": None, "failed": failed}
     best = min(ok, key=lambda r: _num(r, "solve_time_median_s"))

@@ -24,6 +24,11 @@ class FolderResult(Result):
 
     folder: Path = field(default_factory=Path)
 
+    def data(self) -> Any:
+        """The folder's data (what its figure sets draw from)."""
+        from workbench.report.figures.data import read_result_data
+        return read_result_data(self.folder)
+
     def save(self, folder: str | os.PathLike, report: bool = True) -> Path:
         """Its own folder: render the report there; any other folder: a copy of it, with its report."""
         from workbench.report import renderers
@@ -46,12 +51,13 @@ class StudyResult(FolderResult):
     """What :func:`workbench.run_study` returns.
 
     study: the study's name; options: the :class:`~workbench.experiments.grid.study.StudyOptions`
-    it ran with; folder: where ``study.json``, ``study.md``, the figures and ``runs/`` (one file
-    per case) are; summary: exactly ``study.json`` (and ``workbench study NAME --json``) —
-    study, description, methods, conditions, rows (one per case × error measure), aggregate
-    ({error_on: {condition: {method: {metric: stats}}}}), thesis, thesis_keys, computed,
-    reused, workers, wall_time_s, out, figures and, where the study has them, verdicts (and
-    lost: cases the infrastructure lost).
+    it ran with; folder: where ``study.json``, ``study.md``, the report with the figures and
+    ``runs/`` (one file per case) are; summary: exactly ``study.json`` (and ``workbench study
+    NAME --json``) — study, description, methods, conditions, rows (one per case × error
+    measure), aggregate ({error_on: {condition: {method: {metric: stats}}}}), thesis,
+    thesis_keys, computed, reused, workers, wall_time_s, out, figures (the names of its figure
+    sets, drawn from runs/) and, where the study has claims, verdicts (and lost: cases the
+    infrastructure lost).
     """
 
     study: str = ""
@@ -65,8 +71,9 @@ class StudyResult(FolderResult):
             state = "holds" if v["holds"] else ("n/a" if v["holds"] is None else "FAILS")
             extra = f", {v['ukf']}" if v.get("ukf") else ""
             lines.append(f"  [{state}] {v['claim']} (error on {v['error_on']}{extra})")
-        return cls("study", summary, {"study": study, "options": options.to_dict()}, lines=lines[:15],
-                   folder=Path(folder), study=study, options=options)
+        return cls("study", summary, {"study": study, "options": options.to_dict()},
+                   tuple(summary.get("figures", ())), lines=lines[:15], folder=Path(folder), study=study,
+                   options=options)
 
     @property
     def computed(self) -> int:
@@ -117,6 +124,7 @@ class SweepResult(FolderResult):
                   "errors": errors, "lost": lost, "wall_time_s": wall_time_s, "interrupted": interrupted}
         line = (f"sweep {name}: {total} runs; {skipped} already done, {computed} computed now ({errors} raised), "
                 f"{lost} lost to the infrastructure; {wall_time_s:.1f} s")
-        return cls("sweep", counts, {"sweep": name}, lines=[line], folder=Path(folder), name=name, total=total,
+        return cls("sweep", counts, {"sweep": name}, ("sweep",), lines=[line], folder=Path(folder), name=name,
+                   total=total,
                    skipped=skipped, computed=computed, errors=errors, lost=lost, wall_time_s=wall_time_s,
                    interrupted=interrupted)

@@ -12,7 +12,9 @@ run one:
   Ctrl-C stops it at once with one line saying how to resume (:class:`~.grid.GridInterrupted`);
 * the results are aggregated over seeds (mean, standard deviation, min, max) per method ×
   condition × error measure, written as ``OUT/study.json`` and ``OUT/study.md`` beside the
-  thesis' values, and the study's ``figures`` and ``verdicts`` hooks are called.
+  thesis' values; the study's ``claims`` are judged on that aggregate
+  (:func:`~workbench.experiments.grid.claims.judge_claims`) and its ``figures`` — names of
+  registered figure sets — are drawn from the stored runs when the folder's report is rendered.
 
 ``run_case`` returns ``{"metrics": {error_on: {metric: value}}, "filter_failures": int,
 "diverged": bool, ...}`` where ``error_on`` names the signal the errors were measured on
@@ -32,8 +34,9 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from workbench.core.io import atomic_write_bytes, atomic_write_json, atomic_write_text, to_jsonable
+from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
 from workbench.experiments.experiment import STUDIES, register_study
+from workbench.experiments.grid.claims import judge_claims
 from workbench.experiments.grid.runner import GridInterrupted, Task, make_executor, run_grid
 from workbench.experiments.options import Options, option
 
@@ -51,10 +54,13 @@ class StudyDefinition:
     run_case: module-level function (picklable) case -> result dict; metrics: metric names;
     error_measures: the ``error_on`` keys; thesis: {condition: {method: {metric: value}}} (the
     values printed beside ours; a method key may stand for a family, see ``thesis_key``);
-    thesis_key(method) -> key in ``thesis`` (or None); figures(results) -> {name: Figure}
-    (saved as OUT/<name>.png) and verdicts(summary) -> list of dicts: optional hooks; options: the study's options dataclass
-    (a :class:`StudyOptions`), whose case-level values ``case_options(options) -> dict`` merges
-    into ``base_case``.
+    thesis_key(method) -> key in ``thesis`` (or None); figures: names of registered figure sets
+    (:data:`workbench.report.figures.registry.FIGURES`) drawn from the study folder's runs;
+    claims: what the study claims about its aggregate, as data
+    (:mod:`workbench.experiments.grid.claims`), judged into ``verdicts``; options: the study's
+    options dataclass (a :class:`StudyOptions`), whose case-level values ``case_options(options)
+    -> dict`` merges into ``base_case``. ``methods`` is the grid's first axis (the JSON's
+    "methods", ``--methods``): for a tracking study, the controllers it compares.
     """
 
     name: str
@@ -69,8 +75,8 @@ class StudyDefinition:
     error_measures: Sequence[str] = ("true", "estimate")
     thesis: dict = field(default_factory=dict)
     thesis_key: Callable[[str], str | None] = lambda method: None
-    figures: Callable[[list[dict]], dict[str, Any]] | None = None
-    verdicts: Callable[[dict], list[dict]] | None = None
+    figures: Sequence[str] = ()
+    claims: Sequence[Any] = ()
     options: type["StudyOptions"] | None = None
     case_options: Callable[[Any], dict] = lambda options: {}
     known_methods: Sequence[str] = ()
@@ -170,19 +176,13 @@ def run_study(study: StudyDefinition, out: Path, methods: Sequence[str] | None =
                     "wall_time_s": grid.wall_time_s, "out": str(out)})
     if grid.lost:  # cases the infrastructure lost (a worker died each time): not in the tables, rerun on resume
         summary["lost"] = grid.lost
-    if study.verdicts is not None:
-        summary["verdicts"] = study.verdicts(summary)
-    summary["figures"] = save_figures(study.figures(results) if study.figures is not None else {}, out)
+    if study.claims:
+        summary["verdicts"] = judge_claims(study.claims, summary, study.error_measures)
+    summary["figures"] = list(study.figures)
+    summary["case_keys"] = [t.key for t in tasks if t.key in grid.records]  # its runs/ files, what the figures draw
     atomic_write_json(out / "study.json", summary)
     atomic_write_text(out / "study.md", markdown_tables(study, summary))
     return summary
-
-
-def save_figures(figures: dict[str, Any], out: Path, dpi: int = 90) -> list[str]:
-    """Write each figure atomically as OUT/<name>.png; the paths, in order."""
-    from workbench.experiments.result import figure_png
-
-    return [str(atomic_write_bytes(out / f"{name}.png", figure_png(fig, dpi))) for name, fig in figures.items()]
 
 
 def _stats(values: list[float]) -> dict:
@@ -292,10 +292,5 @@ def markdown_tables(study: StudyDefinition, summary: dict) -> str:
         for v in summary["verdicts"]:
             lines.append(f"| {v['claim']} | {v.get('ukf', '')} | {v['error_on']} | "
                          f"{'holds' if v['holds'] else 'does not hold' if v['holds'] is not None else 'n/a'} | {v['reason']} |")
-        lines.append("")
-    if summary.get("figures"):
-        lines.append("## Figures")
-        lines.append("")
-        lines += [f"![{Path(f).stem}]({Path(f).name})" for f in summary["figures"]]
         lines.append("")
     return "\n".join(lines) + "\n"

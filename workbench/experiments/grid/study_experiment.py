@@ -1,7 +1,8 @@
 """A grid study run as one experiment (``workbench simulate NAME``): the study's grid through the
 resumable study runner, in the run's output folder when it has one (so an interrupted run
 resumes there), else in a temporary folder. The summary is the study's aggregate, verdicts and
-figures; study.json and study.md are kept beside it."""
+figure sets; study.json and study.md are kept beside it, and the traced runs as runs.json, from
+which the study's figures are drawn."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -11,6 +12,7 @@ from typing import Any, Callable
 from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.grid.study import StudyDefinition
 from workbench.experiments.result import ExperimentResult
+from workbench.report.figures.data import ResultData
 
 __all__ = ["StudyExperiment"]
 
@@ -44,7 +46,7 @@ class StudyExperiment(Experiment):
                                             "resumable)") from None
                 raise GridInterrupted(exc.outcome, f"run it again with the same output folder ({work})") from None
             artifacts = {fname: (work / fname).read_text() for fname in ("study.json", "study.md")}
-            figures = {Path(f).stem: Path(f).read_bytes() for f in summary["figures"]}
+            artifacts["runs.json"] = [r for r in ResultData(summary, folder=work).runs() if "trace" in r]
         out = {k: summary[k] for k in ("study", "aggregate", "verdicts", "figures", "wall_time_s", "out") if k in summary}
         where = f" ({self.section})" if self.section else ""
         lines = [f"{name}{where}: {summary['computed']} runs computed, {summary['reused']} reused, "
@@ -53,4 +55,4 @@ class StudyExperiment(Experiment):
             state = "holds" if v["holds"] else ("n/a" if v["holds"] is None else "FAILS")
             lines.append(f"  [{state}] {v['claim']} (error on {v['error_on']})")
         return ExperimentResult("experiment", out, {"experiment": name, "options": opts.to_dict()},
-                                figures, artifacts, experiment=name, options=opts, lines=lines)
+                                tuple(study.figures), artifacts, experiment=name, options=opts, lines=lines)

@@ -17,6 +17,7 @@ import numpy as np
 from workbench.experiments.experiment import IDENTIFIABLE, register_identifiable
 from workbench.experiments.options import Options, option
 from workbench.experiments.result import Result
+from workbench.metrics.identification import relative_errors, worst_relative_error
 
 __all__ = ["Identifiable", "IDENTIFIABLE", "register_identifiable", "find_identifiable", "IdentifyOptions",
            "IdentificationResult", "identify_from_log", "IDENTIFY_METHODS"]
@@ -141,7 +142,7 @@ def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = 
     for method in methods:
         res = fits[method]()
         results[method] = {"method": res.method, "identified": dict(zip(names, res.x.tolist())), "cost": res.cost,
-                           "relative_errors": dict(zip(names, ((res.x - reference) / reference).tolist())),
+                           "relative_errors": relative_errors(names, res.x, reference),
                            "wall_time": res.wall_time}
     best = results[methods[0]]
     theta_best = np.array([best["identified"][n] for n in names])
@@ -154,7 +155,7 @@ def identify_from_log(model: str, log: "str | os.PathLike", *, progress: bool = 
                "identifiability": report.as_dict()}
     lines = [summary["scenario"]]
     for m, r in results.items():
-        worst = max(abs(v) for v in r["relative_errors"].values())
+        worst = worst_relative_error(r["relative_errors"])
         lines.append(f"  {m:9s} cost {r['cost']:.4g}, max |relative error| vs the exact variant {worst:.2e}, "
                      f"{r['wall_time']:.1f} s")
     lines += ["  " + line for line in report.text().splitlines()[:6]]

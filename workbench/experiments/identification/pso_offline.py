@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
 
 import numpy as np
+import pandas as pd
 
 from workbench.blocks.control.fpi import Deformation
 from workbench.blocks.identification import IdentificationCost, identifiability
@@ -27,6 +28,7 @@ from workbench.blocks.identification.offline import data_from_log, identify
 from workbench.core.model import Model
 from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.identification.runs import error_ranges_or_none, track
+from workbench.metrics.identification import relative_errors, rms_tracking_error
 from workbench.experiments.result import ExperimentResult
 
 __all__ = ["OfflineSystem", "OfflinePSOSettings", "OfflinePSOExperiment", "run_offline_pso"]
@@ -125,7 +127,7 @@ def run_offline_pso(system: OfflineSystem, opts: OfflinePSOSettings, context: Ru
         "scenario": system.scenario,
         "true_parameters": dict(zip(names, truth.tolist())),
         "identified": dict(zip(names, result.x.tolist())),
-        "relative_errors": dict(zip(names, ((result.x - truth) / truth).tolist())),
+        "relative_errors": relative_errors(names, result.x, truth),
         "tracking_error_range": {key: error_ranges_or_none(lg, 0.0, stopped, key) for key, lg in
                                  (("identification", teaching), ("ctc_identified", ctc),
                                   ("adaptive_ctc_identified", adaptive))},
@@ -136,8 +138,7 @@ def run_offline_pso(system: OfflineSystem, opts: OfflinePSOSettings, context: Ru
                 "iterations": result.iterations, "evaluations": result.n_evaluations,
                 "non_finite": result.non_finite, "wall_time": result.wall_time, "samples": data.n_samples},
         "tracking_error_range_ctc_original_model": error_ranges_or_none(ctc_original, 0.0, stopped, "ctc_original"),
-        "tracking_error_rms": {k: np.sqrt(np.mean((v["q_nominal"] - v["q"]) ** 2, axis=0)).tolist()
-                               for k, v in logs.items()},
+        "tracking_error_rms": {k: rms_tracking_error(v) for k, v in logs.items()},
         "identifiability": identifiability(cost, result.x, data).as_dict(), "stopped_runs": stopped,
         "note": "tracking_error_range: per joint [min, max] of q^N − q over the whole run [rad]",
     }
@@ -145,11 +146,8 @@ def run_offline_pso(system: OfflineSystem, opts: OfflinePSOSettings, context: Ru
         details["baselines"] = run_baselines(cost, data, lower, upper, theta_hat, seed=opts.seed,
                                              n_particles=opts.particles, iterations=opts.iterations,
                                              truth=truth)  # the same iteration budget as (5.2)
-    figures = {}
-    if context.figures:
-        from workbench.report.figures.identification import offline_identification_figures
-        figures = offline_identification_figures(logs, result, names, truth)
-    details["figures"] = [f"{name}.png" for name in figures]
+    history = pd.DataFrame({"iteration": np.arange(len(result.history_cost)), "cost": result.history_cost,
+                            **{n: np.asarray(result.history_x)[:, i] for i, n in enumerate(names)}})
     lines = [f"{system.title}: PSO (5.2) cost {result.cost:.4g} after {result.iterations} iterations",
              "  identified: " + ", ".join(f"{n} {summary['identified'][n]:.4g} ({summary['relative_errors'][n]:+.1%})"
                                           for n in names)]
@@ -159,7 +157,9 @@ def run_offline_pso(system: OfflineSystem, opts: OfflinePSOSettings, context: Ru
     for k, v in details.get("baselines", {}).items():
         lines.append(f"  baseline {k}: cost {v['cost']:.3g}, max |rel. error| "
                      f"{max(abs(x) for x in v['relative_errors'].values()):.2e}, {v['wall_time']:.1f} s")
-    return ExperimentResult("simulation", summary, {"experiment": system.name, "options": opts.to_dict()},
-                            figures, {"details.json": details}, experiment=system.name, options=opts,
-                            logs={"log_teaching": teaching, "log_ctc": ctc, "log_adaptive_ctc": adaptive,
-                                  "log_ctc_original": ctc_original}, lines=lines)
+    saved = {"log_teaching": teaching, "log_ctc": ctc, "log_adaptive_ctc": adaptive, "log_ctc_original": ctc_original}
+    titles = dict(zip((k.removeprefix("log_") for k in saved), logs))  # the figure's titles of the logs
+    return ExperimentResult("simulation", summary, {"experiment": system.name, "options": opts.to_dict(),
+                                                    "log_titles": titles}, ("pso-offline",),
+                            {"details.json": details, "pso_history.csv": history}, experiment=system.name,
+                            options=opts, logs=saved, lines=lines)

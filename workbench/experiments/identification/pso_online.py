@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Protocol
 
 import numpy as np
+import pandas as pd
 
 from workbench.blocks.control.fpi import Deformation
 from workbench.blocks.identification import identifiability
@@ -23,7 +24,8 @@ from workbench.blocks.identification.baselines import run_baselines
 from workbench.blocks.identification.offline import data_from_log, identify
 from workbench.core.model import Model
 from workbench.experiments.experiment import Experiment, RunContext
-from workbench.experiments.identification.runs import error_ranges, error_ranges_or_none, run_online, track
+from workbench.experiments.identification.runs import error_ranges_or_none, run_online, track
+from workbench.metrics.identification import error_ranges, relative_errors
 from workbench.experiments.result import ExperimentResult
 
 __all__ = ["OnlineSystem", "OnlinePSOSettings", "OnlinePSOExperiment", "run_online_pso"]
@@ -128,7 +130,7 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
         "scenario": system.scenario,
         "true_parameters": dict(zip(names, truth.tolist())),
         "identified": dict(zip(names, identified.tolist())),
-        "relative_errors": dict(zip(names, ((identified - truth) / truth).tolist())),
+        "relative_errors": relative_errors(names, identified, truth),
         "tracking_error_range": {},
     }
     stopped: dict[str, str] = {}
@@ -156,12 +158,8 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
     }
     if opts.baselines:
         details["offline_whole_log"] = _offline_fits(cost, whole, opts, truth)
-    figures = {}
-    if context.figures:
-        from workbench.report.figures.identification import online_identification_figure
-        figures[system.name.replace("-", "_")] = online_identification_figure(log, ctc, adaptive, settle, names,
-                                                                              truth, system.combinations)
-    details["figures"] = [f"{name}.png" for name in figures]
+    over_time = [system.combinations(row) for row in log["theta_model"]]  # what the figure draws
+    combinations = pd.DataFrame({"time": log.time, **{n: [c[n] for c in over_time] for n in comb_true}})
     lines = [system.title,
              "  " + ", ".join(f"{n} {summary['identified'][n]:.4g} ({summary['relative_errors'][n]:+.1%})"
                               for n in names),
@@ -173,7 +171,8 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
     lines += [f"  last window of {opts.window} points: " + ident_window.text().splitlines()[0],
               "  whole log (500 samples): " + ident_whole.text().splitlines()[0]]
     return ExperimentResult("simulation", summary, {"experiment": system.name, "options": opts.to_dict()},
-                            figures, {"details.json": details}, experiment=system.name, options=opts,
+                            ("pso-online",), {"details.json": details, "combinations.csv": combinations},
+                            experiment=system.name, options=opts,
                             logs={"log": log, "log_ctc": ctc, "log_adaptive_ctc": adaptive}, lines=lines)
 
 
@@ -184,7 +183,7 @@ def _offline_fits(cost, whole, opts: OnlinePSOSettings, truth: np.ndarray) -> di
     offline = identify(cost, whole, lower=lower, upper=upper, estimate=theta_hat, n_particles=opts.particles,
                        iterations=1000, c4=2.0, seed=opts.seed, init=opts.init, spread=opts.spread)
     return {"thesis_pso_c4=2": {"identified": dict(zip(cost.names, offline.x.tolist())), "cost": offline.cost,
-                                "relative_errors": dict(zip(cost.names, ((offline.x - truth) / truth).tolist())),
+                                "relative_errors": relative_errors(cost.names, offline.x, truth),
                                 "wall_time": offline.wall_time},
             **run_baselines(cost, whole, lower, upper, theta_hat, seed=opts.seed, n_particles=opts.particles,
                             iterations=1000, truth=truth)}

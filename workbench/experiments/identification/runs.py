@@ -7,7 +7,8 @@ they take part in and drives them through :func:`workbench.loop.simulate.simulat
 * :func:`track` — one tracking run: exact plant, PID kinematic block (3.3), an FPI deformation
   (or none: the non-adaptive CTC) and CTC with approximate parameters (§5.2.3 II);
 * :func:`run_online` — the same loop with the online PSO of §5.1.2 replacing the model;
-* :func:`error_ranges` / :func:`error_ranges_or_none` — the tracking-error ranges reported;
+* :func:`error_ranges_or_none` — the tracking-error ranges reported
+  (:func:`workbench.metrics.identification.error_ranges`), or None for a run that stopped;
 * :func:`save_log` / :func:`load_data` — a run's visited points to and from disk
   (``workbench identify MODEL --log RUN``).
 """
@@ -28,8 +29,9 @@ from workbench.blocks.identification.online import OnlineIdentification
 from workbench.blocks.plant import Plant
 from workbench.core.model import Model
 from workbench.loop.simulate import RunLog, simulate
+from workbench.metrics.identification import error_ranges
 
-__all__ = ["track", "run_online", "error_ranges", "error_ranges_or_none", "save_log", "load_data"]
+__all__ = ["track", "run_online", "error_ranges_or_none", "save_log", "load_data"]
 
 
 def track(model: Model, reference: Callable[[float], tuple], parameters, deformation: Deformation | None, *,
@@ -67,18 +69,9 @@ def run_online(model: Model, reference: Callable[[float], tuple], deformation: D
     return log, controller
 
 
-def error_ranges(log: RunLog, t_from: float = 0.0) -> list[list[float]]:
-    """Per joint [min, max] of the tracking error e = q^N − q for t ≥ t_from."""
-    e = log["q_nominal"] - log["q"]
-    sel = log.time >= t_from
-    if not np.any(sel):
-        raise ValueError(f"t_from: no samples at or after t = {t_from} (run ends at {log.time[-1] if log.steps else 0})")
-    return [[float(e[sel, j].min()), float(e[sel, j].max())] for j in range(e.shape[1])]
-
-
 def error_ranges_or_none(log: RunLog, t_from: float = 0.0, stopped: dict | None = None,
                          label: str = "") -> list[list[float]] | None:
-    """:func:`error_ranges`, or None for a run that stopped (diverged / non-finite) — its reason
+    """:func:`~workbench.metrics.identification.error_ranges`, or None for a run that stopped (diverged / non-finite) — its reason
     is recorded in ``stopped[label]`` and printed, never hidden behind a partial range."""
     if not log.finite:
         if stopped is not None:

@@ -1,11 +1,12 @@
 """Inverse-kinematics experiments on any serial chain: the per-step IK methods of
-:mod:`workbench.loop.ik` run on a kinematic plant, summarised, logged and drawn.
+:mod:`workbench.loop.ik` run on a kinematic plant, summarised (:mod:`workbench.metrics.ik`) and
+logged; their figure (the set ``ik``) is drawn from the saved logs.
 
 An :class:`IKProblem` is the data of one chain — how to build it, its named nominal trajectories
 (each with its Δt and step count), the factory of its IK methods and the kinematic parameters
 recorded in the configuration. Three runs use it:
 
-* :func:`compare` — several methods head to head on one trajectory (same chain, same start,
+* :func:`compare` — several IK methods head to head on one trajectory (same chain, same start,
   same per-step update ξ(k+1) = ξ(k) + Δt ξ̇(k)), per-step solve times side by side, a Markdown
   table (``compare.md``) with the time ratio to the Moore–Penrose pseudoinverse (2.5);
 * :func:`run_reduced_gradient` — §2.2: the single-constraint reduced gradient (Table 2.2),
@@ -14,8 +15,8 @@ recorded in the configuration. Three runs use it:
 
 A problem file declares its chain as an :class:`IKProblem` (``problems/arm7_ik.py``: the 7-DOF
 arm of Fig. 2.10) and its experiments as :class:`ReducedGradientIKExperiment` /
-:class:`RecedingHorizonIKExperiment`; ``IKProblem.compare`` is its head-to-head. The methods are
-looked up by name in :data:`~workbench.loop.ik.methods.IK_METHODS`.
+:class:`RecedingHorizonIKExperiment`; ``IKProblem.compare`` is its head-to-head. The IK methods
+are looked up by name in :data:`~workbench.loop.ik.methods.IK_METHODS`.
 """
 from __future__ import annotations
 
@@ -31,15 +32,15 @@ import numpy as np
 from workbench.blocks.kinematics import SerialChain, twist_to_goal
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.experiments.experiment import Experiment, RunContext
-from workbench.experiments.ik.metrics import detect_jumps, diagnostics, summarize
 from workbench.experiments.result import ExperimentResult
+from workbench.metrics.ik import diagnostics, summarize
 from workbench.loop.ik import (IK_METHODS, TABLE_2_2, IKMethod, JointLimitCost, NominalTrajectory, RHCSettings,
                                make_ik_method, reduced_gradient_step_problem, rhc_horizon_problem, run_ik)
 
 __all__ = ["IKProblem", "ReducedGradientIKExperiment", "RecedingHorizonIKExperiment", "compare", "log_bytes",
            "run_reduced_gradient", "run_rhc", "summary_lines"]
 
-#: the method the solve-time ratios of :func:`compare` refer to (where it runs)
+#: the IK method the solve-time ratios of :func:`compare` refer to (where it runs)
 BASELINE = "pseudoinverse"
 _COUNT = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
 
@@ -51,11 +52,11 @@ class IKProblem:
     name: the problem's name (in summaries, titles and figure names, e.g. "arm7-ik");
     make_chain: ``make_chain() -> SerialChain``;
     trajectories: name → (NominalTrajectory ξ^N, Δt [s], default number of steps);
-    methods: the :data:`~workbench.loop.ik.methods.IK_METHODS` names the chain offers, in the
-    order :func:`compare` runs them by default;
+    methods: the IK methods the chain offers (:data:`~workbench.loop.ik.methods.IK_METHODS`
+    names; ``--methods`` of its head-to-head), in the order :func:`compare` runs them by default;
     kinematics: the chain's kinematic parameters, recorded in the configuration;
     default_trajectory: the trajectory :func:`compare` uses when none is named;
-    settings: per method, keyword settings of its factory that are the chain's own (e.g.
+    settings: per IK method, keyword settings of its factory that are the chain's own (e.g.
     ``{"reduced-gradient": {"cost": JointLimitCost(weights=...)}}``); a run's options win.
     """
 
@@ -69,7 +70,7 @@ class IKProblem:
 
     def __post_init__(self) -> None:
         if not self.methods:
-            raise ValueError("methods: an IK problem needs at least one method name")
+            raise ValueError("methods: an IK problem needs at least one IK method name")
         unknown = [m for m in (*self.methods, *self.settings) if m not in IK_METHODS]
         if unknown:
             raise ValueError(f"methods: unknown IK method(s) {unknown}; known: {', '.join(IK_METHODS.names())}")
@@ -77,8 +78,8 @@ class IKProblem:
             raise ValueError(f"default_trajectory: {self.default_trajectory!r} is not one of "
                              f"{sorted(self.trajectories)}")
 
-    def make_method(self, name: str, chain: SerialChain, trajectory: NominalTrajectory, dt: float,
-                    **settings: Any) -> IKMethod:
+    def make_ik_method(self, name: str, chain: SerialChain, trajectory: NominalTrajectory, dt: float,
+                       **settings: Any) -> IKMethod:
         """The IK method ``name`` (one of :attr:`methods`) with its thesis settings; ``settings``:
         target, limit_width, cost, rhc, rg, jit (see :mod:`workbench.loop.ik.methods`), over the
         chain's own :attr:`settings`."""
@@ -88,7 +89,7 @@ class IKProblem:
 
     def compare(self, scenario: str | None = None, methods: Sequence[str] | None = None, steps: int | None = None,
                 jit: bool | None = None, progress: bool = True) -> ExperimentResult:
-        """The methods head to head on one trajectory (:func:`compare`), the signature of
+        """The IK methods head to head on one trajectory (:func:`compare`), the signature of
         :attr:`ProblemDefinition.compare <workbench.experiments.problems.ProblemDefinition.compare>`."""
         return compare(self, scenario=scenario, methods=methods, steps=steps, jit=jit, progress=progress)
 
@@ -120,7 +121,7 @@ class IKProblem:
 
 # ---------------------------------------------------------------------- logs and lines
 def log_bytes(log: dict) -> bytes:
-    """An IK log as a compressed NumPy archive (``log-METHOD.npz``)."""
+    """An IK log as a compressed NumPy archive (``log-IKMETHOD.npz``; what the figure set ``ik`` draws)."""
     buf = io.BytesIO()
     arrays = {k: np.asarray(v) for k, v in log.items() if isinstance(v, np.ndarray)}
     arrays["status"] = np.asarray(log["status"], dtype=str)
@@ -128,27 +129,27 @@ def log_bytes(log: dict) -> bytes:
     return buf.getvalue()
 
 
-def _run(method: IKMethod, chain: SerialChain, traj: NominalTrajectory, steps: int, dt: float, label: str,
+def _run(ik_method: IKMethod, chain: SerialChain, traj: NominalTrajectory, steps: int, dt: float, label: str,
          scenario: str, progress: bool, notes: list[str]) -> tuple[dict, dict, dict]:
     """One IK run: (log, summary, diagnostics); a stopped run adds its reason to ``notes``."""
-    log = run_ik(method, chain, traj, steps, dt, progress=progress, label=label)
+    log = run_ik(ik_method, chain, traj, steps, dt, progress=progress, label=label)
     if log["stopped"]:
         notes.append(f"{label}: stopped: {log['stopped']}")
-    return log, summarize(log, scenario, method.name), diagnostics(log)
+    return log, summarize(log, scenario, ik_method.name), diagnostics(log)
 
 
-def _figure(logs: dict, title: str, jumps: dict):
-    from workbench.report.figures.ik import ik_figure
-    return ik_figure(logs, title, jumps)
+def _figure(name: str, title: str, ik_methods: Sequence[str]) -> dict:
+    """The config entry of the figure set ``ik``: the figure's name, title and the IK methods drawn."""
+    return {"name": name, "title": title, "ik_methods": list(ik_methods)}
 
 
 def summary_lines(name: str, summaries: dict) -> list[str]:
-    """One human line per method: steps, position error range, orientation error, jumps, solve time."""
+    """One human line per IK method: steps, position error range, orientation error, jumps, solve time."""
     lines = []
-    for method, s in summaries.items():
+    for ik_method, s in summaries.items():
         lo, hi = s["position_error_range_m"]
         rng = "n/a" if lo is None else f"{lo * 1e3:.3g} … {hi * 1e3:.3g} mm"
-        lines.append(f"{name} {s['scenario']} {method}: {s['steps']} steps, position error {rng}, "
+        lines.append(f"{name} {s['scenario']} {ik_method}: {s['steps']} steps, position error {rng}, "
                      f"max orientation error {_num(s['orientation_error_max'])}, {len(s['jumps'])} jumps, "
                      f"median solve {_num(s['solve_time_median_s'], 1e3, 'ms')}")
     return lines
@@ -182,20 +183,20 @@ def run_reduced_gradient(experiment: str, problem: IKProblem, opts: Any, context
     names = ["reduced-gradient"] + ([BASELINE] if opts.baseline else [])
     logs, summaries, diags, configs, notes = {}, {}, {}, {}, []
     for name in names:
-        m = problem.make_method(name, chain, traj, dt, target=opts.target, limit_width=opts.limit_width, jit=opts.jit)
+        m = problem.make_ik_method(name, chain, traj, dt, target=opts.target, limit_width=opts.limit_width,
+                                   jit=opts.jit)
         configs[name] = m.config()
         logs[name], summaries[name], diags[name] = _run(m, chain, traj, steps, dt, name, opts.trajectory,
                                                         context.progress, notes)
-    jumps = {n: detect_jumps(logs[n]["qdot"]) for n in names}
-    figures = {f"{experiment}-{opts.trajectory}": _figure(
-        logs, f"§2.2 {opts.trajectory} trajectory, Δt = {dt} s, {steps} steps", jumps)} if context.figures else {}
     config = {"experiment": experiment, "trajectory": opts.trajectory,
               "trajectory_config": traj.config(), "dt": dt, "steps": steps, "kinematics": problem.kinematics,
-              "table_2_2": TABLE_2_2, "methods": configs}
+              "table_2_2": TABLE_2_2, "methods": configs,
+              "ik_figure": _figure(f"{experiment}-{opts.trajectory}",
+                                   f"§2.2 {opts.trajectory} trajectory, Δt = {dt} s, {steps} steps", names)}
     artifacts: dict[str, Any] = {f"log-{n}.npz": log_bytes(logs[n]) for n in names}
     artifacts["diagnostics.json"] = {"summaries": summaries, "diagnostics": diags,
                                      **({"thesis": reference} if reference is not None else {})}
-    return ExperimentResult("experiment", summaries["reduced-gradient"], config, figures, artifacts,
+    return ExperimentResult("experiment", summaries["reduced-gradient"], config, ("ik",), artifacts,
                             experiment=experiment, options=opts, lines=summary_lines(experiment, summaries) + notes)
 
 
@@ -211,29 +212,27 @@ def run_rhc(experiment: str, problem: IKProblem, opts: Any, context: RunContext)
     settings = (RHCSettings.relaxed(orientation=opts.orientation, jit=opts.jit) if opts.relaxed
                 else RHCSettings(orientation=opts.orientation, jit=opts.jit))
     scenario = f"{opts.motion}{'-relaxed' if opts.relaxed else ''}"
-    m = problem.make_method("receding-horizon", chain, traj, dt, rhc=settings)
+    m = problem.make_ik_method("receding-horizon", chain, traj, dt, rhc=settings)
     notes: list[str] = []
     log, summary, diag = _run(m, chain, traj, steps, dt, "receding-horizon", scenario, context.progress, notes)
-    figures = {f"{experiment}-{scenario}": _figure({"receding-horizon": log},
-                                                   f"§3.4 {scenario} motion, Δt = {dt} s, HL = {settings.horizon}",
-                                                   {"receding-horizon": detect_jumps(log["qdot"])})
-               } if context.figures else {}
     config = {"experiment": experiment, "motion": opts.motion, "relaxed": bool(opts.relaxed),
               "trajectory_config": traj.config(), "dt": dt, "steps": steps, "kinematics": problem.kinematics,
-              "method": m.config()}
+              "method": m.config(),
+              "ik_figure": _figure(f"{experiment}-{scenario}",
+                                   f"§3.4 {scenario} motion, Δt = {dt} s, HL = {settings.horizon}", ["receding-horizon"])}
     diag["alpha2_range"] = [float(np.nanmin(log["a2"])), float(np.nanmax(log["a2"]))] if len(log["a2"]) else None
     artifacts = {"log-receding-horizon.npz": log_bytes(log),
                  "diagnostics.json": {"summary": summary, "diagnostics": diag}}
-    return ExperimentResult("experiment", summary, config, figures, artifacts, experiment=experiment, options=opts,
+    return ExperimentResult("experiment", summary, config, ("ik",), artifacts, experiment=experiment, options=opts,
                             lines=summary_lines(experiment, {"receding-horizon": summary}) + notes)
 
 
-# ---------------------------------------------------------------------- compare: methods head to head
-def _table(methods: Sequence[str], summaries: dict, diags: dict, logs: dict, base: float | None) -> str:
+# ---------------------------------------------------------------------- compare: IK methods head to head
+def _table(ik_methods: Sequence[str], summaries: dict, diags: dict, logs: dict, base: float | None) -> str:
     rows = [("| method | steps | position error range [mm] | max orientation error | max joint rate | jumps | "
              f"median solve time per step [ms] | × {BASELINE} | status |"),
             "|---|---|---|---|---|---|---|---|---|"]
-    for mname in methods:
+    for mname in ik_methods:
         s, d = summaries[mname], diags[mname]
         lo, hi = s["position_error_range_m"]
         t = s["solve_time_median_s"]
@@ -250,42 +249,42 @@ def compare(problem: IKProblem, scenario: str | None = None, methods: Sequence[s
     """The IK methods of ``problem`` on one trajectory, in one process, one after the other with
     the same chain, the same start and the same per-step update; per-step solve times side by side.
 
-    scenario: a trajectory name (None: the problem's default); methods: a subset of
-    ``problem.methods`` (None: all); steps: None → the trajectory's default; jit: passed to
-    ``make_method`` (None: where a compiler exists). The signature (after ``problem``) is that of
+    scenario: a trajectory name (None: the problem's default); methods: a subset of its IK
+    methods ``problem.methods`` (None: all); steps: None → the trajectory's default; jit: passed
+    to ``make_ik_method`` (None: where a compiler exists). The signature (after ``problem``) is that of
     :attr:`ProblemDefinition.compare <workbench.experiments.problems.ProblemDefinition.compare>`."""
     name = scenario or problem.default_trajectory
     traj, dt, steps0 = problem.trajectory(name)
     steps = steps or steps0
-    methods = list(methods) if methods else list(problem.methods)
-    for mname in methods:
+    ik_methods = list(methods) if methods else list(problem.methods)
+    for mname in ik_methods:
         if mname not in problem.methods:
             raise ValueError(f"methods: unknown IK method {mname!r}; known: {', '.join(problem.methods)}")
     chain = problem.make_chain()
     logs, summaries, diags, configs, notes = {}, {}, {}, {}, []
-    for mname in methods:
-        m = problem.make_method(mname, chain, traj, dt, jit=jit)
+    for mname in ik_methods:
+        m = problem.make_ik_method(mname, chain, traj, dt, jit=jit)
         configs[mname] = m.config()
         t0 = time.perf_counter()
         logs[mname], summaries[mname], diags[mname] = _run(m, chain, traj, steps, dt, mname, name, progress, notes)
         diags[mname]["run_wall_time_s"] = time.perf_counter() - t0
-    jumps = {n: detect_jumps(logs[n]["qdot"]) for n in methods}
-    figure = _figure(logs, f"{problem.name}, {name} trajectory, Δt = {dt} s", jumps)
     base = summaries.get(BASELINE, {}).get("solve_time_median_s")
-    table = _table(methods, summaries, diags, logs, base)
-    times = {m: summaries[m]["solve_time_median_s"] for m in methods}
+    table = _table(ik_methods, summaries, diags, logs, base)
+    times = {m: summaries[m]["solve_time_median_s"] for m in ik_methods}
     summary = {"problem": problem.name, "scenario": name, "steps": steps, "dt": dt, "methods": summaries,
                "solve_time_median_s": times,
                f"solve_time_ratio_to_{BASELINE}": {m: (times[m] / base if base and times[m] is not None else None)
-                                                   for m in methods}}
+                                                   for m in ik_methods}}
     count = _COUNT[len(problem.methods)] if len(problem.methods) < len(_COUNT) else str(len(problem.methods))
-    artifacts: dict[str, Any] = {f"log-{n}.npz": log_bytes(logs[n]) for n in methods}
+    artifacts: dict[str, Any] = {f"log-{n}.npz": log_bytes(logs[n]) for n in ik_methods}
     artifacts["diagnostics.json"] = diags
     artifacts["compare.md"] = (f"# {problem.name}: {count} IK methods, {name} trajectory, Δt = {dt} s\n\n"
                                f"Times measured side by side in one process on this machine.\n\n{table}\n")
     config = {"problem": problem.name, "trajectory": name, "trajectory_config": traj.config(), "dt": dt,
-              "steps": steps, "methods": configs}
-    return ExperimentResult("experiment", summary, config, {f"compare-{problem.name}-{name}": figure}, artifacts,
+              "steps": steps, "methods": configs,
+              "ik_figure": _figure(f"compare-{problem.name}-{name}", f"{problem.name}, {name} trajectory, Δt = {dt} s",
+                                   ik_methods)}
+    return ExperimentResult("experiment", summary, config, ("ik",), artifacts,
                             experiment=f"compare {problem.name}", lines=[table] + notes)
 
 

@@ -1,8 +1,10 @@
 """Thesis against workbench, claim by claim (``workbench reproduce``).
 
-:func:`reproduce` makes each run the selected claims need once (:data:`~.thesis_claims.RUNS`),
-judges every claim (:data:`~.thesis_claims.CLAIMS`) and returns one row per claim with the
-command that reproduces it. Nothing is tabulated by hand: the numbers come from the runs made now.
+:func:`reproduce` makes each run the selected claims need once (:data:`~.runs.RUNS`), judges
+every claim (:data:`~.claims.CLAIMS`) and returns one row per claim with the command that
+reproduces it. Nothing is tabulated by hand: the numbers come from the runs made now. A row's
+verdict is its Verdict's outcome (:data:`ROW_VERDICT`: a claim whose runs failed or could not be
+judged — inconclusive — is a row that fails, its reason in "ours").
 
 Sizes: ``full`` runs the thesis' setups (steps, durations, seeds); ``quick`` shortened runs
 (≤ 10 minutes on 2 cores); ``tiny`` the smallest that still exercises every judge (the tests).
@@ -14,9 +16,17 @@ import traceback
 from typing import Any, Sequence
 
 from workbench.experiments.result import Result
-from workbench.experiments.thesis.claims import CLAIMS, RUNS, SIZES, VERDICTS, Claim, Run
+from workbench.experiments.thesis.claims import CLAIMS, Claim
+from workbench.experiments.thesis.runs import RUNS, SIZES, Run
+from workbench.experiments.verdicts import DEPENDS, FAILS, HOLDS, MISSING, NOT_TESTABLE, Verdict
 
-__all__ = ["Claim", "RUNS", "CLAIMS", "SIZES", "VERDICTS", "reproduce"]
+__all__ = ["Claim", "RUNS", "CLAIMS", "SIZES", "VERDICTS", "ROW_VERDICT", "reproduce"]
+
+#: a Verdict's outcome → the verdict of its row (the strings of the reproduce JSON)
+ROW_VERDICT = {HOLDS: "holds", FAILS: "fails", DEPENDS: "depends on reading", MISSING: "fails",
+               NOT_TESTABLE: NOT_TESTABLE}
+#: the verdicts a row can have
+VERDICTS = tuple(dict.fromkeys(ROW_VERDICT.values()))
 
 
 def _run(run: Run, size: str, progress: bool):
@@ -27,6 +37,18 @@ def _run(run: Run, size: str, progress: bool):
         with tempfile.TemporaryDirectory() as tmp:
             return run_study(run.name, out=tmp, progress=False, **run.options(size))
     return run_experiment(run.name, progress=False, figures=False, **run.options(size))
+
+
+def judge(claim: Claim, results: dict[str, Any], errors: dict[str, str]) -> Verdict:
+    """The claim's verdict on its runs' results; missing where a run failed or the judge could not
+    read its numbers (the reason says which)."""
+    failed = [k for k in claim.runs if k in errors]
+    if failed:
+        return Verdict.missing(f"run failed: {errors[failed[0]]}")
+    try:
+        return claim.verdict({k: results[k] for k in claim.runs})
+    except Exception as exc:
+        return Verdict.missing(f"could not judge: {type(exc).__name__}: {exc}")
 
 
 def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: bool = True) -> Result:
@@ -69,22 +91,16 @@ def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: 
     rows = []
     for c in claims:
         command = " && ".join(RUNS[k].command(size) for k in c.runs)
-        failed = [k for k in c.runs if k in errors]
-        if failed:
-            ours, verdict, reading = f"run failed: {errors[failed[0]]}", "fails", "n/a"
-        else:
-            try:
-                ours, verdict, reading = c.judge({k: results[k] for k in c.runs})
-            except Exception as exc:
-                ours, verdict, reading = f"could not judge: {type(exc).__name__}: {exc}", "fails", "n/a"
-        assert verdict in VERDICTS, verdict
-        rows.append({"experiment": c.experiment, "claim": c.claim, "thesis": c.thesis, "ours": ours,
-                     "verdict": verdict, "reading": reading, "command": command})
+        verdict = judge(c, results, errors)
+        rows.append({"experiment": c.experiment, "claim": c.claim, "thesis": c.thesis, "ours": verdict.reason,
+                     "verdict": ROW_VERDICT[verdict.outcome], "reading": verdict.reading, "command": command})
     counts = {v: sum(r["verdict"] == v for r in rows) for v in VERDICTS}
+    untestable = f", {counts[NOT_TESTABLE]} not testable as set up" if counts[NOT_TESTABLE] else ""
     lines = [f"reproduce ({size}): {len(rows)} claims of {len({r['experiment'] for r in rows})} experiments — "
-             f"{counts['holds']} hold, {counts['fails']} fail, {counts['depends on reading']} depend on the reading"]
+             f"{counts['holds']} hold, {counts['fails']} fail, {counts['depends on reading']} depend on the reading"
+             + untestable]
     for name in dict.fromkeys(r["experiment"] for r in rows):
-        marks = " ".join({"holds": "✓", "fails": "✗", "depends on reading": "~"}[r["verdict"]]
+        marks = " ".join({"holds": "✓", "fails": "✗", "depends on reading": "~", NOT_TESTABLE: "?"}[r["verdict"]]
                          for r in rows if r["experiment"] == name)
         lines.append(f"  {name:26s} {marks}")
     summary = {"size": size, "rows": rows}

@@ -12,7 +12,7 @@
 Per control step k every method returns ξ̇(k) and the arm moves by Euler, ξ(k+1) = ξ(k) + Δt ξ̇(k),
 on the one closed-loop driver :func:`workbench.loop.simulate.simulate` (:mod:`~workbench.loop.ik.run`:
 :class:`TaskSpace`, :func:`simulate_ik`, :func:`run_ik`). The metrics of a run (jumps, summary,
-diagnostics) are experiment-layer work: :mod:`workbench.experiments.ik.metrics`. The methods by
+diagnostics) are :mod:`workbench.metrics.ik`. The methods by
 name: :data:`~workbench.loop.ik.methods.IK_METHODS` (:func:`~workbench.loop.ik.methods.make_ik_method`).
 """
 from __future__ import annotations

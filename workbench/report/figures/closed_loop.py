@@ -6,8 +6,21 @@ from typing import Any, Callable
 
 from workbench.loop.signals import symbol
 from workbench.report.figures import new_figure
+from workbench.report.figures.registry import register_figures
 
-__all__ = ["closed_loop_figures"]
+__all__ = ["closed_loop_figures", "draw_closed_loop"]
+
+
+@register_figures("closed-loop")
+def draw_closed_loop(data) -> dict[str, Any]:
+    """The figures of every closed-loop log of a result (``LABEL_tracking``, ``LABEL_errors``, …),
+    titled by the experiment (config ``experiment``), the log's scenario and its label."""
+    name = data.config.get("experiment", "")
+    out: dict[str, Any] = {}
+    for label, log in data.logs.items():
+        title = f"{name} {log.config.get('scenario', '')} ({label.replace('_', '-')})"
+        out.update({f"{label}_{what}": fig for what, fig in closed_loop_figures(log, title).items()})
+    return out
 
 
 def closed_loop_figures(log, title: str) -> dict[str, Any]:

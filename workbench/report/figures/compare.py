@@ -7,10 +7,29 @@ import re
 import numpy as np
 import pandas as pd
 
-from workbench.report.document import fig_bytes
 from workbench.report.figures import new_figure
+from workbench.report.figures.registry import register_figures
 
-__all__ = ["timing_figure", "cost_violation_figure", "trajectory_figure"]
+__all__ = ["timing_figure", "cost_violation_figure", "trajectory_figure", "draw_comparison"]
+
+CAPTIONS = {"solve_time": "Solve-time distribution per method (end-to-end and solver's own)",
+            "cost_violation": "Cost gap and true constraint violation per step",
+            "trajectories": "What separates the methods: deviation of each method's optimised q(2) from "
+                            "constrained/IPOPT's, and the tracking error against the reference"}
+
+
+@register_figures("comparison", CAPTIONS)
+def draw_comparison(data) -> dict:
+    """The figures of a comparison from its per-step records (records.csv) and, for a horizon
+    problem, the optimised trajectories (trajectories.csv)."""
+    records = data.artifact("records.csv")
+    traj = data.artifact("trajectories.csv")
+    methods = list(dict.fromkeys(records["method"]))
+    unit = "RHC step" if data.config.get("problem_kind", "horizon") == "horizon" else "solve"
+    out = {"solve_time": timing_figure(records, methods, unit), "cost_violation": cost_violation_figure(records, methods)}
+    if traj is not None and not traj.empty:
+        out["trajectories"] = trajectory_figure(traj)
+    return out
 
 
 def timing_figure(records: pd.DataFrame, methods: list[str], unit: str = "RHC step") -> bytes:
@@ -40,7 +59,7 @@ def timing_figure(records: pd.DataFrame, methods: list[str], unit: str = "RHC st
     ax.set_xlabel(f"time per {unit} [µs] (log scale)")
     ax.set_title("Solve time per method: end-to-end call (blue), the solver's own time (orange) where it reports one",
                  fontsize=10)
-    return fig_bytes(fig)
+    return fig
 
 
 def cost_violation_figure(records: pd.DataFrame, methods: list[str]) -> bytes:
@@ -53,7 +72,7 @@ def cost_violation_figure(records: pd.DataFrame, methods: list[str]) -> bytes:
     axes[1].set_ylabel("max violation (floored at 1e-18)")
     axes[1].set_xlabel("step")
     axes[0].legend(fontsize=7, loc="best")
-    return fig_bytes(fig)
+    return fig
 
 
 def trajectory_figure(traj: pd.DataFrame, reference_method: str = "constrained/ipopt") -> bytes:
@@ -89,4 +108,4 @@ def trajectory_figure(traj: pd.DataFrame, reference_method: str = "constrained/i
     axes[0, 0].set_title(f"Deviation of each method's q(2) from {base} (floored at 1e-16)", fontsize=9)
     axes[0, 1].set_title("Tracking error of each method's q(2) against the reference", fontsize=9)
     fig.tight_layout()
-    return fig_bytes(fig)
+    return fig

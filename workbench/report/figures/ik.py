@@ -4,14 +4,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.metrics.ik import detect_jumps
 from workbench.report.figures import new_figure
+from workbench.report.figures.registry import register_figures
 
-__all__ = ["ik_figure"]
+__all__ = ["ik_figure", "draw_ik"]
+
+
+@register_figures("ik")
+def draw_ik(data) -> dict:
+    """The IK figure of a result: config ``ik_figure`` = {"name", "title", "ik_methods"} names the
+    figure, its title and the IK methods whose saved logs (``log-IKMETHOD.npz``) it draws, with
+    their joint-rate jumps (:func:`workbench.metrics.ik.detect_jumps`)."""
+    spec = data.config["ik_figure"]
+    logs = {m: data.artifact(f"log-{m}.npz") for m in spec["ik_methods"]}
+    return {spec["name"]: ik_figure(logs, spec["title"], {m: detect_jumps(log["qdot"]) for m, log in logs.items()})}
 
 
 def ik_figure(logs: dict[str, dict], title: str = "", jumps: dict[str, list] | None = None):
     """Errors, joint positions and rates, and the singularity indicator on one time axis
-    (one column per method); jumps are marked on the rate plot with their step numbers."""
+    (one column per IK method); jumps are marked on the rate plot with their step numbers."""
     names = list(logs)
     fig, axes = new_figure(5, len(names), figsize=(5.2 * len(names), 13), sharex="col", squeeze=False)
     for c, name in enumerate(names):

@@ -1,6 +1,6 @@
 """Figures of noisy tracking runs (thesis §4.5.2, Figs. 4.10–4.21): per condition the position
-and velocity errors on the true state, the error on each method's estimate and the phase
-trajectory; and the four panels of one run from its log."""
+and velocity errors on the true state, the error on each controller's estimate and the phase
+trajectory (from a study's stored runs); and the four panels of one run from its log."""
 from __future__ import annotations
 
 import re
@@ -9,8 +9,29 @@ from typing import Any
 import numpy as np
 
 from workbench.report.figures import new_figure
+from workbench.report.figures.registry import register_figures
 
-__all__ = ["condition_error_figures", "tracking_run_figure"]
+__all__ = ["condition_error_figures", "tracking_run_figure", "draw_conditions", "draw_tracking_run"]
+
+
+@register_figures("condition-errors")
+def draw_conditions(data) -> dict[str, Any]:
+    """Per condition the error panels of the first seed's traced runs of a study (its stored run
+    records: a study folder's runs/, or a study experiment's runs.json), zoomed after the runs'
+    transient."""
+    runs = data.runs()
+    if not runs:
+        return {}
+    first = runs[0]
+    transient = float(first.get("transient", first["case"].get("transient", 0.0)))
+    return condition_error_figures(runs, transient)
+
+
+@register_figures("tracking-run")
+def draw_tracking_run(data) -> dict[str, Any]:
+    """The four panels of one tracking run (``run``) from its log, titled and zoomed by the
+    configuration's ``title`` and ``transient``."""
+    return {"run": tracking_run_figure(data.logs["log"], data.config["title"], float(data.config["transient"]))}
 
 
 def _zoom(ax, peaks: list[float]) -> None:
@@ -20,7 +41,7 @@ def _zoom(ax, peaks: list[float]) -> None:
 
 def condition_error_figures(results: list[dict], transient: float) -> dict[str, Any]:
     """One figure per condition (``errors-<condition>``) over the first seed's runs that carry a
-    ``trace`` (:func:`workbench.experiments.closed_loop.tracking.run_tracking`); the error axes zoom on the
+    ``trace`` (the records of :func:`workbench.experiments.closed_loop.tracking.run_tracking`); the error axes zoom on the
     completed runs after ``transient``/2 (a diverged run would hide them)."""
     by_cond: dict[str, list[dict]] = {}
     for res in results:
@@ -43,7 +64,7 @@ def condition_error_figures(results: list[dict], transient: float) -> dict[str, 
             lim(lo - 0.3 * (hi - lo), hi + 0.3 * (hi - lo))  # the nominal range: diverged runs leave it
         axes[0, 0].set(title=f"{cond}: position error q^N − q (true)", xlabel="t [s]", ylabel="[m]")
         axes[0, 1].set(title="velocity error q̇^N − q̇ (true)", xlabel="t [s]", ylabel="[m/s]")
-        axes[1, 0].set(title="position error on the method's estimate q^N − q̂", xlabel="t [s]", ylabel="[m]")
+        axes[1, 0].set(title="position error on the controller's estimate q^N − q̂", xlabel="t [s]", ylabel="[m]")
         axes[1, 1].set(title="phase trajectory (true state)", xlabel="q [m]", ylabel="q̇ [m/s]")
         for ax in axes.flat:
             ax.grid(alpha=0.3)

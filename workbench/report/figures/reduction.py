@@ -6,8 +6,20 @@ from __future__ import annotations
 from typing import Any, Mapping, Sequence
 
 from workbench.report.figures import new_figure
+from workbench.report.figures.registry import register_figures
 
-__all__ = ["reduction_figure"]
+__all__ = ["reduction_figure", "draw_reduction"]
+
+
+@register_figures("reduction")
+def draw_reduction(data) -> dict:
+    """The figure of a reduction experiment, from history.csv and the reference optimum of its
+    summary (config ``reference_solver``: the key ``reference_SOLVER``; ``title``)."""
+    solver = data.config["reference_solver"]
+    history = data.artifact("history.csv").to_dict("records")
+    fig = reduction_figure(history, data.summary[f"reference_{solver}"]["cost"], solver.upper(),
+                           data.config.get("title", ""))
+    return {data.config["experiment"].replace("-", "_"): fig}
 
 
 def reduction_figure(history: Sequence[Mapping[str, Any]], reference_cost: float, reference_label: str,

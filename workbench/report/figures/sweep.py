@@ -4,10 +4,33 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from workbench.report.document import fig_bytes
 from workbench.report.figures import new_figure
+from workbench.report.figures.registry import register_figures
 
-__all__ = ["sweep_figure"]
+__all__ = ["sweep_figure", "sweep_axis", "draw_sweep"]
+
+
+def sweep_axis(ok: pd.DataFrame) -> str | None:
+    """The grid axis the sweep's figures are drawn against: the first of horizon, dt, steps, seed
+    that takes more than one value among the runs that finished ok (None: no such axis)."""
+    return next((a for a in ("horizon", "dt", "steps", "seed") if a in ok and ok[a].nunique() > 1), None)
+
+
+@register_figures("sweep")
+def draw_sweep(data) -> dict:
+    """Median solve time and cost gap of a comparison sweep against its varying grid axis, from the
+    sweep folder's runs (nothing for other sweeps, or without an axis that varies)."""
+    from workbench.report.readers import load_sweep
+
+    if data.folder is None or data.config.get("run_kind") != "compare":
+        return {}
+    table = load_sweep(data.folder)
+    ok = table[table["status"] == "ok"] if not table.empty else table
+    axis = sweep_axis(ok) if not ok.empty else None
+    if axis is None:
+        return {}
+    return {"sweep_time": sweep_figure(ok, axis, "solve_time", "median solve time [µs]"),
+            "sweep_gap": sweep_figure(ok, axis, "gap", "|cost gap| median / max violation (floored at 1e-18)")}
 
 
 def sweep_figure(ok: pd.DataFrame, axis: str, what: str, ylabel: str) -> bytes:
@@ -29,4 +52,4 @@ def sweep_figure(ok: pd.DataFrame, axis: str, what: str, ylabel: str) -> bytes:
     ax.set_xlabel(axis)
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=7)
-    return fig_bytes(fig)
+    return fig

@@ -7,9 +7,10 @@ from pathlib import Path
 import pandas as pd
 
 from workbench.report.comparison_text import C_NOTE, not_applicable, rows_of, speed_ratios, summary_table, verdict_line
-from workbench.report.document import TOLERANCE_KEYS, Document, fmt, machine_table, read_config, read_json, timing_table, us
+from workbench.report.document import TOLERANCE_KEYS, Document, fmt, machine_table, read_config, read_json, us
+from workbench.metrics.comparison import gap_statistics, timing_distribution
 from workbench.report.renderers.registry import register_renderer
-from workbench.report.figures.compare import cost_violation_figure, timing_figure, trajectory_figure
+from workbench.report.figures.render import folder_figures
 
 
 def _solver_options(doc: Document, methods: list[dict]) -> None:
@@ -31,7 +32,6 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     saved = read_json(folder / "summary.json")
     rows = rows_of(saved["summary"])
     records = pd.read_csv(folder / "records.csv")
-    traj = pd.read_csv(folder / "trajectories.csv") if (folder / "trajectories.csv").is_file() else None
     methods = list(dict.fromkeys(records["method"]))
     unit = "RHC step" if cfg.get("problem_kind", "horizon") == "horizon" else "solve"
 
@@ -45,7 +45,7 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
         "times: end-to-end solve call (build time apart); the solver's own time where it reports one",
         f"JIT: {cfg.get('jit')!s} for every method whose solver offers it"])
 
-    tt = timing_table(records)
+    tt = timing_distribution(records)
     own = dict(zip(tt["method"], tt["solver_reports_own_time"]))
     doc.heading("Summary")
     doc.table(*summary_table(rows, own))
@@ -77,11 +77,9 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     doc.heading("Cost gaps and violations")
     gap_rows = []
     for m in methods:
-        d = records[records["method"] == m]
-        feas = int((d["max_violation"] <= cfg["feasibility_tol"]).sum())
-        gap_rows.append([m, f"{feas}/{len(d)}", fmt(d["max_violation"].median(), "{:.2g}"),
-                         fmt(d["max_violation"].max(), "{:.2g}"), fmt(d["cost_gap"].median(), "{:.2g}"),
-                         fmt(d["cost_gap"].quantile(0.95), "{:.2g}"), fmt(d["cost_gap"].max(), "{:.2g}")])
+        g = gap_statistics(records[records["method"] == m], cfg["feasibility_tol"])
+        gap_rows.append([m, f"{g['feasible']}/{g['solves']}"] + [fmt(g[k], "{:.2g}") for k in (
+            "violation_median", "violation_max", "gap_median", "gap_p95", "gap_max")])
     doc.table(["method", f"feasible (≤ {cfg['feasibility_tol']:g})", "violation median", "violation max",
                "gap median", "gap p95", "gap max"], gap_rows)
     failures = records[~records["success"].astype(bool)]
@@ -99,14 +97,8 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     machine_table(doc, cfg.get("machine"), "recorded by the run")
     if figures:
         doc.heading("Figures")
-        doc.figure("solve_time.png", "Solve-time distribution per method (end-to-end and solver's own)",
-                   timing_figure(records, methods, unit))
-        doc.figure("cost_violation.png", "Cost gap and true constraint violation per step",
-                   cost_violation_figure(records, methods))
-        if traj is not None and not traj.empty:
-            doc.figure("trajectories.png", "What separates the methods: deviation of each method's optimised q(2) "
-                       "from constrained/IPOPT's, and the tracking error against the reference",
-                       trajectory_figure(traj))
+        for name, caption, png in folder_figures(folder, default=("comparison",)):
+            doc.figure(name, caption, png)
     return doc.write(folder)
 
 

@@ -7,13 +7,14 @@ from pathlib import Path
 
 from workbench.report.document import (TOLERANCE_KEYS, Document, cell, flatten, machine_table, folder_title,
                                        read_config, read_json)
+from workbench.report.figures.render import folder_figures
 from workbench.report.renderers.registry import register_renderer
 
 
 def render_experiment(folder: str | Path) -> Path:
     """Generic report of an experiment folder without RunLogs (e.g. inverse kinematics, which saves
     NumPy archives): every JSON file as a table of its scalar and short-list entries, the configuration
-    as JSON, and the figures the experiment saved (embedded)."""
+    as JSON, and the figures its configuration names, drawn from the folder's files (embedded)."""
     folder = Path(folder)
     files = sorted(p for p in folder.glob("*.json") if not p.name.startswith(".") and p.name != "config.json")
     cfg = read_config(folder) if (folder / "config.json").is_file() else {}
@@ -31,11 +32,11 @@ def render_experiment(folder: str | Path) -> Path:
         doc.heading("Configuration")
         doc.code(json.dumps(cfg, indent=2, default=str), "json")
     machine_table(doc, cfg.get("machine"))
-    pngs = sorted(p for p in folder.glob("*.png") if not p.name.startswith("."))
-    if pngs:
+    figures = folder_figures(folder)
+    if figures:
         doc.heading("Figures")
-        for p in pngs:
-            doc.figure(p.name, p.stem.replace("_", " ").replace("-", " "), p.read_bytes())
+        for name, caption, png in figures:
+            doc.figure(name, caption, png)
     return doc.write(folder)
 
 

@@ -7,7 +7,8 @@ from pathlib import Path
 from workbench.report.document import Document, machine_table, read_config, read_json
 from workbench.report.renderers.registry import register_renderer
 
-MARK = {"holds": "holds", "fails": "**fails**", "depends on reading": "depends on reading"}
+MARK = {"holds": "holds", "fails": "**fails**", "depends on reading": "depends on reading",
+        "not testable as set up": "not testable as set up"}
 
 
 @register_renderer("reproduce")
@@ -18,9 +19,11 @@ def render_reproduce(folder: str | Path) -> Path:
     rows = summary["rows"]
     doc = Document(f"The thesis' claims against the workbench ({summary['size']} size)")
     counts = {v: sum(r["verdict"] == v for r in rows) for v in MARK}
+    untestable = counts["not testable as set up"]
     doc.para(f"{len(rows)} claims: {counts['holds']} hold, {counts['fails']} fail, {counts['depends on reading']} "
-             "depend on how an ambiguous setup is read. Every number was measured by the runs of this report; "
-             "the command of each row reproduces it.")
+             "depend on how an ambiguous setup is read" + (f", {untestable} cannot be tested as set up" if untestable
+                                                            else "") +
+             ". Every number was measured by the runs of this report; the command of each row reproduces it.")
     doc.table(["experiment", "claim", "thesis", "ours", "verdict", "reading"],
               [[r["experiment"], r["claim"], r["thesis"], r["ours"], MARK[r["verdict"]], r["reading"]] for r in rows])
     doc.heading("Commands")

@@ -6,10 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.report.document import (Document, cell, dist_row, flatten, fig_bytes, machine_table, folder_title,
-                                       read_config, read_json)
+from workbench.report.document import Document, cell, dist_row, flatten, machine_table, folder_title, read_json
+from workbench.report.figures.render import folder_figures
 from workbench.report.renderers.registry import register_renderer
-from workbench.report.figures.closed_loop import closed_loop_figures
 
 
 def simulation_logs(folder: Path) -> list[str]:
@@ -20,7 +19,8 @@ def simulation_logs(folder: Path) -> list[str]:
 def render_simulation(folder: str | Path) -> Path:
     """Report of a ``workbench simulate`` folder: every ``NAME.nc`` log (with NAME.config.json,
     written by :func:`workbench.loop.log.save_log`), summary.json / metrics.json when present,
-    the solve-time distribution and the closed-loop figures (regenerated from the logs)."""
+    the solve-time distribution and the figures its configuration names (drawn from the logs and
+    files; a folder that names none: the closed-loop figures of its logs)."""
     from workbench.loop.log import load_log
 
     folder = Path(folder)
@@ -71,17 +71,7 @@ def render_simulation(folder: str | Path) -> Path:
         doc.code(json.dumps(lg.config, indent=2, default=str), "json")
     machine_table(doc, first.config.get("machine"))
 
-    # the run's own figures where it saved them (no second rendering); else drawn from the logs
-    saved = sorted(p for p in folder.glob("*.png") if not p.name.startswith("."))
-    figs = [(p.name, p.stem.replace("_", " "), p.read_bytes()) for p in saved]
-    cfg = read_config(folder) if (folder / "config.json").is_file() else {}
-    if not figs and cfg.get("figures", True) != []:  # a run saved without figures is reported without
-        for n, lg in logs.items():
-            label = n.removeprefix("log_")
-            title_n = f"{title} {lg.config.get('scenario', '')} ({label})"
-            for what, fig in closed_loop_figures(lg, title_n).items():
-                figs.append((f"{label}_{what}.png", f"{label}_{what}".replace("_", " "), fig_bytes(fig)))
-        figs.sort()
+    figs = folder_figures(folder, default=("closed-loop",))  # drawn now from the logs and files
     if figs:
         doc.heading("Figures")
         for name, caption, data in figs:

@@ -6,14 +6,16 @@ from pathlib import Path
 import pandas as pd
 
 from workbench.report.document import (Document, fmt, machine_table, folder_title,
-                                       read_json, timing_table)
+                                       read_json)
+from workbench.metrics.comparison import timing_distribution
+from workbench.report.figures.render import folder_figures
 from workbench.report.renderers.registry import register_renderer
 
 
 def render_study(folder: str | Path) -> Path:
     """Report of a study folder (:mod:`workbench.experiments.grid.study`: study.md, study.json, runs/*.json,
-    figures): the study's own tables, the per-case wall-time distribution per method, every
-    figure embedded, and the versions."""
+    figures): the study's own tables, the per-case wall-time distribution per controller, the
+    figures study.json names (drawn from runs/), and the versions."""
     folder = Path(folder)
     summary = read_json(folder / "study.json")
     doc = Document(f"Study: {summary.get('study') or summary.get('name') or folder_title(folder)}")
@@ -32,18 +34,18 @@ def render_study(folder: str | Path) -> Path:
             doc.heading("Wall time per case")
             doc.para("One row per method over its cases: the whole case (end to end) beside the closed-loop "
                      "simulation alone, as the study recorded them.")
-            tt = timing_table(table)
+            tt = timing_distribution(table)
             doc.table(["method", "cases", "case median [s]", "p95", "min", "simulation median [s]", "p95", "min"],
                       [[r["method"], r["n"], fmt(r["wall_median_s"], "{:.3f}"), fmt(r["wall_p95_s"], "{:.3f}"),
                         fmt(r["wall_min_s"], "{:.3f}"), fmt(r["solver_median_s"], "{:.3f}"),
                         fmt(r["solver_p95_s"], "{:.3f}"), fmt(r["solver_min_s"], "{:.3f}")]
                        for r in tt.to_dict("records")])
-    shown = {b[1] for b in doc.blocks if b[0] == "fig"}
-    extra = [p for p in sorted(folder.glob("*.png")) if p.name not in shown]
-    if extra:
+    shown = {b[1] for b in doc.blocks if b[0] == "fig"}  # a study.md of an older folder embeds its own
+    figures = [f for f in folder_figures(folder) if f[0] not in shown]
+    if figures:
         doc.heading("Figures")
-        for p in extra:
-            doc.figure(p.name, p.stem.replace("_", " ").replace("-", " "), p.read_bytes())
+        for name, caption, png in figures:
+            doc.figure(name, caption, png)
     machine_table(doc, summary.get("machine"))
     return doc.write(folder)
 

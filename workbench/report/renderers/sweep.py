@@ -6,9 +6,11 @@ from pathlib import Path
 
 
 from workbench.report.document import (Document, fmt, machine_table,
-                                       read_config, timing_table, us)
+                                       read_config, us)
+from workbench.metrics.comparison import timing_distribution
 from workbench.report.renderers.registry import register_renderer
-from workbench.report.figures.sweep import sweep_figure
+from workbench.report.figures.render import folder_figures
+from workbench.report.figures.sweep import sweep_axis
 from workbench.report.readers import load_sweep
 from workbench.report.renderers.comparison import _solver_options
 
@@ -50,7 +52,7 @@ def render_sweep(folder: str | Path) -> Path:
                          for r in bad.to_dict("records")])
         if not steps.empty:
             doc.heading("Timing distributions per method (all steps of all runs)")
-            tt = timing_table(steps.sort_values("method", kind="stable"))
+            tt = timing_distribution(steps.sort_values("method", kind="stable"))
             doc.table(["method", "n", "end-to-end median [µs]", "p95", "min", "solver's own median [µs]", "p95", "min"],
                       [[r["method"], r["n"], us(r["wall_median_s"]), us(r["wall_p95_s"]), us(r["wall_min_s"])]
                        + ([us(r["solver_median_s"]), us(r["solver_p95_s"]), us(r["solver_min_s"])]
@@ -58,13 +60,14 @@ def render_sweep(folder: str | Path) -> Path:
                        for r in tt.to_dict("records")])
             if not tt["solver_reports_own_time"].all():
                 doc.para("* the solver reported no time of its own (its result carries the end-to-end time).")
-        axis = next((a for a in ("horizon", "dt", "steps", "seed") if a in ok and ok[a].nunique() > 1), None)
-        if axis is not None and not ok.empty:
+        axis = sweep_axis(ok) if not ok.empty else None
+        figures = folder_figures(folder, ("sweep",), {
+            "sweep_time": f"Median solve time (bars: min…p95) against {axis}",
+            "sweep_gap": f"Median cost gap and max violation against {axis}"})
+        if figures:
             doc.heading("Figures")
-            doc.figure("sweep_time.png", f"Median solve time (bars: min…p95) against {axis}",
-                       sweep_figure(ok, axis, "solve_time", "median solve time [µs]"))
-            doc.figure("sweep_gap.png", f"Median cost gap and max violation against {axis}",
-                       sweep_figure(ok, axis, "gap", "|cost gap| median / max violation (floored at 1e-18)"))
+            for name, caption, png in figures:
+                doc.figure(name, caption, png)
         first = next((r for r in _iter_run_files(folder) if r.get("config", {}).get("methods")), None)
         if first is not None:
             methods = {}

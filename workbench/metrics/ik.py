@@ -1,6 +1,6 @@
-"""Metrics of an IK run (experiment layer): the jumps in the joint rates, the ``--json``
-summary of one run and its diagnostics, read from the IK log dict of
-:func:`workbench.loop.ik.run.run_ik`.
+"""Metrics of an inverse-kinematics run: the jumps in the joint rates, the ``--json`` summary of
+one run and its diagnostics, read from the IK log (the dict of :func:`workbench.loop.ik.run.run_ik`,
+or the arrays of its saved ``log-IKMETHOD.npz``).
 
 §2.2.3 names the jumps of the joint rates ξ̇ (Figs. 2.17, 2.18) but gives no criterion:
 :func:`detect_jumps` states the one used here.
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["detect_jumps", "summarize", "diagnostics"]
+__all__ = ["SUMMARY_KEYS", "detect_jumps", "summarize", "diagnostics"]
 
 
 def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, merge: int = 5,
@@ -39,10 +39,16 @@ def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, me
     return jumps
 
 
-def summarize(log: dict, scenario: str, method: str, jump_factor: float = 10.0) -> dict:
-    """The --json summary of one run: exactly the keys fixed by the issue. Diagnostics
-    (status counts, iterations, singularity minima, jump sizes) are in :func:`diagnostics`."""
-    s = _summary(log, scenario, method, jump_factor)
+#: the keys of an IK run's summary (``workbench simulate arm-ik-… --json``), in order
+SUMMARY_KEYS = ("scenario", "method", "steps", "position_error_range_m", "orientation_error_max", "max_joint_rate",
+                "jumps", "solve_time_median_s")
+
+
+def summarize(log: dict, scenario: str, ik_method: str, jump_factor: float = 10.0) -> dict:
+    """The --json summary of one run, exactly :data:`SUMMARY_KEYS` (``method``: the IK method's
+    name). Diagnostics (status counts, iterations, singularity minima, jump sizes) are in
+    :func:`diagnostics`."""
+    s = _summary(log, scenario, ik_method, jump_factor)
     s.pop("extra")
     return s
 
@@ -52,7 +58,7 @@ def diagnostics(log: dict, jump_factor: float = 10.0) -> dict:
     return _summary(log, "", "", jump_factor)["extra"]
 
 
-def _summary(log: dict, scenario: str, method: str, jump_factor: float) -> dict:
+def _summary(log: dict, scenario: str, ik_method: str, jump_factor: float) -> dict:
     pe = np.asarray(log["position_error"])
     oe = np.asarray(log["orientation_error"])
     qd = np.asarray(log["qdot"])
@@ -63,7 +69,7 @@ def _summary(log: dict, scenario: str, method: str, jump_factor: float) -> dict:
         status[s] = status.get(s, 0) + 1
     return {
         "scenario": scenario,
-        "method": method,
+        "method": ik_method,
         "steps": steps,
         "position_error_range_m": [float(pe.min()), float(pe.max())] if steps else [None, None],
         "orientation_error_max": float(np.abs(oe).max()) if steps else None,

@@ -1,0 +1,14 @@
+"""Metrics: the numbers a run is judged by, one module per domain, each a pure function of a
+run's data (logs, records, summaries) — no run, no figure, no verdict.
+
+* :mod:`.closed_loop` — tracking errors of a closed-loop log (RMS, MAE, MSE, ranges, after a
+  transient), the closed-loop summary and its further metrics, a noisy run's metrics on the
+  true state and on the estimate, signal ranges and differences between two runs;
+* :mod:`.ik` — inverse kinematics: the jumps of the joint rates, a run's summary and diagnostics;
+* :mod:`.identification` — identified against true parameters, tracking-error ranges and peaks;
+* :mod:`.comparison` — a head-to-head comparison: per-step cost gaps against the best feasible
+  cost, the per-method medians and distributions.
+
+Experiments compute their summaries with these functions, the reports and figures read them,
+and the thesis audit judges the numbers they return (it computes none of its own).
+"""
