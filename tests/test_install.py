@@ -4,8 +4,9 @@ A wheel is built from a copy of the sources and installed into a temporary folde
 install --no-deps --no-build-isolation --no-index --target``: no network, the dependencies are
 those of this environment); ``workbench list`` and ``workbench compare furuta`` then run from
 another directory with only that folder first on the path, and both packages — ``workbench``
-and the top-level ``problems/`` installed as ``workbench_problems`` (setup.py's package-dir
-mapping) — must resolve there. The editable mode is what the rest of the suite runs on.
+and the top-level ``problems/`` installed as ``workbench_problems`` (pyproject.toml's package-dir
+mapping, every package listed there) — must resolve there. The editable mode is what the rest of
+the suite runs on.
 """
 from __future__ import annotations
 
@@ -21,7 +22,23 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: what a build reads: the metadata and the two package trees
-SOURCES = ("setup.py", "pyproject.toml", "README.md", "workbench", "problems")
+SOURCES = ("pyproject.toml", "README.md", "workbench", "problems")
+
+
+def _packages(folder: str, name: str) -> set[str]:
+    """The packages of a source folder (every folder with an __init__.py), named as installed."""
+    root = ROOT / folder
+    return {".".join((name, *p.parent.relative_to(root).parts)) for p in root.rglob("__init__.py")
+            if "__pycache__" not in p.parts}
+
+
+def test_pyproject_lists_every_package_of_the_tree():
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = _packages("workbench", "workbench") | _packages("problems", "workbench_problems")
+    assert found == listed, (f"add to [tool.setuptools] packages in pyproject.toml: {sorted(found - listed)}; "
+                             f"remove: {sorted(listed - found)}")
 
 
 def _can_build_wheels() -> bool:
@@ -53,7 +70,7 @@ def test_a_non_editable_install_runs_from_another_directory(tmp_path):
     built = _run([sys.executable, "-m", "pip", "install", "--no-deps", "--no-build-isolation", "--no-index", "--quiet",
                   "--target", str(target), str(src)], elsewhere, env)
     assert built.returncode == 0, built.stdout + built.stderr
-    assert (target / "workbench_problems" / "vdp_noise" / "methods.py").is_file()
+    assert (target / "workbench_problems" / "vdp_noise" / "controllers.py").is_file()
     assert not (target / "problems").exists()  # installed under its package name only
 
     env["PYTHONPATH"] = str(target)
