@@ -19,7 +19,7 @@ A second, instrumented run of each case times the parts of every cycle — RHC s
 decode, q̈^O), smoothing, the adaptive tracker (FPI + CTC), the plant step, and the loop itself
 (sensor, finiteness checks, logging) — by wrapping those methods with perf_counter timers in
 this process only (≈0.3 µs per wrapper; the uninstrumented run is the one that gives the
-real-time factor). The shares answer the issue's question whether the per-cycle work outside
+real-time factor). The shares answer whether the per-cycle work outside
 the solver dominates.
 
 Both runs go through the one closed-loop driver :func:`workbench.loop.simulate.simulate`; the

@@ -61,11 +61,11 @@ METHODS = [
 #: minutes, or — said so — the solves do).
 SIZE_LIMITS = {
     "embedded/newton-compiled": ({"furuta": 12, "scara": 12},
-                                 "the whole solve unrolls the dense roll-out Hessian (SX size ∝ HL²): issue 14 measured "
+                                 "the whole solve unrolls the dense roll-out Hessian (SX size ∝ HL²): measured "
                                  "185 s of build and 5.2 MB of C at Furuta HL = 25; 109 s at SCARA HL = 12"),
     "embedded/gradient-newton": ({"furuta": 12, "scara": 12},
                                  "its compiled ∇²J is the dense roll-out Hessian (SX size ∝ HL²): 72 s of build at "
-                                 "Furuta HL = 25 (issue 14)"),
+                                 "Furuta HL = 25"),
     "embedded/gradient-descent": ({"furuta": 12, "scara": 12},
                                   "it builds the same compiled derivative Functions as gradient-newton (dense ∇²J)"),
     "embedded/ipopt": ({"furuta": 25, "scara": 12},

@@ -1,4 +1,4 @@
-"""The benchmark scripts run and write the JSON the speed issue specifies (tiny sizes, virtual
+"""The benchmark scripts run and write the JSON their docstrings specify (tiny sizes, virtual
 machine; the timings themselves are never tested)."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""What a newcomer reads in the terminal (issue 16): help as plain text that exits 0, every
+"""What a newcomer reads in the terminal: help as plain text that exits 0, every
 experiment's options in its --help, and short run summaries with the report paths."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Issue 13: input matrix, bounds / path constraints / terminal cost in every formulation, honest
+"""Input matrix, bounds / path constraints / terminal cost in every formulation, honest
 success, sqp-osqp globalisation, problem files importing neighbours, StaticProblem expressions,
 the user examples and the comparison verdict."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The test that binds the methods (issue 12 point 7, after rockit's ``tests/test_methods.py``).
+"""The test that binds the methods (after rockit's ``tests/test_methods.py``).
 
 Every registered formulation × solver pair that ``applies_to`` accepts solves the same shared
 problems from the same start, and is held to constrained/IPOPT's optimum J*, u*:

@@ -165,7 +165,7 @@ def test_bad_options_and_formulations_raise():
 @pytest.mark.parametrize("kind", ["path", "state-bounds"])
 def test_path_constraints_and_state_bounds_by_the_staged_augmented_lagrangian(kind):
     """An active path constraint c(x(k+1), u(k)) ≤ 0, or an active state bound, of the embedded
-    NLP (issue 13's h rows): the same optimum as constrained/IPOPT, feasible to 1e-6."""
+    NLP (its inequality rows h): the same optimum as constrained/IPOPT, feasible to 1e-6."""
     free = furuta_with_control_cost(10)
     p = instance(free)
     ref_free = solve(build_nlp(free, "constrained"), "ipopt", p=p)

@@ -46,7 +46,7 @@ def test_reduced_gradient_with_table_2_1_preset_is_honest(formulation, options):
     g = [x @ x - 25.0, (x[0] - 2.5) ** 2 + x[1] ** 2 + x[2] ** 2 - 25.0]
     assert r.max_violation == pytest.approx(max(abs(v) for v in g), rel=1e-9)
     assert r.max_violation > 1e-4  # it stops at |G| <= eps, not at feasibility (the documented trap) …
-    assert not r.success and r.status == "infeasible_stop"  # … so it does not report success (issue 13)
+    assert not r.success and r.status == "infeasible_stop"  # … so it does not report success (converged and feasible)
 
 
 @pytest.mark.parametrize("formulation,options", [("constrained", {}), ("single-constraint", {}),

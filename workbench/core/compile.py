@@ -47,7 +47,7 @@ __all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLA
 
 #: Flags for Functions the workbench compiles by default: fast to build, well optimised.
 DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
-#: Flags for the hot whole-solve Functions (the issue measured -O3 -march=native fastest).
+#: Flags for the hot whole-solve Functions (-O3 -march=native measured fastest on them).
 FAST_FLAGS: tuple[str, ...] = ("-O3", "-march=native")
 #: Flags of the solvers' ``jit`` option (J, ∇J, ∇²J, Jacobians; IPOPT's and sqpmethod's NLP Functions).
 JIT_FLAGS: tuple[str, ...] = ("-O1",)

@@ -1,4 +1,4 @@
-"""Identifiability of the parameters from a window of data (the issue's item 4).
+"""Identifiability of the parameters from a window of data (thesis §5.1.2: which parameter combinations the data determine).
 
 At a parameter point θ* (the optimum, or the truth on synthetic data) the residual
 r(θ) = vec(q̈^pred − q̈^obs) is linearised in the *log*-parameters, J = ∂r/∂log θ =

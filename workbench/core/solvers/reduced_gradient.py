@@ -19,8 +19,8 @@ increase (§3.4), within [a2_min, a2_max]; a step that increases f is then also 
 Trap (EXPERIMENTS.md): for G = Σg², ∇G → 0 on the surface, so the projection reaches only
 |G| ≤ ε; the true violation max|g_k| is what the result reports.
 
-Termination (issue 13: honest success)
---------------------------------------
+Termination (success = converged and feasible)
+----------------------------------------------
 The method's own reduced gradient r is a stationarity measure only for the sequential version
 on a feasible point. So convergence is tested on the TRUE problem: the true defects d (all K
 of them, ``NLP.defects``) with their full Jacobian J_d,

@@ -31,14 +31,14 @@ and compile time — grows with the number of decimal digits of M, not with M (t
 of "newton-compiled" grows with HL²).
 
 Control bounds (the only bounds the embedded NLP has today) by projection (projected Newton,
-Bertsekas 1982, the rule of the issue-13 design): ε-active set A = {i: w_i ≤ l_i + ε, ∇J_i > 0}
+Bertsekas 1982): ε-active set A = {i: w_i ≤ l_i + ε, ∇J_i > 0}
 ∪ {i: w_i ≥ u_i − ε, ∇J_i < 0} with ε = min(eps_active, ‖w − P(w − ∇J)‖∞); the Riccati
 recursion runs with the active controls fixed (their rows/columns of Q_uu replaced by the
 identity), the active ones take a gradient step, and the line search runs on the projected arc
 P(w + t·d) with Armijo on J(P(w + td)) ≤ J + σ∇Jᵀ(P(w + td) − w). The stationarity measure is
 then ‖w − P(w − ∇J)‖∞ (= ‖∇J‖∞ without bounds). Without bounds none of this is built.
-Inequality rows h ≤ 0 (path constraints c(x_{k+1}, u_k) and the state bounds of the roll-out,
-issue 13) by the augmented Lagrangian of :mod:`workbench.core.solvers.bounded` (PHR, the same
+Inequality rows h ≤ 0 (path constraints c(x_{k+1}, u_k) and the state bounds of the roll-out)
+by the augmented Lagrangian of :mod:`workbench.core.solvers.bounded` (PHR, the same
 outer loop as newton-compiled): each stage's rows h_k(x_k, u_k) — x_{k+1} = F(x_k, u_k) — add
 (‖max(0, λ_k + ρh_k)‖² − ‖λ_k‖²)/2ρ to its stage cost, λ_k and ρ enter the Function as stage data
 (p → [p; λ; ρ]), so the Riccati recursion solves each AL subproblem exactly as the plain one.
