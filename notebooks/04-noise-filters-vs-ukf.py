@@ -17,10 +17,10 @@
 # the approximate model, without noise, with Gaussian noise and with logistic noise. The thesis reports
 # (Tables 4.4, 4.5) that the UKF is best without noise and FPI-2 best under noise of 1e-4.
 #
-# Each condition is one run of the experiment `vdp-filters-vs-ukf`; the grid of method × noise × seed is
+# Each condition is one run of the experiment `vdp-filters-vs-ukf`; the grid of controller × noise × seed is
 # the study of the same name, run by `workbench.run_study` (resumable: every finished case is stored at
 # once, a second call recomputes nothing; `workbench sweep` runs the same grid as a sweep of kind
-# `experiment` on a Dask cluster). Every method sees the *same* noise for the same seed. The study
+# `experiment` on a Dask cluster). Every controller sees the *same* noise for the same seed. The study
 # judges the thesis' claims itself (its `verdicts`); the notebook asserts them — one holds here, one
 # does **not**, and the notebook asserts what is measured.
 
@@ -48,11 +48,11 @@ OUT = Path(tempfile.mkdtemp(prefix="workbench-notebook-"))  # the study folder o
 print(f"size {SIZE}; results in {OUT}")
 
 # %%
-METHODS = ("fpi-2", "ukf-thesis") if QUICK else ("fpi-1", "fpi-2", "ukf-thesis", "ukf-standard")
+CONTROLLERS = ("fpi-2", "ukf-thesis") if QUICK else ("fpi-1", "fpi-2", "ukf-thesis", "ukf-standard")
 CONDITIONS = ("no noise", "gaussian 1e-4") if QUICK else ("no noise", "gaussian 1e-5", "gaussian 1e-4", "logistic 1e-4")
 SEEDS = 1 if QUICK else 3
 T_END, TRANSIENT = (0.6, 0.2) if QUICK else (10.0, 2.0)
-study = wb.run_study("vdp-filters-vs-ukf", out=OUT / "study", methods=METHODS, conditions=CONDITIONS, seeds=SEEDS,
+study = wb.run_study("vdp-filters-vs-ukf", out=OUT / "study", methods=CONTROLLERS, conditions=CONDITIONS, seeds=SEEDS,
                      workers=1, t_end=T_END, transient=TRANSIENT, progress=False)
 print(study.text())
 rows = pd.DataFrame(study.summary["rows"])
@@ -115,7 +115,7 @@ print("methods with diverged runs:", ", ".join(diverged) or "none")
 
 # %%
 noisy = "gaussian 1e-4"
-case = true[(true["method"] == METHODS[-1]) & (true["condition"] == noisy)].iloc[0]
+case = true[(true["method"] == CONTROLLERS[-1]) & (true["condition"] == noisy)].iloc[0]
 run = wb.run_experiment("vdp-filters-vs-ukf", method=case["method"], noise=case["noise"], amplitude=case["amplitude"],
                         seed=int(case["seed"]), t_end=T_END, transient=TRANSIENT, progress=False)
 for metric in ("mae_q", "mse_q", "mae_qd", "mse_qd"):
