@@ -124,7 +124,8 @@ def run_experiment(name: str, options: Options | None = None, *, out: "str | os.
     instead (an unknown name is a ValueError that lists the known ones; values are checked
     before anything runs); out: save the result folder there (log, configuration, figures,
     report; also the work folder of a resumable run inside); progress: progress bars; figures:
-    make the thesis' figures. Returns an :class:`~workbench.experiments.result.ExperimentResult`
+    False draws none (the result's ``figures`` is empty, its folder has no PNGs; otherwise they
+    are drawn from the result's data when first used or saved). Returns an :class:`~workbench.experiments.result.ExperimentResult`
     whose ``summary`` is exactly the JSON of ``workbench simulate NAME --json``.
     """
     from workbench.experiments.run import run_named_experiment

@@ -23,7 +23,8 @@ def run(args: argparse.Namespace) -> int:
     options = options_from_namespace(study.options, args)
     result = run_study(study.name, options, out=args.out, progress=not args.quiet)
     print(result.text())
-    print(f"md   report: {result.folder / 'study.md'}")
+    print(f"html report: {result.folder / 'report.html'}")
+    print(f"md   report: {result.folder / 'report.md'} (the tables alone: study.md)")
     print(f"data:        {result.folder}/ (study.json, runs/)")
     if args.json:
         write_json(args.json, result.summary)
