@@ -35,6 +35,10 @@ def test_the_margin_rule_is_five_percent():
     assert MARGIN == 1.05
     assert better(1.0, 1.06) and not better(1.0, 1.04) and not better(1.0, 1.05)
     assert better(1.0, 2.0, margin=1.5) and not better(1.0, 1.4, margin=1.5)
+    from workbench.metrics.margin import tie
+    from workbench.report.document import speed_ratio
+    assert tie(1.0, 1.04) and tie(1.04, 1.0) and not tie(1.0, 1.06)  # the reports' "as fast" is the same rule
+    assert speed_ratio(1.0, 1.04) == "as fast" and speed_ratio(1.0, 1.06) == "1.06× faster"
 
 
 def test_readings_combine_into_holds_fails_or_depends():

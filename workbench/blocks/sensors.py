@@ -22,9 +22,9 @@ For Gaussian noise the two readings coincide.
 
 Pairing
 -------
-A paired comparison must feed every method the *same* noise realisation: the whole sequence
+A paired comparison must feed every controller the *same* noise realisation: the whole sequence
 is drawn once from ``numpy.random.default_rng(seed)`` before the run (:func:`noise_sequence`),
-independently of how often or in which order a method reads it.
+independently of how often or in which order a controller reads it.
 """
 from __future__ import annotations
 
@@ -112,7 +112,7 @@ class NoiseModel:
 
 def noise_sequence(noise: NoiseModel, n_steps: int, seed: int, nq: int = 1) -> np.ndarray:
     """The whole noise realisation (n_steps × nq) of one seeded run, drawn up front so that
-    every method of a paired comparison sees the identical sequence."""
+    every controller of a paired comparison sees the identical sequence."""
     if int(n_steps) < 1:
         raise ValueError(f"n_steps: must be ≥ 1, got {n_steps}")
     if int(nq) < 1:

@@ -11,8 +11,8 @@ under and the numbers it rests on.
 A *judge* is a pure function of numbers returning a Verdict, so it can be tested on synthetic
 numbers on both sides of its threshold. The judges are built from the combinators here:
 
-* the margin rule, stated once: "a is better (lower) than b" needs a·:data:`MARGIN` < b, so a
-  difference under 5 % is a tie, not a verdict (:func:`better`);
+* the margin rule, stated once (:mod:`workbench.metrics.margin`): "a is better (lower) than b"
+  needs a·:data:`MARGIN` < b, so a difference under 5 % is a tie, not a verdict (:func:`better`);
 * :func:`times_lower` ("k× below"), :func:`within` (a band), :func:`close` (relative distance);
 * :meth:`Verdict.check` (one condition), :func:`over_readings` (one condition per named reading),
   :func:`all_hold` (every part must hold), :meth:`Verdict.missing`, :meth:`Verdict.not_testable`.
@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Iterable, Mapping
+
+from workbench.metrics.margin import MARGIN, better
 
 __all__ = ["Verdict", "HOLDS", "FAILS", "DEPENDS", "MISSING", "NOT_TESTABLE", "OUTCOMES", "MARGIN", "better",
            "times_lower", "within", "close", "finite", "over_readings", "all_hold"]
@@ -33,8 +35,6 @@ MISSING = "missing"
 NOT_TESTABLE = "not testable as set up"
 OUTCOMES = (HOLDS, FAILS, DEPENDS, MISSING, NOT_TESTABLE)
 
-#: "a better than b" needs a·MARGIN < b: differences under 5 % are ties, not verdicts
-MARGIN = 1.05
 
 
 @dataclass(frozen=True)
@@ -87,11 +87,6 @@ class Verdict:
 
 
 # ---------------------------------------------------------------------------------------------- comparisons
-def better(a: float, b: float, margin: float = MARGIN) -> bool:
-    """a is lower than b by more than the margin: a·margin < b."""
-    return a * margin < b
-
-
 def times_lower(a: float, b: float, factor: float) -> bool:
     """a is at least ``factor`` times below b: a·factor ≤ b."""
     return a * factor <= b

@@ -7,7 +7,8 @@ run's data (logs, records, summaries) — no run, no figure, no verdict.
 * :mod:`.ik` — inverse kinematics: the jumps of the joint rates, a run's summary and diagnostics;
 * :mod:`.identification` — identified against true parameters, tracking-error ranges and peaks;
 * :mod:`.comparison` — a head-to-head comparison: per-step cost gaps against the best feasible
-  cost, the per-method medians and distributions.
+  cost, the per-method medians and distributions;
+* :mod:`.margin` — the margin rule every comparison of two numbers follows (a 5 % difference is a tie).
 
 Experiments compute their summaries with these functions, the reports and figures read them,
 and the thesis audit judges the numbers they return (it computes none of its own).

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.core.io import atomic_write_bytes, atomic_write_text
+from workbench.metrics.margin import tie
 
 __all__ = ["Document", "GENERATED_PREFIX", "TOLERANCE_KEYS", "fmt", "us", "cell", "flatten",
            "dist_row", "machine_table", "fig_bytes", "speed_ratio", "duration", "folder_title"]
@@ -286,11 +287,12 @@ def duration(seconds: float) -> str:
 
 def speed_ratio(time: float | None, reference: float | None) -> str:
     """How a time compares with a reference time, in words that cannot mislead:
-    "17× faster", "300× slower", "as fast" (within 5 %), "n/a"."""
+    "17× faster", "300× slower", "as fast" (a tie under the margin rule, :func:`workbench.metrics.margin.tie`),
+    "n/a"."""
     if not time or not reference or not np.isfinite(time) or not np.isfinite(reference) or time <= 0 or reference <= 0:
         return "n/a"
     r = reference / time
-    if 1 / 1.05 <= r <= 1.05:
+    if tie(time, reference):
         return "as fast"
     value = r if r > 1 else 1 / r
     digits = f"{value:.3g}" if value < 100 else f"{value:.0f}"

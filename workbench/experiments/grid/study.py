@@ -18,7 +18,7 @@ run one:
 
 ``run_case`` returns ``{"metrics": {error_on: {metric: value}}, "filter_failures": int,
 "diverged": bool, ...}`` where ``error_on`` names the signal the errors were measured on
-(for chapter 4: ``"true"`` plant state or the method's own ``"estimate"``).
+(for chapter 4: ``"true"`` plant state or the controller's own ``"estimate"``).
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """An IK run on the one closed-loop driver :func:`workbench.loop.simulate.simulate`.
 
-Per control step k (t_k = kΔt) every method returns ξ̇(k) and the arm moves by Euler,
+Per control step k (t_k = kΔt) every IK method returns ξ̇(k) and the arm moves by Euler,
 ξ(k+1) = ξ(k) + Δt ξ̇(k) — the same update for all, so they can be compared head to head. The
 methods are controllers on a :class:`~workbench.blocks.plant.KinematicPlant` (x = ξ, control ξ̇);
 :class:`TaskSpace` is its observer, measuring the pose errors ((2.14) for the orientation) and
@@ -41,25 +41,26 @@ class TaskSpace:
                 "sigma_min": float(sv[-1])}
 
 
-def simulate_ik(method, chain: SerialChain, trajectory: Callable[[float], np.ndarray], steps: int, dt: float,
+def simulate_ik(ik_method, chain: SerialChain, trajectory: Callable[[float], np.ndarray], steps: int, dt: float,
                 q_start: Sequence[float] | None = None, progress: bool | str = True) -> RunLog:
     """``steps`` control steps of an IK method along the nominal joint trajectory through the
-    one closed-loop driver: the method is the controller of a :class:`KinematicPlant` (start:
+    one closed-loop driver: the IK method is the controller of a :class:`KinematicPlant` (start:
     ξ^N(0) or ``q_start``), :class:`TaskSpace` its observer."""
     from workbench.loop.simulate import simulate
 
     dt = _positive("dt", dt)
     q = chain.check_q(trajectory(0.0) if q_start is None else q_start, "q_start")
     plant = KinematicPlant([f"q{i + 1}" for i in range(chain.n)], dt, q)
-    return simulate(plant, method, steps, q, observer=TaskSpace(chain, trajectory), progress=progress,
-                    config={"method": getattr(method, "name", "ik")})
+    return simulate(plant, ik_method, steps, q, observer=TaskSpace(chain, trajectory), progress=progress,
+                    config={"method": getattr(ik_method, "name", "ik")})
 
 
-def ik_log(log: RunLog, method: str = "ik") -> dict:
+def ik_log(log: RunLog, ik_method: str = "ik") -> dict:
     """The IK log dict of a :func:`simulate_ik` run, one entry per step on the time axis after
     the step: t (= t_k + Δt), q (ξ(k+1)), qdot, q_nominal (ξ^N(t_{k+1})), r, r_nominal,
     position_error [m], orientation_error, manipulability, sigma_min, solve_time, iterations,
-    status, constraint (NaN where the method has none), a2 (α2; NaN for the §2.2 methods), and
+    status, constraint (NaN where the IK method has none), a2 (α2; NaN for the §2.2 methods), method (the
+    IK method's name) and
     ``stopped`` (why the run stopped, "" where it completed)."""
     S, n = log.signals, log.steps
 
@@ -77,20 +78,20 @@ def ik_log(log: RunLog, method: str = "ik") -> dict:
            "a2": get("step_size")}
     stop = log.stop
     out["stopped"] = "" if stop is None else f"{stop['reason']} in {stop['signal']!r} at step {stop['step']}"
-    out["method"] = method
+    out["method"] = ik_method
     out["dt"] = log.dt
     return out
 
 
-def run_ik(method, chain: SerialChain, trajectory: Callable[[float], np.ndarray], steps: int, dt: float,
+def run_ik(ik_method, chain: SerialChain, trajectory: Callable[[float], np.ndarray], steps: int, dt: float,
            q_start: Sequence[float] | None = None, progress: bool = True, label: str = "") -> dict:
     """Run ``steps`` control steps of an IK method along the nominal joint trajectory
     (:func:`simulate_ik`) and return its IK log dict (:func:`ik_log`). A non-finite rate or
     state stops the run with ``log["stopped"]`` set and keeps what was logged."""
     import warnings
 
-    name = getattr(method, "name", "ik")
+    name = getattr(ik_method, "name", "ik")
     with warnings.catch_warnings():  # the driver's stop warning: here the stop is reported in log["stopped"]
         warnings.filterwarnings("ignore", message="simulation stopped", category=RuntimeWarning)
-        log = simulate_ik(method, chain, trajectory, steps, dt, q_start, (label or name) if progress else False)
+        log = simulate_ik(ik_method, chain, trajectory, steps, dt, q_start, (label or name) if progress else False)
     return ik_log(log, name)
