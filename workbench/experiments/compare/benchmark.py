@@ -174,7 +174,7 @@ def run_benchmark(collection: str = "standard", problems: Sequence[str] = (), me
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     execution = runner.execution()
     command = _command(collection, problems, methods, size, sz.jit, jit)
-    config = {"kind": "benchmark", "collection": collection, "size": size, "methods": list(methods) if methods else None,
+    config = {"kind": "benchmark", "figures": ["benchmark"], "collection": collection, "size": size, "methods": list(methods) if methods else None,
               "problem_files": [str(p) for p in problems], "jit": jit_used, "execution": execution,
               "protocol": _protocol(sz, jit_used, execution), "problems": [{k: v for k, v in p.items() if k != "spec"}
                                                                           for p in plan],

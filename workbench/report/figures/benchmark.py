@@ -1,5 +1,6 @@
-"""Figures of a benchmark: performance profiles on a log₂ τ axis, and the per-problem speed
-ratios with their bootstrap intervals. Every method is drawn with :func:`.style.method_style`."""
+"""Figures of a benchmark: performance profiles on a log₂ τ axis (over all problems and per kind),
+and the per-problem speed ratios with their bootstrap intervals — the figure set "benchmark",
+drawn from the folder's ``benchmark.json``. Every method is drawn with :func:`.style.method_style`."""
 from __future__ import annotations
 
 import math
@@ -7,11 +8,34 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from workbench.report.document import fig_bytes
 from workbench.report.figures import new_figure
+from workbench.report.figures.registry import register_figures
 from workbench.report.figures.style import method_style
 
-__all__ = ["profile_figure", "ratio_figure"]
+__all__ = ["profile_figure", "ratio_figure", "draw_benchmark", "KIND_TITLES"]
+
+KIND_TITLES = {"all": "all problems", "horizon": "horizon problems (receding-horizon instances)",
+               "static": "static NLPs"}
+CAPTIONS = {"profiles": f"Performance profiles over {KIND_TITLES['all']}: solve time, iterations, build time",
+            "profiles_horizon": f"Performance profiles over the {KIND_TITLES['horizon']}",
+            "profiles_static": f"Performance profiles over the {KIND_TITLES['static']}",
+            "speed_ratios": "Speed ratio of the best embedded method per problem, bootstrap 95 % intervals"}
+LABELS = {"solve_time_median_s": "solve time (median per problem)", "iterations_median": "iterations (median per problem)",
+          "build_s": "build time"}
+
+
+@register_figures("benchmark", CAPTIONS)
+def draw_benchmark(data) -> dict:
+    """The profiles (all problems, then each kind) and the speed ratios of a benchmark.json."""
+    s = data.artifact("benchmark.json")
+    n = s["problem_counts"]
+    out = {"profiles": profile_figure(s["profiles"], LABELS, f"{s['collection']}: {KIND_TITLES['all']}", n["all"])}
+    for kind, prof in s.get("profiles_by_kind", {}).items():
+        out[f"profiles_{kind}"] = profile_figure(prof, LABELS, f"{s['collection']}: {KIND_TITLES[kind]}", n[kind])
+    done = [r for r in s.get("speed_ratios", []) if r.get("ratio") is not None]
+    if done:
+        out["speed_ratios"] = ratio_figure(done)
+    return out
 
 
 def _step(points: Sequence[Sequence[float]], tau_max: float) -> tuple[np.ndarray, np.ndarray]:
@@ -22,7 +46,7 @@ def _step(points: Sequence[Sequence[float]], tau_max: float) -> tuple[np.ndarray
 
 
 def profile_figure(profiles: Mapping[str, Mapping[str, Sequence[Sequence[float]]]], labels: Mapping[str, str],
-                   title: str, n_problems: int) -> bytes:
+                   title: str, n_problems: int):
     """One panel per metric: ρ_s(τ) against log₂ τ for every method, one legend for all panels."""
     metrics = [m for m in labels if m in profiles]
     fig, axes = new_figure(1, len(metrics), figsize=(5.2 * len(metrics), 4.6), squeeze=False)
@@ -53,10 +77,10 @@ def profile_figure(profiles: Mapping[str, Mapping[str, Sequence[Sequence[float]]
                bbox_to_anchor=(0.5, -0.02 - 0.035 * math.ceil(len(methods) / 4)))
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    return fig_bytes(fig)
+    return fig
 
 
-def ratio_figure(ratios: Sequence[Mapping[str, Any]]) -> bytes:
+def ratio_figure(ratios: Sequence[Mapping[str, Any]]):
     """Per problem and baseline: the speed ratio of the best embedded method (log scale) with its
     bootstrap 95 % interval; the marker and colour are the baseline's method style."""
     done = [r for r in ratios if r.get("ratio") is not None]
@@ -83,4 +107,4 @@ def ratio_figure(ratios: Sequence[Mapping[str, Any]]) -> bytes:
         ax.legend(fontsize=8)
     ax.grid(alpha=0.3, axis="x")
     fig.tight_layout()
-    return fig_bytes(fig)
+    return fig

@@ -11,11 +11,9 @@ from pathlib import Path
 
 from workbench.report.benchmark_text import METRICS, SHIFTS, rows_from, solved_table, value_text, verdict_line
 from workbench.report.document import Document, duration, fmt, machine_table, read_config, read_json
-from workbench.report.figures.benchmark import profile_figure, ratio_figure
+from workbench.report.figures.benchmark import KIND_TITLES
+from workbench.report.figures.render import folder_figures
 from workbench.report.renderers.registry import register_renderer
-
-KIND_TITLES = {"all": "all problems", "horizon": "horizon problems (receding-horizon instances)",
-               "static": "static NLPs"}
 
 
 def _duration(v) -> str:
@@ -50,12 +48,10 @@ def render_benchmark(folder: str | Path) -> Path:
     doc.para("ρ(τ): the share of problems a method solved within a factor τ of the best method on that problem "
              f"(Dolan & Moré 2002), over log₂ τ; ρ(1) is the share where it was the best, ρ at the right edge the "
              f"share it solved. Solved: {s['solved_rule']}.")
-    labels = {m: METRICS[m][0] for m in METRICS}
-    doc.figure("profiles.png", f"Performance profiles over {KIND_TITLES['all']}: solve time, iterations, build time",
-               profile_figure(s["profiles"], labels, f"{s['collection']}: {KIND_TITLES['all']}", n["all"]))
-    for kind, prof in s.get("profiles_by_kind", {}).items():
-        doc.figure(f"profiles_{kind}.png", f"Performance profiles over the {KIND_TITLES[kind]}",
-                   profile_figure(prof, labels, f"{s['collection']}: {KIND_TITLES[kind]}", n[kind]))
+    figures = {name: (caption, png) for name, caption, png in folder_figures(folder, default=("benchmark",))}
+    for name in ("profiles.png", "profiles_horizon.png", "profiles_static.png"):
+        if name in figures:
+            doc.figure(name, *figures[name])
 
     doc.heading("Solved problems and shifted geometric means")
     doc.para("Shifted geometric mean (Π(t + σ))^{1/n} − σ over the problems each method solved, with the shift σ "
@@ -74,8 +70,8 @@ def render_benchmark(folder: str | Path) -> Path:
              f"percentile bootstrap 95 % interval ({done[0]['resamples'] if done else '—'} resamples of the "
              "instances, pairs kept).")
     if done:
-        doc.figure("speed_ratios.png", "Speed ratio of the best embedded method per problem, bootstrap 95 % intervals",
-                   ratio_figure(done))
+        if "speed_ratios.png" in figures:
+            doc.figure("speed_ratios.png", *figures["speed_ratios.png"])
         doc.table(["problem", "best embedded", "baseline", "ratio", "95 % interval", "instances"],
                   [[r["problem"], r["faster"], r["baseline"], f"{r['ratio']:.3g}×",
                     f"{r['ci95'][0]:.3g}–{r['ci95'][1]:.3g}", r["instances"]] for r in done])
