@@ -36,6 +36,9 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     unit = "RHC step" if cfg.get("problem_kind", "horizon") == "horizon" else "solve"
 
     doc = Document(f"Head-to-head comparison: {cfg['problem']} / {cfg['scenario']}")
+    verdict = verdict_line(saved.get("verdict"), rows)
+    if verdict:  # the answer first, then what it rests on
+        doc.para(f"**{verdict[0].upper() + verdict[1:]}**")
     if cfg.get("scenario_description"):
         doc.para(cfg["scenario_description"])
     doc.bullets([
@@ -51,13 +54,14 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     doc.table(*summary_table(rows, own))
     if any(r.c_timing is not None for r in rows):  # compare(..., c_timing=True)
         doc.para(C_NOTE)
-    verdict = verdict_line(saved.get("verdict"), rows)
-    if verdict:
-        doc.para(verdict[0].upper() + verdict[1:])
     ratios = speed_ratios(rows)
     if ratios:
         doc.para("Median solve time relative to constrained/ipopt (measured in this run, one process):")
         doc.bullets(ratios)
+    if figures:  # the figures right after the summary, the details after them
+        doc.heading("Figures")
+        for name, caption, png in folder_figures(folder, default=("comparison",)):
+            doc.figure(name, caption, png)
 
     doc.heading("Timing distributions")
     doc.para(f"Per {unit}, over all {cfg['steps']} instances. End-to-end = the whole solve call from Python "
@@ -91,14 +95,12 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
         doc.para(title[0].upper() + title[1:])
         doc.bullets(items)
 
-    _solver_options(doc, cfg["methods"])
-    doc.heading("Setup")
-    doc.code(json.dumps(cfg["problem_setup"], indent=2), "json")
-    machine_table(doc, cfg.get("machine"), "recorded by the run")
-    if figures:
-        doc.heading("Figures")
-        for name, caption, png in folder_figures(folder, default=("comparison",)):
-            doc.figure(name, caption, png)
+    with doc.collapsed("Solver options and tolerances"):
+        _solver_options(doc, cfg["methods"])
+    with doc.collapsed("Setup of the problem"):
+        doc.code(json.dumps(cfg["problem_setup"], indent=2), "json")
+    with doc.collapsed("Machine and library versions"):
+        machine_table(doc, cfg.get("machine"), "recorded by the run")
     return doc.write(folder)
 
 
