@@ -146,7 +146,7 @@ def build(horizon=6, dt=1e-3, penalty=1e-2):
 
 
 problem = build()
-p0 = problem.pack(problem.initial_state(), problem.reference_window(None, 0.0))
+p0 = problem.pack(problem.start_state(), problem.reference_window(None, 0.0))
 res = solve(build_nlp(problem, "embedded"), "ipopt", p=p0)
 check = solve(build_nlp(problem, "constrained"), "ipopt", p=p0)
 print(f"embedded:    {res.status}, cost {res.cost:.10g}, {res.iterations} iterations, {res.wall_time * 1e3:.2f} ms")

@@ -106,7 +106,7 @@ def _make_run(lugre: bool):
         if opts.solver in ("gradient-newton", "gradient-descent") and penalized and opts.jit:
             solver_options = solver_options_with(solver_options, jit=True)
         model = problem.model
-        x0 = problem.initial_state(nominal, 0.0)
+        x0 = problem.start_state(0.0, nominal)
         rhc = RecedingHorizon(problem, opts.formulation, opts.solver, solver_options, mode=opts.mode)
         kin = KinematicBlock(opts.Lambda, opts.dt, model.nq, "PID")
         deformation = Dineva(A=opts.A, D=opts.D, slope=0.5) if adaptive else None

@@ -170,7 +170,7 @@ def make_run(opts: ScaraRHCOptions, adaptive: bool) -> ClosedLoopRun:
     deformation = AbstractRotation(opts.R_a, opts.lambda_a, qdd_max=c["qdd_max_a"], perp=opts.perp) if adaptive else None
     tracker = AdaptiveTracker(kin, ComputedTorque(model, "approximate"), deformation)
     smoother = ThirdOrderLowPass(opts.Lambda_filt, dt, 4)
-    x0 = problem.initial_state(nominal, 0.0)
+    x0 = problem.start_state(0.0, nominal)
     if opts.start == "rest":
         x0[4:] = 0.0
     smoother.initial, smoother.initial_rate = x0[:4].copy(), x0[4:].copy()

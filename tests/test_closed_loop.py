@@ -111,7 +111,7 @@ def test_rhc_failed_solve_is_logged_and_replaced_by_shifted_solution():
     from workbench.loop.rhc import RecedingHorizon
     prob = build()
     rhc = RecedingHorizon(prob)
-    rhc.reset(prob.initial_state(nominal, 0.0))
+    rhc.reset(prob.start_state(0.0, nominal))
     first = rhc.step(0.0)
     U_prev = rhc.U.copy()
     real_solve = rhc._solve
@@ -301,12 +301,12 @@ def test_receding_horizon_runs_every_formulation_and_they_agree(formulation, sol
     opts = {"a1": 0.5, "eps": 1e-10, "a2": 1e-6, "adaptive_step": True, "a2_min": 1e-12, "a2_max": 1e-3,
             "max_iter": 20} if solver == "reduced-gradient" else {}
     rhc = RecedingHorizon(problem, formulation, solver, opts)
-    rhc.reset(problem.initial_state())
+    rhc.reset(problem.start_state())
     steps = [rhc.step(k * problem.dt) for k in range(5)]
     xs = [np.array(s.x_next, copy=True) for s in steps]
     assert all(np.all(np.isfinite(x)) for x in xs)
     ref = RecedingHorizon(problem, "embedded", "gradient-newton")
-    ref.reset(problem.initial_state())
+    ref.reset(problem.start_state())
     exact = [np.array(ref.step(k * problem.dt).x_next, copy=True) for k in range(5)]
     if formulation != "single-constraint":
         for x, e in zip(xs, exact):

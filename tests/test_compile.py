@@ -88,7 +88,7 @@ def furuta_penalized():
     from workbench_problems.furuta import build
     problem = build(penalty=1000.0)
     nlp = build_nlp(problem, "embedded")
-    ps, x1 = [], problem.initial_state(None, 0.0)
+    ps, x1 = [], problem.start_state(0.0)
     for k in range(3):  # three RHC instances along the reference
         ps.append(problem.pack(x1, problem.reference_window(None, 0.01 * k)))
     return problem, nlp, ps
@@ -209,7 +209,7 @@ def test_nlpsol_jit_goes_through_the_disk_cache(furuta_penalized, cache, monkeyp
     from workbench_problems.furuta import build
     problem = build()
     nlp = build_nlp(problem, "constrained")
-    p = problem.pack(problem.initial_state(None, 0.0), problem.reference_window(None, 0.0))
+    p = problem.pack(problem.start_state(0.0), problem.reference_window(None, 0.0))
     start = len(wc.COMPILE_LOG)
     a = prepared(nlp, solver, jit=True)(nlp.default_guess(p), p)
     monkeypatch.setattr(wc, "_LOADED", {})

@@ -226,7 +226,7 @@ def test_furuta_default_scenario_trades_tracking_against_effort():
     scen = definition.scenario()
     assert scen is definition.scenarios["tradeoff"] and "thesis" in definition.scenarios
     prob = scen.build()
-    p = prob.pack(prob.initial_state(None, scen.t0), prob.reference_window(None, scen.t0))
+    p = prob.pack(prob.start_state(scen.t0), prob.reference_window(None, scen.t0))
     r = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt", p=p)
     free = wb.solve(wb.build_nlp(definition.scenarios["thesis"].build(), "constrained"), "ipopt", p=p)
     assert r.success and r.cost > 1e-5  # not trivially J ≈ 0 …

@@ -10,7 +10,7 @@ from workbench_problems.furuta import build
 
 
 def _instance(prob, t0=0.3):
-    return prob.pack(prob.initial_state(None, t0), prob.reference_window(None, t0))
+    return prob.pack(prob.start_state(t0), prob.reference_window(None, t0))
 
 
 @pytest.mark.parametrize("penalty", [0.0, 1000.0])
@@ -47,7 +47,7 @@ def test_single_constraint_reduced_gradient_reaches_the_same_optimum_on_a_small_
         lambda q, qd, qdd, p: [p["m"] * p["l"] ** 2 * qdd[0] + p["m"] * p["g"] * p["l"] * ca.sin(q[0])])
     prob = wb.HorizonProblem(model, 4, 0.05, lambda q, qr: costs.quadratic(qr - q, 0.1),
                              lambda u: costs.quadratic(u, 10.0), reference=lambda t: [0.5 * np.sin(t)])
-    p = prob.pack(prob.initial_state(), prob.reference_window(None, 0.0))
+    p = prob.pack(prob.start_state(), prob.reference_window(None, 0.0))
     ref = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt", p=p)
     opts = dict(a1=1.0, a2=1e-3, eps=1e-12, gtol=1e-7, adaptive_step=True, a2_min=1e-6, a2_max=1e-1, max_iter=5000)
     seq = wb.solve(wb.build_nlp(prob, "constrained"), "reduced-gradient", p=p, **opts)
@@ -71,7 +71,7 @@ def test_embedded_trajectories_are_the_euler_rollout_of_the_model():
     U = np.random.default_rng(0).normal(scale=0.05, size=(2, prob.n_controls))
     q, qd, u = (np.asarray(v) for v in nlp.decode(U.reshape(-1, order="F"), p))
     model, pv = prob.model, prob.default_parameters
-    x = prob.initial_state(None, 0.3)
+    x = prob.start_state(0.3)
     for i in range(prob.n_controls):
         np.testing.assert_allclose(q[:, i], x[:2], atol=1e-14)
         x = x + prob.dt * np.asarray(model.xdot(x, U[:, i], pv)).ravel()

@@ -103,7 +103,7 @@ def _problem(case: str):
 def _instance(case: str) -> np.ndarray:
     prob, t0 = _problem(case), CASES[case].t0
     if isinstance(prob, wb.HorizonProblem):
-        return prob.pack(prob.initial_state(None, t0), prob.reference_window(None, t0))
+        return prob.pack(prob.start_state(t0), prob.reference_window(None, t0))
     return prob.parameter_values()
 
 

@@ -178,7 +178,7 @@ def test_a_new_formulation_solves_as_the_one_it_copies(name, solver):
     reduction, not the sequential one; the controls-only twin riccati-newton's stages)."""
     of, changes, _ = VARIANTS[name]
     problem = _pendulum()
-    p = problem.pack(problem.initial_state(None, 0.4), problem.reference_window(None, 0.4))
+    p = problem.pack(problem.start_state(0.4), problem.reference_window(None, 0.4))
     options = {"jit": False} if "jit" in SOLVERS.get(solver).options else {}
     if solver == "reduced-gradient":
         options.update(a1=1.0, a2=1e-3, eps=1e-12, gtol=1e-7, adaptive_step=True, a2_min=1e-6, a2_max=1.0, max_iter=20)

@@ -29,7 +29,7 @@ def test_horizon_problem_bad_input():
 def test_pack_validates_shapes_and_values():
     prob = build()
     ref = prob.reference_window(nominal, 0.0)
-    x0 = prob.initial_state()
+    x0 = prob.start_state()
     assert prob.pack(x0, ref).shape == (prob.n_parameters,)
     with pytest.raises(ValueError, match=r"q_ref: expected shape \(2, 6\)"):
         prob.pack(x0, ref[:, :5])
@@ -52,7 +52,7 @@ def test_formulation_and_solver_names_and_options_are_checked():
     with pytest.raises(ValueError, match="beta"):
         wb.build_nlp(prob, "single-constraint", beta=3.0)
     nlp = wb.build_nlp(prob, "embedded")
-    p = prob.pack(prob.initial_state(), prob.reference_window(None, 0.0))
+    p = prob.pack(prob.start_state(), prob.reference_window(None, 0.0))
     with pytest.raises(ValueError, match="unknown solver 'newton'"):
         wb.solve(nlp, "newton", p=p)
     with pytest.raises(ValueError, match="unknown option"):

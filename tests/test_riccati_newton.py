@@ -42,7 +42,7 @@ def first_order(HL: int, control_points: str = "all") -> HorizonProblem:
 
 def instance(prob: HorizonProblem, t0: float = 0.1, offset: float = 1e-3) -> np.ndarray:
     """An instance off the reference (x(1) displaced), so the optimum is not trivial."""
-    x1 = prob.initial_state(None, t0)
+    x1 = prob.start_state(t0)
     x1[: prob.model.nq] += offset
     return prob.pack(x1, prob.reference_window(None, t0))
 
@@ -61,16 +61,19 @@ def test_stage_sum_equals_the_formulation_objective(make, HL, points):
     rng = np.random.default_rng(0)
     p = instance(prob)
     U = rng.normal(size=(prob.model.nu, prob.n_controls)) * 0.05
-    m = prob.model
-    x, J = p[: m.nx], 0.0
-    QR = p[m.nx: m.nx + m.nq * HL].reshape(m.nq, HL, order="F")
-    pm = p[m.nx + m.nq * HL:]
-    for k in range(prob.n_controls):
-        J += float(st.stage_cost(x, U[:, k], QR[:, k], pm, st.a[k], st.b[k]))
-        x = np.asarray(st.dynamics(x, U[:, k], pm)).ravel()
-    J += float(st.terminal_cost(x, QR[:, prob.n_controls:prob.n_controls + prob.order], pm, st.a_terminal))
     J_nlp = float(ca.Function("J", [nlp.w, nlp.p], [nlp.f])(U.ravel(order="F"), p))
-    assert J == pytest.approx(J_nlp, rel=1e-12, abs=1e-300)
+    assert stage_sum(st, U, p) == pytest.approx(J_nlp, rel=1e-12, abs=1e-300)
+
+
+def stage_sum(st, U, p) -> float:
+    """Σ_k L_k(s_k, u_k) + T(s_M) by the stage functions alone (U in the stages' scaled units)."""
+    M = U.shape[1]
+    s, J = np.asarray(st.initial(p)).ravel(), 0.0
+    QR, pm = np.asarray(st.references(p)), np.asarray(st.model_parameters(p)).ravel()
+    for k in range(M):
+        J += float(st.stage_cost(s, U[:, k], np.concatenate([QR[:, k], QR[:, k + 1]]), pm, st.a[k], st.b[k]))
+        s = np.asarray(st.dynamics(s, U[:, k], pm)).ravel()
+    return J + float(st.terminal_cost(s, QR[:, M:M + st.order], pm, st.a_terminal))
 
 
 @pytest.mark.parametrize("HL", [6, 15, 40])
@@ -136,7 +139,7 @@ def test_the_line_search_carries_it_from_far_away_like_the_dense_newton():
     it riccati-newton takes the same iterates as the dense Newton to IPOPT's optimum."""
     prob = furuta.build(penalty=furuta.COST_3_3_1["C_F"])
     nlp = build_nlp(prob, "embedded")
-    p = prob.pack(prob.initial_state(None, 0.1), prob.reference_window(None, 0.1))
+    p = prob.pack(prob.start_state(0.1), prob.reference_window(None, 0.1))
     w0 = np.full(nlp.n_w, 0.1)
     r = solve(nlp, "riccati-newton", w0=w0, p=p, jit=False, max_iter=60)
     d = solve(nlp, "newton-compiled", w0=w0, p=p, jit=False, max_iter=60)

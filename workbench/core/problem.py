@@ -1,147 +1,94 @@
-"""Problem definitions: static constrained NLPs and receding-horizon problems.
+"""Problem definitions: static constrained NLPs and receding-horizon optimal-control problems.
 
-``StaticProblem``  — min f(x; θ) s.t. g_k(x; θ) = 0 (thesis eq. 2.1), e.g. the toy problem
-                     (2.4) or one step of differential inverse kinematics (§2.2).
-``HorizonProblem`` — one receding-horizon step on a :class:`~workbench.core.model.Model`:
-                     horizon HL, time step Δt, stage cost from :mod:`workbench.core.costs`,
-                     optional terminal cost, control and state bounds and path constraints
-                     c(q, q̇, u) ≤ 0 (problem data that every formulation carries); the initial state, the reference q^N over the
-                     horizon and the model parameters are *NLP parameters*, so one built
-                     problem serves every RHC step and every parameter variant.
+``StaticProblem``  — min f(x; θ) s.t. g_k(x; θ) = 0 (thesis eq. 2.1), :mod:`workbench.core.static_problem`.
+``HorizonProblem`` — one receding-horizon step on a :class:`~workbench.core.model.Model`; the
+                     initial state, the reference q^N over the horizon, the model parameters (and
+                     the control applied last, where control rates are used) are *NLP parameters*,
+                     so one built problem serves every RHC step and every parameter variant.
 
 Grid convention (eq. 3.27, 1-based as in the thesis): points ℓ = 1..HL; x(1) is given;
-controls u(1..M) with M = HL − order; x(ℓ+1) = x(ℓ) + Δt·f(x(ℓ), u(ℓ)). For a second-order
-model the last position is q(HL) = q(HL−1) + Δt·q̇(HL−1), so the positions q(3..HL) are the
-ones the controls move and the ones the tracking cost sees. For a first-order model the
-costed points are x(2..HL).
+controls u(1..M) with M = HL − order; x(i+1) = x(i) + Δt·f(x(i), u(i)), i = 1..M. For a
+second-order model the last position is q(HL) = q(M+1) + Δt·q̇(M+1) (the kinematic step, no control
+acts on it), so the positions q(3..HL) are the ones the controls move and the ones the tracking
+cost sees; for a first-order model x(HL) = x(M+1) and the costed points are x(2..HL).
+
+Which points carry what (the same in every formulation; ``tests/test_general_ocp.py`` checks it):
+
+* control bounds: u(1..M); control-rate bounds and cost: Δu(i) = u(i) − u(i−1), i = 1..M, with
+  u(0) the control applied last (``previous_control``, an NLP parameter);
+* state bounds: every decision state x(2..M+1) and, for a second-order model, the position
+  bounds at the last position q(HL) as well;
+* path constraints c(q, q̇, u, p) ≤ 0 and the stage cost L(x, u, q^N, p): every pair
+  (x(i+1), u(i)), i = 1..M (each control with the state it produces); for a second-order model
+  the path-constraint rows that depend on q also at the last position with the last velocity and
+  control, (q(HL), q̇(M+1), u(M)) — the other rows would repeat those of x(M+1);
+* terminal cost Φ^T and terminal constraints c_T ≤ 0: the last point, (q(HL), q̇(M+1), q^N(HL))
+  (order 1: x(HL)).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
 
 from workbench.core.model import Model
-from workbench.core.validation import ParameterSymbols, call_user, finite_vector
+from workbench.core.static_problem import StaticProblem
+from workbench.core.validation import ParameterSymbols, call_user, finite_vector, tolerance
 
 __all__ = ["StaticProblem", "HorizonProblem"]
-
-
-def _tolerance(value) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"feasibility_tol: must be a finite number > 0, got {value!r}")
-    return value
 
 StateCost = Callable[[ca.SX, ca.SX], ca.SX]  # (q, q_ref) -> scalar
 ControlCost = Callable[[ca.SX], ca.SX]  # (u) -> scalar
 
 
-@dataclass
-class StaticProblem:
-    """min f(x; θ) subject to g_k(x; θ) = 0, k = 1..K (eq. 2.1).
+def _scalar(expr, what: str) -> ca.SX:
+    if not isinstance(expr, (ca.SX, ca.MX, ca.DM)):
+        try:
+            expr = ca.SX(expr)
+        except Exception:
+            raise ValueError(f"{what}: must return a scalar CasADi expression, got {type(expr).__name__}") from None
+    if expr.numel() != 1:
+        raise ValueError(f"{what}: must return a scalar, got shape {expr.shape}")
+    return expr
 
-    objective(x, theta) -> scalar, constraints(x, theta) -> K expressions (x, theta are
-    CasADi SX columns; theta is empty unless ``parameters`` are given). Instead of callables,
-    ``objective`` and ``constraints`` may be CasADi expressions (SX or MX) in the symbols passed
-    as ``x`` (and ``theta`` when there are parameters) — the f and g a user already has. ``x0`` is the
-    starting point every solver uses (the thesis starts the toy problem at the unconstrained
-    minimum). ``parameters`` names the θ entries with default values, so one built problem
-    serves a sequence of instances (e.g. inverse-kinematics steps).
-    """
 
-    name: str
-    variables: Sequence[str]
-    objective: Callable[[ca.SX, ca.SX], ca.SX]
-    constraints: Callable[[ca.SX, ca.SX], Sequence | ca.SX]
-    x0: Sequence[float]
-    parameters: Mapping[str, float] = field(default_factory=dict)
-    description: str = ""
-    x: "ca.SX | ca.MX | None" = None
-    theta: "ca.SX | ca.MX | None" = None
-    feasibility_tol: float = 1e-6
+def _column(expr, what: str) -> ca.SX:
+    """A user's constraint expression(s) as one column."""
+    c = ca.vertcat(*expr) if isinstance(expr, (list, tuple)) else expr
+    if not isinstance(c, (ca.SX, ca.MX, ca.DM)):
+        try:
+            c = ca.SX(c)
+        except Exception:
+            raise ValueError(f"{what}: must return CasADi expression(s), got {type(expr).__name__}") from None
+    return ca.vec(c)
 
-    def __post_init__(self) -> None:
-        self.variables = tuple(self.variables)
-        self.feasibility_tol = _tolerance(self.feasibility_tol)
-        if not self.variables:
-            raise ValueError("variables: at least one decision variable is required")
-        self.x0 = finite_vector("x0", self.x0, len(self.variables))
-        self.parameters = {k: float(v) for k, v in dict(self.parameters).items()}
-        for k, v in self.parameters.items():
-            if not math.isfinite(v):
-                raise ValueError(f"parameters: {k!r} must be finite, got {v}")
-        x = ca.SX.sym("x", len(self.variables))
-        theta = ca.SX.sym("theta", len(self.parameters))
-        objective, constraints = self._callable("objective", self.objective), self._callable("constraints", self.constraints)
-        f = objective(x, theta)
-        if not isinstance(f, (ca.SX, ca.MX, ca.DM)):
-            f = ca.SX(f)
-        if f.numel() != 1:
-            raise ValueError(f"objective: must be scalar, got shape {f.shape}")
-        if not ca.depends_on(f, x):
-            raise ValueError("objective: the cost does not depend on the decision variables")
-        g = constraints(x, theta)
-        g = ca.vertcat(*g) if isinstance(g, (list, tuple)) else ca.vec(g)
-        self._x, self._theta, self._f, self._g = x, theta, f, g
 
-    def _callable(self, what: str, spec):
-        """``spec`` itself if callable; a CasADi expression in ``self.x`` (/``self.theta``)
-        turned into (x, θ) -> expression, shapes checked."""
-        if callable(spec):
-            return spec
-        if isinstance(spec, (list, tuple)):
-            spec = ca.vertcat(*spec) if spec else ca.SX(0, 1)
-        if not isinstance(spec, (ca.SX, ca.MX, ca.DM)):
-            raise ValueError(f"{what}: expected a callable (x, theta) -> expression or a CasADi expression, "
-                             f"got {type(spec).__name__}")
-        if self.x is None:
-            raise ValueError(f"{what}: a CasADi expression needs its decision symbols; pass x=<the SX/MX column it uses>")
-        xs = self.x
-        if not xs.is_valid_input() or xs.numel() != len(self.variables):
-            raise ValueError(f"x: expected a purely symbolic column of {len(self.variables)} entries "
-                             f"(one per variable), got shape {xs.shape}")
-        args = [xs]
-        if self.parameters:
-            if self.theta is None or self.theta.numel() != len(self.parameters):
-                raise ValueError(f"theta: the expressions use {len(self.parameters)} parameter(s); pass theta=<their symbols>")
-            args.append(self.theta)
-        elif self.theta is not None and self.theta.numel():
-            raise ValueError("theta: symbols given but no parameters (name them in parameters={...})")
-        fn = ca.Function(what, args, [spec])
-        return (lambda x, th: fn(x, th)) if self.parameters else (lambda x, th: fn(x))
-
-    @property
-    def n(self) -> int:
-        return len(self.variables)
-
-    @property
-    def n_constraints(self) -> int:
-        return int(self._g.numel())
-
-    def symbols(self) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-        """(x, θ, f, g) — built once at construction."""
-        return self._x, self._theta, self._f, self._g
-
-    def parameter_values(self, **values: float) -> np.ndarray:
-        """θ as a vector: defaults with overrides; unknown names raise ValueError."""
-        out = dict(self.parameters)
-        for k, v in values.items():
-            if k not in out:
-                raise ValueError(f"parameters: unknown parameter {k!r}; known: {sorted(out)}")
-            v = float(v)
-            if not math.isfinite(v):
-                raise ValueError(f"parameters: {k!r} must be finite, got {v}")
-            out[k] = v
-        return np.array(list(out.values()), dtype=float)
+def _scale(value, size: int, what: str) -> np.ndarray:
+    """Nominal magnitudes: a positive finite scalar or ``size`` of them (None: ones)."""
+    if value is None:
+        return np.ones(size)
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.size == 1:
+        arr = np.full(size, float(arr[0]))
+    if arr.size != size:
+        raise ValueError(f"{what}: expected a scalar or {size} nominal magnitudes, got {arr.size}")
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        raise ValueError(f"{what}: nominal magnitudes must be finite and > 0, got {arr}")
+    return arr
 
 
 @dataclass
 class HorizonProblem:
-    """One receding-horizon optimisation step on a model (eqs. 3.26 / 3.27).
+    """One receding-horizon optimisation step on a model (eqs. 3.26 / 3.27), a general discrete
+    optimal-control problem on the Euler grid (points: the module docstring).
+
+    The cost is the sum of the terms given (at least one must depend on the controls or states):
+
+        J = Σ_{ℓ=order+1}^{HL} Φ^q(q(ℓ), q^N(ℓ)) + Σ_i Φ^F(u(i)) + Σ_{i=1}^{M} L(x(i+1), u(i), q^N(i+1), p)
+            + Σ_{i=1}^{M} R(u(i) − u(i−1)) + Φ^T(q(HL), q̇(M+1), q^N(HL)).
 
     Parameters
     ----------
@@ -149,30 +96,42 @@ class HorizonProblem:
     variant: parameter variant name (or mapping of values) used by default.
     horizon: HL, the number of grid points (≥ order + 1, i.e. ≥ 3 for a mechanical model).
     dt: Δt > 0, the grid resolution [s].
-    state_cost: Φ^q(q(ℓ), q^N(ℓ)) per costed grid point ℓ, a scalar CasADi expression.
+    state_cost: Φ^q(q(ℓ), q^N(ℓ)) per costed grid point ℓ (the thesis' tracking cost), or None.
     control_cost: Φ^F(u(i)) per control, or None.
-    control_points: "all" (default) penalises every decision control u(1..M);
-        "paired" penalises only u(ℓ) paired with a costed point ℓ (the literal reading of 3.27,
-        Σ_{ℓ≥3} Φ(q(ℓ), F(ℓ)), which leaves u(1..order) free).
-    control_bounds: optional (lower, upper), each a scalar or one value per control, on every
-        decision control u(1..M).
+    stage_cost: L(x, u, q_ref, p) -> scalar on the full state x = [q; q̇] (order 1: x) and the
+        controls jointly, at each pair (x(i+1), u(i)), i = 1..M, with q_ref = q^N(i+1) (zeros
+        without a reference) and p the dict of model-parameter symbols by name; or None.
+    control_rate_cost: R(Δu) -> scalar at each Δu(i) = u(i) − u(i−1), i = 1..M, or None.
+    control_rate_bounds: optional (lower, upper) on every Δu(i), scalars or nu values each.
+    previous_control: u(0), the control applied before the first replayed step (default zeros);
+        later replayed steps use the control the replay applied. Part of the NLP parameters only
+        where a control-rate term exists.
+    control_points: "all" (default) penalises every decision control u(1..M) with Φ^F;
+        "paired" only u(ℓ) paired with a costed point ℓ (the literal reading of 3.27).
+    control_bounds: optional (lower, upper), each a scalar or one value per control, on u(1..M).
     state_bounds: optional (lower, upper), each a scalar or nx values (x = [q; q̇], ±inf for
-        none), on every decision state x(2..M+1) (x(1) is data).
-    path_constraints: optional c(q, qd, u, p) -> expression(s), required ≤ 0 at every pair
-        (x(i+1), u(i)), i = 1..M: each decision control with the state it produces; p is the dict
-        of model-parameter symbols by name (as for ``inverse_dynamics``); for an order-1 model q is
-        the state and qd an empty column.
-    terminal_cost: optional Φ^T(q, qd, q_ref) -> scalar added at the last point: q(HL), q̇(M+1),
-        q^N(HL) (order 1: x(HL), empty, x^N(HL)).
-    feasibility_tol: the largest violation (defects, bounds, path constraints) a solver may
-        report as success; copied into every NLP.
-    reference: optional q^N(t) returning nq values, used by scenarios and closed loops.
+        none), on every decision state x(2..M+1) and — second-order model — the position part
+        also on q(HL) (x(1) is data).
+    path_constraints: optional c(q, qd, u, p) -> expression(s) ≤ 0 at every pair (x(i+1), u(i)),
+        i = 1..M, and — second-order model — its rows that depend on q also at
+        (q(HL), q̇(M+1), u(M)); for an order-1 model q is the state and qd an empty column.
+    terminal_cost: optional Φ^T(q, qd, q_ref) -> scalar at the last point q(HL), q̇(M+1), q^N(HL)
+        (order 1: x(HL), empty, x^N(HL)).
+    terminal_constraints: optional c_T(q, qd, q_ref, p) -> expression(s) ≤ 0 at that same point.
+    initial_state: optional x0 (nx values) or a callable t0 -> x0: where the first replayed step
+        starts (:meth:`start_state`); with it ``reference`` and ``state_cost`` are optional.
+    state_scale, control_scale: nominal magnitudes (a scalar or nx / nu values, default 1):
+        every formulation works in x/state_scale and u/control_scale; every result (trajectories,
+        cost, violation) and every tolerance is in the user's units.
+    feasibility_tol: the largest violation (defects, bounds, path and terminal constraints) a
+        solver may report as success, in the user's units; copied into every NLP.
+    reference: optional q^N(t) returning nq values; without one q^N = 0.
     """
 
     model: Model
     horizon: int
     dt: float
-    state_cost: StateCost
+    state_cost: StateCost | None = None
     control_cost: ControlCost | None = None
     variant: "str | Mapping[str, float]" = "exact"
     control_points: str = "all"
@@ -183,6 +142,14 @@ class HorizonProblem:
     path_constraints: Callable | None = None
     terminal_cost: Callable | None = None
     feasibility_tol: float = 1e-6
+    initial_state: "Sequence[float] | Callable[[float], Sequence[float]] | None" = None
+    stage_cost: Callable | None = None
+    control_rate_cost: Callable | None = None
+    control_rate_bounds: tuple | None = None
+    previous_control: Sequence[float] | None = None
+    terminal_constraints: Callable | None = None
+    state_scale: "float | Sequence[float] | None" = None
+    control_scale: "float | Sequence[float] | None" = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, Model):
@@ -191,12 +158,11 @@ class HorizonProblem:
                 or not math.isfinite(self.horizon) or int(self.horizon) != self.horizon):
             raise ValueError(f"horizon: must be an integer, got {self.horizon!r}")
         self.horizon = int(self.horizon)
-        least = self.model.order + 1
+        m = self.model
+        least = m.order + 1
         if self.horizon < least:
-            raise ValueError(
-                f"horizon: HL must be >= {least} for an order-{self.model.order} model "
-                f"(HL - {self.model.order} controls), got {self.horizon}"
-            )
+            raise ValueError(f"horizon: HL must be >= {least} for an order-{m.order} model "
+                             f"(HL - {m.order} controls), got {self.horizon}")
         if isinstance(self.dt, bool) or not isinstance(self.dt, (int, float, np.integer, np.floating)):
             raise ValueError(f"dt: must be a finite number > 0, got {self.dt!r}")
         dt = float(self.dt)
@@ -205,61 +171,81 @@ class HorizonProblem:
         self.dt = dt
         if self.control_points not in ("all", "paired"):
             raise ValueError(f"control_points: expected 'all' or 'paired', got {self.control_points!r}")
-        self.default_parameters = self.model.parameter_values(self.variant)
-        self.lbu, self.ubu = self._bounds(self.control_bounds)
-        self.lbx, self.ubx = self._bounds(self.state_bounds, "state_bounds", self.model.nx)
-        self.feasibility_tol = _tolerance(self.feasibility_tol)
-        self.name = self.name or f"{self.model.name}-HL{self.horizon}"
-        # Check the cost once here, so a bad cost fails at the API boundary.
-        q, qr, u = ca.SX.sym("q", self.model.nq), ca.SX.sym("qr", self.model.nq), ca.SX.sym("u", self.model.nu)
-        phi = self._scalar(call_user("state_cost", self.state_cost, q, qr), "state_cost")
-        dep = ca.depends_on(phi, q)
-        if self.control_cost is not None:
-            psi = self._scalar(call_user("control_cost", self.control_cost, u), "control_cost")
-            dep = dep or ca.depends_on(psi, u)
-        if not dep:
-            raise ValueError("state_cost/control_cost: the cost does not depend on the decision variables")
-        qd = ca.SX.sym("qd", self.model.nq if self.order == 2 else 0)
-        pm = ca.SX.sym("p", self.model.n_parameters)
-        if self.terminal_cost is not None:
-            if not callable(self.terminal_cost):
-                raise ValueError("terminal_cost: expected a callable (q, qd, q_ref) -> scalar")
-            self._scalar(call_user("terminal_cost", self.terminal_cost, q, qd, qr), "terminal_cost")
+        self.default_parameters = m.parameter_values(self.variant)
+        self.lbu, self.ubu = self._bounds(self.control_bounds, "control_bounds", m.nu)
+        self.lbx, self.ubx = self._bounds(self.state_bounds, "state_bounds", m.nx)
+        self.lbdu, self.ubdu = self._bounds(self.control_rate_bounds, "control_rate_bounds", m.nu)
+        self.feasibility_tol = tolerance(self.feasibility_tol)
+        self.state_scales = _scale(self.state_scale, m.nx, "state_scale")
+        self.control_scales = _scale(self.control_scale, m.nu, "control_scale")
+        self.u_previous = (np.zeros(m.nu) if self.previous_control is None
+                           else finite_vector("previous_control", self.previous_control, m.nu))
+        self.name = self.name or f"{m.name}-HL{self.horizon}"
+        self._check_initial_state()
+        self._check_terms()
+
+    # ------------------------------------------------------------------ checks at the boundary
+    def _bounds(self, bounds, what: str, size: int) -> tuple[np.ndarray, np.ndarray]:
+        if bounds is None:
+            return np.full(size, -np.inf), np.full(size, np.inf)
+        if len(bounds) != 2:
+            raise ValueError(f"{what}: expected (lower, upper)")
+        lo, hi = (np.full(size, float(b)) if np.ndim(b) == 0 else np.asarray(b, float).reshape(-1) for b in bounds)
+        if lo.shape != (size,) or hi.shape != (size,):
+            raise ValueError(f"{what}: expected scalars or {size} values each, got shapes {lo.shape}, {hi.shape}")
+        if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
+            raise ValueError(f"{what}: need lower <= upper and no NaN, got {lo}, {hi}")
+        return lo, hi
+
+    def _check_initial_state(self) -> None:
+        x0 = self.initial_state
+        if x0 is None:
+            return
+        if callable(x0):
+            self.model.check_state(call_user("initial_state", x0, 0.0), "initial_state(t0)")
+        else:
+            self.initial_state = self.model.check_state(x0, "initial_state").copy()
+
+    def _check_terms(self) -> None:
+        """Every cost term and constraint evaluated once on symbols: shapes, callables and the
+        dependence on the decision variables fail here, at the API boundary."""
+        m = self.model
+        x, u, qr = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("qr", m.nq)
+        q, qd = x[:m.nq], x[m.nq:]
+        pm = ca.SX.sym("p", m.n_parameters)
+        terms = []
+        for what, fn, args in (("state_cost", self.state_cost, (q, qr)), ("control_cost", self.control_cost, (u,)),
+                               ("stage_cost", self.stage_cost, (x, u, qr, self.parameter_symbols(pm))),
+                               ("control_rate_cost", self.control_rate_cost, (u,)),
+                               ("terminal_cost", self.terminal_cost, (q, qd, qr))):
+            if fn is not None:
+                if not callable(fn):
+                    raise ValueError(f"{what}: expected a function, got {type(fn).__name__}")
+                terms.append(_scalar(call_user(what, fn, *args), what))
+        cost = sum(terms, ca.SX(0))
+        if not ca.depends_on(cost, ca.vertcat(x, u)):
+            raise ValueError("state_cost/control_cost/stage_cost/control_rate_cost/terminal_cost: the cost does "
+                             "not depend on the decision variables")
+        self._q_rows: list[int] = []
         if self.path_constraints is not None:
             if not callable(self.path_constraints):
                 raise ValueError("path_constraints: expected a callable (q, qd, u, p) -> expression(s) <= 0")
             c = self.stage_constraints(q, qd, u, pm)
             if c.numel() == 0:
                 raise ValueError("path_constraints: returned no expression")
-            if not ca.depends_on(c, ca.vertcat(q, qd, u)):
+            if not ca.depends_on(c, ca.vertcat(x, u)):
                 raise ValueError("path_constraints: the constraints depend on neither the state nor the controls")
+            self._q_rows = [j for j in range(c.numel()) if ca.depends_on(c[j], q)] if self.order == 2 else []
+        if self.terminal_constraints is not None:
+            if not callable(self.terminal_constraints):
+                raise ValueError("terminal_constraints: expected a callable (q, qd, q_ref, p) -> expression(s) <= 0")
+            c = self.terminal_rows(q, qd, qr, pm)
+            if c.numel() == 0:
+                raise ValueError("terminal_constraints: returned no expression")
+            if not ca.depends_on(c, x):
+                raise ValueError("terminal_constraints: the constraints do not depend on the last state")
 
-    @staticmethod
-    def _scalar(expr, what: str) -> ca.SX:
-        if not isinstance(expr, (ca.SX, ca.MX, ca.DM)):
-            try:
-                expr = ca.SX(expr)
-            except Exception:
-                raise ValueError(f"{what}: must return a scalar CasADi expression, got {type(expr).__name__}") from None
-        if expr.numel() != 1:
-            raise ValueError(f"{what}: must return a scalar, got shape {expr.shape}")
-        return expr
-
-    def _bounds(self, bounds, what: str = "control_bounds", size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-        nu = self.model.nu if size is None else size
-        if bounds is None:
-            return np.full(nu, -np.inf), np.full(nu, np.inf)
-        if len(bounds) != 2:
-            raise ValueError(f"{what}: expected (lower, upper)")
-        lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (nu,)).copy() if np.ndim(bounds[0]) == 0 else np.asarray(bounds[0], float)
-        hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (nu,)).copy() if np.ndim(bounds[1]) == 0 else np.asarray(bounds[1], float)
-        if lo.shape != (nu,) or hi.shape != (nu,):
-            raise ValueError(f"{what}: expected scalars or {nu} values each, got shapes {lo.shape}, {hi.shape}")
-        if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
-            raise ValueError(f"{what}: need lower <= upper and no NaN, got {lo}, {hi}")
-        return lo, hi
-
-    # ------------------------------------------------------------------ sizes
+    # ------------------------------------------------------------------ sizes and features
     @property
     def order(self) -> int:
         return self.model.order
@@ -279,22 +265,50 @@ class HorizonProblem:
         return bool(np.any(np.isfinite(self.lbx)) or np.any(np.isfinite(self.ubx)))
 
     @property
+    def has_rate_bounds(self) -> bool:
+        return bool(np.any(np.isfinite(self.lbdu)) or np.any(np.isfinite(self.ubdu)))
+
+    @property
+    def has_control_rates(self) -> bool:
+        """A control-rate cost or bound: u(0), the control applied last, is then an NLP parameter."""
+        return self.control_rate_cost is not None or self.has_rate_bounds
+
+    @property
     def has_constraints(self) -> bool:
-        """Any bound or path constraint beyond the dynamics."""
-        return self.has_bounds or self.has_state_bounds or self.path_constraints is not None
+        """Any bound, path or terminal constraint beyond the dynamics."""
+        return (self.has_bounds or self.has_state_bounds or self.has_rate_bounds or self.path_constraints is not None
+                or self.terminal_constraints is not None)
+
+    @property
+    def is_scaled(self) -> bool:
+        return bool(np.any(self.state_scales != 1.0) or np.any(self.control_scales != 1.0))
 
     @property
     def n_parameters(self) -> int:
-        """Size of the NLP parameter vector [x(1); vec(q^N(1..HL)); p_model]."""
-        return self.model.nx + self.model.nq * self.horizon + self.model.n_parameters
+        """Size of the NLP parameter vector [x(1); vec(q^N(1..HL)); p_model (; u(0))]."""
+        m = self.model
+        return m.nx + m.nq * self.horizon + m.n_parameters + (m.nu if self.has_control_rates else 0)
+
+    @property
+    def parameter_slices(self) -> dict[str, slice]:
+        """Where each part sits in the NLP parameter vector: "x1", "reference" (vec q^N, column
+        by column), "model" and "previous_control" (empty without control rates)."""
+        m = self.model
+        a, b = m.nx, m.nx + m.nq * self.horizon
+        c = b + m.n_parameters
+        return {"x1": slice(0, a), "reference": slice(a, b), "model": slice(b, c),
+                "previous_control": slice(c, self.n_parameters)}
 
     # ------------------------------------------------------------------ parameters
-    def pack(self, x0, q_ref, parameters: "np.ndarray | str | Mapping[str, float] | None" = None) -> np.ndarray:
-        """The NLP parameter vector for an initial state x(1), a reference q^N (nq × HL, or a
-        callable of time starting at t = 0) and model parameters (default: the problem's variant)."""
+    def pack(self, x0, q_ref=None, parameters: "np.ndarray | str | Mapping[str, float] | None" = None,
+             previous_control=None) -> np.ndarray:
+        """The NLP parameter vector for an initial state x(1), a reference q^N (nq × HL, a
+        callable of time starting at t = 0, or None: the problem's reference from t = 0), model
+        parameters (default: the problem's variant) and — with control rates — u(0), the control
+        applied last (default: ``previous_control``)."""
         m = self.model
         x0 = m.check_state(x0, "x0")
-        if callable(q_ref):
+        if q_ref is None or callable(q_ref):
             q_ref = self.reference_window(q_ref, 0.0)
         qr = np.asarray(q_ref, dtype=float)
         if qr.shape != (m.nq, self.horizon):
@@ -307,97 +321,75 @@ class HorizonProblem:
             pm = m.parameter_values(parameters)
         else:
             pm = finite_vector("parameters", parameters, m.n_parameters)
-        return np.concatenate([x0, qr.reshape(-1, order="F"), pm])
+        parts = [x0, qr.reshape(-1, order="F"), pm]
+        if self.has_control_rates:
+            parts.append(self.u_previous if previous_control is None
+                         else finite_vector("previous_control", previous_control, m.nu))
+        elif previous_control is not None:
+            raise ValueError("previous_control: this problem has no control-rate term, so no u(0) to pass")
+        return np.concatenate(parts)
 
     def reference_window(self, reference: Callable[[float], Sequence[float]] | None, t0: float) -> np.ndarray:
-        """q^N at the horizon points t0 + (ℓ−1)Δt, ℓ = 1..HL, as nq × HL."""
+        """q^N at the horizon points t0 + (ℓ−1)Δt, ℓ = 1..HL, as nq × HL (zeros without a reference)."""
         reference = reference or self.reference
         if reference is None:
-            raise ValueError("reference: this problem has no reference trajectory; pass one")
+            return np.zeros((self.model.nq, self.horizon))
         cols = [np.asarray(reference(t0 + k * self.dt), dtype=float).reshape(-1) for k in range(self.horizon)]
         out = np.stack(cols, axis=1)
         if out.shape[0] != self.model.nq:
             raise ValueError(f"reference: must return {self.model.nq} values, got {out.shape[0]}")
         return out
 
+    def start_state(self, t0: float = 0.0, reference: Callable[[float], Sequence[float]] | None = None) -> np.ndarray:
+        """Where a replay (or a closed loop) starts at t0: ``initial_state`` where given (its value at
+        t0 if callable), else the state on the reference at t0 (the velocity by a forward
+        difference, as in 3.27)."""
+        if self.initial_state is not None and reference is None:
+            x0 = self.initial_state
+            return self.model.check_state(x0(t0) if callable(x0) else x0, "initial_state").copy()
+        if (reference or self.reference) is None:
+            raise ValueError("initial_state: the problem has neither an initial_state nor a reference to start from")
+        r = self.reference_window(reference, t0)
+        if self.order == 1:
+            return r[:, 0].copy()
+        return np.concatenate([r[:, 0], (r[:, 1] - r[:, 0]) / self.dt])
+
     def unpack_symbols(self, p: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
         """Split the symbolic parameter vector into x(1), q^N (nq × HL) and p_model."""
-        m = self.model
-        nx, nr = m.nx, m.nq * self.horizon
-        x1 = p[:nx]
-        qref = ca.reshape(p[nx:nx + nr], m.nq, self.horizon)
-        pm = p[nx + nr:]
-        return x1, qref, pm
+        s = self.parameter_slices
+        qref = ca.reshape(p[s["reference"]], self.model.nq, self.horizon)
+        return p[s["x1"]], qref, p[s["model"]]
 
-    # ------------------------------------------------------------------ building blocks
-    def positions(self, states: list) -> list:
-        """q(1..HL) from the states x(1..M+1) (order 2: the last position by one kinematic step)."""
-        m = self.model
-        qs = [m.position(x) for x in states]
-        if self.order == 2:
-            last = states[-1]
-            qs.append(last[: m.nq] + self.dt * last[m.nq:])
-        return qs
+    def previous_control_symbol(self, p: ca.SX) -> ca.SX:
+        """u(0) in the symbolic parameter vector (zeros without control rates: no term reads it)."""
+        if not self.has_control_rates:
+            return ca.DM.zeros(self.model.nu)
+        return p[self.parameter_slices["previous_control"]]
 
-    def objective(self, qs: list, us: list, qref: ca.SX, xs: list | None = None) -> ca.SX:
-        """J = Σ_{ℓ=order+1}^{HL} Φ^q(q(ℓ), q^N(ℓ)) + Σ_i Φ^F(u(i)) (eq. 3.27 / 3.29), plus the
-        terminal cost Φ^T (:meth:`terminal`, which needs the states ``xs``) where one is given."""
-        J = 0
-        for ell in range(self.order, self.horizon):  # 0-based index of points order+1..HL
-            J = J + self.state_cost(qs[ell], qref[:, ell])
-        if self.control_cost is not None:
-            first = self.order if self.control_points == "paired" else 0
-            for i in range(first, self.n_controls):
-                J = J + self.control_cost(us[i])
-        if self.terminal_cost is not None:
-            if xs is None:
-                raise ValueError("objective: a problem with a terminal cost needs the states xs")
-            J = J + self.terminal(qs, xs, qref)
-        return J
+    def parameter_symbols(self, pm) -> ParameterSymbols:
+        """The model-parameter symbols by name, as a user's cost or constraint receives them."""
+        return ParameterSymbols({k: pm[i] for i, k in enumerate(self.model.parameter_names)})
 
-    def terminal(self, qs: list, xs: list, qref: ca.SX) -> ca.SX:
-        """Φ^T(q(HL), q̇(M+1), q^N(HL)), or 0 without terminal cost."""
-        if self.terminal_cost is None:
-            return ca.SX(0)
-        nq = self.model.nq
-        qd = xs[-1][nq:] if self.order == 2 else ca.SX(0, 1)
-        return self.terminal_cost(qs[-1], qd, qref[:, self.horizon - 1])
-
+    # ------------------------------------------------------------------ the user's terms, one point at a time
     def stage_constraints(self, q, qd, u, pm) -> ca.SX:
-        """c(q, q̇, u; p) ≤ 0 of one stage as a column (empty without path constraints)."""
+        """c(q, q̇, u; p) ≤ 0 of one point as a column (empty without path constraints)."""
         if self.path_constraints is None:
             return ca.SX(0, 1)
-        pdict = ParameterSymbols({k: pm[i] for i, k in enumerate(self.model.parameter_names)})
-        c = call_user("path_constraints", self.path_constraints, q, qd, u, pdict)
-        c = ca.vertcat(*c) if isinstance(c, (list, tuple)) else c
-        if not isinstance(c, (ca.SX, ca.MX, ca.DM)):
-            c = ca.SX(c)
-        return ca.vec(c)
+        c = call_user("path_constraints", self.path_constraints, q, qd, u, self.parameter_symbols(pm))
+        return _column(c, "path_constraints")
 
-    def path_rows(self, xs: list, us: list, pm) -> ca.SX:
-        """All path constraints c(x(i+1), u(i)) ≤ 0, i = 1..M, stacked."""
-        if self.path_constraints is None:
+    @property
+    def last_point_path_rows(self) -> list[int]:
+        """The path-constraint rows that depend on q, which a second-order model also imposes at
+        the last position (q(HL), q̇(M+1), u(M)); empty for order 1."""
+        return list(self._q_rows)
+
+    def terminal_rows(self, q, qd, q_ref, pm) -> ca.SX:
+        """c_T(q, q̇, q^N; p) ≤ 0 at the last point, as a column (empty without terminal constraints)."""
+        if self.terminal_constraints is None:
             return ca.SX(0, 1)
-        nq = self.model.nq
-        rows = []
-        for i, u in enumerate(us):
-            x = xs[i + 1]
-            q, qd = (x[:nq], x[nq:]) if self.order == 2 else (x, ca.SX(0, 1))
-            rows.append(self.stage_constraints(q, qd, u, pm))
-        return ca.vertcat(*rows)
-
-    def state_bound_rows(self, xs: list) -> ca.SX:
-        """State bounds of x(2..M+1) as rows ≤ 0 (x − ub, lb − x; finite entries only): how a
-        formulation without state variables (embedded) carries them."""
-        rows = []
-        lo, hi = np.isfinite(self.lbx), np.isfinite(self.ubx)
-        for x in xs[1:]:
-            for j in range(self.model.nx):
-                if hi[j]:
-                    rows.append(x[j] - float(self.ubx[j]))
-                if lo[j]:
-                    rows.append(float(self.lbx[j]) - x[j])
-        return ca.vertcat(*rows) if rows else ca.SX(0, 1)
+        c = call_user("terminal_constraints", self.terminal_constraints, q, qd, q_ref, self.parameter_symbols(pm))
+        return _column(c, "terminal_constraints")
 
     def rollout(self, x1, us: list, pm) -> list:
         """x(1..M+1) by explicit Euler with the controls u(1..M) (eq. 3.27)."""
@@ -406,9 +398,11 @@ class HorizonProblem:
             xs.append(self.model.euler_step(xs[-1], u, pm, self.dt))
         return xs
 
-    def initial_state(self, reference: Callable[[float], Sequence[float]] | None = None, t0: float = 0.0) -> np.ndarray:
-        """The state on the reference at t0 (velocity by a forward difference, as in 3.27)."""
-        r = self.reference_window(reference, t0)
-        if self.order == 1:
-            return r[:, 0].copy()
-        return np.concatenate([r[:, 0], (r[:, 1] - r[:, 0]) / self.dt])
+    def positions(self, states: list) -> list:
+        """q(1..HL) from the states x(1..M+1) (order 2: the last position by one kinematic step)."""
+        m = self.model
+        qs = [m.position(x) for x in states]
+        if self.order == 2:
+            last = states[-1]
+            qs.append(last[: m.nq] + self.dt * last[m.nq:])
+        return qs

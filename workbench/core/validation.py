@@ -1,9 +1,11 @@
 """Input checks at the API boundary, written once: a clear ValueError naming the field."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["finite_vector", "call_user", "ParameterSymbols"]
+__all__ = ["finite_vector", "call_user", "ParameterSymbols", "tolerance"]
 
 
 def finite_vector(name: str, value, size: int | None = None, noun: str = "values") -> np.ndarray:
@@ -39,3 +41,14 @@ def call_user(name: str, fn, *args):
         raise ValueError(f"{name}: {exc.args[0] if exc.args else exc}") from None
     except Exception as exc:
         raise ValueError(f"{name}: raised {type(exc).__name__} while building its expression: {exc}") from None
+
+
+def tolerance(value, name: str = "feasibility_tol") -> float:
+    """A finite tolerance > 0, or ValueError naming ``name``."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a finite number > 0, got {value!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+    return value

@@ -82,6 +82,9 @@ class RecedingHorizon:
             raise ValueError(f"mode: expected 'hypothetical' or 'classic', got {mode!r}")
         if problem.order != 2:
             raise ValueError("problem: the receding-horizon tracker needs a second-order model")
+        if problem.has_control_rates:
+            raise ValueError("problem: the receding-horizon tracker does not carry the previous control that "
+                             "control-rate terms need (compare the problem instead)")
         self.problem, self.mode = problem, mode
         self.reference = reference or problem.reference
         if self.reference is None:

@@ -47,11 +47,15 @@ class StageLayout:
 class NLP:
     """min_w f(w; p) s.t. g(w; p) = 0, h(w; p) ≤ 0, lbw ≤ w ≤ ubw — the common currency of solvers.
 
-    ``h`` holds the inequality constraints (path constraints; for the embedded formulation also
-    the state bounds of the roll-out), empty for a problem without them. ``feasibility_tol`` is
-    the problem's: the largest violation a solver may report as success. The reported
-    violation (``SolveResult.max_violation``) covers the defects, h⁺ and the bounds
-    (:func:`violation_expression`).
+    ``h`` holds the inequality constraints (path, rate and terminal constraints, the state
+    bounds of the last position; for the embedded formulation also the state bounds of the
+    roll-out), empty for a problem without them. ``feasibility_tol`` is the problem's: the largest
+    violation a solver may report as success. The reported violation
+    (``SolveResult.max_violation``) covers the defects, h⁺ and the bounds
+    (:func:`violation_expression`), always in the user's units: where a formulation works in
+    scaled variables (``state_scale``/``control_scale``), ``w_scale`` is the nominal magnitude of
+    each entry of w (a bound excess counts as w_scale·excess) and ``h_scale`` that of each row of
+    h (h⁺ counts as h_scale·h⁺); both default to ones.
 
     ``defects(w, p)`` gives the *true* constraint residuals of the underlying problem (the
     Euler defects of eq. 3.26, or the g_k of a static problem) whatever the formulation folds
@@ -69,9 +73,10 @@ class NLP:
     * ``dynamics_defects``: the rows of g are the dynamics defects of a horizon problem one by
       one, x(k+1) − x(k) − Δt·f(x(k), u(k)) = 0 (eq. 3.26: multiple shooting, the states are
       decision variables);
-    * ``folded_constraint``: g is one aggregated row G = Σ|d_i|^β = 0 of the true defects d
-      (§2.1); ∇G vanishes on G = 0, so methods that linearise g (interior point, SQP) have no
-      constraint qualification;
+    * ``folded_constraint``: g is one aggregated row G = Σ|d_i|^β + Σ max(0, c_j)^β = 0 of the
+      true defects d and of the inequality rows c folded with them (§2.1; ``folded_inequalities``
+      gives c, in the user's units, so the violation counts them); ∇G vanishes on G = 0, so
+      methods that linearise g (interior point, SQP) have no constraint qualification;
     * ``controls_only``: w is the controls alone, the states rolled out inside f and h
       (eq. 3.27); no equality rows;
     * ``stages`` (above): the stage layout structure-exploiting solvers permute into;
@@ -103,14 +108,24 @@ class NLP:
     dynamics_defects: bool = False
     folded_constraint: bool = False
     controls_only: bool = False
+    w_scale: np.ndarray | None = None
+    h_scale: np.ndarray | None = None
+    folded_inequalities: ca.Function | None = None
 
     def __post_init__(self) -> None:
+        self.w_scale = np.ones(self.n_w) if self.w_scale is None else np.asarray(self.w_scale, float).reshape(-1)
+        self.h_scale = np.ones(self.n_h) if self.h_scale is None else np.asarray(self.h_scale, float).reshape(-1)
+        if self.w_scale.shape != (self.n_w,) or self.h_scale.shape != (self.n_h,):
+            raise ValueError(f"NLP of formulation {self.formulation!r}: w_scale needs {self.n_w} entries and "
+                             f"h_scale {self.n_h}, got {self.w_scale.size} and {self.h_scale.size}")
         claims = [k for k in ("dynamics_defects", "folded_constraint", "controls_only") if getattr(self, k)]
         wrong = []
         if len(claims) > 1:
             wrong.append(f"{' and '.join(claims)} exclude each other")
         if self.folded_constraint and self.n_g != 1:
             wrong.append(f"folded_constraint needs exactly one equality row, g has {self.n_g}")
+        if self.folded_inequalities is not None and not self.folded_constraint:
+            wrong.append("folded_inequalities describe rows folded into G (set folded_constraint)")
         if self.controls_only and (self.n_g or not self.is_horizon):
             wrong.append("controls_only needs a horizon problem and no equality rows")
         if self.dynamics_defects and (not self.n_g or not self.is_horizon):
@@ -192,22 +207,25 @@ def build_nlp(problem, formulation: str, **options) -> NLP:
 
 
 def violation_expression(nlp: NLP, w=None, p=None):
-    """max( max|defects|, max(h, 0), max(lbw − w, 0), max(w − ubw, 0) ) at symbolic (w, p)
-    (default the NLP's own symbols); bound terms only for finite bounds. Without h and bounds
-    this is exactly max|defects| (0 when there are none)."""
+    """max( max|defects|, max(s_h·h, 0), max(c_folded, 0), max(s_w·(lbw − w), 0),
+    max(s_w·(w − ubw), 0) ) at symbolic (w, p) (default the NLP's own symbols), in the user's
+    units (s_w = ``w_scale``, s_h = ``h_scale``); bound terms only for finite bounds. Without h
+    and bounds this is exactly max|defects| (0 when there are none)."""
     w = nlp.w if w is None else w
     p = nlp.p if p is None else p
     d = nlp.defects(w, p)
     parts = [ca.mmax(ca.fabs(d))] if d.numel() else []
     if nlp.n_h:
-        hf = ca.Function("ineq", [nlp.w, nlp.p], [nlp.h])
+        hf = ca.Function("ineq", [nlp.w, nlp.p], [nlp.h * ca.DM(nlp.h_scale)])
         parts.append(ca.fmax(ca.mmax(hf(w, p)), 0))
+    if nlp.folded_inequalities is not None and nlp.folded_inequalities.numel_out(0):
+        parts.append(ca.fmax(ca.mmax(nlp.folded_inequalities(w, p)), 0))
     lo = np.flatnonzero(np.isfinite(nlp.lbw))
     hi = np.flatnonzero(np.isfinite(nlp.ubw))
     if lo.size:
-        parts.append(ca.fmax(ca.mmax(ca.DM(nlp.lbw[lo]) - w[lo.tolist()]), 0))
+        parts.append(ca.fmax(ca.mmax(ca.DM(nlp.w_scale[lo]) * (ca.DM(nlp.lbw[lo]) - w[lo.tolist()])), 0))
     if hi.size:
-        parts.append(ca.fmax(ca.mmax(w[hi.tolist()] - ca.DM(nlp.ubw[hi])), 0))
+        parts.append(ca.fmax(ca.mmax(ca.DM(nlp.w_scale[hi]) * (w[hi.tolist()] - ca.DM(nlp.ubw[hi]))), 0))
     if not parts:
         return type(w)(0) if isinstance(w, (ca.SX, ca.MX)) else 0.0
     out = parts[0]
@@ -217,27 +235,31 @@ def violation_expression(nlp: NLP, w=None, p=None):
 
 
 # ---------------------------------------------------------------------- shared helpers
-def horizon_controls(problem: HorizonProblem) -> tuple[ca.SX, list]:
-    U = ca.SX.sym("U", problem.model.nu, problem.n_controls)
-    return U, [U[:, i] for i in range(problem.n_controls)]
+def horizon_controls(problem: HorizonProblem) -> tuple[ca.SX, ca.SX, list]:
+    """(Ũ, U, [u(1)..u(M)]): the scaled decision controls Ũ = U / control_scale (nu × M), the
+    controls in the user's units and their columns."""
+    Us = ca.SX.sym("U", problem.model.nu, problem.n_controls)
+    U = ca.diag(ca.DM(problem.control_scales)) @ Us if problem.is_scaled else Us
+    return Us, U, [U[:, i] for i in range(problem.n_controls)]
 
 
 def control_bounds(problem: HorizonProblem) -> tuple[np.ndarray, np.ndarray]:
+    """The scaled control box on vec Ũ."""
     M = problem.n_controls
-    return np.tile(problem.lbu, M), np.tile(problem.ubu, M)
+    return np.tile(problem.lbu / problem.control_scales, M), np.tile(problem.ubu / problem.control_scales, M)
 
 
 def rollout_function(problem: HorizonProblem) -> ca.Function:
-    """(U, p) -> X = [x(1)..x(M+1)] by Euler, used to build feasible guesses."""
-    U, us = horizon_controls(problem)
+    """(U, p) -> X = [x(1)..x(M+1)] by Euler (user's units), used to build feasible guesses."""
+    U = ca.SX.sym("U", problem.model.nu, problem.n_controls)
     p = ca.SX.sym("p", problem.n_parameters)
     x1, _, pm = problem.unpack_symbols(p)
-    xs = problem.rollout(x1, us, pm)
+    xs = problem.rollout(x1, [U[:, i] for i in range(problem.n_controls)], pm)
     return ca.Function("rollout", [U, p], [ca.horzcat(*xs)])
 
 
 def trajectory_outputs(problem: HorizonProblem, xs: list, U: ca.SX) -> list:
-    """[q (nq×HL), qd (nq×(HL−1) or empty), u (nu×M)] from the states x(1..M+1)."""
+    """[q (nq×HL), qd (nq×(HL−1) or empty), u (nu×M)] from the states x(1..M+1), user's units."""
     nq = problem.model.nq
     qs = problem.positions(xs)
     Q = ca.horzcat(*qs)

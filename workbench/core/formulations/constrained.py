@@ -13,6 +13,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from workbench.core.horizon_terms import horizon_rows, objective
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.core.formulations.base import (FORMULATIONS, NLP, Formulation, StageLayout, control_bounds,
                    horizon_controls, rollout_function, trajectory_outputs)
@@ -34,35 +35,43 @@ def static_nlp(problem: StaticProblem, formulation: str, g_of, options: dict, fo
     )
 
 
-def shooting_parts(problem: HorizonProblem):
-    """Symbols shared by the multiple-shooting formulations: w = [vec U; vec X(2..M+1)];
-    the state bounds are bounds on X, the path constraints the inequality rows h."""
+def shooting_parts(problem: HorizonProblem) -> dict:
+    """Symbols shared by the multiple-shooting formulations, in scaled variables
+    w = [vec Ũ; vec X̃(2..M+1)] (Ũ = U/control_scale, X̃ = X/state_scale): the defects
+    d = x(i+1) − x(i) − Δt·f in the user's units and the scaled g = d/state_scale the solver sees;
+    the state bounds are bounds on X̃; h the inequality rows of :func:`horizon_rows` (path, rate,
+    last-point and terminal rows; scaled, with their scales)."""
     m = problem.model
     M = problem.n_controls
-    U, us = horizon_controls(problem)
-    Xv = ca.SX.sym("X", m.nx, M)
+    sx, su = problem.state_scales, problem.control_scales
+    Us, U, us = horizon_controls(problem)
+    Xs = ca.SX.sym("X", m.nx, M)
+    X = ca.diag(ca.DM(sx)) @ Xs if problem.is_scaled else Xs
     p = ca.SX.sym("p", problem.n_parameters)
     x1, qref, pm = problem.unpack_symbols(p)
-    xs = [x1] + [Xv[:, i] for i in range(M)]
-    defects = ca.vertcat(*[xs[i + 1] - m.euler_step(xs[i], us[i], pm, problem.dt) for i in range(M)])
-    w = ca.vertcat(ca.vec(U), ca.vec(Xv))
-    f = problem.objective(problem.positions(xs), us, qref, xs)
+    xs = [x1] + [X[:, i] for i in range(M)]
+    d = ca.vertcat(*[xs[i + 1] - m.euler_step(xs[i], us[i], pm, problem.dt) for i in range(M)])
+    w = ca.vertcat(ca.vec(Us), ca.vec(Xs))
+    f = objective(problem, xs, us, p)
     lbu, ubu = control_bounds(problem)
-    lbw = np.concatenate([lbu, np.tile(problem.lbx, M)])
-    ubw = np.concatenate([ubu, np.tile(problem.ubx, M)])
-    h = problem.path_rows(xs, us, pm)
+    lbw = np.concatenate([lbu, np.tile(problem.lbx / sx, M)])
+    ubw = np.concatenate([ubu, np.tile(problem.ubx / sx, M)])
+    h, h_scale = horizon_rows(problem, xs, us, p, state_bounds=False)
     decode = ca.Function("decode", [w, p], trajectory_outputs(problem, xs, U), ["w", "p"], ["q", "qd", "u"])
     roll = rollout_function(problem)
 
     def guess_from_controls(Uval, pval):
         Uval = np.asarray(Uval, float).reshape(m.nu, M, order="F")
-        X = np.asarray(roll(Uval, pval))
-        return np.concatenate([Uval.reshape(-1, order="F"), X[:, 1:].reshape(-1, order="F")])
+        Xv = np.asarray(roll(Uval, pval))[:, 1:]
+        return np.concatenate([(Uval / su[:, None]).reshape(-1, order="F"), (Xv / sx[:, None]).reshape(-1, order="F")])
 
     def default_guess(pval):
         return guess_from_controls(np.zeros((m.nu, M)), pval)
 
-    return w, p, f, defects, lbw, ubw, decode, guess_from_controls, default_guess, h
+    g = d / ca.DM(np.tile(sx, M)) if problem.is_scaled else d
+    return {"w": w, "p": p, "f": f, "d": d, "g": g, "lbw": lbw, "ubw": ubw, "decode": decode,
+            "guess_from_controls": guess_from_controls, "default_guess": default_guess, "h": h, "h_scale": h_scale,
+            "w_scale": np.concatenate([np.tile(su, M), np.tile(sx, M)])}
 
 
 def shooting_layout(problem: HorizonProblem) -> StageLayout:
@@ -85,7 +94,10 @@ class Constrained(Formulation):
     def build(cls, problem, **options) -> NLP:
         if isinstance(problem, StaticProblem):
             return static_nlp(problem, cls.name, lambda g: g, options)
-        w, p, f, d, lbw, ubw, decode, gfc, dg, h = shooting_parts(problem)
-        return NLP(cls.name, problem, w, p, f, d, lbw, ubw, ca.Function("defects", [w, p], [d]),
-                   decode, gfc, dg, options, h=h, feasibility_tol=problem.feasibility_tol,
-                   stages=shooting_layout(problem), dynamics_defects=True)
+        sp = shooting_parts(problem)
+        w, p = sp["w"], sp["p"]
+        return NLP(cls.name, problem, w, p, sp["f"], sp["g"], sp["lbw"], sp["ubw"],
+                   ca.Function("defects", [w, p], [sp["d"]]), sp["decode"], sp["guess_from_controls"],
+                   sp["default_guess"], options, h=sp["h"], feasibility_tol=problem.feasibility_tol,
+                   stages=shooting_layout(problem), dynamics_defects=True, w_scale=sp["w_scale"],
+                   h_scale=sp["h_scale"])

@@ -67,7 +67,7 @@ def augmented_nlp(nlp: NLP) -> NLP:
                              nlp.decode.name_in(), nlp.decode.name_out())
         defects = ca.Function("defects", [we, pp], [nlp.defects(we, pp[:n_p])])
         del pin
-        return replace(nlp, p=pe, f=f, h=ca.SX(0, 1), decode=decode, defects=defects, cache={})
+        return replace(nlp, p=pe, f=f, h=ca.SX(0, 1), h_scale=None, decode=decode, defects=defects, cache={})
     return nlp.function("augmented_lagrangian_nlp", build)
 
 

@@ -57,6 +57,13 @@ class DoMpc(Solver):
             return False, "do-mpc is not installed (pip install 'ocp-workbench[peers]')"
         if not nlp.dynamics_defects or not nlp.is_horizon:
             return False, "a peer of the whole horizon problem: offered once, on the constrained formulation"
+        prob = nlp.problem
+        missing = [what for what, has in (("path constraints", prob.path_constraints is not None),
+                                          ("terminal constraints", prob.terminal_constraints is not None),
+                                          ("control rates (its rterm is a quadratic penalty on Δu only)",
+                                           prob.has_control_rates)) if has]
+        if missing:
+            return False, f"the adapter does not hand {', '.join(missing)} to do-mpc"
         return True, ""
 
     def prepare(self, nlp: NLP) -> None:
@@ -66,12 +73,13 @@ class DoMpc(Solver):
         mpc, window, pm_fixed = self._mpc
         prob: HorizonProblem = nlp.problem
         m = prob.model
-        nx, nq, HL, M = m.nx, m.nq, prob.horizon, prob.n_controls
-        x1 = p[:nx]
-        pm = p[nx + nq * HL:]
+        nq, HL, M = m.nq, prob.horizon, prob.n_controls
+        sl = prob.parameter_slices
+        x1 = p[sl["x1"]]
+        pm = p[sl["model"]]
         if not np.allclose(pm, pm_fixed, rtol=0, atol=0):
             raise ValueError("p: do-mpc's MPC is built for the problem's own model parameters; this instance has others")
-        window[:] = p[nx:nx + nq * HL].reshape(nq, HL, order="F")
+        window[:] = p[sl["reference"]].reshape(nq, HL, order="F")
         tic = time.perf_counter()
         with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)  # do-mpc calls numpy on CasADi values (CasADi 3.8 warns)
@@ -94,7 +102,7 @@ def _build(prob: HorizonProblem, o: dict):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # do-mpc warns about its optional extras at import
         import do_mpc
-    st = stage_functions(prob)
+    st = stage_functions(prob, scaled=False)  # do-mpc's model is in the user's units, scaled by do-mpc
     m = prob.model
     nx, nu, nq, M, order = m.nx, m.nu, m.nq, prob.n_controls, prob.order
     pm = np.asarray(prob.default_parameters, float)
@@ -113,7 +121,7 @@ def _build(prob: HorizonProblem, o: dict):
     mpc.set_param(n_horizon=M, t_step=prob.dt, state_discretization="collocation", collocation_type="radau",
                   collocation_deg=int(o["collocation_deg"]), collocation_ni=int(o["collocation_ni"]),
                   store_full_solution=False, nlpsol_opts=nlpsol_opts)
-    lterm = st.stage_cost(x, u, r, pm, a, b)
+    lterm = st.stage_cost(x, u, ca.vertcat(r, r_next), pm, a, b)
     R_last = ca.horzcat(r, r_next)[:, :order]
     mterm = st.terminal_cost(x, R_last, pm, st.a_terminal)
     mpc.set_objective(lterm=lterm, mterm=mterm)
@@ -121,6 +129,12 @@ def _build(prob: HorizonProblem, o: dict):
     if prob.has_bounds:  # ±inf entries are "no bound" to do-mpc too
         mpc.bounds["lower", "_u", "u"] = prob.lbu
         mpc.bounds["upper", "_u", "u"] = prob.ubu
+    if prob.has_state_bounds:
+        mpc.bounds["lower", "_x", "x"] = prob.lbx
+        mpc.bounds["upper", "_x", "x"] = prob.ubx
+    if prob.is_scaled:
+        mpc.scaling["_x", "x"] = prob.state_scales
+        mpc.scaling["_u", "u"] = prob.control_scales
     window = np.zeros((nq, prob.horizon))
     template = mpc.get_tvp_template()
     a_k = np.concatenate([st.a, [st.a_terminal]])

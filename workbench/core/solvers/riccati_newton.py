@@ -78,9 +78,9 @@ def _stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool):
     ``al`` the stage cost is L + (‖max(0, λ_k + ρh_k)‖² − ‖λ_k‖²)/2ρ, stage k's share of the
     augmented Lagrangian of :func:`workbench.core.solvers.bounded.augmented_nlp`."""
     nx, nu, nq, npm = st.nx, st.nu, st.nq, st.n_model_parameters
-    x, u, r, pm = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("r", nq), ca.SX.sym("pm", npm)
+    x, u, r, pm = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("r", 2 * nq), ca.SX.sym("pm", npm)
     a, b = ca.SX.sym("a"), ca.SX.sym("b")
-    nh = st.n_path + st.n_state_bounds
+    nh = st.n_stage_rows
     e = ca.SX.sym("e", nh + 1 if al else 0)
     Jc = ca.SX.sym("J")
     F = st.dynamics(x, u, pm)
@@ -134,9 +134,14 @@ def _stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool):
 
     R = ca.SX.sym("R", nq, st.order)
     aM = ca.SX.sym("aM")
+    nt = st.n_terminal_rows
+    eT = ca.SX.sym("eT", nt + 1 if al and nt else 0)  # [λ_T; ρ] of the last point's rows
     T = st.terminal_cost(x, R, pm, aM)
+    if al and nt:
+        lam_T, rho = eT[:nt], eT[nt]
+        T = T + (ca.sumsqr(ca.fmax(0, lam_T + rho * st.terminal_inequalities(x, R, pm))) - ca.sumsqr(lam_T)) / (2 * rho)
     Tx = ca.gradient(T, x)
-    terminal = ca.Function("terminal", [x, R, pm, aM], [T, Tx, ca.vec(ca.hessian(T, x)[0])])
+    terminal = ca.Function("terminal", [x, R, pm, aM, eT], [T, Tx, ca.vec(ca.hessian(T, x)[0])])
     return roll, adjoint, riccati, forward, terminal
 
 
@@ -155,15 +160,14 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     st = stage_functions(prob)
     nx, nu, nq, M, order = st.nx, st.nu, st.nq, st.M, st.order
     n, n_p = nlp.n_w, int(nlp.p.numel())
-    HL = prob.horizon
     lb, ub = np.asarray(nlp.lbw, float), np.asarray(nlp.ubw, float)
     bounded = bool(np.any(np.isfinite(lb)) or np.any(np.isfinite(ub)))
     al = nlp.n_h > 0  # rows h ≤ 0: the function solves the AL subproblem, p → [p; λ; ρ]
     n_model = n_p
     if al:
-        if nlp.n_h != M * (st.n_path + st.n_state_bounds):
-            raise ValueError(f"nlp: {nlp.n_h} rows h, but the stages give {M} × "
-                             f"{st.n_path + st.n_state_bounds}: not the embedded formulation's h")
+        if nlp.n_h != M * st.n_stage_rows + st.n_terminal_rows:
+            raise ValueError(f"nlp: {nlp.n_h} rows h, but the stages give {M} × {st.n_stage_rows} + "
+                             f"{st.n_terminal_rows}: not the embedded formulation's h")
         n_p = n_p + nlp.n_h + 1
     roll, adjoint, riccati, forward, terminal = _stage_pieces(st, bounded, pd_tol, al)
     roll_M, fwd_M = roll.mapaccum("roll_out", M), forward.mapaccum("forward_sweep", M)
@@ -173,47 +177,52 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     a_rev, b_rev = ca.DM(st.a[rev]).T, ca.DM(st.b[rev]).T
 
     def unpack(w, p):
-        """U, x(1), q^N window, p_model, the stage data E = [λ_k; ρ] (columns k; 0 rows without h)."""
+        """U, the stage state s_0, the stage references RS = [q^N_k; q^N_{k+1}] (2nq × M) and the
+        terminal window RT (nq × order), p_model, the stage data E = [λ_k; ρ] (columns k; 0 rows
+        without h) and the terminal data ET = [λ_T; ρ] (empty without terminal rows)."""
         U = ca.reshape(w, nu, M)
-        x1 = p[:nx]
-        QR = ca.reshape(p[nx:nx + nq * HL], nq, HL)
-        pm = p[nx + nq * HL:n_model]
+        pn = p[:n_model]
+        QR = st.references(pn)
+        RS, RT = ca.vertcat(QR[:, :M], QR[:, 1:M + 1]), QR[:, M:M + order]
+        pm = st.model_parameters(pn)
+        ET = ca.MX(0, 1)
         if al:
             lam, rho = p[n_model:n_model + nlp.n_h], p[n_p - 1]
-            npath = st.n_path * M
-            E = ca.vertcat(ca.reshape(lam[:npath], st.n_path, M), ca.reshape(lam[npath:], st.n_state_bounds, M),
-                           ca.repmat(rho, 1, M))
+            ns = st.n_stage_rows
+            E = ca.vertcat(ca.reshape(lam[:ns * M], ns, M), ca.repmat(rho, 1, M))
+            if st.n_terminal_rows:
+                ET = ca.vertcat(lam[ns * M:], rho)
         else:
             E = ca.MX(0, M)
-        return U, x1, QR, pm, E
+        return U, st.initial(pn), RS, RT, pm, E, ET
 
     def rollout(w, p):
-        """(J, X = [x_0 .. x_M], U, QR, pm, PM, E) by one forward sweep."""
-        U, x1, QR, pm, E = unpack(w, p)
+        """(J, X = [s_0 .. s_M], U, RS, RT, pm, PM, E, ET) by one forward sweep."""
+        U, s0, RS, RT, pm, E, ET = unpack(w, p)
         PM = ca.repmat(pm, 1, M)
-        carry, Xb = roll_M(ca.vertcat(x1, 0), U, QR[:, :M], PM, a_row, b_row, E)
+        carry, Xb = roll_M(ca.vertcat(s0, 0), U, RS, PM, a_row, b_row, E)
         xM = carry[:nx, M - 1]
-        T = terminal(xM, QR[:, M:M + order], pm, st.a_terminal)[0]
-        return carry[nx, M - 1] + T, ca.horzcat(Xb, xM), U, QR, pm, PM, E
+        T = terminal(xM, RT, pm, st.a_terminal, ET)[0]
+        return carry[nx, M - 1] + T, ca.horzcat(Xb, xM), U, RS, RT, pm, PM, E, ET
 
     def project(w):
         return ca.fmin(ca.fmax(w, lb), ub) if bounded else w
 
     # (w, p) -> J;  (w, p) -> (J, ∇J, X) by the adjoint sweep
     w_s, p_s = ca.MX.sym("w", n), ca.MX.sym("p", n_p)
-    J_s, X_s, U_s, QR_s, pm_s, PM_s, E_s = rollout(w_s, p_s)
+    J_s, X_s, U_s, RS_s, RT_s, pm_s, PM_s, E_s, ET_s = rollout(w_s, p_s)
     f_J = ca.Function("cost", [w_s, p_s], [J_s])
-    _, Tx, _ = terminal(X_s[:, M], QR_s[:, M:M + order], pm_s, st.a_terminal)
-    _, G_rev = adj_M(Tx, X_s[:, rev], U_s[:, rev], QR_s[:, rev], PM_s, a_rev, b_rev, E_s[:, rev])
+    _, Tx, _ = terminal(X_s[:, M], RT_s, pm_s, st.a_terminal, ET_s)
+    _, G_rev = adj_M(Tx, X_s[:, rev], U_s[:, rev], RS_s[:, rev], PM_s, a_rev, b_rev, E_s[:, rev])
     f_Jg = ca.Function("cost_grad", [w_s, p_s], [J_s, ca.vec(G_rev[:, rev]), X_s])
 
     # (w, p, X, g, mask) -> (d_newton, positive_definite, d_cauchy): Riccati + forward sweep
     Xd, gd, maskd = ca.MX.sym("X", nx, M + 1), ca.MX.sym("g", n), ca.MX.sym("mask", n)
-    U_d, x1_d, QR_d, pm_d, E_d = unpack(w_s, p_s)
+    U_d, _, RS_d, RT_d, pm_d, E_d, ET_d = unpack(w_s, p_s)
     PM_d = ca.repmat(pm_d, 1, M)
-    _, TxM, TxxM = terminal(Xd[:, M], QR_d[:, M:M + order], pm_d, st.a_terminal)
+    _, TxM, TxxM = terminal(Xd[:, M], RT_d, pm_d, st.a_terminal, ET_d)
     Mk = ca.reshape(maskd, nu, M)
-    _, Av, Bv, Hv, kv, Kv, _, pdv = ric_M(ca.vertcat(TxM, TxM, TxxM), Xd[:, rev], U_d[:, rev], QR_d[:, rev], PM_d,
+    _, Av, Bv, Hv, kv, Kv, _, pdv = ric_M(ca.vertcat(TxM, TxM, TxxM), Xd[:, rev], U_d[:, rev], RS_d[:, rev], PM_d,
                                           a_rev, b_rev, Mk[:, rev], E_d[:, rev])
     gc = maskd * gd  # the free part of the gradient: the Cauchy direction's support
     fw, duN = fwd_M(ca.DM.zeros(2 * nx + 1), Av[:, rev], Bv[:, rev], Hv[:, rev], kv[:, rev], Kv[:, rev],
@@ -282,7 +291,9 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     info = ca.vertcat(J_out, converged, zk[n + 1], code_out, gnorm, violation, finite)
     outs, names = [w_out, info], ["w", "info"]
     if with_trajectories:  # q, qd, u as nlp.decode gives them, from one more roll-out
-        _, Xo, Uo, _, _, _, _ = rollout(w_out, p_in)
+        Xo, Uo = rollout(w_out, p_in)[1:3]
+        Xo = st.states.map(M + 1)(Xo)  # the user's units
+        Uo = ca.diag(ca.DM(prob.control_scales)) @ Uo if prob.is_scaled else Uo
         if order == 2:
             Q = ca.horzcat(Xo[:nq, :], Xo[:nq, M] + prob.dt * Xo[nq:, M])
             QD = Xo[nq:, :]

@@ -200,17 +200,19 @@ def replay_instances(problem: HorizonProblem, scenario: Scenario, steps: int) ->
     m = scenario.reference_method
     nlp = build_nlp(problem, m.formulation, **m.formulation_options)
     run = prepared(nlp, m.solver, **m.solver_options)
-    x1 = problem.initial_state(None, scenario.t0)
-    ps, U = [], None
+    x1 = problem.start_state(scenario.t0)
+    ps, U, u_applied = [], None, None
     for k in range(steps):
         t = scenario.t0 + k * problem.dt
-        p = problem.pack(x1, problem.reference_window(None, t))
+        # u(0) of a problem with control rates: previous_control first, then the control the replay applied
+        p = problem.pack(x1, problem.reference_window(None, t),
+                         previous_control=u_applied if problem.has_control_rates else None)
         ps.append(p)
         w0 = nlp.default_guess(p) if U is None else nlp.guess_from_controls(_shift(U), p)
         res = run(w0, p)
         if not res.finite:
             raise RuntimeError(f"reference method {m.name} produced non-finite values at step {k}: {res.message}")
-        U = res.u
+        U, u_applied = res.u, res.u[:, 0].copy()
         x1 = np.concatenate([res.q[:, 1], res.qd[:, 1]]) if problem.order == 2 else res.q[:, 1].copy()
     return ps
 
