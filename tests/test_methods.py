@@ -91,7 +91,8 @@ CASES = {
     "pendulum": Case(_pendulum, t0=0.4, options=_PENDULUM_OPTIONS, fails={
         ("single-constraint", "reduced-gradient"): "G = Σg² stalls in the infeasibility noise (the documented "
                                                    "trap); capped at 60 steps here"}),
-    "pendulum-bounded": Case(lambda: _pendulum(bounded=True), t0=0.4, options=_PENDULUM_OPTIONS),
+    "pendulum-bounded": Case(lambda: _pendulum(bounded=True), t0=0.4, options=_PENDULUM_OPTIONS, fails={
+        ("single-constraint", "reduced-gradient"): "as on the pendulum; the control box is projected"}),
 }
 
 

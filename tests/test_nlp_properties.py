@@ -34,8 +34,9 @@ PEER = "a peer of the whole horizon problem: offered once, on the constrained fo
 FOLDED_IPOPT = "G = Σ|g|^β has a vanishing gradient on its zero set (no constraint qualification)"
 FOLDED_SQP = "G = Σ|g|^β has a vanishing gradient on its zero set; the linearised QP constraint is void"
 RG_NEEDS_G = "needs equality constraints (constrained or single-constraint formulation)"
-RG_BOUNDS = ("handles equality constraints only (no bounds, no path constraints): use the constrained formulation "
-             "with ipopt/sqp-osqp, or the embedded one with a Newton-family solver")
+RG_BOUNDS = ("handles equality constraints only, and bounds on the single reduction (no inequality rows; the "
+             "single-constraint formulation folds them into G): use the constrained formulation with ipopt/sqp-osqp, "
+             "or the embedded one with a Newton-family solver")
 
 
 def _pendulum(bounded: bool = False) -> wb.HorizonProblem:

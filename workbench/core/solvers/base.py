@@ -100,6 +100,17 @@ class Solver:
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         return True, ""
 
+    @classmethod
+    def defaults_for(cls, nlp: NLP) -> dict[str, Any]:
+        """Option defaults this solver takes on ``nlp`` in place of ``options`` (e.g. the reduced
+        gradient's horizon settings); options the caller gives override them. None by default."""
+        return {}
+
+    @classmethod
+    def make(cls, nlp: NLP, **options: Any) -> "Solver":
+        """An instance for ``nlp``: :meth:`defaults_for` below the caller's ``options``."""
+        return cls(**{**cls.defaults_for(nlp), **options})
+
     def prepare(self, nlp: NLP) -> None:
         """Build (and cache on the NLP) whatever CasADi Functions the solver needs. Called
         outside the timed region; the default does nothing."""
@@ -170,7 +181,7 @@ def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.n
     ok, why = cls.applies_to(nlp)
     if not ok:
         raise ValueError(f"solver {solver!r} does not apply to formulation {nlp.label()!r}: {why}")
-    inst = cls(**options)
+    inst = cls.make(nlp, **options)
     p = finite_vector("p", p if p is not None else _default_p(nlp), int(nlp.p.numel()))
     w0 = finite_vector("w0", nlp.default_guess(p) if w0 is None else w0, nlp.n_w)
     inst.prepare(nlp)
@@ -208,7 +219,7 @@ def prepared(nlp: NLP, solver: str, lazy: bool = False, **options: Any):
     ok, why = cls.applies_to(nlp)
     if not ok:
         raise ValueError(f"solver {solver!r} does not apply to formulation {nlp.label()!r}: {why}")
-    return PreparedSolver(nlp, cls(**options), lazy)
+    return PreparedSolver(nlp, cls.make(nlp, **options), lazy)
 
 
 class PreparedSolver:

@@ -83,6 +83,10 @@ class DoMpc(Solver):
         tic = time.perf_counter()
         with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)  # do-mpc calls numpy on CasADi values (CasADi 3.8 warns)
+            if not getattr(mpc, "_workbench_started", False):  # its first guess: every state at x(1), not 0
+                mpc.x0 = x1.reshape(-1, 1)
+                mpc.set_initial_guess()
+                mpc._workbench_started = True
             mpc.make_step(x1.reshape(-1, 1))
         wall = time.perf_counter() - tic
         stats = getattr(mpc, "solver_stats", None) or {}
@@ -152,6 +156,4 @@ def _build(prob: HorizonProblem, o: dict):
     with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
         mpc.setup()
-    mpc.x0 = np.zeros(nx)
-    mpc.set_initial_guess()
     return mpc, window, pm

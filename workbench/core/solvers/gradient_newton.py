@@ -27,14 +27,14 @@ def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
 
 def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
     """Minimise J over the box lb ≤ w ≤ ub from w (:mod:`workbench.core.solvers.bounded`):
-    Newton on the free variables where H_FF is positive definite (projected Armijo arc),
-    projected gradient steps with gradient-newton's adaptive α otherwise (or always, with
-    ``newton=False``). Converged when the projected gradient ‖w − P(w − ∇J)‖∞ ≤ gtol, or the
+    Newton on the free variables where H_FF is positive definite, the Cauchy step along the free
+    gradient where it is not (both on the projected Armijo arc), projected gradient steps with
+    gradient-newton's adaptive α where neither decreases J (or always, with ``newton=False``). Converged when the projected gradient ‖w − P(w − ∇J)‖∞ ≤ gtol, or the
     free Newton step / decrement is negligible while the active part is stationary."""
     w = clip(np.asarray(w, float), lb, ub)
     alpha = float(o["alpha0"]) if "alpha0" in o else float(o["alpha_max"])
     floor = float(o.get("alpha_min", o["alpha_max"] * o.get("alpha_floor_ratio", 1e-2)))
-    newton_steps = gd_steps = 0
+    newton_steps = gd_steps = cauchy_steps = 0
     status, ok, it = "max_iter", False, 0
     J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
     while it < int(o["max_iter"]):
@@ -53,17 +53,26 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
         if newton and free.any():
             H = fgh(w, p)[2]
             HF = H[np.ix_(free, free)]
+            is_newton = True
             try:
                 np.linalg.cholesky(HF)
                 dF = -np.linalg.solve(HF, g[free])
             except np.linalg.LinAlgError:
-                dF = None
+                is_newton = False
+                # ∇²J not positive definite on the free variables: the Cauchy step, the minimiser of
+                # the quadratic model along −g (as newton-compiled), capped at ‖w‖ + 1 — a gradient
+                # step of the right length where the adaptive α would crawl (an obstacle's AL
+                # subproblem is indefinite for many steps)
+                gF = g[free]
+                curv = float(gF @ HF @ gF)
+                cap = (1.0 + np.linalg.norm(w)) / max(np.linalg.norm(gF), 1e-300)
+                dF = -(min(float(gF @ gF) / curv, cap) if curv > 0 else cap) * gF
             if dF is not None:
                 d = np.zeros_like(w)
                 d[free] = dF
                 d[act] = -pg[act]
                 act_stationary = float(np.max(np.abs(pg[act]), initial=0.0)) <= o["gtol"]
-                if act_stationary and (np.linalg.norm(dF) <= o["xtol"] * (1 + np.linalg.norm(w))
+                if is_newton and act_stationary and (np.linalg.norm(dF) <= o["xtol"] * (1 + np.linalg.norm(w))
                                        or 0.5 * float(g[free] @ -dF) <= o["decrement_tol"] * max(abs(J), 1.0)):
                     status, ok = "converged", True
                     break
@@ -73,7 +82,8 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
                     Jn, gn = fg(wt, p)
                     if float(Jn[0]) <= J + o["armijo"] * float(g @ (wt - w)):
                         w, J, g = wt, float(Jn[0]), gn.copy()
-                        newton_steps += 1
+                        newton_steps += is_newton
+                        cauchy_steps += not is_newton
                         break
                     step *= 0.5
                 else:
@@ -89,7 +99,7 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
             alpha = max(alpha / (1.2 if newton else 2.0), floor)
         gd_steps += 1
     return {"w": w, "J": J, "converged": ok, "status": status, "iterations": it,
-            "newton_steps": newton_steps, "gradient_steps": gd_steps}
+            "newton_steps": newton_steps, "gradient_steps": gd_steps + cauchy_steps}
 
 
 def run_bounded(solver, nlp: NLP, w0, p, newton: bool) -> SolveResult:

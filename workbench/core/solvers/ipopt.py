@@ -10,13 +10,36 @@ from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer, fin
 
 
 def solver_stats(solver: ca.Function) -> dict:
-    """nlpsol stats, or a record of why there are none: CasADi's Sqpmethod.stats() has been seen
-    to raise ("basic_string: construction from null") after some QP failures; the result is then
-    reported as not certified instead of crashing a comparison or a closed loop."""
+    """nlpsol stats, or a record of why there are none: CasADi 3.8's Sqpmethod.stats() raises
+    ("basic_string: construction from null is not valid") when the solve ended without a return
+    status, which happens when a QP subproblem or the Hessian convexification failed. The result
+    is then reported as not certified — status "stats_unavailable (…)", a message saying what went
+    wrong — instead of crashing a comparison or a closed loop."""
     try:
         return solver.stats()
     except RuntimeError as exc:
-        return {"success": False, "return_status": f"stats_unavailable ({str(exc).splitlines()[-1].strip()})"}
+        last = str(exc).splitlines()[-1].strip()
+        return {"success": False, "return_status": f"stats_unavailable ({last})",
+                "message": (f"stats_unavailable ({last}): CasADi's {solver.class_name()} ended without a return status "
+                            f"— a QP subproblem or the Hessian convexification failed; the iteration count is unknown")}
+
+
+def call_solver(solver: ca.Function, **args) -> tuple[dict | None, dict]:
+    """(solution, stats) of one nlpsol call; a solver that raises (an OSQP assertion on a QP that is
+    not quasi-definite, an HPIPM structure error) gives (None, stats saying so) instead of an
+    exception, so the method fails honestly with that status."""
+    try:
+        sol = solver(**args)
+    except RuntimeError as exc:
+        last = str(exc).strip().splitlines()[-1].strip()
+        return None, {"success": False, "return_status": f"solver_error ({last})",
+                      "message": f"solver_error: {solver.class_name()} raised: {last}"}
+    return sol, solver_stats(solver)
+
+
+def no_status(stats: dict) -> bool:
+    """The solve ended without a status of its own (stats missing, or the solver raised)."""
+    return str(stats.get("return_status", "")).startswith(("stats_unavailable", "solver_error"))
 
 
 def nlpsol_problem(nlp: NLP) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -30,14 +53,15 @@ def nlpsol_problem(nlp: NLP) -> tuple[dict, np.ndarray, np.ndarray]:
     return {"x": nlp.w, "p": nlp.p, "f": nlp.f, "g": g}, lbg, ubg
 
 
-def nlpsol_stats_result(nlp: NLP, name: str, sol: dict, stats: dict, w0, p, wall: float) -> SolveResult:
-    w = np.asarray(sol["x"]).reshape(-1)
+def nlpsol_stats_result(nlp: NLP, name: str, sol: dict | None, stats: dict, w0, p, wall: float) -> SolveResult:
+    """The SolveResult of an nlpsol call (``sol`` None: the solver raised; w0 is reported)."""
+    w = np.asarray(sol["x"]).reshape(-1) if sol is not None else np.asarray(w0, float).reshape(-1)
     status = str(stats.get("return_status", "unknown"))
-    # a missing status (stats_unavailable, unknown) is never a success
-    ok = bool(stats.get("success", False)) and not status.startswith(("stats_unavailable", "unknown"))
-    return finish(nlp, name, w, p, success=ok, status=status, message=status,
+    # a missing status (stats_unavailable, solver_error, unknown) is never a success
+    ok = bool(stats.get("success", False)) and not (no_status(stats) or status.startswith("unknown"))
+    return finish(nlp, name, w, p, success=ok, status=status, message=str(stats.get("message", status)),
                   iterations=int(stats.get("iter_count", 0)), wall_time=wall,
-                  solver_time=float(stats.get("t_wall_total", wall)), cost=float(sol["f"]))
+                  solver_time=float(stats.get("t_wall_total", wall)), cost=None if sol is None else float(sol["f"]))
 
 
 @SOLVERS.register("ipopt")
@@ -81,5 +105,5 @@ class Ipopt(Solver):
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         with Timer() as t:
-            sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
-        return nlpsol_stats_result(nlp, self.name, sol, solver_stats(self._solver), w0, p, t.elapsed)
+            sol, stats = call_solver(self._solver, x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
+        return nlpsol_stats_result(nlp, self.name, sol, stats, w0, p, t.elapsed)

@@ -47,6 +47,23 @@ it), but stationarity is judged by r_true above (``check_every`` iterations, eve
 default), so a single-constraint run stops, and is reported successful, exactly when its point is
 feasible and stationary for the true constraints.
 
+Bounds and folded inequalities
+------------------------------
+A box lbw ≤ w ≤ ubw on the single reduction (the control bounds the single-constraint
+formulation keeps; the sequential version with one column per defect does not take one) is held by
+projection, as in Rosen's gradient projection: a variable on its bound whose reduced gradient
+points outwards is *fixed* — its Gram–Schmidt rows and its gradient entry are zeroed, so the
+reduced gradient is that of the free variables — every step and every Newton–Raphson correction
+moves the free variables only and is clipped to the box. Inequality rows c_j ≤ 0 folded into G
+(``NLP.folded_inequalities``) are enforced through G alone. Stationarity is then judged on the
+true KKT conditions: with the defects d, the rows c that are active (c_j ≥ −10·tol) and μ ≥ 0,
+
+    z = ∇f + J_dᵀλ + J_cᵀμ,   (λ, μ) = argmin ‖z_F‖ over the free variables F (μ ≥ 0),
+
+and the residual is z on F, min(z_i, 0) on variables at a lower bound, max(z_i, 0) at an upper
+one; success needs its norm ≤ gtol and the true violation (defects, c⁺, bounds) ≤ the feasibility
+tolerance. Without a box and folded rows none of this runs and the iteration is unchanged.
+
 ``preset="table-2.1"`` runs the thesis' settings (a₁ = 0.5, a₂ = 1e-3, ε = 1e-2, Table 2.1)
 without the polish: the thesis' algorithm as published, with the honest test deciding success;
 the result says so in ``extra["preset"]``.
@@ -85,6 +102,12 @@ def gram_schmidt_reduce(columns: np.ndarray, last: np.ndarray, skip: float = 1e-
 
 
 PRESETS = {"table-2.1": {"a1": 0.5, "a2": 1e-3, "eps": 1e-2, "polish": False}}
+#: The defaults on a horizon problem (:meth:`ReducedGradient.defaults_for`): Table 2.1's ε = 1e-2
+#: on G leaves defects of ≈ 0.1 and its 20000 fixed a₂ = 1e-3 steps take minutes per RHC step, so
+#: a horizon NLP gets a tight projection, the adaptive step of §3.4 and 300 iterations (the
+#: settings the Furuta comparison uses).
+HORIZON_DEFAULTS = {"a1": 0.5, "eps": 1e-10, "a2": 1e-6, "adaptive_step": True, "a2_min": 1e-12, "a2_max": 1e-3,
+                    "max_iter": 300}
 
 
 @SOLVERS.register("reduced-gradient")
@@ -107,11 +130,21 @@ class ReducedGradient(Solver):
             raise ValueError(f"check_every: must be a positive integer, got {self.opts['check_every']!r}")
 
     @classmethod
+    def defaults_for(cls, nlp: NLP) -> dict:
+        return dict(HORIZON_DEFAULTS) if nlp.is_horizon else {}
+
+    @classmethod
+    def make(cls, nlp: NLP, **options) -> "ReducedGradient":
+        """A preset is the thesis' settings as a whole: it replaces the horizon defaults."""
+        return cls(**options) if options.get("preset") is not None else super().make(nlp, **options)
+
+    @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         if nlp.n_g == 0:
             return False, "needs equality constraints (constrained or single-constraint formulation)"
-        if nlp.has_bounds or nlp.n_h:
-            return False, ("handles equality constraints only (no bounds, no path constraints): use the constrained "
+        if nlp.n_h or (nlp.has_bounds and not nlp.folded_constraint):
+            return False, ("handles equality constraints only, and bounds on the single reduction (no inequality "
+                           "rows; the single-constraint formulation folds them into G): use the constrained "
                            "formulation with ipopt/sqp-osqp, or the embedded one with a Newton-family solver")
         return True, ""
 
@@ -120,11 +153,69 @@ class ReducedGradient(Solver):
             grad = ca.gradient(nlp.f, nlp.w)
             jac = ca.jacobian(nlp.g, nlp.w)
             d = nlp.defects(nlp.w, nlp.p)
+            c = nlp.folded_inequalities(nlp.w, nlp.p) if nlp.folded_inequalities is not None else ca.SX(0, 1)
             jit = bool(self.opts["jit"])  # compiled and disk-cached (workbench.core.compile)
             return (BufferedFunction(compiled_if(ca.Function("f_grad", [nlp.w, nlp.p], [nlp.f, grad]), jit)),
                     BufferedFunction(compiled_if(ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, jac]), jit)),
-                    BufferedFunction(compiled_if(ca.Function("d_jac", [nlp.w, nlp.p], [d, ca.jacobian(d, nlp.w)]), jit)))
-        self._fg, self._gj, self._dj = nlp.function(f"reduced-gradient:jit={self.opts['jit']}", build)
+                    BufferedFunction(compiled_if(ca.Function("d_jac", [nlp.w, nlp.p], [d, ca.jacobian(d, nlp.w)]), jit)),
+                    BufferedFunction(compiled_if(ca.Function("c_jac", [nlp.w, nlp.p], [c, ca.jacobian(c, nlp.w)]), jit)))
+        self._fg, self._gj, self._dj, self._cj = nlp.function(f"reduced-gradient:jit={self.opts['jit']}", build)
+        self._lb, self._ub = np.asarray(nlp.lbw, float), np.asarray(nlp.ubw, float)
+        self._boxed = bool(nlp.has_bounds)
+        self._folded_rows = nlp.folded_inequalities is not None
+        self._free = np.ones(nlp.n_w, bool)
+
+    def _clip(self, w: np.ndarray) -> np.ndarray:
+        return np.minimum(np.maximum(w, self._lb), self._ub) if self._boxed else w
+
+    def _pushing_out(self, w: np.ndarray, step: np.ndarray) -> np.ndarray:
+        """Variables on a bound that ``step`` would move outwards (the ones to fix)."""
+        if not self._boxed:
+            return np.zeros(w.size, bool)
+        eps = 1e-12 * np.maximum(1.0, np.abs(w))
+        return ((w <= self._lb + eps) & (step < 0)) | ((w >= self._ub - eps) & (step > 0))
+
+    def _residuals(self, w, p, tol):
+        """The true residual vector [d; c⁺] and its Jacobian (c rows only where violated) and
+        max|·| — what the polish drives to zero."""
+        d, Jd = self._dj(w, p)
+        d, Jd = d.reshape(-1).copy(), Jd.reshape(d.size, -1).copy()
+        if self._folded_rows:
+            c, Jc = self._cj(w, p)
+            c, Jc = c.reshape(-1).copy(), Jc.reshape(c.size, -1).copy()
+            viol = c > 0
+            d, Jd = np.concatenate([d, c[viol]]), np.vstack([Jd, Jc[viol]])
+        return d, Jd, float(np.max(np.abs(d), initial=0.0))
+
+    def _bounded_true_state(self, w, p, gf, tol) -> tuple[float, float]:
+        """(KKT residual norm, true violation) with bounds and folded rows (module docstring); the
+        residual only where the point is feasible (∞ otherwise: nothing to certify there)."""
+        d, Jd = self._dj(w, p)
+        d, Jd = d.reshape(-1).copy(), Jd.reshape(d.size, -1).copy()
+        viol = float(np.max(np.abs(d), initial=0.0))
+        A, lo = Jd, np.full(d.size, -np.inf)
+        if self._folded_rows:
+            c, Jc = self._cj(w, p)
+            c, Jc = c.reshape(-1).copy(), Jc.reshape(c.size, -1).copy()
+            viol = max(viol, float(np.max(c, initial=0.0)))
+            act = c >= -10 * tol
+            A, lo = np.vstack([Jd, Jc[act]]), np.concatenate([lo, np.zeros(int(act.sum()))])
+        if self._boxed:
+            viol = max(viol, float(np.max(np.maximum(self._lb - w, w - self._ub), initial=0.0)))
+        if viol > tol:
+            return float("inf"), viol
+        at_lo = self._boxed & (w <= self._lb + 1e-12 * np.maximum(1.0, np.abs(w)))
+        at_hi = self._boxed & (w >= self._ub - 1e-12 * np.maximum(1.0, np.abs(w)))
+        free = ~(at_lo | at_hi)
+        mult = np.zeros(A.shape[0])
+        if A.shape[0] and free.any():
+            mult = np.linalg.lstsq(A[:, free].T, -gf[free], rcond=None)[0]
+            if np.any(mult < lo):  # an active row pulls the wrong way: the sign-constrained fit
+                from scipy.optimize import lsq_linear
+                mult = lsq_linear(A[:, free].T, -gf[free], bounds=(lo, np.full(lo.size, np.inf))).x
+        z = gf + A.T @ mult
+        res = np.where(free, z, np.where(at_lo, np.minimum(z, 0.0), np.maximum(z, 0.0)))
+        return float(np.linalg.norm(res)), viol
 
     def _true_state(self, w, p, gf) -> tuple[float, float]:
         """(‖r_true‖, max|d|): the reduced gradient of all true constraints, and the violation."""
@@ -134,13 +225,18 @@ class ReducedGradient(Solver):
         return float(np.linalg.norm(gf - Jd.T @ lam)), float(np.max(np.abs(d), initial=0.0))
 
     def _polish(self, w, p, tol) -> tuple[np.ndarray, int]:
-        """Least-squares Newton on the true defects: w ← w − J_d⁺ d until max|d| ≤ tol."""
+        """Least-squares Newton on the true residuals (defects, violated folded rows): w ← w − J⁺ r
+        on the free variables, clipped to the box, until max|r| ≤ tol."""
         for k in range(int(self.opts["polish_steps"])):
-            d, Jd = self._dj(w, p)
-            d = d.reshape(-1).copy()
-            if float(np.max(np.abs(d), initial=0.0)) <= tol:
+            r, J, worst = self._residuals(w, p, tol)
+            if worst <= tol:
                 return w, k
-            w = w - np.linalg.lstsq(Jd.reshape(d.size, -1), d, rcond=None)[0]
+            J = J * self._free[None, :] if self._boxed else J
+            step = -np.linalg.lstsq(J, r, rcond=None)[0]
+            fixed = self._pushing_out(w, step)
+            if fixed.any():
+                step = -np.linalg.lstsq(J * ~fixed[None, :], r, rcond=None)[0]
+            w = self._clip(w + step)
         return w, int(self.opts["polish_steps"])
 
     def _measure(self, c: np.ndarray, single: bool) -> float:
@@ -153,21 +249,28 @@ class ReducedGradient(Solver):
         a1, eps = self.opts["a1"], self.opts["eps"]
         if getattr(self, "_tight", None) is not None:
             w, k = self._polish(w, p, self._tight)
-            d = self._dj(w, p)[0]
-            return w, k, float(np.max(np.abs(d), initial=0.0)) <= self._tight
+            return w, k, self._residuals(w, p, self._tight)[2] <= self._tight
         steps = 0
         while steps < budget:
             c, J = self._gj(w, p)
             if self._measure(c, single) <= eps:
                 return w, steps, True
-            if single:
-                gn = J.reshape(-1)
-                nn = gn @ gn
-                if nn == 0 or not np.isfinite(nn):
-                    return w, steps, False
-                w = w - a1 * c[0] * gn / nn
-            else:
-                w = w - a1 * np.linalg.lstsq(J, c, rcond=None)[0]
+            if self._boxed:  # move the free variables only, never across a bound
+                J = J * self._free[None, :] if J.ndim == 2 else J * self._free
+            for _ in range(2):  # the second pass without the variables the first would push out
+                if single:
+                    gn = J.reshape(-1)
+                    nn = gn @ gn
+                    if nn == 0 or not np.isfinite(nn):
+                        return w, steps, False
+                    step = -a1 * c[0] * gn / nn
+                else:
+                    step = -a1 * np.linalg.lstsq(J, c, rcond=None)[0]
+                fixed = self._pushing_out(w, step)
+                if not fixed.any():
+                    break
+                J = J * ~fixed if single and J.ndim == 1 else J.reshape(-1, w.size) * ~fixed[None, :]
+            w = self._clip(w + step)
             steps += 1
         c, _ = self._gj(w, p)
         return w, steps, self._measure(c, single) <= eps
@@ -180,7 +283,9 @@ class ReducedGradient(Solver):
         self._tight = None
         polished, true_rn, true_viol = 0, float("nan"), float("nan")
         t0 = time.perf_counter()
-        w, nr_steps, ok_proj = self._project(w0.copy(), p, single, int(o["max_corrections"]))
+        bounded_kkt = self._boxed or self._folded_rows  # the true test of the module docstring
+        self._free = np.ones(nlp.n_w, bool)
+        w, nr_steps, ok_proj = self._project(self._clip(w0.copy()), p, single, int(o["max_corrections"]))
         f_after_projection = float(self._fg(w, p)[0][0])
         a2 = float(o["a2"])
         status, ok = "max_iter", False
@@ -196,6 +301,10 @@ class ReducedGradient(Solver):
                 c, J = self._gj(w, p)
                 cols = J.reshape(nlp.n_g, -1).T  # n × K (or n × 1)
                 r = gram_schmidt_reduce(cols, -gf)
+                if self._boxed:  # fix the variables on a bound that r pushes out, reduce over the others
+                    self._free = ~self._pushing_out(w, r)
+                    if not self._free.all():
+                        r = gram_schmidt_reduce(cols * self._free[:, None], -gf.reshape(-1) * self._free)
                 rn = float(np.linalg.norm(r))
                 t_red = time.perf_counter() - ti
                 hist["cost"].append(float(f[0]))
@@ -204,9 +313,12 @@ class ReducedGradient(Solver):
                 if not np.isfinite(rn):
                     status = "non_finite"
                     break
-                if rn <= o["gtol"] or (single and it % int(o["check_every"]) == 0):
+                if rn <= o["gtol"] or ((single or bounded_kkt) and it % int(o["check_every"]) == 0):
                     gfv = gf.reshape(-1).copy()
-                    true_rn, true_viol = self._true_state(w, p, gfv) if single else (rn, float(np.max(np.abs(c))))
+                    if bounded_kkt:
+                        true_rn, true_viol = self._bounded_true_state(w, p, gfv, tol)
+                    else:
+                        true_rn, true_viol = self._true_state(w, p, gfv) if single else (rn, float(np.max(np.abs(c))))
                     if true_rn <= o["gtol"] and true_viol <= tol:
                         status, ok = "converged", True
                         break

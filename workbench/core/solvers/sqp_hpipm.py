@@ -10,12 +10,10 @@ Measured on Furuta HL = 25: with "regularize" instead, SQP crawled (‖d‖ ≈ 
 """
 from __future__ import annotations
 
-import numpy as np
-
 from workbench.core.compile import compiled_nlpsol
 from workbench.core.formulations.base import NLP
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer
-from workbench.core.solvers.ipopt import solver_stats
+from workbench.core.solvers.ipopt import call_solver
 from workbench.core.solvers.stage_order import certified_result, needs_stages, stage_ordered
 
 
@@ -55,7 +53,6 @@ class SqpHpipm(Solver):
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         so = self._so
-        zeros = np.zeros(nlp.n_g)
         with Timer() as t:
-            sol = self._solver(x0=so.to_z(w0), p=p, lbx=so.lbz, ubx=so.ubz, lbg=zeros, ubg=zeros)
-        return certified_result(nlp, self.name, so, sol, solver_stats(self._solver), p, t.elapsed)
+            sol, stats = call_solver(self._solver, x0=so.to_z(w0), p=p, lbx=so.lbz, ubx=so.ubz, lbg=so.lbg, ubg=so.ubg)
+        return certified_result(nlp, self.name, so, sol, stats, p, t.elapsed, w0)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from workbench.core.formulations.base import NLP
 from workbench.core.compile import compiled_nlpsol
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer
-from workbench.core.solvers.ipopt import nlpsol_problem, nlpsol_stats_result, solver_stats
+from workbench.core.solvers.ipopt import call_solver, nlpsol_problem, nlpsol_stats_result, no_status
 
 
 @SOLVERS.register("sqp-osqp")
@@ -29,13 +29,18 @@ class SqpOsqp(Solver):
 
     CasADi 3.8.2's convexification can end a solve without a status (``stats()`` raises
     "basic_string: construction from null", seen after the first iteration on the torque-limited
-    two-link arm, problems/examples/two_link.py, with eigen-reflect and eigen-clip alike). With
-    ``fallback`` (default) such a solve is repeated once from the same start without
-    convexification — the line search stays — and the result says so (``extra["fallback"]``);
-    its own status then decides, and a second missing status is a failure.
+    two-link arm, problems/examples/two_link.py, on the stirred-tank reactor and on the hanging
+    chain, with eigen-reflect and eigen-clip alike). With ``fallback`` (default) such a solve is
+    repeated once from the same start without convexification — the line search stays — and the
+    result says so (``extra["fallback"]``); its own status then decides. Where OSQP then raises on
+    an indefinite QP ("not quasidefinite") or the status is missing again, the solve fails with
+    that status (``solver_error (…)``, ``stats_unavailable (…)``), never an exception. (A third
+    attempt with ``"regularize"`` was measured: on the chain it crawled through 200 iterations in
+    219 s to a point 6e-6 off the optimum, uncertified — so there is none.) ``max_iter`` is 50: where
+    exact-Hessian SQP has not converged by then it is crawling, and stops with that status.
     """
 
-    options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "osqp_eps": 1e-10, "osqp_max_iter": 20000,
+    options = {"max_iter": 50, "tol_pr": 1e-8, "tol_du": 1e-8, "osqp_eps": 1e-10, "osqp_max_iter": 20000,
                "convexify": "eigen-reflect", "max_iter_ls": 20, "fallback": True, "jit": False}
 
     def __init__(self, **options) -> None:
@@ -72,24 +77,30 @@ class SqpOsqp(Solver):
             return compiled_nlpsol("sqp_osqp_solver", "sqpmethod", prob, opts, jit=bool(o["jit"])), lbg, ubg
         key = f"sqp:{sorted(self.opts.items(), key=lambda kv: kv[0])}"
         self._solver, self._lbg, self._ubg = nlp.function(key, lambda: build(self.opts["convexify"]))
-        # the fallback solver is built on its first use only (outside the timed calls)
-        self._plain = None
-        if self.opts["convexify"] and self.opts["fallback"]:
-            self._plain = lambda: nlp.function(key + ":plain", lambda: build(None))[0]
+        # the fallback solvers are built on their first use only (outside the timed calls)
+        self._fallbacks = []
+        if self.opts["fallback"]:
+            for conv in (None,):
+                if conv != self.opts["convexify"]:
+                    self._fallbacks.append((conv, lambda conv=conv: nlp.function(f"{key}:{conv}", lambda: build(conv))[0]))
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
+        args = dict(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
         with Timer() as t:
-            sol = self._solver(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
-        stats = solver_stats(self._solver)
-        extra_time, fallback = 0.0, None
-        if self._plain is not None and str(stats.get("return_status", "")).startswith("stats_unavailable"):
-            plain = self._plain()
+            sol, stats = call_solver(self._solver, **args)
+        wall, tried = t.elapsed, []
+        for conv, make in self._fallbacks:
+            if not no_status(stats):
+                break
+            tried.append(f"{stats['return_status']} with convexify={self.opts['convexify'] if not tried else last}")
+            last = conv or "none"
+            solver = make()
             with Timer() as t2:
-                sol = plain(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
-            stats, extra_time = solver_stats(plain), t2.elapsed
-            fallback = "repeated without convexification after a missing status"
-            stats = {**stats, "t_wall_total": stats.get("t_wall_total", extra_time) + t.elapsed}
-        res = nlpsol_stats_result(nlp, self.name, sol, stats, w0, p, t.elapsed + extra_time)
-        if fallback:
-            res.extra["fallback"] = fallback
+                sol, stats = call_solver(solver, **args)
+            wall += t2.elapsed
+            stats = {**stats, "t_wall_total": stats.get("t_wall_total", t2.elapsed) + t.elapsed}
+        res = nlpsol_stats_result(nlp, self.name, sol, stats, w0, p, wall)
+        if tried:
+            res.extra["fallback"] = f"repeated with convexify={last} after: " + "; ".join(tried)
+            res.message = f"{res.message} (convexify={last}, after {'; '.join(tried)})"
         return res
