@@ -1,26 +1,28 @@
-"""Problems and what they offer: scenarios and methods (for ``compare``), experiments and
-studies (registered by the problem modules, see :mod:`workbench.experiments.experiment`).
+"""Problems and what they offer: scenarios and methods (for ``compare``), experiments, studies
+and identifiable models — and the one loader that reads them from a problem module.
 
-A problem file is a module defining ``PROBLEM = ProblemDefinition(...)``. The built-ins are the
-modules of :mod:`workbench_problems` (sub-packages included); any path to a ``.py`` file works
-the same way, and such a file may import the modules beside it.
+A problem file is a module defining ``PROBLEM = ProblemDefinition(...)`` and/or declaring
+``EXPERIMENTS = [...]``, ``STUDIES = [...]``, ``IDENTIFIABLES = [...]`` (see
+:mod:`workbench.experiments.experiment`). The built-ins are the modules of
+:mod:`workbench_problems` (the top-level folder ``problems/``, sub-packages included), walked
+once by :func:`load_builtins`; any path to a ``.py`` file is loaded by :func:`load_problem`, and
+such a file may import the modules beside it. Both go through :func:`register_declarations`.
 """
 from __future__ import annotations
 
 import hashlib
-import importlib
 import importlib.util
 import os
-import pkgutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 from workbench.core.registry import Registry
+from workbench.experiments.experiment import EXPERIMENTS, IDENTIFIABLE, STUDIES
 
-__all__ = ["Method", "Scenario", "ProblemDefinition", "PROBLEMS", "load_problem", "list_problems",
-           "load_builtins", "find_experiment", "all_experiments"]
+__all__ = ["Method", "Scenario", "ProblemDefinition", "PROBLEMS", "DECLARATIONS", "load_problem", "list_problems",
+           "load_builtins", "register_declarations", "find_experiment", "all_experiments"]
 
 
 @dataclass(frozen=True)
@@ -81,27 +83,51 @@ class ProblemDefinition:
         return self.scenarios[name]
 
 
-PROBLEMS: Registry[ProblemDefinition] = Registry("problem")
-_MODULE_NAMES: dict[str, str] = {}  # short module name ("first_order") → problem name
-_LOADED = False
+def _admit_problem(problem: Any) -> None:
+    if not isinstance(problem, ProblemDefinition):
+        raise TypeError(f"PROBLEM must be a ProblemDefinition, got {type(problem).__name__}")
+
+
+#: The built-in problems: the ``PROBLEM`` of each module of :mod:`workbench_problems`, read on the
+#: first lookup. A user's problem file is loaded by :func:`load_problem`, not added here.
+PROBLEMS: Registry[ProblemDefinition] = Registry("problem", home="workbench_problems", declared="PROBLEM",
+                                                 single=True, admit=_admit_problem)
+#: the registries a problem module declares into besides PROBLEMS (its EXPERIMENTS, STUDIES, IDENTIFIABLES)
+DECLARATIONS = (EXPERIMENTS, STUDIES, IDENTIFIABLE)
+
+
+def register_declarations(module: Any, where: str | None = None) -> ProblemDefinition | None:
+    """Register what a problem module declares and return its ``PROBLEM`` (None if it has none).
+
+    The one loader: every registry reads the module with :meth:`~workbench.core.registry.Registry.read`,
+    the call its discovery of the built-ins makes for each module of its home — ``EXPERIMENTS``,
+    ``STUDIES``, ``IDENTIFIABLES`` (lists), each item registered once (an item the module
+    registered itself with ``register_experiment(...)``, the equivalent spelling, is not
+    registered again). where: how messages name the module (default: its name). A declaration
+    of the wrong shape, or a name registered twice, is a ValueError naming the module.
+    """
+    where = where or module.__name__
+    problem = getattr(module, "PROBLEM", None)
+    if problem is not None and not isinstance(problem, ProblemDefinition):
+        raise ValueError(f"problem: {where}: PROBLEM must be a ProblemDefinition, got {type(problem).__name__}")
+    for registry in DECLARATIONS:
+        try:
+            registry.read(module, where)
+        except ValueError as exc:
+            raise ValueError(f"problem: {exc}") from None
+    return problem
 
 
 def load_builtins() -> None:
-    """Import every module of :mod:`workbench_problems` once; they register their problems,
-    experiments and studies."""
-    global _LOADED
-    if _LOADED:
-        return
-    _LOADED = True
-    package = importlib.import_module("workbench_problems")
-    for info in sorted(pkgutil.walk_packages(package.__path__, f"{package.__name__}."), key=lambda i: i.name):
-        if info.name.rsplit(".", 1)[-1].startswith("_"):
-            continue
-        module = importlib.import_module(info.name)
-        problem = getattr(module, "PROBLEM", None)
-        if isinstance(problem, ProblemDefinition) and problem.name not in PROBLEMS:
-            PROBLEMS.add(problem.name, problem)
-            _MODULE_NAMES[info.name.rsplit(".", 1)[-1]] = problem.name
+    """Discover the built-ins: every registry a problem module declares into reads every module
+    of :mod:`workbench_problems` (once; later calls do nothing)."""
+    for registry in (PROBLEMS, *DECLARATIONS):
+        registry.discover()
+
+
+def _module_names() -> dict[str, str]:
+    """Short module name ("first_order") → the name of the problem it defines."""
+    return {PROBLEMS.origin(name).rsplit(".", 1)[-1]: name for name in PROBLEMS}
 
 
 def _load_file(path: Path):
@@ -149,12 +175,13 @@ def load_problem(problem: "str | os.PathLike | ProblemDefinition") -> ProblemDef
         if not path.is_file():
             raise ValueError(f"problem: no such file {text!r}")
         module = _load_file(path)
-        definition = getattr(module, "PROBLEM", None)
-        if not isinstance(definition, ProblemDefinition):
+        definition = register_declarations(module, where=text)
+        if definition is None:
             raise ValueError(f"problem: {text!r} does not define PROBLEM = ProblemDefinition(...)")
         return definition
     load_builtins()
-    for candidate in (text, text.replace("_", "-"), _MODULE_NAMES.get(text), _MODULE_NAMES.get(text.replace("-", "_"))):
+    short = _module_names()
+    for candidate in (text, text.replace("_", "-"), short.get(text), short.get(text.replace("-", "_"))):
         if candidate in PROBLEMS:
             return PROBLEMS.get(candidate)
     raise ValueError(f"problem: unknown problem {text!r}; built-in: {', '.join(sorted(PROBLEMS.names()))} "
@@ -168,13 +195,11 @@ def list_problems() -> list[ProblemDefinition]:
 
 def all_experiments() -> dict[str, Any]:
     """Every registered experiment, name → :class:`~workbench.experiments.experiment.Experiment`."""
-    from workbench.experiments.experiment import EXPERIMENTS
     load_builtins()
     return dict(EXPERIMENTS.items())
 
 
 def find_experiment(name: str):
-    from workbench.experiments.experiment import EXPERIMENTS
     load_builtins()
     if not isinstance(name, str) or name not in EXPERIMENTS:
         raise ValueError(f"experiment: unknown experiment {name!r}; known: {', '.join(sorted(EXPERIMENTS.names()))}")
