@@ -150,7 +150,9 @@ def test_sqp_osqp_does_not_diverge_on_small_nonconvex_nlps(make, f_star):
     assert r.cost == pytest.approx(f_star if f_star is not None else ref.cost, rel=1e-8)
     if make is _quartic_on_circle:  # the former default diverged here (objective → −1e46) …
         old = wb.solve(nlp, "sqp-osqp", convexify="eigen-clip", max_iter_ls=3, max_iter=50)
-        assert not old.success and (not np.isfinite(old.cost) or old.cost < -1e6)  # … and says so
+        # … and says so: diverged, or stopped where its QP went unsolved (a QP OSQP cannot solve stops the SQP)
+        assert not old.success and (not np.isfinite(old.cost) or old.cost < -1e6
+                                    or old.status.startswith("solver_error (its QP subproblem was not solved"))
 
 
 def test_a_missing_status_is_a_failure():

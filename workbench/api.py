@@ -62,17 +62,21 @@ def _path(value: Any, what: str) -> Path:
 
 
 def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | None = None,
-            methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: bool | None = True, *,
-            feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None,
-            c_timing: bool = False) -> Result:
+            methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: "bool | str | None" = "auto",
+            *, feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None,
+            c_timing: bool = False, cache_dir: "str | os.PathLike | None" = None) -> Result:
     """Run every applicable formulation × solver of ``problem`` head to head on one scenario.
 
     problem: a built-in name (``"furuta"``), a path to a problem file, or a ProblemDefinition;
     scenario: its name (None: the problem's default); methods: names or 'formulation/solver'
     (None: the problem's list, else every applicable pair); steps: receding-horizon steps to
-    replay (None: the scenario's, 50); jit: JIT-compile every method's functions where a C
-    compiler exists (False: every method in CasADi's virtual machine; None: each method's own
-    solver options decide); feasibility_tol: the violation below which a step counts as
+    replay (None: the scenario's, 50); jit: "auto" (default) compiles a method only where its
+    expected solves make up for its compile time (estimated from its first solve in CasADi's
+    virtual machine; a library already in the compile cache always loads), True every method's
+    functions where a C compiler exists, False none (every method in the virtual machine), None
+    each method's own solver options; cache_dir: where the persistent compile cache lives
+    (default ``$WORKBENCH_CACHE`` or ``~/.cache/ocp-workbench``; the comparison's config and
+    headline name it); feasibility_tol: the violation below which a step counts as
     feasible; progress: a progress bar; out: also save the report folder there; c_timing: also
     export every exportable method as standalone C and report its time per solve measured in C
     (``c_time_median_s``; needs a C compiler).
@@ -90,8 +94,12 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     names = _methods(methods)
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
-    if jit is not None and not isinstance(jit, bool):
-        raise ValueError(f"jit: expected True, False or None, got {jit!r}")
+    if jit is not None and not isinstance(jit, bool) and jit != "auto":
+        raise ValueError(f"jit: expected 'auto', True, False or None, got {jit!r}")
+    if cache_dir is not None:
+        cache_dir = _path(cache_dir, "cache_dir")
+        if cache_dir.exists() and not cache_dir.is_dir():
+            raise ValueError(f"cache_dir: {str(cache_dir)!r} exists and is not a folder")
     if not (isinstance(feasibility_tol, (int, float)) and math.isfinite(feasibility_tol) and feasibility_tol > 0):
         raise ValueError(f"feasibility_tol: must be a finite number > 0, got {feasibility_tol!r}")
     if out is not None:
@@ -104,12 +112,15 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
             raise ValueError(f"c_timing: cannot build C here: {why_not_buildable()}")
         if definition.compare is not None:
             raise ValueError(f"c_timing: problem {definition.name!r} runs a head-to-head of its own, without exportable methods")
-    jit_on = None if jit is None else jit and compiler_available()
-    if definition.compare is not None:
-        result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on, progress=progress)
+    jit_on = jit if jit is None or jit is False else ("auto" if jit == "auto" else True)
+    if jit_on is not None and jit_on is not False and not compiler_available():
+        jit_on = False  # nothing can be compiled here: every method in the virtual machine (the headline says so)
+    if definition.compare is not None:  # a head-to-head of its own (not formulation × solver): on or off
+        result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on is True,
+                                    progress=progress)
     else:
         result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress, jit=jit_on,
-                             feasibility_tol=feasibility_tol, c_timing=c_timing)
+                             feasibility_tol=feasibility_tol, c_timing=c_timing, cache_dir=cache_dir)
     if out is not None:
         result.save(out)
     return result

@@ -12,8 +12,9 @@ def run(args: argparse.Namespace) -> int:
 
     check_paths(args)
     t0 = time.perf_counter()
-    result = compare(args.problem, scenario=args.scenario, methods=args.methods, steps=args.steps, jit=args.jit,
-                     progress=not args.quiet, c_timing=args.c_timing)
+    result = compare(args.problem, scenario=args.scenario, methods=args.methods, steps=args.steps,
+                     jit="auto" if args.jit is None else args.jit, progress=not args.quiet, c_timing=args.c_timing,
+                     cache_dir=args.cache_dir)
     name = f"compare-{result.summary.get('problem', args.problem)}"
     finish(result, args, name)
     print(f"wall time {time.perf_counter() - t0:.1f} s")
@@ -31,8 +32,11 @@ def register(subparsers) -> None:
                    help="comma-separated subset, e.g. embedded/gradient-newton,constrained/ipopt")
     p.add_argument("--steps", type=int, default=None, metavar="N",
                    help="receding-horizon steps to replay (default: the scenario's, 50)")
-    p.add_argument("--jit", action=argparse.BooleanOptionalAction, default=True,
-                   help="JIT-compile every method's CasADi functions where a C compiler exists (default: on)")
+    p.add_argument("--jit", action=argparse.BooleanOptionalAction, default=None,
+                   help="--jit: JIT-compile every method's CasADi functions where a C compiler exists; --no-jit: none "
+                        "(default: auto — compile a method only where its solves pay for the compile time)")
+    p.add_argument("--cache-dir", default=None, metavar="DIR",
+                   help="the persistent compile cache (default: $WORKBENCH_CACHE or ~/.cache/ocp-workbench)")
     p.add_argument("--c-timing", action="store_true",
                    help="also export every exportable method as standalone C and report its time per solve measured "
                         "in C (a t_C column; needs a C compiler and make)")

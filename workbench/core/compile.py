@@ -20,10 +20,18 @@ its output: that is a bug to fix, not something to hide.
 
 Compile time is recorded apart (:data:`COMPILE_LOG`, :class:`CompileInfo`) and is never part
 of a solve.
+
+A *compile budget* (:func:`compile_budget`, per thread) lets a caller compile only where it pays:
+a Function whose library is not cached is compiled only if its estimated compile time — the size
+of its C source over the compiler's measured throughput for those flags (:func:`estimate_compile_time`,
+calibrated on every compile of this machine and kept in the cache folder) — fits in what is left
+of the budget; otherwise it stays in the virtual machine (mode "vm", ``reason`` says why). A
+cached library is always loaded. :func:`cache_location` moves the cache for a block of code.
 """
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import platform
 import shlex
@@ -31,19 +39,22 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import casadi as ca
 
 from workbench.core.io import atomic_write_text
 
 __all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
-           "generate_source", "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol"]
+           "generate_source", "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol", "cache_location",
+           "compile_budget", "estimate_compile_time"]
 
 #: Flags for Functions the workbench compiles by default: fast to build, well optimised.
 DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
@@ -58,8 +69,10 @@ class CompileInfo:
     """How one Function was made executable.
 
     mode: "compiled" (built now), "cached" (loaded from disk), "memory" (already loaded in this
-    process) or "vm" (no compiler: CasADi virtual machine); key: the cache key; path: the
-    shared library; codegen_time / compile_time / load_time [s], never counted in a solve.
+    process) or "vm" (CasADi virtual machine: no compiler, or not worth its compile time under a
+    :func:`compile_budget` — ``reason`` says which); key: the cache key; path: the shared library;
+    codegen_time / compile_time / load_time [s], never counted in a solve; source_bytes: the size
+    of its C source.
     """
 
     name: str
@@ -70,6 +83,8 @@ class CompileInfo:
     codegen_time: float = 0.0
     compile_time: float = 0.0
     load_time: float = 0.0
+    reason: str = ""
+    source_bytes: int = 0
 
     @property
     def total_time(self) -> float:
@@ -81,10 +96,106 @@ COMPILE_LOG: list[CompileInfo] = []
 _LOADED: dict[str, ca.Function] = {}
 
 
+_CACHE_OVERRIDE: list[Path] = []  # innermost cache_location() last (process-wide: builds run in threads)
+_BUDGET = threading.local()  # .remaining [s] of the current thread's compile budget, if any
+
+#: Compiler throughput [bytes of C per second] by flags before this machine has measured its own
+#: (gcc 12, this project's 2-core machine: a 1.9 MB whole solve at -O1 in ≈ 9 s, at -O3 -march=native ≈ 40 s).
+DEFAULT_RATES = {"-O1": 2.0e5, "-O2": 1.0e5, "-O3 -march=native": 5.0e4}
+
+
 def cache_dir() -> Path:
-    """``$WORKBENCH_CACHE`` or ``~/.cache/ocp-workbench`` (created on first use)."""
+    """The compile cache: the innermost :func:`cache_location`, else ``$WORKBENCH_CACHE``, else
+    ``~/.cache/ocp-workbench`` (created on first use)."""
+    if _CACHE_OVERRIDE:
+        return _CACHE_OVERRIDE[-1]
     root = os.environ.get("WORKBENCH_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "ocp-workbench")
     return Path(root)
+
+
+@contextmanager
+def cache_location(path: "str | os.PathLike | None"):
+    """Use ``path`` as the compile cache inside the block (None: leave it where it is)."""
+    if path is None:
+        yield cache_dir()
+        return
+    folder = Path(path).expanduser()
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"cache_dir: {str(folder)!r} exists and is not a folder")
+    _CACHE_OVERRIDE.append(folder)
+    try:
+        yield folder
+    finally:
+        _CACHE_OVERRIDE.remove(folder)
+
+
+@contextmanager
+def compile_budget(seconds: float = float("inf")):
+    """Inside the block (this thread), compile a Function only where its estimated compile time fits
+    in what is left of ``seconds`` (each compile spends its estimate; ∞: every one); cached
+    libraries always load. Yields the list of this thread's :class:`CompileInfo` made inside."""
+    previous = getattr(_BUDGET, "remaining", None), getattr(_BUDGET, "log", None)
+    _BUDGET.remaining, _BUDGET.log = max(0.0, float(seconds)), []
+    try:
+        yield _BUDGET.log
+    finally:
+        _BUDGET.remaining, _BUDGET.log = previous
+
+
+def _log(info: "CompileInfo") -> None:
+    COMPILE_LOG.append(info)
+    if getattr(_BUDGET, "log", None) is not None:
+        _BUDGET.log.append(info)
+
+
+def _rates_file(folder: Path) -> Path:
+    return folder / "compile_rates.json"
+
+
+def _rates(folder: Path) -> dict[str, float]:
+    try:
+        return {**DEFAULT_RATES, **json.loads(_rates_file(folder).read_text())}
+    except (OSError, ValueError):
+        return dict(DEFAULT_RATES)
+
+
+def estimate_compile_time(source_bytes: int, flags: Sequence[str], cache: "str | os.PathLike | None" = None) -> float:
+    """Seconds the compiler is expected to take for ``source_bytes`` of C with ``flags``: the size over
+    this machine's measured throughput for those flags (the slowest known rate for unknown flags)."""
+    rates = _rates(Path(cache) if cache is not None else cache_dir())
+    rate = rates.get(" ".join(flags), min(rates.values()))
+    return source_bytes / rate
+
+
+def _record_rate(folder: Path, flags: tuple[str, ...], source_bytes: int, seconds: float) -> None:
+    """Fold one measured compile into the throughput of ``flags`` (a running mean, rounded; sources
+    under 20 kB say more about process start-up than throughput and are left out)."""
+    if source_bytes < 20_000 or seconds <= 0:
+        return
+    key, rates = " ".join(flags), _rates(folder)
+    rates[key] = round(0.5 * rates.get(key, source_bytes / seconds) + 0.5 * source_bytes / seconds)
+    try:
+        atomic_write_text(_rates_file(folder), json.dumps(rates, indent=1))
+    except OSError:  # a read-only cache still compiles; it just does not learn
+        pass
+
+
+#: C source bytes per byte of a Function's serialization (measured: 0.24 for the chain's Riccati
+#: whole solve, 0.27 for its dense Newton one) — the size estimate made before any code is generated
+C_PER_SERIALIZED = 0.26
+
+
+def _over_budget(name: str, est_bytes: float, flags: tuple[str, ...], folder: Path) -> str:
+    """Why a Function is not worth compiling under the thread's budget ("" when it is, or no budget)."""
+    remaining = getattr(_BUDGET, "remaining", None)
+    if remaining is None:
+        return ""
+    estimate = estimate_compile_time(int(est_bytes), flags, folder)
+    if estimate > remaining:
+        return (f"≈ {est_bytes / 1e6:.2g} MB of C, an estimated {estimate:.1f} s to compile with {' '.join(flags)}, "
+                f"more than the {remaining:.1f} s its solves would save")
+    _BUDGET.remaining = remaining - estimate
+    return ""
 
 
 def find_compiler() -> str | None:
@@ -128,19 +239,34 @@ def generate_source(fn: ca.Function) -> str:
     return cg.dump()
 
 
-def _library(name: str, source: str, cc: str, flags: tuple[str, ...], cache) -> tuple[Path, str, str, float]:
-    """The shared library of C ``source`` in the cache: (path, key, mode, compile time); compiles
-    it (atomically) unless a library with the same key is there. The key hashes the source, the
-    compiler and its version, the flags, the CasADi version and the machine."""
+def _key(name: str, identity: str, cc: str, flags: tuple[str, ...]) -> str:
+    """The cache key: a hash of the Function's identity (its serialization: the expression, its
+    sparsity and its name), the compiler and its version, the flags, the CasADi version and the
+    machine — so any change of the Function changes the key, and no code is generated to find it."""
     machine = platform.machine() + (f"|{platform.node()}" if any("native" in f for f in flags) else "")
-    ident = "\n".join([source, cc, _compiler_version(cc), " ".join(flags), ca.__version__, machine])
-    key = f"{name}-{hashlib.sha256(ident.encode()).hexdigest()[:24]}"
+    ident = "\n".join([identity, cc, _compiler_version(cc), " ".join(flags), ca.__version__, machine])
+    return f"{name}-{hashlib.sha256(ident.encode()).hexdigest()[:24]}"
+
+
+def _library(name: str, identity: str, est_bytes: float, make_source: Callable[[], str], cc: str,
+             flags: tuple[str, ...], cache) -> tuple[Path, str, str, float, float, int]:
+    """The shared library of a Function in the cache: (path, key, mode, compile time, codegen time,
+    source bytes). Loads it where the key is there ("memory": already in this process, "cached"); else —
+    unless a :func:`compile_budget` its estimated compile time exceeds (mode "vm: <reason>", no code
+    generated) — generates the C (``make_source``) and compiles it atomically ("compiled")."""
+    key = _key(name, identity, cc, flags)
     folder = Path(cache) if cache is not None else cache_dir()
     lib = folder / f"{key}.so"
     if str(lib) in _LOADED:
-        return lib, key, "memory", 0.0
+        return lib, key, "memory", 0.0, 0.0, 0
     if lib.exists():
-        return lib, key, "cached", 0.0
+        return lib, key, "cached", 0.0, 0.0, 0
+    reason = _over_budget(name, est_bytes, flags, folder)
+    if reason:
+        return lib, key, f"vm: {reason}", 0.0, 0.0, 0
+    t0 = time.perf_counter()
+    source = make_source()
+    codegen_time = time.perf_counter() - t0
     folder.mkdir(parents=True, exist_ok=True)
     c_file = folder / f"{key}.c"
     atomic_write_text(c_file, source)
@@ -148,8 +274,9 @@ def _library(name: str, source: str, cc: str, flags: tuple[str, ...], cache) -> 
     os.close(fd)
     cmd = [*shlex.split(cc), *flags, "-fPIC", "-shared", str(c_file), "-o", tmp, "-lm"]
     if len(source) > 1_000_000:  # say why nothing happens for a while (once: then it is cached)
-        print(f"compiling {name} ({len(source) / 1e6:.1f} MB of C, {' '.join(flags)}); cached afterwards in "
-              f"{folder}", file=sys.stderr, flush=True)
+        print(f"compiling {name} ({len(source) / 1e6:.1f} MB of C, {' '.join(flags)}, an estimated "
+              f"{estimate_compile_time(len(source), flags, folder):.0f} s); cached afterwards in {folder}",
+              file=sys.stderr, flush=True)
     t1 = time.perf_counter()
     try:
         out = subprocess.run(cmd, capture_output=True, text=True)
@@ -159,7 +286,9 @@ def _library(name: str, source: str, cc: str, flags: tuple[str, ...], cache) -> 
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
-    return lib, key, "compiled", time.perf_counter() - t1
+    elapsed = time.perf_counter() - t1
+    _record_rate(folder, flags, len(source), elapsed)
+    return lib, key, "compiled", elapsed, codegen_time, len(source)
 
 
 def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
@@ -167,7 +296,8 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
     """Compile ``fn`` (cached on disk) and return ``(compiled Function, CompileInfo)``.
 
     flags: compiler flags, e.g. ``("-O3", "-march=native")``; cache: the cache folder (default
-    :func:`cache_dir`). Without a C compiler ``fn`` itself is returned with mode "vm" and a warning.
+    :func:`cache_dir`). Without a C compiler — or under a :func:`compile_budget` it does not fit —
+    ``fn`` itself is returned with mode "vm" (a warning where there is no compiler).
     """
     if not isinstance(fn, ca.Function):
         raise ValueError(f"fn: expected a casadi.Function, got {type(fn).__name__}")
@@ -177,23 +307,29 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = DEFAULT_FLAGS,
     if cc is None:
         warnings.warn(f"no C compiler found (set $CC or install gcc/clang): CasADi Function {name!r} "
                       "runs in the virtual machine, uncompiled", RuntimeWarning, stacklevel=2)
-        info = CompileInfo(name, "vm", flags=flags)
-        COMPILE_LOG.append(info)
+        info = CompileInfo(name, "vm", flags=flags, reason="no C compiler")
+        _log(info)
         return fn, info
     t0 = time.perf_counter()
-    source = generate_source(fn)
-    codegen_time = time.perf_counter() - t0
-    lib, key, mode, compile_time = _library(name, source, cc, flags, cache)
+    identity = fn.serialize()
+    key_time = time.perf_counter() - t0
+    lib, key, mode, compile_time, codegen_time, size = _library(
+        name, identity, C_PER_SERIALIZED * len(identity), lambda: generate_source(fn), cc, flags, cache)
+    if mode.startswith("vm"):
+        info = CompileInfo(name, "vm", key, "", flags, key_time, reason=mode[4:])
+        _log(info)
+        return fn, info
     if mode == "memory":
-        info = CompileInfo(name, "memory", key, str(lib), flags, codegen_time)
-        COMPILE_LOG.append(info)
+        info = CompileInfo(name, "memory", key, str(lib), flags, key_time)
+        _log(info)
         return _LOADED[str(lib)], info
     t2 = time.perf_counter()
     compiled = ca.external(name, str(lib))
     load_time = time.perf_counter() - t2
     _LOADED[str(lib)] = compiled
-    info = CompileInfo(name, mode, key, str(lib), flags, codegen_time, compile_time, load_time)
-    COMPILE_LOG.append(info)
+    info = CompileInfo(name, mode, key, str(lib), flags, key_time + codegen_time, compile_time, load_time,
+                       source_bytes=size)
+    _log(info)
     return compiled, info
 
 
@@ -202,8 +338,9 @@ def compiled_nlpsol(name: str, plugin: str, problem: dict, options: dict, jit: b
     """``casadi.nlpsol(name, plugin, problem, options)`` whose NLP Functions (objective,
     gradient, constraint Jacobian, Lagrangian Hessian — whatever the plugin uses) are
     code-generated (``generate_dependencies``), compiled and cached on disk like
-    :func:`compile_function`, and loaded by ``nlpsol(name, plugin, library)``; without ``jit``
-    or without a compiler (warning) the plain nlpsol in the virtual machine."""
+    :func:`compile_function` (keyed by the problem's expressions, the plugin and its options), and
+    loaded by ``nlpsol(name, plugin, library)``; without ``jit``, without a compiler (warning) or
+    under a :func:`compile_budget` it does not fit, the plain nlpsol in the virtual machine."""
     solver = ca.nlpsol(name, plugin, problem, options)
     if not jit:
         return solver
@@ -212,24 +349,35 @@ def compiled_nlpsol(name: str, plugin: str, problem: dict, options: dict, jit: b
     if cc is None:
         warnings.warn(f"no C compiler found: the NLP Functions of {name!r} run in the virtual machine",
                       RuntimeWarning, stacklevel=2)
-        COMPILE_LOG.append(CompileInfo(name, "vm", flags=flags))
+        _log(CompileInfo(name, "vm", flags=flags, reason="no C compiler"))
         return solver
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        here = os.getcwd()
-        os.chdir(tmp)  # generate_dependencies writes into the working directory
-        try:
-            solver.generate_dependencies(f"{name}_deps.c")
-            source = Path(tmp, f"{name}_deps.c").read_text()
-        finally:
-            os.chdir(here)
-    codegen_time = time.perf_counter() - t0
-    lib, key, mode, compile_time = _library(f"{name}_deps", source, cc, flags, cache)
+    expressions = ca.Function("nlp", [problem["x"], problem.get("p", ca.SX(0, 1))],
+                              [problem.get("f", 0), problem.get("g", ca.SX(0, 1))])
+    identity = "\n".join([expressions.serialize(), plugin, repr(sorted(options.items(), key=lambda kv: kv[0]))])
+    key_time = time.perf_counter() - t0
+
+    def deps_source() -> str:
+        with tempfile.TemporaryDirectory() as tmp:
+            here = os.getcwd()
+            os.chdir(tmp)  # generate_dependencies writes into the working directory
+            try:
+                solver.generate_dependencies(f"{name}_deps.c")
+                return Path(tmp, f"{name}_deps.c").read_text()
+            finally:
+                os.chdir(here)
+    # the derivatives it generates (gradient, Jacobian, Hessian) are ≈ 4× the expressions' size
+    lib, key, mode, compile_time, codegen_time, size = _library(
+        f"{name}_deps", identity, 4 * C_PER_SERIALIZED * len(identity), deps_source, cc, flags, cache)
+    if mode.startswith("vm"):
+        _log(CompileInfo(name, "vm", key, "", flags, key_time, reason=mode[4:]))
+        return solver
     t2 = time.perf_counter()
     loaded = ca.nlpsol(name, plugin, str(lib), options)
-    info = CompileInfo(name, mode, key, str(lib), flags, codegen_time, compile_time, time.perf_counter() - t2)
+    info = CompileInfo(name, mode, key, str(lib), flags, key_time + codegen_time, compile_time,
+                       time.perf_counter() - t2, source_bytes=size)
     _LOADED.setdefault(str(lib), loaded)
-    COMPILE_LOG.append(info)
+    _log(info)
     return loaded
 
 

@@ -20,7 +20,7 @@ from workbench.report.document import duration, fmt, speed_ratio, us
 
 __all__ = ["MethodRow", "C_KEYS", "C_NOTE", "RESULT_KEYS", "REFERENCE_METHOD", "rows_of", "ranking_table", "not_applicable",
            "not_applicable_lines", "verdict_line", "tolerance_lines", "headline", "comparison_text",
-           "summary_table", "speed_ratios"]
+           "summary_table", "speed_ratios", "failure_lines"]
 
 #: The method every speed-up is stated against.
 REFERENCE_METHOD = "constrained/ipopt"
@@ -31,7 +31,7 @@ C_KEYS = ("c_time_median_s", "c_time_p95_s", "c_max_control_difference")
 #: The keys of a ``--json`` "results" entry, in their order (a contract: scripts read them).
 RESULT_KEYS = ("formulation", "solver", "success_rate", "solve_time_median_s", "solve_time_p95_s",
                "iterations_median", "cost_median", "cost_gap_median", "max_violation", "method",
-               "solver_time_median_s", "build_time_s")
+               "solver_time_median_s", "build_time_s", "gap_reference_relaxed_steps", "failure")
 
 
 @dataclass
@@ -43,11 +43,16 @@ class MethodRow:
     success_rate: share of steps the solver reported success (converged and feasible);
     solve_time_median_s / _p95_s / _min_s: the end-to-end solve call; solver_time_median_s: the
     solver's own time where it reports one (else the end-to-end time); iterations_median;
-    cost_median; cost_gap_median / cost_gap_max: (J − J_best)/max(|J_best|, 1) against the best
-    feasible cost of each step; max_violation: the largest true constraint violation;
-    build_time_s: symbolic derivation, solver creation and compilation, apart from the solves;
-    max_abs_control_median: the median over steps of max |u|. A number that does not exist
-    (a method without feasible steps has no gap) is NaN in memory and null in the JSON.
+    cost_median (over the steps with a finite cost); cost_gap_median / cost_gap_max:
+    (J − J_ref)/max(|J_ref|, 1) against each step's reference, the best cost among the methods
+    that succeeded there at a violation ≤ 1e-9 (:mod:`workbench.experiments.compare.records`);
+    gap_reference_relaxed_steps: the steps where no successful method was that feasible and the
+    reference was the best successful cost instead (the table marks such gaps with †);
+    max_violation: the method's own largest true constraint violation; build_time_s: symbolic
+    derivation, solver creation and compilation, apart from the solves; max_abs_control_median:
+    the median over steps of max |u|; failure: the most common status (with its message) of the
+    failed steps and how many, "" when none failed. A number that does not exist (a method
+    without a successful step has no gap) is NaN in memory and null in the JSON.
 
     c_timing: only where the comparison was asked for it (``compare(..., c_timing=True)``), the
     method exported as standalone C and timed in C on the same instances: {"c_time_median_s",
@@ -71,6 +76,8 @@ class MethodRow:
     build_time_s: float
     max_abs_control_median: float
     c_timing: dict[str, float | None] | None = None
+    gap_reference_relaxed_steps: float = 0.0
+    failure: str = ""
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "MethodRow":
@@ -87,7 +94,11 @@ class MethodRow:
             v = d.get(f.name)
             if f.name == "c_timing":
                 continue
-            if f.name in ("method", "formulation", "solver"):
+            if f.name == "failure":
+                values[f.name] = "" if v is None else str(v)
+            elif f.name == "gap_reference_relaxed_steps" and v is None:
+                values[f.name] = 0.0
+            elif f.name in ("method", "formulation", "solver"):
                 values[f.name] = v
             else:
                 try:
@@ -139,10 +150,23 @@ def ranking_table(rows: Sequence[MethodRow]) -> list[str]:
         if with_c:
             vals.insert(4, None if s.c_time_median_s is None else s.c_time_median_s * 1e6)
         cells = []
-        for i, ((_, form, w), v) in enumerate(zip(columns, vals)):
-            txt = "nan" if v is None or (isinstance(v, float) and not math.isfinite(v)) else form.format(v)
+        for i, ((title, form, w), v) in enumerate(zip(columns, vals)):
+            txt = "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else form.format(v)
+            if title == "gap_med" and s.gap_reference_relaxed_steps and txt != "—":
+                txt += "†"
             cells.append(f"{txt:<{w}}" if i == 0 else f"{txt:>{w}}")
         lines.append(" ".join(cells))
+    return lines + failure_lines(rows)
+
+
+def failure_lines(rows: Sequence[MethodRow]) -> list[str]:
+    """What went wrong where a method failed (its most common status and message), and the note
+    for gaps measured against a relaxed reference."""
+    lines = [f"  {s.method}: {s.failure}" for s in rows if s.failure]
+    lines = ["failures:", *lines] if lines else []
+    if any(s.gap_reference_relaxed_steps for s in rows):
+        lines.append("† some steps had no successful method at violation ≤ 1e-9: the gap there is against the best "
+                     "successful cost")
     return lines
 
 
@@ -201,9 +225,16 @@ def tolerance_lines(config: Mapping[str, Any]) -> list[str]:
 
 
 def headline(config: Mapping[str, Any]) -> str:
-    """problem / scenario, steps, and whether every method ran JIT-compiled."""
-    return (f"{config['problem']} / {config['scenario']}: {config['steps']} steps, JIT "
-            f"{'on' if config.get('jit') else 'off'} for every method")
+    """problem / scenario, steps, how the methods were built (JIT on / off for every method, or
+    auto: how many were compiled) and where the compile cache is."""
+    jit, cache = config.get("jit"), config.get("compile_cache")
+    where = f"; compile cache {cache}" if cache and jit is not False else ""
+    base = f"{config['problem']} / {config['scenario']}: {config['steps']} steps"
+    if jit == "auto":
+        methods = config.get("methods", [])
+        compiled = [m for m in methods if str(m.get("jit", "")).startswith("compiled")]
+        return base + f", JIT auto ({len(compiled)} of {len(methods)} methods compiled where their solves pay for it{where})"
+    return base + f", JIT {'on' if jit else 'off'} for every method" + (f" ({where[2:]})" if where else "")
 
 
 def comparison_text(config: Mapping[str, Any], rows: Sequence[MethodRow], skipped: Sequence[Mapping[str, str]],

@@ -93,6 +93,10 @@ class Solver:
     #: the longest horizon HL whose JIT build (``jit`` option) is made by default in a closed loop
     #: (None: any; the build of dense whole-horizon derivatives grows steeply with HL)
     jit_max_horizon: int | None = None
+    #: how many times faster a solve runs with ``jit`` than in CasADi's virtual machine — an estimate
+    #: the comparison's ``jit="auto"`` weighs against the compile time; nlpsol-based solvers compile
+    #: their NLP Functions only (the solver's own work stays), so the default is modest
+    jit_speedup: float = 2.0
 
     def __init__(self, **options: Any) -> None:
         unknown = set(options) - set(self.options)

@@ -137,13 +137,14 @@ def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction,
     """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP;
     with ``jit`` compiled to C and cached on disk (:func:`workbench.core.compile.compiled_if`), so a
     second run loads them instead of compiling again."""
-    def build():
+    def symbolic():  # built once per NLP, whatever jit says
         grad = ca.gradient(nlp.f, nlp.w)
         hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
-        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
-        fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad])
-        fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess])
-        return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in (f, fg, fgh))
+        return (ca.Function("J", [nlp.w, nlp.p], [nlp.f]), ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad]),
+                ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess]))
+
+    def build():
+        return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in nlp.function("derivatives:symbolic", symbolic))
     return nlp.function(f"derivatives:jit={jit}", build)
 
 

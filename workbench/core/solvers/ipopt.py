@@ -32,8 +32,10 @@ def call_solver(solver: ca.Function, **args) -> tuple[dict | None, dict]:
         sol = solver(**args)
     except RuntimeError as exc:
         last = str(exc).strip().splitlines()[-1].strip()
+        if "conic process failed" in last:  # a QP subproblem without a solution stopped the SQP
+            last = "its QP subproblem was not solved (iteration limit or infeasible QP): conic process failed"
         return None, {"success": False, "return_status": f"solver_error ({last})",
-                      "message": f"solver_error: {solver.class_name()} raised: {last}"}
+                      "message": f"solver_error: {solver.class_name()} stopped: {last}"}
     return sol, solver_stats(solver)
 
 

@@ -93,6 +93,10 @@ class NewtonCompiled(Solver):
     result come out of the same compiled call (no second Function call as in ``finish``).
     """
 
+    #: the whole solve is one Function, so compiling it removes the VM's interpretation of every
+    #: step (measured on the 21-state chain: riccati-newton ≈ 0.24 s per solve in the VM, ≈ 10× less compiled)
+    jit_speedup = 10.0
+
     options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,
                "pd_tol": 0.0, "cauchy_radius": 1.0, "hessian": "every-step", "jit": True, "flags": FAST_FLAGS,
                **AL_OPTIONS}
@@ -142,17 +146,25 @@ class NewtonCompiled(Solver):
             return cls.inner_solve(nlp, o)
         return al_solve_function(nlp, cls.inner_solve(nlp, o, with_trajectories=False), o)
 
+    def symbolic(self, nlp: NLP) -> tuple[ca.Function, float]:
+        """(the uncompiled solve Function, its build time [s]), built once per NLP and option set
+        whatever ``jit`` and ``flags`` say, so a compiled build after a VM one reuses it."""
+        key = f"{self.name}:symbolic:{sorted((k, str(v)) for k, v in self.opts.items() if k not in ('jit', 'flags'))}"
+
+        def build():
+            t0 = time.perf_counter()
+            return self.solve_function(nlp, self.opts), time.perf_counter() - t0
+        return nlp.function(key, build)
+
     def prepare(self, nlp: NLP) -> None:
         def build():
             o = self.opts
-            t0 = time.perf_counter()
-            fn = self.solve_function(nlp, o)
-            build_time = time.perf_counter() - t0
+            fn, build_time = self.symbolic(nlp)
             info = {"mode": "vm", "symbolic_time": build_time}
             if o["jit"]:
                 fn, ci = compile_function(fn, tuple(o["flags"]))
                 info.update(mode=ci.mode, key=ci.key, codegen_time=ci.codegen_time, compile_time=ci.compile_time,
-                            load_time=ci.load_time)
+                            load_time=ci.load_time, reason=ci.reason)
             return BufferedFunction(fn), info
         self._fn, self.compile_info = nlp.function(self.key(), build)
         self._label = nlp.label()

@@ -260,7 +260,8 @@ def bounded_whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-
     # masking: H̃ = diag(f) H diag(f) + diag(a), g̃ = f∘g, in SX over the pattern sp_H
     Hs, msk = ca.SX.sym("H", sp_H), ca.SX.sym("free", n)
     rows, cols = sp_H.get_triplet()
-    masked = [Hs.nonzeros()[k] * msk[r] * msk[c] + (1 - msk[r] if r == c else 0) for k, (r, c) in enumerate(zip(rows, cols))]
+    nz = Hs.nonzeros()  # once: each call builds the whole list (3028 calls took 28 s on the 21-state chain)
+    masked = [nz[k] * msk[r] * msk[c] + (1 - msk[r] if r == c else 0) for k, (r, c) in enumerate(zip(rows, cols))]
     f_mask = ca.Function("mask_hessian", [Hs, msk], [ca.SX(sp_H, ca.vertcat(*masked))])
     gs, ws = ca.SX.sym("g", n), ca.SX.sym("w", n)
     directions = ca.Function.conditional(

@@ -45,7 +45,6 @@ outer loop as newton-compiled): each stage's rows h_k(x_k, u_k) — x_{k+1} = F(
 """
 from __future__ import annotations
 
-import time
 
 import casadi as ca
 import numpy as np
@@ -355,13 +354,12 @@ class RiccatiNewton(NewtonCompiled):
     def prepare(self, nlp: NLP) -> None:
         def build():
             o = self.opts
-            t0 = time.perf_counter()
-            fn = self.solve_function(nlp, o)
-            info = {"mode": "vm", "symbolic_time": time.perf_counter() - t0}
+            fn, symbolic_time = self.symbolic(nlp)  # built once, whatever jit says
+            info = {"mode": "vm", "symbolic_time": symbolic_time}
             if o["jit"]:
                 fn, ci = compile_function(fn, tuple(o["flags"]))
                 info.update(mode=ci.mode, key=ci.key, codegen_time=ci.codegen_time, compile_time=ci.compile_time,
-                            load_time=ci.load_time)
+                            load_time=ci.load_time, reason=ci.reason)
             return BufferedFunction(fn), info
         self._fn, self.compile_info = nlp.function(self.key(), build)
         self._label = nlp.label()

@@ -30,18 +30,23 @@ class SqpOsqp(Solver):
     CasADi 3.8.2's convexification can end a solve without a status (``stats()`` raises
     "basic_string: construction from null", seen after the first iteration on the torque-limited
     two-link arm, problems/examples/two_link.py, on the stirred-tank reactor and on the hanging
-    chain, with eigen-reflect and eigen-clip alike). With ``fallback`` (default) such a solve is
-    repeated once from the same start without convexification — the line search stays — and the
-    result says so (``extra["fallback"]``); its own status then decides. Where OSQP then raises on
-    an indefinite QP ("not quasidefinite") or the status is missing again, the solve fails with
-    that status (``solver_error (…)``, ``stats_unavailable (…)``), never an exception. (A third
-    attempt with ``"regularize"`` was measured: on the chain it crawled through 200 iterations in
-    219 s to a point 6e-6 off the optimum, uncertified — so there is none.) ``max_iter`` is 50: where
-    exact-Hessian SQP has not converged by then it is crawling, and stops with that status.
+    chain, with eigen-reflect and eigen-clip alike). The solve then stops there, a failure whose
+    status and message say so (``stats_unavailable (…)``); a solver that raises (OSQP on a QP that
+    is not quasi-definite) is a failure with status ``solver_error (…)``, never an exception. With
+    ``fallback=True`` such a solve is repeated once from the same start without convexification
+    (the line search stays; ``extra["fallback"]`` says so). It is off by default: measured on the
+    chain, the repeat ran its 50 iterations with every OSQP subproblem at its 20000-iteration cap,
+    63 s per solve, and ended uncertified (and "regularize" crawled through 200 iterations in
+    219 s). ``max_iter`` is 50: where exact-Hessian SQP has not converged by then it is crawling,
+    and stops with that status. A QP subproblem OSQP does not solve within ``osqp_max_iter``
+    iterations (4000) stops the SQP there — its step would be a guess — with the status
+    ``solver_error (… conic process failed …)``; on the chain the first QP used to run into
+    OSQP's 20000-iteration cap (3.2 s) and the SQP went on from its inaccurate step without ever
+    certifying anything.
     """
 
-    options = {"max_iter": 50, "tol_pr": 1e-8, "tol_du": 1e-8, "osqp_eps": 1e-10, "osqp_max_iter": 20000,
-               "convexify": "eigen-reflect", "max_iter_ls": 20, "fallback": True, "jit": False}
+    options = {"max_iter": 50, "tol_pr": 1e-8, "tol_du": 1e-8, "osqp_eps": 1e-10, "osqp_max_iter": 4000,
+               "convexify": "eigen-reflect", "max_iter_ls": 20, "fallback": False, "jit": False}
 
     def __init__(self, **options) -> None:
         super().__init__(**options)
@@ -66,7 +71,7 @@ class SqpOsqp(Solver):
                 "qpsol": "osqp", "max_iter": int(o["max_iter"]), "tol_pr": o["tol_pr"], "tol_du": o["tol_du"],
                 "print_header": False, "print_iteration": False, "print_status": False, "print_time": False,
                 "error_on_fail": False, "record_time": True,
-                "qpsol_options": {"error_on_fail": False, "osqp": {"verbose": False, "eps_abs": o["osqp_eps"],
+                "qpsol_options": {"error_on_fail": True, "osqp": {"verbose": False, "eps_abs": o["osqp_eps"],
                                   "eps_rel": o["osqp_eps"], "max_iter": int(o["osqp_max_iter"]), "polish": False}},
                 "max_iter_ls": int(o["max_iter_ls"]),
             }
@@ -88,11 +93,11 @@ class SqpOsqp(Solver):
         args = dict(x0=w0, p=p, lbx=nlp.lbw, ubx=nlp.ubw, lbg=self._lbg, ubg=self._ubg)
         with Timer() as t:
             sol, stats = call_solver(self._solver, **args)
-        wall, tried = t.elapsed, []
+        wall, tried, last = t.elapsed, [], self.opts["convexify"]
         for conv, make in self._fallbacks:
             if not no_status(stats):
                 break
-            tried.append(f"{stats['return_status']} with convexify={self.opts['convexify'] if not tried else last}")
+            tried.append(f"{stats['return_status']} with convexify={last}")
             last = conv or "none"
             solver = make()
             with Timer() as t2:

@@ -14,9 +14,14 @@ Fairness rules (stated in every report):
   whole replayed sequence in turn. (Interleaving the methods step by step was measured to
   slow a 50 µs solver 2–3× — caches evicted by the previous method's solve — which is an
   artefact of the harness, not a property of the method.)
-* **Same yardstick.** Violation is the true max |defect| of the underlying problem; the cost
-  gap of a method at a step is (J − J_best)/max(|J_best|, 1), with J_best the lowest cost among
-  methods whose violation is within ``feasibility_tol`` at that step.
+* **Same yardstick.** Violation is the true max |defect| of the underlying problem (bounds, path
+  and terminal constraints included, in the user's units); the cost gap of a method at a step is
+  (J − J_ref)/max(|J_ref|, 1), with J_ref the lowest cost among the methods that succeeded at
+  that step with a violation ≤ 1e-9 (else the lowest successful cost, and the row says so:
+  :mod:`workbench.experiments.compare.records`).
+* **Same build rules.** ``jit`` True/False compiles every method or none; ``"auto"`` (the
+  default of :func:`workbench.compare`) compiles a method only where its solves pay for the
+  compile time (:mod:`workbench.experiments.compare.builds`); a build never counts in a solve.
 """
 from __future__ import annotations
 
@@ -25,7 +30,7 @@ import platform
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
 import casadi as ca
 import numpy as np
@@ -33,10 +38,14 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from workbench.experiments.problems import Method, ProblemDefinition, Scenario
+from workbench.core.compile import cache_location
 from workbench.core.formulations import FORMULATIONS, build_nlp
 from workbench.core.problem import HorizonProblem, StaticProblem
-from workbench.core.io import atomic_write_json, atomic_write_text
+from workbench.core.io import atomic_write_json, atomic_write_text, atomic_write_with
 from workbench.core.solvers import SOLVERS, prepared
+from workbench.experiments.compare.builds import Runner, build_runners, check_jit
+from workbench.experiments.compare.records import (add_cost_gaps, json_records, solutions_dataset, step_record,
+                                                   summarise)
 from workbench.export import c_timing as time_in_c, exportable
 from workbench.experiments.result import Result
 from workbench.experiments.compare.verdict import comparison_verdict
@@ -54,25 +63,32 @@ class Comparison(Result):
     """What :func:`workbench.compare` returns: per-step ``records``, one
     :class:`~workbench.report.comparison_text.MethodRow` per method (``rows``), the pairs
     ``applies_to`` ruled out (``skipped``: ``{"method", "reason"}``, the JSON's "not_applicable"),
-    the ``trajectories`` of every method, the full ``config``, and ``summary`` — exactly the JSON
-    of ``workbench compare --json``. ``save(folder)`` writes the report folder (report.md,
-    report.html with the figures, records.csv, summary.json, config.json). Its text comes from
+    the ``trajectories`` of every method, every returned solution (``solutions``: an
+    ``xarray.Dataset`` with ``x`` (method, step, stage, state), ``u`` (method, step, stage,
+    control) and per (method, step) ``cost``, ``violation``, ``success``, ``iterations``,
+    ``status``, ``solve_time_s``; :func:`~workbench.experiments.compare.records.solutions_dataset`
+    says which grid point each stage is), the full ``config``, and ``summary`` — exactly the JSON
+    of ``workbench compare --json``, the per-step records included ("records": one list per
+    method). ``save(folder)`` writes the report folder (report.md, report.html with the figures,
+    records.csv, solutions.nc, summary.json, config.json). Its text comes from
     :mod:`workbench.report.comparison_text`, as the report's does."""
 
     records: pd.DataFrame = field(default_factory=pd.DataFrame)
     rows: list[MethodRow] = field(default_factory=list)
     skipped: list[dict[str, str]] = field(default_factory=list)
     trajectories: pd.DataFrame = field(default_factory=pd.DataFrame)
+    solutions: Any = None
 
     @classmethod
     def of(cls, config: dict[str, Any], records: pd.DataFrame, rows: Sequence[MethodRow],
-           skipped: list[dict[str, str]], trajectories: pd.DataFrame) -> "Comparison":
+           skipped: list[dict[str, str]], trajectories: pd.DataFrame, solutions: Any = None) -> "Comparison":
         rows = list(rows)
         bad = [r for r in rows if not isinstance(r, MethodRow)]
         if bad:
             raise TypeError(f"rows: expected MethodRow objects (MethodRow.from_dict reads a dict), got "
                             f"{type(bad[0]).__name__}")
-        comp = cls("comparison", {}, config, records=records, rows=rows, skipped=skipped, trajectories=trajectories)
+        comp = cls("comparison", {}, config, records=records, rows=rows, skipped=skipped, trajectories=trajectories,
+                   solutions=solutions)
         comp.summary = comp.to_json()
         return comp
 
@@ -84,11 +100,15 @@ class Comparison(Result):
     def to_json(self) -> dict[str, Any]:
         """The machine-readable summary of ``--json``: problem, scenario, steps, one
         :meth:`~workbench.report.comparison_text.MethodRow.result` per method ("results"),
-        "not_applicable", feasibility_tol and, for a horizon problem or any result, the verdict."""
+        "not_applicable", feasibility_tol, the per-step records ("records": method → one
+        {step, success, status, cost, violation, iterations, solve_time_s, cost_gap} per step, a
+        cost that is not a finite number as null) and, for a horizon problem or any result, the
+        verdict."""
         results = [r.result() for r in self.rows]
         out = {"problem": self.config["problem"], "scenario": self.config["scenario"], "steps": self.config["steps"],
                "results": results, "not_applicable": self.skipped,
-               "feasibility_tol": self.config["feasibility_tol"]}
+               "feasibility_tol": self.config["feasibility_tol"],
+               "records": json_records(self.records) if not self.records.empty else {}}
         if self.config.get("problem_kind") == "horizon" or results:
             out["verdict"] = comparison_verdict(results, self.config["feasibility_tol"])
         return out
@@ -103,24 +123,12 @@ class Comparison(Result):
         atomic_write_text(folder / "records.csv", self.records.to_csv(index=False))
         if not self.trajectories.empty:
             atomic_write_text(folder / "trajectories.csv", self.trajectories.to_csv(index=False))
+        if self.solutions is not None:
+            atomic_write_with(folder / "solutions.nc", self.solutions.to_netcdf)
         atomic_write_json(folder / "summary.json", self.summary | {"summary": [r.as_dict() for r in self.rows]})
 
     def text(self) -> str:
         return comparison_text(self.config, self.rows, self.skipped, self.summary.get("verdict"))
-
-
-@dataclass
-class Runner:
-    """One method ready to solve: its Method, NLP and prepared solve, the build time (symbolic
-    derivation, solver creation, compilation), its last controls U (the next warm start) and, for
-    a comparison timed in C, its ((p, w0), result) solves."""
-
-    method: Method
-    nlp: Any
-    run: Callable[[np.ndarray, np.ndarray], Any]
-    build_time: float
-    U: np.ndarray | None = None
-    solves: list = field(default_factory=list)
 
 
 def default_methods() -> list[Method]:
@@ -185,16 +193,21 @@ def replay_instances(problem: HorizonProblem, scenario: Scenario, steps: int) ->
 
 def compare(definition: ProblemDefinition, scenario: str | None = None, methods: Sequence[str] | None = None,
             steps: int | None = None, repeats: int = 20, feasibility_tol: float = FEASIBILITY_TOL,
-            progress: bool = True, jit: bool | None = None, c_timing: bool = False) -> Comparison:
-    """Run every applicable method of ``definition`` on one scenario, interleaved step by step.
+            progress: bool = True, jit: "bool | str | None" = None, c_timing: bool = False,
+            cache_dir: "str | Path | None" = None) -> Comparison:
+    """Run every applicable method of ``definition`` on one scenario, each over the replayed steps.
 
-    ``jit`` (True/False) sets JIT compilation for *every* method whose solver offers it, so no
-    method is compared compiled against another interpreted; None keeps the methods' own options.
+    ``jit``: True/False compiles *every* method whose solver offers it, or none, so no method is
+    compared compiled against another interpreted; ``"auto"`` compiles a method only where its
+    solves pay for the compile time (:mod:`workbench.experiments.compare.builds`); None keeps the
+    methods' own options. ``cache_dir``: the compile cache to use (default: where
+    :func:`workbench.core.compile.cache_dir` says; the comparison's config records it).
     ``c_timing``: also export every exportable method of a horizon problem as standalone C
     (:mod:`workbench.export`), run it on the same instances and warm starts and add its time per
     solve measured in C (``c_time_median_s``, ``c_time_p95_s``, ``c_max_control_difference``; None
     for the other methods) to the rows — without it the rows are unchanged.
     """
+    jit = check_jit(jit)
     scen = definition.scenario(scenario)
     problem = build_scenario(definition, scen)
     candidates = select_methods(definition.methods or default_methods(), methods)
@@ -203,81 +216,68 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
     horizon = isinstance(problem, HorizonProblem)
     n_steps = int(steps or (scen.steps if horizon else repeats))
 
-    runners, skipped = [], []
-    listed = {m.formulation for m in candidates}
-    for name in FORMULATIONS.names():  # a formulation the problem rules out is named, with the reason
-        ok, why = FORMULATIONS.get(name).applies_to(problem)
-        if name not in listed and not ok and not methods:
-            skipped.append({"method": f"{name}/*", "reason": why})
-    for m in candidates:
-        ok, why = FORMULATIONS.get(m.formulation).applies_to(problem)
-        if not ok:
-            skipped.append({"method": m.name, "reason": why})
-            continue
-        t0 = time.perf_counter()
-        nlp = build_nlp(problem, m.formulation, **m.formulation_options)
-        ok, why = SOLVERS.get(m.solver).applies_to(nlp)
-        if not ok:
-            skipped.append({"method": m.name, "reason": why})
-            continue
-        if jit is not None and "jit" in SOLVERS.get(m.solver).options:
-            m = Method(m.formulation, m.solver, m.formulation_options, {**m.solver_options, "jit": bool(jit)}, m.label)
-        run = prepared(nlp, m.solver, **m.solver_options)
-        runners.append(Runner(m, nlp, run, time.perf_counter() - t0))
-
-    t_gen = time.perf_counter()
-    ps = replay_instances(problem, scen, n_steps) if horizon else [problem.parameter_values()] * n_steps
-    gen_time = time.perf_counter() - t_gen
-
-    rows, traj = [], []
-    bar = tqdm(total=n_steps * len(runners), desc=f"compare {definition.name}", disable=not progress, unit="solve")
-    for r in runners:
-        for k, p in enumerate(ps):
-            nlp = r.nlp
-            if horizon and r.U is not None and np.all(np.isfinite(r.U)):
-                w0 = nlp.guess_from_controls(_shift(r.U), p)
-            else:
-                w0 = nlp.default_guess(p)
-            res = r.run(w0, p)
-            if c_timing:
-                r.solves.append(((p, w0), res))
-            if horizon:
-                r.U = res.u
-                traj.append({"method": r.method.name, "step": k, "t": scen.t0 + (k + 1) * problem.dt,
-                             **{f"q{j + 1}": float(res.q[j, 1]) for j in range(problem.model.nq)}})
-            rows.append({"method": r.method.name, "step": k, "success": res.success, "status": res.status,
-                         "max_abs_control": float(np.max(np.abs(res.u))) if res.u is not None else float("nan"),
-                         "cost": res.cost, "max_violation": res.max_violation, "iterations": res.iterations,
-                         "wall_time_s": res.wall_time, "solver_time_s": res.solver_time})
-            bar.update()
-    bar.close()
-    records = pd.DataFrame(rows)
+    with cache_location(cache_dir) as cache:
+        t_gen = time.perf_counter()
+        ps = replay_instances(problem, scen, n_steps) if horizon else [problem.parameter_values()] * n_steps
+        gen_time = time.perf_counter() - t_gen
+        skipped = []
+        listed = {m.formulation for m in candidates}
+        for name in FORMULATIONS.names():  # a formulation the problem rules out is named, with the reason
+            ok, why = FORMULATIONS.get(name).applies_to(problem)
+            if name not in listed and not ok and not methods:
+                skipped.append({"method": f"{name}/*", "reason": why})
+        runners, ruled_out = build_runners(problem, candidates, ps, jit, progress, definition.name)
+        skipped += ruled_out
+        rows, traj, results = [], [], []
+        bar = tqdm(total=n_steps * len(runners), desc=f"compare {definition.name}", disable=not progress, unit="solve")
+        for r in runners:
+            results.append([])
+            for k, p in enumerate(ps):
+                nlp = r.nlp
+                if horizon and r.U is not None and np.all(np.isfinite(r.U)):
+                    w0 = nlp.guess_from_controls(_shift(r.U), p)
+                else:
+                    w0 = nlp.default_guess(p)
+                res = r.run(w0, p)
+                if c_timing:
+                    r.solves.append(((p, w0), res))
+                results[-1].append(res)
+                if horizon:
+                    r.U = res.u
+                    traj.append({"method": r.method.name, "step": k, "t": scen.t0 + (k + 1) * problem.dt,
+                                 **{f"q{j + 1}": float(res.q[j, 1]) for j in range(problem.model.nq)}})
+                rows.append(step_record(r.method.name, k, res))
+                bar.update()
+        bar.close()
+        records = add_cost_gaps(pd.DataFrame(rows))
+        summary_rows = summarise(records, runners)
+        if c_timing:
+            add_c_times(summary_rows, runners, definition.name, scen.name, horizon)
+    trajectories = pd.DataFrame()
     if horizon and traj:
-        ref = [{"method": "reference q^N", "step": k, "t": scen.t0 + (k + 1) * problem.dt,
-                **{f"q{j + 1}": float(v) for j, v in enumerate(problem.reference(scen.t0 + (k + 1) * problem.dt))}}
-               for k in range(n_steps)]
+        ref = [] if problem.reference is None else [
+            {"method": "reference q^N", "step": k, "t": scen.t0 + (k + 1) * problem.dt,
+             **{f"q{j + 1}": float(v) for j, v in enumerate(problem.reference(scen.t0 + (k + 1) * problem.dt))}}
+            for k in range(n_steps)]
         trajectories = pd.DataFrame(ref + traj)
-    else:
-        trajectories = pd.DataFrame()
-    records = add_cost_gaps(records, feasibility_tol)
-    summary = summarise(records, runners)
-    if c_timing:
-        add_c_times(summary, runners, definition.name, scen.name, horizon)
     config = {
         "problem": definition.name, "scenario": scen.name, "scenario_description": scen.description,
         "scenario_notes": scen.notes,
         "problem_kind": "horizon" if horizon else "static", "steps": n_steps, "feasibility_tol": feasibility_tol,
-        "jit": jit,
+        "jit": jit, "compile_cache": str(cache),
         "instance_generation": (f"{scen.reference_method.name}, hypothetical-model mode, {gen_time:.2f} s" if horizon
                                 else f"{n_steps} repeated solves from the start point"),
         "problem_setup": describe_problem(problem),
-        "methods": [r.method.config() | {"effective_solver_options": _solver_opts(r)} for r in runners],
+        "methods": [r.method.config() | {"effective_solver_options": _solver_opts(r), "jit": r.jit} for r in runners],
         "not_applicable": skipped,
         "machine": machine_info(),
     }
     if c_timing:
         config["c_timing"] = True
-    return Comparison.of(config, records, summary, skipped, trajectories)
+    solutions = solutions_dataset(problem, [r.method.name for r in runners], results, records,
+                                  {"problem": definition.name, "scenario": scen.name,
+                                   "dt": problem.dt if horizon else 0.0, "feasibility_tol": feasibility_tol})
+    return Comparison.of(config, records, summary_rows, skipped, trajectories, solutions)
 
 
 def add_c_times(rows: list[MethodRow], runners: Sequence[Runner], problem: str, scenario: str, horizon: bool) -> None:
@@ -296,42 +296,12 @@ def add_c_times(rows: list[MethodRow], runners: Sequence[Runner], problem: str, 
 
 
 def _solver_opts(runner: Runner) -> dict:
+    """The options the method's solver ran with (its defaults, those it takes on this NLP, the method's)."""
+    solver = getattr(runner.run, "solver", None)
+    if solver is not None and hasattr(solver, "opts"):
+        return dict(solver.opts)
     cls = SOLVERS.get(runner.method.solver)
-    return {**cls.options, **runner.method.solver_options}
-
-
-def add_cost_gaps(records: pd.DataFrame, tol: float) -> pd.DataFrame:
-    records = records.copy()
-    feasible = (records["max_violation"] <= tol) & np.isfinite(records["cost"])
-    best = records[feasible].groupby("step")["cost"].min()
-    jb = records["step"].map(best)
-    records["cost_gap"] = (records["cost"] - jb) / np.maximum(np.abs(jb), 1.0)
-    return records
-
-
-def summarise(records: pd.DataFrame, runners: Sequence[Runner]) -> list[MethodRow]:
-    """One row per runner from its per-step records (with their cost gaps)."""
-    out = []
-    for r in runners:
-        m = r.method
-        d = records[records["method"] == m.name]
-        gaps = d["cost_gap"].notna().any()
-        out.append(MethodRow(
-            method=m.name, formulation=r.nlp.label(), solver=m.solver,
-            success_rate=float(d["success"].mean()),
-            solve_time_median_s=float(d["wall_time_s"].median()),
-            solve_time_p95_s=float(d["wall_time_s"].quantile(0.95)),
-            solve_time_min_s=float(d["wall_time_s"].min()),
-            solver_time_median_s=float(d["solver_time_s"].median()),
-            iterations_median=float(d["iterations"].median()),
-            cost_median=float(d["cost"].median()),
-            cost_gap_median=float(d["cost_gap"].median()) if gaps else float("nan"),
-            cost_gap_max=float(d["cost_gap"].max()) if gaps else float("nan"),
-            max_violation=float(d["max_violation"].max()),
-            build_time_s=float(r.build_time),
-            max_abs_control_median=float(d["max_abs_control"].median()),
-        ))
-    return out
+    return {**cls.options, **cls.defaults_for(runner.nlp), **runner.method.solver_options}
 
 
 def describe_problem(problem) -> dict[str, Any]:
@@ -340,10 +310,22 @@ def describe_problem(problem) -> dict[str, Any]:
                 "constraints": problem.n_constraints, "parameters": problem.parameters, "x0": problem.x0.tolist(),
                 "description": problem.description}
     m = problem.model
+
+    def box(lo, hi, has):
+        return [np.where(np.isfinite(lo), lo, None).tolist(), np.where(np.isfinite(hi), hi, None).tolist()] if has else None
     return {"type": "HorizonProblem", "name": problem.name, "model": m.name, "variant": problem.variant,
             "parameters": m.parameter_dict(problem.variant), "horizon": problem.horizon, "dt": problem.dt,
             "controls_per_horizon": problem.n_controls, "control_points": problem.control_points,
-            "control_bounds": None if not problem.has_bounds else [problem.lbu.tolist(), problem.ubu.tolist()]}
+            "control_bounds": box(problem.lbu, problem.ubu, problem.has_bounds),
+            "state_bounds": box(problem.lbx, problem.ubx, problem.has_state_bounds),
+            "control_rate_bounds": box(problem.lbdu, problem.ubdu, problem.has_rate_bounds),
+            "terms": [t for t in ("state_cost", "control_cost", "stage_cost", "control_rate_cost", "terminal_cost",
+                                  "path_constraints", "terminal_constraints") if getattr(problem, t) is not None],
+            "initial_state": None if problem.initial_state is None or callable(problem.initial_state)
+            else np.asarray(problem.initial_state).tolist(),
+            "previous_control": problem.u_previous.tolist() if problem.has_control_rates else None,
+            "state_scale": problem.state_scales.tolist() if problem.is_scaled else None,
+            "control_scale": problem.control_scales.tolist() if problem.is_scaled else None}
 
 
 def machine_info() -> dict[str, Any]:

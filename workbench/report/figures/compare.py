@@ -85,8 +85,11 @@ def trajectory_figure(traj: pd.DataFrame, reference_method: str = "constrained/i
     axes[-1, 1].set_xlabel("t [s]")
     if len(methods) > 1:
         axes[0, 0].legend(fontsize=7)
-    axes[0, 1].legend(fontsize=7)
+    if refd is not None:
+        axes[0, 1].legend(fontsize=7)
+        axes[0, 1].set_title("Tracking error of each method's q(2) against the reference", fontsize=9)
+    else:  # a regulation problem: no reference to track
+        axes[0, 1].set_title("(no reference q^N: nothing tracked)", fontsize=9)
     axes[0, 0].set_title(f"Deviation of each method's q(2) from {base} (floored at 1e-16)", fontsize=9)
-    axes[0, 1].set_title("Tracking error of each method's q(2) against the reference", fontsize=9)
     fig.tight_layout()
     return fig_bytes(fig)
