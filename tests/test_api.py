@@ -32,7 +32,8 @@ def test_compare_summary_is_what_the_cli_writes(tmp_path):
     assert main(["compare", "toy", "--steps", "3", "--no-jit", "--quiet", "--no-report", "--json", str(js)]) == 0
     _same_but_timings(to_jsonable(comp.summary), json.loads(js.read_text()))
     assert set(comp.summary) == {"problem", "scenario", "steps", "results", "not_applicable", "feasibility_tol",
-                                 "verdict"}
+                                 "records", "verdict"}
+    assert [len(v) for v in comp.summary["records"].values()] == [3] * len(comp.rows)  # one list per method
     assert {"fastest", "ratio_vs_constrained_ipopt", "cost_gap", "failed"} == set(comp.summary["verdict"])
 
 

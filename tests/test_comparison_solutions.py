@@ -152,3 +152,16 @@ def test_cli_cache_dir_and_jit_flags(tmp_path, capsys):
     out = capsys.readouterr().out
     assert code == 0 and "JIT off for every method" in out
     assert (tmp_path / "out" / "solutions.nc").is_file()
+
+
+def test_the_readme_example_runs_and_checks_what_it_says(monkeypatch, tmp_path):
+    """The README's general optimal-control example, executed as written (its compile cache in tmp)."""
+    from pathlib import Path
+    import re
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = next(b for b in re.findall(r"```python\n(.*?)```", readme, flags=re.S) if "comp.solutions.sel" in b)
+    monkeypatch.setenv("WORKBENCH_CACHE", str(tmp_path))
+    scope: dict = {}
+    exec(compile(block, "README.md", "exec"), scope)  # its asserts are the check
+    assert set(scope["comp"].solutions.method.values) == {"constrained/ipopt", "embedded/riccati-newton",
+                                                          "embedded/newton-compiled"}

@@ -56,7 +56,7 @@ def opti_cstr(horizon: int, previous: np.ndarray) -> float:
 def opti_chain(horizon: int, rates: bool) -> float:
     m = chain.make_model()
     p = dict(zip(m.parameter_names, m.parameter_values()))
-    x0 = chain.pushed_state(m)
+    x0 = chain.pushed_state(m, chain.PUSH_RATES if rates else chain.PUSH)
     M = horizon - 1
     opti = ca.Opti()
     X, U = opti.variable(21, M + 1), opti.variable(3, M)
@@ -70,7 +70,7 @@ def opti_chain(horizon: int, rates: bool) -> float:
             opti.subject_to(X[3 * k + 1, i + 1] >= chain.WALL)
         opti.subject_to(opti.bounded(-1, U[:, i], 1))
         if rates:
-            J += 10 * ca.sumsqr(U[:, i] - prev)
+            J += ca.sumsqr(U[:, i] - prev)
             opti.subject_to(opti.bounded(-chain.DU_MAX, U[:, i] - prev, chain.DU_MAX))
         prev = U[:, i]
     opti.minimize(J)
@@ -184,6 +184,9 @@ def test_every_exact_method_reaches_the_independent_optimum(solved, kind):
         assert abs(r.cost - J_star) <= 1e-6 * abs(J_star), (kind, pair, r.cost, J_star)
         assert trajectory_violation(prob, r) <= 1e-6, (kind, pair)
         assert abs(trajectory_violation(prob, r) - r.max_violation) <= 1e-8, (kind, pair)  # its own report agrees
+    if kind == "chain-rates":  # the rate bounds are active: the check is not vacuous
+        dU = np.diff(np.hstack([np.zeros((3, 1)), results[("constrained", "ipopt")].u]), axis=1)
+        assert np.max(np.abs(dU)) == pytest.approx(chain.DU_MAX, abs=1e-8)
 
 
 @pytest.mark.parametrize("kind", list(KINDS))
@@ -295,7 +298,7 @@ def test_the_replay_starts_at_the_initial_state_and_carries_the_applied_control(
     prob = chain.build(rates=True, horizon=5)
     ps = replay_instances(prob, wb.Scenario("s", "", lambda: prob), 3)
     sl = prob.parameter_slices
-    assert np.array_equal(ps[0][sl["x1"]], chain.pushed_state(prob.model))
+    assert np.array_equal(ps[0][sl["x1"]], chain.pushed_state(prob.model, chain.PUSH_RATES))
     assert np.array_equal(ps[0][sl["previous_control"]], np.zeros(3))
     nlp = wb.build_nlp(prob, "constrained")
     first = wb.solve(nlp, "ipopt", p=ps[0])

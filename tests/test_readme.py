@@ -90,6 +90,38 @@ def _check_same_optimum(out, folder, text):
         assert r["success_rate"] == 1.0 and r["max_violation"] <= 1e-6 and abs(r["cost_gap_median"]) <= 1e-6, r
 
 
+def _results(folder: Path) -> dict:
+    return {r["method"]: r for r in json.loads((folder / "summary.json").read_text())["results"]}
+
+
+def _check_chain(out, folder, text):
+    from workbench.experiments.problems import load_problem
+    prob = load_problem("chain").scenario().build()
+    assert prob.model.nx == 21 and prob.reference is None and prob.initial_state is not None  # regulation
+    assert all(r["success_rate"] == 1.0 for r in _results(folder).values())
+    assert (folder / "solutions.nc").is_file()
+
+
+def _check_rates(out, folder, text):
+    config = json.loads((folder / "config.json").read_text())
+    assert config["compile_cache"].endswith("wb-cache")  # --cache-dir moved it (the README's /tmp/wb-cache → tmp)
+    assert "control_rate_cost" in config["problem_setup"]["terms"] and config["problem_setup"]["control_rate_bounds"]
+    assert all(r["success_rate"] == 1.0 for r in _results(folder).values())
+
+
+def _check_cstr(out, folder, text):
+    config = json.loads((folder / "config.json").read_text())
+    assert config["problem_setup"]["state_scale"] == [1.0, 1.0, 100.0, 100.0]  # badly scaled, stated so
+    costs = [r["cost_median"] for r in _results(folder).values()]
+    assert all(r["success_rate"] == 1.0 for r in _results(folder).values()) and max(costs) - min(costs) < 1e-8
+
+
+def _check_terminal(out, folder, text):
+    config = json.loads((folder / "config.json").read_text())
+    assert {"path_constraints", "terminal_constraints"} <= set(config["problem_setup"]["terms"])
+    assert all(r["success_rate"] == 1.0 for r in _results(folder).values())
+
+
 def _check_export(argv, folder, text):
     from workbench.export.build import why_not_buildable
     assert (folder / "furuta_riccati_newton.h").is_file() and (folder / "instances.csv").is_file()
@@ -116,6 +148,13 @@ CASES = {
                                    _check_cartpole),
     "workbench compare furuta --methods embedded/riccati-newton,constrained/fatrop --steps 100 --json out.json":
         (["--steps", "2", "--no-jit"], _check_same_optimum),
+    "workbench compare chain": (["--steps", "1", "--no-jit", "--methods", "constrained/ipopt,embedded/riccati-newton"],
+                                _check_chain),
+    "workbench compare chain --scenario rates --cache-dir /tmp/wb-cache":
+        (["--steps", "1", "--no-jit", "--methods", "constrained/ipopt,embedded/riccati-newton"], _check_rates),
+    "workbench compare cstr --no-jit": (["--steps", "1", "--methods", "constrained/ipopt,embedded/ipopt"], _check_cstr),
+    "workbench compare point-robot --scenario terminal":
+        (["--steps", "1", "--no-jit", "--methods", "constrained/ipopt,constrained/fatrop"], _check_terminal),
     "workbench compare path/to/my_problem.py": ([], None),  # run below on a real file
     "workbench compare arm7-ik": (["--steps", "2", "--no-jit"], _check_ik),
     "workbench simulate toy-gram-schmidt": (["--rounds", "1"], _check_summary),
@@ -153,7 +192,8 @@ def test_every_readme_command_has_a_case():
 
 def _argv(command: str, tmp: Path) -> list[str]:
     argv = shlex.split(command)[1:]
-    argv = [str(tmp / "out.json") if a == "out.json" else a for a in argv]
+    argv = [str(tmp / "out.json") if a == "out.json" else str(tmp / "wb-cache") if a == "/tmp/wb-cache" else a
+            for a in argv]
     if "--size" in argv:  # the smallest size: the README's quick one takes minutes
         argv[argv.index("--size") + 1] = "tiny"
     return argv

@@ -13,8 +13,9 @@ rest with its end at p_ref = (1, 0, 0) and is pushed towards a wall (every mass 
 0.2 m/s in −y); the controller brings it back to rest. The wall is a one-sided state bound
 y_i ≥ −0.05 on every mass (as the wall in the paper's scenario), the end's velocity is bounded,
 |u_j| ≤ 1 m/s. Stage cost (on the full state: velocities and the end position jointly with the
-input): 25‖p₄ − p_ref‖² + Σ‖v_i‖² + 0.01‖u‖². The scenario "rates" adds a control-rate penalty
-and rate bounds |Δu_j| ≤ 0.05 m/s per step, u(0) = 0 (the chain was at rest).
+input): 25‖p₄ − p_ref‖² + Σ‖v_i‖² + 0.01‖u‖². The scenario "rates" pushes at 0.15 m/s and adds a
+control-rate penalty ‖Δu‖² and rate bounds |Δu_j| ≤ 0.01 m/s per step, u(0) = 0 (the chain was at
+rest): the end may change its speed only gradually, and the rate bounds are active.
 """
 from __future__ import annotations
 
@@ -28,7 +29,8 @@ PARAMETERS = {"m": (0.03, "mass of each ball [kg]"), "D": (1.0, "spring constant
               "L": (0.033, "rest length of each spring [m]"), "g": (9.81, "gravity [m/s²]")}
 P_REF = np.array([1.0, 0.0, 0.0])
 WALL = -0.05
-U_MAX, DU_MAX = 1.0, 0.05
+U_MAX, DU_MAX = 1.0, 0.01
+PUSH, PUSH_RATES = 0.2, 0.15  # the masses' initial speed towards the wall [m/s]: default, "rates"
 HORIZON, DT = 20, 0.02
 
 
@@ -63,10 +65,10 @@ def rest_state(model: wb.Model) -> np.ndarray:
     return np.concatenate([np.asarray(solve(guess)).ravel(), P_REF, np.zeros(3 * N_FREE)])
 
 
-def pushed_state(model: wb.Model) -> np.ndarray:
-    """The rest state with every free mass moving at 0.2 m/s towards the wall (−y)."""
+def pushed_state(model: wb.Model, speed: float = PUSH) -> np.ndarray:
+    """The rest state with every free mass moving at ``speed`` towards the wall (−y)."""
     x0 = rest_state(model)
-    x0[3 * (N_FREE + 1) + 1::3] = -0.2
+    x0[3 * (N_FREE + 1) + 1::3] = -speed
     return x0
 
 
@@ -79,9 +81,9 @@ def build(rates: bool = False, horizon: int = HORIZON) -> wb.HorizonProblem:
     model = make_model()
     lower = np.full(model.nx, -np.inf)
     lower[1:3 * (N_FREE + 1):3] = WALL  # y of every mass, the end included
-    extra = {"control_rate_cost": lambda du: 10.0 * ca.sumsqr(du),
-             "control_rate_bounds": (-DU_MAX, DU_MAX)} if rates else {}
-    return wb.HorizonProblem(model, horizon, DT, name=f"chain-HL{horizon}", initial_state=pushed_state(model),
+    extra = {"control_rate_cost": lambda du: ca.sumsqr(du), "control_rate_bounds": (-DU_MAX, DU_MAX)} if rates else {}
+    return wb.HorizonProblem(model, horizon, DT, name=f"chain-HL{horizon}",
+                             initial_state=pushed_state(model, PUSH_RATES if rates else PUSH),
                              stage_cost=stage_cost, state_bounds=(lower, np.full(model.nx, np.inf)),
                              control_bounds=(-U_MAX, U_MAX), **extra)
 
@@ -93,7 +95,8 @@ PROBLEM = wb.ProblemDefinition(
     scenarios={
         "default": wb.Scenario("default", f"from the pushed chain, wall and input bound, HL = {HORIZON}, "
                                           f"Δt = {DT:g} s", build, steps=3),
-        "rates": wb.Scenario("rates", f"the same with a rate penalty 10‖Δu‖² and |Δu| ≤ {DU_MAX:g} m/s per step",
+        "rates": wb.Scenario("rates", f"pushed at {PUSH_RATES:g} m/s, a rate penalty ‖Δu‖² and |Δu| ≤ {DU_MAX:g} m/s "
+                                      "per step",
                              lambda: build(rates=True), steps=3),
     },
 )

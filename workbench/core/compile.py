@@ -54,7 +54,7 @@ from workbench.core.io import atomic_write_text
 
 __all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
            "generate_source", "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol", "cache_location",
-           "compile_budget", "estimate_compile_time"]
+           "compile_budget", "estimate_compile_time", "persistent_function"]
 
 #: Flags for Functions the workbench compiles by default: fast to build, well optimised.
 DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
@@ -379,6 +379,41 @@ def compiled_nlpsol(name: str, plugin: str, problem: dict, options: dict, jit: b
     _LOADED.setdefault(str(lib), loaded)
     _log(info)
     return loaded
+
+
+def persistent_function(name: str, identity: str, build: Callable[[], ca.Function],
+                        cache: str | os.PathLike | None = None, min_build_s: float = 1.0) -> tuple[ca.Function, str]:
+    """(the Function, "loaded" | "built"): a symbolic Function whose construction is slow (the dense
+    Newton whole solve of a 21-state chain takes 7–10 s to build, 1–2 s to load), kept in the cache
+    folder as CasADi's serialization under a hash of ``identity`` — which must name everything the
+    Function depends on (the NLP's expressions, the options, the code that builds it) — and the
+    CasADi version. Only a build slower than ``min_build_s`` is kept (a quick one is not worth the
+    disk). A file that cannot be read is rebuilt (and rewritten)."""
+    folder = Path(cache) if cache is not None else cache_dir()
+    digest = hashlib.sha256("\n".join([identity, ca.__version__]).encode()).hexdigest()[:24]
+    path = folder / f"{name}-{digest}.casadi"
+    if path.exists():
+        try:
+            return ca.Function.load(str(path)), "loaded"
+        except RuntimeError:
+            pass
+    t0 = time.perf_counter()
+    fn = build()
+    if time.perf_counter() - t0 < min_build_s:
+        return fn, "built"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+        os.close(fd)
+        try:
+            fn.save(tmp)
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    except OSError:  # a read-only cache still builds; it just does not keep it
+        pass
+    return fn, "built"
 
 
 def compiled_if(fn: ca.Function, jit: bool, flags: Sequence[str] = JIT_FLAGS) -> ca.Function:

@@ -1,6 +1,7 @@
 """The symbolic NLP every formulation produces, and the formulation registry."""
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -164,9 +165,16 @@ class NLP:
         return f"{self.formulation}({opts})" if opts else self.formulation
 
     def function(self, key: str, build: Callable[[], Any]) -> Any:
-        """Build-once cache for solver-side CasADi Functions (never rebuilt per call)."""
-        if key not in self.cache:
-            self.cache[key] = build()
+        """Build-once cache for solver-side CasADi Functions (never rebuilt per call). Safe across
+        threads: a second caller of the same key waits for the first build (the comparison builds
+        its methods in parallel, and methods on one NLP share Functions)."""
+        if key in self.cache:
+            return self.cache[key]
+        with _LOCKS_GUARD:
+            lock = self.cache.setdefault(("__lock__", key), threading.Lock())
+        with lock:
+            if key not in self.cache:
+                self.cache[key] = build()
         return self.cache[key]
 
 
@@ -192,6 +200,8 @@ class Formulation:
             raise ValueError(f"formulation {cls.name!r}: unknown option(s) {sorted(unknown)}; known: {sorted(cls.options)}")
         return {**cls.options, **options}
 
+
+_LOCKS_GUARD = threading.Lock()
 
 FORMULATIONS: Registry[type[Formulation]] = Registry("formulation", home="workbench.core.formulations")
 

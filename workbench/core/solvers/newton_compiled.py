@@ -45,11 +45,12 @@ gtol/xtol the optimum is the one "gradient-newton" reaches by its Python loop.
 from __future__ import annotations
 
 import time
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
-from workbench.core.compile import FAST_FLAGS, compile_function
+from workbench.core.compile import FAST_FLAGS, compile_function, persistent_function
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, finish
@@ -60,6 +61,17 @@ from workbench.core.solvers.newton_whole_solve import (_CRITERION, _STATUS, boun
                                                       whole_solve_function)
 
 __all__ = ["NewtonCompiled", "whole_solve_function"]
+
+
+@lru_cache(maxsize=1)
+def _builder_source() -> str:
+    """The source of the modules that build the whole-solve Function: a kept Function is stale
+    when any of them changed."""
+    import inspect
+    import sys
+    names = ("workbench.core.solvers.newton_compiled", "workbench.core.solvers.newton_whole_solve",
+             "workbench.core.solvers.al_whole_solve", "workbench.core.solvers.bounded", "workbench.core.linalg")
+    return "\n".join(inspect.getsource(sys.modules[n]) for n in names if n in sys.modules)
 
 
 def check_newton_options(o: dict, positive: tuple[str, ...]) -> None:
@@ -146,14 +158,27 @@ class NewtonCompiled(Solver):
             return cls.inner_solve(nlp, o)
         return al_solve_function(nlp, cls.inner_solve(nlp, o, with_trajectories=False), o)
 
+    #: keep the built solve Function in the compile cache (:func:`~workbench.core.compile.persistent_function`):
+    #: the dense Hessian's unrolled Cholesky makes its construction slow on large problems
+    persist_symbolic = True
+
     def symbolic(self, nlp: NLP) -> tuple[ca.Function, float]:
         """(the uncompiled solve Function, its build time [s]), built once per NLP and option set
-        whatever ``jit`` and ``flags`` say, so a compiled build after a VM one reuses it."""
-        key = f"{self.name}:symbolic:{sorted((k, str(v)) for k, v in self.opts.items() if k not in ('jit', 'flags'))}"
+        whatever ``jit`` and ``flags`` say, so a compiled build after a VM one reuses it; with
+        ``persist_symbolic`` loaded from the compile cache where an earlier run built it (keyed by
+        the NLP's expressions and bounds, the options and the source of the modules that build it)."""
+        opts = sorted((k, str(v)) for k, v in self.opts.items() if k not in ("jit", "flags"))
+        key = f"{self.name}:symbolic:{opts}"
 
         def build():
             t0 = time.perf_counter()
-            return self.solve_function(nlp, self.opts), time.perf_counter() - t0
+            if not self.persist_symbolic:
+                return self.solve_function(nlp, self.opts), time.perf_counter() - t0
+            expressions = ca.Function("nlp", [nlp.w, nlp.p], [nlp.f, nlp.h, nlp.g])
+            identity = "\n".join([expressions.serialize(), repr(nlp.lbw.tolist()), repr(nlp.ubw.tolist()),
+                                   repr(nlp.h_scale.tolist()), self.name, repr(opts), _builder_source()])
+            fn, _ = persistent_function(f"{self.name}_solve", identity, lambda: self.solve_function(nlp, self.opts))
+            return fn, time.perf_counter() - t0
         return nlp.function(key, build)
 
     def prepare(self, nlp: NLP) -> None:

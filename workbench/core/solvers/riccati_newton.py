@@ -319,6 +319,8 @@ class RiccatiNewton(NewtonCompiled):
     al_max_outer). Build and compile time grow with log10 HL only;
     they are kept in ``extra["compile"]`` and never counted in a solve."""
 
+    persist_symbolic = False  # its build is fast (≈ 1 s at any HL) and rests on the problem's stage functions
+
     options = {k: NewtonCompiled.options[k] for k in ("max_iter", "gtol", "xtol", "ftol", "armijo", "backtracks",
                                                       "pd_tol", "cauchy_radius", "jit", "flags", *AL_OPTIONS)}
 

@@ -2,15 +2,17 @@
 the JIT decision — on for every method, off for every method, or ``"auto"``.
 
 ``jit="auto"`` compiles a method only where its expected solves make up for its compile time:
-the method is built in CasADi's virtual machine first and solves the first instance there (a
-*probe*, not counted in the comparison); its n solves would then save about
-n · t_probe · (1 − 1/s), with s the solver's ``jit_speedup`` (how many times faster its compiled
-build runs, an estimate per solver class), and every Function of its compiled build is compiled
-only while its estimated compile time (:func:`workbench.core.compile.estimate_compile_time`) fits
-in that saving; a library already in the persistent compile cache is always loaded. A method whose
-options set ``jit`` itself keeps it. The methods are built in parallel threads, as many as the
-machine has cores (the compiler runs as a separate process, so its builds overlap), with one
-progress line; the comparison's timed solves run afterwards, one method at a time.
+the method is built in CasADi's virtual machine first and solves the first instance there (its
+*probe*, run one method at a time after the builds, from the step's own start, so it *is* the
+method's step 0 if it stays in the VM); its n solves would save about n · t_probe · (1 − 1/s), s
+the solver's ``jit_speedup`` (how many times faster its compiled build runs, an estimate per
+solver class), and each Function of its compiled build is compiled only while its estimated
+compile time (:func:`workbench.core.compile.estimate_compile_time`, from the Function's size
+before any C is generated) fits in that saving; a library already in the persistent compile
+cache is always loaded. A method whose options set ``jit`` itself keeps it. The builds run in
+parallel threads, as many as the machine has cores (the compiler runs as a separate process, so
+compilations overlap), each phase with one progress line; the comparison's timed solves run
+afterwards, one method at a time.
 """
 from __future__ import annotations
 
@@ -47,8 +49,9 @@ def check_jit(jit: Any) -> "bool | str | None":
 class Runner:
     """One method ready to solve: its Method, NLP and prepared solve, the build time (its
     formulation's NLP, solver creation, compilation — never a probe or a solve), its last controls
-    U (the next warm start), for a comparison timed in C its ((p, w0), result) solves, and how it
-    was built (``jit``: "compiled …", "vm …" or "own options")."""
+    U (the next warm start), for a comparison timed in C its ((p, w0), result) solves, how it was
+    built (``jit``: "compiled …", "vm …" or "own options") and, for a method the auto mode probed
+    and kept in the VM, its probe — the solve of step 0, from the same start — as ``first``."""
 
     method: Method
     nlp: Any
@@ -57,6 +60,7 @@ class Runner:
     U: np.ndarray | None = None
     solves: list = field(default_factory=list)
     jit: str = ""
+    first: tuple | None = None  # (w0, result) of step 0 when the probe solve is kept as the step
 
 
 def _describe(log: Sequence[Any], prefix: str = "", jit: bool = False) -> str:
@@ -73,42 +77,80 @@ def _describe(log: Sequence[Any], prefix: str = "", jit: bool = False) -> str:
     return f"{prefix}vm" + (f" ({reasons[0]})" if reasons else "")
 
 
-def _build_one(m: Method, nlp, nlp_time: float, jit: "bool | str | None", ps: Sequence[np.ndarray],
-               n_steps: int) -> Runner:
+def _needs_probe(m: Method, jit) -> bool:
+    return jit == AUTO and "jit" in SOLVERS.get(m.solver).options and "jit" not in m.solver_options
+
+
+def _build_first(m: Method, nlp, nlp_time: float, jit: "bool | str | None") -> Runner:
+    """The build every method starts with: its final one (jit forced, its own options, no JIT
+    option), or — auto — the VM build its probe runs on."""
     cls = SOLVERS.get(m.solver)
     opts = dict(m.solver_options)
     t0 = time.perf_counter()
-    if "jit" not in cls.options or jit is None or (jit == AUTO and "jit" in opts):
+    if _needs_probe(m, jit):
+        run = prepared(nlp, m.solver, **{**opts, "jit": False})
+        return Runner(m, nlp, run, nlp_time + time.perf_counter() - t0, jit="vm")
+    if "jit" not in cls.options or jit is None or jit == AUTO:
         with compile_budget() as log:
             run = prepared(nlp, m.solver, **opts)
         how = "no JIT option" if "jit" not in cls.options else _describe(log, "own options: ", bool(opts.get("jit")))
         return Runner(m, nlp, run, nlp_time + time.perf_counter() - t0, jit=how)
-    if jit is not AUTO:
-        with compile_budget() as log:
-            run = prepared(nlp, m.solver, **{**opts, "jit": bool(jit)})
-        return Runner(m, nlp, run, nlp_time + time.perf_counter() - t0, jit=_describe(log, jit=bool(jit)))
-    vm = prepared(nlp, m.solver, **{**opts, "jit": False})
-    built = time.perf_counter() - t0
-    probe = vm(nlp.default_guess(ps[0]), ps[0])
-    saving = n_steps * float(probe.wall_time) * (1.0 - 1.0 / float(cls.jit_speedup))
-    why = f"{n_steps} solves of ≈ {probe.wall_time:.2g} s in the VM would save ≈ {saving:.2g} s"
+    with compile_budget() as log:
+        run = prepared(nlp, m.solver, **{**opts, "jit": bool(jit)})
+    return Runner(m, nlp, run, nlp_time + time.perf_counter() - t0, jit=_describe(log, jit=bool(jit)))
+
+
+def _probe(r: Runner, p: np.ndarray, n_steps: int) -> float:
+    """Solve the first instance in the VM (the comparison keeps it as its step 0 unless the method is
+    then compiled) and return what compiling would save over ``n_steps`` solves."""
+    w0 = r.nlp.default_guess(p)
+    res = r.run(w0, p)
+    r.first = (w0, res)
+    saving = n_steps * float(res.wall_time) * (1.0 - 1.0 / float(SOLVERS.get(r.method.solver).jit_speedup))
+    r.jit = f"{n_steps} solves of ≈ {res.wall_time:.2g} s in the VM would save ≈ {saving:.2g} s"
+    return saving
+
+
+def _compile_if_it_pays(r: Runner, saving: float) -> None:
+    """Auto: the compiled build where it fits in ``saving`` (a cached library always loads)."""
+    why = r.jit
     if not math.isfinite(saving) or saving < MIN_SAVING:
-        return Runner(m, nlp, vm, nlp_time + built, jit=f"vm (auto: {why})")
-    t1 = time.perf_counter()
+        r.jit = f"vm (auto: {why})"
+        return
+    t0 = time.perf_counter()
     with compile_budget(saving) as log:
-        compiled = prepared(nlp, m.solver, **{**opts, "jit": True})
-    built += time.perf_counter() - t1
+        compiled = prepared(r.nlp, r.method.solver, **{**r.method.solver_options, "jit": True})
+    r.build_time += time.perf_counter() - t0
     how = _describe(log, jit=True)
     if how.startswith(("compiled", "shared")):
-        return Runner(m, nlp, compiled, nlp_time + built, jit=f"{how} (auto: {why})")
-    return Runner(m, nlp, vm, nlp_time + built, jit=f"{how} (auto: {why})" if "(" not in how else f"auto: {how}")
+        r.run, r.first = compiled, None  # step 0 is solved again, compiled
+        r.jit = f"{how} (auto: {why})"
+    else:
+        r.jit = f"auto: {how}" if "(" in how else f"{how} (auto: {why})"
+
+
+def _parallel(tasks: Sequence[Callable[[], Any]], desc: str, label: Callable[[Any], str], progress: bool) -> list:
+    """Run ``tasks`` in threads (as many as there are cores), with one progress line; results in order."""
+    out: list[Any] = [None] * len(tasks)
+    workers = max(1, min(len(tasks), os.cpu_count() or 1))
+    bar = tqdm(total=len(tasks), desc=desc, unit="method", disable=not progress or not tasks)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(task): i for i, task in enumerate(tasks)}
+        for fut in as_completed(futures):
+            out[futures[fut]] = fut.result()
+            bar.set_postfix_str(label(out[futures[fut]]), refresh=False)
+            bar.update()
+    bar.close()
+    return out
 
 
 def build_runners(problem, candidates: Sequence[Method], ps: Sequence[np.ndarray], jit: "bool | str | None",
                   progress: bool = True, name: str = "") -> tuple[list[Runner], list[dict[str, str]]]:
     """The runners of the applicable candidates, in their order, and the pairs ruled out (with the
     reason). Every formulation's NLP is built once and shared by its methods (its build time counts
-    in each); the methods are built in parallel (see the module docstring)."""
+    in each). The builds run in parallel threads; with ``jit="auto"`` the probes then run one at a
+    time (so their times are not disturbed by the other builds) and the compiled builds that pay
+    in parallel again (see the module docstring)."""
     skipped, nlps, jobs = [], {}, []
     for m in candidates:
         ok, why = FORMULATIONS.get(m.formulation).applies_to(problem)
@@ -125,15 +167,11 @@ def build_runners(problem, candidates: Sequence[Method], ps: Sequence[np.ndarray
             skipped.append({"method": m.name, "reason": why})
             continue
         jobs.append((m, nlp, nlp_time))
-    runners: list[Runner | None] = [None] * len(jobs)
-    workers = max(1, min(len(jobs), os.cpu_count() or 1))
-    bar = tqdm(total=len(jobs), desc=f"build {name}".strip(), unit="method", disable=not progress or not jobs)
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_build_one, m, nlp, t, jit, ps, len(ps)): i for i, (m, nlp, t) in enumerate(jobs)}
-        for fut in as_completed(futures):
-            i = futures[fut]
-            runners[i] = fut.result()
-            bar.set_postfix_str(f"{runners[i].method.name}: {runners[i].jit.split(' (')[0]}", refresh=False)
-            bar.update()
-    bar.close()
-    return [r for r in runners if r is not None], skipped
+    title = f"build {name}".strip()
+    runners = _parallel([lambda j=j: _build_first(*j, jit) for j in jobs], title,
+                        lambda r: f"{r.method.name}: {r.jit.split(' (')[0]}", progress)
+    auto = [r for r in runners if _needs_probe(r.method, jit)]
+    savings = [_probe(r, ps[0], len(ps)) for r in auto]
+    _parallel([lambda r=r, s=s: _compile_if_it_pays(r, s) or r for r, s in zip(auto, savings)],
+              f"{title}: compile where it pays", lambda r: f"{r.method.name}: {r.jit.split(' (')[0]}", progress)
+    return runners, skipped

@@ -234,11 +234,14 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
             results.append([])
             for k, p in enumerate(ps):
                 nlp = r.nlp
-                if horizon and r.U is not None and np.all(np.isfinite(r.U)):
-                    w0 = nlp.guess_from_controls(_shift(r.U), p)
+                if k == 0 and r.first is not None:  # the auto mode's probe: this very solve, kept
+                    w0, res = r.first
                 else:
-                    w0 = nlp.default_guess(p)
-                res = r.run(w0, p)
+                    if horizon and r.U is not None and np.all(np.isfinite(r.U)):
+                        w0 = nlp.guess_from_controls(_shift(r.U), p)
+                    else:
+                        w0 = nlp.default_guess(p)
+                    res = r.run(w0, p)
                 if c_timing:
                     r.solves.append(((p, w0), res))
                 results[-1].append(res)
