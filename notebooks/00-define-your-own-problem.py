@@ -15,7 +15,9 @@
 # planar arm with link inertias, not one of the built-in problems — through the problem-definition
 # API, turn it into a receding-horizon problem, and compare the three formulations (constrained,
 # single-constraint, embedded) with several solvers **head to head**, exactly as `workbench compare`
-# does for the built-in problems.
+# does for the built-in problems. Section 5 states a general optimal-control problem on the same
+# arm — an initial state instead of a reference, a cost on states and controls jointly, control
+# rates, a terminal constraint, scaling — and checks a method's returned trajectory against it.
 #
 # The workbench's one idea: the model is written **once**, as inverse dynamics
 # $u = H(q)\,\ddot q + h(q, \dot q)$ (the form robot models come in); the mass matrix
@@ -284,3 +286,96 @@ ax.set_ylabel("median solve time [µs]")
 ax.set_yscale("log")
 ax.legend()
 display(fig)
+
+# %% [markdown]
+# ## 5. A general optimal-control problem: an initial state, costs on $(x, u)$, control rates, a terminal constraint, scaling
+#
+# Tracking a reference is one kind of problem. `HorizonProblem` states the general discrete one on
+# the same Euler grid — $x(1)$ given, controls $u(1..M)$, states $x(2..M+1)$, $M = H_L - 2$ here,
+# and the last position $q(H_L) = q(M{+}1) + \Delta t\,\dot q(M{+}1)$:
+#
+# * `initial_state=` — where the first replayed step starts; with it no `reference` and no
+#   `state_cost` are needed (a regulation problem; $q^N = 0$);
+# * `stage_cost=` $L(x, u, q_{ref}, p)$ on the full state $x = [q; \dot q]$ and the controls jointly,
+#   at every pair $(x(i{+}1), u(i))$ — each control with the state it produces;
+# * `control_rate_cost=` $R(\Delta u)$ and `control_rate_bounds=` on $\Delta u(i) = u(i) - u(i{-}1)$,
+#   where $u(0)$ is `previous_control=` for the first replayed step and the control the replay applied
+#   for every later one (it becomes an NLP parameter);
+# * `terminal_constraints=` $c_T(q, \dot q, q_{ref}, p) \le 0$ at the last point $(q(H_L), \dot q(M{+}1))$,
+#   the point `terminal_cost` uses; state bounds and path constraints act at *every* state of the
+#   horizon, the last position $q(H_L)$ included;
+# * `state_scale=` / `control_scale=` — nominal magnitudes: the formulations work in scaled
+#   variables, every result and tolerance stays in the user's units.
+#
+# The arm starts at rest in a pose, holding it with the torque `hold` (so $u(0)$ is that torque), and
+# must move to another pose within $H_L = 10$ steps of 20 ms, changing its torques by at most
+# 3 N·m per step and arriving with $|\dot q| \le 1$ rad/s.
+
+# %%
+q_start, q_goal = np.array([0.6, -1.2]), ca.DM([0.0, -0.8])
+hold = np.array(arm.inverse_dynamics(q_start, [0.0, 0.0], [0.0, 0.0], arm.parameter_values("heavy"))).ravel()
+
+
+def regulation(horizon=10, scaled=True):
+    return HorizonProblem(
+        arm, horizon, 2e-2, variant="heavy", name="two-link-regulation",
+        initial_state=np.concatenate([q_start, [0.0, 0.0]]),       # at rest in a pose; no reference
+        stage_cost=lambda x, u, q_ref, p: ca.sumsqr(x[:2] - q_goal) + 1e-2 * ca.sumsqr(x[2:]),
+        control_rate_cost=lambda du: 1e-3 * ca.sumsqr(du),          # on Δu(i) = u(i) − u(i−1)
+        control_rate_bounds=(-3.0, 3.0), previous_control=hold,    # u(0): the torque holding the pose
+        control_bounds=(-30.0, 30.0),
+        terminal_constraints=lambda q, qd, q_ref, p: [ca.sumsqr(qd) - 1.0],   # arrive with |q̇| ≤ 1 rad/s
+        state_scale=[1.0, 1.0, 5.0, 5.0] if scaled else None, control_scale=10.0 if scaled else None)
+
+
+moves = ProblemDefinition("two-link-regulation", "from one pose to another, rates and arrival bounded",
+                          {"default": Scenario("default", "from rest", regulation, steps=2 if QUICK else 10)})
+general = wb.compare(moves, methods=["constrained/ipopt", "constrained/fatrop", "embedded/riccati-newton",
+                                     "embedded/gradient-newton", "embedded/newton-compiled", "single-constraint"],
+                     jit=False, progress=False)
+print(general.text())
+
+# %% [markdown]
+# Every method either ran or said why not (fatrop: a control-rate term joins the controls of
+# consecutive stages, which its stage-wise KKT factorisation cannot hold). The second-order methods reach the same optimum; the
+# single-constraint formulation — every inequality folded into its one measure
+# $G = \sum |g_i|^\beta + \sum \max(0, c_j)^\beta$, the control box kept by projection — has its row and
+# reports honestly that it did not get there.
+#
+# Every returned solution is in `general.solutions`, an `xarray.Dataset`: `x` (method, step, stage,
+# state) with stage 0 the instance's initial state, `u` (method, step, stage, control), and per
+# (method, step) `cost`, `violation`, `success`, `iterations`, `status`, `solve_time_s` (the same is
+# saved as `solutions.nc`). We check a method's trajectory against the problem's own constraints —
+# from the data alone, not from the method's report:
+
+# %%
+rows = {r.method: r for r in general.rows}
+exact = ["constrained/ipopt", "embedded/riccati-newton", "embedded/gradient-newton", "embedded/newton-compiled"]
+for name in exact:
+    assert rows[name].success_rate == 1.0 and abs(rows[name].cost_gap_max) < 1e-8, name
+assert "constrained/fatrop" in {s["method"] for s in general.skipped}
+assert "single-constraint/reduced-gradient" in rows and rows["single-constraint/reduced-gradient"].success_rate < 1
+
+ds = general.solutions.sel({"method": "embedded/riccati-newton"})   # a dim named "method": select with a dict
+u = ds.u.values[:, :regulation().n_controls]                           # (step, control index, control)
+u_before = np.concatenate([hold[None, :], general.solutions.u.sel({"method": "constrained/ipopt"}).values[:-1, 0]])
+du = np.diff(np.concatenate([u_before[:, None, :], u], axis=1), axis=1)  # Δu(1..M) of every step
+qd_last = ds.x.sel(state=["dq1", "dq2"]).values[:, -1]                 # q̇(M+1) at the last point
+print(f"max |Δu| = {np.abs(du).max():.4f} N·m (bound 3), max |q̇| at arrival = "
+      f"{np.linalg.norm(qd_last, axis=1).max():.6f} rad/s (bound 1), max |u| = {np.abs(u).max():.2f} N·m (bound 30)")
+assert np.abs(du).max() <= 3.0 + 1e-6 and np.abs(u).max() <= 30.0 + 1e-6
+assert np.all(np.linalg.norm(qd_last, axis=1) <= 1.0 + 1e-6)
+assert np.abs(du).max() > 3.0 - 1e-6, "the rate bound is active: the check is not vacuous"
+
+# %% [markdown]
+# Scaling changes what the solvers see, not the problem: the same problem without
+# `state_scale`/`control_scale` has the same optimum, and violations are reported in the user's
+# units either way (a torque 1 N·m beyond its bound is a violation of 1, not 0.1).
+
+# %%
+scaled, plain = regulation(), regulation(scaled=False)
+p_moves = scaled.pack(scaled.start_state())  # the NLP parameters are in the user's units either way
+a = solve(build_nlp(scaled, "constrained"), "ipopt", p=p_moves)
+b = solve(build_nlp(plain, "constrained"), "ipopt", p=p_moves)
+print(f"scaled {a.cost:.12g}, unscaled {b.cost:.12g}")
+assert a.success and b.success and abs(a.cost - b.cost) <= 1e-8 * abs(b.cost)

@@ -30,23 +30,23 @@ class SqpOsqp(Solver):
     CasADi 3.8.2's convexification can end a solve without a status (``stats()`` raises
     "basic_string: construction from null", seen after the first iteration on the torque-limited
     two-link arm, problems/examples/two_link.py, on the stirred-tank reactor and on the hanging
-    chain, with eigen-reflect and eigen-clip alike). The solve then stops there, a failure whose
-    status and message say so (``stats_unavailable (…)``); a solver that raises (OSQP on a QP that
-    is not quasi-definite) is a failure with status ``solver_error (…)``, never an exception. With
-    ``fallback=True`` such a solve is repeated once from the same start without convexification
-    (the line search stays; ``extra["fallback"]`` says so). It is off by default: measured on the
-    chain, the repeat ran its 50 iterations with every OSQP subproblem at its 20000-iteration cap,
-    63 s per solve, and ended uncertified (and "regularize" crawled through 200 iterations in
-    219 s). ``max_iter`` is 50: where exact-Hessian SQP has not converged by then it is crawling,
-    and stops with that status. A QP subproblem OSQP does not solve within ``osqp_max_iter``
-    iterations (4000) stops the SQP there — its step would be a guess — with the status
-    ``solver_error (… conic process failed …)``; on the chain the first QP used to run into
-    OSQP's 20000-iteration cap (3.2 s) and the SQP went on from its inaccurate step without ever
-    certifying anything.
+    chain, with eigen-reflect and eigen-clip alike). With ``fallback`` (default) such a solve is
+    repeated once from the same start without convexification — the line search stays — and the
+    result says so (``extra["fallback"]``): on the two-link arm of notebook 00 the repeat converges
+    at every step. Its own status then decides; where it ends without a status again, or OSQP
+    raises on an indefinite QP ("not quasidefinite"), the solve fails with that status
+    (``stats_unavailable (…)``, ``solver_error (…)``), never an exception. (A third attempt with
+    ``"regularize"`` was measured: on the chain it crawled through 200 iterations in 219 s to a
+    point 6e-6 off the optimum, uncertified — so there is none.) ``max_iter`` is 50: where
+    exact-Hessian SQP has not converged by then it is crawling, and stops with that status. A QP
+    subproblem OSQP does not solve within ``osqp_max_iter`` iterations (4000) stops the SQP there —
+    its step would be a guess — with the status ``solver_error (its QP subproblem was not solved …)``;
+    on the chain the first QP used to run into OSQP's 20000-iteration cap (3.2 s), and the repeat
+    without convexification ran 50 such iterations (63 s per solve) without certifying anything.
     """
 
     options = {"max_iter": 50, "tol_pr": 1e-8, "tol_du": 1e-8, "osqp_eps": 1e-10, "osqp_max_iter": 4000,
-               "convexify": "eigen-reflect", "max_iter_ls": 20, "fallback": False, "jit": False}
+               "convexify": "eigen-reflect", "max_iter_ls": 20, "fallback": True, "jit": False}
 
     def __init__(self, **options) -> None:
         super().__init__(**options)
