@@ -57,7 +57,7 @@ def test_terminal_and_report_say_the_same(toy):
 def test_a_missing_number_reads_back_as_nan_and_renders_as_such():
     row = MethodRow.from_dict(ROW)
     assert math.isnan(row.cost_gap_median) and math.isnan(row.solver_time_median_s)
-    assert ranking_table([row])[2].split()[-2:] == ["nan", "0"]
+    assert ranking_table([row])[2].split()[-2:] == ["—", "0"]  # a number that does not exist is a dash, never "nan"
     header, cells = summary_table([row], {"embedded/x": True})
     assert cells[0][header.index("gap median")] == "n/a" and cells[0][header.index("solver's own median [µs]")] == "n/a"
     old = {k: v for k, v in ROW.items() if k not in ("solve_time_min_s", "cost_gap_max")}  # a folder saved earlier

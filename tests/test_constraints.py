@@ -152,7 +152,7 @@ def test_sqp_osqp_does_not_diverge_on_small_nonconvex_nlps(make, f_star):
         old = wb.solve(nlp, "sqp-osqp", convexify="eigen-clip", max_iter_ls=3, max_iter=50)
         # … and says so: diverged, or stopped where its QP went unsolved (a QP OSQP cannot solve stops the SQP)
         assert not old.success and (not np.isfinite(old.cost) or old.cost < -1e6
-                                    or old.status.startswith("solver_error (its QP subproblem was not solved"))
+                                    or old.status.startswith("solver_error ("))
 
 
 def test_a_missing_status_is_a_failure():

@@ -216,16 +216,16 @@ class RecedingHorizon:
 def _cycle_function(nlp, problem: HorizonProblem) -> ca.Function:
     """(w, p) -> (x(2), q̈^O = f(x(1), u(1))): what a cycle derives from its solution, as one
     Function that *calls* ``nlp.decode`` and ``model.forward_dynamics`` (MX call nodes, so each
-    evaluates its own algorithm and the numbers are those of separate calls). u(1) = w[:nu]
-    and x(1), p_model are slices of p for every formulation (``guess_from_controls`` puts the
-    controls first; ``pack`` lays out x(1), q^N, p_model)."""
+    evaluates its own algorithm and the numbers are those of separate calls). u(1) is the first
+    column of the decoded controls (the user's units, whatever scaling the formulation uses) and
+    x(1), p_model are slices of p (``pack`` lays out x(1), q^N, p_model)."""
     model = problem.model
-    nq, nx, nu = model.nq, model.nx, model.nu
+    nq, nx = model.nq, model.nx
     w = ca.MX.sym("w", nlp.n_w)
     p = ca.MX.sym("p", int(nlp.p.numel()))
-    q, qd, _ = nlp.decode(w, p)
-    pm = p[nx + nq * problem.horizon:]
-    qdd = model.forward_dynamics(p[:nq], p[nq:nx], w[:nu], pm)
+    q, qd, U = nlp.decode(w, p)
+    pm = p[problem.parameter_slices["model"]]
+    qdd = model.forward_dynamics(p[:nq], p[nq:nx], U[:, 0], pm)
     return ca.Function("rhc_cycle_outputs", [w, p], [ca.vertcat(q[:, 1], qd[:, 1]), qdd])
 
 

@@ -34,9 +34,24 @@ def call_solver(solver: ca.Function, **args) -> tuple[dict | None, dict]:
         last = str(exc).strip().splitlines()[-1].strip()
         if "conic process failed" in last:  # a QP subproblem without a solution stopped the SQP
             last = "its QP subproblem was not solved (iteration limit or infeasible QP): conic process failed"
+        elif "osqp_update_P_A" in last:  # OSQP refuses a QP whose Hessian is indefinite
+            last = "OSQP refused a QP whose Hessian is not positive semidefinite (Problem in osqp_update_P_A)"
         return None, {"success": False, "return_status": f"solver_error ({last})",
                       "message": f"solver_error: {solver.class_name()} stopped: {last}"}
     return sol, solver_stats(solver)
+
+
+def sqp_stats_explained(stats: dict, convexify: str) -> dict:
+    """An sqpmethod's missing status, said precisely: its QP subproblems stop the solve when they
+    fail (``error_on_fail``), so a solve that ends without a status failed elsewhere — in CasADi
+    3.8.2 its Hessian convexification (``convexify``)."""
+    if not str(stats.get("return_status", "")).startswith("stats_unavailable"):
+        return stats
+    where = (f"so its Hessian convexification ({convexify}) failed" if convexify not in (None, False, "none", "None")
+             else "and it ran without convexification: the cause is not reported")
+    return {**stats, "message": (f"{stats['return_status']}: CasADi's sqpmethod ended without a return status — not a QP "
+                                 f"subproblem (those stop the solve with an error), {where}; the iteration count is "
+                                 f"unknown")}
 
 
 def no_status(stats: dict) -> bool:

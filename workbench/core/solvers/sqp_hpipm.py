@@ -25,6 +25,10 @@ class SqpHpipm(Solver):
     (``res_*_max`` = hpipm_tol) match them (1e-8): measured on Furuta HL = 50, with 1e-10 HPIPM
     ran to its iteration limit in every QP (15.7 ms per QP against 0.25 ms) for the same solution.
     Success: sqpmethod's own success flag AND the true violation ≤ the problem's feasibility_tol.
+    A solve that ends without a status (measured on the 21-state chain: at once, every step) is a
+    failure whose message says so (:func:`~workbench.core.solvers.ipopt.solver_stats`). Its QP
+    subproblems do not stop the solve when HPIPM reports one unsolved (measured on Furuta HL = 12:
+    stopping there lost steps the SQP then converges on), unlike sqp-osqp's.
     """
 
     options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "hpipm_tol": 1e-8, "hpipm_max_iter": 200,

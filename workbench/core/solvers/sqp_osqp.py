@@ -5,7 +5,8 @@ from __future__ import annotations
 from workbench.core.formulations.base import NLP
 from workbench.core.compile import compiled_nlpsol
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer
-from workbench.core.solvers.ipopt import call_solver, nlpsol_problem, nlpsol_stats_result, no_status
+from workbench.core.solvers.ipopt import (call_solver, nlpsol_problem, nlpsol_stats_result, no_status,
+                                           sqp_stats_explained)
 
 
 @SOLVERS.register("sqp-osqp")
@@ -104,7 +105,7 @@ class SqpOsqp(Solver):
                 sol, stats = call_solver(solver, **args)
             wall += t2.elapsed
             stats = {**stats, "t_wall_total": stats.get("t_wall_total", t2.elapsed) + t.elapsed}
-        res = nlpsol_stats_result(nlp, self.name, sol, stats, w0, p, wall)
+        res = nlpsol_stats_result(nlp, self.name, sol, sqp_stats_explained(stats, str(last)), w0, p, wall)
         if tried:
             res.extra["fallback"] = f"repeated with convexify={last} after: " + "; ".join(tried)
             res.message = f"{res.message} (convexify={last}, after {'; '.join(tried)})"

@@ -205,9 +205,12 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
     ``c_timing``: also export every exportable method of a horizon problem as standalone C
     (:mod:`workbench.export`), run it on the same instances and warm starts and add its time per
     solve measured in C (``c_time_median_s``, ``c_time_p95_s``, ``c_max_control_difference``; None
-    for the other methods) to the rows — without it the rows are unchanged.
+    for the other methods) to the rows — without it the rows are unchanged; under ``jit="auto"`` it
+    compiles every method, since the exported C is checked against the compiled solves.
     """
     jit = check_jit(jit)
+    if c_timing and jit == "auto":  # the solves checked against the exported C are the compiled ones
+        jit = True
     scen = definition.scenario(scenario)
     problem = build_scenario(definition, scen)
     candidates = select_methods(definition.methods or default_methods(), methods)
