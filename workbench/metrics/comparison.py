@@ -5,6 +5,10 @@
 * :func:`cost_gaps` — the cost gap of every solve, (J − J_best)/max(|J_best|, 1), J_best the
   lowest cost among the solves of the same instance whose violation is within the feasibility
   tolerance (a comparison: the same step; a sweep: the same step of the same grid point);
+* :func:`reference_gaps` — a comparison's gaps against each step's reference: the best cost among
+  the methods that *succeeded* there at a violation ≤ :data:`STRICT_VIOLATION` (1e-9), so a
+  method reporting success a hair outside its constraints cannot move everyone's gap; where no
+  successful method is that feasible, the best successful cost ("successful"), else no gap ("none");
 * :func:`method_statistics` — the per-method numbers of a comparison row (success rate, solve-time
   median / p95 / min, the solver's own median, iterations, cost and gap medians, worst violation);
 * :func:`gap_statistics` — feasible solves, violation and gap distribution of one method;
@@ -17,7 +21,11 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-__all__ = ["cost_gaps", "method_statistics", "gap_statistics", "timing_distribution"]
+__all__ = ["STRICT_VIOLATION", "cost_gaps", "reference_gaps", "method_statistics", "gap_statistics",
+           "timing_distribution"]
+
+#: The violation below which a successful solve may serve as a comparison step's gap reference.
+STRICT_VIOLATION = 1e-9
 
 
 def cost_gaps(records: pd.DataFrame, tol: "float | pd.Series", by: Sequence[str] = ("step",)) -> pd.Series:
@@ -28,6 +36,23 @@ def cost_gaps(records: pd.DataFrame, tol: "float | pd.Series", by: Sequence[str]
     keys = [records[c].map(repr) for c in by]
     best = records["cost"].where(feasible).groupby(keys).transform("min")
     return (records["cost"] - best) / np.maximum(best.abs(), 1.0)
+
+
+def reference_gaps(records: pd.DataFrame, by: Sequence[str] = ("step",)) -> tuple[pd.Series, pd.Series]:
+    """``(cost_gap, gap_reference)`` of every record: (J − J_ref)/max(|J_ref|, 1) against the best
+    successful cost of its instance at violation ≤ :data:`STRICT_VIOLATION` ("strict"), else the
+    best successful cost ("successful"), else none ("none", gap NaN); a non-finite J has no gap."""
+    finite = np.isfinite(records["cost"])
+    ok = records["success"].astype(bool) & finite
+    strict = ok & (records["max_violation"] <= STRICT_VIOLATION)
+    keys = [records[c].map(repr) for c in by]
+    best_strict = records["cost"].where(strict).groupby(keys).transform("min")
+    best_ok = records["cost"].where(ok).groupby(keys).transform("min")
+    ref = best_strict.fillna(best_ok)
+    label = pd.Series(np.where(ref.isna(), "none", np.where(best_strict.isna(), "successful", "strict")),
+                      index=records.index)
+    gap = ((records["cost"] - ref) / np.maximum(ref.abs(), 1.0)).where(finite)
+    return gap, label
 
 
 def method_statistics(d: pd.DataFrame) -> dict[str, float]:
@@ -42,7 +67,7 @@ def method_statistics(d: pd.DataFrame) -> dict[str, float]:
             "solve_time_min_s": float(d["wall_time_s"].min()),
             "solver_time_median_s": float(d["solver_time_s"].median()),
             "iterations_median": float(d["iterations"].median()),
-            "cost_median": float(d["cost"].median()),
+            "cost_median": float(d["cost"][np.isfinite(d["cost"])].median()),
             "cost_gap_median": float(d["cost_gap"].median()) if gaps else float("nan"),
             "cost_gap_max": float(d["cost_gap"].max()) if gaps else float("nan"),
             "max_violation": float(d["max_violation"].max()),
