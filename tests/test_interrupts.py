@@ -3,7 +3,7 @@ whole process group, as a terminal does) while IPOPT is inside a solve — CasAD
 and returns a status — ends the run with exit code 130 and one line, stores nothing of the
 interrupted step, and never becomes a failed solve in a verdict; for compare (while the replayed
 instances are built and while a method solves them), simulate, study and sweep. Then the
-mechanism itself (workbench.core.interrupt) on solvers that swallow the interrupt, in process."""
+mechanism itself (workbench.core.boundary.interrupt) on solvers that swallow the interrupt, in process."""
 from __future__ import annotations
 
 import json
@@ -48,7 +48,7 @@ LONG = textwrap.dedent('''
 
     def run_case(case):
         problem = build()
-        p = problem.pack(problem.initial_state(), problem.reference_window(None, 0.0))
+        p = problem.pack(problem.start_state(), problem.reference_window(None, 0.0))
         res = solve(build_nlp(problem, "constrained"), "ipopt", p=p, **SLOW)
         return {"metrics": {"true": {"mae_q": res.cost}}, "diverged": False, "filter_failures": 0}
 
@@ -208,7 +208,7 @@ def _long_ipopt(n: int = 20000):
 def test_casadi_swallows_ctrl_c_and_the_one_check_turns_it_back():
     """What the mechanism is for: IPOPT interrupted by a real SIGINT returns a status (no
     KeyboardInterrupt reaches Python); the count moved, so check() raises it."""
-    from workbench.core import interrupt
+    from workbench.core.boundary import interrupt
 
     interrupt.install()
     solver, args = _long_ipopt()
@@ -238,7 +238,7 @@ def test_a_swallowing_solver_raises_through_solve_and_prepared():
     model = wb.Model.from_state_space("lag", ["x"], ["u"], {}, lambda x, u, p: [-x[0] + u[0]])
     problem = wb.HorizonProblem(model, 4, 0.1, lambda x, r: ca.sumsqr(x - r), reference=lambda t: [1.0])
     nlp = wb.build_nlp(problem, "embedded")
-    p = problem.pack(problem.initial_state(), problem.reference_window(None, 0.0))
+    p = problem.pack(problem.start_state(), problem.reference_window(None, 0.0))
 
     with SOLVERS.scope():
         @SOLVERS.register("swallows-ctrl-c")
@@ -263,7 +263,7 @@ def test_a_swallowing_solver_raises_through_solve_and_prepared():
 
 
 def test_interruptible_turns_a_failure_after_ctrl_c_into_the_interrupt_and_forgets_it_after():
-    from workbench.core import interrupt
+    from workbench.core.boundary import interrupt
 
     interrupt.install()
     with pytest.raises(KeyboardInterrupt):

@@ -34,8 +34,9 @@ PEER = "a peer of the whole horizon problem: offered once, on the constrained fo
 FOLDED_IPOPT = "G = Σ|g|^β has a vanishing gradient on its zero set (no constraint qualification)"
 FOLDED_SQP = "G = Σ|g|^β has a vanishing gradient on its zero set; the linearised QP constraint is void"
 RG_NEEDS_G = "needs equality constraints (constrained or single-constraint formulation)"
-RG_BOUNDS = ("handles equality constraints only (no bounds, no path constraints): use the constrained formulation "
-             "with ipopt/sqp-osqp, or the embedded one with a Newton-family solver")
+RG_BOUNDS = ("handles equality constraints only, and bounds on the single reduction (no inequality rows; the "
+             "single-constraint formulation folds them into G): use the constrained formulation with ipopt/sqp-osqp, "
+             "or the embedded one with a Newton-family solver")
 
 
 def _pendulum(bounded: bool = False) -> wb.HorizonProblem:
@@ -178,7 +179,7 @@ def test_a_new_formulation_solves_as_the_one_it_copies(name, solver):
     reduction, not the sequential one; the controls-only twin riccati-newton's stages)."""
     of, changes, _ = VARIANTS[name]
     problem = _pendulum()
-    p = problem.pack(problem.initial_state(None, 0.4), problem.reference_window(None, 0.4))
+    p = problem.pack(problem.start_state(0.4), problem.reference_window(None, 0.4))
     options = {"jit": False} if "jit" in SOLVERS.get(solver).options else {}
     if solver == "reduced-gradient":
         options.update(a1=1.0, a2=1e-3, eps=1e-12, gtol=1e-7, adaptive_step=True, a2_min=1e-6, a2_max=1.0, max_iter=20)

@@ -31,6 +31,7 @@ class Ran(BaseException):
 @contextlib.contextmanager
 def runs_stopped_at_their_start():
     """Every command's run replaced by a sentinel (nothing is computed, nothing written by it)."""
+    import workbench.experiments.compare.benchmark as benchmark
     import workbench.experiments.compare.comparison as comparison
     import workbench.experiments.compare.deploy as deploy
     import workbench.experiments.grid.study as study
@@ -46,7 +47,7 @@ def runs_stopped_at_their_start():
     with pytest.MonkeyPatch.context() as mp:
         for module, name in ((comparison, "compare"), (ik, "compare"), (run, "RunContext"), (study, "run_study"),
                              (sweep, "_run_claimed"), (from_log, "identify_from_log"), (reproduce, "reproduce"),
-                             (deploy, "export_method")):
+                             (deploy, "export_method"), (benchmark, "_run_claimed")):
             mp.setattr(module, name, stop)
         yield
 
@@ -199,6 +200,7 @@ def test_a_problem_file_with_a_misbehaving_function_is_one_line_from_the_cli(kin
         f"PROBLEM = ProblemDefinition('bad', 'bad', {{'default': Scenario('default', 'd', lambda: {call})}})\n")
     import io
 
+    import workbench.experiments.compare.benchmark as benchmark
     import workbench.experiments.compare.comparison as comparison
 
     def stop(*args, **kwargs):

@@ -13,7 +13,7 @@ and the sizes of the run against what the machine holds (refused past a limit un
 ``force=True``: :mod:`workbench.experiments.budget`); a results folder ``out`` is new or empty,
 or replaced whole with ``overwrite=True``, and held by one run at a time
 (:mod:`workbench.experiments.folders`); Ctrl-C ends any of them as a KeyboardInterrupt, with
-nothing of the interrupted step stored (:mod:`workbench.core.interrupt`);
+nothing of the interrupted step stored (:mod:`workbench.core.boundary.interrupt`);
 options of an experiment are the fields of its options dataclass
 (``wb.experiment_options("furuta-adaptive-rhc")`` lists them with their documentation), given
 as keywords or as one typed instance (``options=``). The command line (:mod:`workbench.cli`) and
@@ -26,7 +26,7 @@ import os
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
-from workbench.core.interrupt import interruptible
+from workbench.core.boundary.interrupt import interruptible
 from workbench.experiments.folders import check_output_folder, claim_folder
 from workbench.experiments.identification.from_log import IdentificationResult, IdentifyOptions
 from workbench.experiments.options import Options
@@ -36,7 +36,7 @@ from workbench.experiments.result import ExperimentResult, Result
 __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options",
            "list_problems", "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report",
            "plan_sweep", "load_sweep", "observe_closed_loops", "machine_info", "jit_available", "compile_log",
-           "write_json", "check_output_folder", "export"]
+           "write_json", "check_output_folder", "export", "benchmark", "list_collections"]
 
 
 def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
@@ -85,17 +85,22 @@ def _out(out: Any, overwrite: Any, owner: tuple[str, str] | None = None) -> Path
 
 @interruptible
 def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | None = None,
-            methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: bool | None = True, *,
-            feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None,
-            c_timing: bool = False, overwrite: bool = False, force: bool = False) -> Result:
+            methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: "bool | str | None" = "auto",
+            *, feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None,
+            c_timing: bool = False, cache_dir: "str | os.PathLike | None" = None, overwrite: bool = False,
+            force: bool = False) -> Result:
     """Run every applicable formulation × solver of ``problem`` head to head on one scenario.
 
     problem: a built-in name (``"furuta"``), a path to a problem file, or a ProblemDefinition;
     scenario: its name (None: the problem's default); methods: names or 'formulation/solver'
     (None: the problem's list, else every applicable pair); steps: receding-horizon steps to
-    replay (None: the scenario's, 50); jit: JIT-compile every method's functions where a C
-    compiler exists (False: every method in CasADi's virtual machine; None: each method's own
-    solver options decide); feasibility_tol: the violation below which a step counts as
+    replay (None: the scenario's, 50); jit: "auto" (default) compiles a method only where its
+    expected solves make up for its compile time (estimated from its first solve in CasADi's
+    virtual machine; a library already in the compile cache always loads), True every method's
+    functions where a C compiler exists, False none (every method in the virtual machine), None
+    each method's own solver options; cache_dir: where the persistent compile cache lives
+    (default ``$WORKBENCH_CACHE`` or ``~/.cache/ocp-workbench``; the comparison's config and
+    headline name it); feasibility_tol: the violation below which a step counts as
     feasible; progress: a progress bar; out: also save the report folder there; c_timing: also
     export every exportable method as standalone C and report its time per solve measured in C
     (``c_time_median_s``; needs a C compiler); overwrite: replace a folder ``out`` that holds
@@ -115,8 +120,12 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     names = _methods(methods)
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
-    if jit is not None and not isinstance(jit, bool):
-        raise ValueError(f"jit: expected True, False or None, got {jit!r}")
+    if jit is not None and not isinstance(jit, bool) and jit != "auto":
+        raise ValueError(f"jit: expected 'auto', True, False or None, got {jit!r}")
+    if cache_dir is not None:
+        cache_dir = _path(cache_dir, "cache_dir")
+        if cache_dir.exists() and not cache_dir.is_dir():
+            raise ValueError(f"cache_dir: {str(cache_dir)!r} exists and is not a folder")
     if isinstance(feasibility_tol, bool) or not (isinstance(feasibility_tol, (int, float))
                                                  and math.isfinite(feasibility_tol) and feasibility_tol > 0):
         raise ValueError(f"feasibility_tol: must be a finite number > 0, got {feasibility_tol!r}")
@@ -131,16 +140,20 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     if definition.compare is not None and feasibility_tol != 1e-6:
         raise ValueError(f"feasibility_tol: problem {definition.name!r} runs a head-to-head of its own, which has no "
                          "feasibility tolerance to set")
-    jit_on = None if jit is None else jit and compiler_available()
+    jit_on = jit if jit is None or jit is False else ("auto" if jit == "auto" else True)
+    if jit_on is not None and jit_on is not False and not compiler_available():
+        jit_on = False  # nothing can be compiled here: every method in the virtual machine (the headline says so)
     with claim_folder(out, overwrite=overwrite) if out is not None else _nothing():
-        if definition.compare is not None:
+        if definition.compare is not None:  # a head-to-head of its own (not formulation × solver): on or off
             from workbench.experiments.budget import check_resources, estimate_compare
             check_resources(estimate_compare(f"compare {definition.name}", int(steps or 1), len(names or [1, 2, 3])),
                             force)
-            result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on, progress=progress)
+            result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on is True,
+                                        progress=progress)
         else:
             result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress,
-                                 jit=jit_on, feasibility_tol=feasibility_tol, c_timing=c_timing, force=force)
+                                 jit=jit_on, feasibility_tol=feasibility_tol, c_timing=c_timing, cache_dir=cache_dir,
+                                 force=force)
         if out is not None:
             result.save(out, overwrite=overwrite)
     return result
@@ -162,11 +175,12 @@ def run_experiment(name: str, options: Options | None = None, *, out: "str | os.
     instead (an unknown name is a ValueError that lists the known ones; values are checked
     before anything runs); out: save the result folder there (log, configuration, figures,
     report; also the work folder of a resumable run inside); progress: progress bars; figures:
-    make the thesis' figures; overwrite: replace a folder ``out`` that holds another run's files
-    (else refused; an experiment that resumes in its folder — one running a study — resumes in a
-    folder of its own); force: run sizes past what the machine holds. Returns an
-    :class:`~workbench.experiments.result.ExperimentResult` whose ``summary`` is exactly the JSON
-    of ``workbench simulate NAME --json``.
+    False draws none (the result's ``figures`` is empty, its folder has no PNGs; otherwise they
+    are drawn from the result's data when first used or saved); overwrite: replace a folder
+    ``out`` that holds another run's files (else refused; an experiment that resumes in its folder
+    — one running a study — resumes in a folder of its own); force: run sizes past what the
+    machine holds. Returns an :class:`~workbench.experiments.result.ExperimentResult` whose
+    ``summary`` is exactly the JSON of ``workbench simulate NAME --json``.
     """
     from workbench.experiments.run import run_named_experiment
 
@@ -440,3 +454,65 @@ def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "
         replace_contents(out)  # an export writes (and builds) in its folder: it starts empty
         return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
                              repeats=repeats)
+
+
+def list_collections() -> dict[str, Any]:
+    """name → :class:`~workbench.experiments.compare.collection.ProblemCollection` (its
+    ``entries``: problem, scenario, horizon, steps, source) for every problem collection the
+    built-in problems declare (``workbench benchmark COLLECTION``), sorted by name."""
+    from workbench.experiments.compare.benchmark import list_collections as collections
+    return collections()
+
+
+@interruptible
+def benchmark(collection: str = "standard", problems: "Sequence[str | os.PathLike] | str | os.PathLike" = (),
+              methods: "Sequence[str] | str | None" = None, size: str = "quick", *,
+              out: "str | os.PathLike | None" = None, jit: bool | None = None, workers: int | None = 1,
+              scheduler: str | None = None, executor: str | None = None, progress: bool = True,
+              report: bool = True, overwrite: bool = False) -> Any:
+    """Every applicable method on every problem of a collection (``workbench benchmark``), judged
+    as solver benchmarks are: performance profiles of solve time, iterations and build time
+    (over all problems and per kind), solved counts, shifted geometric means, and the speed ratio
+    of the best embedded method over constrained/fatrop and constrained/ipopt per problem with a
+    bootstrap 95 % interval — under the timing protocol the report states (same instances,
+    warm-ups excluded, methods interleaved round by round, load recorded, a noise estimate).
+
+    collection: a collection name (:func:`list_collections`; "none": only ``problems``);
+    problems: paths of problem files that join the run (each at its default scenario);
+    methods: names as for :func:`compare` (None: every non-peer formulation × solver pair, each
+    tried on every problem); size: "tiny" (the tests'), "quick" (≤ 10 min on 2 cores) or "full";
+    out: the folder (None: results/benchmark-COLLECTION-SIZE) — the benchmark's own: a rerun
+    resumes there, stored problems are not recomputed; a folder of another run is refused unless
+    ``overwrite`` (replaced whole); jit: JIT for every method (None: the size's, off for tiny);
+    workers: local worker processes (1: in this process, the default, so no two problems are
+    timed at once); scheduler: a Dask scheduler address; executor: "serial" | "processes" |
+    "dask"; progress: a progress bar; report: render report.md/report.html.
+    Returns a :class:`~workbench.experiments.compare.benchmark.BenchmarkResult` whose summary is
+    ``benchmark.json`` (rows, "profiles": {metric: {method: [[τ, ρ], …]}}, "solved_rule", …).
+    Ctrl-C stops it at once: a :class:`~workbench.experiments.grid.runner.GridInterrupted` says
+    how to resume.
+    """
+    from workbench.core.fastcall import compiler_available
+    from workbench.experiments.compare.benchmark import benchmark_folder, run_benchmark
+    from workbench.experiments.compare.collection import check_size
+
+    if not isinstance(collection, str) or not collection:
+        raise ValueError(f"collection: expected a collection name, got {collection!r}")
+    files = [problems] if isinstance(problems, (str, os.PathLike)) else list(problems or ())
+    for f in files:
+        if not isinstance(f, (str, os.PathLike)):
+            raise ValueError(f"problems: expected paths of problem files, got {f!r}")
+    check_size(size)
+    if jit is not None and not isinstance(jit, bool):
+        raise ValueError(f"jit: expected True, False or None, got {jit!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers: must be a positive integer, got {workers!r}")
+    for value, what in ((progress, "progress"), (report, "report")):
+        _flag(value, what)
+    out = _out(benchmark_folder(collection, size, out), overwrite, ("benchmark", collection))
+    if jit is None:
+        from workbench.experiments.compare.collection import SIZES
+        jit = SIZES[size].jit
+    return run_benchmark(collection, [os.fspath(f) for f in files], _methods(methods), size, out=out,
+                         jit=bool(jit) and compiler_available(), workers=workers, scheduler=scheduler,
+                         executor=executor, progress=progress, report=report, overwrite=overwrite)

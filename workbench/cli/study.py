@@ -27,7 +27,8 @@ def run(args: argparse.Namespace) -> int:
                        force=args.force)
     where = human(args)
     print(result.text(), file=where)
-    print(f"md   report: {result.folder / 'study.md'}", file=where)
+    print(f"html report: {result.folder / 'report.html'}", file=where)
+    print(f"md   report: {result.folder / 'report.md'} (the tables alone: study.md)", file=where)
     print(f"data:        {result.folder}/ (study.json, runs/)", file=where)
     emit_json(args, result)
     return 0

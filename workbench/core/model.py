@@ -24,7 +24,7 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.core.validation import ParameterSymbols, Returns, call_user, finite_vector
+from workbench.core.validation import ParameterSymbols, Returns, call_user, check_names, finite_vector
 from workbench.core.linalg import structured_solve
 
 __all__ = ["Parameter", "Model"]
@@ -68,21 +68,6 @@ def _as_parameters(spec: ParamSpec) -> dict[str, Parameter]:
             raise ValueError(f"parameters: {name!r}: value must be finite, got {par.value}")
         out[name] = par
     return out
-
-
-def _check_names(kind: str, names: Sequence[str]) -> tuple[str, ...]:
-    if isinstance(names, str):
-        raise ValueError(f"{kind}: expected a list of names, got the string {names!r} (write [{names!r}] for one name)")
-    if names is None or not isinstance(names, (list, tuple)):
-        raise ValueError(f"{kind}: expected a list of names, got {names!r}")
-    if not all(isinstance(n, str) and n.strip() for n in names):
-        raise ValueError(f"{kind}: every name must be a non-empty string, got {list(names)!r}")
-    names = tuple(names)
-    if not names:
-        raise ValueError(f"{kind}: at least one name is required")
-    if len(set(names)) != len(names):
-        raise ValueError(f"{kind}: names must be unique, got {names}")
-    return names
 
 
 @dataclass
@@ -141,8 +126,8 @@ class Model:
         (default) the model is fully actuated with Q = u (one control per coordinate) and B is
         never formed, so no expression differs from a model built without the argument.
         """
-        coords = _check_names("coordinates", coordinates)
-        ctrls = _check_names("controls", controls if controls is not None else [f"F{i+1}" for i in range(len(coords))])
+        coords = check_names("coordinates", coordinates)
+        ctrls = check_names("controls", controls if controls is not None else [f"F{i+1}" for i in range(len(coords))])
         if input_matrix is None and len(ctrls) != len(coords):
             raise ValueError(
                 f"controls: a fully actuated inverse-dynamics model needs one control per coordinate "
@@ -199,8 +184,8 @@ class Model:
         variants: Mapping[str, Mapping[str, float]] | None = None,
     ) -> "Model":
         """First-order model ``ẋ = f(x, u; p)``; ``rhs(x, u, p)`` returns ẋ."""
-        sts = _check_names("states", states)
-        ctrls = _check_names("controls", controls)
+        sts = check_names("states", states)
+        ctrls = check_names("controls", controls)
         pars = _as_parameters(parameters)
         x, u = ca.SX.sym("x", len(sts)), ca.SX.sym("u", len(ctrls))
         p = ca.SX.sym("p", len(pars))

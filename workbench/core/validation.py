@@ -14,13 +14,13 @@ import math
 import os
 import traceback
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import casadi as ca
 import numpy as np
 
 __all__ = ["finite_vector", "call_user", "ParameterSymbols", "Returns", "check_expression", "user_location",
-           "COMPARISONS"]
+           "COMPARISONS", "COST", "tolerance", "check_names"]
 
 _PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # .../workbench
 _LIBRARIES = tuple({os.path.dirname(os.path.abspath(m.__file__)) for m in (ca, np)} | {os.path.dirname(os.__file__)})
@@ -90,6 +90,10 @@ class Returns:
     shape: tuple[int, int] | None = None
     meaning: str = "value"
     what: str = ""
+
+
+#: what a cost term returns: one expression, read as a number to minimise
+COST = Returns("scalar", meaning="cost", what="a scalar cost expression")
 
 
 def call_user(name: str, fn, *args, returns: Returns | None = None):
@@ -274,3 +278,27 @@ def _non_finite_constants(expr: ca.SX) -> list[float]:
         return []
     return [c for k in range(f.n_instructions()) if f.instruction_id(k) == ca.OP_CONST
             for c in [f.instruction_constant(k)] if not math.isfinite(c)]
+
+
+def tolerance(value, name: str = "feasibility_tol") -> float:
+    """A finite number > 0 (not a bool, not a string), or ValueError naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def check_names(kind: str, names: Sequence[str]) -> tuple[str, ...]:
+    """A non-empty list of unique, non-empty names as a tuple, or ValueError naming ``kind``."""
+    if isinstance(names, str):
+        raise ValueError(f"{kind}: expected a list of names, got the string {names!r} (write [{names!r}] for one name)")
+    if names is None or not isinstance(names, (list, tuple)):
+        raise ValueError(f"{kind}: expected a list of names, got {names!r}")
+    if not all(isinstance(n, str) and n.strip() for n in names):
+        raise ValueError(f"{kind}: every name must be a non-empty string, got {list(names)!r}")
+    names = tuple(names)
+    if not names:
+        raise ValueError(f"{kind}: at least one name is required")
+    if len(set(names)) != len(names):
+        raise ValueError(f"{kind}: names must be unique, got {names}")
+    return names

@@ -28,7 +28,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from workbench.core import interrupt
+from workbench.core.boundary import interrupt
 from workbench.core.io import atomic_write_json
 
 __all__ = ["check_output_folder", "claim_folder", "write_folder", "folder_owner", "replace_contents", "OWNER_FILE",

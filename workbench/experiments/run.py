@@ -22,16 +22,21 @@ def run_named_experiment(name: str, *, out: "str | os.PathLike | None" = None, p
                          figures: bool = True, typed: Options | None = None, overwrite: bool = False,
                          force: bool = False, **options: Any) -> ExperimentResult:
     """See :func:`workbench.run_experiment`; ``typed``: the options as one checked instance
-    (then ``options`` must be empty)."""
+    (then ``options`` must be empty); ``figures=False``: the result draws no figures (in memory
+    or in its folder)."""
     experiment = find_experiment(name)
     opts = typed if typed is not None else experiment.options.create(options)
     check_resources(estimate_options(opts, f"experiment {experiment.name!r}"), force)
     if out is None:
-        return experiment.run(opts, RunContext(progress=bool(progress), figures=bool(figures)))
+        result = experiment.run(opts, RunContext(progress=bool(progress)))
+        if not figures:
+            result.draw = ()
+        return result
     owner = ("experiment", experiment.name) if experiment.resumes else None
     with claim_folder(out, overwrite=overwrite, owner=owner) as folder:
-        result = experiment.run(opts, RunContext(progress=bool(progress), figures=bool(figures),
-                                                 workdir=folder if owner else None))
+        result = experiment.run(opts, RunContext(progress=bool(progress), workdir=folder if owner else None))
+        if not figures:
+            result.draw = ()
         result.save(folder, overwrite=overwrite, owner=owner)
     return result
 
@@ -54,4 +59,6 @@ def run_named_study(name: str, *, out: "str | os.PathLike | None" = None, progre
         summary = run_grid(study, folder, methods=opts.methods, conditions=opts.conditions, seeds=opts.seeds,
                            workers=opts.workers, options=study.case_options(opts), fresh=opts.fresh,
                            progress=progress, scheduler=opts.scheduler)
+        from workbench.report import renderers
+        renderers.render_kind(folder, "study")  # the report, its figures drawn from runs/
     return StudyResult.of(study.name, opts, folder, summary)

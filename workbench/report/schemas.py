@@ -1,7 +1,7 @@
 """The schemas of a results folder's files, by kind, and the check that reads a folder through them.
 
 Every file a report, a resume or :func:`workbench.load_sweep` reads back is checked here first
-(:mod:`workbench.core.schemas`), so a folder whose files are of the wrong shape — well-formed
+(:mod:`workbench.core.boundary.schemas`), so a folder whose files are of the wrong shape — well-formed
 JSON with a missing key or a number written as text, a records.csv without its columns, a
 config.json that is a list, a kind that does not match the files — is one ValueError naming
 the file and the field, never a traceback from a renderer.
@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping
 
-from workbench.core.schemas import (BOOLEAN, INTEGER, NUMBER, NUMBER_OR_NULL, STRING, array_of, obj, read_csv,
+from workbench.core.boundary.schemas import (BOOLEAN, INTEGER, NUMBER, NUMBER_OR_NULL, STRING, array_of, obj, read_csv,
                                     read_json)
 
 __all__ = ["CONFIG", "COMPARISON_CONFIG", "COMPARISON_SUMMARY", "COMPARISON_RECORDS", "SWEEP_CONFIG", "SWEEP_RUN",

@@ -10,12 +10,10 @@ Measured on Furuta HL = 25: with "regularize" instead, SQP crawled (‖d‖ ≈ 
 """
 from __future__ import annotations
 
-import numpy as np
-
 from workbench.core.compile import compiled_nlpsol
 from workbench.core.formulations.base import NLP
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer
-from workbench.core.solvers.ipopt import solver_stats
+from workbench.core.solvers.ipopt import call_solver
 from workbench.core.solvers.stage_order import certified_result, needs_stages, stage_ordered
 
 
@@ -27,6 +25,10 @@ class SqpHpipm(Solver):
     (``res_*_max`` = hpipm_tol) match them (1e-8): measured on Furuta HL = 50, with 1e-10 HPIPM
     ran to its iteration limit in every QP (15.7 ms per QP against 0.25 ms) for the same solution.
     Success: sqpmethod's own success flag AND the true violation ≤ the problem's feasibility_tol.
+    A solve that ends without a status (measured on the 21-state chain: at once, every step) is a
+    failure whose message says so (:func:`~workbench.core.solvers.ipopt.solver_stats`). Its QP
+    subproblems do not stop the solve when HPIPM reports one unsolved (measured on Furuta HL = 12:
+    stopping there lost steps the SQP then converges on), unlike sqp-osqp's.
     """
 
     options = {"max_iter": 200, "tol_pr": 1e-8, "tol_du": 1e-8, "hpipm_tol": 1e-8, "hpipm_max_iter": 200,
@@ -55,7 +57,6 @@ class SqpHpipm(Solver):
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         so = self._so
-        zeros = np.zeros(nlp.n_g)
         with Timer() as t:
-            sol = self._solver(x0=so.to_z(w0), p=p, lbx=so.lbz, ubx=so.ubz, lbg=zeros, ubg=zeros)
-        return certified_result(nlp, self.name, so, sol, solver_stats(self._solver), p, t.elapsed)
+            sol, stats = call_solver(self._solver, x0=so.to_z(w0), p=p, lbx=so.lbz, ubx=so.ubz, lbg=so.lbg, ubg=so.ubg)
+        return certified_result(nlp, self.name, so, sol, stats, p, t.elapsed, w0)

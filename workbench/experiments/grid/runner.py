@@ -74,7 +74,7 @@ def _stored(path: Path, schema: Mapping[str, Any] | None = None) -> dict | None:
     if not path.is_file():
         return None
     try:
-        from workbench.core.schemas import read_json
+        from workbench.core.boundary.schemas import read_json
         record = read_json(path, schema if schema is not None else {"type": "object"})
     except ValueError as exc:
         print(f"grid: {exc}; not a finished run (it is recomputed)", file=sys.stderr)

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from workbench.core.io import to_jsonable
-from workbench.core.schemas import BOOLEAN, STRING, obj, validate
+from workbench.core.boundary.schemas import BOOLEAN, STRING, obj, validate
 
 __all__ = ["SweepSpec", "load_spec", "expand_runs", "run_id", "COMPARE_AXES", "KINDS", "SWEEP_FILE_SCHEMA"]
 

@@ -7,10 +7,30 @@ import re
 import numpy as np
 import pandas as pd
 
-from workbench.report.document import fig_bytes
 from workbench.report.figures import new_figure
+from workbench.report.figures.style import method_style
+from workbench.report.figures.registry import register_figures
 
-__all__ = ["timing_figure", "cost_violation_figure", "trajectory_figure"]
+__all__ = ["timing_figure", "cost_violation_figure", "trajectory_figure", "draw_comparison"]
+
+CAPTIONS = {"solve_time": "Solve-time distribution per method (end-to-end and solver's own)",
+            "cost_violation": "Cost gap and true constraint violation per step",
+            "trajectories": "What separates the methods: deviation of each method's optimised q(2) from "
+                            "constrained/IPOPT's, and the tracking error against the reference"}
+
+
+@register_figures("comparison", CAPTIONS)
+def draw_comparison(data) -> dict:
+    """The figures of a comparison from its per-step records (records.csv) and, for a horizon
+    problem, the optimised trajectories (trajectories.csv)."""
+    records = data.artifact("records.csv")
+    traj = data.artifact("trajectories.csv")
+    methods = list(dict.fromkeys(records["method"]))
+    unit = "RHC step" if data.config.get("problem_kind", "horizon") == "horizon" else "solve"
+    out = {"solve_time": timing_figure(records, methods, unit), "cost_violation": cost_violation_figure(records, methods)}
+    if traj is not None and not traj.empty:
+        out["trajectories"] = trajectory_figure(traj)
+    return out
 
 
 def timing_figure(records: pd.DataFrame, methods: list[str], unit: str = "RHC step") -> bytes:
@@ -40,20 +60,21 @@ def timing_figure(records: pd.DataFrame, methods: list[str], unit: str = "RHC st
     ax.set_xlabel(f"time per {unit} [µs] (log scale)")
     ax.set_title("Solve time per method: end-to-end call (blue), the solver's own time (orange) where it reports one",
                  fontsize=10)
-    return fig_bytes(fig)
+    return fig
 
 
 def cost_violation_figure(records: pd.DataFrame, methods: list[str]) -> bytes:
     fig, axes = new_figure(2, 1, figsize=(9, 6), sharex=True)
     for m in methods:
         d = records[records["method"] == m]
-        axes[0].semilogy(d["step"], np.maximum(d["cost_gap"].abs(), 1e-18), ".-", label=m, ms=3)
-        axes[1].semilogy(d["step"], np.maximum(d["max_violation"], 1e-18), ".-", label=m, ms=3)
+        st = method_style(m)
+        axes[0].semilogy(d["step"], np.maximum(d["cost_gap"].abs(), 1e-18), label=m, ms=3, lw=1, **st)
+        axes[1].semilogy(d["step"], np.maximum(d["max_violation"], 1e-18), label=m, ms=3, lw=1, **st)
     axes[0].set_ylabel("|cost gap| (floored at 1e-18)")
     axes[1].set_ylabel("max violation (floored at 1e-18)")
     axes[1].set_xlabel("step")
     axes[0].legend(fontsize=7, loc="best")
-    return fig_bytes(fig)
+    return fig
 
 
 def trajectory_figure(traj: pd.DataFrame, reference_method: str = "constrained/ipopt") -> bytes:
@@ -75,18 +96,22 @@ def trajectory_figure(traj: pd.DataFrame, reference_method: str = "constrained/i
             if base is not None and m != base:
                 other = by[base].reindex(d.index)
                 dev = np.abs(d[c].to_numpy(float) - other[c].to_numpy(float))
-                left.semilogy(d["t"], np.maximum(dev, 1e-16), lw=1, label=m)
+                left.semilogy(d["t"], np.maximum(dev, 1e-16), lw=1, label=m, ms=3, markevery=max(1, len(dev) // 10),
+                              **method_style(m))
             if refd is not None:
                 err = d[c].to_numpy(float) - refd.reindex(d.index)[c].to_numpy(float)
-                right.plot(d["t"], err, lw=1, label=m)
+                right.plot(d["t"], err, lw=1, label=m, ms=3, markevery=max(1, len(err) // 10), **method_style(m))
         left.set_ylabel(f"|{c} − {c} of {base}|" if base else c, fontsize=8)
         right.set_ylabel(f"{c} − {c}^N", fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
     axes[-1, 1].set_xlabel("t [s]")
     if len(methods) > 1:
         axes[0, 0].legend(fontsize=7)
-    axes[0, 1].legend(fontsize=7)
+    if refd is not None:
+        axes[0, 1].legend(fontsize=7)
+        axes[0, 1].set_title("Tracking error of each method's q(2) against the reference", fontsize=9)
+    else:  # a regulation problem: no reference to track
+        axes[0, 1].set_title("(no reference q^N: nothing tracked)", fontsize=9)
     axes[0, 0].set_title(f"Deviation of each method's q(2) from {base} (floored at 1e-16)", fontsize=9)
-    axes[0, 1].set_title("Tracking error of each method's q(2) against the reference", fontsize=9)
     fig.tight_layout()
-    return fig_bytes(fig)
+    return fig
