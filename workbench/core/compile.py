@@ -21,17 +21,14 @@ its output: that is a bug to fix, not something to hide.
 Compile time is recorded apart (:data:`COMPILE_LOG`, :class:`CompileInfo`) and is never part
 of a solve.
 
-A *compile budget* (:func:`compile_budget`, per thread) lets a caller compile only where it pays:
-a Function whose library is not cached is compiled only if its estimated compile time — the size
-of its C source over the compiler's measured throughput for those flags (:func:`estimate_compile_time`,
-calibrated on every compile of this machine and kept in the cache folder) — fits in what is left
-of the budget; otherwise it stays in the virtual machine (mode "vm", ``reason`` says why). A
-cached library is always loaded. :func:`cache_location` moves the cache for a block of code.
+A *compile budget* (:func:`compile_budget`, per thread; :mod:`workbench.core.compile_budget`)
+lets a caller compile only where it pays: a Function whose library is not cached is compiled only
+if its estimated compile time fits in what is left of the budget; otherwise it stays in the
+virtual machine (mode "vm", ``reason`` says why). A cached library is always loaded. :func:`cache_location` moves the cache for a block of code.
 """
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import platform
 import shlex
@@ -39,7 +36,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 import warnings
 from contextlib import contextmanager
@@ -50,6 +46,8 @@ from typing import Callable, Sequence
 
 import casadi as ca
 
+from workbench.core.compile_budget import (C_PER_SERIALIZED, compile_budget, estimate_seconds, note_compile,
+                                           over_budget, record_rate)
 from workbench.core.io import atomic_write_text
 
 __all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
@@ -97,11 +95,6 @@ _LOADED: dict[str, ca.Function] = {}
 
 
 _CACHE_OVERRIDE: list[Path] = []  # innermost cache_location() last (process-wide: builds run in threads)
-_BUDGET = threading.local()  # .remaining [s] of the current thread's compile budget, if any
-
-#: Compiler throughput [bytes of C per second] by flags before this machine has measured its own
-#: (gcc 12, this project's 2-core machine: a 1.9 MB whole solve at -O1 in ≈ 9 s, at -O3 -march=native ≈ 40 s).
-DEFAULT_RATES = {"-O1": 2.0e5, "-O2": 1.0e5, "-O3 -march=native": 5.0e4}
 
 
 def cache_dir() -> Path:
@@ -129,73 +122,16 @@ def cache_location(path: "str | os.PathLike | None"):
         _CACHE_OVERRIDE.remove(folder)
 
 
-@contextmanager
-def compile_budget(seconds: float = float("inf")):
-    """Inside the block (this thread), compile a Function only where its estimated compile time fits
-    in what is left of ``seconds`` (each compile spends its estimate; ∞: every one); cached
-    libraries always load. Yields the list of this thread's :class:`CompileInfo` made inside."""
-    previous = getattr(_BUDGET, "remaining", None), getattr(_BUDGET, "log", None)
-    _BUDGET.remaining, _BUDGET.log = max(0.0, float(seconds)), []
-    try:
-        yield _BUDGET.log
-    finally:
-        _BUDGET.remaining, _BUDGET.log = previous
-
-
 def _log(info: "CompileInfo") -> None:
     COMPILE_LOG.append(info)
-    if getattr(_BUDGET, "log", None) is not None:
-        _BUDGET.log.append(info)
-
-
-def _rates_file(folder: Path) -> Path:
-    return folder / "compile_rates.json"
-
-
-def _rates(folder: Path) -> dict[str, float]:
-    try:
-        return {**DEFAULT_RATES, **json.loads(_rates_file(folder).read_text())}
-    except (OSError, ValueError):
-        return dict(DEFAULT_RATES)
+    note_compile(info)
 
 
 def estimate_compile_time(source_bytes: int, flags: Sequence[str], cache: "str | os.PathLike | None" = None) -> float:
-    """Seconds the compiler is expected to take for ``source_bytes`` of C with ``flags``: the size over
-    this machine's measured throughput for those flags (the slowest known rate for unknown flags)."""
-    rates = _rates(Path(cache) if cache is not None else cache_dir())
-    rate = rates.get(" ".join(flags), min(rates.values()))
-    return source_bytes / rate
-
-
-def _record_rate(folder: Path, flags: tuple[str, ...], source_bytes: int, seconds: float) -> None:
-    """Fold one measured compile into the throughput of ``flags`` (a running mean, rounded; sources
-    under 20 kB say more about process start-up than throughput and are left out)."""
-    if source_bytes < 20_000 or seconds <= 0:
-        return
-    key, rates = " ".join(flags), _rates(folder)
-    rates[key] = round(0.5 * rates.get(key, source_bytes / seconds) + 0.5 * source_bytes / seconds)
-    try:
-        atomic_write_text(_rates_file(folder), json.dumps(rates, indent=1))
-    except OSError:  # a read-only cache still compiles; it just does not learn
-        pass
-
-
-#: C source bytes per byte of a Function's serialization (measured: 0.24 for the chain's Riccati
-#: whole solve, 0.27 for its dense Newton one) — the size estimate made before any code is generated
-C_PER_SERIALIZED = 0.26
-
-
-def _over_budget(name: str, est_bytes: float, flags: tuple[str, ...], folder: Path) -> str:
-    """Why a Function is not worth compiling under the thread's budget ("" when it is, or no budget)."""
-    remaining = getattr(_BUDGET, "remaining", None)
-    if remaining is None:
-        return ""
-    estimate = estimate_compile_time(int(est_bytes), flags, folder)
-    if estimate > remaining:
-        return (f"≈ {est_bytes / 1e6:.2g} MB of C, an estimated {estimate:.1f} s to compile with {' '.join(flags)}, "
-                f"more than the {remaining:.1f} s its solves would save")
-    _BUDGET.remaining = remaining - estimate
-    return ""
+    """Seconds the compiler is expected to take for ``source_bytes`` of C with ``flags`` on this
+    machine (:func:`workbench.core.compile_budget.estimate_seconds`; cache: the folder keeping its
+    measured throughput, default :func:`cache_dir`)."""
+    return estimate_seconds(source_bytes, flags, Path(cache) if cache is not None else cache_dir())
 
 
 def find_compiler() -> str | None:
@@ -261,7 +197,7 @@ def _library(name: str, identity: str, est_bytes: float, make_source: Callable[[
         return lib, key, "memory", 0.0, 0.0, 0
     if lib.exists():
         return lib, key, "cached", 0.0, 0.0, 0
-    reason = _over_budget(name, est_bytes, flags, folder)
+    reason = over_budget(est_bytes, flags, folder)
     if reason:
         return lib, key, f"vm: {reason}", 0.0, 0.0, 0
     t0 = time.perf_counter()
@@ -287,7 +223,7 @@ def _library(name: str, identity: str, est_bytes: float, make_source: Callable[[
         if os.path.exists(tmp):
             os.unlink(tmp)
     elapsed = time.perf_counter() - t1
-    _record_rate(folder, flags, len(source), elapsed)
+    record_rate(folder, flags, len(source), elapsed)
     return lib, key, "compiled", elapsed, codegen_time, len(source)
 
 
