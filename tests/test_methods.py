@@ -12,7 +12,11 @@ problems from the same start, and is held to constrained/IPOPT's optimum J*, u*:
 
 The cases: the toy problem (2.4) and Furuta's default scenario with the methods' options as
 those problems configure them, and a damped pendulum with a control penalty (HL = 5), once free
-and once with an active control bound. Then the meta-tests: every formulation and solver
+and once with an active control bound; then the constraint data on the same pendulum (HL = 6):
+an active state bound, an active path constraint and a terminal cost; and the general problem
+data: an initial state, a stage cost on (x, u), a control-rate cost with an active rate bound
+from a previous control, an active terminal constraint. A subset runs compiled as well as in the
+virtual machine and must give the same optimum. Then the meta-tests: every formulation and solver
 converges on some case (every other plug-in kind is run by tests/test_plugins_run.py), and every field of
 every options class is documented.
 """
@@ -61,6 +65,32 @@ def _pendulum(bounded: bool = False) -> wb.HorizonProblem:
                              name="damped-pendulum-bounded" if bounded else "damped-pendulum")
 
 
+def _pendulum_constraints(mixed: bool) -> wb.HorizonProblem:
+    """The pendulum at HL = 6 with a state bound, a path constraint and a terminal cost
+    2 (q(HL) − q^N(HL))². ``mixed``: |q̇| ≤ 0.85 rad/s (active at x(2)) and u − 1 − 2q ≤ 0 on the
+    pair (x(i+1), u(i)) (active at the second pair; not stage-wise for fatrop/HPIPM); else
+    |q̇| ≤ 0.75 (active at x(2)) and the state-only q² + 0.2 q̇ − 0.55 ≤ 0 (active at x(4))."""
+    base, v = _pendulum(), 0.85 if mixed else 0.75
+    path = (lambda q, qd, u, p: u[0] - 1.0 - 2.0 * q[0]) if mixed else (
+        lambda q, qd, u, p: q[0] ** 2 + 0.2 * qd[0] - 0.55)
+    return wb.HorizonProblem(base.model, 6, 0.05, base.state_cost, base.control_cost, reference=base.reference,
+                             state_bounds=([-np.inf, -v], [np.inf, v]), path_constraints=path,
+                             terminal_cost=lambda q, qd, qr: 2.0 * (q[0] - qr[0]) ** 2,
+                             name="pendulum-path-mixed" if mixed else "pendulum-path-state")
+
+
+def _pendulum_ocp() -> wb.HorizonProblem:
+    """The pendulum at HL = 6 as a general OCP: x0 = (0.3, 0), L(x, u) = 20 (q − q^N)² + 0.1 q̇² +
+    0.02 u², R(Δu) = 0.5 Δu² with |Δu| ≤ 0.6 from u(0) = 1 (active at the first control), the
+    terminal constraint q(HL) ≤ 0.33 (active); no state cost."""
+    base = _pendulum()
+    return wb.HorizonProblem(base.model, 6, 0.05, reference=base.reference, initial_state=[0.3, 0.0],
+                             stage_cost=lambda x, u, qr, p: 20 * (x[0] - qr[0]) ** 2 + 0.1 * x[1] ** 2 + 0.02 * u[0] ** 2,
+                             control_rate_cost=lambda du: 0.5 * du[0] ** 2, control_rate_bounds=(-0.6, 0.6),
+                             previous_control=[1.0], terminal_constraints=lambda q, qd, qr, p: q[0] - 0.33,
+                             name="pendulum-ocp")
+
+
 def _own_options(problem: str) -> dict:
     """The solver options a problem's methods list gives each pair (its first entry per pair)."""
     out: dict = {}
@@ -75,6 +105,11 @@ _PENDULUM_OPTIONS = {("constrained", "reduced-gradient"): _RG_PENDULUM,
                      ("single-constraint", "reduced-gradient"): {**_RG_PENDULUM, "eps": 1e-20, "max_iter": 60},
                      ("embedded", "gradient-descent"): {"alpha_max": 0.5, "gtol": 1e-7}}
 _FURUTA = load_problem("furuta").scenario()
+_OSQP, _GD, _RG1 = ("constrained", "sqp-osqp"), ("embedded", "gradient-descent"), ("single-constraint", "reduced-gradient")
+_OSQP_WHY = ("OSQP (first-order ADMM) does not solve the first QP to eps = 1e-10 within 4000 iterations; at 1e-6 "
+             "the SQP stalls above its 1e-8 tolerance")
+_GD_WHY = "the augmented-Lagrangian outer loop's inner gradient descent runs out of its 1000 steps"
+_RG1_WHY = "the Newton–Raphson projection onto G = 0 with the folded inequalities does not reach eps"
 
 CASES = {
     "toy": Case(lambda: load_problem("toy").scenario().build(), options=_own_options("toy")),
@@ -87,6 +122,12 @@ CASES = {
                                                    "trap); capped at 60 steps here"}),
     "pendulum-bounded": Case(lambda: _pendulum(bounded=True), t0=0.4, options=_PENDULUM_OPTIONS, fails={
         ("single-constraint", "reduced-gradient"): "as on the pendulum; the control box is projected"}),
+    "pendulum-path-state": Case(lambda: _pendulum_constraints(mixed=False), t0=0.4, options=_PENDULUM_OPTIONS,
+                                fails={_OSQP: _OSQP_WHY, _GD: _GD_WHY, _RG1: _RG1_WHY}),
+    "pendulum-path-mixed": Case(lambda: _pendulum_constraints(mixed=True), t0=0.4, options=_PENDULUM_OPTIONS,
+                                fails={_GD: _GD_WHY, _RG1: _RG1_WHY}),
+    "pendulum-ocp": Case(_pendulum_ocp, t0=0.4, options=_PENDULUM_OPTIONS,
+                         fails={_OSQP: _OSQP_WHY, _GD: _GD_WHY, _RG1: "60 steps from a start off the rate box"}),
 }
 
 
@@ -229,3 +270,40 @@ def test_every_options_field_has_a_doc():
     undocumented = [f"{c.__module__}.{c.__name__}.{info.name}" for c in classes for info in c.fields()
                     if not info.doc.strip()]
     assert not undocumented, f"options fields without a doc: {sorted(undocumented)}"
+
+
+#: pairs also run compiled (the solver's ``jit`` on): the constraint data through generated C
+COMPILED = [("pendulum-path-state", "embedded", "newton-compiled"), ("pendulum-path-state", "embedded", "riccati-newton"),
+            ("pendulum-path-state", "constrained", "fatrop"), ("pendulum-ocp", "embedded", "newton-compiled"),
+            ("pendulum-ocp", "embedded", "riccati-newton"), ("pendulum-ocp", "constrained", "ipopt")]
+
+
+@pytest.mark.parametrize("case, formulation, solver", COMPILED, ids=lambda v: v)
+def test_compiled_methods_reach_the_same_optimum(case, formulation, solver):
+    """The same pair with its ``jit`` on: compiled Functions built (or loaded from the cache) and the
+    same optimum as IPOPT's, the same point as the virtual machine's within the tolerances."""
+    assert wb.jit_available(), "no C compiler: the compiled subset cannot run"
+    options = {**CASES[case].options.get((formulation, solver), {}), "jit": True}
+    before = len(wb.compile_log())
+    res = wb.solve(wb.build_nlp(_problem(case), formulation), solver, p=_instance(case), **options)
+    made = wb.compile_log()[before:]
+    assert made and all(e["mode"] in ("compiled", "cached", "memory") for e in made), made
+    gap, du = _distance(case, res)
+    assert res.success and gap <= TOL_COST and du <= TOL_U, f"{case}: {formulation}/{solver} compiled: {res.message}"
+    assert res.max_violation <= _problem(case).feasibility_tol
+    vm = _result(case, formulation, solver)
+    assert np.max(np.abs(res.u - vm.u)) <= TOL_U * np.max(np.abs(vm.u))
+
+
+def test_the_constraint_data_is_active_at_the_optimum():
+    """Each constraint of the constraint cases binds at IPOPT's optimum (else the case tests nothing)."""
+    state = _result("pendulum-path-state", "constrained", "ipopt")
+    assert np.max(np.abs(state.qd[0, 1:])) == pytest.approx(0.75, abs=1e-7)
+    path = state.q[0, 1:5] ** 2 + 0.2 * state.qd[0, 1:5] - 0.55  # the pairs (x(i+1), u(i)), i = 1..4
+    assert np.max(path) == pytest.approx(0.0, abs=1e-7)
+    mixed = _result("pendulum-path-mixed", "constrained", "ipopt")
+    assert np.max(np.abs(mixed.qd[0, 1:])) == pytest.approx(0.85, abs=1e-7)
+    assert np.max(mixed.u[0] - 1.0 - 2.0 * mixed.q[0, 1:-1]) == pytest.approx(0.0, abs=1e-7)
+    ocp = _result("pendulum-ocp", "constrained", "ipopt")
+    assert ocp.q[0, -1] == pytest.approx(0.33, abs=1e-7) and ocp.q[0, 0] == pytest.approx(0.3)
+    assert np.max(np.abs(np.diff(np.r_[1.0, ocp.u[0]]))) == pytest.approx(0.6, abs=1e-7)
