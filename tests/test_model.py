@@ -103,3 +103,10 @@ def test_bad_model_input_raises_value_error_naming_the_field():
         Model.from_inverse_dynamics("p", ["a", "b"], {"m": 1.0}, lambda q, qd, qdd, p: [qdd[0]])
     with pytest.raises(ValueError, match="x0: expected 2 values"):
         model.check_state([1.0, 2.0, 3.0], "x0")
+
+
+def test_euler_step_is_one_explicit_euler_step_of_the_model():
+    """x(k+1) = x(k) + Δt f(x(k), u(k)) — the grid the UKF's process model and every formulation share."""
+    m = Model.from_state_space("decay", ["x", "y"], ["u"], {"a": 2.0}, lambda x, u, p: [-p["a"] * x[0] + u[0], x[0]])
+    x1 = np.asarray(m.euler_step(np.array([1.0, 0.5]), np.array([3.0]), m.parameter_values(), 0.1), float).ravel()
+    assert x1 == pytest.approx([1.0 + 0.1 * (-2.0 + 3.0), 0.5 + 0.1 * 1.0])

@@ -371,3 +371,19 @@ def test_affine_verdicts_expect_adaptivity_to_win_except_for_very_slow_motion():
     assert [(v["claim"], v["holds"]) for v in out[:2]] == [("fast: uniform: affine-adaptive better", True),
                                                            ("very-slow: uniform: affine-pid better", False)]
     assert out[0]["reason"] == "affine-adaptive: MAE 0.001, MSE 1e-06; affine-pid: MAE 0.002, MSE 4e-06"
+
+
+def test_lowpass_step_response_is_the_closed_form_of_a_triple_pole():
+    """(Λ + d/dt)³ y = Λ³ u from rest, u = 1: y(t) = 1 − e^{−Λt} (1 + Λt + (Λt)²/2), ẏ = Λ³ t² e^{−Λt}/2
+    (the exact discretisation matches it at every sample; explicit Euler to first order in Δt)."""
+    lam, dt, n = 50.0, 1e-3, 200
+    t = dt * np.arange(1, n + 1)
+    y_true = 1 - np.exp(-lam * t) * (1 + lam * t + (lam * t) ** 2 / 2)
+    yd_true = lam ** 3 * t ** 2 * np.exp(-lam * t) / 2
+    exact = ThirdOrderLowPass(lam, dt, method="exact")
+    out = np.array([exact.step(1.0)[:2] for _ in range(n)])[:, :, 0]
+    np.testing.assert_allclose(out[:, 0], y_true, atol=1e-12)
+    np.testing.assert_allclose(out[:, 1], yd_true, atol=1e-9)
+    euler = ThirdOrderLowPass(lam, dt, method="euler")
+    y_euler = np.array([euler.step(1.0)[0][0] for _ in range(n)])
+    assert np.max(np.abs(y_euler - y_true)) < 0.05
