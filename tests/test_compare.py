@@ -2,6 +2,7 @@
 import json
 import textwrap
 
+import numpy as np
 import pytest
 
 from workbench.experiments.problems import load_problem
@@ -24,8 +25,12 @@ def test_compare_furuta_embedded_newton_matches_ipopt():
         assert KEYS <= set(r)
         assert r["success_rate"] == 1.0
         assert r["cost_gap_median"] < 1e-6
-    # every method solved exactly the same instances
+    # every method solved exactly the same instances: the same steps, and at each step the same
+    # initial state in its returned trajectory (stage 0), which moves from step to step
     assert set(comp.records.groupby("method")["step"].apply(tuple)) == {(0, 1, 2, 3)}
+    x0 = comp.solutions["x"].isel(stage=0).values  # (method, step, state)
+    assert np.isfinite(x0).all() and np.array_equal(x0, np.broadcast_to(x0[:1], x0.shape))
+    assert np.all(np.max(np.abs(np.diff(x0[0], axis=0)), axis=1) > 0)
 
 
 def test_compare_toy_lists_embedded_as_not_applicable(tmp_path):

@@ -94,4 +94,9 @@ MUTATIONS: list[Mutation] = [
              "MARGIN = 1.05", "MARGIN = 1.5",
              ("tests/test_verdicts.py",),
              "a 50 % difference is called a tie (the 5 % rule of every verdict)"),
+    Mutation("instances-not-shared", "workbench/experiments/compare/comparison.py",
+             "            for k, p in enumerate(ps):\n",
+             "            for k, p in enumerate(ps if r is runners[0] else ps[1:] + ps[:1]):\n",
+             ("tests/test_compare.py",),
+             "methods after the first solve the instances in another order (the same step indices)"),
 ]
