@@ -1,8 +1,9 @@
 """Problem collections for ``workbench benchmark``: which problem, at which scenario, horizon HL
 and number of replayed steps (the full size; ``--size quick`` replays at most 10).
 
-``standard``: the thesis' problems at their scenarios, the example problems, the planar
-quadrotor and the equality-constrained Hock–Schittkowski NLPs. A new problem joins with one
+``standard``: the thesis' problems at their scenarios, the example problems (among them a
+stirred-tank reactor, a point robot around an obstacle, a hanging chain), the planar quadrotor
+and the equality-constrained Hock–Schittkowski NLPs. A new problem joins with one
 line: ``CollectionEntry("name", "scenario", horizon=HL, steps=N, source="…")``. ``sizes`` says
 which sizes include an entry: the longest horizons and half of the NLPs only at full size (the
 dense embedded builds at HL 30–40 take minutes of gcc on a cold compile cache), the tiny size
@@ -46,6 +47,14 @@ COLLECTIONS = [ProblemCollection("standard", "thesis problems, examples, quadrot
                     source="planar quadrotor (Tedrake, Underactuated Robotics), thrust bounds"),
     CollectionEntry("quadrotor", "tilt-limit", horizon=20, steps=20,
                     source="planar quadrotor with |θ| ≤ 0.15 rad as a path constraint"),
+    CollectionEntry("cstr", "default", horizon=20, steps=10,
+                    source="van de Vusse CSTR (Klatt & Engell 1998, do-mpc's parameters), state and input bounds, scaled"),
+    CollectionEntry("point-robot", "default", horizon=20, steps=10,
+                    source="point robot around a circular obstacle: path constraint, input bounds, terminal cost"),
+    CollectionEntry("point-robot", "terminal", horizon=20, steps=10,
+                    source="the point robot with terminal constraints (arrive within 0.1 m at ≤ 0.25 m/s)"),
+    CollectionEntry("chain", "default", horizon=20, steps=10, sizes=("full",), skip={"embedded/newton-compiled": DENSE},
+                    source="hanging chain of 4 masses, nx = 21 (Wirsching, Bock & Diehl 2006), wall and input bounds"),
     CollectionEntry("two-link", "unbounded", horizon=30, steps=20, source="two-link arm without limits, long horizon",
                     sizes=("full",), skip={"embedded/newton-compiled": DENSE}),
     # static NLPs
