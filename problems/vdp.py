@@ -11,7 +11,9 @@ equations serve plant and controller.
 ``vdp-saturation``: RFPT-adaptive PID tracking (Λ = 2.5, K_c = 2e3, B_c = −1, A_c = 0.125/K_c,
 σ₁ = tanh in (3.14)) with the force limit Q_max = 300 N; the anti-windup scheme of §3.5
 (e_int,max = 0.05, q̈_max = 1e3, PID/PD interpolation λ, σ(x) = x/(1 + |x|) in the limits) is on
-by default, ``antiwindup=False`` switches it off (the drive then simply saturates at ±Q_max);
+by default, ``antiwindup=False`` switches it off, ``deformed_state`` names the reading of step 3
+("free": the limited q̈̄^Def is only the approximate model's input, as printed; "clip": the
+iteration's q̈^Def is also clipped to ±q̈_max while it exceeds it) (the drive then simply saturates at ±Q_max);
 ``amplitude`` small|big (0.25 / 1.0); ``lugre`` adds LuGre friction (Table 3.8) to the plant
 with A_c = 5/K_c; ``limit=False`` removes the force limit.
 
@@ -27,8 +29,8 @@ import casadi as ca
 import numpy as np
 
 from workbench import ClosedLoopExperiment, ClosedLoopOptions, ClosedLoopRun, Model, option
-from workbench.blocks import (TABLE_3_8, AdaptiveTracker, AntiWindup, ComputedTorque, KinematicBlock, LuGreFriction, Plant,
-                              ReferenceTracking, RFPT)
+from workbench.blocks import (DEFORMED_STATES, TABLE_3_8, AdaptiveTracker, AntiWindup, ComputedTorque, KinematicBlock,
+                              LuGreFriction, Plant, ReferenceTracking, RFPT)
 
 TABLE_3_7 = {
     "m": (20.0, "mass [kg]"),
@@ -79,6 +81,9 @@ class SaturationOptions(ClosedLoopOptions):
     Q_max: float = option(CONTROL_3_5["Q_max"], "force limit Q_max", unit="N", low=0.0, low_open=True)
     e_int_max: float = option(CONTROL_3_5["e_int_max"], "integral clamp e_int,max", unit="m·s", low=0.0, low_open=True)
     qdd_max: float = option(CONTROL_3_5["qdd_max"], "deformed-value limit q̈_max", unit="m/s²", low=0.0, low_open=True)
+    deformed_state: str = option("free", "§3.5 step 3 reading: free (the limited value is only the model's input, "
+                                 "as printed) or clip (the iteration's q̈^Def also clipped to ±q̈_max while above it)",
+                                 choices=DEFORMED_STATES)
     Lambda: float = option(CONTROL_3_5["Lambda"], "Λ of the PID kinematic block (3.3)", unit="1/s", low=0.0,
                            low_open=True)
     K_c: float = option(CONTROL_3_5["K_c"], "K_c of the RFPT (3.14)")
@@ -108,7 +113,8 @@ def make_run(opts: SaturationOptions, adaptive: bool) -> ClosedLoopRun:
     A_c = opts.A_c if opts.A_c is not None else (
         (CONTROL_3_5["A_c_K_c_lugre"] if opts.lugre else CONTROL_3_5["A_c_K_c"]) / opts.K_c)
     antiwindup = opts.antiwindup and opts.limit
-    aw = AntiWindup(opts.Q_max, opts.qdd_max, opts.e_int_max, sigmoid="algebraic") if antiwindup else None
+    aw = AntiWindup(opts.Q_max, opts.qdd_max, opts.e_int_max, sigmoid="algebraic",
+                    deformed_state=opts.deformed_state) if antiwindup else None
     kin = KinematicBlock(opts.Lambda, opts.dt, 1, "PID")
     deformation = RFPT(opts.K_c, opts.B_c, A_c, sigmoid="tanh") if adaptive else None
     tracker = AdaptiveTracker(kin, ComputedTorque(model, "approximate"), deformation, aw)

@@ -65,19 +65,25 @@ def test_vdp_short_adaptive_beats_ctc():
 
 def test_vdp_antiwindup_keeps_signals_bounded_and_windup_without(tmp_path):
     out, rms = {}, {}
-    for antiwindup in (True, False):
-        folder = tmp_path / ("on" if antiwindup else "off")
-        rms[antiwindup] = run("vdp-saturation", folder, steps=4000, amplitude="big", antiwindup=antiwindup)[
-            "rms_error_nominal"][0]
-        out["on" if antiwindup else "off"] = json.loads((folder / "metrics.json").read_text())["adaptive"]
-    on, off = out["on"], out["off"]
-    # the drive saturates at the big amplitude, so the scheme engages: the integral reaches its clamp …
-    assert on["max_abs_error_integral"][0] == pytest.approx(0.05, rel=1e-9)
-    # … without the scheme the integral and the deformed acceleration wind up …
+    for key, kw in (("free", {"deformed_state": "free"}), ("clip", {"deformed_state": "clip"}),
+                    ("off", {"antiwindup": False})):
+        folder = tmp_path / key
+        rms[key] = run("vdp-saturation", folder, steps=4000, amplitude="big", **kw)["rms_error_nominal"][0]
+        out[key] = json.loads((folder / "metrics.json").read_text())["adaptive"]
+    off = out["off"]
+    for key in ("free", "clip"):
+        on = out[key]
+        # the drive saturates at the big amplitude, so the scheme engages: the integral reaches its clamp …
+        assert on["max_abs_error_integral"][0] == pytest.approx(0.05, rel=1e-9)
+        # … and the approximate model's input stays below q̈_max (step 3), far below the unlimited run's
+        assert on["max_abs_qdd_model_input"][0] < 1e3 < off["max_abs_qdd_model_input"][0] / 2
+        assert rms[key] < rms["off"]  # measured: 1.07 (free) / 0.99 (clip) against 1.19 m without the scheme
+    # without the scheme the integral winds up far beyond the clamp
     assert off["max_abs_error_integral"][0] > 5 * 0.05
-    assert off["max_abs_qdd_deformed"][0] > 10 * on["max_abs_qdd_deformed"][0]
-    # … and the tracking suffers for it (measured: RMS 0.78 m with the scheme, 1.17 m without)
-    assert rms[True] < 0.8 * rms[False]
+    # step 3 as printed limits the model's input only: the iteration's own q̈^Def winds up (≈ 2400) …
+    assert out["free"]["max_abs_qdd_deformed"][0] > 2e3
+    # … the clip reading holds it at q̈_max
+    assert out["clip"]["max_abs_qdd_deformed"][0] == pytest.approx(1e3)
 
 
 class _NaNController:

@@ -110,6 +110,50 @@ def test_anti_windup_limits_and_weight():
         AntiWindup(0.0, 1.0)
 
 
+def _static_antiwindup_loop(deformed_state: str, desired: float, J: float, c: float, qdd_max: float = 1e3,
+                            cycles: int = 1500):
+    """The RFPT tracker with the §3.5 scheme on a static response q̈^Real = J·(model input) + c
+    (no tracking error, so q̈^Des = q̈^N; Q_max so large that steps 4–5 are inert)."""
+    model = _vdp_model()
+    aw = AntiWindup(Q_max=1e12, qdd_max=qdd_max, e_int_max=0.05, deformed_state=deformed_state)
+    tr = AdaptiveTracker(KinematicBlock(2.5, 1e-3, 1), ComputedTorque(model, "approximate"),
+                         RFPT(2e3, -1.0, 0.125 / 2e3), aw)
+    response, outs = None, []
+    for _ in range(cycles):
+        out = tr.step([0.0], [0.0], [desired], [0.0], [0.0], response)
+        response = J * out.qdd_model_input + c
+        outs.append(out)
+    return tr, outs, response
+
+
+def test_antiwindup_limits_the_model_input_only_and_the_iteration_reaches_its_fixed_point():
+    # §3.5 step 3: "use this limited q̈̄^Def value as the input of the approximate dynamic model" — the
+    # iteration keeps its own q̈^Def. Written back every cycle, σ(x) = x/(1+|x|) would leak ≈ |x|/q̈_max per
+    # cycle and leave f(q̈̄^Def) at −6.8 instead of −20 m/s² although every value is inside the limit.
+    tr, outs, response = _static_antiwindup_loop("free", desired=-20.0, J=0.3, c=5.0)
+    last = outs[-1]
+    np.testing.assert_allclose(response, [-20.0], atol=1e-6)       # the fixed point f(q̈̄^Def) = q̈^Des
+    assert np.all(np.abs(last.qdd_deformed) < 1e3)                 # inside the limit: no clip reading can act
+    np.testing.assert_allclose(tr.deformation.qdd_deformed, last.qdd_deformed)   # the state is not overwritten
+    np.testing.assert_allclose(last.qdd_model_input, 1e3 * last.qdd_deformed / (1e3 + np.abs(last.qdd_deformed)))
+    assert not np.allclose(last.qdd_model_input, last.qdd_deformed)
+
+
+def test_antiwindup_clip_reading_bounds_the_state_only_above_the_limit():
+    free = _static_antiwindup_loop("free", desired=-20.0, J=0.3, c=5.0, cycles=300)[1]
+    clip = _static_antiwindup_loop("clip", desired=-20.0, J=0.3, c=5.0, cycles=300)[1]
+    np.testing.assert_array_equal([o.force for o in free], [o.force for o in clip])   # never above q̈_max
+    # unreachable target (J·q̈̄ + c with |q̈̄| < q̈_max can't reach it): the free state winds up, the clip holds
+    _, free, _ = _static_antiwindup_loop("free", desired=-1500.0, J=0.3, c=5.0, qdd_max=1e3, cycles=600)
+    tr, clip, _ = _static_antiwindup_loop("clip", desired=-1500.0, J=0.3, c=5.0, qdd_max=1e3, cycles=600)
+    assert max(abs(o.qdd_deformed[0]) for o in free) > 1.9e3   # RFPT (3.14) runs towards −K_c
+    assert max(abs(o.qdd_deformed[0]) for o in clip) == pytest.approx(1e3)
+    assert max(abs(o.qdd_model_input[0]) for o in clip) == pytest.approx(500.0)       # q̈_max σ(1) = q̈_max/2
+    assert abs(tr.deformation.qdd_deformed[0]) <= 1e3
+    with pytest.raises(ValueError, match="deformed_state"):
+        AntiWindup(1.0, 1.0, deformed_state="fed-back")
+
+
 def _vdp_model():
     from workbench_problems.vdp import make_model
     return make_model()

@@ -15,7 +15,7 @@ FilterPy, the identification's pyswarms):
 * control: :class:`KinematicBlock` (PID (3.3) / PD (3.4)), :class:`ComputedTorque`,
   the deformations :class:`RFPT` (3.14), :class:`Dineva` (3.20), :class:`AbstractRotation`
   (Algorithm 1), :class:`ContinuousFPI` (4.4) and :func:`make_deformation` (by name),
-  :class:`AntiWindup` (§3.5), :class:`AdaptiveTracker`, :class:`ReferenceTracking`,
+  :class:`AntiWindup` (§3.5) with ``DEFORMED_STATES`` (its readings of step 3), :class:`AdaptiveTracker`, :class:`ReferenceTracking`,
   :class:`WarmupTracking`.
 """
 from __future__ import annotations
@@ -30,7 +30,8 @@ _PUBLIC = {
     "SerialChain": "workbench.blocks.kinematics",
     **dict.fromkeys(("ThirdOrderLowPass", "FILTERS", "FilterLoop", "make_filter"), "workbench.blocks.filters"),
     **dict.fromkeys(("KinematicBlock", "ComputedTorque", "RFPT", "Dineva", "AbstractRotation", "ContinuousFPI",
-                     "make_deformation", "AntiWindup", "AdaptiveTracker", "ReferenceTracking", "WarmupTracking"),
+                     "make_deformation", "AntiWindup", "DEFORMED_STATES", "AdaptiveTracker", "ReferenceTracking",
+                     "WarmupTracking"),
                     "workbench.blocks.control"),
 }
 

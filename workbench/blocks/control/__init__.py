@@ -12,11 +12,11 @@ from workbench.blocks.control.ctc import ComputedTorque
 from workbench.blocks.control.fpi import (SIGMOIDS, AbstractRotation, ContinuousFPI, Deformation, Dineva, NoDeformation, RFPT,
                   iterate_static, make_deformation)
 from workbench.blocks.control.kinematic import KinematicBlock, KinematicOutput
-from workbench.blocks.control.saturation import AntiWindup
+from workbench.blocks.control.saturation import DEFORMED_STATES, AntiWindup
 from workbench.blocks.control.tracker import AdaptiveTracker, ReferenceTracking, TrackerOutput, finite_difference_reference
 from workbench.blocks.control.warmup import WarmupTracking
 
 __all__ = ["ComputedTorque", "SIGMOIDS", "AbstractRotation", "ContinuousFPI", "Deformation", "Dineva",
            "NoDeformation", "RFPT", "iterate_static", "make_deformation", "KinematicBlock", "KinematicOutput",
-           "AntiWindup", "AdaptiveTracker", "ReferenceTracking", "TrackerOutput", "finite_difference_reference",
+           "AntiWindup", "DEFORMED_STATES", "AdaptiveTracker", "ReferenceTracking", "TrackerOutput", "finite_difference_reference",
            "WarmupTracking"]

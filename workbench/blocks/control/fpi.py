@@ -11,7 +11,7 @@ same interface:
 ``reset()``                            forget the iteration (the next step starts at q̈^Def = q̈^Des, 4.2a)
 ``step(qdd_desired, qdd_response)``    one iteration; ``qdd_response`` is the realized acceleration
                                        caused by the *previous* deformed value (None at the first step)
-``overwrite(qdd)``                     replace the stored q̈^Def (anti-windup: feed back the limited value)
+``overwrite(qdd)``                     replace the stored q̈^Def (anti-windup's "clip" reading of §3.5 step 3)
 ``contraction_factor(jacobian)``       the linearised iteration's spectral radius for df/dq̈^Def = J;
                                        < 1 means the thesis' contraction condition holds
 ``signal``                             the adaptation signal of the last step (for logs/figures)

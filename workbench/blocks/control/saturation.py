@@ -10,9 +10,19 @@ The five steps, with σ(x) = x/(1 + |x|) (the thesis' sigmoid of the limitations
 
 Steps 3–5 live in :class:`AntiWindup`; :class:`workbench.blocks.control.tracker.AdaptiveTracker`
 wires all five together. With several joints, λ is computed per joint.
-Reading (step 3): the limited value is also what the deformation iterates on next
-(``AdaptiveTracker(feed_back_limited=True)``, default), since it is the input that produced the
-observed response; ``False`` limits only the model input and lets the iteration state run free.
+
+Step 3 as printed: "Introduce a maximal absolute value for the *deformed value* with a sigmoid
+function q̈̄^Def = q̈_max σ(q̈^Def/q̈_max), and use this limited q̈̄^Def value as the input of the
+approximate dynamic model". The limited value is the model's input only; the iteration keeps its
+own q̈^Def (``deformed_state="free"``, the default). Writing q̈̄^Def back into the iteration every
+cycle is *not* the scheme: since σ(x) = x/(1+|x|) shrinks every value, it acts as a leak of
+≈ |q̈^Def|/q̈_max per cycle that cancels the iteration's correction even far inside the limit.
+
+The text does not say whether the iteration's state itself is bounded; it only promises that
+"the adaptive deformation cannot not diverge". ``deformed_state="clip"`` is that reading as an
+option: while |q̈^Def| > q̈_max the stored state is clipped to ±q̈_max (no effect inside the
+limit, so it cannot change small-amplitude tracking). With "free" the model input is bounded by
+q̈_max and the state is not; with "clip" both are.
 """
 from __future__ import annotations
 
@@ -23,7 +33,10 @@ import numpy as np
 
 from workbench.blocks.control.fpi import SIGMOIDS
 
-__all__ = ["AntiWindup"]
+__all__ = ["AntiWindup", "DEFORMED_STATES"]
+
+#: readings of what step 3 does to the iteration's own q̈^Def (see the module docstring)
+DEFORMED_STATES = ("free", "clip")
 
 
 class AntiWindup:
@@ -31,11 +44,13 @@ class AntiWindup:
 
     Q_max: torque limit [N or N·m] (scalar or per joint); qdd_max: deformed-value limit;
     e_int_max: the integral clamp handed to the kinematic block (step 1);
-    sigmoid: ``"algebraic"`` (thesis, x/(1+|x|)) or ``"tanh"``.
+    sigmoid: ``"algebraic"`` (thesis, x/(1+|x|)) or ``"tanh"``; deformed_state: ``"free"``
+    (step 3 as printed: only the model input is limited) or ``"clip"`` (the iteration's state is
+    also clipped to ±q̈_max while it exceeds it; a reading, see the module docstring).
     """
 
     def __init__(self, Q_max: float | Sequence[float], qdd_max: float | Sequence[float],
-                 e_int_max: float | None = None, sigmoid: str = "algebraic") -> None:
+                 e_int_max: float | None = None, sigmoid: str = "algebraic", deformed_state: str = "free") -> None:
         self.Q_max = np.atleast_1d(np.asarray(Q_max, dtype=float))
         self.qdd_max = np.atleast_1d(np.asarray(qdd_max, dtype=float))
         if not np.all(self.Q_max > 0) or not np.all(np.isfinite(self.Q_max)):
@@ -46,7 +61,10 @@ class AntiWindup:
             raise ValueError(f"e_int_max: must be > 0 or None, got {e_int_max}")
         if sigmoid not in SIGMOIDS:
             raise ValueError(f"sigmoid: expected one of {sorted(SIGMOIDS)}, got {sigmoid!r}")
+        if deformed_state not in DEFORMED_STATES:
+            raise ValueError(f"deformed_state: expected one of {', '.join(DEFORMED_STATES)}, got {deformed_state!r}")
         self.e_int_max = e_int_max
+        self.deformed_state = deformed_state
         self.sigmoid_name, self.sigma = sigmoid, SIGMOIDS[sigmoid]
         self.reset()
 
@@ -57,6 +75,15 @@ class AntiWindup:
     def limit_deformed(self, qdd_deformed) -> np.ndarray:
         """Step 3: q̈_max·σ(q̈^Def/q̈_max)."""
         return self.qdd_max * self.sigma(np.asarray(qdd_deformed, float) / self.qdd_max)
+
+    def bound_state(self, qdd_deformed) -> np.ndarray | None:
+        """The iteration's next state under the ``deformed_state`` reading: with ``"clip"`` and
+        |q̈^Def| > q̈_max somewhere, q̈^Def clipped to ±q̈_max; None where the state stays as it is
+        (``"free"``, or every component inside the limit)."""
+        x = np.asarray(qdd_deformed, float)
+        if self.deformed_state != "clip" or not np.any(np.abs(x) > self.qdd_max):
+            return None
+        return np.clip(x, -self.qdd_max, self.qdd_max)
 
     def limit_force(self, Q) -> np.ndarray:
         """Step 4: Q_lim = Q_max·σ(Q/Q_max)."""
@@ -69,4 +96,4 @@ class AntiWindup:
 
     def config(self) -> dict:
         return {"type": "anti_windup", "Q_max": self.Q_max.tolist(), "qdd_max": self.qdd_max.tolist(),
-                "e_int_max": self.e_int_max, "sigmoid": self.sigmoid_name}
+                "e_int_max": self.e_int_max, "sigmoid": self.sigmoid_name, "deformed_state": self.deformed_state}

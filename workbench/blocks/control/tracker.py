@@ -7,7 +7,8 @@ One cycle of :meth:`AdaptiveTracker.step` (thesis §3.1, §3.5):
 1. λ from the previous cycle's limited force (anti-windup step 5; λ = kind default otherwise)
 2. q̈^Des = kinematic block (3.3)/(3.4), PID/PD-interpolated by λ, e_Int clamped (steps 1–2)
 3. q̈^Def = deformation.step(q̈^Des, q̈^Real of the previous cycle)           (3.14/3.20/Alg. 1/4.4)
-4. q̈̄^Def = q̈_max σ(q̈^Def/q̈_max)  (anti-windup step 3; fed back to the iteration by default)
+4. q̈̄^Def = q̈_max σ(q̈^Def/q̈_max)  (anti-windup step 3: the model's input only; the iteration
+   keeps q̈^Def, clipped to ±q̈_max under the ``deformed_state="clip"`` reading)
 5. Q = Ĥ q̈̄^Def + ĥ  (approximate model), Q_lim = Q_max σ(Q/Q_max), λ update (steps 4–5)
 
 Non-adaptive CTC is the same tracker with ``deformation=None``.
@@ -56,12 +57,12 @@ class AdaptiveTracker:
     kinematic: :class:`KinematicBlock`; ctc: :class:`ComputedTorque` with the approximate
     parameters (swap them with ``tracker.ctc.set_parameters``); deformation: a
     :class:`~workbench.blocks.control.fpi.Deformation` or None (non-adaptive CTC);
-    anti_windup: :class:`AntiWindup` or None; feed_back_limited: see :mod:`.saturation`.
+    anti_windup: :class:`AntiWindup` or None (what step 3 does to the iteration's state is its
+    ``deformed_state``, see :mod:`.saturation`).
     """
 
     def __init__(self, kinematic: KinematicBlock, ctc: ComputedTorque, deformation: Deformation | None = None,
-                 anti_windup: AntiWindup | None = None, feed_back_limited: bool = True,
-                 compiled: bool = True) -> None:
+                 anti_windup: AntiWindup | None = None, compiled: bool = True) -> None:
         if not isinstance(kinematic, KinematicBlock):
             raise ValueError("kinematic: expected a KinematicBlock")
         if not isinstance(ctc, ComputedTorque):
@@ -72,7 +73,6 @@ class AdaptiveTracker:
         self.kinematic, self.ctc = kinematic, ctc
         self.deformation = deformation if deformation is not None else NoDeformation()
         self.anti_windup = anti_windup
-        self.feed_back_limited = bool(feed_back_limited)
         self.compiled = bool(compiled)
         self._fast: tuple | None = None  # (blocks it was built for, BufferedFunction)
         if anti_windup is not None and anti_windup.e_int_max is not None and kinematic.e_int_max is None:
@@ -126,9 +126,11 @@ class AdaptiveTracker:
         qdd_def = self.deformation.step(kin.qdd_desired, qdd_response)
         qdd_in = qdd_def
         if aw is not None:
-            qdd_in = aw.limit_deformed(qdd_def)
-            if self.feed_back_limited:
-                self.deformation.overwrite(qdd_in)
+            bounded = aw.bound_state(qdd_def)
+            if bounded is not None:  # the "clip" reading, only while |q̈^Def| > q̈_max
+                self.deformation.overwrite(bounded)
+                qdd_def = bounded
+            qdd_in = aw.limit_deformed(qdd_def)  # step 3: the approximate model's input, not the state
         Q = self.ctc.force(q, qd, qdd_in)
         if aw is None:
             Q_out = Q
@@ -182,8 +184,7 @@ class AdaptiveTracker:
     def config(self) -> dict:
         return {"kinematic": self.kinematic.config(), "ctc": self.ctc.config(),
                 "deformation": self.deformation.config(),
-                "anti_windup": None if self.anti_windup is None else self.anti_windup.config(),
-                "feed_back_limited": self.feed_back_limited}
+                "anti_windup": None if self.anti_windup is None else self.anti_windup.config()}
 
 
 class ReferenceTracking:
