@@ -63,6 +63,10 @@ class ToyGramSchmidtOptions(Options):
     termination: str = option("table-2.1", "table-2.1: the thesis' stopping rule |G| ≤ ε as published (reported as "
                               "not converged where the point is infeasible); kkt: the solver's own test on the true "
                               "reduced gradient and violation", choices=("table-2.1", "kkt"))
+    gradients: str = option("exact", "exact (CasADi AD) or finite-difference: forward differences of step fd_step, "
+                            "the thesis' gradient estimate (Table 2.1 δx, Appendix A)",
+                            choices=("exact", "finite-difference"))
+    fd_step: float = option(TABLE_2_1["delta_x"], "finite-difference step δx (Table 2.1)", low=0.0, low_open=True)
 
 
 EXPERIMENTS = [ReductionExperiment(

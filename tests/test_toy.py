@@ -83,6 +83,42 @@ def test_toy_gram_schmidt_experiment_writes_its_summary(tmp_path):
     for v in out["variants"].values():
         assert 120 < v["cost_after_projection"] < 160 and abs(v["cost_gap_to_ipopt"]) < 0.02
         assert v["time_per_iteration_ratio_to_sequential"] > 0
+        assert v["corrections_per_iteration"] >= 0 and v["correction_time_per_iteration_s"] >= 0
+    fd = wb.run_experiment("toy-gram-schmidt", rounds=1, figures=False, gradients="finite-difference").summary
+    assert fd["gradients"] == "finite-difference" and out["gradients"] == "exact"
+    assert all(v["gradients"] == "finite-difference" for v in fd["variants"].values())
     assert json.loads((tmp_path / "summary.json").read_text())["experiment"] == "toy-gram-schmidt"
     with pytest.raises(ValueError, match="rounds: must be ≥ 1"):
         wb.run_experiment("toy-gram-schmidt", rounds=0)
+
+
+def test_forward_difference_gradients_are_the_thesis_estimate():
+    import casadi as ca
+    from workbench.core.solvers.reduced_gradient import forward_difference
+    x, p = ca.SX.sym("x", 3), ca.SX.sym("p", 1)
+    fn = ca.Function("f", [x, p], [p * x[0] ** 3 + x[1] * x[2]])
+    value, jac = forward_difference(fn, 3, 1e-3)([1.0, 2.0, 3.0], 2.0)
+    # (f(x + δe_i) − f(x))/δ: exact for the bilinear part, 6x²·… + O(δ) for the cubic
+    np.testing.assert_allclose(np.asarray(jac).ravel(), [2 * (3 + 3e-3 + 1e-6), 3.0, 2.0], rtol=1e-9)
+    assert float(value) == pytest.approx(8.0)
+
+
+@pytest.mark.parametrize("formulation,options", [("constrained", {}), ("single-constraint", {"beta": 1.1})])
+def test_reduced_gradient_with_finite_differences_records_its_corrections(formulation, options):
+    prob = build()
+    exact = wb.solve(wb.build_nlp(prob, formulation, **options), "reduced-gradient", preset="table-2.1")
+    fd = wb.solve(wb.build_nlp(prob, formulation, **options), "reduced-gradient", preset="table-2.1",
+                  gradients="finite-difference", fd_step=1e-3)
+    assert fd.extra["gradients"] == "finite-difference" and exact.extra["gradients"] == "exact"
+    for r in (exact, fd):
+        h = r.history
+        assert len(h["correction_time"]) == len(h["corrections"]) > 0
+        assert all(t >= 0 for t in h["correction_time"]) and sum(h["corrections"]) == r.extra["corrections"]
+        assert 120 < r.extra["cost_after_projection"] < 160
+    # the estimate is O(δx) off the exact gradient: the same optimum to the tolerance ε allows, not the same path
+    assert fd.cost == pytest.approx(exact.cost, rel=0.02)
+    assert fd.extra["cost_after_projection"] != exact.extra["cost_after_projection"]
+    with pytest.raises(ValueError, match="gradients"):
+        wb.solve(wb.build_nlp(prob, formulation, **options), "reduced-gradient", gradients="central")
+    with pytest.raises(ValueError, match="fd_step"):
+        wb.solve(wb.build_nlp(prob, formulation, **options), "reduced-gradient", fd_step=0.0)

@@ -50,6 +50,16 @@ feasible and stationary for the true constraints.
 ``preset="table-2.1"`` runs the thesis' settings (a₁ = 0.5, a₂ = 1e-3, ε = 1e-2, Table 2.1)
 without the polish: the thesis' algorithm as published, with the honest test deciding success;
 the result says so in ``extra["preset"]``.
+
+Gradients: exact (CasADi AD) by default. ``gradients="finite-difference"`` estimates ∇f and the
+constraint Jacobian (∂g_k/∂x, or ∂G/∂x) the thesis' way, by forward differences of step
+``fd_step`` (Table 2.1's "step length for gradient estimation δx" = 1e-3; Appendix A's
+``gradient("G", x_act)``) — in the iteration and the Newton–Raphson corrections; the honest
+termination test above keeps exact derivatives (it judges, it is not the algorithm).
+
+History per reduced-gradient iteration: ``iteration_time`` (the step of Appendix A: gradients,
+Gram–Schmidt, step, norm — before the corrections), ``corrections`` (Newton–Raphson steps that
+pulled the point back onto the surface) and ``correction_time`` (their time, Figs. 2.4/2.8).
 """
 from __future__ import annotations
 
@@ -85,6 +95,16 @@ def gram_schmidt_reduce(columns: np.ndarray, last: np.ndarray, skip: float = 1e-
 
 
 PRESETS = {"table-2.1": {"a1": 0.5, "a2": 1e-3, "eps": 1e-2, "polish": False}}
+GRADIENTS = ("exact", "finite-difference")
+
+
+def forward_difference(fn: ca.Function, n: int, step: float) -> ca.Function:
+    """(w, p) -> (fn(w, p), its forward-difference Jacobian [(fn(w + δ e_i, p) − fn(w, p))/δ]_i),
+    one Function (n + 1 evaluations of ``fn``, the thesis' gradient estimate with δx = ``step``)."""
+    w, p = ca.SX.sym("w", n), ca.SX.sym("p", fn.size1_in(1), fn.size2_in(1))
+    base = fn(w, p)
+    cols = [(fn(w + step * ca.DM.eye(n)[:, i], p) - base) / step for i in range(n)]
+    return ca.Function(f"{fn.name()}_fd", [w, p], [base, ca.horzcat(*cols)])
 
 
 @SOLVERS.register("reduced-gradient")
@@ -94,7 +114,8 @@ class ReducedGradient(Solver):
 
     options = {"a1": 0.5, "a2": 1e-3, "eps": 1e-2, "gtol": 1e-6, "max_iter": 20000,
                "max_corrections": 1000, "adaptive_step": False, "a2_min": 1e-6, "a2_max": 1e-4, "jit": False,
-               "preset": None, "polish": True, "check_every": 1, "polish_steps": 50}
+               "preset": None, "polish": True, "check_every": 1, "polish_steps": 50, "gradients": "exact",
+               "fd_step": 1e-3}
 
     def __init__(self, **options) -> None:
         preset = options.get("preset")
@@ -105,6 +126,11 @@ class ReducedGradient(Solver):
         super().__init__(**options)
         if isinstance(self.opts["check_every"], bool) or int(self.opts["check_every"]) < 1:
             raise ValueError(f"check_every: must be a positive integer, got {self.opts['check_every']!r}")
+        if self.opts["gradients"] not in GRADIENTS:
+            raise ValueError(f"gradients: expected one of {', '.join(GRADIENTS)}, got {self.opts['gradients']!r}")
+        step = self.opts["fd_step"]
+        if isinstance(step, bool) or not (isinstance(step, (int, float)) and np.isfinite(step) and step > 0):
+            raise ValueError(f"fd_step: must be a finite number > 0, got {step!r}")
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -116,15 +142,24 @@ class ReducedGradient(Solver):
         return True, ""
 
     def prepare(self, nlp: NLP) -> None:
+        fd = self.opts["gradients"] == "finite-difference"
+        step = float(self.opts["fd_step"])
+
         def build():
-            grad = ca.gradient(nlp.f, nlp.w)
-            jac = ca.jacobian(nlp.g, nlp.w)
             d = nlp.defects(nlp.w, nlp.p)
             jit = bool(self.opts["jit"])  # compiled and disk-cached (workbench.core.compile)
-            return (BufferedFunction(compiled_if(ca.Function("f_grad", [nlp.w, nlp.p], [nlp.f, grad]), jit)),
-                    BufferedFunction(compiled_if(ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, jac]), jit)),
+            if fd:  # the thesis' estimate: forward differences of f and of g (or G)
+                n = nlp.w.numel()
+                fg = forward_difference(ca.Function("f", [nlp.w, nlp.p], [nlp.f]), n, step)
+                gj = forward_difference(ca.Function("g", [nlp.w, nlp.p], [nlp.g]), n, step)
+                fg = ca.Function("f_grad", [nlp.w, nlp.p], [fg(nlp.w, nlp.p)[0], fg(nlp.w, nlp.p)[1].T])
+            else:
+                fg = ca.Function("f_grad", [nlp.w, nlp.p], [nlp.f, ca.gradient(nlp.f, nlp.w)])
+                gj = ca.Function("g_jac", [nlp.w, nlp.p], [nlp.g, ca.jacobian(nlp.g, nlp.w)])
+            return (BufferedFunction(compiled_if(fg, jit)), BufferedFunction(compiled_if(gj, jit)),
                     BufferedFunction(compiled_if(ca.Function("d_jac", [nlp.w, nlp.p], [d, ca.jacobian(d, nlp.w)]), jit)))
-        self._fg, self._gj, self._dj = nlp.function(f"reduced-gradient:jit={self.opts['jit']}", build)
+        key = f"reduced-gradient:jit={self.opts['jit']}" + (f":fd={step!r}" if fd else "")
+        self._fg, self._gj, self._dj = nlp.function(key, build)
 
     def _true_state(self, w, p, gf) -> tuple[float, float]:
         """(‖r_true‖, max|d|): the reduced gradient of all true constraints, and the violation."""
@@ -175,7 +210,8 @@ class ReducedGradient(Solver):
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         o = self.opts
         single = nlp.folded_constraint
-        hist = {"cost": [], "reduced_gradient_norm": [], "iteration_time": [], "corrections": []}
+        hist = {"cost": [], "reduced_gradient_norm": [], "iteration_time": [], "corrections": [],
+                "correction_time": []}
         tol = nlp.feasibility_tol
         self._tight = None
         polished, true_rn, true_viol = 0, float("nan"), float("nan")
@@ -221,7 +257,9 @@ class ReducedGradient(Solver):
                             f_prev = float(self._fg(w, p)[0][0])
                             continue
                 w_try = w + a2 * r
+                tc = time.perf_counter()
                 w_try, corr, okc = self._project(w_try, p, single, int(o["max_corrections"]))
+                hist["correction_time"].append(time.perf_counter() - tc)
                 hist["corrections"].append(corr)
                 total_corr += corr
                 if not okc:
@@ -252,4 +290,4 @@ class ReducedGradient(Solver):
                       wall_time=wall, history=hist, projection_steps=nr_steps, corrections=total_corr,
                       cost_after_projection=f_after_projection, mode="single" if single else "sequential",
                       preset=o["preset"] and f"{o['preset']} (thesis settings)", polish_steps=polished,
-                      true_reduced_gradient_norm=true_rn)
+                      true_reduced_gradient_norm=true_rn, gradients=o["gradients"])

@@ -38,7 +38,8 @@ class ReductionExperiment(Experiment):
     (label → text) stored beside ours; reference: the method whose optimum the gaps refer to;
     title: the figure's title. The options class needs ``rounds`` (solves per variant for the
     timing) and ``termination`` ("table-2.1": the solver's preset of that name, the thesis'
-    stopping rule; "kkt": the solver's own test).
+    stopping rule; "kkt": the solver's own test); an optional ``gradients`` ("exact" or
+    "finite-difference", with ``fd_step``) is handed to the solver.
     """
 
     build: Callable[[], StaticProblem]
@@ -74,30 +75,43 @@ def run_reduction(experiment: ReductionExperiment, opts: Any, context: RunContex
     reference = solve(build_nlp(prob, ref.formulation, **ref.formulation_options), ref.solver, **ref.solver_options)
     settings = {**experiment.solver_options, "preset": "table-2.1"} if opts.termination == "table-2.1" \
         else dict(experiment.solver_options)
+    if getattr(opts, "gradients", "exact") != "exact":
+        settings.update(gradients=opts.gradients, fd_step=opts.fd_step)
     runs = {label: prepared(build_nlp(prob, f, **o), SOLVER, **settings) for label, f, o in experiment.variants}
     x_sym, theta_sym, _, g_sym = prob.symbols()
     constraints = ca.Function("constraints", [x_sym, theta_sym], [g_sym])
     per_iteration: dict[str, list[float]] = {label: [] for label in runs}
+    correction_time: dict[str, list[float]] = {label: [] for label in runs}
     results = {}
     for _ in range(rounds):
         for label, run in runs.items():
             res = run(prob.x0, theta)
             per_iteration[label].append(float(np.median(res.history["iteration_time"])))
+            # Figs. 2.4/2.8: the corrections' time, per reduced-gradient iteration of the run
+            correction_time[label].append(float(np.sum(res.history["correction_time"]))
+                                          / max(len(res.history["iteration_time"]), 1))
             results[label] = res
     baseline = experiment.variants[0][0]
     base_time = float(np.median(per_iteration[baseline]))
+    base_corr = float(np.median(correction_time[baseline]))
     out = {"experiment": name, f"reference_{ref.solver}": {"cost": reference.cost, "x": reference.x.tolist()},
            "settings": dict(experiment.settings), "variants": {}}
     rows = []
     for label, res in results.items():
         t = float(np.median(per_iteration[label]))
+        tc = float(np.median(correction_time[label]))
+        n_it = max(len(res.history["iteration_time"]), 1)
         out["variants"][label] = {
             "success": res.success, "status": res.status, "cost_after_projection": res.extra["cost_after_projection"],
             "cost_final": res.cost, f"cost_gap_to_{ref.solver}": (res.cost - reference.cost) / max(abs(reference.cost), 1.0),
             "max_violation": res.max_violation, "g": np.asarray(constraints(res.x, theta)).ravel().tolist(),
             "iterations": res.iterations, "projection_steps": res.extra["projection_steps"],
             "corrections": res.extra["corrections"], "time_per_iteration_median_s": t,
-            f"time_per_iteration_ratio_to_{baseline}": t / base_time, "total_time_s": res.wall_time}
+            f"time_per_iteration_ratio_to_{baseline}": t / base_time, "total_time_s": res.wall_time,
+            "corrections_per_iteration": float(np.sum(res.history["corrections"])) / n_it,
+            "correction_time_per_iteration_s": tc,
+            f"correction_time_ratio_to_{baseline}": tc / base_corr if base_corr > 0 else float("nan"),
+            "gradients": res.extra.get("gradients", "exact")}
         for k, (c, n) in enumerate(zip(res.history["cost"], res.history["reduced_gradient_norm"])):
             rows.append({"variant": label, "iteration": k, "cost": c, "reduced_gradient_norm": n})
     out["thesis"] = dict(experiment.thesis)
@@ -105,6 +119,7 @@ def run_reduction(experiment: ReductionExperiment, opts: Any, context: RunContex
     if context.figures:
         from workbench.report.figures.reduction import reduction_figure
         figures[name.replace("-", "_")] = reduction_figure(rows, reference.cost, ref.solver.upper(), experiment.title)
+    out["gradients"] = settings.get("gradients", "exact")
     return ExperimentResult("experiment", out, {"experiment": name, "settings": out["settings"], "rounds": rounds},
                             figures, {"history.csv": pd.DataFrame(rows)}, experiment=name, options=opts,
                             lines=_lines(experiment, out, baseline, ref.solver))
@@ -116,7 +131,8 @@ def _lines(experiment: ReductionExperiment, out: dict, baseline: str, solver: st
     for label, v in out["variants"].items():
         lines.append(f"  {label:16s} f after projection {v['cost_after_projection']:.4g}, final {v['cost_final']:.4g}, "
                      f"max|g| {v['max_violation']:.2g}, {v[f'time_per_iteration_ratio_to_{baseline}']:.2f}× the "
-                     f"{baseline} time per iteration, {'converged' if v['success'] else v['status']}")
+                     f"{baseline} time per iteration, {v['corrections_per_iteration']:.2f} corrections per iteration, "
+                     f"{'converged' if v['success'] else v['status']}")
     if experiment.thesis:
         lines.append("  thesis: " + "; ".join(f"{k.replace('_', ' ')} {v}" for k, v in experiment.thesis.items()))
     return lines
