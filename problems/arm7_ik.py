@@ -16,6 +16,14 @@ Readings where the thesis gives no value (all selectable on the command line):
   is stable only for |ξ̇| ≲ 0.036 rad/s on the C = 8 joints (see ``ReducedGradientIK``; at
   ≈ 0.1–1 rad/s we measured divergence); reaching the safe-range bound 0.8 rad from home at
   that speed needs ≈ 30 s, hence Δt = 0.05 s for 1000 steps.
+* §2.2 ``complex-limits``: a complex trajectory built from the events §2.2.3 reports, so that
+  joints reach their permitted limits as the thesis describes. Joint 2 hits its lower limit at
+  step 173 and its upper one at step ≈ 690: for −A·sin(φ) these are φ₁ and π + φ₁, so
+  φ₁/(π + φ₁) = 173/690, φ₁ = π·173/517 = 1.0513, A = 0.8/sin φ₁ = 0.9213 (10·Ampl₂ = −0.9213)
+  and Ω₂Δt = φ₁/173; joint 6 reaches its lower limit at step 665: +A·sin with Ω₆Δt = (π + φ₁)/665.
+  The other joints move inside the safe range (10·Ampl = 0.5, Ω Δt = 0.0035…0.0055). Δt = 0.2 s
+  keeps every rate ≤ 0.029 rad/s, below the ≈ 0.04 rad/s above which α2 = 1e-4 diverges (see
+  ``ReducedGradientIK``); 1000 steps.
 * §3.4 motions (Δt = 1e-3 s, 2000 steps): fast ξ^N = 0.5·sin(Ω t), Ω = (4, 5, …, 10) rad/s;
   slow the same with Ω = (1, 1.25, …, 2.5) rad/s; stopping ξ^N = 0.5·s·(1 − e^(−t/0.3 s)) with
   signs s = (1, −1, 1, 1, −1, 1, −1).
@@ -70,11 +78,20 @@ def make_chain(**kinematics: float) -> SerialChain:
 
 HOME = (0.0,) * 7
 DT_3_4 = 1e-3  # Δt of §3.4.1 (Table 3.6)
+# complex-limits (module docstring): the §2.2.3 events as per-step phase rates
+_PHI1 = np.pi * 173 / (690 - 173)
+_A_LIMIT = 0.8 / np.sin(_PHI1)
+DT_LIMITS = 0.2
+_LIMIT_AMPLITUDE = (0.05, -_A_LIMIT / 10, 0.05, 0.05, 0.05, _A_LIMIT / 10, 0.05)   # Ampl (the trajectory is 10·Ampl)
+_LIMIT_PHASE_RATE = (0.0035, _PHI1 / 173, 0.0045, 0.005, 0.0055, (np.pi + _PHI1) / 665, 0.004)   # Ω·Δt per step
 # name -> (trajectory, dt, steps); see the module docstring for the readings.
 TRAJECTORIES = {
     "simple": (NominalTrajectory("simple", (0.02,) * 7, q_start=HOME), 1e-3, 1000),
     "complex": (NominalTrajectory("complex", (0.1,) * 7, (0.020, 0.025, 0.030, 0.035, 0.030, 0.025, 0.020),
                                   q_start=HOME), 5e-2, 1000),
+    "complex-limits": (NominalTrajectory("complex", tuple(float(a) for a in _LIMIT_AMPLITUDE),
+                                         tuple(float(r / DT_LIMITS) for r in _LIMIT_PHASE_RATE), q_start=HOME),
+                       DT_LIMITS, 1000),
     "fast": (NominalTrajectory("sine", (0.5,) * 7, tuple(float(w) for w in range(4, 11)), q_start=HOME),
              DT_3_4, 2000),
     "slow": (NominalTrajectory("sine", (0.5,) * 7, tuple(1.0 + 0.25 * j for j in range(7)), q_start=HOME),
@@ -107,12 +124,18 @@ class IKOptions(Options):
 class ReducedGradientIKOptions(IKOptions):
     """§2.2: single-constraint reduced-gradient IK (Table 2.2) with the Moore–Penrose baseline."""
 
-    trajectory: str = option("simple", "§2.2.3 simple (Ampl·t) or complex (10·Ampl·sin Ωt) trajectory",
-                             choices=("simple", "complex"))
+    trajectory: str = option("simple", "§2.2.3 simple (Ampl·t) or complex (10·Ampl·sin Ωt) trajectory; "
+                             "complex-limits: the complex trajectory built from the thesis' limit events",
+                             choices=("simple", "complex", "complex-limits"))
     target: str = option("next-pose", "per-step target ẋ: feedback to the next nominal pose, or the nominal twist",
                          choices=("next-pose", "feedforward"))
     limit_width: float | None = option(None, "δ in the joint-limit factor (1 + (|ξ|−Δ)/δ)^P (None: δ = Δ = 0.8)",
                                        low=0.0, low_open=True)
+    lower_factor: str = option("symmetric", "§2.2.2 lower-limit factor: symmetric (the mirror image of the upper "
+                               "one) or as-printed ((1 + (−ξ + Δξ)/Δ)^P, a jump to 3^P at the lower bound)",
+                               choices=("symmetric", "as-printed"))
+    stop: str = option("polish", "end of an IK step: polish (onto the surface, |d| ≤ 1e-6, once the reduced gradient "
+                       "meets μ) or thesis (G ≤ μ, as §2.2.2 prints it)", choices=("polish", "thesis"))
     baseline: bool = option(True, "also run the Moore–Penrose pseudoinverse baseline")
 
 
@@ -128,6 +151,8 @@ class RHCIKOptions(IKOptions):
 
 _TRAJECTORY_TEXT = {"simple": "§2.2.3 simple trajectory ξ^N = 0.02·t, Δt = 1e-3 s, 1000 steps",
                     "complex": "§2.2.3 complex trajectory ξ^N = sin(Ω t), Δt = 0.05 s, 1000 steps",
+                    "complex-limits": "§2.2.3 complex trajectory from the thesis' limit events (joint 2 at its lower "
+                                      "limit at step 173, joint 6 at step 665), Δt = 0.2 s, 1000 steps",
                     "fast": "§3.4.1 fast motion 0.5·sin(Ω t), Ω = 4…10 rad/s, Δt = 1e-3 s, 2000 steps",
                     "slow": "§3.4.1 slow motion 0.5·sin(Ω t), Ω = 1…2.5 rad/s, Δt = 1e-3 s, 2000 steps",
                     "stopping": "§3.4.1 stopping motion 0.5·s·(1 − e^(−t/0.3 s)), Δt = 1e-3 s, 2000 steps"}
@@ -139,7 +164,7 @@ PROBLEM = ProblemDefinition(
     name="arm7-ik",
     description="Redundant 7-DOF arm (r,r,r,s,r,r,r): IK by single-constraint reduced gradient (§2.2), "
                 "receding horizon (§3.4) and the Moore–Penrose pseudoinverse, head to head along a trajectory",
-    scenarios={name: Scenario(name, text, partial(ARM7.step_problem if name in ("simple", "complex")
+    scenarios={name: Scenario(name, text, partial(ARM7.step_problem if name.startswith(("simple", "complex"))
                                                   else ARM7.horizon_problem, name), steps=TRAJECTORIES[name][2])
                for name, text in _TRAJECTORY_TEXT.items()},
     default_scenario="simple",

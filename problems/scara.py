@@ -21,6 +21,14 @@ Readings (the thesis does not give them):
 * (3.33) is printed with −g(M + m1 + m2 + M_load): the prismatic joint then carries a constant
   load of ≈ 1080 N (heavy model), larger than Δ_u = 495/500, so joint 1 is always in the
   penalized region of the force cost.
+* ``nominal="threshold"`` (for the Δ_u claim of §3.3.2 III): the sinusoidal nominal needs
+  ≈ 600–1170 N, so a 5 N change of Δ_u cannot matter there. This nominal's heavy-model forces
+  peak at 497.5 N (N·m) on every joint, between the two thresholds: joint j gets one rest-to-rest
+  force pulse F = c_j·sin(2π(t − t_j)/T) over [t_j, t_j + T] (T = 0.08 s, t_j = 0.02, 0.11, 0.20,
+  0.29 s), the motion q̈ = M⁻¹(0)·F of the heavy model's mass matrix at q = 0, and c_j
+  (:data:`THRESHOLD_PULSES`) set so that the exact inverse dynamics (3.33)–(3.36) peak at 497.5 ± 0.01
+  over the 0.4 s of set 1. Joint 1 falls freely outside its pulse (q̈1 = g of the heavy model),
+  the only way (3.33)'s −g·m load lets its force stay below 500 N.
 """
 from __future__ import annotations
 
@@ -81,8 +89,33 @@ def nominal(t: float) -> np.ndarray:
     return np.array([0.05 * np.sin(4 * t), 0.1 * np.sin(3 * t), 0.1 * np.sin(4 * t), 0.2 * np.sin(5 * t)])
 
 
+#: the force pulses of the threshold nominal (module docstring): start t_j [s], length T [s],
+#: amplitude c_j [N or N·m], and M⁻¹ of the heavy model at q = 0 (its columns map a pulse to q̈)
+THRESHOLD_PULSES = {"start": (0.02, 0.11, 0.20, 0.29), "length": 0.08, "amplitude": (497.5, 479.86, 434.58, 497.5),
+                    "peak": 497.5}
+_HEAVY_MINV = np.array([[1 / 108.0, 0.0, 0.0, 0.0],
+                        [0.0, 0.04970666666666667, -0.15744, 0.10773333333333333],
+                        [0.0, -0.15744, 0.51584, -0.3584],
+                        [0.0, 0.10773333333333333, -0.3584, 0.27066666666666667]])
+
+
+def threshold_nominal(t: float) -> np.ndarray:
+    """q^N(t) of the threshold nominal: free fall of joint 1 (q1 = g_heavy·t²/2) plus the
+    double integral of M⁻¹·(force pulses), see :data:`THRESHOLD_PULSES`."""
+    T = THRESHOLD_PULSES["length"]
+    q = np.array([0.5 * HEAVY["g"] * t * t, 0.0, 0.0, 0.0])
+    for j, (t0, c) in enumerate(zip(THRESHOLD_PULSES["start"], THRESHOLD_PULSES["amplitude"])):
+        tau = min(max((t - t0) / T, 0.0), 1.0)
+        q = q + _HEAVY_MINV[:, j] * c * (tau - np.sin(2 * np.pi * tau) / (2 * np.pi)) * T * T / (2 * np.pi)
+    return q
+
+
+NOMINALS = {"sinusoid": (nominal, "(0.05 sin 4t, 0.1 sin 3t, 0.1 sin 4t, 0.2 sin 5t)"),
+            "threshold": (threshold_nominal, "force pulses peaking at 497.5 on every joint (heavy model)")}
+
+
 def build(set_id: int = 1, delta_u: float | None = None, horizon: int | None = None, dt: float | None = None,
-          variant: str = "heavy", force_limit: float | None = None) -> HorizonProblem:
+          variant: str = "heavy", force_limit: float | None = None, reference=nominal) -> HorizonProblem:
     """The §3.3.2 horizon problem: cost (3.31) on the heavy model; ``delta_u`` = Δ_u switches the
     force penalty (C_u = 1e4, p_u = 1.5) on; ``force_limit`` makes |F_j| ≤ limit a hard control
     bound instead (the constraint the penalty stands for)."""
@@ -103,7 +136,7 @@ def build(set_id: int = 1, delta_u: float | None = None, horizon: int | None = N
 
     bounds = None if force_limit is None else (-float(force_limit), float(force_limit))
     return HorizonProblem(model, horizon or s["horizon"], dt or s["dt"], state_cost, control_cost, variant=variant,
-                          reference=nominal, control_bounds=bounds,
+                          reference=reference, control_bounds=bounds,
                           name=f"scara-set{set_id}" + (f"-du{delta_u:g}" if delta_u is not None else "")
                           + (f"-limit{force_limit:g}" if force_limit is not None else ""))
 
@@ -123,8 +156,18 @@ class ScaraRHCOptions(RHCOptions):
     alpha_min: float = option(TABLE_3_5["alpha_min"], "α_min, Table 3.5's 'stopping limit in minimum seeking' (1e-2; "
                               "1e-1 in §3.3.2 II/III), read as gradient-newton's step_stop, the smallest accepted "
                               "damped Newton step", low=0.0, low_open=True)
+    seeking: str = option("armijo", "minimum seeking of gradient-newton: armijo (Newton steps with backtracking, "
+                          "converged on its gradient/step tests; α_min then only limits the damped step) or thesis "
+                          "(one step factor α kept across iterations, ×1.2 / ÷1.2, stopped when α < α_min — "
+                          "Table 3.5's 'stopping limit in minimum seeking')", choices=("armijo", "thesis"))
+    gradients: str = option("exact", "derivatives of the RHC cost: exact (CasADi AD) or finite-difference (forward "
+                            "differences of step 1e-3, the thesis' estimate; gradient-newton only)",
+                            choices=("exact", "finite-difference"))
     delta_u: float | None = option(None, "Δ_u of the force penalty (495 or 500; None: no penalty)", unit="N",
                                    low=0.0)
+    nominal: str = option("sinusoid", "nominal trajectory: sinusoid (a reading of 'some sinusoidal motion') or "
+                          "threshold (heavy-model forces peaking at 497.5 on every joint, between Δ_u = 495 and 500)",
+                          choices=tuple(NOMINALS))
     jit: str = option("auto", "JIT-compile the solver's functions (auto: where the build stays small — gradient-newton "
                       "up to HL = 12, i.e. on for set 1, off for set 2, whose HL = 24 Hessian is ~15 MB of C that gcc "
                       "needs more than ten minutes for)", choices=("auto", "on", "off"),
@@ -144,24 +187,29 @@ def make_run(opts: ScaraRHCOptions, adaptive: bool) -> ClosedLoopRun:
     c = TABLE_3_5
     s = SETS[opts.set]
     steps = opts.steps or s["steps"]
-    problem = build(opts.set, opts.delta_u)
+    nominal_fn, nominal_text = NOMINALS[opts.nominal]
+    problem = build(opts.set, opts.delta_u, reference=nominal_fn)
     model, dt = problem.model, problem.dt
     kin = KinematicBlock(opts.Lambda, dt, 4, "PID", qdd_max=c["qdd_max_k"])
     deformation = AbstractRotation(opts.R_a, opts.lambda_a, qdd_max=c["qdd_max_a"], perp=opts.perp) if adaptive else None
     tracker = AdaptiveTracker(kin, ComputedTorque(model, "approximate"), deformation)
     smoother = ThirdOrderLowPass(opts.Lambda_filt, dt, 4)
-    x0 = problem.initial_state(nominal, 0.0)
+    x0 = problem.initial_state(nominal_fn, 0.0)
     if opts.start == "rest":
         x0[4:] = 0.0
     smoother.initial, smoother.initial_rate = x0[:4].copy(), x0[4:].copy()
     plant = Plant(model, dt, "exact")
-    scenario = f"set{opts.set}-alpha_min{opts.alpha_min:g}" + (f"-delta_u{opts.delta_u:g}" if opts.delta_u is not None else "")
-    # α_min is read as step_stop, an option of gradient-newton (other solvers do not take it)
-    controller = RHCLoop(problem, tracker, x0, smoother=smoother, nominal=nominal,
-                         solver=opts.solver or SET_SOLVERS[opts.set], solver_defaults={"step_stop": opts.alpha_min},
+    scenario = f"set{opts.set}-alpha_min{opts.alpha_min:g}" + (f"-delta_u{opts.delta_u:g}" if opts.delta_u is not None else "") \
+        + ("" if opts.nominal == "sinusoid" else f"-{opts.nominal}")
+    # α_min is read as step_stop, an option of gradient-newton (other solvers do not take it), as are
+    # seeking and gradients
+    controller = RHCLoop(problem, tracker, x0, smoother=smoother, nominal=nominal_fn,
+                         solver=opts.solver or SET_SOLVERS[opts.set],
+                         solver_defaults={"step_stop": opts.alpha_min, "seeking": opts.seeking,
+                                          "gradients": opts.gradients},
                          jit={"on": True, "off": False, "auto": "auto"}[opts.jit])
     return ClosedLoopRun(scenario, plant, controller, x0, steps,
-                         {"set": s, "nominal": "(0.05 sin 4t, 0.1 sin 3t, 0.1 sin 4t, 0.2 sin 5t)"})
+                         {"set": s, "nominal": nominal_text})
 
 
 PROBLEM = ProblemDefinition(

@@ -94,7 +94,7 @@ def test_toy_gram_schmidt_experiment_writes_its_summary(tmp_path):
 
 def test_forward_difference_gradients_are_the_thesis_estimate():
     import casadi as ca
-    from workbench.core.solvers.reduced_gradient import forward_difference
+    from workbench.core.solvers.finite_difference import forward_difference
     x, p = ca.SX.sym("x", 3), ca.SX.sym("p", 1)
     fn = ca.Function("f", [x, p], [p * x[0] ** 3 + x[1] * x[2]])
     value, jac = forward_difference(fn, 3, 1e-3)([1.0, 2.0, 3.0], 2.0)

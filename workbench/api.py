@@ -252,7 +252,9 @@ def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *,
               out: "str | os.PathLike | None" = None) -> Result:
     """Every claim the thesis makes about its experiments against what the workbench measures:
     ``summary["rows"]`` = [{"experiment", "claim", "thesis", "ours", "verdict", "reading",
-    "command"}], verdict ∈ {"holds", "fails", "depends on reading"}. size: "tiny" | "quick"
+    "command"}], one per reading of a claim (the passage quoted, the criterion stated), verdict ∈
+    {"holds", "fails", "not testable as set up"}; a claim whose readings disagree "depends on
+    reading" (the report's claims table). size: "tiny" | "quick"
     (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names (None: all);
     progress: a progress bar; out: also save the result folder (with its report) there."""
     from workbench.experiments.thesis.reproduce import reproduce as run_claims

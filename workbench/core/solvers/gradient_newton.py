@@ -6,6 +6,8 @@ Derivatives are exact (CasADi AD): one Function returns J, ∇J and ∇²J, buil
 """
 from __future__ import annotations
 
+from typing import Any
+
 import casadi as ca
 import numpy as np
 
@@ -15,6 +17,10 @@ from workbench.core.fastcall import BufferedFunction
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer, finish
 from workbench.core.solvers.bounded import (AL_OPTIONS, active_set, augmented_lagrangian, augmented_nlp,
                                             check_al_options, clip, needs_bounded_path, projected_gradient)
+from workbench.core.solvers.finite_difference import GRADIENTS, forward_difference
+
+#: values of gradient-newton's ``seeking`` option (see :class:`GradientNewton`)
+SEEKINGS = ("armijo", "thesis")
 
 
 def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
@@ -123,18 +129,89 @@ def run_bounded(solver, nlp: NLP, w0, p, newton: bool) -> SolveResult:
                   wall_time=t.elapsed, **counts, **extra)
 
 
-def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction, BufferedFunction, BufferedFunction]:
+class _ForwardDifferenceHessian:
+    """(w, p) -> [J, ∇J, ∇²J] with ∇J a forward-difference estimate and ∇²J forward differences
+    of that estimate (symmetrised): n + 1 calls of the estimate, each n + 1 evaluations of J."""
+
+    def __init__(self, fg: BufferedFunction, n: int, step: float) -> None:
+        self.fg, self.n, self.step = fg, n, step
+
+    def __call__(self, w, p) -> list[np.ndarray]:
+        w = np.asarray(w, float)
+        J, g = (v.copy() for v in self.fg(w, p))
+        H = np.empty((self.n, self.n))
+        for i in range(self.n):
+            wi = w.copy()
+            wi[i] += self.step
+            H[:, i] = (self.fg(wi, p)[1] - g) / self.step
+        return [J, g, 0.5 * (H + H.T)]
+
+
+def derivative_functions(nlp: NLP, jit: bool = False,
+                         fd_step: float | None = None) -> tuple[BufferedFunction, BufferedFunction, Any]:
     """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP;
     with ``jit`` compiled to C and cached on disk (:func:`workbench.core.compile.compiled_if`), so a
-    second run loads them instead of compiling again."""
+    second run loads them instead of compiling again. ``fd_step``: the thesis' estimate instead —
+    ∇J by forward differences of J (one Function, :mod:`workbench.core.solvers.finite_difference`)
+    and ∇²J by forward differences of that estimate (:class:`_ForwardDifferenceHessian`)."""
     def build():
+        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
+        if fd_step is not None:
+            n = nlp.w.numel()
+            fd = forward_difference(f, n, fd_step)
+            fg = ca.Function("J_grad", [nlp.w, nlp.p], [fd(nlp.w, nlp.p)[0], fd(nlp.w, nlp.p)[1].T])
+            fg = BufferedFunction(compiled_if(fg, jit))
+            return BufferedFunction(compiled_if(f, jit)), fg, _ForwardDifferenceHessian(fg, n, fd_step)
         grad = ca.gradient(nlp.f, nlp.w)
         hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
-        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
         fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad])
         fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess])
         return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in (f, fg, fgh))
-    return nlp.function(f"derivatives:jit={jit}", build)
+    return nlp.function(f"derivatives:jit={jit}" + ("" if fd_step is None else f":fd={fd_step!r}"), build)
+
+
+def minimum_seeking(f, fg, fgh, w, p, o) -> dict:
+    """The thesis' minimum seeking (§3.3.1, §3.3.2, Table 3.5): steps w ← w + α·d with one step
+    factor α *kept across iterations* — ×1.2 after a step that decreased J (at most 1), ÷1.2 after
+    one that did not (the step is rejected; the §3.4 rule) — and stop when α < α_min
+    (``step_stop``, Table 3.5's "stopping limit in minimum seeking") or after ``max_iter`` steps.
+    There is no gradient test: §3.3.1 decreases α "to achieve finer localization of the ‖∇Φ‖ = 0
+    point until either the minimal value α_max/100 or the maximum step number 1000 was
+    achieved". d is the Newton direction −(∇²J)⁻¹∇J where ∇²J ≻ 0 (the GD→Newton transition of
+    §3.3.2), else the shifted one −(∇²J + μI)⁻¹∇J with μ = −λ_min(∇²J) + 1e-8·max(1, λ_max) (a
+    gradient-like step of the same scale). A trial step evaluates J alone; ∇J and ∇²J are
+    evaluated again only after an accepted step (as the thesis' cost model has it)."""
+    alpha, floor = float(o["alpha0_seek"]), float(o["step_stop"])
+    J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
+    status, it, accepted, rejected, d = "max_iter", 0, 0, 0, None
+    while it < int(o["max_iter"]):
+        if not np.isfinite(J) or not np.all(np.isfinite(g)):
+            status = "non_finite"
+            break
+        if alpha < floor:
+            status = "alpha_min"
+            break
+        it += 1
+        if d is None:
+            H = fgh(w, p)[2]
+            try:
+                np.linalg.cholesky(H)
+                d = -np.linalg.solve(H, g)
+            except np.linalg.LinAlgError:
+                lam = np.linalg.eigvalsh(0.5 * (H + H.T))
+                mu = -lam[0] + 1e-8 * max(1.0, abs(lam[-1]))
+                d = -np.linalg.solve(H + mu * np.eye(H.shape[0]), g)
+        Jn = float(f(w + alpha * d, p)[0][0])
+        if Jn < J:
+            w, d = w + alpha * d, None
+            J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
+            alpha = min(alpha * 1.2, 1.0)
+            accepted += 1
+        else:
+            alpha /= 1.2
+            rejected += 1
+    return {"w": w, "J": J, "status": status, "iterations": it, "accepted_steps": accepted,
+            "rejected_steps": rejected, "alpha": alpha, "gradient_norm": float(np.max(np.abs(g), initial=0.0))}
 
 
 @SOLVERS.register("gradient-newton")
@@ -155,6 +232,13 @@ class GradientNewton(Solver):
     Before the transition a failed Newton line search falls back to gradient steps as usual.
     None (default) disables it. ``alpha_min``/``alpha_max`` bound the gradient step.
 
+    ``seeking="thesis"`` runs the thesis' own minimum seeking instead (:func:`minimum_seeking`):
+    one step factor α kept across iterations, stopping when α < ``step_stop`` (α_min; 1e-2 when
+    not given) — status "alpha_min", counted as the method's own stop (a success, as the thesis
+    uses its result) — or at ``max_iter``; no gradient test. ``gradients="finite-difference"``
+    estimates ∇J and ∇²J by forward differences of ``fd_step`` (the thesis' derivative
+    estimate) in either mode.
+
     Bounds and path constraints (control/state bounds, c(q, q̇, u) ≤ 0): projected Newton on
     the box and an augmented-Lagrangian outer loop for h (:mod:`workbench.core.solvers.bounded`;
     options ``al_*``, ``eps_active``); ``max_iter`` then counts per inner solve. Without them
@@ -162,7 +246,8 @@ class GradientNewton(Solver):
 
     options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
                "xtol": 1e-12, "decrement_tol": 1e-14, "armijo": 1e-4, "backtracks": 30, "step_stop": None,
-               "jit": False, **AL_OPTIONS}
+               "jit": False, "seeking": "armijo", "alpha0_seek": 1.0, "gradients": "exact", "fd_step": 1e-3,
+               **AL_OPTIONS}
     # In a closed loop each cycle starts warm; where the optimum sits at a kink of the force
     # penalty (|F|-type P_F = 1, or the dead zone ±Δ_u with p_u = 1.5) the Newton steps stall and
     # the default 200 iterations cost ~50 ms (Furuta) to ~1 s (SCARA) per cycle for no measurable
@@ -176,21 +261,52 @@ class GradientNewton(Solver):
     def __init__(self, **options) -> None:
         super().__init__(**options)
         check_al_options(self.opts)
+        o = self.opts
+        if o["seeking"] not in SEEKINGS:
+            raise ValueError(f"solver 'gradient-newton': seeking: expected one of {', '.join(SEEKINGS)}, "
+                             f"got {o['seeking']!r}")
+        if o["gradients"] not in GRADIENTS:
+            raise ValueError(f"solver 'gradient-newton': gradients: expected one of {', '.join(GRADIENTS)}, "
+                             f"got {o['gradients']!r}")
+        if not o["fd_step"] > 0:
+            raise ValueError(f"solver 'gradient-newton': fd_step: must be > 0, got {o['fd_step']}")
+        if o["seeking"] == "thesis":
+            if o["step_stop"] is None:
+                o["step_stop"] = 1e-2  # Table 3.5's α_min
+            if not 0 < o["step_stop"] < o["alpha0_seek"] <= 1:
+                raise ValueError(f"solver 'gradient-newton': seeking 'thesis' needs 0 < step_stop < alpha0_seek ≤ 1, "
+                                 f"got step_stop = {o['step_stop']}, alpha0_seek = {o['alpha0_seek']}")
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         return _unconstrained_only(nlp)
 
+    def _fd(self) -> float | None:
+        return float(self.opts["fd_step"]) if self.opts["gradients"] == "finite-difference" else None
+
     def prepare(self, nlp: NLP) -> None:
         if needs_bounded_path(nlp):
+            if self.opts["seeking"] != "armijo" or self._fd() is not None:
+                raise ValueError("solver 'gradient-newton': seeking 'thesis' and finite-difference gradients are for "
+                                 "an NLP without bounds or path constraints")
             derivative_functions(augmented_nlp(nlp), bool(self.opts["jit"]))
             return
-        self._f, self._fg, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]))
+        self._f, self._fg, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]), self._fd())
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         if needs_bounded_path(nlp):
             return run_bounded(self, nlp, w0, p, newton=True)
         o = self.opts
+        if o["seeking"] == "thesis":
+            with Timer() as t:
+                r = minimum_seeking(self._f, self._fg, self._fgh, w0.copy(), p, o)
+            msg = {"alpha_min": f"stopped: α below α_min = {o['step_stop']} (the thesis' stopping limit)",
+                   "max_iter": f"not stopped within {o['max_iter']} steps", "non_finite": "non-finite cost or gradient"}
+            return finish(nlp, self.name, r["w"], p, success=r["status"] == "alpha_min", status=r["status"],
+                          message=msg[r["status"]], iterations=r["iterations"], wall_time=t.elapsed, cost=r["J"],
+                          accepted_steps=r["accepted_steps"], rejected_steps=r["rejected_steps"],
+                          final_alpha=r["alpha"], gradient_norm=r["gradient_norm"], seeking="thesis",
+                          gradients=o["gradients"])
         fg, fgh = self._fg, self._fgh
         w = w0.copy()
         alpha = float(o["alpha0"])

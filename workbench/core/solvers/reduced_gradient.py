@@ -72,6 +72,7 @@ from workbench.core.formulations.base import NLP
 from workbench.core.compile import compiled_if
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, finish
+from workbench.core.solvers.finite_difference import GRADIENTS, forward_difference
 
 
 def gram_schmidt_reduce(columns: np.ndarray, last: np.ndarray, skip: float = 1e-12) -> np.ndarray:
@@ -95,16 +96,6 @@ def gram_schmidt_reduce(columns: np.ndarray, last: np.ndarray, skip: float = 1e-
 
 
 PRESETS = {"table-2.1": {"a1": 0.5, "a2": 1e-3, "eps": 1e-2, "polish": False}}
-GRADIENTS = ("exact", "finite-difference")
-
-
-def forward_difference(fn: ca.Function, n: int, step: float) -> ca.Function:
-    """(w, p) -> (fn(w, p), its forward-difference Jacobian [(fn(w + δ e_i, p) − fn(w, p))/δ]_i),
-    one Function (n + 1 evaluations of ``fn``, the thesis' gradient estimate with δx = ``step``)."""
-    w, p = ca.SX.sym("w", n), ca.SX.sym("p", fn.size1_in(1), fn.size2_in(1))
-    base = fn(w, p)
-    cols = [(fn(w + step * ca.DM.eye(n)[:, i], p) - base) / step for i in range(n)]
-    return ca.Function(f"{fn.name()}_fd", [w, p], [base, ca.horzcat(*cols)])
 
 
 @SOLVERS.register("reduced-gradient")

@@ -26,7 +26,19 @@ from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.identification.runs import error_ranges, error_ranges_or_none, run_online, track
 from workbench.experiments.result import ExperimentResult
 
-__all__ = ["OnlineSystem", "OnlinePSOSettings", "OnlinePSOExperiment", "run_online_pso"]
+__all__ = ["OnlineSystem", "OnlinePSOSettings", "OnlinePSOExperiment", "run_online_pso", "relative_deformation"]
+
+
+def relative_deformation(log, t_from: float) -> float | None:
+    """RMS(q̈^Def − q̈^Des) / RMS(q̈^Des) over t ≥ t_from, all joints together: how much the
+    adaptive deformation had to bend the desired acceleration (0: the model needed none). None
+    for a run that stopped or has no desired acceleration there."""
+    if not log.finite:
+        return None
+    sel = log.time >= t_from
+    des, dfm = np.asarray(log["qdd_desired"])[sel], np.asarray(log["qdd_deformed"])[sel]
+    scale = float(np.sqrt(np.mean(des ** 2))) if des.size else 0.0
+    return float(np.sqrt(np.mean((dfm - des) ** 2)) / scale) if scale > 0 else None
 
 
 @dataclass(frozen=True)
@@ -123,6 +135,12 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
     adaptive = track(model, reference, p_identified, system.deformation(),
                      progress=progress and f"{system.controller} CTC (identified)",
                      label=f"adaptive ({system.controller}) CTC, identified model", **common)
+    # the same adaptive controller with the initial approximate model and no identification: the
+    # deformation it needs is what identification should have made small (§5.1.2: "only little
+    # extent of adaptive deformation was necessary")
+    initial = track(model, reference, cost.full_parameters(cost.theta_of("approximate")), system.deformation(),
+                    progress=progress and f"{system.controller} CTC (initial model)",
+                    label=f"adaptive ({system.controller}) CTC, initial approximate model", **common)
     settle = float(opts.settle)
     summary = {
         "scenario": system.scenario,
@@ -151,6 +169,9 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
         "cost_of_identified_on_last_window": cost(identified, last_window),
         "cost_of_identified_on_whole_log": cost(identified, whole),
         "tracking_error_range_whole_run": {"identification": error_ranges(log)[0]},
+        "deformation_after_settle": {key: relative_deformation(lg, settle) for key, lg in
+                                     (("identification", log), ("initial_model", initial),
+                                      ("identified_model", adaptive))},
         "identifiability_last_window": ident_window.as_dict(),
         "identifiability_whole_log": ident_whole.as_dict(),
     }
@@ -170,11 +191,19 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
     for key, rng in summary["tracking_error_range"].items():
         lines.append(f"  tracking error after {settle:g} s, {key}: "
                      + ("stopped" if rng is None else f"{rng[0]:.3g} … {rng[1]:.3g} m"))
+    dfm = details["deformation_after_settle"]
+    lines.append("  adaptive deformation after settle, RMS(q̈^Def − q̈^Des)/RMS(q̈^Des): "
+                 + ", ".join(f"{k.replace('_', ' ')} {_fmt(v)}" for k, v in dfm.items()))
     lines += [f"  last window of {opts.window} points: " + ident_window.text().splitlines()[0],
               "  whole log (500 samples): " + ident_whole.text().splitlines()[0]]
     return ExperimentResult("simulation", summary, {"experiment": system.name, "options": opts.to_dict()},
                             figures, {"details.json": details}, experiment=system.name, options=opts,
-                            logs={"log": log, "log_ctc": ctc, "log_adaptive_ctc": adaptive}, lines=lines)
+                            logs={"log": log, "log_ctc": ctc, "log_adaptive_ctc": adaptive,
+                                  "log_adaptive_initial": initial}, lines=lines)
+
+
+def _fmt(v: float | None) -> str:
+    return "stopped" if v is None else f"{v:.3g}"
 
 
 def _offline_fits(cost, whole, opts: OnlinePSOSettings, truth: np.ndarray) -> dict:

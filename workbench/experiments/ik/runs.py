@@ -36,8 +36,8 @@ from workbench.experiments.result import ExperimentResult
 from workbench.loop.ik import (IK_METHODS, TABLE_2_2, IKMethod, JointLimitCost, NominalTrajectory, RHCSettings,
                                make_ik_method, reduced_gradient_step_problem, rhc_horizon_problem, run_ik)
 
-__all__ = ["IKProblem", "ReducedGradientIKExperiment", "RecedingHorizonIKExperiment", "compare", "log_bytes",
-           "run_reduced_gradient", "run_rhc", "summary_lines"]
+__all__ = ["IKProblem", "ReducedGradientIKExperiment", "RecedingHorizonIKExperiment", "compare", "limit_events",
+           "log_bytes", "run_reduced_gradient", "run_rhc", "summary_lines"]
 
 #: the method the solve-time ratios of :func:`compare` refer to (where it runs)
 BASELINE = "pseudoinverse"
@@ -168,30 +168,53 @@ def _steps_dt(opts: Any, steps0: int, dt0: float) -> tuple[int, float]:
 
 
 # ---------------------------------------------------------------------- experiment: §2.2
+def limit_events(q, qdot, bound: float) -> list[dict]:
+    """The steps (1-based, as the thesis counts) at which a joint leaves its safe range
+    [−bound, bound] (§2.2.2's Δ_i): {"step", "joint", "limit": "lower"|"upper"}, in step order.
+    §2.2.3 ties the rate jumps to these events ("when the realized trajectory for any joint hits
+    the lower permitted limits and where the velocity is in the appropriate direction")."""
+    q = np.asarray(q, float)
+    events = []
+    if q.ndim != 2 or q.shape[0] < 2:
+        return events
+    for j in range(q.shape[1]):
+        for name, outside in (("lower", q[:, j] < -bound), ("upper", q[:, j] > bound)):
+            for k in np.nonzero(outside[1:] & ~outside[:-1])[0]:
+                events.append({"step": int(k) + 2, "joint": j + 1, "limit": name})
+    events.sort(key=lambda e: (e["step"], e["joint"]))
+    return events
+
+
 def run_reduced_gradient(experiment: str, problem: IKProblem, opts: Any, context: RunContext,
                          reference: dict | None = None) -> ExperimentResult:
     """§2.2: the reduced-gradient IK on ``opts.trajectory`` (+ the pseudoinverse baseline).
 
     experiment: the registered name (config, figure and lines); opts: an options object with
-    ``trajectory, steps, dt, jit, target, limit_width, baseline`` (None steps/dt: the
-    trajectory's); reference: values the thesis reports, stored in ``diagnostics.json``.
-    The summary is the reduced-gradient run's."""
+    ``trajectory, steps, dt, jit, target, limit_width, baseline`` and optionally ``lower_factor``
+    (the §2.2.2 lower-limit reading) and ``stop`` ("polish" or "thesis": the step ends at
+    G ≤ μ) (None steps/dt: the trajectory's); reference: values the thesis reports, stored in
+    ``diagnostics.json``. The summary is the reduced-gradient run's; diagnostics.json adds, per
+    method, the steps where a joint left its safe range (:func:`limit_events`)."""
     traj, dt0, steps0 = problem.trajectory(opts.trajectory)
     steps, dt = _steps_dt(opts, steps0, dt0)
     chain = problem.make_chain()
     names = ["reduced-gradient"] + ([BASELINE] if opts.baseline else [])
     logs, summaries, diags, configs, notes = {}, {}, {}, {}, []
+    extra = {"lower_factor": getattr(opts, "lower_factor", "symmetric"),
+             "polish": getattr(opts, "stop", "polish") == "polish"}
     for name in names:
-        m = problem.make_method(name, chain, traj, dt, target=opts.target, limit_width=opts.limit_width, jit=opts.jit)
+        m = problem.make_method(name, chain, traj, dt, target=opts.target, limit_width=opts.limit_width, jit=opts.jit,
+                                **extra)
         configs[name] = m.config()
         logs[name], summaries[name], diags[name] = _run(m, chain, traj, steps, dt, name, opts.trajectory,
                                                         context.progress, notes)
+        diags[name]["limit_events"] = limit_events(logs[name]["q"], logs[name]["qdot"], TABLE_2_2["safe_range"])
     jumps = {n: detect_jumps(logs[n]["qdot"]) for n in names}
     figures = {f"{experiment}-{opts.trajectory}": _figure(
         logs, f"§2.2 {opts.trajectory} trajectory, Δt = {dt} s, {steps} steps", jumps)} if context.figures else {}
     config = {"experiment": experiment, "trajectory": opts.trajectory,
               "trajectory_config": traj.config(), "dt": dt, "steps": steps, "kinematics": problem.kinematics,
-              "table_2_2": TABLE_2_2, "methods": configs}
+              "table_2_2": TABLE_2_2, "methods": configs, **extra}
     artifacts: dict[str, Any] = {f"log-{n}.npz": log_bytes(logs[n]) for n in names}
     artifacts["diagnostics.json"] = {"summaries": summaries, "diagnostics": diags,
                                      **({"thesis": reference} if reference is not None else {})}

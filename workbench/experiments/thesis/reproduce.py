@@ -1,8 +1,9 @@
 """Thesis against workbench, claim by claim (``workbench reproduce``).
 
-:func:`reproduce` makes each run the selected claims need once (:data:`~.thesis_claims.RUNS`),
-judges every claim (:data:`~.thesis_claims.CLAIMS`) and returns one row per claim with the
-command that reproduces it. Nothing is tabulated by hand: the numbers come from the runs made now.
+:func:`reproduce` makes each run the selected claims need once (:data:`~.runs.RUNS`), judges
+every claim under each of its readings (:data:`~.claims.CLAIMS`) and returns one row per
+reading with the command that reproduces it. Nothing is tabulated by hand: the numbers come
+from the runs made now.
 
 Sizes: ``full`` runs the thesis' setups (steps, durations, seeds); ``quick`` shortened runs
 (≤ 10 minutes on 2 cores); ``tiny`` the smallest that still exercises every judge (the tests).
@@ -14,9 +15,19 @@ import traceback
 from typing import Any, Sequence
 
 from workbench.experiments.result import Result
-from workbench.experiments.thesis.claims import CLAIMS, RUNS, SIZES, VERDICTS, Claim, Run
+from workbench.experiments.thesis.claims import CLAIMS, RUNS, SIZES, VERDICTS, Claim, Run, over_readings
 
-__all__ = ["Claim", "RUNS", "CLAIMS", "SIZES", "VERDICTS", "reproduce"]
+__all__ = ["Claim", "RUNS", "CLAIMS", "SIZES", "VERDICTS", "reproduce", "claim_verdicts"]
+
+MARKS = {"holds": "✓", "fails": "✗", "depends on reading": "~", "not testable as set up": "–"}
+
+
+def claim_verdicts(rows: Sequence[dict]) -> list[tuple[str, str, str]]:
+    """(experiment, claim, verdict over its readings) per claim of ``rows``, in order."""
+    groups: dict[tuple[str, str], dict[str, str]] = {}
+    for r in rows:
+        groups.setdefault((r["experiment"], r["claim"]), {})[r["reading"]] = r["verdict"]
+    return [(e, c, over_readings(v)) for (e, c), v in groups.items()]
 
 
 def _run(run: Run, size: str, progress: bool):
@@ -30,9 +41,10 @@ def _run(run: Run, size: str, progress: bool):
 
 
 def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: bool = True) -> Result:
-    """Run what the claims need (each run once) and judge every claim; see the module docstring.
-    only: experiment names (None: all eleven). Returns a Result whose summary is
-    ``{"size", "rows": [{"experiment", "claim", "thesis", "ours", "verdict", "reading", "command"}]}``."""
+    """Run what the claims need (each run once) and judge every claim under each reading; see the
+    module docstring. only: experiment names (None: all eleven). Returns a Result whose summary
+    is ``{"size", "rows": [{"experiment", "claim", "thesis", "ours", "verdict", "reading",
+    "command"}]}``, one row per reading (a claim's rows share experiment, claim and thesis)."""
     if size not in SIZES:
         raise ValueError(f"size: expected one of {', '.join(SIZES)}, got {size!r}")
     names = sorted({c.experiment for c in CLAIMS})
@@ -68,24 +80,29 @@ def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: 
         bar.close()
     rows = []
     for c in claims:
-        command = " && ".join(RUNS[k].command(size) for k in c.runs)
-        failed = [k for k in c.runs if k in errors]
-        if failed:
-            ours, verdict, reading = f"run failed: {errors[failed[0]]}", "fails", "n/a"
-        else:
-            try:
-                ours, verdict, reading = c.judge({k: results[k] for k in c.runs})
-            except Exception as exc:
-                ours, verdict, reading = f"could not judge: {type(exc).__name__}: {exc}", "fails", "n/a"
-        assert verdict in VERDICTS, verdict
-        rows.append({"experiment": c.experiment, "claim": c.claim, "thesis": c.thesis, "ours": ours,
-                     "verdict": verdict, "reading": reading, "command": command})
-    counts = {v: sum(r["verdict"] == v for r in rows) for v in VERDICTS}
-    lines = [f"reproduce ({size}): {len(rows)} claims of {len({r['experiment'] for r in rows})} experiments — "
-             f"{counts['holds']} hold, {counts['fails']} fail, {counts['depends on reading']} depend on the reading"]
+        for reading in c.readings:
+            command = " && ".join(RUNS[k].command(size) for k in reading.runs)
+            failed = [k for k in reading.runs if k in errors]
+            if failed:
+                ours, verdict = f"run failed: {errors[failed[0]]}", "fails"
+            else:
+                try:
+                    verdict, ours = reading.evaluate({k: results[k] for k in reading.runs})
+                except Exception as exc:  # a judge that cannot judge is a row that fails, with the reason
+                    ours, verdict = f"could not judge: {type(exc).__name__}: {exc}", "fails"
+            if verdict not in VERDICTS or verdict == "depends on reading":
+                raise AssertionError(f"{c.claim} / {reading.name}: a reading's verdict must be holds, fails or "
+                                     f"not testable as set up, got {verdict!r}")
+            rows.append({"experiment": c.experiment, "claim": c.claim, "thesis": c.thesis, "ours": ours,
+                         "verdict": verdict, "reading": reading.text(), "command": command})
+    per_claim = claim_verdicts(rows)
+    counts = {v: sum(pc[2] == v for pc in per_claim) for v in VERDICTS}
+    lines = [f"reproduce ({size}): {len(per_claim)} claims ({len(rows)} readings) of "
+             f"{len({r['experiment'] for r in rows})} experiments — {counts['holds']} hold, {counts['fails']} fail, "
+             f"{counts['depends on reading']} depend on the reading, {counts['not testable as set up']} not testable "
+             f"as set up"]
     for name in dict.fromkeys(r["experiment"] for r in rows):
-        marks = " ".join({"holds": "✓", "fails": "✗", "depends on reading": "~"}[r["verdict"]]
-                         for r in rows if r["experiment"] == name)
+        marks = " ".join(MARKS[v] for e, _, v in per_claim if e == name)
         lines.append(f"  {name:26s} {marks}")
     summary = {"size": size, "rows": rows}
     config = {"size": size, "only": only, "run_times_s": times,

@@ -27,9 +27,11 @@ import numpy as np
 from workbench.core import costs
 from workbench.blocks.kinematics import SerialChain, twist_to_goal
 
-__all__ = ["TABLE_2_2", "TABLE_3_6_RHC", "RELAXED", "JointLimitCost", "NominalTrajectory", "StepResult", "IKMethod",
+__all__ = ["TABLE_2_2", "TABLE_3_6_RHC", "RELAXED", "LOWER_FACTORS", "JointLimitCost", "NominalTrajectory", "StepResult", "IKMethod",
            "PseudoinverseIK"]
 
+#: readings of the printed lower-limit factor of §2.2.2 (see JointLimitCost)
+LOWER_FACTORS = ("symmetric", "as-printed")
 # Table 2.2: reduced-gradient and cost-function parameters.
 TABLE_2_2 = {"mu": 5e-4, "a1": 1e-1, "a2": 1e-4, "max_steps": 500, "fd_step": 1e-3,
              "safe_range": 0.8, "rate_scale": 5e-2, "P_distance": 1.5, "P_rate": 4.0,
@@ -62,6 +64,13 @@ class JointLimitCost:
     safe-range bound Δ_i and the denominator δ_i = ``limit_width`` defaults to Δ_i too, so the
     factor is 1 at the bound (continuous) and (ξ_i/Δ_i)^P_i outside. A smaller ``limit_width``
     punishes harder. ξ is the current joint position (a parameter of the step), ξ̇ the variable.
+
+    ``lower_factor``: the §2.2.2 lower-limit case is printed as (1 + (−ξ_i + Δξ)/Δ_i)^P_i, not the
+    mirror image (1 + (−ξ_i − Δξ)/Δ_i)^P_i of the upper one. ``"symmetric"`` (default) uses the
+    mirror image (continuous at both bounds); ``"as-printed"`` takes the printed sign with Δξ = Δ_i,
+    so the factor jumps from 1 to 3^P_i (≈ 5.2) where a joint leaves the range at its *lower* bound
+    and not at its upper one — the asymmetry §2.2.3 observes ("big jump ... when the realized
+    trajectory for any joint hits the lower permitted limits", none at joint 2's upper limit).
     """
 
     weights: tuple = TABLE_2_2["C"]
@@ -70,8 +79,11 @@ class JointLimitCost:
     P_distance: float = TABLE_2_2["P_distance"]
     P_rate: float = TABLE_2_2["P_rate"]
     limit_width: float | None = None
+    lower_factor: str = "symmetric"
 
     def __post_init__(self) -> None:
+        if self.lower_factor not in LOWER_FACTORS:
+            raise ValueError(f"lower_factor: expected one of {', '.join(LOWER_FACTORS)}, got {self.lower_factor!r}")
         for name in ("safe_range", "rate_scale", "P_distance", "P_rate"):
             _positive(name, getattr(self, name))
         if self.limit_width is not None:
@@ -90,9 +102,12 @@ class JointLimitCost:
         total = 0
         for i in range(n):
             rate_term = costs.abs_power(qdot[i] / self.rate_scale, self.P_rate, smoothing)
-            outward = ca.logic_or(ca.logic_and(q[i] > self.safe_range, qdot[i] > 0),
-                                  ca.logic_and(q[i] < -self.safe_range, qdot[i] < 0))
-            factor = ca.if_else(outward, (1 + (ca.fabs(q[i]) - self.safe_range) / width) ** self.P_distance, 1)
+            up = ca.logic_and(q[i] > self.safe_range, qdot[i] > 0)
+            down = ca.logic_and(q[i] < -self.safe_range, qdot[i] < 0)
+            upper = (1 + (q[i] - self.safe_range) / width) ** self.P_distance
+            sign = 1.0 if self.lower_factor == "as-printed" else -1.0   # (−ξ ± Δξ)/Δ_i, see the docstring
+            lower = (1 + (-q[i] + sign * self.safe_range) / width) ** self.P_distance
+            factor = ca.if_else(up, upper, ca.if_else(down, lower, 1))
             total = total + self.weights[i] * rate_term * factor
         return total
 

@@ -1,6 +1,6 @@
 """The IK methods by name: :data:`IK_METHODS` maps a name to a factory
 
-    factory(chain, trajectory, dt, *, target=, limit_width=, cost=, rhc=, rg=, jit=) -> IKMethod
+    factory(chain, trajectory, dt, *, target=, limit_width=, lower_factor=, cost=, rhc=, rg=, jit=, polish=) -> IKMethod
 
 that builds the method with its thesis settings (a factory takes every keyword and uses the
 ones that concern it), and :func:`make_ik_method` looks one up. A new IK method is one
@@ -30,12 +30,15 @@ def _pseudoinverse(chain: SerialChain, trajectory, dt: float, *, target: str = "
 
 
 def _reduced_gradient(chain: SerialChain, trajectory, dt: float, *, target: str = "next-pose",
-                      limit_width: float | None = None, cost: JointLimitCost | None = None,
-                      rg: ReducedGradientSettings | None = None, jit: bool | None = None, **_: Any) -> IKMethod:
-    """§2.2: the joint-limit cost (§2.2.2; ``cost``, else Table 2.2's with δ = ``limit_width``)
-    under the single constraint, Table 2.2."""
-    return ReducedGradientIK(chain, trajectory, dt, cost or JointLimitCost(limit_width=limit_width),
-                             rg or ReducedGradientSettings(jit=jit), target=target)
+                      limit_width: float | None = None, lower_factor: str = "symmetric",
+                      cost: JointLimitCost | None = None, rg: ReducedGradientSettings | None = None,
+                      jit: bool | None = None, polish: bool = True, **_: Any) -> IKMethod:
+    """§2.2: the joint-limit cost (§2.2.2; ``cost``, else Table 2.2's with δ = ``limit_width``
+    and the reading ``lower_factor``) under the single constraint, Table 2.2 (``polish=False``:
+    the step stops at G ≤ μ, as printed)."""
+    return ReducedGradientIK(chain, trajectory, dt, cost or JointLimitCost(limit_width=limit_width,
+                                                                           lower_factor=lower_factor),
+                             rg or ReducedGradientSettings(jit=jit, polish=polish), target=target)
 
 
 def _receding_horizon(chain: SerialChain, trajectory, dt: float, *, rhc: RHCSettings | None = None,

@@ -28,7 +28,11 @@ __all__ = ["ReducedGradientSettings", "reduced_gradient_step_problem", "ReducedG
 class ReducedGradientSettings:
     """Table 2.2: Newton–Raphson α1 (2.12) until G ≤ μ; reduced gradient α2 (2.13) until
     ‖∇̃C‖ ≤ μ; both stopped after ``max_steps``. ``adaptive_step`` (off by default, not in §2.2)
-    applies the §3.4 ×1.2/÷1.2 rule to α2 within [a2_min, a2_max]."""
+    applies the §3.4 ×1.2/÷1.2 rule to α2 within [a2_min, a2_max]. ``polish`` (default): once the
+    reduced gradient meets μ on a point whose defects exceed 1e-6, a least-squares Newton polish
+    puts it on the surface (the core solver's honest stop); ``polish=False`` is the thesis' step as
+    printed: it ends at G ≤ μ ("it was stopped when a small value of G, i.e. G ≤ μ = 5e-4").
+    ``gradients``: "exact" or "finite-difference" with Table 2.2's δx = ``fd_step``."""
 
     a1: float = TABLE_2_2["a1"]
     a2: float = TABLE_2_2["a2"]
@@ -38,12 +42,16 @@ class ReducedGradientSettings:
     a2_min: float = 1e-6
     a2_max: float = 1e-4
     jit: bool | None = None  # None: JIT-compile where a C compiler exists (speed only, same numbers)
+    polish: bool = True
+    gradients: str = "exact"
+    fd_step: float = TABLE_2_2["fd_step"]
 
     def solver_options(self) -> dict:
         jit = compiler_available() if self.jit is None else bool(self.jit)
         return {"a1": self.a1, "a2": self.a2, "eps": self.mu, "gtol": self.mu, "max_iter": int(self.max_steps),
                 "max_corrections": int(self.max_steps), "adaptive_step": self.adaptive_step,
-                "a2_min": self.a2_min, "a2_max": self.a2_max, "jit": jit}
+                "a2_min": self.a2_min, "a2_max": self.a2_max, "jit": jit, "polish": bool(self.polish),
+                "gradients": self.gradients, "fd_step": float(self.fd_step)}
 
 
 def reduced_gradient_step_problem(chain: SerialChain, cost: JointLimitCost, q=None, xdot=None) -> StaticProblem:
@@ -78,8 +86,9 @@ class ReducedGradientIK(IKMethod):
     exceeds ``fallback_factor``·μ (the Newton–Raphson projection lost the surface) also falls back.
 
     Stability (derived, stated): the fixed step α2 = 1e-4 on the Ṗ = 4 rate term is stable only
-    while α2·12·C_i·ξ̇_i²/Δ̇⁴ < 2, i.e. |ξ̇_i| ≲ 0.036 rad/s for C_i = 8 and ≲ 0.1 for C_i = 1
-    (Δ̇ = 0.05); faster motions make the iteration diverge along the null space of J.
+    while α2·12·C_i·ξ̇_i²/Δ̇⁴ < 2, i.e. |ξ̇_i| ≲ 0.036 rad/s for C_i = 8, ≲ 0.042 for C_i = 6 and
+    ≲ 0.1 for C_i = 1 (Δ̇ = 0.05); faster motions — above ≈ 0.04 rad/s on the heavily weighted
+    joints — make the iteration diverge along the null space of J.
     """
 
     name = "reduced-gradient"
