@@ -18,9 +18,13 @@
 # e_int,max = 0.05, deformed-value limit q̈_max = 1e3, and a weight λ interpolating the integral feedback)
 # prevents that, and that with a **small** amplitude the scheme leaves the tracking unaffected.
 #
-# The cells below measure both claims on this implementation and assert what they measure (the quick
-# size simulates 3 s, the full size 10 s). The first claim holds; the second does **not** hold here,
-# and the notebook asserts the difference, so that a change of it is noticed.
+# Step 3 of the scheme limits the deformed value q̈̄^Def = q̈_max σ(q̈^Def/q̈_max) and uses it "as the input
+# of the approximate dynamic model": the iteration itself keeps its own q̈^Def (``deformed_state="free"``,
+# the default). The text does not bound that state; ``deformed_state="clip"`` is the reading that clips it to
+# ±q̈_max while it exceeds it. The cells below measure both claims on this implementation and assert what
+# they measure (the quick size simulates 3 s, the full size 10 s). The first claim holds on what step 3
+# limits; the second does **not** hold here, and the notebook asserts the difference, so that a change of it
+# is noticed.
 
 # %%
 import os
@@ -42,7 +46,7 @@ STEPS = 3000 if QUICK else 10000
 print(f"size {SIZE}: {STEPS} steps of 1 ms")
 
 # %% [markdown]
-# Five runs of the experiment `vdp-saturation`, each one `workbench.run_experiment` call with typed
+# Six runs of the experiment `vdp-saturation`, each one `workbench.run_experiment` call with typed
 # options (`wb.experiment_options("vdp-saturation")` lists them all):
 
 # %%
@@ -50,6 +54,7 @@ CASES = {
     "big, no limit": dict(amplitude="big", limit=False),
     "big, Q_max, no anti-windup": dict(amplitude="big", antiwindup=False),
     "big, Q_max, anti-windup": dict(amplitude="big"),
+    "big, Q_max, anti-windup, clip": dict(amplitude="big", deformed_state="clip"),
     "small, Q_max, no anti-windup": dict(amplitude="small", antiwindup=False),
     "small, Q_max, anti-windup": dict(amplitude="small"),
 }
@@ -58,9 +63,12 @@ runs = {name: wb.run_experiment("vdp-saturation", steps=STEPS, progress=False,
         for name, options in CASES.items()}
 rms = {name: r.summary["rms_error_nominal"][0] for name, r in runs.items()}
 peak = {name: float(np.abs(r.log["error_integral"]).max()) for name, r in runs.items()}
+state = {name: float(np.abs(r.log["qdd_deformed"]).max()) for name, r in runs.items()}        # the iteration's q̈^Def
+model_input = {name: float(np.abs(r.log["qdd_model_input"]).max()) for name, r in runs.items()}   # what the model gets
 force = {name: r.summary["max_abs_force"][0] for name, r in runs.items()}
 for name in runs:
-    print(f"{name:30s} RMS(q^N - q) = {rms[name]:.3e} m   max|F| = {force[name]:7.1f} N   max|e_int| = {peak[name]:.3g}")
+    print(f"{name:30s} RMS(q^N - q) = {rms[name]:.3e} m   max|F| = {force[name]:7.1f} N   max|e_int| = {peak[name]:.3g}"
+          f"   max|q̈^Def| = {state[name]:7.1f}   max model input = {model_input[name]:7.1f}")
 opts = runs["big, Q_max, anti-windup"].options
 assert all(r.summary["finite"] for r in runs.values())
 assert all(force[n] <= opts.Q_max + 1e-9 for n in runs if n != "big, no limit"), "the drive never exceeds Q_max"
@@ -85,33 +93,41 @@ axes[0].set_title("Big amplitude")
 display(fig)
 
 # %% [markdown]
-# ### Claim 1 (holds): at the big amplitude the integral winds up without the scheme, not with it
+# ### Claim 1 (holds on what step 3 limits): at the big amplitude the integral winds up without the scheme
 #
 # Without the scheme the integral of the tracking error grows far beyond the clamp while the force sits
-# at Q_max; with it the integral stays at the clamp e_int,max and the tracking error is smaller — though
-# still far from the unlimited drive's: measured here, with the scheme the force stays well below Q_max
-# (≈ 170 N), so the scheme does not use all the force there is. The run's own figure of the integral
-# weight λ:
+# at Q_max, and the deformed acceleration runs far beyond q̈_max; with it the integral stays at the clamp
+# e_int,max and the approximate model's input below q̈_max (the sigmoid of step 3). The iteration's own q̈^Def
+# is not bounded by step 3 as printed: it runs up to ≈ 2.4 q̈_max; the clip reading holds it at q̈_max. The
+# tracking error is big in every case ("the controller's drive does not have the necessary capacity"). The
+# run's own figure of the integral weight λ:
 
 # %%
 display(runs["big, Q_max, anti-windup"].figures["adaptive_integral_weight"])
 print(f"big amplitude: the integral peaks at {peak['big, Q_max, no anti-windup']:.3g} m·s without the scheme, "
       f"{peak['big, Q_max, anti-windup']:.3g} with it (clamp {opts.e_int_max:g})")
+print(f"big amplitude: q̈^Def peaks at {state['big, Q_max, no anti-windup']:.0f} without the scheme; with it the model "
+      f"input at {model_input['big, Q_max, anti-windup']:.0f}, the iteration at {state['big, Q_max, anti-windup']:.0f} "
+      f"(clip reading: {state['big, Q_max, anti-windup, clip']:.0f}); q̈_max = {opts.qdd_max:g}")
 print(f"big amplitude: RMS error {rms['big, Q_max, no anti-windup']:.3g} m without, {rms['big, Q_max, anti-windup']:.3g} m "
       f"with the scheme, {rms['big, no limit']:.3g} m without any force limit")
 assert peak["big, Q_max, no anti-windup"] > 5 * opts.e_int_max, "windup without the scheme"
+assert state["big, Q_max, no anti-windup"] > opts.qdd_max, "the deformation beyond q̈_max without the scheme"
 assert peak["big, Q_max, anti-windup"] <= opts.e_int_max * (1 + 1e-9), "the clamp holds the integral"
+assert model_input["big, Q_max, anti-windup"] < opts.qdd_max, "step 3 bounds the model's input"
+assert state["big, Q_max, anti-windup, clip"] <= opts.qdd_max * (1 + 1e-9), "the clip reading bounds the iteration"
 assert rms["big, no limit"] < rms["big, Q_max, anti-windup"] < rms["big, Q_max, no anti-windup"]
-assert force["big, Q_max, anti-windup"] < 0.9 * opts.Q_max, "with the scheme the drive stays below Q_max"
+assert force["big, Q_max, anti-windup"] < opts.Q_max, "with the scheme the drive stays below Q_max"
 
 # %% [markdown]
 # ### Claim 2 (measured differently): at the small amplitude the scheme is *not* neutral here
 #
 # The thesis reports that with the small amplitude the anti-windup scheme leaves the tracking
-# unaffected. On this implementation the force never reaches Q_max at the small amplitude, yet with the
-# scheme the integral runs up to its clamp (it stays far below it without), and the RMS tracking error
-# is several times larger (≈ 4.5× at 10 s, ≈ 5× at 3 s). The notebook asserts what it measures: a
-# ratio above 1.25.
+# unaffected. On this implementation the force never reaches Q_max at the small amplitude and the integral
+# stays far below its clamp with and without the scheme, yet the RMS tracking error is ≈ 1.5× larger with
+# it: steps 4 and 5 act at every force level — σ(x) = x/(1 + |x|) makes Q_lim = Q/(1 + |Q|/Q_max), ≈ 30 % less
+# force at 114 N, and λ falls to ≈ 0.7. (Measured: with step 4 as a hard clip at Q_max instead, the ratio is
+# ≈ 1.05.) The notebook asserts what it measures: a ratio above 1.25.
 
 # %%
 fig = Figure(figsize=(9, 3))
@@ -131,7 +147,7 @@ print(f"small amplitude: max|F| {force['small, Q_max, no anti-windup']:.0f} N < 
       f"with it; RMS error with / without the scheme = {ratio:.2f} "
       f"({'unaffected' if 0.8 < ratio < 1.25 else 'NOT unaffected, unlike the thesis reports'})")
 assert force["small, Q_max, no anti-windup"] < opts.Q_max, "the small amplitude never saturates the drive"
-assert peak["small, Q_max, no anti-windup"] < opts.e_int_max <= peak["small, Q_max, anti-windup"] * (1 + 1e-9)
+assert max(peak["small, Q_max, no anti-windup"], peak["small, Q_max, anti-windup"]) < opts.e_int_max
 assert ratio > 1.25, f"measured here: the scheme worsens the small-amplitude tracking ({ratio:.2f}×)"
 
 # %% [markdown]

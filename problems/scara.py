@@ -205,8 +205,9 @@ def make_run(opts: ScaraRHCOptions, adaptive: bool) -> ClosedLoopRun:
     # seeking and gradients
     controller = RHCLoop(problem, tracker, x0, smoother=smoother, nominal=nominal_fn,
                          solver=opts.solver or SET_SOLVERS[opts.set],
-                         solver_defaults={"step_stop": opts.alpha_min, "seeking": opts.seeking,
-                                          "gradients": opts.gradients},
+                         solver_defaults={"step_stop": opts.alpha_min,
+                                          **({"seeking": opts.seeking} if opts.seeking != "armijo" else {}),
+                                          **({"gradients": opts.gradients} if opts.gradients != "exact" else {})},
                          jit={"on": True, "off": False, "auto": "auto"}[opts.jit])
     return ClosedLoopRun(scenario, plant, controller, x0, steps,
                          {"set": s, "nominal": nominal_text})
