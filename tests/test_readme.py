@@ -67,7 +67,7 @@ def _check_compiled(out, folder, text):
 
 def _check_reproduce(out, folder, text):
     rows = json.loads((folder / "summary.json").read_text())["rows"]
-    assert rows and {r["verdict"] for r in rows} <= {"holds", "fails", "depends on reading"}
+    assert rows and {r["verdict"] for r in rows} <= {"holds", "fails", "not testable as set up"}
 
 
 def _check_list(out, folder, text):
