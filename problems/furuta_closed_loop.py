@@ -85,7 +85,7 @@ def _make_run(lugre: bool):
             scenario = "penalized" if opts.penalty else "default"
         penalized = lugre or bool(opts.penalty)
         model = problem.model
-        x0 = problem.initial_state(nominal, 0.0)
+        x0 = problem.start_state(0.0, nominal)
         kin = KinematicBlock(opts.Lambda, opts.dt, model.nq, "PID")
         deformation = Dineva(A=opts.A, D=opts.D, slope=0.5) if adaptive else None
         tracker = AdaptiveTracker(kin, ComputedTorque(model, "tracking"), deformation)

@@ -1,4 +1,4 @@
-"""Issue 13: input matrix, bounds / path constraints / terminal cost in every formulation, honest
+"""Input matrix, bounds / path constraints / terminal cost in every formulation, honest
 success, sqp-osqp globalisation, problem files importing neighbours, StaticProblem expressions,
 the user examples and the comparison verdict."""
 from __future__ import annotations
@@ -150,7 +150,9 @@ def test_sqp_osqp_does_not_diverge_on_small_nonconvex_nlps(make, f_star):
     assert r.cost == pytest.approx(f_star if f_star is not None else ref.cost, rel=1e-8)
     if make is _quartic_on_circle:  # the former default diverged here (objective → −1e46) …
         old = wb.solve(nlp, "sqp-osqp", convexify="eigen-clip", max_iter_ls=3, max_iter=50)
-        assert not old.success and (not np.isfinite(old.cost) or old.cost < -1e6)  # … and says so
+        # … and says so: diverged, or stopped where its QP went unsolved (a QP OSQP cannot solve stops the SQP)
+        assert not old.success and (not np.isfinite(old.cost) or old.cost < -1e6
+                                    or old.status.startswith("solver_error ("))
 
 
 def test_a_missing_status_is_a_failure():
@@ -226,7 +228,7 @@ def test_furuta_default_scenario_trades_tracking_against_effort():
     scen = definition.scenario()
     assert scen is definition.scenarios["tradeoff"] and "thesis" in definition.scenarios
     prob = scen.build()
-    p = prob.pack(prob.initial_state(None, scen.t0), prob.reference_window(None, scen.t0))
+    p = prob.pack(prob.start_state(scen.t0), prob.reference_window(None, scen.t0))
     r = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt", p=p)
     free = wb.solve(wb.build_nlp(definition.scenarios["thesis"].build(), "constrained"), "ipopt", p=p)
     assert r.success and r.cost > 1e-5  # not trivially J ≈ 0 …

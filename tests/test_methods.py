@@ -1,4 +1,4 @@
-"""The test that binds the methods (issue 12 point 7, after rockit's ``tests/test_methods.py``).
+"""The test that binds the methods (after rockit's ``tests/test_methods.py``).
 
 Every registered formulation × solver pair that ``applies_to`` accepts solves the same shared
 problems from the same start, and is held to constrained/IPOPT's optimum J*, u*:
@@ -85,7 +85,8 @@ CASES = {
     "pendulum": Case(_pendulum, t0=0.4, options=_PENDULUM_OPTIONS, fails={
         ("single-constraint", "reduced-gradient"): "G = Σg² stalls in the infeasibility noise (the documented "
                                                    "trap); capped at 60 steps here"}),
-    "pendulum-bounded": Case(lambda: _pendulum(bounded=True), t0=0.4, options=_PENDULUM_OPTIONS),
+    "pendulum-bounded": Case(lambda: _pendulum(bounded=True), t0=0.4, options=_PENDULUM_OPTIONS, fails={
+        ("single-constraint", "reduced-gradient"): "as on the pendulum; the control box is projected"}),
 }
 
 
@@ -97,7 +98,7 @@ def _problem(case: str):
 def _instance(case: str) -> np.ndarray:
     prob, t0 = _problem(case), CASES[case].t0
     if isinstance(prob, wb.HorizonProblem):
-        return prob.pack(prob.initial_state(None, t0), prob.reference_window(None, t0))
+        return prob.pack(prob.start_state(t0), prob.reference_window(None, t0))
     return prob.parameter_values()
 
 

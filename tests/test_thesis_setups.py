@@ -90,7 +90,7 @@ def test_printed_lower_limit_factor_jumps_at_the_lower_bound_only():
 
 
 def test_limit_events_and_the_thesis_stop_of_an_ik_step():
-    from workbench.experiments.ik.runs import limit_events
+    from workbench.metrics.ik import limit_events
     from workbench.loop.ik import ReducedGradientSettings
     q = np.zeros((6, 2))
     q[:, 0] = [0.7, 0.79, 0.81, 0.85, 0.7, -0.9]
@@ -115,7 +115,7 @@ class _Log:
 
 
 def test_relative_deformation_after_the_transient():
-    from workbench.experiments.identification.pso_online import relative_deformation
+    from workbench.metrics.identification import relative_deformation
     t = np.linspace(0.0, 4.0, 401)
     des = np.sin(t)[:, None]
     dfm = des * np.where(t < 2.0, 5.0, 1.1)[:, None]            # big before the transient ends, 10 % after it

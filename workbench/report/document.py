@@ -7,17 +7,19 @@ import html
 import io
 import platform
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Iterator, Sequence
 
 import numpy as np
 import pandas as pd
 
 from workbench.core.io import atomic_write_bytes, atomic_write_text
+from workbench.metrics.margin import tie
 
-__all__ = ["Document", "GENERATED_PREFIX", "TOLERANCE_KEYS", "timing_table", "fmt", "us", "cell", "flatten",
+__all__ = ["Document", "GENERATED_PREFIX", "TOLERANCE_KEYS", "fmt", "us", "cell", "flatten",
            "dist_row", "machine_table", "fig_bytes", "speed_ratio", "duration", "folder_title"]
 
 GENERATED_PREFIX = "generated "
@@ -49,6 +51,16 @@ class Document:
 
     def figure(self, name: str, caption: str, png: bytes) -> None:
         self.blocks.append(("fig", name, caption, png))
+
+    @contextmanager
+    def collapsed(self, summary: str) -> Iterator[None]:
+        """``with doc.collapsed("Options"): …``: the blocks added inside are one section a reader
+        opens on demand (HTML ``<details>``, which Markdown viewers render too)."""
+        self.blocks.append(("details", summary))
+        try:
+            yield
+        finally:
+            self.blocks.append(("/details",))
 
     def add_markdown(self, text: str, folder: Path | None = None, skip_title: bool = True) -> None:
         """Append a Markdown text written by someone else (headings, tables, lists, code, images,
@@ -122,6 +134,10 @@ class Document:
                 out += [f"```{b[2]}", b[1].rstrip("\n"), "```", ""]
             elif b[0] == "fig":
                 out += [f"![{b[2]}]({b[1]})", ""]
+            elif b[0] == "details":
+                out += [f"<details><summary>{html.escape(b[1])}</summary>", ""]
+            elif b[0] == "/details":
+                out += ["</details>", ""]
         out.append(f"_{footer}_")
         return "\n".join(out) + "\n"
 
@@ -133,6 +149,7 @@ class Document:
                "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}td:first-child,th:first-child"
                "{text-align:left}th{background:#f0f0f0}pre{background:#f6f6f6;padding:0.6em;overflow-x:auto;"
                "font-size:0.8em}figure{margin:1em 0}img{max-width:100%}figcaption{font-size:0.9em;color:#444}"
+               "details{margin:1em 0;border:1px solid #ddd;padding:0.3em 0.8em}summary{cursor:pointer;font-weight:600}"
                "</style></head><body>", f"<h1>{e(self.title)}</h1>"]
         for b in self.blocks:
             if b[0] == "h":
@@ -151,6 +168,10 @@ class Document:
                 data = base64.b64encode(b[3]).decode("ascii")
                 out.append(f"<figure><img alt=\"{e(b[2])}\" src=\"data:image/png;base64,{data}\">"
                            f"<figcaption>{e(b[2])}</figcaption></figure>")
+            elif b[0] == "details":
+                out.append(f"<details><summary>{e(b[1])}</summary>")
+            elif b[0] == "/details":
+                out.append("</details>")
         out += [f"<p><em>{e(footer)}</em></p>", "</body></html>"]
         return "\n".join(out) + "\n"
 
@@ -194,25 +215,6 @@ def fmt(v, fmt: str) -> str:
 
 def us(v) -> str:
     return fmt(None if v is None else float(v) * 1e6, "{:.1f}")
-
-
-def timing_table(records: pd.DataFrame, by: str | Sequence[str] = "method") -> pd.DataFrame:
-    """Per-group timing distribution of per-step records: n, end-to-end (``wall_time_s``) median,
-    p95, min, max and the solver's own (``solver_time_s``) median, p95, min [s], and the share of
-    the end-to-end time the solver itself reports (median of solver/wall)."""
-    by = [by] if isinstance(by, str) else list(by)
-    rows = []
-    for key, d in records.groupby(by, sort=False):
-        key = key if isinstance(key, tuple) else (key,)
-        w = d["wall_time_s"].astype(float)
-        s = d["solver_time_s"].astype(float) if "solver_time_s" in d else pd.Series(np.nan, index=d.index)
-        own = bool(np.any(np.isfinite(s) & (s != w)))  # a solver without its own clock falls back to wall
-        rows.append({**dict(zip(by, key)), "n": len(d), "solver_reports_own_time": own,
-                     "wall_median_s": w.median(), "wall_p95_s": w.quantile(0.95),
-                     "wall_min_s": w.min(), "wall_max_s": w.max(), "solver_median_s": s.median(),
-                     "solver_p95_s": s.quantile(0.95), "solver_min_s": s.min(),
-                     "solver_share_median": (s / w).median()})
-    return pd.DataFrame(rows)
 
 
 def folder_title(folder: Path) -> str:
@@ -305,11 +307,12 @@ def duration(seconds: float) -> str:
 
 def speed_ratio(time: float | None, reference: float | None) -> str:
     """How a time compares with a reference time, in words that cannot mislead:
-    "17× faster", "300× slower", "as fast" (within 5 %), "n/a"."""
+    "17× faster", "300× slower", "as fast" (a tie under the margin rule, :func:`workbench.metrics.margin.tie`),
+    "n/a"."""
     if not time or not reference or not np.isfinite(time) or not np.isfinite(reference) or time <= 0 or reference <= 0:
         return "n/a"
     r = reference / time
-    if 1 / 1.05 <= r <= 1.05:
+    if tie(time, reference):
         return "as fast"
     value = r if r > 1 else 1 / r
     digits = f"{value:.3g}" if value < 100 else f"{value:.0f}"

@@ -17,7 +17,8 @@ from workbench.core.fastcall import BufferedFunction
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer, finish
 from workbench.core.solvers.bounded import (AL_OPTIONS, active_set, augmented_lagrangian, augmented_nlp,
                                             check_al_options, clip, needs_bounded_path, projected_gradient)
-from workbench.core.solvers.finite_difference import GRADIENTS, forward_difference
+from workbench.core.solvers.finite_difference import GRADIENTS, ForwardDifferenceHessian, forward_difference
+from workbench.core.solvers.minimum_seeking import minimum_seeking
 
 #: values of gradient-newton's ``seeking`` option (see :class:`GradientNewton`)
 SEEKINGS = ("armijo", "thesis")
@@ -33,14 +34,14 @@ def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
 
 def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
     """Minimise J over the box lb ≤ w ≤ ub from w (:mod:`workbench.core.solvers.bounded`):
-    Newton on the free variables where H_FF is positive definite (projected Armijo arc),
-    projected gradient steps with gradient-newton's adaptive α otherwise (or always, with
-    ``newton=False``). Converged when the projected gradient ‖w − P(w − ∇J)‖∞ ≤ gtol, or the
+    Newton on the free variables where H_FF is positive definite, the Cauchy step along the free
+    gradient where it is not (both on the projected Armijo arc), projected gradient steps with
+    gradient-newton's adaptive α where neither decreases J (or always, with ``newton=False``). Converged when the projected gradient ‖w − P(w − ∇J)‖∞ ≤ gtol, or the
     free Newton step / decrement is negligible while the active part is stationary."""
     w = clip(np.asarray(w, float), lb, ub)
     alpha = float(o["alpha0"]) if "alpha0" in o else float(o["alpha_max"])
     floor = float(o.get("alpha_min", o["alpha_max"] * o.get("alpha_floor_ratio", 1e-2)))
-    newton_steps = gd_steps = 0
+    newton_steps = gd_steps = cauchy_steps = 0
     status, ok, it = "max_iter", False, 0
     J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
     while it < int(o["max_iter"]):
@@ -59,17 +60,26 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
         if newton and free.any():
             H = fgh(w, p)[2]
             HF = H[np.ix_(free, free)]
+            is_newton = True
             try:
                 np.linalg.cholesky(HF)
                 dF = -np.linalg.solve(HF, g[free])
             except np.linalg.LinAlgError:
-                dF = None
+                is_newton = False
+                # ∇²J not positive definite on the free variables: the Cauchy step, the minimiser of
+                # the quadratic model along −g (as newton-compiled), capped at ‖w‖ + 1 — a gradient
+                # step of the right length where the adaptive α would crawl (an obstacle's AL
+                # subproblem is indefinite for many steps)
+                gF = g[free]
+                curv = float(gF @ HF @ gF)
+                cap = (1.0 + np.linalg.norm(w)) / max(np.linalg.norm(gF), 1e-300)
+                dF = -(min(float(gF @ gF) / curv, cap) if curv > 0 else cap) * gF
             if dF is not None:
                 d = np.zeros_like(w)
                 d[free] = dF
                 d[act] = -pg[act]
                 act_stationary = float(np.max(np.abs(pg[act]), initial=0.0)) <= o["gtol"]
-                if act_stationary and (np.linalg.norm(dF) <= o["xtol"] * (1 + np.linalg.norm(w))
+                if is_newton and act_stationary and (np.linalg.norm(dF) <= o["xtol"] * (1 + np.linalg.norm(w))
                                        or 0.5 * float(g[free] @ -dF) <= o["decrement_tol"] * max(abs(J), 1.0)):
                     status, ok = "converged", True
                     break
@@ -79,7 +89,8 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
                     Jn, gn = fg(wt, p)
                     if float(Jn[0]) <= J + o["armijo"] * float(g @ (wt - w)):
                         w, J, g = wt, float(Jn[0]), gn.copy()
-                        newton_steps += 1
+                        newton_steps += is_newton
+                        cauchy_steps += not is_newton
                         break
                     step *= 0.5
                 else:
@@ -95,7 +106,7 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
             alpha = max(alpha / (1.2 if newton else 2.0), floor)
         gd_steps += 1
     return {"w": w, "J": J, "converged": ok, "status": status, "iterations": it,
-            "newton_steps": newton_steps, "gradient_steps": gd_steps}
+            "newton_steps": newton_steps, "gradient_steps": gd_steps + cauchy_steps}
 
 
 def run_bounded(solver, nlp: NLP, w0, p, newton: bool) -> SolveResult:
@@ -129,89 +140,29 @@ def run_bounded(solver, nlp: NLP, w0, p, newton: bool) -> SolveResult:
                   wall_time=t.elapsed, **counts, **extra)
 
 
-class _ForwardDifferenceHessian:
-    """(w, p) -> [J, ∇J, ∇²J] with ∇J a forward-difference estimate and ∇²J forward differences
-    of that estimate (symmetrised): n + 1 calls of the estimate, each n + 1 evaluations of J."""
-
-    def __init__(self, fg: BufferedFunction, n: int, step: float) -> None:
-        self.fg, self.n, self.step = fg, n, step
-
-    def __call__(self, w, p) -> list[np.ndarray]:
-        w = np.asarray(w, float)
-        J, g = (v.copy() for v in self.fg(w, p))
-        H = np.empty((self.n, self.n))
-        for i in range(self.n):
-            wi = w.copy()
-            wi[i] += self.step
-            H[:, i] = (self.fg(wi, p)[1] - g) / self.step
-        return [J, g, 0.5 * (H + H.T)]
-
-
 def derivative_functions(nlp: NLP, jit: bool = False,
                          fd_step: float | None = None) -> tuple[BufferedFunction, BufferedFunction, Any]:
     """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP;
     with ``jit`` compiled to C and cached on disk (:func:`workbench.core.compile.compiled_if`), so a
     second run loads them instead of compiling again. ``fd_step``: the thesis' estimate instead —
     ∇J by forward differences of J (one Function, :mod:`workbench.core.solvers.finite_difference`)
-    and ∇²J by forward differences of that estimate (:class:`_ForwardDifferenceHessian`)."""
+    and ∇²J by forward differences of that estimate (:class:`ForwardDifferenceHessian`)."""
+    def symbolic():  # built once per NLP, whatever jit says
+        grad = ca.gradient(nlp.f, nlp.w)
+        hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
+        return (ca.Function("J", [nlp.w, nlp.p], [nlp.f]), ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad]),
+                ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess]))
+
     def build():
-        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
         if fd_step is not None:
+            f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
             n = nlp.w.numel()
             fd = forward_difference(f, n, fd_step)
             fg = ca.Function("J_grad", [nlp.w, nlp.p], [fd(nlp.w, nlp.p)[0], fd(nlp.w, nlp.p)[1].T])
             fg = BufferedFunction(compiled_if(fg, jit))
-            return BufferedFunction(compiled_if(f, jit)), fg, _ForwardDifferenceHessian(fg, n, fd_step)
-        grad = ca.gradient(nlp.f, nlp.w)
-        hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
-        fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad])
-        fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess])
-        return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in (f, fg, fgh))
+            return BufferedFunction(compiled_if(f, jit)), fg, ForwardDifferenceHessian(fg, n, fd_step)
+        return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in nlp.function("derivatives:symbolic", symbolic))
     return nlp.function(f"derivatives:jit={jit}" + ("" if fd_step is None else f":fd={fd_step!r}"), build)
-
-
-def minimum_seeking(f, fg, fgh, w, p, o) -> dict:
-    """The thesis' minimum seeking (§3.3.1, §3.3.2, Table 3.5): steps w ← w + α·d with one step
-    factor α *kept across iterations* — ×1.2 after a step that decreased J (at most 1), ÷1.2 after
-    one that did not (the step is rejected; the §3.4 rule) — and stop when α < α_min
-    (``step_stop``, Table 3.5's "stopping limit in minimum seeking") or after ``max_iter`` steps.
-    There is no gradient test: §3.3.1 decreases α "to achieve finer localization of the ‖∇Φ‖ = 0
-    point until either the minimal value α_max/100 or the maximum step number 1000 was
-    achieved". d is the Newton direction −(∇²J)⁻¹∇J where ∇²J ≻ 0 (the GD→Newton transition of
-    §3.3.2), else the shifted one −(∇²J + μI)⁻¹∇J with μ = −λ_min(∇²J) + 1e-8·max(1, λ_max) (a
-    gradient-like step of the same scale). A trial step evaluates J alone; ∇J and ∇²J are
-    evaluated again only after an accepted step (as the thesis' cost model has it)."""
-    alpha, floor = float(o["alpha0_seek"]), float(o["step_stop"])
-    J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
-    status, it, accepted, rejected, d = "max_iter", 0, 0, 0, None
-    while it < int(o["max_iter"]):
-        if not np.isfinite(J) or not np.all(np.isfinite(g)):
-            status = "non_finite"
-            break
-        if alpha < floor:
-            status = "alpha_min"
-            break
-        it += 1
-        if d is None:
-            H = fgh(w, p)[2]
-            try:
-                np.linalg.cholesky(H)
-                d = -np.linalg.solve(H, g)
-            except np.linalg.LinAlgError:
-                lam = np.linalg.eigvalsh(0.5 * (H + H.T))
-                mu = -lam[0] + 1e-8 * max(1.0, abs(lam[-1]))
-                d = -np.linalg.solve(H + mu * np.eye(H.shape[0]), g)
-        Jn = float(f(w + alpha * d, p)[0][0])
-        if Jn < J:
-            w, d = w + alpha * d, None
-            J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
-            alpha = min(alpha * 1.2, 1.0)
-            accepted += 1
-        else:
-            alpha /= 1.2
-            rejected += 1
-    return {"w": w, "J": J, "status": status, "iterations": it, "accepted_steps": accepted,
-            "rejected_steps": rejected, "alpha": alpha, "gradient_norm": float(np.max(np.abs(g), initial=0.0))}
 
 
 @SOLVERS.register("gradient-newton")

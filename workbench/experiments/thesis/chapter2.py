@@ -28,9 +28,9 @@ def _final(key):
     def evaluate(r):
         v = _variants(r, key)
         final = [v[k]["cost_final"] for k in _VARIANTS]
-        verdict, reason = J.within(final, 47.5, 52.5, "final f (sequential, single, G_β)")
+        verdict = J.within(final, 47.5, 52.5, "final f (sequential, single, G_β)")
         viol = max(v[k]["max_violation"] for k in _VARIANTS)
-        return verdict, f"{reason}; max|g| up to {J.g(viol)} at the thesis' stop |G| ≤ ε"
+        return verdict.with_reason(f"{verdict.reason}; max|g| up to {J.g(viol)} at the thesis' stop |G| ≤ ε")
     return evaluate
 
 
@@ -38,9 +38,9 @@ def _kkt(r):
     v, f_star = _variants(r, "toy-kkt"), r["toy-kkt"].summary["reference_ipopt"]["cost"]
     ok = all(abs(v[k]["cost_final"] - f_star) <= 1e-6 * max(1.0, abs(f_star)) and v[k]["max_violation"] <= 1e-6
              for k in _VARIANTS)
-    return J.verdict_of(ok), ("final f " + " / ".join(f"{v[k]['cost_final']:.7g}" for k in _VARIANTS)
-                              + f" against IPOPT's f* = {f_star:.7g}; max|g| "
-                              + J.g(max(v[k]["max_violation"] for k in _VARIANTS)))
+    return J.Verdict.check(ok, "final f " + " / ".join(f"{v[k]['cost_final']:.7g}" for k in _VARIANTS)
+                           + f" against IPOPT's f* = {f_star:.7g}; max|g| "
+                           + J.g(max(v[k]["max_violation"] for k in _VARIANTS)), f_star=f_star)
 
 
 def _cheaper(key):
@@ -56,10 +56,11 @@ def _costlier(key):
         g, b = v["single"], v["single-beta-1.1"]
         ratio = b["correction_time_per_iteration_s"] / g["correction_time_per_iteration_s"] \
             if g["correction_time_per_iteration_s"] > 0 else float("nan")
-        verdict, reason = J.above(ratio, 1.05, "corrections' time per iteration G_β / G")
-        return verdict, (f"{reason}; corrections per iteration G {J.g(g['corrections_per_iteration'])}, G_β "
-                         f"{J.g(b['corrections_per_iteration'])}; time per iteration before the corrections G_β / G "
-                         f"{J.g(b['time_per_iteration_ratio_to_sequential'] / g['time_per_iteration_ratio_to_sequential'])}")
+        verdict = J.above(ratio, 1.05, "corrections' time per iteration G_β / G")
+        before = b["time_per_iteration_ratio_to_sequential"] / g["time_per_iteration_ratio_to_sequential"]
+        return verdict.with_reason(f"{verdict.reason}; corrections per iteration G {J.g(g['corrections_per_iteration'])}, "
+                                   f"G_β {J.g(b['corrections_per_iteration'])}; time per iteration before the "
+                                   f"corrections G_β / G {J.g(before)}")
     return evaluate
 
 
@@ -101,8 +102,9 @@ TOY = (
 def _ik_simple(r):
     s = r["ik-simple"].summary
     lo, hi = s["position_error_range_m"]
-    verdict, reason = J.within([lo, hi], -0.5e-3, 0.5e-3, "position error range [m]")
-    return verdict, f"position error {lo * 1e3:.3g} … {hi * 1e3:.3g} mm over {s['steps']} steps ({reason})"
+    verdict = J.within([lo, hi], -0.5e-3, 0.5e-3, "position error range [m]")
+    return verdict.with_reason(f"position error {lo * 1e3:.3g} … {hi * 1e3:.3g} mm over {s['steps']} steps "
+                               f"({verdict.reason})")
 
 
 def _ik_jumps(key):
@@ -110,13 +112,13 @@ def _ik_jumps(key):
         res = r[key]
         diag = res.artifacts["diagnostics.json"]["diagnostics"]["reduced-gradient"]
         events, jumps = diag["limit_events"], res.summary["jumps"]
-        verdict, reason = J.jump_at_lower_limit(events, jumps, window=3)
+        verdict = J.jump_at_lower_limit(events, jumps, window=3)
         upper = [e for e in events if e["limit"] == "upper" and e["joint"] == 2]
         near = [j for e in upper for j in jumps if 0 <= j["step"] - e["step"] <= 3]
         note = "" if not upper else (f"; joint 2's upper limit at step {upper[0]['step']}: "
                                      f"{'a' if near else 'no'} jump within 3 steps (thesis: none at ≈ 690)")
-        return verdict, (f"{reason}{note}; {len(jumps)} jumps in all over {res.summary['steps']} steps, "
-                         f"limit events {[(e['step'], e['joint'], e['limit']) for e in events]}")
+        return verdict.with_reason(f"{verdict.reason}{note}; {len(jumps)} jumps in all over {res.summary['steps']} "
+                                   f"steps, limit events {[(e['step'], e['joint'], e['limit']) for e in events]}")
     return evaluate
 
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from workbench.experiments.thesis import judges as J
 from workbench.experiments.thesis.readings import Claim, Reading, log_signal, metrics, vector
+from workbench.metrics.closed_loop import max_abs_difference
 
 __all__ = ["CLAIMS"]
 
@@ -20,8 +21,7 @@ def _list(xs) -> str:
 def _precise(key, label):
     def evaluate(r):
         a, n = vector(r[key], "rms_error_optimized", "adaptive"), vector(r[key], "rms_error_optimized", "non_adaptive")
-        verdict, reason = J.each_at_most_fraction(a, n, 0.1, f"{label}: RMS(q^O − q) adaptive vs non-adaptive [rad]")
-        return verdict, reason
+        return J.each_at_most_fraction(a, n, 0.1, f"{label}: RMS(q^O − q) adaptive vs non-adaptive [rad]")
     return evaluate
 
 
@@ -37,7 +37,8 @@ def _forces(key, label):
 def _lugre_z(r):
     z = log_signal(r["lugre"], "friction_z", "adaptive")
     lo, hi = float(np.min(z)), float(np.max(z))
-    return J.verdict_of(lo < 0 < hi), f"z ranges {J.g(lo)} … {J.g(hi)} ({'changes' if lo < 0 < hi else 'keeps'} sign)"
+    return J.Verdict.check(lo < 0 < hi, f"z ranges {J.g(lo)} … {J.g(hi)} ({'changes' if lo < 0 < hi else 'keeps'} sign)",
+                           low=lo, high=hi)
 
 
 _P_PRECISE = "“It can be seen that the adaptive solution precisely can track the optimized trajectory” (§3.3.1, Figs. 3.5–3.7)"
@@ -81,10 +82,10 @@ def _seek(r):
     t1, t2 = slow.summary["solve_time_median_s"], fast.summary["solve_time_median_s"]
     n1, n2 = (float(np.mean(log_signal(x, "solve_iterations", "adaptive"))) for x in (slow, fast))
     qo = [log_signal(x, "q_optimized", "adaptive") for x in (slow, fast)]
-    dq = float(np.max(np.abs(qo[0] - qo[1]))) if qo[0].shape == qo[1].shape else float("nan")
-    verdict, reason = J.ratio_at_least(t1, t2, 2.0, "median solve time α_min 1e-2 / 1e-1")
-    return verdict, (f"median solve {t1 * 1e3:.3g} ms vs {t2 * 1e3:.3g} ms, {reason}; steps per solve {n1:.3g} vs "
-                     f"{n2:.3g}; max|Δq^O| between the two runs {J.g(dq)} rad")
+    dq = max_abs_difference(*qo)
+    verdict = J.ratio_at_least(t1, t2, 2.0, "median solve time α_min 1e-2 / 1e-1")
+    return verdict.with_reason(f"median solve {t1 * 1e3:.3g} ms vs {t2 * 1e3:.3g} ms, {verdict.reason}; steps per "
+                               f"solve {n1:.3g} vs {n2:.3g}; max|Δq^O| between the two runs {J.g(dq)} rad")
 
 
 def _du_sinusoid(r):
@@ -94,10 +95,11 @@ def _du_sinusoid(r):
     near = [j + 1 for j, p in enumerate(peaks) if 445.5 <= p <= 550.0]
     text = f"optimised forces peak at {_list(peaks)} N (N·m) in the second half of the run"
     if near:
-        return J.FAILS, text + f"; joints {near} near the thresholds (use the threshold nominal)"
-    return J.NOT_TESTABLE, (text + ": no joint within 10 % of 495–500, so both thresholds cut the same forces and a "
-                            "5 N change of Δ_u cannot matter (the ordering measured there came from the 30-iteration "
-                            f"budget, {J.g(metrics(res)['solve_converged_fraction'])} of the solves converged)")
+        return J.Verdict(J.FAILS, text + f"; joints {near} near the thresholds (use the threshold nominal)")
+    return J.Verdict.not_testable(
+        text + ": no joint within 10 % of 495–500, so both thresholds cut the same forces and a 5 N change of Δ_u "
+        "cannot matter (the ordering measured there came from the 30-iteration budget, "
+        f"{J.g(metrics(res)['solve_converged_fraction'])} of the solves converged)")
 
 
 def _du_threshold(r):
@@ -106,9 +108,9 @@ def _du_threshold(r):
     scale = np.sqrt(np.mean(log_signal(r["scara-th-free"], "q_nominal", "adaptive") ** 2, axis=0))
     conv = [metrics(r[k])["solve_converged_fraction"] for k in ("scara-th-free", "scara-th-495", "scara-th-500")]
     peaks = [np.abs(log_signal(r[k], "force_optimized", "adaptive")).max(axis=0) for k in ("scara-th-495", "scara-th-500")]
-    verdict, reason = J.distortion_by_threshold(free, low, high, scale)
-    return verdict, (f"{reason}; converged solves {[J.g(c) for c in conv]} (free, 495, 500); max|F_o| with 495 "
-                     f"{_list(peaks[0])}, with 500 {_list(peaks[1])}")
+    verdict = J.distortion_by_threshold(free, low, high, scale)
+    return verdict.with_reason(f"{verdict.reason}; converged solves {[J.g(c) for c in conv]} (free, 495, 500); "
+                               f"max|F_o| with 495 {_list(peaks[0])}, with 500 {_list(peaks[1])}")
 
 
 _P_SETS = ("“halving the time-resolution δt = 10⁻⁴ [s] did not produce significantly different results” (§3.3.2 I, "
@@ -146,9 +148,9 @@ SCARA = (
 # ---------------------------------------------------------------------------------------- §3.4
 def _ik_rates(r):
     s = r["ik-rhc"].summary
-    verdict, reason = J.within([s["max_joint_rate"]], 5.0, 20.0, "max joint rate [rad/s]")
+    verdict = J.within([s["max_joint_rate"]], 5.0, 20.0, "max joint rate [rad/s]")
     lo, hi = s["position_error_range_m"]
-    return verdict, f"{reason}; position error {lo * 1e3:.3g} … {hi * 1e3:.3g} mm"
+    return verdict.with_reason(f"{verdict.reason}; position error {lo * 1e3:.3g} … {hi * 1e3:.3g} mm")
 
 
 def _rates_per_joint(result) -> np.ndarray:
@@ -167,9 +169,9 @@ def _relaxed_per_joint(r):
     b, x = _rates_per_joint(r["ik-rhc"]), _rates_per_joint(r["ik-rhc-relaxed"])
     down = bool(np.all(x[3:] < b[3:]))
     up = bool(np.all(x[:3] > b[:3]))
-    return J.verdict_of(down and up), (f"max|q̇_j| basic {_list(b)}, relaxed {_list(x)}: joints "
-                                       f"4–7 {'all' if down else 'not all'} lower, joints 1–3 "
-                                       f"{'all' if up else 'not all'} higher")
+    return J.Verdict.check(down and up, f"max|q̇_j| basic {_list(b)}, relaxed {_list(x)}: joints "
+                                        f"4–7 {'all' if down else 'not all'} lower, joints 1–3 "
+                                        f"{'all' if up else 'not all'} higher")
 
 
 _P_RELAX = ("“Fig. 3.38 displays the corruption of the trajectory and orientation tracking. On the basis of Fig. 3.39 "
@@ -198,47 +200,52 @@ _E_INT_MAX, _QDD_MAX, _Q_MAX = 0.05, 1e3, 300.0  # §3.5.1
 
 def _windup(r):
     off, ref = metrics(r["vdp-big-off"]), metrics(r["vdp-big-unlimited"])
-    verdict, reason = J.windup(off["max_abs_error_integral"][0], _E_INT_MAX, off["max_abs_qdd_deformed"][0], _QDD_MAX)
-    return verdict, (f"{reason}; calculated force {J.g(off['max_abs_force_computed'][0])} N against Q_max "
-                     f"{J.g(_Q_MAX)}; the unlimited drive needs max|e_Int| {J.g(ref['max_abs_error_integral'][0])}, "
-                     f"max|q̈^Def| {J.g(ref['max_abs_qdd_deformed'][0])}")
+    verdict = J.windup(off["max_abs_error_integral"][0], _E_INT_MAX, off["max_abs_qdd_deformed"][0], _QDD_MAX)
+    return verdict.with_reason(
+        f"{verdict.reason}; calculated force {J.g(off['max_abs_force_computed'][0])} N against Q_max {J.g(_Q_MAX)}; "
+        f"the unlimited drive needs max|e_Int| {J.g(ref['max_abs_error_integral'][0])}, "
+        f"max|q̈^Def| {J.g(ref['max_abs_qdd_deformed'][0])}")
 
 
 def _no_windup(key, measured):
     def evaluate(r):
         on, off = metrics(r[key]), metrics(r["vdp-big-off"])
         dfm = on["max_abs_qdd_model_input" if measured == "input" else "max_abs_qdd_deformed"][0]
-        verdict, reason = J.bounded_by_limits(on["max_abs_error_integral"][0], _E_INT_MAX, dfm, _QDD_MAX,
-                                              on["max_abs_force_applied"][0], _Q_MAX,
-                                              "q̈̄^Def (model input)" if measured == "input" else "q̈^Def (iteration)")
+        verdict = J.bounded_by_limits(on["max_abs_error_integral"][0], _E_INT_MAX, dfm, _QDD_MAX,
+                                      on["max_abs_force_applied"][0], _Q_MAX,
+                                      "q̈̄^Def (model input)" if measured == "input" else "q̈^Def (iteration)")
         rms_on = vector(r[key], "rms_error_nominal")[0]
         rms_off = vector(r["vdp-big-off"], "rms_error_nominal")[0]
-        return verdict, (f"{reason}; without the scheme max|e_Int| {J.g(off['max_abs_error_integral'][0])}, "
-                         f"max|q̈^Def| {J.g(off['max_abs_qdd_deformed'][0])}; RMS(q^N − q) {J.g(rms_on)} m with the "
-                         f"scheme vs {J.g(rms_off)} m without (the thesis: “the tracking error is big”)")
+        return verdict.with_reason(
+            f"{verdict.reason}; without the scheme max|e_Int| {J.g(off['max_abs_error_integral'][0])}, "
+            f"max|q̈^Def| {J.g(off['max_abs_qdd_deformed'][0])}; RMS(q^N − q) {J.g(rms_on)} m with the "
+            f"scheme vs {J.g(rms_off)} m without (the thesis: “the tracking error is big”)")
     return evaluate
 
 
 def _weight(r):
     lam = log_signal(r["vdp-big"], "weight")
-    verdict, reason = J.above(float(np.mean(lam)), 0.5, "mean λ(t)")
-    return verdict, f"{reason}; λ in [{J.g(float(lam.min()))}, {J.g(float(lam.max()))}] (λ = 1 − σ(|Q_lim|/Q_max) > 1/2 " \
-                    "whenever |Q_lim| < Q_max: by construction)"
+    verdict = J.above(float(np.mean(lam)), 0.5, "mean λ(t)")
+    return verdict.with_reason(f"{verdict.reason}; λ in [{J.g(float(lam.min()))}, {J.g(float(lam.max()))}] "
+                               "(λ = 1 − σ(|Q_lim|/Q_max) > 1/2 whenever |Q_lim| < Q_max: by construction)")
 
 
 def _small_off(r):
-    off, free = vector(r["vdp-small-off"], "rms_error_nominal")[0], vector(r["vdp-small-unlimited"], "rms_error_nominal")[0]
-    verdict, reason = J.comparable([off], [free], 0.2, "RMS(q^N − q) with Q_max, no scheme, vs unlimited")
-    return verdict, f"{reason} ({J.g(off)} vs {J.g(free)} m; max|Q| {J.g(metrics(r['vdp-small-off'])['max_abs_force_computed'][0])} N)"
+    off = vector(r["vdp-small-off"], "rms_error_nominal")[0]
+    free = vector(r["vdp-small-unlimited"], "rms_error_nominal")[0]
+    verdict = J.comparable([off], [free], 0.2, "RMS(q^N − q) with Q_max, no scheme, vs unlimited")
+    force = metrics(r["vdp-small-off"])["max_abs_force_computed"][0]
+    return verdict.with_reason(f"{verdict.reason} ({J.g(off)} vs {J.g(free)} m; max|Q| {J.g(force)} N)")
 
 
 def _small_on(r):
     on, off = vector(r["vdp-small"], "rms_error_nominal")[0], vector(r["vdp-small-off"], "rms_error_nominal")[0]
     m = metrics(r["vdp-small"])
-    verdict, reason = J.comparable([on], [off], 0.2, "RMS(q^N − q) with the scheme vs without")
-    return verdict, (f"{reason} ({J.g(on)} vs {J.g(off)} m); max|q̈^Def| {J.g(m['max_abs_qdd_deformed'][0])} < q̈_max "
-                     f"(the clip reading cannot act), max|e_Int| {J.g(m['max_abs_error_integral'][0])}, λ ≥ "
-                     f"{J.g(m['weight_range'][0])}; steps 4–5 shrink every force, σ(x) = x/(1 + |x|)")
+    verdict = J.comparable([on], [off], 0.2, "RMS(q^N − q) with the scheme vs without")
+    return verdict.with_reason(
+        f"{verdict.reason} ({J.g(on)} vs {J.g(off)} m); max|q̈^Def| {J.g(m['max_abs_qdd_deformed'][0])} < q̈_max "
+        f"(the clip reading cannot act), max|e_Int| {J.g(m['max_abs_error_integral'][0])}, λ ≥ "
+        f"{J.g(m['weight_range'][0])}; steps 4–5 shrink every force, σ(x) = x/(1 + |x|)")
 
 
 _STEP3 = ("§3.5 step 3: “Introduce a maximal absolute value for the deformed value with a sigmoid function q̈̄^Def = "

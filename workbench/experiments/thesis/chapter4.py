@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from workbench.experiments.thesis import judges as J
 from workbench.experiments.thesis.readings import Claim, Reading
-from workbench.experiments.verdicts import cell_mean
+from workbench.experiments.grid.claims import cell_mean
 
 __all__ = ["CLAIMS"]
 
@@ -16,7 +16,7 @@ def _cells(summary, err, cond, method, metrics_) -> dict:
     return {f"{cond} {m}": cell_mean(summary, err, cond, method, m) for m in metrics_}
 
 
-def _better(summary, err, conds, winner, rivals, metrics_) -> tuple[str, str]:
+def _better(summary, err, conds, winner, rivals, metrics_) -> J.Verdict:
     win = {k: v for c in conds for k, v in _cells(summary, err, c, winner, metrics_).items()}
     riv = {r: {k: v for c in conds for k, v in _cells(summary, err, c, r, metrics_).items()} for r in rivals}
     return J.better_everywhere(win, riv)
@@ -33,9 +33,9 @@ def _affine(motions):
 
 def _very_slow(r):
     s = r["noise-affine"].summary
-    verdict, reason = _better(s, "true", ["very-slow: uniform"], "affine-pid", ["affine-adaptive"], _POSITION)
-    note_v, note = _better(s, "true", ["very-slow: no noise"], "affine-pid", ["affine-adaptive"], _POSITION)
-    return verdict, f"uniform noise: {reason}. Note, without noise: {note_v} ({note})"
+    verdict = _better(s, "true", ["very-slow: uniform"], "affine-pid", ["affine-adaptive"], _POSITION)
+    note = _better(s, "true", ["very-slow: no noise"], "affine-pid", ["affine-adaptive"], _POSITION)
+    return verdict.with_reason(f"uniform noise: {verdict.reason}. Note, without noise: {note.outcome} ({note.reason})")
 
 
 _P_FAST = ("fast: “It is evident that in this case the adaptivity well improved the control quality in the noisy "
@@ -76,26 +76,26 @@ def _sensitivity(summary, err, cond, winner_is_ukf: bool, metrics_) -> str:
     out = []
     for ukf in (m for m in _SENSITIVITY if m in summary["methods"]):
         if winner_is_ukf:
-            v, _ = _better(summary, err, [cond], ukf, [_fpi1(summary, err), "fpi-2"], metrics_)
+            v = _better(summary, err, [cond], ukf, [_fpi1(summary, err), "fpi-2"], metrics_)
         else:
-            v, _ = _better(summary, err, list(_NOISY), "fpi-2", [_fpi1(summary, err), ukf], metrics_)
-        out.append(f"{ukf}: {v}")
+            v = _better(summary, err, list(_NOISY), "fpi-2", [_fpi1(summary, err), ukf], metrics_)
+        out.append(f"{ukf}: {v.outcome}")
     return ("; sensitivity (not readings): " + ", ".join(out)) if out else ""
 
 
 def _ukf_best(err):
     def evaluate(r):
         s = r["filters"].summary
-        verdict, reason = _better(s, err, ["no noise"], _UKF, [_fpi1(s, err), "fpi-2"], _POSITION)
-        return verdict, reason + _sensitivity(s, err, "no noise", True, _POSITION)
+        verdict = _better(s, err, ["no noise"], _UKF, [_fpi1(s, err), "fpi-2"], _POSITION)
+        return verdict.with_reason(verdict.reason + _sensitivity(s, err, "no noise", True, _POSITION))
     return evaluate
 
 
 def _fpi2_best(err):
     def evaluate(r):
         s = r["filters"].summary
-        verdict, reason = _better(s, err, list(_NOISY), "fpi-2", [_fpi1(s, err), _UKF], _ALL)
-        return verdict, reason[:600] + _sensitivity(s, err, "", False, _ALL)
+        verdict = _better(s, err, list(_NOISY), "fpi-2", [_fpi1(s, err), _UKF], _ALL)
+        return verdict.with_reason(verdict.reason[:600] + _sensitivity(s, err, "", False, _ALL))
     return evaluate
 
 

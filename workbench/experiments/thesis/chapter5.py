@@ -2,10 +2,9 @@
 PSO with the 3-DOF arm (§5.2)."""
 from __future__ import annotations
 
-import numpy as np
-
 from workbench.experiments.thesis import judges as J
 from workbench.experiments.thesis.readings import Claim, Reading
+from workbench.metrics.identification import peak_error, worst_relative_error
 
 __all__ = ["CLAIMS"]
 
@@ -15,10 +14,9 @@ _SHIFTS = ("pso-sin-shift-0.5", "pso-sin-seed0", "pso-sin-shift+0.5")
 def _tracking(r):
     ranges = {k: r[k].summary["tracking_error_range"]["identification"] for k in _SHIFTS}
     if any(v is None for v in ranges.values()):
-        return J.NOT_TESTABLE, "a run stopped"
-    peaks = [max(abs(lo), abs(hi)) for lo, hi in ranges.values()]
-    verdict, reason = J.within(peaks, 0.0, 0.05, "max|q^N − q| after the transient, shifts −0.5 / 0 / +0.5 [m]")
-    return verdict, reason
+        return J.Verdict.not_testable("a run stopped")
+    peaks = [peak_error([rng]) for rng in ranges.values()]
+    return J.within(peaks, 0.0, 0.05, "max|q^N − q| after the transient, shifts −0.5 / 0 / +0.5 [m]")
 
 
 def _combinations(keys):
@@ -26,27 +24,24 @@ def _combinations(keys):
         with_id = [r[k].artifacts["details.json"]["deformation_after_settle"]["identification"] for k in keys]
         initial = [r[k].artifacts["details.json"]["deformation_after_settle"]["initial_model"] for k in keys]
         if any(v is None for v in with_id + initial):
-            return J.NOT_TESTABLE, "a run stopped"
-        verdict, reason = J.deformation_little(with_id, initial)
-        worst = [max(abs(v) for v in r[k].summary["relative_errors"].values()) for k in keys]
-        return verdict, f"{reason}; worst individual parameter error per seed {[J.g(w) for w in worst]}"
+            return J.Verdict.not_testable("a run stopped")
+        verdict = J.deformation_little(with_id, initial)
+        worst = [worst_relative_error(r[k].summary["relative_errors"]) for k in keys]
+        return verdict.with_reason(f"{verdict.reason}; worst individual parameter error per seed "
+                                   f"{[J.g(w) for w in worst]}")
     return evaluate
 
 
 def _r3_parameters(r):
     errs = r["pso-offline"].summary["relative_errors"]
-    worst = max(abs(v) for v in errs.values())
-    verdict, _ = J.below(worst, 0.01, "worst relative error", strict=False)
-    return verdict, ", ".join(f"{k} {v:+.2%}" for k, v in errs.items()) + " (each within 1 %: " \
-        + ("yes" if verdict == J.HOLDS else "no") + ")"
+    verdict = J.below(worst_relative_error(errs), 0.01, "worst relative error", strict=False)
+    return verdict.with_reason(", ".join(f"{k} {v:+.2%}" for k, v in errs.items()) + " (each within 1 %: "
+                               + ("yes" if verdict.outcome == J.HOLDS else "no") + ")")
 
 
 def _r3_ordering(r):
     rng = r["pso-offline"].summary["tracking_error_range"]
-
-    def peak(key):
-        return None if rng[key] is None else max(max(abs(a), abs(b)) for a, b in rng[key])
-    ident, ctc, adaptive = (peak(k) for k in ("identification", "ctc_identified", "adaptive_ctc_identified"))
+    ident, ctc, adaptive = (peak_error(rng[k]) for k in ("identification", "ctc_identified", "adaptive_ctc_identified"))
     return J.all_of((J.ordering(adaptive, ident, "max|q^N − q| adaptive CTC (identified) vs the identification run"),
                      J.ordering(ident, ctc, "the identification run vs non-adaptive CTC (identified)")))
 

@@ -1,9 +1,9 @@
 """What a thesis claim is made of here: a :class:`Claim` (the outcome in words and what the
 thesis reports) judged under one or more :class:`Reading` s — each the setup, the passage it
 rests on (quoted, with its number), the criterion fixed before the runs, the runs it needs and
-an ``evaluate`` that measures the numbers and hands them to a pure judge of :mod:`.judges`.
-One reading is one row of ``workbench reproduce``; a claim's verdict over its readings is
-:func:`~.judges.over_readings`. The accessors below read the results of :mod:`.runs`.
+an ``evaluate`` that measures the numbers and hands them to a pure judge of :mod:`.judges`
+(a :class:`~workbench.experiments.verdicts.Verdict`). One reading is one row of
+``workbench reproduce``; a claim's verdict over its readings is :func:`~.judges.claim_outcome`. The accessors below read the results of :mod:`.runs`.
 """
 from __future__ import annotations
 
@@ -12,6 +12,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from workbench.experiments.verdicts import Verdict
+
 __all__ = ["Reading", "Claim", "metrics", "summary_of", "vector", "log_signal"]
 
 
@@ -19,7 +21,8 @@ __all__ = ["Reading", "Claim", "metrics", "summary_of", "vector", "log_signal"]
 class Reading:
     """name: the reading in a few words; passage: the thesis' words it rests on, quoted with their
     section/figure/equation; criterion: the threshold, fixed before the runs; runs: keys of
-    :data:`~.runs.RUNS`; evaluate(results) -> (verdict, ours), ``ours`` the measured numbers;
+    :data:`~.runs.RUNS`; evaluate(results) -> Verdict, its reason the row's "ours" (the measured
+    numbers) and its outcome holds, fails or not testable;
     timing: the verdict rests on measured times (ratios in one process), so it can change with
     the machine's load (the stored tiny table does not pin it)."""
 
@@ -27,7 +30,7 @@ class Reading:
     passage: str
     criterion: str
     runs: tuple[str, ...]
-    evaluate: Callable[[Mapping[str, Any]], tuple[str, str]]
+    evaluate: Callable[[Mapping[str, Any]], Verdict]
     timing: bool = False
 
     def text(self) -> str:

@@ -3,7 +3,9 @@
 :func:`reproduce` makes each run the selected claims need once (:data:`~.runs.RUNS`), judges
 every claim under each of its readings (:data:`~.claims.CLAIMS`) and returns one row per
 reading with the command that reproduces it. Nothing is tabulated by hand: the numbers come
-from the runs made now.
+from the runs made now. A row's verdict is its reading's Verdict outcome (:data:`ROW_VERDICT`:
+a reading whose runs failed or could not be judged — missing, inconclusive — is a row that
+fails, its reason in "ours"); a claim's verdict over its rows is :func:`claim_verdicts`.
 
 Sizes: ``full`` runs the thesis' setups (steps, durations, seeds); ``quick`` shortened runs
 (≤ 10 minutes on 2 cores); ``tiny`` the smallest that still exercises every judge (the tests).
@@ -15,11 +17,19 @@ import traceback
 from typing import Any, Sequence
 
 from workbench.experiments.result import Result
-from workbench.experiments.thesis.claims import CLAIMS, RUNS, SIZES, VERDICTS, Claim, Run, over_readings
+from workbench.experiments.thesis.claims import CLAIMS, RUNS, SIZES, Claim, Run, claim_outcome
+from workbench.experiments.thesis.readings import Reading
+from workbench.experiments.verdicts import DEPENDS, FAILS, HOLDS, MISSING, NOT_TESTABLE, Verdict
 
-__all__ = ["Claim", "RUNS", "CLAIMS", "SIZES", "VERDICTS", "reproduce", "claim_verdicts"]
+__all__ = ["Claim", "RUNS", "CLAIMS", "SIZES", "VERDICTS", "ROW_VERDICT", "reproduce", "claim_verdicts", "judge"]
 
-MARKS = {"holds": "✓", "fails": "✗", "depends on reading": "~", "not testable as set up": "–"}
+#: a Verdict's outcome → the verdict of its row (the strings of the reproduce JSON); a reading's
+#: own row is never DEPENDS (that is a claim's verdict over its rows)
+ROW_VERDICT = {HOLDS: "holds", FAILS: "fails", DEPENDS: "depends on reading", MISSING: "fails",
+               NOT_TESTABLE: NOT_TESTABLE}
+#: the verdicts a row (or a claim over its rows) can have
+VERDICTS = tuple(dict.fromkeys(ROW_VERDICT.values()))
+MARKS = {HOLDS: "✓", FAILS: "✗", DEPENDS: "~", NOT_TESTABLE: "–"}
 
 
 def claim_verdicts(rows: Sequence[dict]) -> list[tuple[str, str, str]]:
@@ -27,7 +37,7 @@ def claim_verdicts(rows: Sequence[dict]) -> list[tuple[str, str, str]]:
     groups: dict[tuple[str, str], dict[str, str]] = {}
     for r in rows:
         groups.setdefault((r["experiment"], r["claim"]), {})[r["reading"]] = r["verdict"]
-    return [(e, c, over_readings(v)) for (e, c), v in groups.items()]
+    return [(e, c, claim_outcome(v)) for (e, c), v in groups.items()]
 
 
 def _run(run: Run, size: str, progress: bool):
@@ -38,6 +48,22 @@ def _run(run: Run, size: str, progress: bool):
         with tempfile.TemporaryDirectory() as tmp:
             return run_study(run.name, out=tmp, progress=False, **run.options(size))
     return run_experiment(run.name, progress=False, figures=False, **run.options(size))
+
+
+def judge(reading: Reading, results: dict[str, Any], errors: dict[str, str]) -> Verdict:
+    """The reading's verdict on its runs' results; missing where a run failed or the judge could
+    not read its numbers (the reason says which)."""
+    failed = [k for k in reading.runs if k in errors]
+    if failed:
+        return Verdict.missing(f"run failed: {errors[failed[0]]}")
+    try:
+        verdict = reading.evaluate({k: results[k] for k in reading.runs})
+    except Exception as exc:
+        return Verdict.missing(f"could not judge: {type(exc).__name__}: {exc}")
+    if not isinstance(verdict, Verdict) or verdict.outcome == DEPENDS:
+        raise AssertionError(f"{reading.name}: a reading's verdict must be a Verdict that holds, fails or is not "
+                             f"testable as set up, got {verdict!r}")
+    return verdict
 
 
 def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: bool = True) -> Result:
@@ -82,25 +108,14 @@ def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: 
     for c in claims:
         for reading in c.readings:
             command = " && ".join(RUNS[k].command(size) for k in reading.runs)
-            failed = [k for k in reading.runs if k in errors]
-            if failed:
-                ours, verdict = f"run failed: {errors[failed[0]]}", "fails"
-            else:
-                try:
-                    verdict, ours = reading.evaluate({k: results[k] for k in reading.runs})
-                except Exception as exc:  # a judge that cannot judge is a row that fails, with the reason
-                    ours, verdict = f"could not judge: {type(exc).__name__}: {exc}", "fails"
-            if verdict not in VERDICTS or verdict == "depends on reading":
-                raise AssertionError(f"{c.claim} / {reading.name}: a reading's verdict must be holds, fails or "
-                                     f"not testable as set up, got {verdict!r}")
-            rows.append({"experiment": c.experiment, "claim": c.claim, "thesis": c.thesis, "ours": ours,
-                         "verdict": verdict, "reading": reading.text(), "command": command})
+            verdict = judge(reading, results, errors)
+            rows.append({"experiment": c.experiment, "claim": c.claim, "thesis": c.thesis, "ours": verdict.reason,
+                         "verdict": ROW_VERDICT[verdict.outcome], "reading": reading.text(), "command": command})
     per_claim = claim_verdicts(rows)
     counts = {v: sum(pc[2] == v for pc in per_claim) for v in VERDICTS}
     lines = [f"reproduce ({size}): {len(per_claim)} claims ({len(rows)} readings) of "
              f"{len({r['experiment'] for r in rows})} experiments — {counts['holds']} hold, {counts['fails']} fail, "
-             f"{counts['depends on reading']} depend on the reading, {counts['not testable as set up']} not testable "
-             f"as set up"]
+             f"{counts[DEPENDS]} depend on the reading, {counts[NOT_TESTABLE]} not testable as set up"]
     for name in dict.fromkeys(r["experiment"] for r in rows):
         marks = " ".join(MARKS[v] for e, _, v in per_claim if e == name)
         lines.append(f"  {name:26s} {marks}")
