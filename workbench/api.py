@@ -262,11 +262,11 @@ def render_report(folder: "str | os.PathLike") -> Path:
 
 def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *, progress: bool = True,
               out: "str | os.PathLike | None" = None) -> Result:
-    """Every claim the thesis makes about its experiments against what the workbench measures:
-    ``summary["rows"]`` = [{"experiment", "claim", "thesis", "ours", "verdict", "reading",
-    "command"}], verdict ∈ {"holds", "fails", "depends on reading"}. size: "tiny" | "quick"
-    (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names (None: all);
-    progress: a progress bar; out: also save the result folder (with its report) there."""
+    """Every claim the thesis makes about its experiments against what the workbench measures: ``summary["rows"]``
+    = [{"experiment", "claim", "thesis", "ours", "verdict", "reading", "command"}], one per reading of a claim,
+    verdict ∈ {"holds", "fails", "not testable as set up"} (a claim whose readings disagree "depends on reading").
+    size: "tiny" | "quick" (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names (None:
+    all); progress: a progress bar; out: also save the result folder (with its report) there."""
     from workbench.experiments.thesis.reproduce import reproduce as run_claims
 
     if out is not None:

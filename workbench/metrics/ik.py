@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SUMMARY_KEYS", "detect_jumps", "summarize", "diagnostics"]
+__all__ = ["SUMMARY_KEYS", "detect_jumps", "limit_events", "summarize", "diagnostics"]
 
 
 def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, merge: int = 5,
@@ -87,3 +87,20 @@ def _summary(log: dict, scenario: str, ik_method: str, jump_factor: float) -> di
             "jump_sizes": [round(j["size"], 6) for j in jumps],
         },
     }
+
+
+def limit_events(q, qdot, bound: float) -> list[dict]:
+    """The steps (1-based, as the thesis counts) at which a joint leaves its safe range
+    [−bound, bound] (§2.2.2's Δ_i): {"step", "joint", "limit": "lower"|"upper"}, in step order.
+    §2.2.3 ties the rate jumps to these events ("when the realized trajectory for any joint hits
+    the lower permitted limits and where the velocity is in the appropriate direction")."""
+    q = np.asarray(q, float)
+    events = []
+    if q.ndim != 2 or q.shape[0] < 2:
+        return events
+    for j in range(q.shape[1]):
+        for name, outside in (("lower", q[:, j] < -bound), ("upper", q[:, j] > bound)):
+            for k in np.nonzero(outside[1:] & ~outside[:-1])[0]:
+                events.append({"step": int(k) + 2, "joint": j + 1, "limit": name})
+    events.sort(key=lambda e: (e["step"], e["joint"]))
+    return events

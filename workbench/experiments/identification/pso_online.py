@@ -25,7 +25,7 @@ from workbench.blocks.identification.offline import data_from_log, identify
 from workbench.core.model import Model
 from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.identification.runs import error_ranges_or_none, run_online, track
-from workbench.metrics.identification import error_ranges, relative_errors
+from workbench.metrics.identification import error_ranges, relative_deformation, relative_errors
 from workbench.experiments.result import ExperimentResult
 
 __all__ = ["OnlineSystem", "OnlinePSOSettings", "OnlinePSOExperiment", "run_online_pso"]
@@ -125,6 +125,12 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
     adaptive = track(model, reference, p_identified, system.deformation(),
                      progress=progress and f"{system.controller} CTC (identified)",
                      label=f"adaptive ({system.controller}) CTC, identified model", **common)
+    # the same adaptive controller with the initial approximate model and no identification: the
+    # deformation it needs is what identification should have made small (§5.1.2: "only little
+    # extent of adaptive deformation was necessary")
+    initial = track(model, reference, cost.full_parameters(cost.theta_of("approximate")), system.deformation(),
+                    progress=progress and f"{system.controller} CTC (initial model)",
+                    label=f"adaptive ({system.controller}) CTC, initial approximate model", **common)
     settle = float(opts.settle)
     summary = {
         "scenario": system.scenario,
@@ -153,6 +159,9 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
         "cost_of_identified_on_last_window": cost(identified, last_window),
         "cost_of_identified_on_whole_log": cost(identified, whole),
         "tracking_error_range_whole_run": {"identification": error_ranges(log)[0]},
+        "deformation_after_settle": {key: relative_deformation(lg, settle) for key, lg in
+                                     (("identification", log), ("initial_model", initial),
+                                      ("identified_model", adaptive))},
         "identifiability_last_window": ident_window.as_dict(),
         "identifiability_whole_log": ident_whole.as_dict(),
     }
@@ -168,12 +177,20 @@ def run_online_pso(system: OnlineSystem, opts: OnlinePSOSettings, context: RunCo
     for key, rng in summary["tracking_error_range"].items():
         lines.append(f"  tracking error after {settle:g} s, {key}: "
                      + ("stopped" if rng is None else f"{rng[0]:.3g} … {rng[1]:.3g} m"))
+    dfm = details["deformation_after_settle"]
+    lines.append("  adaptive deformation after settle, RMS(q̈^Def − q̈^Des)/RMS(q̈^Des): "
+                 + ", ".join(f"{k.replace('_', ' ')} {_fmt(v)}" for k, v in dfm.items()))
     lines += [f"  last window of {opts.window} points: " + ident_window.text().splitlines()[0],
               "  whole log (500 samples): " + ident_whole.text().splitlines()[0]]
     return ExperimentResult("simulation", summary, {"experiment": system.name, "options": opts.to_dict()},
                             ("pso-online",), {"details.json": details, "combinations.csv": combinations},
                             experiment=system.name, options=opts,
-                            logs={"log": log, "log_ctc": ctc, "log_adaptive_ctc": adaptive}, lines=lines)
+                            logs={"log": log, "log_ctc": ctc, "log_adaptive_ctc": adaptive,
+                                  "log_adaptive_initial": initial}, lines=lines)
+
+
+def _fmt(v: float | None) -> str:
+    return "stopped" if v is None else f"{v:.3g}"
 
 
 def _offline_fits(cost, whole, opts: OnlinePSOSettings, truth: np.ndarray) -> dict:

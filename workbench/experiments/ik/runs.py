@@ -33,7 +33,7 @@ from workbench.blocks.kinematics import SerialChain, twist_to_goal
 from workbench.core.problem import HorizonProblem, StaticProblem
 from workbench.experiments.experiment import Experiment, RunContext
 from workbench.experiments.result import ExperimentResult
-from workbench.metrics.ik import diagnostics, summarize
+from workbench.metrics.ik import diagnostics, limit_events, summarize
 from workbench.loop.ik import (IK_METHODS, TABLE_2_2, IKMethod, JointLimitCost, NominalTrajectory, RHCSettings,
                                make_ik_method, reduced_gradient_step_problem, rhc_horizon_problem, run_ik)
 
@@ -174,23 +174,29 @@ def run_reduced_gradient(experiment: str, problem: IKProblem, opts: Any, context
     """§2.2: the reduced-gradient IK on ``opts.trajectory`` (+ the pseudoinverse baseline).
 
     experiment: the registered name (config, figure and lines); opts: an options object with
-    ``trajectory, steps, dt, jit, target, limit_width, baseline`` (None steps/dt: the
-    trajectory's); reference: values the thesis reports, stored in ``diagnostics.json``.
-    The summary is the reduced-gradient run's."""
+    ``trajectory, steps, dt, jit, target, limit_width, baseline`` and optionally ``lower_factor``
+    (the §2.2.2 lower-limit reading) and ``stop`` ("polish" or "thesis": the step ends at
+    G ≤ μ) (None steps/dt: the trajectory's); reference: values the thesis reports, stored in
+    ``diagnostics.json``. The summary is the reduced-gradient run's; diagnostics.json adds, per
+    method, the steps where a joint left its safe range
+    (:func:`workbench.metrics.ik.limit_events`)."""
     traj, dt0, steps0 = problem.trajectory(opts.trajectory)
     steps, dt = _steps_dt(opts, steps0, dt0)
     chain = problem.make_chain()
     names = ["reduced-gradient"] + ([BASELINE] if opts.baseline else [])
     logs, summaries, diags, configs, notes = {}, {}, {}, {}, []
+    extra = {"lower_factor": getattr(opts, "lower_factor", "symmetric"),
+             "polish": getattr(opts, "stop", "polish") == "polish"}
     for name in names:
         m = problem.make_ik_method(name, chain, traj, dt, target=opts.target, limit_width=opts.limit_width,
-                                   jit=opts.jit)
+                                   jit=opts.jit, **extra)
         configs[name] = m.config()
         logs[name], summaries[name], diags[name] = _run(m, chain, traj, steps, dt, name, opts.trajectory,
                                                         context.progress, notes)
+        diags[name]["limit_events"] = limit_events(logs[name]["q"], logs[name]["qdot"], TABLE_2_2["safe_range"])
     config = {"experiment": experiment, "trajectory": opts.trajectory,
               "trajectory_config": traj.config(), "dt": dt, "steps": steps, "kinematics": problem.kinematics,
-              "table_2_2": TABLE_2_2, "methods": configs,
+              "table_2_2": TABLE_2_2, "methods": configs, **extra,
               "ik_figure": _figure(f"{experiment}-{opts.trajectory}",
                                    f"§2.2 {opts.trajectory} trajectory, Δt = {dt} s, {steps} steps", names)}
     artifacts: dict[str, Any] = {f"log-{n}.npz": log_bytes(logs[n]) for n in names}
