@@ -106,7 +106,7 @@ def test_the_small_helpers_check_their_arguments(tmp_path):
     assert json.loads(path.read_text()) == {"a": None}
     with pytest.raises(ValueError, match="no such folder"):
         wb.render_report(tmp_path / "missing")
-    with pytest.raises(ValueError, match="jit: expected True, False or None"):
+    with pytest.raises(ValueError, match="jit: expected 'auto', True, False or None"):
         wb.compare("toy", jit="yes")
     assert isinstance(wb.jit_available(), bool) and isinstance(wb.compile_log(), list)
     assert {"python", "casadi", "cpu_count"} <= set(wb.machine_info())
