@@ -340,12 +340,12 @@ def render_report(folder: "str | os.PathLike") -> Path:
 @interruptible
 def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *, progress: bool = True,
               out: "str | os.PathLike | None" = None, overwrite: bool = False) -> Result:
-    """Every claim the thesis makes about its experiments against what the workbench measures:
-    ``summary["rows"]`` = [{"experiment", "claim", "thesis", "ours", "verdict", "reading",
-    "command"}], verdict ∈ {"holds", "fails", "depends on reading"}. size: "tiny" | "quick"
-    (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names (None: all);
-    progress: a progress bar; out: also save the result folder (with its report) there;
-    overwrite: replace a folder ``out`` that holds files (else refused)."""
+    """Every claim the thesis makes about its experiments against what the workbench measures: ``summary["rows"]``
+    = [{"experiment", "claim", "thesis", "ours", "verdict", "reading", "command"}], one per reading of a claim,
+    verdict ∈ {"holds", "fails", "not testable as set up"} (a claim whose readings disagree "depends on reading").
+    size: "tiny" | "quick" (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names (None:
+    all); progress: a progress bar; out: also save the result folder (with its report) there; overwrite:
+    replace a folder ``out`` that holds files (else refused)."""
     from workbench.experiments.thesis.reproduce import reproduce as run_claims
 
     out = _out(out, overwrite)
