@@ -4,7 +4,7 @@ the built-in problems (the top-level folder problems/) are data and wiring on th
 Read from the source with ``ast`` — every ``import`` statement, those inside functions and
 ``if TYPE_CHECKING:`` blocks included, so a lazy import cannot hide a dependency:
 
-    cli → api (workbench/__init__.py, api.py) → experiments / report → loop → blocks → metrics → core
+    cli → api (workbench/__init__.py, api/) → experiments / report → loop → blocks → metrics → core
     report ↛ experiments; metrics: pure functions of a run's data (numbers in, numbers out)
     problems/ → the public names of ``workbench`` and ``workbench.blocks``, casadi, numpy, the
                 standard library and each other; no file over PROBLEM_MAX_LINES lines

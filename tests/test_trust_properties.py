@@ -200,7 +200,6 @@ def test_a_problem_file_with_a_misbehaving_function_is_one_line_from_the_cli(kin
         f"PROBLEM = ProblemDefinition('bad', 'bad', {{'default': Scenario('default', 'd', lambda: {call})}})\n")
     import io
 
-    import workbench.experiments.compare.benchmark as benchmark
     import workbench.experiments.compare.comparison as comparison
 
     def stop(*args, **kwargs):

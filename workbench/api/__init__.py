@@ -17,15 +17,20 @@ nothing of the interrupted step stored (:mod:`workbench.core.boundary.interrupt`
 options of an experiment are the fields of its options dataclass
 (``wb.experiment_options("furuta-adaptive-rhc")`` lists them with their documentation), given
 as keywords or as one typed instance (``options=``). The command line (:mod:`workbench.cli`) and
-the benchmarks call only the functions here and the names of :mod:`workbench`.
+the benchmarks call only the functions here and the names of :mod:`workbench`. The grid-runner
+entry points (studies, sweeps, the benchmark) are written in :mod:`workbench.api.grids`, the
+argument checks every function shares in :mod:`workbench.api.arguments`; every public name is
+exported here.
 """
 from __future__ import annotations
 
 import math
 import os
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Sequence
 
+from workbench.api.arguments import flag, method_names, no_folder, results_folder, path_argument, typed_options
+from workbench.api.grids import benchmark, list_collections, load_sweep, plan_sweep, run_study, run_sweep
 from workbench.core.boundary.interrupt import interruptible
 from workbench.experiments.folders import check_output_folder, claim_folder
 from workbench.experiments.identification.from_log import IdentificationResult, IdentifyOptions
@@ -37,50 +42,6 @@ __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "
            "list_problems", "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report",
            "plan_sweep", "load_sweep", "observe_closed_loops", "machine_info", "jit_available", "compile_log",
            "write_json", "check_output_folder", "export", "benchmark", "list_collections"]
-
-
-def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
-    if methods is None:
-        return None
-    if isinstance(methods, str):
-        methods = [m.strip() for m in methods.split(",")]
-    names = list(methods)
-    if not names or any(not isinstance(m, str) or not m.strip() for m in names):
-        raise ValueError(f"methods: expected method names such as 'constrained/ipopt', got {methods!r}")
-    return [m.strip() for m in names]
-
-
-def _typed(cls: type[Options], options: Any, values: Mapping[str, Any], what: str) -> Options | None:
-    """A typed options instance given as ``options=`` (checked: its class, no keywords beside it), or None."""
-    if options is None:
-        return None
-    if values:
-        raise ValueError(f"options: give the options of {what} either as one {cls.__name__} or as keywords, "
-                         f"not both (got options= and {', '.join(sorted(values))})")
-    if not isinstance(options, cls):
-        raise ValueError(f"options: expected a {cls.__name__} (the options of {what}), got {type(options).__name__}")
-    return options
-
-
-def _path(value: Any, what: str) -> Path:
-    if not isinstance(value, (str, os.PathLike)) or not os.fspath(value).strip():
-        raise ValueError(f"{what}: expected a path, got {value!r}")
-    return Path(value)
-
-
-def _flag(value: Any, what: str) -> bool:
-    if not isinstance(value, bool):
-        raise ValueError(f"{what}: expected True or False, got {value!r}")
-    return value
-
-
-def _out(out: Any, overwrite: Any, owner: tuple[str, str] | None = None) -> Path | None:
-    """``out`` checked and made absolute (a problem file that changes the working directory moves
-    nothing), or None."""
-    _flag(overwrite, "overwrite")
-    if out is None:
-        return None
-    return check_output_folder(out, overwrite=overwrite, owner=owner).absolute()
 
 
 @interruptible
@@ -113,23 +74,23 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     from workbench.core.fastcall import compiler_available
     from workbench.experiments.compare.comparison import compare as run_compare
 
-    out = _out(out, overwrite)  # before the problem file is loaded: it cannot move the folder
-    _flag(force, "force")
+    out = results_folder(out, overwrite)  # before the problem file is loaded: it cannot move the folder
+    flag(force, "force")
     if scenario is not None and (not isinstance(scenario, str) or not scenario.strip()):
         raise ValueError(f"scenario: expected a name, got {scenario!r}")
-    names = _methods(methods)
+    names = method_names(methods)
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
     if jit is not None and not isinstance(jit, bool) and jit != "auto":
         raise ValueError(f"jit: expected 'auto', True, False or None, got {jit!r}")
     if cache_dir is not None:
-        cache_dir = _path(cache_dir, "cache_dir")
+        cache_dir = path_argument(cache_dir, "cache_dir")
         if cache_dir.exists() and not cache_dir.is_dir():
             raise ValueError(f"cache_dir: {str(cache_dir)!r} exists and is not a folder")
     if isinstance(feasibility_tol, bool) or not (isinstance(feasibility_tol, (int, float))
                                                  and math.isfinite(feasibility_tol) and feasibility_tol > 0):
         raise ValueError(f"feasibility_tol: must be a finite number > 0, got {feasibility_tol!r}")
-    _flag(c_timing, "c_timing")
+    flag(c_timing, "c_timing")
     definition = load_problem(problem)
     if c_timing:
         from workbench.export.build import why_not_buildable
@@ -143,7 +104,7 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     jit_on = jit if jit is None or jit is False else ("auto" if jit == "auto" else True)
     if jit_on is not None and jit_on is not False and not compiler_available():
         jit_on = False  # nothing can be compiled here: every method in the virtual machine (the headline says so)
-    with claim_folder(out, overwrite=overwrite) if out is not None else _nothing():
+    with claim_folder(out, overwrite=overwrite) if out is not None else no_folder():
         if definition.compare is not None:  # a head-to-head of its own (not formulation × solver): on or off
             from workbench.experiments.budget import check_resources, estimate_compare
             check_resources(estimate_compare(f"compare {definition.name}", int(steps or 1), len(names or [1, 2, 3])),
@@ -157,11 +118,6 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
         if out is not None:
             result.save(out, overwrite=overwrite)
     return result
-
-
-def _nothing():
-    import contextlib
-    return contextlib.nullcontext()
 
 
 @interruptible
@@ -186,10 +142,10 @@ def run_experiment(name: str, options: Options | None = None, *, out: "str | os.
 
     experiment = find_experiment(name)
     owner = ("experiment", experiment.name) if experiment.resumes else None
-    out = _out(out, overwrite, owner)
-    _flag(force, "force")
-    typed = _typed(experiment.options, options, values, f"experiment {experiment.name!r}")
-    return run_named_experiment(name, out=out, progress=_flag(progress, "progress"), figures=_flag(figures, "figures"),
+    out = results_folder(out, overwrite, owner)
+    flag(force, "force")
+    typed = typed_options(experiment.options, options, values, f"experiment {experiment.name!r}")
+    return run_named_experiment(name, out=out, progress=flag(progress, "progress"), figures=flag(figures, "figures"),
                                 typed=typed, overwrite=overwrite, force=force, **values)
 
 
@@ -220,30 +176,6 @@ def list_studies() -> dict[str, Any]:
 
 
 @interruptible
-def run_study(name: str, options: Options | None = None, *, out: "str | os.PathLike | None" = None,
-              progress: bool = True, overwrite: bool = False, force: bool = False, **values: Any) -> Result:
-    """Run (or resume) the grid study ``name`` (``workbench list`` shows them) in ``out``
-    (default results/study-NAME): every finished case is stored at once, so a second call
-    recomputes nothing that finished. options: one instance of the study's options dataclass
-    (``wb.list_studies()[name].options``), or values: its fields as keywords (methods,
-    conditions, seeds, workers, fresh and its case options); progress: a progress bar. Returns a
-    :class:`~workbench.experiments.grid.results.StudyResult` whose summary is the study.json
-    dict. Ctrl-C stops it at once: a :class:`~workbench.experiments.grid.runner.GridInterrupted`
-    (a KeyboardInterrupt) says how to resume. The folder is the study's own: a folder of another
-    run is refused unless ``overwrite`` (replaced whole); force: run sizes past what the
-    machine holds."""
-    from workbench.experiments.grid.study import find_study
-    from workbench.experiments.run import run_named_study
-
-    study = find_study(name)
-    out = _out(out, overwrite, ("study", study.name))
-    _flag(force, "force")
-    typed = _typed(study.options, options, values, f"study {study.name!r}")
-    return run_named_study(name, out=out, progress=_flag(progress, "progress"), typed=typed, overwrite=overwrite,
-                           force=force, **values)
-
-
-@interruptible
 def identify(model: str, log: "str | os.PathLike", options: IdentifyOptions | None = None, *, progress: bool = True,
              force: bool = False, **values: Any) -> IdentificationResult:
     """Identify ``model``'s parameters (an identifiable model: robot3, vdp) from the visited
@@ -260,73 +192,11 @@ def identify(model: str, log: "str | os.PathLike", options: IdentifyOptions | No
 
     if not isinstance(model, str) or not model.strip():
         raise ValueError(f"model: expected the name of an identifiable model, got {model!r}")
-    path = _path(log, "log")
-    typed = _typed(IdentifyOptions, options, values, "identify")
+    path = path_argument(log, "log")
+    typed = typed_options(IdentifyOptions, options, values, "identify")
     opts = typed if typed is not None else IdentifyOptions.create(values)
-    check_resources(estimate_options(opts, f"identify {model}"), _flag(force, "force"))
-    return identify_from_log(model, path, progress=_flag(progress, "progress"), **opts.to_dict())
-
-
-def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: str | None = None,
-              workers: int | None = None, serial: bool = False, progress: bool = True,
-              retry_failed: bool = False, executor: str | None = None, report: bool = True,
-              problem_files: "Sequence[str | os.PathLike]" = (), overwrite: bool = False, force: bool = False) -> Result:
-    """Run (or resume) a sweep: ``spec`` is a path to a sweep file (TOML), its text, a mapping
-    or a loaded spec (:func:`plan_sweep` ``.spec``). Every finished run is stored at once under
-    OUT/runs, so a second call recomputes nothing that finished. out: its folder (None: the
-    file's ``[sweep] out``, else results/sweep-NAME); scheduler: address of a Dask scheduler
-    (more than one machine); workers: local worker processes (1: in this process);
-    serial: in this process; executor: "serial" | "processes" | "dask" (None: dask on a
-    scheduler, else processes; dask without a scheduler starts a LocalCluster); progress: a
-    progress bar; retry_failed: rerun the runs stored with status "error"; report: render the
-    sweep's report once every run finished; problem_files: problem files (paths) the sweep may
-    name — a sweep file names registered problems only, a file only when it is given here (by
-    its path or its problem's name); overwrite: replace a folder of another run (a folder of the
-    same sweep is resumed); force: run sizes past what the machine holds. Ctrl-C returns at once
-    with ``interrupted`` set. Returns a :class:`~workbench.experiments.grid.results.SweepResult`
-    (folder, runs done, computed, errors); :func:`load_sweep` reads the results as one table."""
-    from workbench.experiments.grid.sweep import run_sweep as run_grid
-
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers: must be a positive integer, got {workers!r}")
-    for value, what in ((serial, "serial"), (progress, "progress"), (retry_failed, "retry_failed"),
-                        (report, "report"), (force, "force")):
-        _flag(value, what)
-    _flag(overwrite, "overwrite")
-    out = None if out is None else _path(out, "out").absolute()  # checked against the sweep's own name when claimed
-    return run_grid(spec, out=out, scheduler=scheduler, workers=workers, serial=serial, progress=progress,
-                    retry_failed=retry_failed, executor=executor, report=report,
-                    problem_files=_problem_files(problem_files), overwrite=overwrite, force=force)
-
-
-def _problem_files(files: Any) -> tuple[str, ...]:
-    if isinstance(files, (str, os.PathLike)):
-        files = [files]
-    if not isinstance(files, (list, tuple)):
-        raise ValueError(f"problem_files: expected a list of paths to problem files, got {files!r}")
-    return tuple(str(_path(f, "problem_files")) for f in files)
-
-
-def plan_sweep(spec: Any, out: "str | os.PathLike | None" = None, *,
-               problem_files: "Sequence[str | os.PathLike]" = ()) -> Any:
-    """A sweep before it runs (``workbench sweep --dry-run``): ``spec`` as for :func:`run_sweep`
-    (parsed and checked here, nothing runs); out: its folder (None: the file's ``[sweep] out``,
-    else results/sweep-NAME); problem_files: as for :func:`run_sweep`. Returns a
-    :class:`~workbench.experiments.grid.sweep.SweepPlan`: ``.spec`` (name, kind, runs),
-    ``.folder``, and ``.runs()`` → (id, run, already stored: a readable run record) per run."""
-    from workbench.experiments.grid.sweep import plan_sweep as plan
-
-    if out is not None:
-        _path(out, "out")
-    return plan(spec, out, problem_files=_problem_files(problem_files))
-
-
-def load_sweep(folder: "str | os.PathLike", level: str = "run") -> Any:
-    """The finished runs of a sweep folder as one pandas DataFrame: one row per run (``level="run"``,
-    the cost gaps recomputed across the methods of each grid point) or per step (``"step"``)."""
-    from workbench.report.readers import load_sweep as load
-
-    return load(_path(folder, "folder"), level)  # checks that it is a sweep folder and the level
+    check_resources(estimate_options(opts, f"identify {model}"), flag(force, "force"))
+    return identify_from_log(model, path, progress=flag(progress, "progress"), **opts.to_dict())
 
 
 def render_report(folder: "str | os.PathLike") -> Path:
@@ -334,7 +204,7 @@ def render_report(folder: "str | os.PathLike") -> Path:
     compare, simulate, study, sweep or reproduce — from its files alone, never recomputing a run.
     Returns the Markdown path."""
     from workbench.report.renderers import render
-    return render(_path(folder, "folder"))
+    return render(path_argument(folder, "folder"))
 
 
 @interruptible
@@ -348,9 +218,9 @@ def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *,
     replace a folder ``out`` that holds files (else refused)."""
     from workbench.experiments.thesis.reproduce import reproduce as run_claims
 
-    out = _out(out, overwrite)
-    with claim_folder(out, overwrite=overwrite) if out is not None else _nothing():
-        result = run_claims(size, only, progress=_flag(progress, "progress"))
+    out = results_folder(out, overwrite)
+    with claim_folder(out, overwrite=overwrite) if out is not None else no_folder():
+        result = run_claims(size, only, progress=flag(progress, "progress"))
         if out is not None:
             result.save(out, overwrite=overwrite)
     return result
@@ -399,7 +269,7 @@ def write_json(path: "str | os.PathLike", data: Any) -> Path:
     existing, writable folder. Returns the path."""
     from workbench.core.io import atomic_write_json
 
-    target = _path(path, "path")
+    target = path_argument(path, "path")
     if target.is_dir():
         raise ValueError(f"path: {str(target)!r} is a folder; give a file name such as out.json")
     parent = target.absolute().parent
@@ -436,7 +306,7 @@ def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "
 
     if out is None:
         raise ValueError("out: expected a folder path, got None")
-    out = _out(out, overwrite)
+    out = results_folder(out, overwrite)
     definition = load_problem(problem)
     if not isinstance(method, str) or not method.strip():
         raise ValueError(f"method: expected a method name such as 'embedded/riccati-newton', got {method!r}")
@@ -454,65 +324,3 @@ def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "
         replace_contents(out)  # an export writes (and builds) in its folder: it starts empty
         return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
                              repeats=repeats)
-
-
-def list_collections() -> dict[str, Any]:
-    """name → :class:`~workbench.experiments.compare.collection.ProblemCollection` (its
-    ``entries``: problem, scenario, horizon, steps, source) for every problem collection the
-    built-in problems declare (``workbench benchmark COLLECTION``), sorted by name."""
-    from workbench.experiments.compare.benchmark import list_collections as collections
-    return collections()
-
-
-@interruptible
-def benchmark(collection: str = "standard", problems: "Sequence[str | os.PathLike] | str | os.PathLike" = (),
-              methods: "Sequence[str] | str | None" = None, size: str = "quick", *,
-              out: "str | os.PathLike | None" = None, jit: bool | None = None, workers: int | None = 1,
-              scheduler: str | None = None, executor: str | None = None, progress: bool = True,
-              report: bool = True, overwrite: bool = False) -> Any:
-    """Every applicable method on every problem of a collection (``workbench benchmark``), judged
-    as solver benchmarks are: performance profiles of solve time, iterations and build time
-    (over all problems and per kind), solved counts, shifted geometric means, and the speed ratio
-    of the best embedded method over constrained/fatrop and constrained/ipopt per problem with a
-    bootstrap 95 % interval — under the timing protocol the report states (same instances,
-    warm-ups excluded, methods interleaved round by round, load recorded, a noise estimate).
-
-    collection: a collection name (:func:`list_collections`; "none": only ``problems``);
-    problems: paths of problem files that join the run (each at its default scenario);
-    methods: names as for :func:`compare` (None: every non-peer formulation × solver pair, each
-    tried on every problem); size: "tiny" (the tests'), "quick" (≤ 10 min on 2 cores) or "full";
-    out: the folder (None: results/benchmark-COLLECTION-SIZE) — the benchmark's own: a rerun
-    resumes there, stored problems are not recomputed; a folder of another run is refused unless
-    ``overwrite`` (replaced whole); jit: JIT for every method (None: the size's, off for tiny);
-    workers: local worker processes (1: in this process, the default, so no two problems are
-    timed at once); scheduler: a Dask scheduler address; executor: "serial" | "processes" |
-    "dask"; progress: a progress bar; report: render report.md/report.html.
-    Returns a :class:`~workbench.experiments.compare.benchmark.BenchmarkResult` whose summary is
-    ``benchmark.json`` (rows, "profiles": {metric: {method: [[τ, ρ], …]}}, "solved_rule", …).
-    Ctrl-C stops it at once: a :class:`~workbench.experiments.grid.runner.GridInterrupted` says
-    how to resume.
-    """
-    from workbench.core.fastcall import compiler_available
-    from workbench.experiments.compare.benchmark import benchmark_folder, run_benchmark
-    from workbench.experiments.compare.collection import check_size
-
-    if not isinstance(collection, str) or not collection:
-        raise ValueError(f"collection: expected a collection name, got {collection!r}")
-    files = [problems] if isinstance(problems, (str, os.PathLike)) else list(problems or ())
-    for f in files:
-        if not isinstance(f, (str, os.PathLike)):
-            raise ValueError(f"problems: expected paths of problem files, got {f!r}")
-    check_size(size)
-    if jit is not None and not isinstance(jit, bool):
-        raise ValueError(f"jit: expected True, False or None, got {jit!r}")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers: must be a positive integer, got {workers!r}")
-    for value, what in ((progress, "progress"), (report, "report")):
-        _flag(value, what)
-    out = _out(benchmark_folder(collection, size, out), overwrite, ("benchmark", collection))
-    if jit is None:
-        from workbench.experiments.compare.collection import SIZES
-        jit = SIZES[size].jit
-    return run_benchmark(collection, [os.fspath(f) for f in files], _methods(methods), size, out=out,
-                         jit=bool(jit) and compiler_available(), workers=workers, scheduler=scheduler,
-                         executor=executor, progress=progress, report=report, overwrite=overwrite)
