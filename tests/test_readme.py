@@ -209,14 +209,31 @@ def _argv(command: str, tmp: Path) -> list[str]:
     return argv
 
 
+def _with(argv: list[str], extra: list[str]) -> list[str]:
+    """``argv`` with the options of ``extra``: an option already there gets the new value (the command
+    line refuses an option given twice), the others are appended."""
+    argv = list(argv)
+    i = 0
+    while i < len(extra):
+        option = extra[i]
+        has_value = i + 1 < len(extra) and not extra[i + 1].startswith("--")
+        value = [extra[i + 1]] if has_value else []
+        if option in argv and has_value:
+            argv[argv.index(option) + 1] = value[0]
+        elif option not in argv:
+            argv += [option, *value]
+        i += 2 if has_value else 1
+    return argv
+
+
 @pytest.mark.parametrize("command", [c for c in CASES if CASES[c][1] is not None], ids=lambda c: c[10:60])
 def test_readme_command_does_what_the_readme_says(command, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
     extra, check = CASES[command]
     folder = tmp_path / "run"
-    argv = _argv(command, tmp_path) + extra
+    argv = _with(_argv(command, tmp_path), extra)  # the test's sizes replace the README's (an option is given once)
     if argv[0] not in ("list",):
-        argv += ["--out", str(folder)]
+        argv = _with(argv, ["--out", str(folder)])
     if argv[0] in ("simulate", "reproduce", "compare") and "--quiet" not in argv:
         argv.append("--quiet")
     if argv[0] == "simulate" and check is _check_summary and "--no-figures" not in argv:

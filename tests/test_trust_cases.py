@@ -7,7 +7,6 @@ reading, one folder one run) are tests/test_trust_files.py."""
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import casadi as ca
@@ -19,7 +18,6 @@ from workbench.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 NAN, INF = float("nan"), float("inf")
-ROOT_USER = hasattr(os, "geteuid") and os.geteuid() == 0  # root writes into read-only folders
 
 
 def pendulum(inverse=None, **kw) -> wb.Model:
@@ -271,8 +269,7 @@ def test_outputs_are_checked_and_resolved_before_a_problem_file_is_loaded(capsys
     assert not marker.exists(), "the problem file ran before the output place was checked"
 
 
-@pytest.mark.skipif(ROOT_USER, reason="root writes into read-only folders")
-def test_a_read_only_working_directory_is_refused_before_the_run(capsys, monkeypatch, tmp_path):
+def test_a_read_only_working_directory_is_refused_before_the_run(capsys, monkeypatch, tmp_path, user_permissions):
     ro = tmp_path / "ro"
     ro.mkdir()
     ro.chmod(0o555)

@@ -19,7 +19,6 @@ import pytest
 import workbench as wb
 from workbench.cli.main import main
 
-ROOT_USER = hasattr(os, "geteuid") and os.geteuid() == 0  # root writes into read-only folders
 EVIL = "from pathlib import Path\nPath({marker!r}).write_text('ran')\n"
 
 
@@ -100,8 +99,7 @@ def test_a_folder_of_the_wrong_shape_is_one_error_naming_file_and_field(case, sp
     _one_error_line(2, capsys.readouterr().err, "report")
 
 
-@pytest.mark.skipif(ROOT_USER, reason="root writes into read-only folders")
-def test_report_on_a_read_only_folder_says_so(saved, tmp_path):
+def test_report_on_a_read_only_folder_says_so(saved, tmp_path, user_permissions):
     folder = _copy(saved, tmp_path)
     folder.chmod(0o555)
     try:

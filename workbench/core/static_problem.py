@@ -65,10 +65,13 @@ class StaticProblem:
             raise ValueError("objective: the cost does not depend on the decision variables")
         g = call_user("constraints", constraints, x, theta,
                       returns=Returns("column", meaning="equality", what="equality constraints g(x) = 0"))
-        free = [i for i in range(g.numel()) if not ca.depends_on(g[i], x)]
+        # a constant row (neither x nor θ in it) holds always or never; one in θ alone is a row of a
+        # generic build whose Jacobian row vanishes (a planar chain's out-of-plane rows) and holds at θ = 0
+        free = [i for i in range(g.numel()) if not ca.depends_on(g[i], ca.vertcat(x, theta))]
         if free:
-            raise ValueError(f"constraints: entry {free[0]} ({g[free[0]]}) does not depend on the variables; a constant "
-                             "constraint g = 0 either always holds or never does — leave it out")
+            raise ValueError(f"constraints: entry {free[0]} ({g[free[0]]}) is a constant, it depends on neither the "
+                             "variables nor the parameters; a constant constraint g = 0 either always holds or never "
+                             "does — leave it out")
         self._x, self._theta, self._f, self._g = x, theta, f, g
 
     def _callable(self, what: str, spec):

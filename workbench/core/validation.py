@@ -195,7 +195,7 @@ def _checked(name: str, out: Any, spec: Returns, fn: Callable) -> Any:
             raise ValueError(f"{name}: returned {arr.size} values{_defined(fn)}, expected {spec.size}"
                              + (f" ({spec.what})" if spec.what else ""))
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name}: returned non-finite values {arr}{_defined(fn)}")
+            raise ValueError(f"{name}: returned non-finite values {arr}{_defined(fn)}; values must be finite")
         return arr
     expr = _as_expression(name, out, spec, fn)
     if spec.kind == "scalar" and expr.numel() != 1:
