@@ -134,6 +134,8 @@ def _options(experiment: str, extra: dict, solver: str, steps: int | None, solve
         opts["steps"] = steps
     if solver_options is not None and "solver_options" in fields:
         opts["solver_options"] = json.loads(solver_options)
+    if "loop" in fields:  # the row says which stepper ran: never the experiment's "auto" default
+        opts.setdefault("loop", "python")
     return exp, exp.options.create(opts)
 
 

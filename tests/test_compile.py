@@ -110,7 +110,8 @@ def test_newton_compiled_reaches_the_gradient_newton_optimum(furuta_penalized, t
         np.testing.assert_allclose(a.w, r.w, rtol=1e-7, atol=1e-12)
         assert b.cost == pytest.approx(a.cost, rel=1e-12) and b.iterations == a.iterations
         assert a.extra["compile"]["mode"] in ("compiled", "cached", "memory")
-        assert a.iterations >= 1 and a.extra["criterion"] in ("gtol", "xtol")
+        # a warm start within xtol of the optimum ends before its (tiny) step: 0 steps taken
+        assert a.extra["criterion"] in ("gtol", "xtol") and (a.iterations >= 1 or a.extra["criterion"] == "xtol")
         assert a.extra["criterion"] == "xtol" or a.extra["gradient_norm"] <= 1e-9
         U = a.u
 

@@ -63,7 +63,7 @@ __all__ = ["NewtonCompiled", "whole_solve_function"]
 def check_newton_options(o: dict, positive: tuple[str, ...]) -> None:
     """The option checks the compiled Newton solvers share: max_iter and backtracks positive
     integers, the ``positive`` keys finite and > 0, pd_tol finite and ≥ 0, the AL options."""
-    for key in ("max_iter", "backtracks"):
+    for key in ("max_iter", "backtracks", "rti_steps"):
         if isinstance(o[key], bool) or int(o[key]) != o[key] or o[key] < 1:
             raise ValueError(f"{key}: must be a positive integer, got {o[key]!r}")
     for key in positive:
@@ -72,6 +72,20 @@ def check_newton_options(o: dict, positive: tuple[str, ...]) -> None:
     if not (np.isfinite(o["pd_tol"]) and o["pd_tol"] >= 0):
         raise ValueError(f"pd_tol: must be a finite number >= 0, got {o['pd_tol']!r}")
     check_al_options(o)
+
+
+def newton_steps(o: dict) -> int:
+    """K of the whole solve: ``rti_steps`` in the real-time iteration, else ``max_iter``."""
+    return int(o["rti_steps"] if o["rti"] else o["max_iter"])
+
+
+def check_rti(o: dict, nlp: NLP) -> None:
+    """The real-time iteration is a fixed number of Newton steps; an NLP with rows h needs the
+    augmented-Lagrangian outer loop, which is not: ValueError before anything is built."""
+    if o["rti"] and nlp.n_h:
+        raise ValueError("rti: the real-time iteration (a fixed number of Newton steps) does not cover path "
+                         "constraints or state bounds, whose augmented-Lagrangian outer loop runs until feasible; "
+                         "use rti=False")
 
 
 @SOLVERS.register("newton-compiled")
@@ -85,15 +99,18 @@ class NewtonCompiled(Solver):
     exact, for one Hessian per solve; measured on SCARA set 1 it needed 4 steps instead of 2 and
     was ≈3× slower, so it is off by default),
     cauchy_radius; jit (True: compile to C with ``flags`` and cache on disk; False: the same
-    Function in CasADi's virtual machine). Compile time is kept in ``extra["compile"]`` of each
-    result and never counted in a solve; ``solver_time`` is the compiled call alone,
+    Function in CasADi's virtual machine); rti (the real-time iteration: exactly ``rti_steps``
+    Newton steps per call, default 1, from the warm start — the shifted previous solution in
+    a receding horizon, as acados' SQP-RTI; the status of a call no convergence test ended is
+    "rti", stopped by design, not success, with its stationarity and violation reported).
+    Compile time is kept in ``extra["compile"]`` of each result and never counted in a solve; ``solver_time`` is the compiled call alone,
     ``wall_time`` the whole run up to result assembly. The violation and trajectories of the
     result come out of the same compiled call (no second Function call as in ``finish``).
     """
 
     options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,
                "pd_tol": 0.0, "cauchy_radius": 1.0, "hessian": "every-step", "jit": True, "flags": FAST_FLAGS,
-               **AL_OPTIONS}
+               "rti": False, "rti_steps": 1, **AL_OPTIONS}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -110,26 +127,28 @@ class NewtonCompiled(Solver):
         return f"newton-compiled:{sorted((k, str(v)) for k, v in self.opts.items())}"
 
     @classmethod
-    def whole_solve(cls, nlp: NLP, options: dict, with_trajectories: bool = True) -> ca.Function:
+    def whole_solve(cls, nlp: NLP, options: dict, with_trajectories: bool = True,
+                    with_stationarity: bool = True) -> ca.Function:
         """The whole solve with ``options`` (defaults filled in), uncompiled — the hook through
         which :mod:`workbench.loop.compiled` puts a solver's whole solve into its cycle."""
         o = {**cls.options, **options}
-        return whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"], int(o["backtracks"]),
+        return whole_solve_function(nlp, newton_steps(o), o["gtol"], o["xtol"], o["armijo"], int(o["backtracks"]),
                                     o["pd_tol"], o["cauchy_radius"], o["ftol"], with_trajectories=with_trajectories,
-                                    hessian=o["hessian"])
+                                    hessian=o["hessian"], with_stationarity=with_stationarity)
 
     def prepare(self, nlp: NLP) -> None:
+        check_rti(self.opts, nlp)
         bounded = needs_bounded_path(nlp)
 
         def build():
             o = self.opts
             t0 = time.perf_counter()
             if bounded:  # box by projection; h by the AL outer loop around this Function (p → [p; λ; ρ])
-                fn = bounded_whole_solve_function(augmented_nlp(nlp), int(o["max_iter"]), o["gtol"], o["xtol"],
+                fn = bounded_whole_solve_function(augmented_nlp(nlp), newton_steps(o), o["gtol"], o["xtol"],
                                                   o["armijo"], int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"],
                                                   o["ftol"], o["eps_active"])
             else:
-                fn = whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"],
+                fn = whole_solve_function(nlp, newton_steps(o), o["gtol"], o["xtol"], o["armijo"],
                                           int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"],
                                           hessian=o["hessian"])
             build_time = time.perf_counter() - t0
@@ -164,9 +183,13 @@ class NewtonCompiled(Solver):
                      "al_measure": al["measure"]}
         else:
             w, ok, its, status = inner(w0, p)
-            extra = {}
+            extra = {"stationarity": float(fn.outputs[1][4]), "rti": bool(self.opts["rti"])}
+            if self.opts["rti"] and status == "max_iter":
+                status = "rti"
         msg = {"converged": "converged (projected gradient / augmented Lagrangian tests)",
                "max_iter": f"not converged within {self.opts['max_iter']} Newton steps",
+               "rti": (f"real-time iteration: stopped by design after {newton_steps(self.opts)} Newton step(s); "
+                       f"projected-gradient stationarity {extra.get('stationarity', float('nan')):.3g}"),
                "max_outer": f"augmented Lagrangian not converged within {self.opts['al_max_outer']} outer iterations",
                "stalled": "stalled: no decrease along the projected Newton or Cauchy direction",
                "non_finite": "non-finite cost or controls"}.get(status, status)
@@ -198,16 +221,22 @@ class NewtonCompiled(Solver):
             status, msg = "converged", "converged"
         else:
             status = _STATUS.get(code, "max_iter")
-            msg = (f"not converged within {self.opts['max_iter']} Newton steps (‖∇J‖∞ = {gn:.3g})" if status == "max_iter"
-                   else f"stalled: no decrease along the Newton or Cauchy direction (‖∇J‖∞ = {gn:.3g})")
+            if status == "max_iter" and self.opts["rti"]:
+                status, msg = "rti", (f"real-time iteration: stopped by design after {newton_steps(self.opts)} Newton "
+                                      f"step(s); stationarity ‖∇J‖∞ = {gn:.3g}, violation {viol:.3g}")
+            elif status == "max_iter":
+                msg = f"not converged within {self.opts['max_iter']} Newton steps (‖∇J‖∞ = {gn:.3g})"
+            else:
+                msg = f"stalled: no decrease along the Newton or Cauchy direction (‖∇J‖∞ = {gn:.3g})"
         # The result is assembled from the same call's outputs (violation and trajectories were
         # evaluated in C by nlp.defects / nlp.decode at w*), the same quantities solvers.base.finish
         # computes with a second Function call.
         res = SolveResult(success=converged and finite and viol <= nlp.feasibility_tol, status=status, message=msg, cost=J,
                           max_violation=viol, iterations=it, wall_time=wall, w=w,
                           formulation=self._label, solver=self.name, solver_time=solver_time,
-                          extra={"gradient_norm": gn, "criterion": _CRITERION.get(code, "gtol" if converged else "none"),
-                                 "compile": self.compile_info})
+                          extra={"gradient_norm": gn, "stationarity": gn,
+                                 "criterion": _CRITERION.get(code, "gtol" if converged else "none"),
+                                 "compile": self.compile_info, "rti": bool(self.opts["rti"])})
         if nlp.is_horizon:
             res.q, res.qd, res.u = out[2].copy(), out[3].copy(), out[4].copy()
         else:

@@ -53,9 +53,9 @@ def _cholesky_directions(n: int, pd_tol: float, cauchy_radius: float,
 
 
 def _skip_like(fn: ca.Function) -> ca.Function:
-    """The branch of a line search that does not run: (w, d, J0, slope, p) -> (w, J0, 0)."""
+    """The branch of a line search that does not run: (w, d, J0, slope, p, *E0) -> (w, J0, 0, *E0)."""
     args = [ca.MX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
-    return ca.Function(fn.name() + "_skip", args, [args[0], args[2], ca.MX(0)])
+    return ca.Function(fn.name() + "_skip", args, [args[0], args[2], ca.MX(0), *args[5:]])
 
 
 def _line_search(f_J: ca.Function, n: int, n_p: int, armijo: float, backtracks: int) -> ca.Function:
@@ -98,14 +98,16 @@ def _nested_steps(step: ca.Function, n: int, K: int) -> ca.Function:
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
                          cauchy_radius: float = 1.0, ftol: float = 1e-14, name: str = "newton_solve",
-                         with_trajectories: bool = True, hessian: str = "every-step") -> ca.Function:
+                         with_trajectories: bool = True, hessian: str = "every-step",
+                         with_stationarity: bool = True) -> ca.Function:
     """The K-step safeguarded Newton solve of an unconstrained NLP as one MX Function
     ``(w0, p) -> (w, info[, q, qd, u])`` with info = [J, converged, steps, code, ‖∇J‖∞,
     max_violation, finite] (code 0 max_iter, 1 gtol, 2 xtol, 3 stalled, 4 Newton decrement): the
     scalars in one vector, so reading them costs one conversion. With ``with_trajectories`` the
     trajectories (``nlp.decode`` at w*) come out of the same call; the violation is that of
     ``nlp.defects`` (0 for the embedded formulation) — what ``solvers.base.finish`` would compute
-    with a second Function call."""
+    with a second Function call. ``with_stationarity`` False: ‖∇J‖∞ at a result the last step
+    did not test is not evaluated (NaN; one gradient less — the compiled cycle does not log it)."""
     ok, why = _unconstrained_only(nlp)
     if not ok:
         raise ValueError(f"nlp: newton-compiled {why}")
@@ -154,25 +156,29 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     else:
         H = f_H(conv, w, pm)
     dN, pd, dC = directions(conv, g, ca.MX(sp_H, H), w)
+    # A Newton step below xtol·(1 + ‖w‖) ends the solve at w, before the search (w, J and
+    # ‖∇J‖∞ are known there). The Newton decrement λ² = gᵀH⁻¹g — the decrease the quadratic
+    # model still promises — is tested too, but its step is taken: it is the quadratic
+    # convergence step (the decrement certifies J to ftol, w only to ≈ √ftol before it).
+    small = ca.logic_and(pd, ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
+    flat = ca.logic_and(pd, -ca.dot(g, dN) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
+    stop = ca.logic_or(conv, small)
     # Newton trials (skipped when not positive definite), then Cauchy / gradient trials where
     # Newton gave no decrease; the branch index is 0 where the search runs.
-    wN, JN, newton_ok = search(ca.fmax(1 - pd, conv), w, dN, J0, ca.dot(g, dN), pm)
-    wC, JC, cauchy_ok = search(ca.fmax(newton_ok, conv), w, dC, J0, ca.dot(g, dC), pm)
-    accepted = ca.fmax(newton_ok, cauchy_ok)
+    wN, JN, newton_ok = search(ca.fmax(1 - pd, stop), w, dN, J0, ca.dot(g, dN), pm)
+    wC, JC, cauchy_ok = search(ca.fmax(newton_ok, stop), w, dC, J0, ca.dot(g, dC), pm)
+    accepted = ca.logic_and(1 - stop, ca.fmax(newton_ok, cauchy_ok))
     st = ca.vertcat(ca.if_else(newton_ok, wN, wC), ca.if_else(newton_ok, JN, JC))
-    small = ca.logic_and(ca.logic_and(pd, newton_ok), ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
-    # Newton decrement λ² = gᵀH⁻¹g: the decrease the quadratic model still promises.
-    flat = ca.logic_and(pd, -ca.dot(g, dN) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
-    stalled = ca.logic_and(1 - conv, 1 - accepted)
+    stalled = ca.logic_and(1 - stop, 1 - accepted)
     code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
-    w_next = ca.if_else(conv, w, st[:n])
-    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code,
-                        ca.if_else(conv, J0, st[n]), ca.if_else(conv, gn0, ca.if_else(accepted, np.nan, gn0)))
+    w_next = ca.if_else(accepted, st[:n], w)
+    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + accepted, code,
+                        ca.if_else(accepted, st[n], J0), ca.if_else(accepted, np.nan, gn0))
     if reuse:
         z_next = ca.vertcat(z_next, ca.fmax(have, 1 - conv), H)
     step_eval = ca.Function("newton_step", [z, pm], [z_next])
 
-    # J and ‖∇J‖∞ at the result: already known when the last step found ‖∇J‖∞ ≤ gtol.
+    # J and ‖∇J‖∞ at the result: known (not NaN) where the last step did not move w.
     wf, Jf, gf = ca.SX.sym("w", n), ca.SX.sym("J"), ca.SX.sym("gn")
     pf = ca.SX.sym("p", n_p)
     Jv, gv = f_Jg(wf, pf)
@@ -184,7 +190,10 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     zk = _nested_steps(step_eval, n, int(max_iter))(zk, p_in)
     w_out = zk[:n]
     code_out = zk[n + 2]
-    J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
+    if with_stationarity:
+        J_out, gnorm = final(zk[n + 4] < np.inf, w_out, p_in, zk[n + 3], zk[n + 4])
+    else:  # J(w) is carried by every step; only ‖∇J‖∞ would need the gradient again
+        J_out, gnorm = zk[n + 3], zk[n + 4]
     converged = ca.logic_or(ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), code_out == 4), gnorm <= gtol)
     d = nlp.defects(w_out, p_in)
     violation = ca.mmax(ca.fabs(d)) if d.numel() else ca.MX(0)
@@ -203,24 +212,30 @@ def _projected_line_search(f_J: ca.Function, n: int, n_p: int, armijo: float, ba
     J(w(t)) ≤ J0 + armijo·gᵀ(w(t) − w) (P the identity: :func:`_line_search`'s test), as nested
     branches like :func:`_line_search`: (w, d, J0, g, p) -> (w(t), J(w(t)), 1) for the first
     accepted t, or (w, J0, 0). ``project`` maps an MX point onto the feasible box (the box
-    here, the per-stage control box in riccati-newton)."""
+    here, the per-stage control box in riccati-newton). Where ``f_J`` has further outputs
+    (riccati-newton's roll-out X), they pass through: the search takes their values at w last,
+    (w, d, J0, g, p, *E0), and returns them at the accepted point, (w(t), J, 1, *E(t)), or E0."""
     w, d, J0, g, p = (ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p))
+    E0 = [ca.MX.sym(f"e{j}", f_J.sparsity_out(j)) for j in range(1, f_J.n_out())]
+    ins, names = [w, d, J0, g, p, *E0], ["w", "d", "J0", "g", "p", *(f"e{j}" for j in range(len(E0)))]
     chain = None
     for i in reversed(range(backtracks)):
         t = 0.5 ** i
         wt = project(w + t * d)
-        Jt = f_J(wt, p)
+        Jt, *Et = f_J.call([wt, p])
         accept = ca.logic_and(Jt <= J0 + armijo * ca.dot(g, wt - w), Jt == Jt)
         if chain is None:
-            outs = [ca.if_else(accept, wt, w), ca.if_else(accept, Jt, J0), accept]
+            outs = [ca.if_else(accept, wt, w), ca.if_else(accept, Jt, J0), accept,
+                    *(ca.if_else(accept, et, e0) for et, e0 in zip(Et, E0))]
         else:
             wa, Ja = ca.MX.sym("wt", n), ca.MX.sym("Jt")
-            args = [w, d, J0, g, p, wa, Ja]
-            later = ca.Function(f"pbacktrack_{i + 1}", args, chain(w, d, J0, g, p))
-            took = ca.Function(f"paccepted_{i}", args, [wa, Ja, ca.MX(1)])
-            outs = ca.Function.conditional(f"ptrial_{i}_if", [later], took)(accept, w, d, J0, g, p, wt, Jt)
-        chain = ca.Function(f"pline_search_{i}", [w, d, J0, g, p], list(outs), ["w", "d", "J0", "g", "p"],
-                            ["w_out", "J_out", "accepted"])
+            Ea = [ca.MX.sym(f"et{j}", e.sparsity()) for j, e in enumerate(E0)]
+            args = [*ins, wa, Ja, *Ea]
+            later = ca.Function(f"pbacktrack_{i + 1}", args, chain.call(ins))
+            took = ca.Function(f"paccepted_{i}", args, [wa, Ja, ca.MX(1), *Ea])
+            outs = ca.Function.conditional(f"ptrial_{i}_if", [later], took).call([accept, *ins, wt, Jt, *Et])
+        chain = ca.Function(f"pline_search_{i}", ins, list(outs), names,
+                            ["w_out", "J_out", "accepted", *(f"e{j}_out" for j in range(len(E0)))])
     return chain
 
 
@@ -284,19 +299,19 @@ def bounded_whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-
     dN0, pd, dC0 = directions(conv, gt, Ht, w)
     d_act = -act * pg
     dN, dC = dN0 + d_act, dC0 + d_act
-    wN, JN, newton_ok = search(ca.fmax(1 - pd, conv), w, dN, J0, g, pm)
-    wC, JC, cauchy_ok = search(ca.fmax(newton_ok, conv), w, dC, J0, g, pm)
-    accepted = ca.fmax(newton_ok, cauchy_ok)
-    st = ca.vertcat(ca.if_else(newton_ok, wN, wC), ca.if_else(newton_ok, JN, JC))
     act_still = ca.mmax(ca.fabs(d_act)) <= gtol  # the active part is stationary
-    small = ca.logic_and(ca.logic_and(ca.logic_and(pd, newton_ok), act_still),
-                         ca.norm_2(dN0) <= xtol * (1 + ca.norm_2(w)))
+    small = ca.logic_and(ca.logic_and(pd, act_still), ca.norm_2(dN0) <= xtol * (1 + ca.norm_2(w)))
     flat = ca.logic_and(ca.logic_and(pd, act_still), -ca.dot(gt, dN0) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
-    stalled = ca.logic_and(1 - conv, 1 - accepted)
+    stop = ca.logic_or(conv, small)  # the step test before the search, as the unbounded solve
+    wN, JN, newton_ok = search(ca.fmax(1 - pd, stop), w, dN, J0, g, pm)
+    wC, JC, cauchy_ok = search(ca.fmax(newton_ok, stop), w, dC, J0, g, pm)
+    accepted = ca.logic_and(1 - stop, ca.fmax(newton_ok, cauchy_ok))
+    st = ca.vertcat(ca.if_else(newton_ok, wN, wC), ca.if_else(newton_ok, JN, JC))
+    stalled = ca.logic_and(1 - stop, 1 - accepted)
     code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
-    w_next = ca.if_else(conv, w, st[:n])
-    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + (1 - conv) * accepted, code,
-                        ca.if_else(conv, J0, st[n]), ca.if_else(conv, pgn, ca.if_else(accepted, np.nan, pgn)))
+    w_next = ca.if_else(accepted, st[:n], w)
+    z_next = ca.vertcat(w_next, code > 0, z[n + 1] + accepted, code,
+                        ca.if_else(accepted, st[n], J0), ca.if_else(accepted, np.nan, pgn))
     step_eval = ca.Function("pnewton_step", [z, pm], [z_next])
 
     wf, Jf, gf = ca.SX.sym("w", n), ca.SX.sym("J"), ca.SX.sym("gn")
@@ -311,7 +326,7 @@ def bounded_whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-
     zk = _nested_steps(step_eval, n, int(max_iter))(zk, p_in)
     w_out = zk[:n]
     code_out = zk[n + 2]
-    J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
+    J_out, gnorm = final(zk[n + 4] < np.inf, w_out, p_in, zk[n + 3], zk[n + 4])
     converged = ca.logic_or(ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), code_out == 4), gnorm <= gtol)
     finite = ca.fabs(J_out) + ca.sum1(ca.fabs(w_out)) < np.inf
     info = ca.vertcat(J_out, converged, zk[n + 1], code_out, gnorm, 0, finite)

@@ -53,13 +53,13 @@ import numpy as np
 from workbench.core.compile import compile_function
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP
-from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.problem import HorizonProblem
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
 from workbench.core.solvers.bounded import AL_OPTIONS
-from workbench.core.solvers.newton_compiled import NewtonCompiled, check_newton_options
-from workbench.core.solvers.newton_whole_solve import _nested_steps, _projected_line_search
-from workbench.core.stagewise import StageFunctions, stage_functions
+from workbench.core.solvers.newton_compiled import NewtonCompiled, check_newton_options, check_rti, newton_steps
+from workbench.core.solvers.newton_whole_solve import _nested_steps, _projected_line_search, _skip_like
+from workbench.core.solvers.riccati_stages import stage_pieces
+from workbench.core.stagewise import stage_functions
 
 __all__ = ["RiccatiNewton", "whole_solve_function"]
 
@@ -72,82 +72,24 @@ def _applies(nlp: NLP) -> tuple[bool, str]:
     return True, ""
 
 
-def _stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool):
-    """The per-stage SX Functions: roll-out, adjoint, Riccati, forward sweep, terminal derivatives.
-    Each stage function takes the stage data e = [λ_k; ρ] last (empty without rows h): with
-    ``al`` the stage cost is L + (‖max(0, λ_k + ρh_k)‖² − ‖λ_k‖²)/2ρ, stage k's share of the
-    augmented Lagrangian of :func:`workbench.core.solvers.bounded.augmented_nlp`."""
-    nx, nu, nq, npm = st.nx, st.nu, st.nq, st.n_model_parameters
-    x, u, r, pm = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("r", nq), ca.SX.sym("pm", npm)
-    a, b = ca.SX.sym("a"), ca.SX.sym("b")
-    nh = st.n_path + st.n_state_bounds
-    e = ca.SX.sym("e", nh + 1 if al else 0)
-    Jc = ca.SX.sym("J")
-    F = st.dynamics(x, u, pm)
-    L = st.stage_cost(x, u, r, pm, a, b)
-    if al:
-        lam_k, rho = e[:nh], e[nh]
-        L = L + (ca.sumsqr(ca.fmax(0, lam_k + rho * st.inequalities(x, u, pm))) - ca.sumsqr(lam_k)) / (2 * rho)
-    roll = ca.Function("stage_roll", [ca.vertcat(x, Jc), u, r, pm, a, b, e], [ca.vertcat(F, Jc + L), x])
-
-    A, B = ca.jacobian(F, x), ca.jacobian(F, u)
-    lx, lu = ca.gradient(L, x), ca.gradient(L, u)
-    lam = ca.SX.sym("lam", nx)
-    adjoint = ca.Function("stage_adjoint", [lam, x, u, r, pm, a, b, e], [lx + A.T @ lam, lu + B.T @ lam])
-
-    s, Sv = ca.SX.sym("s", nx), ca.SX.sym("S", nx * nx)
-    S = ca.reshape(Sv, nx, nx)
-    mask = ca.SX.sym("mask", nu)
-    z = ca.vertcat(x, u)
-    Hz = ca.hessian(L + ca.dot(lam, F), z)[0]
-    Qx, Qu = lx + A.T @ s, lu + B.T @ s
-    Qxx = Hz[:nx, :nx] + A.T @ S @ A
-    Quu = Hz[nx:, nx:] + B.T @ S @ B
-    Qux = Hz[nx:, :nx] + B.T @ S @ A
-    if masked:  # fixed (active) controls: δu_j = 0 — identity rows/columns, no gradient
-        Quu = (mask @ mask.T) * Quu + ca.diag(1 - mask)
-        Qu = mask * Qu
-        Qux = ca.diag(mask) @ Qux
-    scale = ca.SX(0)
-    for i in range(nu):
-        scale = ca.fmax(scale, ca.fabs(Quu[i, i]))
-    order, Lc, pd = sparse_cholesky(Quu, pd_tol * scale)
-    k = cholesky_solve(order, Lc, -Qu)
-    K = ca.horzcat(*[cholesky_solve(order, Lc, -Qux[:, j]) for j in range(nx)])
-    S_new = Qxx + K.T @ Qux
-    carry = ca.vertcat(lam, s, Sv)
-    riccati = ca.Function(
-        "stage_riccati", [carry, x, u, r, pm, a, b, mask, e],
-        [ca.vertcat(lx + A.T @ lam, Qx + K.T @ Qu, ca.vec((S_new + S_new.T) / 2)),
-         ca.vec(A), ca.vec(B), ca.vec(Hz), k, ca.vec(K), lu + B.T @ lam, pd])
-
-    dxN, dxC, quad = ca.SX.sym("dxN", nx), ca.SX.sym("dxC", nx), ca.SX.sym("quad")
-    Av, Bv, Hv = ca.SX.sym("A", nx * nx), ca.SX.sym("B", nx * nu), ca.SX.sym("Hz", (nx + nu) ** 2)
-    kv, Kv, gc = ca.SX.sym("k", nu), ca.SX.sym("K", nu * nx), ca.SX.sym("gc", nu)
-    Am, Bm, Hm, Km = (ca.reshape(Av, nx, nx), ca.reshape(Bv, nx, nu), ca.reshape(Hv, nx + nu, nx + nu),
-                      ca.reshape(Kv, nu, nx))
-    du = kv + Km @ dxN
-    zc = ca.vertcat(dxC, gc)
-    forward = ca.Function(
-        "stage_forward", [ca.vertcat(dxN, dxC, quad), Av, Bv, Hv, kv, Kv, gc],
-        [ca.vertcat(Am @ dxN + Bm @ du, Am @ dxC + Bm @ gc, quad + ca.dot(zc, Hm @ zc)), du])
-
-    R = ca.SX.sym("R", nq, st.order)
-    aM = ca.SX.sym("aM")
-    T = st.terminal_cost(x, R, pm, aM)
-    Tx = ca.gradient(T, x)
-    terminal = ca.Function("terminal", [x, R, pm, aM], [T, Tx, ca.vec(ca.hessian(T, x)[0])])
-    return roll, adjoint, riccati, forward, terminal
-
-
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
                          cauchy_radius: float = 1.0, ftol: float = 1e-14, eps_active: float = 1e-8,
-                         name: str = "riccati_newton_solve", with_trajectories: bool = True) -> ca.Function:
+                         name: str = "riccati_newton_solve", with_trajectories: bool = True,
+                         regularize: bool = True, with_stationarity: bool = True) -> ca.Function:
     """K = max_iter Riccati–Newton steps as one MX Function ``(w0, p) -> (w, info[, q, qd, u])``,
     info = [J, converged, steps, code, stationarity, max_violation, finite] exactly as
     :func:`workbench.core.solvers.newton_whole_solve.whole_solve_function` (code 0 max_iter, 1 gtol,
-    2 xtol, 3 stalled, 4 Newton decrement); so the compiled closed loop can run either."""
+    2 xtol, 3 stalled, 4 Newton decrement); so the compiled closed loop can run either.
+
+    One step: the adjoint sweep gives ∇J and λ at the roll-out X the previous step left (the
+    line search's accepted trial: no second roll-out), the test ‖∇J‖∞ ≤ gtol, then — only if not
+    converged — the Riccati sweep at that λ and the Newton forward sweep, the Armijo search
+    (each trial one roll-out, which returns X), and only where the Newton step is not taken the
+    curvature sweep of the Cauchy step. ``regularize``: the Levenberg–Marquardt shift of
+    :mod:`workbench.core.solvers.riccati_stages` where a stage's Q_uu is not positive definite.
+    ``with_stationarity`` False: the stationarity of a result the last step did not test is not
+    evaluated (NaN; one adjoint sweep less — the compiled cycle does not log it)."""
     ok, why = _applies(nlp)
     if not ok:
         raise ValueError(f"nlp: riccati-newton {why}")
@@ -165,12 +107,14 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
             raise ValueError(f"nlp: {nlp.n_h} rows h, but the stages give {M} × "
                              f"{st.n_path + st.n_state_bounds}: not the embedded formulation's h")
         n_p = n_p + nlp.n_h + 1
-    roll, adjoint, riccati, forward, terminal = _stage_pieces(st, bounded, pd_tol, al)
-    roll_M, fwd_M = roll.mapaccum("roll_out", M), forward.mapaccum("forward_sweep", M)
-    adj_M, ric_M = adjoint.mapaccum("adjoint_sweep", M), riccati.mapaccum("riccati_sweep", M)
+    sp = stage_pieces(st, bounded, pd_tol, al, bool(regularize))
+    roll_M, adj_M = sp.roll.mapaccum("roll_out", M), sp.adjoint.mapaccum("adjoint_sweep", M)
+    ric_M, fwd_M = sp.riccati.mapaccum("riccati_sweep", M), sp.newton_forward.mapaccum("forward_sweep", M)
+    curv_M = sp.curvature.mapaccum("curvature_sweep", M)
     rev = list(range(M - 1, -1, -1))
     a_row, b_row = ca.DM(st.a).T, ca.DM(st.b).T
     a_rev, b_rev = ca.DM(st.a[rev]).T, ca.DM(st.b[rev]).T
+    nX = nx * (M + 1)
 
     def unpack(w, p):
         """U, x(1), q^N window, p_model, the stage data E = [λ_k; ρ] (columns k; 0 rows without h)."""
@@ -187,60 +131,62 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
             E = ca.MX(0, M)
         return U, x1, QR, pm, E
 
-    def rollout(w, p):
-        """(J, X = [x_0 .. x_M], U, QR, pm, PM, E) by one forward sweep."""
-        U, x1, QR, pm, E = unpack(w, p)
-        PM = ca.repmat(pm, 1, M)
-        carry, Xb = roll_M(ca.vertcat(x1, 0), U, QR[:, :M], PM, a_row, b_row, E)
-        xM = carry[:nx, M - 1]
-        T = terminal(xM, QR[:, M:M + order], pm, st.a_terminal)[0]
-        return carry[nx, M - 1] + T, ca.horzcat(Xb, xM), U, QR, pm, PM, E
-
     def project(w):
         return ca.fmin(ca.fmax(w, lb), ub) if bounded else w
 
-    # (w, p) -> J;  (w, p) -> (J, ∇J, X) by the adjoint sweep
-    w_s, p_s = ca.MX.sym("w", n), ca.MX.sym("p", n_p)
-    J_s, X_s, U_s, QR_s, pm_s, PM_s, E_s = rollout(w_s, p_s)
-    f_J = ca.Function("cost", [w_s, p_s], [J_s])
-    _, Tx, _ = terminal(X_s[:, M], QR_s[:, M:M + order], pm_s, st.a_terminal)
-    _, G_rev = adj_M(Tx, X_s[:, rev], U_s[:, rev], QR_s[:, rev], PM_s, a_rev, b_rev, E_s[:, rev])
-    f_Jg = ca.Function("cost_grad", [w_s, p_s], [J_s, ca.vec(G_rev[:, rev]), X_s])
+    w_s, p_s, X_s = ca.MX.sym("w", n), ca.MX.sym("p", n_p), ca.MX.sym("X", nX)
+    U_s, x1_s, QR_s, pm_s, E_s = unpack(w_s, p_s)
+    PM_s = ca.repmat(pm_s, 1, M)
+    term = [QR_s[:, M:M + order], pm_s, st.a_terminal]
 
-    # (w, p, X, g, mask) -> (d_newton, positive_definite, d_cauchy): Riccati + forward sweep
-    Xd, gd, maskd = ca.MX.sym("X", nx, M + 1), ca.MX.sym("g", n), ca.MX.sym("mask", n)
-    U_d, x1_d, QR_d, pm_d, E_d = unpack(w_s, p_s)
-    PM_d = ca.repmat(pm_d, 1, M)
-    _, TxM, TxxM = terminal(Xd[:, M], QR_d[:, M:M + order], pm_d, st.a_terminal)
-    Mk = ca.reshape(maskd, nu, M)
-    _, Av, Bv, Hv, kv, Kv, _, pdv = ric_M(ca.vertcat(TxM, TxM, TxxM), Xd[:, rev], U_d[:, rev], QR_d[:, rev], PM_d,
-                                          a_rev, b_rev, Mk[:, rev], E_d[:, rev])
-    gc = maskd * gd  # the free part of the gradient: the Cauchy direction's support
-    fw, duN = fwd_M(ca.DM.zeros(2 * nx + 1), Av[:, rev], Bv[:, rev], Hv[:, rev], kv[:, rev], Kv[:, rev],
-                    ca.reshape(gc, nu, M))
-    dxC_M = fw[nx:2 * nx, M - 1]
-    gHg = fw[2 * nx, M - 1] + ca.dot(dxC_M, ca.reshape(TxxM, nx, nx) @ dxC_M)
-    active_step = -(1 - maskd) * gd  # active controls: a gradient step (clipped by the projection)
+    # (w, p) -> (J, vec X): one roll-out
+    carry, Xb = roll_M(ca.vertcat(x1_s, 0), U_s, QR_s[:, :M], PM_s, a_row, b_row, E_s)
+    xM = carry[:nx, M - 1]
+    f_JX = ca.Function("cost_rollout", [w_s, p_s],
+                       [carry[nx, M - 1] + sp.terminal(xM, *term), ca.vec(ca.horzcat(Xb, xM))])
+
+    # (w, p, X) -> (∇J, Λ): the adjoint sweep at a known roll-out; Λ[:, k] = λ_{k+1}
+    X = ca.reshape(X_s, nx, M + 1)
+    TxM = sp.terminal_grad(X[:, M], *term)
+    C, G_rev = adj_M(TxM, X[:, rev], U_s[:, rev], QR_s[:, rev], PM_s, a_rev, b_rev, E_s[:, rev])
+    Lam = ca.horzcat(C[:, rev][:, 1:], TxM) if M > 1 else TxM
+    f_g = ca.Function("gradient", [w_s, p_s, X_s], [ca.vec(G_rev[:, rev]), ca.vec(Lam)])
+
+    # (w, p, X, Λ, mask) -> (d_newton, positive_definite, exact): Riccati + forward sweep
+    Ld, maskd, gd = ca.MX.sym("Lam", nx * M), ca.MX.sym("mask", n if bounded else 0), ca.MX.sym("g", n)
+    Lm = ca.reshape(Ld, nx, M)
+    Tx_M, Txx_M = sp.terminal_hess(X[:, M], *term)
+    Mk = ca.reshape(maskd, nu, M) if bounded else ca.MX(0, M)
+    _, Ap, Bp, kv, Kv, pdv, exv = ric_M(ca.vertcat(Tx_M, Txx_M), X[:, rev], U_s[:, rev], Lm[:, rev], QR_s[:, rev],
+                                        PM_s, a_rev, b_rev, Mk[:, rev], E_s[:, rev])
+    _, duN = fwd_M(ca.DM.zeros(nx), Ap[:, rev], Bp[:, rev], kv[:, rev], Kv[:, rev])
+    active_step = -(1 - maskd) * gd if bounded else ca.MX.zeros(n)  # active controls: a gradient step
     dN = ca.vec(duN) + active_step
-    pd = ca.mmin(pdv)
+    args_d = [w_s, p_s, X_s, Ld, maskd, gd]
+    directions = ca.Function("riccati_directions", args_d, [dN, ca.mmin(pdv), ca.mmin(exv)])
+    directions_if = ca.Function.conditional(
+        "directions_if", [directions], ca.Function("directions_skip", args_d, [ca.MX.zeros(n), ca.MX(0), ca.MX(0)]))
+
+    # (w, p, X, Λ, mask, g) -> d_cauchy: −(gᵀg / gᵀ∇²Jg)·g on the free controls, by the curvature sweep
+    gc = maskd * gd if bounded else gd
+    fwc = curv_M(ca.DM.zeros(nx + 1), X[:, :M], U_s, Lm, QR_s[:, :M], PM_s, a_row, b_row, E_s, ca.reshape(gc, nu, M))
+    dxC = fwc[:nx, M - 1]
+    gHg = fwc[nx, M - 1] + ca.dot(dxC, ca.reshape(Txx_M, nx, nx) @ dxC)
     gg = ca.dot(gc, gc)
     radius = cauchy_radius * (1 + ca.norm_2(w_s))
     capped = radius / ca.fmax(ca.sqrt(gg), 1e-300)
     along = ca.if_else(gHg > 0, ca.fmin(gg / ca.fmax(gHg, 1e-300), capped), capped)
-    dC = -along * gc + active_step
-    directions = ca.Function("riccati_directions", [w_s, p_s, Xd, gd, maskd], [dN, pd, dC])
-    directions_if = ca.Function.conditional(
-        "directions_if", [directions],
-        ca.Function("directions_skip", [w_s, p_s, Xd, gd, maskd], [ca.MX.zeros(n), ca.MX(0), ca.MX.zeros(n)]))
+    cauchy = ca.Function("cauchy_direction", args_d, [-along * gc + active_step])
+    cauchy_if = ca.Function.conditional("cauchy_if", [cauchy],
+                                        ca.Function("cauchy_skip", args_d, [ca.MX.zeros(n)]))
 
-    search = ca.Function.conditional("line_search_if", [_projected_line_search(f_J, n, n_p, armijo, int(backtracks),
-                                                                               project)],
-                                     _skip_search(n, n_p))
+    line_search = _projected_line_search(f_JX, n, n_p, armijo, int(backtracks), project)
+    search = ca.Function.conditional("line_search_if", [line_search], _skip_like(line_search))
 
-    # One step on z = [w; done; steps; code; J(w); stationarity or NaN], as newton-compiled.
-    zz, pz = ca.MX.sym("z", n + 5), ca.MX.sym("p", n_p)
-    w = zz[:n]
-    J0, g, X = f_Jg(w, pz)
+    # One step on z = [w; done; steps; code; J(w); stationarity or NaN; vec X(w)].
+    zz, pz = ca.MX.sym("z", n + 5 + nX), ca.MX.sym("p", n_p)
+    w, J0, Xz = zz[:n], zz[n + 3], zz[n + 5:]
+    g, Lz = f_g(w, pz, Xz)
     if bounded:
         pg = w - project(w - g)
         gn0 = ca.mmax(ca.fabs(pg))
@@ -249,54 +195,61 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         mask = 1 - active
     else:
         gn0 = ca.mmax(ca.fabs(g))
-        mask = ca.MX.ones(n)
+        mask = ca.MX(0, 1)
     conv = gn0 <= gtol
-    dN, pd, dC = directions_if(conv, w, pz, X, g, mask)
-    wN, JN, newton_ok = search(ca.fmax(1 - pd, conv), w, dN, J0, g, pz)
-    wC, JC, cauchy_ok = search(ca.fmax(newton_ok, conv), w, dC, J0, g, pz)
-    accepted = ca.fmax(newton_ok, cauchy_ok)
-    small = ca.logic_and(ca.logic_and(pd, newton_ok), ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
-    flat = ca.logic_and(pd, -ca.dot(g, dN) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
-    stalled = ca.logic_and(1 - conv, 1 - accepted)
+    dN, pd, exact = directions_if(conv, w, pz, Xz, Lz, mask, g)
+    # newton-compiled's tests: an exact (unshifted) step below xtol·(1 + ‖w‖) ends the solve
+    # at w before the search; a decrement below the rounding of J ends it after the step
+    certified = ca.logic_and(pd, exact)
+    small = ca.logic_and(certified, ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
+    flat = ca.logic_and(certified, -ca.dot(g, dN) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
+    stop = ca.logic_or(conv, small)
+    wN, JN, newton_ok, XN = search(ca.fmax(1 - pd, stop), w, dN, J0, g, pz, Xz)
+    need_cauchy = ca.fmax(newton_ok, stop)  # branch 0 (computed) only where neither holds
+    dC = cauchy_if(need_cauchy, w, pz, Xz, Lz, mask, g)
+    wC, JC, cauchy_ok, XC = search(need_cauchy, w, dC, J0, g, pz, Xz)
+    accepted = ca.logic_and(1 - stop, ca.fmax(newton_ok, cauchy_ok))
+    stalled = ca.logic_and(1 - stop, 1 - accepted)
     code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
-    w_next = ca.if_else(conv, w, ca.if_else(newton_ok, wN, wC))
-    J_next = ca.if_else(conv, J0, ca.if_else(newton_ok, JN, JC))
-    z_next = ca.vertcat(w_next, code > 0, zz[n + 1] + (1 - conv) * accepted, code, J_next,
-                        ca.if_else(conv, gn0, ca.if_else(accepted, np.nan, gn0)))
+    w_next = ca.if_else(accepted, ca.if_else(newton_ok, wN, wC), w)
+    J_next = ca.if_else(accepted, ca.if_else(newton_ok, JN, JC), J0)
+    X_next = ca.if_else(accepted, ca.if_else(newton_ok, XN, XC), Xz)
+    z_next = ca.vertcat(w_next, code > 0, zz[n + 1] + accepted, code, J_next,
+                        ca.if_else(accepted, np.nan, gn0), X_next)
     step_eval = ca.Function("riccati_newton_step", [zz, pz], [z_next])
 
-    wf, Jf, gf, pf = ca.MX.sym("w", n), ca.MX.sym("J"), ca.MX.sym("gn"), ca.MX.sym("p", n_p)
-    Jv, gv, _ = f_Jg(wf, pf)
+    # the stationarity at the result: known (not NaN) where the last step did not move w
+    wf, gf, pf, Xf = ca.MX.sym("w", n), ca.MX.sym("gn"), ca.MX.sym("p", n_p), ca.MX.sym("X", nX)
+    gv = f_g(wf, pf, Xf)[0]
     stat = ca.mmax(ca.fabs(wf - project(wf - gv))) if bounded else ca.mmax(ca.fabs(gv))
-    final = ca.Function.conditional("final_if", [ca.Function("final", [wf, pf, Jf, gf], [Jv, stat])],
-                                    ca.Function("final_known", [wf, pf, Jf, gf], [Jf, gf]))
+    final = ca.Function.conditional("final_if", [ca.Function("final", [wf, pf, gf, Xf], [stat])],
+                                    ca.Function("final_known", [wf, pf, gf, Xf], [gf]))
 
     w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
-    zk = _nested_steps(step_eval, n, int(max_iter))(ca.vertcat(project(w_in), 0, 0, 0, np.nan, np.nan), p_in)
-    w_out, code_out = zk[:n], zk[n + 2]
-    J_out, gnorm = final(code_out == 1, w_out, p_in, zk[n + 3], zk[n + 4])
+    w_start = project(w_in)
+    J_start, X_start = f_JX(w_start, p_in)
+    zk = _nested_steps(step_eval, n, int(max_iter))(ca.vertcat(w_start, 0, 0, 0, J_start, np.nan, X_start), p_in)
+    w_out, code_out, J_out, X_out = zk[:n], zk[n + 2], zk[n + 3], zk[n + 5:]
+    if with_stationarity:
+        gnorm = final(zk[n + 4] < np.inf, w_out, p_in, zk[n + 4], X_out)
+    else:
+        gnorm = zk[n + 4]
     converged = ca.logic_or(ca.logic_or(ca.logic_or(code_out == 1, code_out == 2), code_out == 4), gnorm <= gtol)
     d = nlp.defects(w_out, p_in[:n_model])
     violation = ca.mmax(ca.fabs(d)) if d.numel() else ca.MX(0)
     finite = ca.fabs(J_out) + ca.sum1(ca.fabs(w_out)) < np.inf
     info = ca.vertcat(J_out, converged, zk[n + 1], code_out, gnorm, violation, finite)
     outs, names = [w_out, info], ["w", "info"]
-    if with_trajectories:  # q, qd, u as nlp.decode gives them, from one more roll-out
-        _, Xo, Uo, _, _, _, _ = rollout(w_out, p_in)
+    if with_trajectories:  # q, qd, u as nlp.decode gives them, from the roll-out the solve ends with
+        Xo = ca.reshape(X_out, nx, M + 1)
         if order == 2:
             Q = ca.horzcat(Xo[:nq, :], Xo[:nq, M] + prob.dt * Xo[nq:, M])
             QD = Xo[nq:, :]
         else:
             Q, QD = Xo, ca.MX(0, 0)
-        outs += [Q, QD, Uo]
+        outs += [Q, QD, ca.reshape(w_out, nu, M)]
         names += ["q", "qd", "u"]
     return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
-
-
-def _skip_search(n: int, n_p: int) -> ca.Function:
-    """The branch of a line search that does not run: (w, d, J0, g, p) -> (w, J0, 0)."""
-    w, d, J0, g, p = ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p)
-    return ca.Function("line_search_skip", [w, d, J0, g, p], [w, J0, ca.MX(0)])
 
 
 @SOLVERS.register("riccati-newton")
@@ -304,13 +257,17 @@ class RiccatiNewton(NewtonCompiled):
     """K = max_iter Newton steps of the embedded NLP, each by a Riccati recursion over the stages
     (see the module docstring), as one CasADi Function: compiled (jit=True, ``flags``, cached on
     disk) or in CasADi's virtual machine (jit=False). Options as "newton-compiled" (max_iter,
-    gtol, xtol, ftol, armijo, backtracks, pd_tol, cauchy_radius, jit, flags) and its
-    augmented-Lagrangian ones (eps_active: ε₀ of the active set; al_rho0, al_rho_max, al_tol,
-    al_max_outer). Build and compile time grow with log10 HL only;
+    gtol, xtol, ftol, armijo, backtracks, pd_tol, cauchy_radius, jit, flags, rti, rti_steps) and
+    its augmented-Lagrangian ones (eps_active: ε₀ of the active set; al_rho0, al_rho_max, al_tol,
+    al_max_outer); regularize (default True: the Levenberg–Marquardt shift of a stage's Q_uu
+    where it is not positive definite, :mod:`workbench.core.solvers.riccati_stages`; False: the
+    Cauchy step there, as newton-compiled). Build and compile time grow with log10 HL only;
     they are kept in ``extra["compile"]`` and never counted in a solve."""
 
-    options = {k: NewtonCompiled.options[k] for k in ("max_iter", "gtol", "xtol", "ftol", "armijo", "backtracks",
-                                                      "pd_tol", "cauchy_radius", "jit", "flags", *AL_OPTIONS)}
+    options = {**{k: NewtonCompiled.options[k] for k in ("max_iter", "gtol", "xtol", "ftol", "armijo", "backtracks",
+                                                         "pd_tol", "cauchy_radius", "jit", "flags", "rti", "rti_steps",
+                                                         *AL_OPTIONS)},
+               "regularize": True}
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
@@ -324,12 +281,14 @@ class RiccatiNewton(NewtonCompiled):
         return f"riccati-newton:{sorted((k, str(v)) for k, v in self.opts.items())}"
 
     @classmethod
-    def whole_solve(cls, nlp: NLP, options: dict, with_trajectories: bool = True) -> ca.Function:
+    def whole_solve(cls, nlp: NLP, options: dict, with_trajectories: bool = True,
+                    with_stationarity: bool = True) -> ca.Function:
         """The whole solve with ``options`` (defaults filled in) — the hook of the compiled loop."""
         o = {**cls.options, **options}
-        return whole_solve_function(nlp, int(o["max_iter"]), o["gtol"], o["xtol"], o["armijo"], int(o["backtracks"]),
+        return whole_solve_function(nlp, newton_steps(o), o["gtol"], o["xtol"], o["armijo"], int(o["backtracks"]),
                                     o["pd_tol"], o["cauchy_radius"], o["ftol"], o["eps_active"],
-                                    with_trajectories=with_trajectories)
+                                    with_trajectories=with_trajectories, regularize=bool(o["regularize"]),
+                                    with_stationarity=with_stationarity)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         if nlp.n_h:  # the AL outer loop (Python, a handful of calls) around the compiled subproblem solve
@@ -337,6 +296,8 @@ class RiccatiNewton(NewtonCompiled):
         return self._run_whole(nlp, w0, p)  # the box alone is projected inside the Function
 
     def prepare(self, nlp: NLP) -> None:
+        check_rti(self.opts, nlp)
+
         def build():
             o = self.opts
             t0 = time.perf_counter()

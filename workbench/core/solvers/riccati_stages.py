@@ -1,0 +1,158 @@
+"""The per-stage SX Functions of "riccati-newton" (:mod:`workbench.core.solvers.riccati_newton`).
+
+One stage k of the embedded objective (:mod:`workbench.core.stagewise`), x_{k+1} = F(x_k, u_k),
+J = Σ_k L_k + T(x_M), gives the pieces the sweeps of a Newton step run over (``mapaccum``):
+
+* ``roll``: ([x_k; J], u_k, …) -> ([x_{k+1}; J + L_k], x_k) — the roll-out and its cost;
+* ``adjoint``: (λ_{k+1}, x_k, u_k, …) -> (λ_k, ∇_{u_k}J) with λ_k = ∇_x L + A_kᵀλ_{k+1};
+* ``riccati``: ([s_{k+1}; vec S_{k+1}], x_k, u_k, λ_{k+1}, …, mask_k) -> ([s_k; vec S_k], A_k, B_k,
+  k_k, vec K_k, pd_k, exact_k): the Riccati recursion of the Newton step (Dunn & Bertsekas 1989)
+  with the stage Hessian ∇²_zz H_k of H_k = L_k + λ_{k+1}ᵀF_k at the adjoint of the gradient
+  sweep (so λ is not carried twice);
+* ``newton_forward``: (δx_k, A_k, B_k, k_k, vec K_k) -> (δx_{k+1}, δu_k = k_k + K_k δx_k);
+* ``curvature``: ([δx_k; q], x_k, u_k, λ_{k+1}, …, v_k) -> ([A δx_k + B v_k; q + zᵀ∇²H_k z]),
+  z = (δx_k, v_k): vᵀ∇²J v along a direction v by one linear forward sweep (the Cauchy step's
+  curvature, needed only where the Newton step is not taken);
+* ``terminal`` T, ``terminal_grad`` ∇T, ``terminal_hess`` (∇T, vec ∇²T): each sweep evaluates
+  only the derivatives it uses.
+
+A_k and B_k travel from the Riccati to the forward sweep as their *non-constant structural
+nonzeros* only (:func:`packed`): the Euler step x + Δt·f makes A_k = I + Δt·∂f/∂x, whose identity
+and Δt entries are constants of the forward function, and SCARA's B_k has 10 nonzeros of 32. The
+SX Functions are built with common-subexpression elimination (``cse``).
+
+Regularisation (``regularize``, Levenberg–Marquardt on Q_uu as DDP implementations do): where
+the Cholesky of a stage's Q_uu fails, Q_uu + μ_k I with the Gershgorin shift
+μ_k = max_i(Σ_{j≠i}|Q_ij| − Q_ii) + 1e-8·max|diag Q_uu| (strictly diagonally dominant, so
+positive definite) is factored instead. That is the exact Newton step of ∇²J + D with
+D = blockdiag(μ_k I) ⪰ 0 (the LQ subproblem with ½μ_k‖δu_k‖² added to stage k), and every
+shifted Q_uu ≻ 0 makes ∇²J + D ≻ 0 (successive Schur complements): a descent direction that
+keeps the curvature of every stage where single shooting's Hessian is indefinite (far from
+the solution, unstable roll-outs), instead of the gradient step of the unregularised method.
+``exact_k`` = 0 marks a shifted stage: the Newton tests (step size, decrement) certify only
+exact steps.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from workbench.core.linalg import cholesky_solve, sparse_cholesky
+from workbench.core.stagewise import StageFunctions
+
+__all__ = ["StagePieces", "stage_pieces", "packed"]
+
+_CSE = {"cse": True}
+
+
+def packed(expr: ca.SX, name: str) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(values, symbols, rebuilt) for a sparse SX matrix: ``values`` the non-constant
+    structural nonzeros of ``expr`` (what travels between Functions), ``symbols`` SX symbols
+    of the same length, ``rebuilt`` the matrix with those symbols where ``expr`` has them and
+    its constants elsewhere (so a Function of ``rebuilt`` folds the constants in)."""
+    sp = expr.sparsity()
+    nz = expr.nonzeros()
+    free = [i for i, e in enumerate(nz) if not e.is_constant()]
+    sym = ca.SX.sym(name, len(free))
+    entries = list(nz)
+    for j, i in enumerate(free):
+        entries[i] = sym[j]
+    rebuilt = ca.SX(sp, ca.vertcat(*entries)) if entries else ca.SX(sp)
+    values = ca.vertcat(*[nz[i] for i in free]) if free else ca.SX(0, 1)
+    return values, sym, rebuilt
+
+
+@dataclass(frozen=True)
+class StagePieces:
+    """The stage Functions (see the module docstring) and the packed sizes of A_k, B_k."""
+
+    roll: ca.Function
+    adjoint: ca.Function
+    riccati: ca.Function
+    newton_forward: ca.Function
+    curvature: ca.Function
+    terminal: ca.Function
+    terminal_grad: ca.Function
+    terminal_hess: ca.Function
+    n_A: int
+    n_B: int
+
+
+def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regularize: bool) -> StagePieces:
+    """The per-stage SX Functions. Each takes the stage data e = [λ^AL_k; ρ] last (empty without
+    rows h): with ``al`` the stage cost is L + (‖max(0, λ^AL_k + ρh_k)‖² − ‖λ^AL_k‖²)/2ρ, stage k's
+    share of the augmented Lagrangian of :func:`workbench.core.solvers.bounded.augmented_nlp`.
+    ``masked``: the Riccati stage takes a mask (1 free, 0 fixed control), the fixed controls
+    get identity rows/columns of Q_uu and no gradient (projected Newton)."""
+    nx, nu, nq, npm = st.nx, st.nu, st.nq, st.n_model_parameters
+    x, u, r, pm = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("r", nq), ca.SX.sym("pm", npm)
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    nh = st.n_path + st.n_state_bounds
+    e = ca.SX.sym("e", nh + 1 if al else 0)
+    Jc = ca.SX.sym("J")
+    F = st.dynamics(x, u, pm)
+    L = st.stage_cost(x, u, r, pm, a, b)
+    if al:
+        lam_k, rho = e[:nh], e[nh]
+        L = L + (ca.sumsqr(ca.fmax(0, lam_k + rho * st.inequalities(x, u, pm))) - ca.sumsqr(lam_k)) / (2 * rho)
+    data = [r, pm, a, b]
+    roll = ca.Function("stage_roll", [ca.vertcat(x, Jc), u, *data, e], [ca.vertcat(F, Jc + L), x], _CSE)
+
+    A, B = ca.jacobian(F, x), ca.jacobian(F, u)
+    lx, lu = ca.gradient(L, x), ca.gradient(L, u)
+    lam = ca.SX.sym("lam", nx)  # λ_{k+1}
+    adjoint = ca.Function("stage_adjoint", [lam, x, u, *data, e], [lx + A.T @ lam, lu + B.T @ lam], _CSE)
+
+    z = ca.vertcat(x, u)
+    Hz = ca.hessian(L + ca.dot(lam, F), z)[0]
+    s, Sv = ca.SX.sym("s", nx), ca.SX.sym("S", nx * nx)
+    S = ca.reshape(Sv, nx, nx)
+    mask = ca.SX.sym("mask", nu if masked else 0)
+    Qx, Qu = lx + A.T @ s, lu + B.T @ s
+    Qxx = Hz[:nx, :nx] + A.T @ S @ A
+    Quu = Hz[nx:, nx:] + B.T @ S @ B
+    Qux = Hz[nx:, :nx] + B.T @ S @ A
+    if masked:  # fixed (active) controls: δu_j = 0 — identity rows/columns, no gradient
+        Quu = (mask @ mask.T) * Quu + ca.diag(1 - mask)
+        Qu = mask * Qu
+        Qux = ca.diag(mask) @ Qux
+    scale = ca.SX(0)
+    for i in range(nu):
+        scale = ca.fmax(scale, ca.fabs(Quu[i, i]))
+    order, Lc, pd = sparse_cholesky(Quu, pd_tol * scale)
+    exact = pd
+    if regularize:  # the Gershgorin shift where Q_uu is not positive definite
+        excess = ca.SX(0)
+        for i in range(nu):
+            row = sum(ca.fabs(Quu[i, j]) for j in range(nu) if j != i)
+            excess = ca.fmax(excess, row - Quu[i, i])
+        shift = ca.if_else(pd, 0, ca.fmax(excess, 0) + 1e-8 * ca.fmax(scale, 1e-300))
+        order, Lc, pd = sparse_cholesky(Quu + shift * ca.SX.eye(nu), 0.0)
+    k = cholesky_solve(order, Lc, -Qu)
+    K = ca.horzcat(*[cholesky_solve(order, Lc, -Qux[:, j]) for j in range(nx)])
+    S_new = Qxx + K.T @ Qux
+    A_vals, A_sym, A_m = packed(A, "A")
+    B_vals, B_sym, B_m = packed(B, "B")
+    riccati = ca.Function(
+        "stage_riccati", [ca.vertcat(s, Sv), x, u, lam, *data, mask, e],
+        [ca.vertcat(Qx + K.T @ Qu, ca.vec((S_new + S_new.T) / 2)), A_vals, B_vals, k, ca.vec(K), pd, exact], _CSE)
+
+    dx, kv, Kv = ca.SX.sym("dx", nx), ca.SX.sym("k", nu), ca.SX.sym("K", nu * nx)
+    du = kv + ca.reshape(Kv, nu, nx) @ dx
+    newton_forward = ca.Function("stage_forward", [dx, A_sym, B_sym, kv, Kv], [A_m @ dx + B_m @ du, du], _CSE)
+
+    quad, v = ca.SX.sym("quad"), ca.SX.sym("v", nu)
+    zc = ca.vertcat(dx, v)
+    curvature = ca.Function("stage_curvature", [ca.vertcat(dx, quad), x, u, lam, *data, e, v],
+                            [ca.vertcat(A @ dx + B @ v, quad + ca.dot(zc, Hz @ zc))], _CSE)
+
+    R = ca.SX.sym("R", nq, st.order)
+    aM = ca.SX.sym("aM")
+    T = st.terminal_cost(x, R, pm, aM)
+    Tx = ca.gradient(T, x)
+    terminal = ca.Function("terminal", [x, R, pm, aM], [T], _CSE)
+    terminal_grad = ca.Function("terminal_grad", [x, R, pm, aM], [Tx], _CSE)
+    terminal_hess = ca.Function("terminal_hess", [x, R, pm, aM], [Tx, ca.vec(ca.hessian(T, x)[0])], _CSE)
+    return StagePieces(roll, adjoint, riccati, newton_forward, curvature, terminal, terminal_grad, terminal_hess,
+                       int(A_vals.numel()), int(B_vals.numel()))
