@@ -87,9 +87,10 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     nlp, prob = rhc.nlp, rhc.problem
     m = prob.model
     nq, nx, nu = m.nq, m.nx, m.nu
-    # the solver's whole solve (newton-compiled: dense Newton; riccati-newton: O(HL) Riccati steps)
+    # the solver's whole solve (newton-compiled: dense Newton; riccati-newton: O(HL) Riccati steps),
+    # without the stationarity of a result its last step did not test: the cycle does not log it
     solve = SOLVERS.get(rhc.solver).whole_solve(nlp, {**rhc.solver_options, **(solver_options or {})},
-                                                with_trajectories=False)
+                                                with_trajectories=False, with_stationarity=False)
     sym = ca.MX.sym
     w0, p = sym("w0", nlp.n_w), sym("p", int(nlp.p.numel()))
     state, meas, p_ctc = sym("state", 5 * nq), sym("meas", 3 * nq + 1), sym("p_ctc", m.n_parameters)

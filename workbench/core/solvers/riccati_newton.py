@@ -20,11 +20,23 @@ and a forward sweep δu_k = k_k + K_k δx_k. ∇²J ≻ 0 exactly when every Q_u
 successive Schur complements of ∇²J), so the unrolled Cholesky of each nu × nu Q_uu is the
 positive-definiteness test "newton-compiled" makes on the whole n × n Hessian.
 
-Everything else is "newton-compiled"'s (:mod:`workbench.core.solvers.newton_compiled`): the same
-safeguards (Cauchy step along −∇J where ∇²J is not positive definite, its curvature ∇Jᵀ∇²J∇J
-from one more linear forward sweep; Armijo backtracking as nested branches), the same stopping
-rules (‖∇J‖∞ ≤ gtol, Newton step ≤ xtol·(1 + ‖w‖), Newton decrement ≤ ftol·max(|J|, 1),
-stalled), the same result vector and the same honest success flag. Every per-stage piece is a
+One step, in the order the work is done (:func:`whole_solve_function`): the adjoint sweep at
+the roll-out X the previous step left (the accepted line-search trial returns it: no second
+roll-out) gives ∇J and λ; if ‖∇J‖∞ ≤ gtol the solve ends, else the Riccati sweep (pieces in
+:mod:`workbench.core.solvers.riccati_stages`) and the forward sweep give d. Its trials are
+closed-loop roll-outs u_k + αk_k + K_k(x̂_k − x_k) — DDP's forward pass, whose tangent at α = 0 is
+d: along an unstable roll-out the open-loop trial u + αd runs away, the feedback does not —
+accepted by Armijo with a strict decrease. Where the exact step is not positive definite or
+finds no decrease, and ``regularize`` (default) holds, the sweep runs again on DDP's model
+(the value gradient s in the second-order dynamics term) with the Levenberg–Marquardt shift of
+an indefinite Q_uu (:mod:`~workbench.core.solvers.riccati_stages`); where that fails too, the
+Cauchy step along −∇J (its curvature ∇Jᵀ∇²J∇J from one more linear forward sweep, run only
+then) with the projected Armijo search. The stopping rules are newton-compiled's
+(:mod:`workbench.core.solvers.newton_compiled`): ‖∇J‖∞ ≤ gtol, an exact step ≤ xtol·(1 + ‖w‖)
+(tested before the search), the Newton decrement ≤ ftol·max(|J|, 1) — summed from the stages as
+Σ Q_uᵀQ_uu⁻¹Q_u, of an unshifted exact or DDP model — and stalled; the same result vector and the
+same honest success flag. With ``rti`` the solve is ``rti_steps`` such steps (real-time
+iteration). Every per-stage piece is a
 small SX Function swept by ``mapaccum``, so the whole solve is one MX Function whose graph does
 not depend on HL; CasADi chains the sweeps in base-10 blocks (10, 100, … stages), so its C code —
 and compile time — grows with the number of decimal digits of M, not with M (the dense Hessian
@@ -35,7 +47,8 @@ Bertsekas 1982, the rule of the issue-13 design): ε-active set A = {i: w_i ≤ 
 ∪ {i: w_i ≥ u_i − ε, ∇J_i < 0} with ε = min(eps_active, ‖w − P(w − ∇J)‖∞); the Riccati
 recursion runs with the active controls fixed (their rows/columns of Q_uu replaced by the
 identity), the active ones take a gradient step, and the line search runs on the projected arc
-P(w + t·d) with Armijo on J(P(w + td)) ≤ J + σ∇Jᵀ(P(w + td) − w). The stationarity measure is
+P(w + t·d) with Armijo on J(P(w + td)) ≤ J + σ∇Jᵀ(P(w + td) − w) (open loop: the feedback
+trials are for problems without a box). The stationarity measure is
 then ‖w − P(w − ∇J)‖∞ (= ‖∇J‖∞ without bounds). Without bounds none of this is built.
 Inequality rows h ≤ 0 (path constraints c(x_{k+1}, u_k) and the state bounds of the roll-out,
 issue 13) by the augmented Lagrangian of :mod:`workbench.core.solvers.bounded` (PHR, the same
@@ -76,7 +89,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,
                          cauchy_radius: float = 1.0, ftol: float = 1e-14, eps_active: float = 1e-8,
                          name: str = "riccati_newton_solve", with_trajectories: bool = True,
-                         regularize: bool = True, with_stationarity: bool = True) -> ca.Function:
+                         regularize: bool = True, with_stationarity: bool = True,
+                         feedback: bool = True) -> ca.Function:
     """K = max_iter Riccati–Newton steps as one MX Function ``(w0, p) -> (w, info[, q, qd, u])``,
     info = [J, converged, steps, code, stationarity, max_violation, finite] exactly as
     :func:`workbench.core.solvers.newton_whole_solve.whole_solve_function` (code 0 max_iter, 1 gtol,
@@ -107,6 +121,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
             raise ValueError(f"nlp: {nlp.n_h} rows h, but the stages give {M} × "
                              f"{st.n_path + st.n_state_bounds}: not the embedded formulation's h")
         n_p = n_p + nlp.n_h + 1
+    feedback = bool(feedback) and not bounded  # a box: the projected arc of projected Newton (Bertsekas 1982)
     sp = stage_pieces(st, bounded, pd_tol, al, bool(regularize))
     roll_M, adj_M = sp.roll.mapaccum("roll_out", M), sp.adjoint.mapaccum("adjoint_sweep", M)
     ric_M, fwd_M = sp.riccati.mapaccum("riccati_sweep", M), sp.newton_forward.mapaccum("forward_sweep", M)
@@ -157,15 +172,22 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     Lm = ca.reshape(Ld, nx, M)
     Tx_M, Txx_M = sp.terminal_hess(X[:, M], *term)
     Mk = ca.reshape(maskd, nu, M) if bounded else ca.MX(0, M)
-    _, Ap, Bp, kv, Kv, pdv, exv = ric_M(ca.vertcat(Tx_M, Txx_M), X[:, rev], U_s[:, rev], Lm[:, rev], QR_s[:, rev],
-                                        PM_s, a_rev, b_rev, Mk[:, rev], E_s[:, rev])
+    regd = ca.MX.sym("reg", 1 if regularize else 0)
+    _, Ap, Bp, kv, Kv, pdv, exv, decv = ric_M(ca.vertcat(Tx_M, Txx_M), X[:, rev], U_s[:, rev], Lm[:, rev], QR_s[:, rev],
+                                        PM_s, a_rev, b_rev, Mk[:, rev], E_s[:, rev], ca.repmat(regd, 1, M))
     _, duN = fwd_M(ca.DM.zeros(nx), Ap[:, rev], Bp[:, rev], kv[:, rev], Kv[:, rev])
     active_step = -(1 - maskd) * gd if bounded else ca.MX.zeros(n)  # active controls: a gradient step
     dN = ca.vec(duN) + active_step
-    args_d = [w_s, p_s, X_s, Ld, maskd, gd]
-    directions = ca.Function("riccati_directions", args_d, [dN, ca.mmin(pdv), ca.mmin(exv)])
+    args_d = [w_s, p_s, X_s, Ld, maskd, gd, regd]
+    nK = nu * nx
+    directions = ca.Function("riccati_directions", args_d,
+                             [dN, ca.mmin(pdv), ca.mmin(exv), ca.vec(kv[:, rev]) + active_step, Kv[:, rev],
+                              ca.sum2(decv)])
     directions_if = ca.Function.conditional(
-        "directions_if", [directions], ca.Function("directions_skip", args_d, [ca.MX.zeros(n), ca.MX(0), ca.MX(0)]))
+        "directions_if", [directions],
+        ca.Function("directions_skip", args_d, [ca.MX.zeros(n), ca.MX(0), ca.MX(0), ca.MX.zeros(n), ca.MX.zeros(nK, M),
+                                                ca.MX(0)]))
+    args_d = args_d[:-1]
 
     # (w, p, X, Λ, mask, g) -> d_cauchy: −(gᵀg / gᵀ∇²Jg)·g on the free controls, by the curvature sweep
     gc = maskd * gd if bounded else gd
@@ -182,6 +204,19 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
 
     line_search = _projected_line_search(f_JX, n, n_p, armijo, int(backtracks), project)
     search = ca.Function.conditional("line_search_if", [line_search], _skip_like(line_search))
+    if feedback:  # the Newton step's trials as closed-loop roll-outs (DDP's forward pass)
+        fb_M = sp.feedback_roll.mapaccum("feedback_roll_out", M)
+        FFs, KKs, als = ca.MX.sym("f", n), ca.MX.sym("K", nK, M), ca.MX.sym("alpha")
+        carry_f, Uf, Xf = fb_M(ca.vertcat(x1_s, 0), U_s, X[:, :M], ca.reshape(FFs, nu, M), KKs, ca.repmat(als, 1, M),
+                               QR_s[:, :M], PM_s, a_row, b_row, E_s)
+        xf = carry_f[:nx, M - 1]
+        f_fb = ca.Function("feedback_rollout", [w_s, FFs, KKs, X_s, als, p_s],
+                           [carry_f[nx, M - 1] + sp.terminal(xf, *term), ca.vec(Uf), ca.vec(ca.horzcat(Xf, xf))])
+        newton_search = _feedback_line_search(f_fb, n, nK, M, nX, n_p, armijo, int(backtracks))
+        skip_args = [ca.MX.sym(newton_search.name_in(i), newton_search.sparsity_in(i)) for i in range(8)]
+        newton_search = ca.Function.conditional(
+            "feedback_search_if", [newton_search],
+            ca.Function("feedback_search_skip", skip_args, [skip_args[0], skip_args[2], ca.MX(0), skip_args[5]]))
 
     # One step on z = [w; done; steps; code; J(w); stationarity or NaN; vec X(w)].
     zz, pz = ca.MX.sym("z", n + 5 + nX), ca.MX.sym("p", n_p)
@@ -197,14 +232,33 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         gn0 = ca.mmax(ca.fabs(g))
         mask = ca.MX(0, 1)
     conv = gn0 <= gtol
-    dN, pd, exact = directions_if(conv, w, pz, Xz, Lz, mask, g)
+    reg0 = [0] if regularize else [ca.MX(0, 1)]
+    step_tol, dec_tol = xtol * (1 + ca.norm_2(w)), ftol * ca.fmax(ca.fabs(J0), 1)
+    dN, pd, exact, FF, KK, dec = directions_if(conv, w, pz, Xz, Lz, mask, g, *reg0)
     # newton-compiled's tests: an exact (unshifted) step below xtol·(1 + ‖w‖) ends the solve
-    # at w before the search; a decrement below the rounding of J ends it after the step
+    # at w before the search; a decrement below the rounding of J ends it after the step. The
+    # decrement is the stages' Σ Q_uᵀQ_uu⁻¹Q_u (= −∇Jᵀd, without ∇J's rounding)
     certified = ca.logic_and(pd, exact)
-    small = ca.logic_and(certified, ca.norm_2(dN) <= xtol * (1 + ca.norm_2(w)))
-    flat = ca.logic_and(certified, -ca.dot(g, dN) / 2 <= ftol * ca.fmax(ca.fabs(J0), 1))
+    small = ca.logic_and(certified, ca.norm_2(dN) <= step_tol)
+    flat = ca.logic_and(certified, dec / 2 <= dec_tol)
     stop = ca.logic_or(conv, small)
-    wN, JN, newton_ok, XN = search(ca.fmax(1 - pd, stop), w, dN, J0, g, pz, Xz)
+
+    def trial(skip, d, f, K):
+        if feedback:
+            return newton_search(skip, w, d, J0, g, pz, Xz, f, K)
+        return search(skip, w, d, J0, g, pz, Xz)
+    wN, JN, newton_ok, XN = trial(ca.fmax(1 - pd, stop), dN, FF, KK)
+    if regularize:  # where the exact step is not positive definite or finds no decrease: DDP / Levenberg–Marquardt
+        need = ca.fmax(newton_ok, stop)
+        dL, pdL, exL, FFL, KKL, decL = directions_if(need, w, pz, Xz, Lz, mask, g, 1)
+        certL = ca.logic_and(ca.logic_and(pdL, exL), 1 - need)  # an unshifted DDP model, computed
+        smallL = ca.logic_and(certL, ca.norm_2(dL) <= step_tol)
+        wL, JL, lm_ok, XL = trial(ca.fmax(ca.fmax(need, 1 - pdL), smallL), dL, FFL, KKL)
+        wN, JN, XN = ca.if_else(newton_ok, wN, wL), ca.if_else(newton_ok, JN, JL), ca.if_else(newton_ok, XN, XL)
+        newton_ok = ca.fmax(newton_ok, lm_ok)
+        small = ca.logic_or(small, smallL)
+        flat = ca.logic_or(flat, ca.logic_and(certL, decL / 2 <= dec_tol))
+        stop = ca.logic_or(stop, smallL)
     need_cauchy = ca.fmax(newton_ok, stop)  # branch 0 (computed) only where neither holds
     dC = cauchy_if(need_cauchy, w, pz, Xz, Lz, mask, g)
     wC, JC, cauchy_ok, XC = search(need_cauchy, w, dC, J0, g, pz, Xz)
@@ -250,6 +304,37 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         outs += [Q, QD, ca.reshape(w_out, nu, M)]
         names += ["q", "qd", "u"]
     return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
+
+
+def _feedback_line_search(f_fb: ca.Function, n: int, nK: int, M: int, nX: int, n_p: int, armijo: float,
+                          backtracks: int) -> ca.Function:
+    """Armijo backtracking α = 1, ½, … along the closed-loop roll-outs of ``f_fb`` (w, f, K, X, α,
+    p) -> (J, Û, X̂), as nested branches like the open-loop search, with the open-loop search's
+    signature and the feedforward f and gains K last: (w, d, J0, g, p, X, f, K) -> (Û, J(Û), 1,
+    X̂) for the first accepted α, or (w, J0, 0, X). Accepted when J(Û) ≤ J0 + σ·min(α gᵀd,
+    gᵀ(Û − w)) — the Armijo test along the Newton direction d and along the chord Û − w the
+    feedback bends it into (the stricter of the two) — and J(Û) < J0: where
+    rounding makes gᵀd ≥ 0 (an unstable roll-out's ∇J), a trial that does not decrease J is
+    not a step."""
+    w, d, J0, g, p = ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p)
+    X0, f, K = ca.MX.sym("X", nX), ca.MX.sym("f", n), ca.MX.sym("K", nK, M)
+    ins, names = [w, d, J0, g, p, X0, f, K], ["w", "d", "J0", "g", "p", "X", "f", "K"]
+    slope = ca.dot(g, d)
+    chain = None
+    for i in reversed(range(backtracks)):
+        alpha = 0.5 ** i
+        Jt, Ut, Xt = f_fb(w, f, K, X0, alpha, p)
+        accept = ca.logic_and(Jt <= J0 + armijo * ca.fmin(alpha * slope, ca.dot(g, Ut - w)), Jt < J0)
+        if chain is None:
+            outs = [ca.if_else(accept, Ut, w), ca.if_else(accept, Jt, J0), accept, ca.if_else(accept, Xt, X0)]
+        else:
+            wa, Ja, Xa = ca.MX.sym("wt", n), ca.MX.sym("Jt"), ca.MX.sym("Xt", nX)
+            args = [*ins, wa, Ja, Xa]
+            later = ca.Function(f"fbacktrack_{i + 1}", args, chain.call(ins))
+            took = ca.Function(f"faccepted_{i}", args, [wa, Ja, ca.MX(1), Xa])
+            outs = ca.Function.conditional(f"ftrial_{i}_if", [later], took).call([accept, *ins, Ut, Jt, Xt])
+        chain = ca.Function(f"feedback_search_{i}", ins, list(outs), names, ["w_out", "J_out", "accepted", "X_out"])
+    return chain
 
 
 @SOLVERS.register("riccati-newton")

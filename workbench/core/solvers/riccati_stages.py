@@ -5,11 +5,19 @@ J = Σ_k L_k + T(x_M), gives the pieces the sweeps of a Newton step run over (``
 
 * ``roll``: ([x_k; J], u_k, …) -> ([x_{k+1}; J + L_k], x_k) — the roll-out and its cost;
 * ``adjoint``: (λ_{k+1}, x_k, u_k, …) -> (λ_k, ∇_{u_k}J) with λ_k = ∇_x L + A_kᵀλ_{k+1};
-* ``riccati``: ([s_{k+1}; vec S_{k+1}], x_k, u_k, λ_{k+1}, …, mask_k) -> ([s_k; vec S_k], A_k, B_k,
-  k_k, vec K_k, pd_k, exact_k): the Riccati recursion of the Newton step (Dunn & Bertsekas 1989)
+* ``riccati``: ([s_{k+1}; vec S_{k+1}], x_k, u_k, λ_{k+1}, …, mask_k, e_k, reg) -> ([s_k; vec S_k], A_k, B_k,
+  k_k, vec K_k, pd_k, exact_k, −Q_uᵀk_k): the Riccati recursion of the Newton step (Dunn & Bertsekas 1989)
   with the stage Hessian ∇²_zz H_k of H_k = L_k + λ_{k+1}ᵀF_k at the adjoint of the gradient
-  sweep (so λ is not carried twice);
+  sweep (so λ is not carried twice); pd_k: the (shifted) Q_uu is positive definite, exact_k: it was
+  without a shift; Σ_k −Q_uᵀk_k = Σ_k Q_uᵀQ_uu⁻¹Q_u is the model's decrement λ² = −∇Jᵀd, summed
+  from the stages (where ∇J itself is the open-loop gradient an unstable roll-out inflates);
 * ``newton_forward``: (δx_k, A_k, B_k, k_k, vec K_k) -> (δx_{k+1}, δu_k = k_k + K_k δx_k);
+* ``feedback_roll``: ([x̂_k; J], u_k, x_k, f_k, vec K_k, α, …) -> ([x̂_{k+1}; J + L_k], û_k, x̂_k)
+  with û_k = u_k + α f_k + K_k(x̂_k − x_k): the trial point of the closed-loop line search (the
+  forward pass of DDP): the Riccati gains feed back the deviation of the new roll-out from the
+  old one, so a trial does not run away along an unstable roll-out the way the open-loop trial
+  u + α d does; its tangent at α = 0 is the Newton direction (x̂ − x = α δx + O(α²)) — without
+  control bounds (with a box the search stays on projected Newton's projected arc);
 * ``curvature``: ([δx_k; q], x_k, u_k, λ_{k+1}, …, v_k) -> ([A δx_k + B v_k; q + zᵀ∇²H_k z]),
   z = (δx_k, v_k): vᵀ∇²J v along a direction v by one linear forward sweep (the Cauchy step's
   curvature, needed only where the Newton step is not taken);
@@ -21,16 +29,16 @@ nonzeros* only (:func:`packed`): the Euler step x + Δt·f makes A_k = I + Δt·
 and Δt entries are constants of the forward function, and SCARA's B_k has 10 nonzeros of 32. The
 SX Functions are built with common-subexpression elimination (``cse``).
 
-Regularisation (``regularize``, Levenberg–Marquardt on Q_uu as DDP implementations do): where
-the Cholesky of a stage's Q_uu fails, Q_uu + μ_k I with the Gershgorin shift
-μ_k = max_i(Σ_{j≠i}|Q_ij| − Q_ii) + 1e-8·max|diag Q_uu| (strictly diagonally dominant, so
-positive definite) is factored instead. That is the exact Newton step of ∇²J + D with
-D = blockdiag(μ_k I) ⪰ 0 (the LQ subproblem with ½μ_k‖δu_k‖² added to stage k), and every
-shifted Q_uu ≻ 0 makes ∇²J + D ≻ 0 (successive Schur complements): a descent direction that
-keeps the curvature of every stage where single shooting's Hessian is indefinite (far from
-the solution, unstable roll-outs), instead of the gradient step of the unregularised method.
-``exact_k`` = 0 marks a shifted stage: the Newton tests (step size, decrement) certify only
-exact steps.
+Regularisation (``regularize``): the Riccati stage takes a flag ``reg``. With reg = 0 it is the
+exact Newton step of J(U) (the adjoint λ in ∇²_zz H_k). Where that step is not positive
+definite or finds no decrease, the caller runs the sweep again with reg = 1: the second-order
+dynamics term with the value gradient s_{k+1} of the recursion instead of λ (differential dynamic
+programming's V_x·F_zz, Mayne 1966 — quadratically convergent as Newton, and bounded where λ,
+the sensitivity of J to x_k through the open-loop roll-out, grows exponentially along an
+unstable one), and where a Q_uu is still not positive definite the Levenberg–Marquardt shift
+Q_uu + μ_k I, μ_k = max_i(Σ_{j≠i}|Q_ij| − Q_ii) + :data:`LM_FLOOR`·max|diag Q_uu| (strictly
+diagonally dominant: positive definite, so the step is the exact step of a positive-definite
+model and a descent direction). The Newton tests (step size, decrement) certify only exact steps.
 """
 from __future__ import annotations
 
@@ -41,9 +49,12 @@ import casadi as ca
 from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.stagewise import StageFunctions
 
-__all__ = ["StagePieces", "stage_pieces", "packed"]
+__all__ = ["StagePieces", "stage_pieces", "packed", "LM_FLOOR"]
 
 _CSE = {"cse": True}
+#: The Levenberg–Marquardt shift's floor, relative to max|diag Q_uu| of the stage: large enough
+#: that the gains K = −Q̃_uu⁻¹Q_ux of a shifted stage stay of the order of the unshifted ones.
+LM_FLOOR = 1e-3
 
 
 def packed(expr: ca.SX, name: str) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -71,6 +82,7 @@ class StagePieces:
     adjoint: ca.Function
     riccati: ca.Function
     newton_forward: ca.Function
+    feedback_roll: ca.Function
     curvature: ca.Function
     terminal: ca.Function
     terminal_grad: ca.Function
@@ -109,10 +121,14 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     s, Sv = ca.SX.sym("s", nx), ca.SX.sym("S", nx * nx)
     S = ca.reshape(Sv, nx, nx)
     mask = ca.SX.sym("mask", nu if masked else 0)
+    reg = ca.SX.sym("reg", 1 if regularize else 0)
+    # the second-order dynamics term: the adjoint λ (exact Newton) or, with reg = 1, the value
+    # gradient s_{k+1} (DDP's V_x·F_zz: bounded where λ grows along an unstable roll-out)
+    Hr = ca.hessian(L + ca.dot(lam * (1 - reg[0]) + s * reg[0], F), z)[0] if regularize else Hz
     Qx, Qu = lx + A.T @ s, lu + B.T @ s
-    Qxx = Hz[:nx, :nx] + A.T @ S @ A
-    Quu = Hz[nx:, nx:] + B.T @ S @ B
-    Qux = Hz[nx:, :nx] + B.T @ S @ A
+    Qxx = Hr[:nx, :nx] + A.T @ S @ A
+    Quu = Hr[nx:, nx:] + B.T @ S @ B
+    Qux = Hr[nx:, :nx] + B.T @ S @ A
     if masked:  # fixed (active) controls: δu_j = 0 — identity rows/columns, no gradient
         Quu = (mask @ mask.T) * Quu + ca.diag(1 - mask)
         Qu = mask * Qu
@@ -122,12 +138,12 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
         scale = ca.fmax(scale, ca.fabs(Quu[i, i]))
     order, Lc, pd = sparse_cholesky(Quu, pd_tol * scale)
     exact = pd
-    if regularize:  # the Gershgorin shift where Q_uu is not positive definite
+    if regularize:  # reg = 1: the Gershgorin shift where Q_uu is not positive definite
         excess = ca.SX(0)
         for i in range(nu):
             row = sum(ca.fabs(Quu[i, j]) for j in range(nu) if j != i)
             excess = ca.fmax(excess, row - Quu[i, i])
-        shift = ca.if_else(pd, 0, ca.fmax(excess, 0) + 1e-8 * ca.fmax(scale, 1e-300))
+        shift = ca.if_else(ca.logic_or(pd, reg[0] == 0), 0, ca.fmax(excess, 0) + LM_FLOOR * ca.fmax(scale, 1e-300))
         order, Lc, pd = sparse_cholesky(Quu + shift * ca.SX.eye(nu), 0.0)
     k = cholesky_solve(order, Lc, -Qu)
     K = ca.horzcat(*[cholesky_solve(order, Lc, -Qux[:, j]) for j in range(nx)])
@@ -135,12 +151,19 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     A_vals, A_sym, A_m = packed(A, "A")
     B_vals, B_sym, B_m = packed(B, "B")
     riccati = ca.Function(
-        "stage_riccati", [ca.vertcat(s, Sv), x, u, lam, *data, mask, e],
-        [ca.vertcat(Qx + K.T @ Qu, ca.vec((S_new + S_new.T) / 2)), A_vals, B_vals, k, ca.vec(K), pd, exact], _CSE)
+        "stage_riccati", [ca.vertcat(s, Sv), x, u, lam, *data, mask, e, reg],
+        [ca.vertcat(Qx + K.T @ Qu, ca.vec((S_new + S_new.T) / 2)), A_vals, B_vals, k, ca.vec(K), pd, exact,
+         -ca.dot(Qu, k)], _CSE)
 
     dx, kv, Kv = ca.SX.sym("dx", nx), ca.SX.sym("k", nu), ca.SX.sym("K", nu * nx)
     du = kv + ca.reshape(Kv, nu, nx) @ dx
     newton_forward = ca.Function("stage_forward", [dx, A_sym, B_sym, kv, Kv], [A_m @ dx + B_m @ du, du], _CSE)
+
+    xo, ff, alpha = ca.SX.sym("x_old", nx), ca.SX.sym("f", nu), ca.SX.sym("alpha")
+    u_hat = u + alpha * ff + ca.reshape(Kv, nu, nx) @ (x - xo)
+    F_hat, L_hat = ca.substitute([F, L], [u], [u_hat])
+    feedback_roll = ca.Function("stage_feedback_roll", [ca.vertcat(x, Jc), u, xo, ff, Kv, alpha, *data, e],
+                                [ca.vertcat(F_hat, Jc + L_hat), u_hat, x], _CSE)
 
     quad, v = ca.SX.sym("quad"), ca.SX.sym("v", nu)
     zc = ca.vertcat(dx, v)
@@ -154,5 +177,5 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     terminal = ca.Function("terminal", [x, R, pm, aM], [T], _CSE)
     terminal_grad = ca.Function("terminal_grad", [x, R, pm, aM], [Tx], _CSE)
     terminal_hess = ca.Function("terminal_hess", [x, R, pm, aM], [Tx, ca.vec(ca.hessian(T, x)[0])], _CSE)
-    return StagePieces(roll, adjoint, riccati, newton_forward, curvature, terminal, terminal_grad, terminal_hess,
+    return StagePieces(roll, adjoint, riccati, newton_forward, feedback_roll, curvature, terminal, terminal_grad, terminal_hess,
                        int(A_vals.numel()), int(B_vals.numel()))
