@@ -32,9 +32,22 @@ call ("solve" column: solve *and* smoothing and tracking), the plant step and th
 checked against the Python-stepper run (max |Δq|, |ΔQ|; in a loop that amplifies rounding —
 e.g. the C_F = 1000 Furuta run — the step where the two part is reported).
 
-JSON (``--json``): {"runs": [{"scenario", "loop", "steps", "wall_time_s", "simulated_time_s",
-"real_time_factor", "cycle_median_s", "cycle_p95_s", "first_cycle_s", "solve_median_s",
-"build_time_s", ...breakdown...}], "machine": {...}}
+Solvers (``--solvers``, comma-separated; ``NAME+rti`` is NAME with ``rti=True``, the real-time
+iteration: one Newton step per cycle from the shifted previous solution) run side by side, each
+with both loops; ``--repeats R`` repeats the whole set R times, interleaved, so every row's
+real-time factor is a median over R runs made in the same minutes (the load average is
+recorded at the start and the end). ``--reference`` adds, for the SCARA set-1 case without force
+penalty, the reference design of ``benchmarks/reference_loop.py`` (one compiled Function per
+cycle: ONE full Newton step, dense Hessian, the same smoother and tracker; plant and loop in
+plain NumPy), measured in the same run: the summary gives the best project loop's real-time
+factor over the reference's. Each row also has the tracking errors (RMS q^N − q per joint), so
+RTI can be read against the converged solve.
+
+JSON (``--json``): {"runs": [{"scenario", "loop", "solver", "variant", "repeat", "steps",
+"wall_time_s", "simulated_time_s", "real_time_factor", "cycle_median_s", "cycle_p95_s",
+"first_cycle_s", "solve_median_s", "build_time_s", "rms_error_nominal", ...breakdown...}],
+"summary": [{"scenario", "rows": {variant/loop: median real-time factor}, "best", "reference",
+"best_over_reference", "compiled_over_python": {variant: ratio}}], "machine": {...}}
 """
 from __future__ import annotations
 
@@ -50,6 +63,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import workbench.experiments.closed_loop.runner as _closed_loop  # noqa: E402
 from workbench.experiments.experiment import RunContext  # noqa: E402
@@ -175,7 +189,15 @@ def _row(label: str, experiment: str, extra: dict, solver: str, loop: str, log, 
         "not_converged_solves": int(n - np.nansum(log.signals.get("solve_converged", np.ones(n)))),
         "solve_iterations_median": _median(log.signals.get("solve_iterations", [])),
         "build_time_s": total - wall,
+        **(_errors(log["q"], log["q_nominal"]) if n and "q_nominal" in log.signals else {}),
     }
+
+
+def _errors(q, q_nominal) -> dict:
+    """RMS and max |q^N − q| per joint over the run."""
+    e = np.asarray(q_nominal, float) - np.asarray(q, float)
+    return {"rms_error_nominal": np.sqrt(np.mean(e ** 2, axis=0)).tolist(),
+            "max_abs_error_nominal": np.max(np.abs(e), axis=0).tolist()}
 
 
 def run_case(label: str, experiment: str, extra: dict, solver: str, steps: int | None,
@@ -267,41 +289,129 @@ def print_row(r: dict) -> None:
                  if first is not None else ""))
 
 
+#: the case the reference loop runs beside the project's (SCARA set 1, no force penalty)
+REFERENCE_CASE = "scara-heavy-rhc set 1"
+
+
+def solver_variants(solvers: str, solver_options: str | None) -> list[tuple[str, str, str]]:
+    """(label, solver, solver-options JSON) per ``--solvers`` item; ``NAME+rti`` adds rti=True."""
+    base = json.loads(solver_options) if solver_options is not None else {}
+    out = []
+    for item in (x.strip() for x in solvers.split(",") if x.strip()):
+        solver, _, tag = item.partition("+")
+        if tag not in ("", "rti"):
+            raise ValueError(f"--solvers: {item!r}: the only suffix is '+rti'")
+        opts = {**base, **({"rti": True} if tag == "rti" else {})}
+        out.append((item, solver, json.dumps(opts) if opts else None))
+    return out
+
+
+def reference_row(label: str, experiment: str, extra: dict, steps: int | None, cache: dict, jit: bool) -> dict:
+    """The reference loop (``benchmarks/reference_loop.py``) on the experiment's own run."""
+    from reference_loop import run_reference  # benchmarks/ is on sys.path when run as a script
+
+    exp, opts = _options(experiment, extra, "newton-compiled", steps, None)
+    make_run = _make_run_of(experiment)
+    res = run_reference(make_run(opts, True), jit=jit, steps=steps, cycle=cache.get(label))
+    cache[label] = res["cycle"]
+    n, dt = res["steps"], res["dt"]
+    return {"scenario": label, "loop": "reference", "solver": "one Newton step (dense, full step)", "variant":
+            "reference", "experiment": experiment, "arguments": extra, "status": "completed" if res["finite"] else
+            "non-finite", "steps": n, "dt": dt, "wall_time_s": res["wall_time_s"], "simulated_time_s": n * dt,
+            "real_time_factor": res["real_time_factor"], "build_time_s": res["build_time_s"],
+            **_errors(res["q"], res["q_nominal"])}
+
+
+def _make_run_of(experiment: str):
+    """The ``make_run`` of the problem module that registered ``experiment``."""
+    exp = find_experiment(experiment)
+    module = sys.modules[exp.options.__module__]
+    return module.make_run
+
+
+def summarise(runs: list[dict]) -> list[dict]:
+    """Per scenario: the median real-time factor of every variant × loop over the repeats, the
+    best project row, the reference and their ratio, compiled over Python per variant."""
+    out = []
+    for scen in dict.fromkeys(r["scenario"] for r in runs):
+        here = [r for r in runs if r["scenario"] == scen]
+        med = {}
+        for key in dict.fromkeys((r["variant"], r["loop"]) for r in here):
+            med[f"{key[0]}/{key[1]}"] = float(np.median([r["real_time_factor"] for r in here
+                                                         if (r["variant"], r["loop"]) == key]))
+        ref = med.pop("reference/reference", None)
+        best = max(med, key=med.get) if med else None
+        comp = {v: med[f"{v}/compiled"] / med[f"{v}/python"] for v in dict.fromkeys(r["variant"] for r in here)
+                if f"{v}/compiled" in med and f"{v}/python" in med}
+        out.append({"scenario": scen, "rows": med, "best": best, "best_real_time_factor": best and med[best],
+                    "reference_real_time_factor": ref,
+                    "best_over_reference": (med[best] / ref) if (best and ref) else None,
+                    "compiled_over_python": comp})
+    return out
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--solver", default="newton-compiled", help="RHC solver of every case (default newton-compiled)")
+    ap.add_argument("--solvers", default=None, help="comma-separated solvers side by side, NAME+rti for rti=True "
+                                                    "(default: --solver)")
     ap.add_argument("--solver-options", default=None, help="JSON dict passed to the experiments' --solver-options")
     ap.add_argument("--steps", type=int, default=None, help="override the experiments' step counts (default: theirs)")
+    ap.add_argument("--repeats", type=int, default=1, help="run the whole set this many times, interleaved")
+    ap.add_argument("--reference", action="store_true", help=f"run the reference loop beside {REFERENCE_CASE!r}")
     ap.add_argument("--cases", default=None, help="comma-separated experiment names to run (default: all present)")
     ap.add_argument("--only", default=None, help="run only the cases whose label contains this text")
+    ap.add_argument("--exact", action="store_true", help="--only matches the whole label")
     ap.add_argument("--no-breakdown", action="store_true", help="skip the instrumented second run")
     ap.add_argument("--no-compiled", action="store_true", help="skip the --loop compiled run")
     ap.add_argument("--json", default=None, help="write the runs as JSON here")
     args = ap.parse_args(argv)
     if args.solver_options is not None:
         json.loads(args.solver_options)  # fail early on bad JSON
+    if args.repeats < 1:
+        raise ValueError("--repeats: must be >= 1")
+    variants = solver_variants(args.solvers or args.solver, args.solver_options)
     present = set(all_experiments())
     wanted = set(c.strip() for c in args.cases.split(",")) if args.cases else None
     load0 = os.getloadavg()
     print(f"load average at start {load0} on {os.cpu_count()} cores")
-    runs = []
-    for label, experiment, extra in CASES:
-        if (wanted is not None and experiment not in wanted) or (args.only and args.only not in label):
-            continue
-        if experiment not in present:
-            print(f"\n{label}: experiment {experiment!r} not present — skipped")
-            continue
-        try:
-            rows = run_case(label, experiment, extra, args.solver, args.steps, args.solver_options,
-                            not args.no_breakdown, not args.no_compiled)
-        except ValueError as exc:  # the experiment's options rejected the case: say so, go on
-            print(f"\n{label}: options {extra} rejected by {experiment} ({exc}) — skipped")
-            continue
-        for row in rows:
-            print_row(row)
-        runs.extend(rows)
-    out = {"runs": runs, "machine": {**machine_info(), "load_average_start": list(load0),
-                                     "load_average_end": list(os.getloadavg())}}
+    runs, cycles = [], {}
+    cases = [c for c in CASES if not ((wanted is not None and c[1] not in wanted) or
+                                      (args.only and (args.only != c[0] if args.exact else args.only not in c[0])))]
+    for rep in range(args.repeats):
+        for label, experiment, extra in cases:
+            if experiment not in present:
+                print(f"\n{label}: experiment {experiment!r} not present — skipped")
+                continue
+            for name, solver, sopts in variants:
+                try:
+                    rows = run_case(label, experiment, extra, solver, args.steps, sopts,
+                                    not args.no_breakdown and rep == 0, not args.no_compiled)
+                except ValueError as exc:  # the experiment's options rejected the case: say so, go on
+                    print(f"\n{label}: options {extra} rejected by {experiment} ({exc}) — skipped")
+                    continue
+                for row in rows:
+                    row.update(variant=name, repeat=rep, load_average=list(os.getloadavg()))
+                    print_row(row)
+                runs.extend(rows)
+            if args.reference and label == REFERENCE_CASE:
+                jit = json.loads(args.solver_options or "{}").get("jit", True)
+                row = reference_row(label, experiment, extra, args.steps, cycles, bool(jit))
+                row.update(repeat=rep, load_average=list(os.getloadavg()))
+                print(f"\n{label} — reference loop (one full Newton step per cycle): real-time factor "
+                      f"{row['real_time_factor']:.2f}, RMS q^N − q {np.round(row['rms_error_nominal'], 6).tolist()}")
+                runs.append(row)
+    summary = summarise(runs)
+    print("\nsummary (median real-time factor over the repeats):")
+    for sm in summary:
+        rows = ", ".join(f"{k} {v:.2f}" for k, v in sm["rows"].items())
+        ref = sm["reference_real_time_factor"]
+        print(f"  {sm['scenario']}: {rows}" + (f"; reference {ref:.2f}, best {sm['best']} at "
+                                               f"{sm['best_over_reference']:.2f}× the reference" if ref else ""))
+        for v, ratio in sm["compiled_over_python"].items():
+            print(f"    {v}: compiled loop {ratio:.2f}× the Python loop's real-time factor")
+    out = {"runs": runs, "summary": summary,
+           "machine": {**machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())}}
     if args.json:
         atomic_write_json(args.json, out)
         print(f"\nwrote {args.json}")

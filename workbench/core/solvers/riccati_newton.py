@@ -23,10 +23,11 @@ positive-definiteness test "newton-compiled" makes on the whole n × n Hessian.
 One step, in the order the work is done (:func:`whole_solve_function`): the adjoint sweep at
 the roll-out X the previous step left (the accepted line-search trial returns it: no second
 roll-out) gives ∇J and λ; if ‖∇J‖∞ ≤ gtol the solve ends, else the Riccati sweep (pieces in
-:mod:`workbench.core.solvers.riccati_stages`) and the forward sweep give d. Its trials are
-closed-loop roll-outs u_k + αk_k + K_k(x̂_k − x_k) — DDP's forward pass, whose tangent at α = 0 is
-d: along an unstable roll-out the open-loop trial u + αd runs away, the feedback does not —
-accepted by Armijo with a strict decrease. Where the exact step is not positive definite or
+:mod:`workbench.core.solvers.riccati_stages`) and the forward sweep give d. The full step w + d is
+tried first (a warm start's step: the exact Newton iterate); where Armijo rejects it, the
+trials are closed-loop roll-outs u_k + αk_k + K_k(x̂_k − x_k), α = 1, ½, … — DDP's forward pass,
+whose tangent at α = 0 is d: along an unstable roll-out the open-loop trial u + αd runs away,
+the feedback does not — accepted by Armijo with a strict decrease. Where the exact step is not positive definite or
 finds no decrease, and ``regularize`` (default) holds, the sweep runs again on DDP's model
 (the value gradient s in the second-order dynamics term) with the Levenberg–Marquardt shift of
 an indefinite Q_uu (:mod:`~workbench.core.solvers.riccati_stages`); where that fails too, the
@@ -212,6 +213,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         xf = carry_f[:nx, M - 1]
         f_fb = ca.Function("feedback_rollout", [w_s, FFs, KKs, X_s, als, p_s],
                            [carry_f[nx, M - 1] + sp.terminal(xf, *term), ca.vec(Uf), ca.vec(ca.horzcat(Xf, xf))])
+        full = _projected_line_search(f_JX, n, n_p, armijo, 1, project)
+        full_step = ca.Function.conditional("full_step_if", [full], _skip_like(full))
         newton_search = _feedback_line_search(f_fb, n, nK, M, nX, n_p, armijo, int(backtracks))
         skip_args = [ca.MX.sym(newton_search.name_in(i), newton_search.sparsity_in(i)) for i in range(8)]
         newton_search = ca.Function.conditional(
@@ -244,9 +247,13 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     stop = ca.logic_or(conv, small)
 
     def trial(skip, d, f, K):
-        if feedback:
-            return newton_search(skip, w, d, J0, g, pz, Xz, f, K)
-        return search(skip, w, d, J0, g, pz, Xz)
+        if not feedback:
+            return search(skip, w, d, J0, g, pz, Xz)
+        # the full step open loop first (a warm start's Newton step: one roll-out, the exact
+        # iterate); where it is rejected, the closed-loop trials α = 1, ½, …
+        w1, J1, ok1, X1 = full_step(skip, w, d, J0, g, pz, Xz)
+        wf, Jf, okf, Xf = newton_search(ca.fmax(skip, ok1), w, d, J0, g, pz, Xz, f, K)
+        return (ca.if_else(ok1, w1, wf), ca.if_else(ok1, J1, Jf), ca.fmax(ok1, okf), ca.if_else(ok1, X1, Xf))
     wN, JN, newton_ok, XN = trial(ca.fmax(1 - pd, stop), dN, FF, KK)
     if regularize:  # where the exact step is not positive definite or finds no decrease: DDP / Levenberg–Marquardt
         need = ca.fmax(newton_ok, stop)
