@@ -46,8 +46,9 @@ RTI can be read against the converged solve.
 JSON (``--json``): {"runs": [{"scenario", "loop", "solver", "variant", "repeat", "steps",
 "wall_time_s", "simulated_time_s", "real_time_factor", "cycle_median_s", "cycle_p95_s",
 "first_cycle_s", "solve_median_s", "build_time_s", "rms_error_nominal", ...breakdown...}],
-"summary": [{"scenario", "rows": {variant/loop: median real-time factor}, "best", "reference",
-"best_over_reference", "compiled_over_python": {variant: ratio}}], "machine": {...}}
+"summary": [{"scenario", "measure", "rows": {variant/loop: median real-time factor}, "best",
+"reference_real_time_factor", "best_over_reference", "compiled_over_python": {variant: ratio}}]
+(once for the wall-time factor, once for the median cycle's), "machine": {...}}
 """
 from __future__ import annotations
 
@@ -319,6 +320,7 @@ def reference_row(label: str, experiment: str, extra: dict, steps: int | None, c
             "reference", "experiment": experiment, "arguments": extra, "status": "completed" if res["finite"] else
             "non-finite", "steps": n, "dt": dt, "wall_time_s": res["wall_time_s"], "simulated_time_s": n * dt,
             "real_time_factor": res["real_time_factor"], "build_time_s": res["build_time_s"],
+            "cycle_median_s": res["cycle_median_s"], "real_time_factor_from_median_cycle": dt / res["cycle_median_s"],
             **_errors(res["q"], res["q_nominal"])}
 
 
@@ -329,22 +331,22 @@ def _make_run_of(experiment: str):
     return module.make_run
 
 
-def summarise(runs: list[dict]) -> list[dict]:
-    """Per scenario: the median real-time factor of every variant × loop over the repeats, the
-    best project row, the reference and their ratio, compiled over Python per variant."""
+def summarise(runs: list[dict], key: str = "real_time_factor") -> list[dict]:
+    """Per scenario: the median ``key`` (the wall-time real-time factor, or the median cycle's,
+    which a load spike moves less) of every variant × loop over the repeats, the best project
+    row, the reference and their ratio, compiled over Python per variant."""
     out = []
     for scen in dict.fromkeys(r["scenario"] for r in runs):
         here = [r for r in runs if r["scenario"] == scen]
         med = {}
-        for key in dict.fromkeys((r["variant"], r["loop"]) for r in here):
-            med[f"{key[0]}/{key[1]}"] = float(np.median([r["real_time_factor"] for r in here
-                                                         if (r["variant"], r["loop"]) == key]))
+        for vl in dict.fromkeys((r["variant"], r["loop"]) for r in here):
+            med[f"{vl[0]}/{vl[1]}"] = float(np.median([r[key] for r in here if (r["variant"], r["loop"]) == vl]))
         ref = med.pop("reference/reference", None)
         best = max(med, key=med.get) if med else None
         comp = {v: med[f"{v}/compiled"] / med[f"{v}/python"] for v in dict.fromkeys(r["variant"] for r in here)
                 if f"{v}/compiled" in med and f"{v}/python" in med}
-        out.append({"scenario": scen, "rows": med, "best": best, "best_real_time_factor": best and med[best],
-                    "reference_real_time_factor": ref,
+        out.append({"scenario": scen, "measure": key, "rows": med, "best": best,
+                    "best_real_time_factor": best and med[best], "reference_real_time_factor": ref,
                     "best_over_reference": (med[best] / ref) if (best and ref) else None,
                     "compiled_over_python": comp})
     return out
@@ -401,9 +403,10 @@ def main(argv: list[str] | None = None) -> dict:
                 print(f"\n{label} — reference loop (one full Newton step per cycle): real-time factor "
                       f"{row['real_time_factor']:.2f}, RMS q^N − q {np.round(row['rms_error_nominal'], 6).tolist()}")
                 runs.append(row)
-    summary = summarise(runs)
-    print("\nsummary (median real-time factor over the repeats):")
+    summary = summarise(runs) + summarise(runs, "real_time_factor_from_median_cycle")
     for sm in summary:
+        print(f"\nsummary ({'wall-time' if sm['measure'] == 'real_time_factor' else 'median-cycle'} real-time "
+              "factor, median over the repeats):")
         rows = ", ".join(f"{k} {v:.2f}" for k, v in sm["rows"].items())
         ref = sm["reference_real_time_factor"]
         print(f"  {sm['scenario']}: {rows}" + (f"; reference {ref:.2f}, best {sm['best']} at "

@@ -11,8 +11,8 @@ the tracking errors compare); the plant — the exact model, explicit Euler — 
 plain NumPy: per cycle one buffered call, one plant step, one row of the log.
 
 :func:`run_reference` takes the experiment's own ``ClosedLoopRun`` (plant, controller, x0,
-steps: ``make_run`` of the problem module) and returns the wall time, the real-time factor and
-the logged q, q^N.
+steps: ``make_run`` of the problem module) and returns the wall time, the real-time factor (and
+the one of the median cycle) and the logged q, q^N.
 """
 from __future__ import annotations
 
@@ -95,8 +95,11 @@ def run_reference(run, jit: bool = True, steps: int | None = None, cycle: Buffer
     qdd = np.zeros(nq)
     q_log, qn_log = np.empty((n, nq)), np.empty((n, nq))
     nominal = controller.nominal
-    tic = time.perf_counter()
+    cycle_time = np.empty(n)
+    perf = time.perf_counter
+    tic = perf()
     for k in range(n):
+        t0 = perf()
         t = k * dt
         if k > 0:
             a_w[:] = o_w
@@ -113,9 +116,11 @@ def run_reference(run, jit: bool = True, steps: int | None = None, cycle: Buffer
         qdd = fd.outputs[0].copy()
         q_log[k] = x[:nq]
         x = np.concatenate([x[:nq] + dt * x[nq:], x[nq:] + dt * qdd])
-    wall = time.perf_counter() - tic
+        cycle_time[k] = perf() - t0
+    wall = perf() - tic
     for k in range(n):  # the nominal trajectory for the error, outside the clock
         qn_log[k] = nominal(k * dt)
     return {"wall_time_s": wall, "real_time_factor": n * dt / wall, "steps": n, "dt": dt, "q": q_log,
             "q_nominal": qn_log,
-            "build_time_s": build, "cycle": cycle, "finite": bool(np.isfinite(q_log).all())}
+            "build_time_s": build, "cycle": cycle, "finite": bool(np.isfinite(q_log).all()),
+            "cycle_median_s": float(np.median(cycle_time[1:])) if n > 1 else float("nan")}

@@ -154,6 +154,17 @@ class ActuatorLimit:
         return {"type": "actuator_limit", "limit": self._arr.tolist()}
 
 
+def _euler_step(model: Model, dt: float):
+    """(x, u, p) -> (x + dt·[q̇; q̈], q̈) with q̈ the model's forward dynamics: one Function for
+    the undisturbed step, evaluated in CasADi's virtual machine (the same IEEE operations as
+    q + dt·q̇ and q̇ + dt·q̈ in NumPy, bit for bit)."""
+    import casadi as ca
+    nq = model.nq
+    x, u, p = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu), ca.SX.sym("p", model.n_parameters)
+    qdd = model.forward_dynamics(x[:nq], x[nq:], u, p)
+    return ca.Function("plant_step", [x, u, p], [ca.vertcat(x[:nq] + dt * x[nq:], x[nq:] + dt * qdd), qdd])
+
+
 class Plant:
     """Exact-model plant: forward dynamics of ``model`` with ``parameters`` (a variant name, a
     mapping or a vector; default ``"exact"``), explicit Euler at ``dt``.
@@ -179,6 +190,7 @@ class Plant:
             actuator_limit = ActuatorLimit(actuator_limit)
         self.actuator_limit = actuator_limit
         self._qdd = BufferedFunction(model.forward_dynamics)  # ≈1 µs per call in the loop
+        self._step = BufferedFunction(_euler_step(model, self.dt))  # the common step in one call
         # With an input matrix (Q = B u) the disturbance forces, generalized like Q, enter as H⁻¹F.
         self._mass = BufferedFunction(model.mass_matrix) if model.input_matrix is not None else None
         self.reset(x0 if x0 is not None else np.zeros(model.nx))
@@ -218,17 +230,14 @@ class Plant:
         nq, nu = self.model.nq, self.model.nu
         if (not self.disturbances and self.actuator_limit is None and type(Q) is np.ndarray
                 and Q.shape == (nu,) and Q.dtype == float):
-            # the common case, written out: one buffered call, no temporaries but the new state
-            f, x, dt = self._qdd, self.x, self.dt
+            # the common case: one buffered call of the Euler step (the same operations as below)
+            f = self._step
             a = f.args
-            a[0][:], a[1][:], a[2][:], a[3][:] = x[:nq], x[nq:], Q, self.parameters
+            a[0][:], a[1][:], a[2][:] = self.x, Q, self.parameters
             f._eval()
-            qdd = f.outputs[0].copy()
+            x_new, qdd = f.outputs[0].copy(), f.outputs[1].copy()
             self.applied_force, self.qdd_real = Q.copy(), qdd
             self.disturbance_force = np.zeros(nq)
-            x_new = np.empty_like(x)
-            x_new[:nq] = x[:nq] + dt * x[nq:]
-            x_new[nq:] = x[nq:] + dt * qdd
             self.x = x_new
             return x_new
         Q = np.asarray(Q, dtype=float).reshape(-1)

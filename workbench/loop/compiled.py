@@ -98,12 +98,13 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     q, qd, qdd_resp, started = meas[:nq], meas[nq:2 * nq], meas[2 * nq:3 * nq], meas[3 * nq]
     w_star, info = solve(w0, p)
     w = fall_back(info[6], w_star, w0)  # a failed (non-finite) solve → its warm start, the shifted previous controls
-    Q_traj, QD_traj, U = nlp.decode(w, p)
     x1, pm = p[:nx], p[nx + nq * prob.horizon:]
-    x_next = ca.vertcat(Q_traj[:, 1], QD_traj[:, 1])
-    u1 = U[:, 0]
+    u1 = w[:nu]  # embedded: w = vec U
     q_opt, qd_opt = x1[:nq], x1[nq:]
     qdd_opt = m.forward_dynamics(q_opt, qd_opt, u1, pm)
+    # x(2) of the roll-out, its first Euler step x(1) + Δt·[q̇; q̈^O] (the operations of
+    # nlp.decode's roll-out, without rolling the rest of the horizon out)
+    x_next = ca.vertcat(q_opt + prob.dt * qd_opt, qd_opt + prob.dt * qdd_opt)
     if smoother is not None:
         Y = ca.reshape(y, 3, nq)  # rows y, ẏ, ÿ: the smoother's output before this cycle's input
         target = (Y[0, :].T, Y[1, :].T, Y[2, :].T)

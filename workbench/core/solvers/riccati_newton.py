@@ -171,7 +171,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     # (w, p, X, Λ, mask) -> (d_newton, positive_definite, exact): Riccati + forward sweep
     Ld, maskd, gd = ca.MX.sym("Lam", nx * M), ca.MX.sym("mask", n if bounded else 0), ca.MX.sym("g", n)
     Lm = ca.reshape(Ld, nx, M)
-    Tx_M, Txx_M = sp.terminal_hess(X[:, M], *term)
+    Tx_M, Txx_M, Txx_full = sp.terminal_hess(X[:, M], *term)
     Mk = ca.reshape(maskd, nu, M) if bounded else ca.MX(0, M)
     regd = ca.MX.sym("reg", 1 if regularize else 0)
     _, Ap, Bp, kv, Kv, pdv, exv, decv = ric_M(ca.vertcat(Tx_M, Txx_M), X[:, rev], U_s[:, rev], Lm[:, rev], QR_s[:, rev],
@@ -194,7 +194,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     gc = maskd * gd if bounded else gd
     fwc = curv_M(ca.DM.zeros(nx + 1), X[:, :M], U_s, Lm, QR_s[:, :M], PM_s, a_row, b_row, E_s, ca.reshape(gc, nu, M))
     dxC = fwc[:nx, M - 1]
-    gHg = fwc[nx, M - 1] + ca.dot(dxC, ca.reshape(Txx_M, nx, nx) @ dxC)
+    gHg = fwc[nx, M - 1] + ca.dot(dxC, ca.reshape(Txx_full, nx, nx) @ dxC)
     gg = ca.dot(gc, gc)
     radius = cauchy_radius * (1 + ca.norm_2(w_s))
     capped = radius / ca.fmax(ca.sqrt(gg), 1e-300)

@@ -5,7 +5,7 @@ J = Σ_k L_k + T(x_M), gives the pieces the sweeps of a Newton step run over (``
 
 * ``roll``: ([x_k; J], u_k, …) -> ([x_{k+1}; J + L_k], x_k) — the roll-out and its cost;
 * ``adjoint``: (λ_{k+1}, x_k, u_k, …) -> (λ_k, ∇_{u_k}J) with λ_k = ∇_x L + A_kᵀλ_{k+1};
-* ``riccati``: ([s_{k+1}; vec S_{k+1}], x_k, u_k, λ_{k+1}, …, mask_k, e_k, reg) -> ([s_k; vec S_k], A_k, B_k,
+* ``riccati``: ([s_{k+1}; S_{k+1}], x_k, u_k, λ_{k+1}, …, mask_k, e_k, reg) -> ([s_k; S_k], A_k, B_k,
   k_k, vec K_k, pd_k, exact_k, −Q_uᵀk_k): the Riccati recursion of the Newton step (Dunn & Bertsekas 1989)
   with the stage Hessian ∇²_zz H_k of H_k = L_k + λ_{k+1}ᵀF_k at the adjoint of the gradient
   sweep (so λ is not carried twice); pd_k: the (shifted) Q_uu is positive definite, exact_k: it was
@@ -21,8 +21,8 @@ J = Σ_k L_k + T(x_M), gives the pieces the sweeps of a Newton step run over (``
 * ``curvature``: ([δx_k; q], x_k, u_k, λ_{k+1}, …, v_k) -> ([A δx_k + B v_k; q + zᵀ∇²H_k z]),
   z = (δx_k, v_k): vᵀ∇²J v along a direction v by one linear forward sweep (the Cauchy step's
   curvature, needed only where the Newton step is not taken);
-* ``terminal`` T, ``terminal_grad`` ∇T, ``terminal_hess`` (∇T, vec ∇²T): each sweep evaluates
-  only the derivatives it uses.
+* ``terminal`` T, ``terminal_grad`` ∇T, ``terminal_hess`` (∇T, ∇²T lower, vec ∇²T): each sweep
+  evaluates only the derivatives it uses. S travels as its lower triangle (:func:`lower`).
 
 A_k and B_k travel from the Riccati to the forward sweep as their *non-constant structural
 nonzeros* only (:func:`packed`): the Euler step x + Δt·f makes A_k = I + Δt·∂f/∂x, whose identity
@@ -49,12 +49,34 @@ import casadi as ca
 from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.stagewise import StageFunctions
 
-__all__ = ["StagePieces", "stage_pieces", "packed", "LM_FLOOR"]
+__all__ = ["StagePieces", "stage_pieces", "packed", "lower", "symmetric", "n_lower", "LM_FLOOR"]
 
 _CSE = {"cse": True}
 #: The Levenberg–Marquardt shift's floor, relative to max|diag Q_uu| of the stage: large enough
 #: that the gains K = −Q̃_uu⁻¹Q_ux of a shifted stage stay of the order of the unshifted ones.
 LM_FLOOR = 1e-3
+
+
+def n_lower(n: int) -> int:
+    """Entries of the lower triangle of an n × n matrix."""
+    return n * (n + 1) // 2
+
+
+def lower(Mx):
+    """The lower triangle of a square matrix, column by column: S travels as n(n+1)/2 numbers
+    and only one triangle of S_k = Q_xx + KᵀQ_ux is computed (the other is its mirror)."""
+    n = Mx.shape[0]
+    return ca.vertcat(*[Mx[i, j] for j in range(n) for i in range(j, n)])
+
+
+def symmetric(v, n: int):
+    """The symmetric n × n matrix of the lower-triangle entries ``v`` (:func:`lower`'s order)."""
+    idx, k = {}, 0
+    for j in range(n):
+        for i in range(j, n):
+            idx[(i, j)] = idx[(j, i)] = k
+            k += 1
+    return ca.vertcat(*[ca.horzcat(*[v[idx[(i, j)]] for j in range(n)]) for i in range(n)])
 
 
 def packed(expr: ca.SX, name: str) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -118,8 +140,8 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
 
     z = ca.vertcat(x, u)
     Hz = ca.hessian(L + ca.dot(lam, F), z)[0]
-    s, Sv = ca.SX.sym("s", nx), ca.SX.sym("S", nx * nx)
-    S = ca.reshape(Sv, nx, nx)
+    s, Sv = ca.SX.sym("s", nx), ca.SX.sym("S", n_lower(nx))
+    S = symmetric(Sv, nx)
     mask = ca.SX.sym("mask", nu if masked else 0)
     reg = ca.SX.sym("reg", 1 if regularize else 0)
     # the second-order dynamics term: the adjoint λ (exact Newton) or, with reg = 1, the value
@@ -152,7 +174,7 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     B_vals, B_sym, B_m = packed(B, "B")
     riccati = ca.Function(
         "stage_riccati", [ca.vertcat(s, Sv), x, u, lam, *data, mask, e, reg],
-        [ca.vertcat(Qx + K.T @ Qu, ca.vec((S_new + S_new.T) / 2)), A_vals, B_vals, k, ca.vec(K), pd, exact,
+        [ca.vertcat(Qx + K.T @ Qu, lower(S_new)), A_vals, B_vals, k, ca.vec(K), pd, exact,
          -ca.dot(Qu, k)], _CSE)
 
     dx, kv, Kv = ca.SX.sym("dx", nx), ca.SX.sym("k", nu), ca.SX.sym("K", nu * nx)
@@ -176,6 +198,7 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     Tx = ca.gradient(T, x)
     terminal = ca.Function("terminal", [x, R, pm, aM], [T], _CSE)
     terminal_grad = ca.Function("terminal_grad", [x, R, pm, aM], [Tx], _CSE)
-    terminal_hess = ca.Function("terminal_hess", [x, R, pm, aM], [Tx, ca.vec(ca.hessian(T, x)[0])], _CSE)
+    Txx = ca.hessian(T, x)[0]
+    terminal_hess = ca.Function("terminal_hess", [x, R, pm, aM], [Tx, lower(Txx), ca.vec(Txx)], _CSE)
     return StagePieces(roll, adjoint, riccati, newton_forward, feedback_roll, curvature, terminal, terminal_grad, terminal_hess,
                        int(A_vals.numel()), int(B_vals.numel()))
