@@ -97,12 +97,10 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     :func:`workbench.core.solvers.newton_whole_solve.whole_solve_function` (code 0 max_iter, 1 gtol,
     2 xtol, 3 stalled, 4 Newton decrement); so the compiled closed loop can run either.
 
-    One step: the adjoint sweep gives ∇J and λ at the roll-out X the previous step left (the
-    line search's accepted trial: no second roll-out), the test ‖∇J‖∞ ≤ gtol, then — only if not
-    converged — the Riccati sweep at that λ and the Newton forward sweep, the Armijo search
-    (each trial one roll-out, which returns X), and only where the Newton step is not taken the
-    curvature sweep of the Cauchy step. ``regularize``: the Levenberg–Marquardt shift of
-    :mod:`workbench.core.solvers.riccati_stages` where a stage's Q_uu is not positive definite.
+    One step (the module docstring has the order): the adjoint sweep at the roll-out the
+    previous step left, the gtol test, the Riccati and forward sweeps, the full step, the
+    closed-loop trials (``feedback``, problems without a box), the DDP / Levenberg–Marquardt
+    model where the exact one fails (``regularize``), the Cauchy step where both do.
     ``with_stationarity`` False: the stationarity of a result the last step did not test is not
     evaluated (NaN; one adjoint sweep less — the compiled cycle does not log it)."""
     ok, why = _applies(nlp)
@@ -168,27 +166,30 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     Lam = ca.horzcat(C[:, rev][:, 1:], TxM) if M > 1 else TxM
     f_g = ca.Function("gradient", [w_s, p_s, X_s], [ca.vec(G_rev[:, rev]), ca.vec(Lam)])
 
-    # (w, p, X, Λ, mask) -> (d_newton, positive_definite, exact): Riccati + forward sweep
-    Ld, maskd, gd = ca.MX.sym("Lam", nx * M), ca.MX.sym("mask", n if bounded else 0), ca.MX.sym("g", n)
-    Lm = ca.reshape(Ld, nx, M)
+    # (w, p, X, mask, g) -> (d_newton, positive_definite, exact, feedforward, gains, decrement,
+    # ∇J, Λ): the Riccati sweep (the adjoint carried along) and the forward sweep
+    maskd, gd = ca.MX.sym("mask", n if bounded else 0), ca.MX.sym("g", n)
     Tx_M, Txx_M, Txx_full = sp.terminal_hess(X[:, M], *term)
     Mk = ca.reshape(maskd, nu, M) if bounded else ca.MX(0, M)
     regd = ca.MX.sym("reg", 1 if regularize else 0)
-    _, Ap, Bp, kv, Kv, pdv, exv, decv = ric_M(ca.vertcat(Tx_M, Txx_M), X[:, rev], U_s[:, rev], Lm[:, rev], QR_s[:, rev],
-                                        PM_s, a_rev, b_rev, Mk[:, rev], E_s[:, rev], ca.repmat(regd, 1, M))
+    Cr, Ap, Bp, kv, Kv, pdv, exv, decv, Gr = ric_M(ca.vertcat(Tx_M, Tx_M, Txx_M), X[:, rev], U_s[:, rev], QR_s[:, rev],
+                                                   PM_s, a_rev, b_rev, Mk[:, rev], E_s[:, rev], ca.repmat(regd, 1, M))
     _, duN = fwd_M(ca.DM.zeros(nx), Ap[:, rev], Bp[:, rev], kv[:, rev], Kv[:, rev])
     active_step = -(1 - maskd) * gd if bounded else ca.MX.zeros(n)  # active controls: a gradient step
     dN = ca.vec(duN) + active_step
-    args_d = [w_s, p_s, X_s, Ld, maskd, gd, regd]
+    Lam_r = ca.horzcat(Cr[:nx, rev][:, 1:], Tx_M) if M > 1 else Tx_M  # Λ[:, k] = λ_{k+1}
+    args_d = [w_s, p_s, X_s, maskd, gd, regd]
     nK = nu * nx
     directions = ca.Function("riccati_directions", args_d,
                              [dN, ca.mmin(pdv), ca.mmin(exv), ca.vec(kv[:, rev]) + active_step, Kv[:, rev],
-                              ca.sum2(decv)])
+                              ca.sum2(decv), ca.vec(Gr[:, rev]), ca.vec(Lam_r)])
     directions_if = ca.Function.conditional(
         "directions_if", [directions],
         ca.Function("directions_skip", args_d, [ca.MX.zeros(n), ca.MX(0), ca.MX(0), ca.MX.zeros(n), ca.MX.zeros(nK, M),
-                                                ca.MX(0)]))
-    args_d = args_d[:-1]
+                                                ca.MX(0), ca.MX.zeros(n), ca.MX.zeros(nx * M)]))
+    Ld = ca.MX.sym("Lam", nx * M)
+    Lm = ca.reshape(Ld, nx, M)
+    args_d = [w_s, p_s, X_s, Ld, maskd, gd]
 
     # (w, p, X, Λ, mask, g) -> d_cauchy: −(gᵀg / gᵀ∇²Jg)·g on the free controls, by the curvature sweep
     gc = maskd * gd if bounded else gd
@@ -221,32 +222,9 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
             "feedback_search_if", [newton_search],
             ca.Function("feedback_search_skip", skip_args, [skip_args[0], skip_args[2], ca.MX(0), skip_args[5]]))
 
-    # One step on z = [w; done; steps; code; J(w); stationarity or NaN; vec X(w)].
-    zz, pz = ca.MX.sym("z", n + 5 + nX), ca.MX.sym("p", n_p)
-    w, J0, Xz = zz[:n], zz[n + 3], zz[n + 5:]
-    g, Lz = f_g(w, pz, Xz)
-    if bounded:
-        pg = w - project(w - g)
-        gn0 = ca.mmax(ca.fabs(pg))
-        eps = ca.fmin(eps_active, gn0)
-        active = ca.logic_or(ca.logic_and(w <= lb + eps, g > 0), ca.logic_and(w >= ub - eps, g < 0))
-        mask = 1 - active
-    else:
-        gn0 = ca.mmax(ca.fabs(g))
-        mask = ca.MX(0, 1)
-    conv = gn0 <= gtol
     reg0 = [0] if regularize else [ca.MX(0, 1)]
-    step_tol, dec_tol = xtol * (1 + ca.norm_2(w)), ftol * ca.fmax(ca.fabs(J0), 1)
-    dN, pd, exact, FF, KK, dec = directions_if(conv, w, pz, Xz, Lz, mask, g, *reg0)
-    # newton-compiled's tests: an exact (unshifted) step below xtol·(1 + ‖w‖) ends the solve
-    # at w before the search; a decrement below the rounding of J ends it after the step. The
-    # decrement is the stages' Σ Q_uᵀQ_uu⁻¹Q_u (= −∇Jᵀd, without ∇J's rounding)
-    certified = ca.logic_and(pd, exact)
-    small = ca.logic_and(certified, ca.norm_2(dN) <= step_tol)
-    flat = ca.logic_and(certified, dec / 2 <= dec_tol)
-    stop = ca.logic_or(conv, small)
 
-    def trial(skip, d, f, K):
+    def trial(skip, w, d, J0, g, pz, Xz, f, K):
         if not feedback:
             return search(skip, w, d, J0, g, pz, Xz)
         # the full step open loop first (a warm start's Newton step: one roll-out, the exact
@@ -254,30 +232,67 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         w1, J1, ok1, X1 = full_step(skip, w, d, J0, g, pz, Xz)
         wf, Jf, okf, Xf = newton_search(ca.fmax(skip, ok1), w, d, J0, g, pz, Xz, f, K)
         return (ca.if_else(ok1, w1, wf), ca.if_else(ok1, J1, Jf), ca.fmax(ok1, okf), ca.if_else(ok1, X1, Xf))
-    wN, JN, newton_ok, XN = trial(ca.fmax(1 - pd, stop), dN, FF, KK)
-    if regularize:  # where the exact step is not positive definite or finds no decrease: DDP / Levenberg–Marquardt
-        need = ca.fmax(newton_ok, stop)
-        dL, pdL, exL, FFL, KKL, decL = directions_if(need, w, pz, Xz, Lz, mask, g, 1)
-        certL = ca.logic_and(ca.logic_and(pdL, exL), 1 - need)  # an unshifted DDP model, computed
-        smallL = ca.logic_and(certL, ca.norm_2(dL) <= step_tol)
-        wL, JL, lm_ok, XL = trial(ca.fmax(ca.fmax(need, 1 - pdL), smallL), dL, FFL, KKL)
-        wN, JN, XN = ca.if_else(newton_ok, wN, wL), ca.if_else(newton_ok, JN, JL), ca.if_else(newton_ok, XN, XL)
-        newton_ok = ca.fmax(newton_ok, lm_ok)
-        small = ca.logic_or(small, smallL)
-        flat = ca.logic_or(flat, ca.logic_and(certL, decL / 2 <= dec_tol))
-        stop = ca.logic_or(stop, smallL)
-    need_cauchy = ca.fmax(newton_ok, stop)  # branch 0 (computed) only where neither holds
-    dC = cauchy_if(need_cauchy, w, pz, Xz, Lz, mask, g)
-    wC, JC, cauchy_ok, XC = search(need_cauchy, w, dC, J0, g, pz, Xz)
-    accepted = ca.logic_and(1 - stop, ca.fmax(newton_ok, cauchy_ok))
-    stalled = ca.logic_and(1 - stop, 1 - accepted)
-    code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
-    w_next = ca.if_else(accepted, ca.if_else(newton_ok, wN, wC), w)
-    J_next = ca.if_else(accepted, ca.if_else(newton_ok, JN, JC), J0)
-    X_next = ca.if_else(accepted, ca.if_else(newton_ok, XN, XC), Xz)
-    z_next = ca.vertcat(w_next, code > 0, zz[n + 1] + accepted, code, J_next,
-                        ca.if_else(accepted, np.nan, gn0), X_next)
-    step_eval = ca.Function("riccati_newton_step", [zz, pz], [z_next])
+
+    def step(fused: bool, name: str) -> ca.Function:
+        """One step on z = [w; done; steps; code; J(w); stationarity or NaN; vec X(w)]. ``fused``
+        (the first step of a solve without a box): ∇J from the Riccati sweep itself, which a
+        warm start needs anyway — no gradient sweep; otherwise the gradient sweep first, so a
+        converged iterate costs no Riccati sweep."""
+        zz, pz = ca.MX.sym("z", n + 5 + nX), ca.MX.sym("p", n_p)
+        w, J0, Xz = zz[:n], zz[n + 3], zz[n + 5:]
+        if fused:
+            mask = ca.MX(0, 1)
+            dN, pd, exact, FF, KK, dec, g, Lz = directions(w, pz, Xz, mask, ca.MX.zeros(n), *reg0)
+            gn0 = ca.mmax(ca.fabs(g))
+            conv = gn0 <= gtol
+        else:
+            g, Lz = f_g(w, pz, Xz)
+            if bounded:
+                pg = w - project(w - g)
+                gn0 = ca.mmax(ca.fabs(pg))
+                eps = ca.fmin(eps_active, gn0)
+                active = ca.logic_or(ca.logic_and(w <= lb + eps, g > 0), ca.logic_and(w >= ub - eps, g < 0))
+                mask = 1 - active
+            else:
+                gn0 = ca.mmax(ca.fabs(g))
+                mask = ca.MX(0, 1)
+            conv = gn0 <= gtol
+            dN, pd, exact, FF, KK, dec, _, _ = directions_if(conv, w, pz, Xz, mask, g, *reg0)
+        step_tol, dec_tol = xtol * (1 + ca.norm_2(w)), ftol * ca.fmax(ca.fabs(J0), 1)
+        # newton-compiled's tests: an exact (unshifted) step below xtol·(1 + ‖w‖) ends the solve
+        # at w before the search; a decrement below the rounding of J ends it after the step. The
+        # decrement is the stages' Σ Q_uᵀQ_uu⁻¹Q_u (= −∇Jᵀd, without ∇J's rounding)
+        certified = ca.logic_and(pd, exact)
+        small = ca.logic_and(certified, ca.norm_2(dN) <= step_tol)
+        flat = ca.logic_and(certified, dec / 2 <= dec_tol)
+        stop = ca.logic_or(conv, small)
+        wN, JN, newton_ok, XN = trial(ca.fmax(1 - pd, stop), w, dN, J0, g, pz, Xz, FF, KK)
+        if regularize:  # where the exact step is not positive definite or finds no decrease: DDP / Levenberg–Marquardt
+            need = ca.fmax(newton_ok, stop)
+            dL, pdL, exL, FFL, KKL, decL, _, _ = directions_if(need, w, pz, Xz, mask, g, 1)
+            certL = ca.logic_and(ca.logic_and(pdL, exL), 1 - need)  # an unshifted DDP model, computed
+            smallL = ca.logic_and(certL, ca.norm_2(dL) <= step_tol)
+            wL, JL, lm_ok, XL = trial(ca.fmax(ca.fmax(need, 1 - pdL), smallL), w, dL, J0, g, pz, Xz, FFL, KKL)
+            wN, JN, XN = ca.if_else(newton_ok, wN, wL), ca.if_else(newton_ok, JN, JL), ca.if_else(newton_ok, XN, XL)
+            newton_ok = ca.fmax(newton_ok, lm_ok)
+            small = ca.logic_or(small, smallL)
+            flat = ca.logic_or(flat, ca.logic_and(certL, decL / 2 <= dec_tol))
+            stop = ca.logic_or(stop, smallL)
+        need_cauchy = ca.fmax(newton_ok, stop)  # branch 0 (computed) only where neither holds
+        dC = cauchy_if(need_cauchy, w, pz, Xz, Lz, mask, g)
+        wC, JC, cauchy_ok, XC = search(need_cauchy, w, dC, J0, g, pz, Xz)
+        accepted = ca.logic_and(1 - stop, ca.fmax(newton_ok, cauchy_ok))
+        stalled = ca.logic_and(1 - stop, 1 - accepted)
+        code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
+        w_next = ca.if_else(accepted, ca.if_else(newton_ok, wN, wC), w)
+        J_next = ca.if_else(accepted, ca.if_else(newton_ok, JN, JC), J0)
+        X_next = ca.if_else(accepted, ca.if_else(newton_ok, XN, XC), Xz)
+        z_next = ca.vertcat(w_next, code > 0, zz[n + 1] + accepted, code, J_next,
+                            ca.if_else(accepted, np.nan, gn0), X_next)
+        return ca.Function(name, [zz, pz], [z_next])
+
+    step_eval = step(False, "riccati_newton_step")
+    first_eval = step(not bounded, "riccati_newton_first_step")
 
     # the stationarity at the result: known (not NaN) where the last step did not move w
     wf, gf, pf, Xf = ca.MX.sym("w", n), ca.MX.sym("gn"), ca.MX.sym("p", n_p), ca.MX.sym("X", nX)
@@ -289,7 +304,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
     w_start = project(w_in)
     J_start, X_start = f_JX(w_start, p_in)
-    zk = _nested_steps(step_eval, n, int(max_iter))(ca.vertcat(w_start, 0, 0, 0, J_start, np.nan, X_start), p_in)
+    zk = _first_then(first_eval, step_eval, n, int(max_iter))(ca.vertcat(w_start, 0, 0, 0, J_start, np.nan, X_start),
+                                                               p_in)
     w_out, code_out, J_out, X_out = zk[:n], zk[n + 2], zk[n + 3], zk[n + 5:]
     if with_stationarity:
         gnorm = final(zk[n + 4] < np.inf, w_out, p_in, zk[n + 4], X_out)
@@ -311,6 +327,18 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         outs += [Q, QD, ca.reshape(w_out, nu, M)]
         names += ["q", "qd", "u"]
     return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
+
+
+def _first_then(first: ca.Function, step: ca.Function, n: int, K: int) -> ca.Function:
+    """K steps: ``first``, then — in the branch taken only while the solve is unfinished
+    (z[n] = done == 0) — K − 1 steps of ``step`` as :func:`_nested_steps`."""
+    z, p = ca.MX.sym("z", first.sparsity_in(0)), ca.MX.sym("p", first.sparsity_in(1))
+    z1 = first(z, p)
+    if K == 1:
+        return ca.Function("newton_steps_1", [z, p], [z1])
+    rest = ca.Function.conditional("newton_rest", [_nested_steps(step, n, K - 1)],
+                                   ca.Function("newton_done", [z, p], [z]))
+    return ca.Function(f"newton_steps_{K}", [z, p], [rest(z1[n], z1, p)])
 
 
 def _feedback_line_search(f_fb: ca.Function, n: int, nK: int, M: int, nX: int, n_p: int, armijo: float,

@@ -5,10 +5,11 @@ J = Σ_k L_k + T(x_M), gives the pieces the sweeps of a Newton step run over (``
 
 * ``roll``: ([x_k; J], u_k, …) -> ([x_{k+1}; J + L_k], x_k) — the roll-out and its cost;
 * ``adjoint``: (λ_{k+1}, x_k, u_k, …) -> (λ_k, ∇_{u_k}J) with λ_k = ∇_x L + A_kᵀλ_{k+1};
-* ``riccati``: ([s_{k+1}; S_{k+1}], x_k, u_k, λ_{k+1}, …, mask_k, e_k, reg) -> ([s_k; S_k], A_k, B_k,
-  k_k, vec K_k, pd_k, exact_k, −Q_uᵀk_k): the Riccati recursion of the Newton step (Dunn & Bertsekas 1989)
-  with the stage Hessian ∇²_zz H_k of H_k = L_k + λ_{k+1}ᵀF_k at the adjoint of the gradient
-  sweep (so λ is not carried twice); pd_k: the (shifted) Q_uu is positive definite, exact_k: it was
+* ``riccati``: ([λ_{k+1}; s_{k+1}; S_{k+1}], x_k, u_k, …, mask_k, e_k, reg) -> ([λ_k; s_k; S_k], A_k,
+  B_k, k_k, vec K_k, pd_k, exact_k, −Q_uᵀk_k, ∇_{u_k}J): the Riccati recursion of the Newton step
+  (Dunn & Bertsekas 1989) with the stage Hessian ∇²_zz H_k of H_k = L_k + λ_{k+1}ᵀF_k, the adjoint
+  carried along (so the first step of a solve needs no gradient sweep of its own: the Riccati
+  sweep returns ∇J); pd_k: the (shifted) Q_uu is positive definite, exact_k: it was
   without a shift; Σ_k −Q_uᵀk_k = Σ_k Q_uᵀQ_uu⁻¹Q_u is the model's decrement λ² = −∇Jᵀd, summed
   from the stages (where ∇J itself is the open-loop gradient an unstable roll-out inflates);
 * ``newton_forward``: (δx_k, A_k, B_k, k_k, vec K_k) -> (δx_{k+1}, δu_k = k_k + K_k δx_k);
@@ -173,9 +174,9 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     A_vals, A_sym, A_m = packed(A, "A")
     B_vals, B_sym, B_m = packed(B, "B")
     riccati = ca.Function(
-        "stage_riccati", [ca.vertcat(s, Sv), x, u, lam, *data, mask, e, reg],
-        [ca.vertcat(Qx + K.T @ Qu, lower(S_new)), A_vals, B_vals, k, ca.vec(K), pd, exact,
-         -ca.dot(Qu, k)], _CSE)
+        "stage_riccati", [ca.vertcat(lam, s, Sv), x, u, *data, mask, e, reg],
+        [ca.vertcat(lx + A.T @ lam, Qx + K.T @ Qu, lower(S_new)), A_vals, B_vals, k, ca.vec(K), pd, exact,
+         -ca.dot(Qu, k), lu + B.T @ lam], _CSE)
 
     dx, kv, Kv = ca.SX.sym("dx", nx), ca.SX.sym("k", nu), ca.SX.sym("K", nu * nx)
     du = kv + ca.reshape(Kv, nu, nx) @ dx
