@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from workbench.core.compile import FAST_FLAGS, CompileInfo, compile_function
 from workbench.core.fastcall import BufferedFunction
@@ -77,7 +78,9 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     previous cycle; started]) and p_ctc (approximate parameters). Outputs: w_next (the next
     warm start: w* — or w0 where the solve failed — shifted by one control, the last repeated),
     info (the whole solve's [J, converged, steps, code, ‖∇J‖∞, violation, finite]), x_next
-    (x(2)), state (the next controller state) and row (the logged signals, :data:`ROW_SIGNALS`)."""
+    (x(2)), state (the next controller state) and row (the logged signals, :data:`ROW_SIGNALS`,
+    then the solve signals of :data:`workbench.loop.signals.SOLVE` with NaN for the solve time,
+    which the stepper measures)."""
     from workbench.core.solvers import SOLVERS
 
     reason = why_not_compiled(controller)
@@ -119,7 +122,13 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
         force, des, dfm, err = sig["force"], sig["qdd_desired"], sig["qdd_deformed"], sig["error"]
         ei_next, qdef_next, adapt = sig["error_integral"], sig["qdd_deformed"], sig["adaptation"]
     w_next = shift(w, nu)  # embedded: w = vec U
-    row = ca.vertcat(q, qd, p[nx:nx + nq], q_opt, qd_opt, qdd_opt, u1, *target, force, des, dfm, err, ei, adapt)
+    # the solve signals (workbench.loop.signals.solve_row, in C): the stepper writes only the time
+    J, finite = info[0], info[6]
+    ok = finite != 0
+    solve = ca.vertcat(np.nan, 1 - ok, ca.logic_and(info[1] != 0, ok), info[2],
+                       ca.if_else(ca.logic_and(ok, J >= 0), ca.log10(1 + J), 0))
+    row = ca.vertcat(q, qd, p[nx:nx + nq], q_opt, qd_opt, qdd_opt, u1, *target, force, des, dfm, err, ei, adapt,
+                     solve)
     return ca.Function("control_cycle", [w0, p, state, meas, p_ctc],
                        [w_next, info, x_next, ca.vertcat(y_next, ei_next, qdef_next), row],
                        ["w0", "p", "state", "meas", "p_ctc"], ["w_next", "info", "x_next", "state_next", "row"])

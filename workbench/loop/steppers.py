@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.core.registry import Registry
-from workbench.loop.signals import CYCLE_ROW, MEASURED, SOLVE, solve_row
+from workbench.loop.signals import CYCLE_ROW, MEASURED, SOLVE
 
 __all__ = ["Measurement", "NotApplicable", "STEPPERS", "PythonStepper", "CompiledStepper", "choose"]
 
@@ -209,7 +209,6 @@ class CompiledStepper:
         self.n_row = off
         applied = "force_optimized" if controller.apply == "optimized-force" else "force"
         self.f_apply = self.row_slices[CYCLE_ROW.index(applied)]
-        self.counts = [0]  # failed solves
         self.control = self._cycle()
 
     def bind(self, names, views, block, span) -> None:
@@ -224,9 +223,9 @@ class CompiledStepper:
     def _cycle(self):
         plant, nq, nx, times, ref, last = self.plant, self.nq, self.nx, self.times, self.ref, self.last
         fn_eval, a_w, a_state, a_p, a_meas = self.fn._eval, self.a_w, self.a_state, self.a_p, self.a_meas
-        o_wnext, o_info, o_xnext, o_state, o_row = self.o_wnext, self.o_info, self.o_xnext, self.o_state, self.o_row
+        o_wnext, o_xnext, o_state, o_row = self.o_wnext, self.o_xnext, self.o_state, self.o_row
         hypothetical, window, n, f_apply = self.hypothetical, self.window, self.n_row, self.f_apply
-        slices, perf, counts = self.row_slices, time.perf_counter, self.counts
+        slices, perf, width = self.row_slices, time.perf_counter, self.n_row + len(SOLVE)
 
         def control(k: int, line):
             if k > 0:  # the previous cycle's outputs: shifted controls, controller state, x(2)
@@ -236,22 +235,19 @@ class CompiledStepper:
                 window[:-1] = window[1:]  # slide: one new q^N point per cycle
                 window[-1] = ref(times[k] + last)
                 a_meas[2 * nq:3 * nq] = plant.qdd_real
-                a_meas[3 * nq] = 1.0
+                if k == 1:
+                    a_meas[3 * nq] = 1.0  # started: a previous q̈^Real exists
             a_meas[:nx] = plant.x
             tic = perf()
             fn_eval()
             seconds = perf() - tic
-            J, conv, iters, _, _, _, finite = o_info.tolist()
-            failed = finite == 0.0
-            counts[0] += failed
-            solve = solve_row(seconds, failed, conv, iters, J)
-            if line is not None and self.bound:
-                line[:n] = o_row
-                line[n:n + 5] = solve
+            if line is not None and self.bound:  # the row (solve signals included) in place, then the time
+                line[:width] = o_row
+                line[n] = seconds
                 return line[f_apply].copy(), None
             row = {name: (o_row[sl].copy() if isinstance(sl, slice) else float(o_row[sl]))
                    for name, sl in zip(CYCLE_ROW, slices)}
-            row.update(zip(SOLVE, solve))
+            row.update(zip(SOLVE, [seconds, *o_row[n + 1:width].tolist()]))
             return o_row[f_apply].copy(), row
         return control
 
@@ -259,7 +255,7 @@ class CompiledStepper:
         controller = self.controller
         rhc = controller.rhc
         done = len(next(iter(signals.values()))) if signals else 0
-        rhc.failed_solves = self.counts[0]
+        rhc.failed_solves = int(np.sum(signals.get("solve_failed", np.zeros(0))))
         converged = signals.get("solve_converged", np.zeros(0))
         rhc.not_converged = int(done - rhc.failed_solves - np.sum(converged))
         applied = "force_optimized" if controller.apply == "optimized-force" else "force"
