@@ -72,7 +72,7 @@ from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
 from workbench.core.solvers.bounded import AL_OPTIONS
 from workbench.core.solvers.newton_compiled import NewtonCompiled, check_newton_options, check_rti, newton_steps
 from workbench.core.solvers.newton_whole_solve import _nested_steps, _projected_line_search, _skip_like
-from workbench.core.solvers.riccati_stages import stage_pieces
+from workbench.core.solvers.riccati_stages import BLOCK, stage_pieces, sweep
 from workbench.core.stagewise import stage_functions
 
 __all__ = ["RiccatiNewton", "whole_solve_function"]
@@ -122,8 +122,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         n_p = n_p + nlp.n_h + 1
     feedback = bool(feedback) and not bounded  # a box: the projected arc of projected Newton (Bertsekas 1982)
     sp = stage_pieces(st, bounded, pd_tol, al, bool(regularize))
-    roll_M, adj_M = sp.roll.mapaccum("roll_out", M), sp.adjoint.mapaccum("adjoint_sweep", M)
-    ric_M, fwd_M = sp.riccati.mapaccum("riccati_sweep", M), sp.newton_forward.mapaccum("forward_sweep", M)
+    roll_M, adj_M = sweep(sp.roll, M, "roll_out", BLOCK), sweep(sp.adjoint, M, "adjoint_sweep", BLOCK)
+    ric_M, fwd_M = sp.riccati.mapaccum("riccati_sweep", M), sweep(sp.newton_forward, M, "forward_sweep", BLOCK)
     curv_M = sp.curvature.mapaccum("curvature_sweep", M)
     rev = list(range(M - 1, -1, -1))
     a_row, b_row = ca.DM(st.a).T, ca.DM(st.b).T
@@ -207,7 +207,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     line_search = _projected_line_search(f_JX, n, n_p, armijo, int(backtracks), project)
     search = ca.Function.conditional("line_search_if", [line_search], _skip_like(line_search))
     if feedback:  # the Newton step's trials as closed-loop roll-outs (DDP's forward pass)
-        fb_M = sp.feedback_roll.mapaccum("feedback_roll_out", M)
+        fb_M = sweep(sp.feedback_roll, M, "feedback_roll_out", BLOCK)
         FFs, KKs, als = ca.MX.sym("f", n), ca.MX.sym("K", nK, M), ca.MX.sym("alpha")
         carry_f, Uf, Xf = fb_M(ca.vertcat(x1_s, 0), U_s, X[:, :M], ca.reshape(FFs, nu, M), KKs, ca.repmat(als, 1, M),
                                QR_s[:, :M], PM_s, a_row, b_row, E_s)

@@ -50,9 +50,12 @@ import casadi as ca
 from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.stagewise import StageFunctions
 
-__all__ = ["StagePieces", "stage_pieces", "packed", "lower", "symmetric", "n_lower", "LM_FLOOR"]
+__all__ = ["StagePieces", "stage_pieces", "packed", "lower", "symmetric", "n_lower", "sweep", "LM_FLOOR", "BLOCK"]
 
 _CSE = {"cse": True}
+#: Stages per SX block in the sweeps of the small stage Functions (roll-out, adjoint, forward):
+#: a mapaccum call per stage costs about as much as their few hundred instructions.
+BLOCK = 5
 #: The Levenberg–Marquardt shift's floor, relative to max|diag Q_uu| of the stage: large enough
 #: that the gains K = −Q̃_uu⁻¹Q_ux of a shifted stage stay of the order of the unshifted ones.
 LM_FLOOR = 1e-3
@@ -203,3 +206,35 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     terminal_hess = ca.Function("terminal_hess", [x, R, pm, aM], [Tx, lower(Txx), ca.vec(Txx)], _CSE)
     return StagePieces(roll, adjoint, riccati, newton_forward, feedback_roll, curvature, terminal, terminal_grad, terminal_hess,
                        int(A_vals.numel()), int(B_vals.numel()))
+
+
+def _block(f: ca.Function, B: int, name: str) -> ca.Function:
+    """B stages of ``f`` inlined into one SX Function: (c0, inputs × B) -> (c_B, carries × B,
+    outputs × B), the columns of a stage's inputs and outputs side by side as mapaccum has them."""
+    c = c0 = ca.SX.sym("c0", f.sparsity_in(0))
+    ins = [ca.SX.sym(f"in{i}", f.size1_in(i), B) for i in range(1, f.n_in())]
+    carries, outs = [], [[] for _ in range(f.n_out() - 1)]
+    for k in range(B):
+        r = f.call([c, *(v[:, k] for v in ins)])
+        c = r[0]
+        carries.append(c)
+        for j, o in enumerate(r[1:]):
+            outs[j].append(o)
+    return ca.Function(name, [c0, *ins], [c, ca.horzcat(*carries), *(ca.horzcat(*o) for o in outs)], _CSE)
+
+
+def sweep(f: ca.Function, M: int, name: str, block: int = 1) -> ca.Function:
+    """``f.mapaccum(name, M)`` — (c0, inputs with M columns) -> (the carry after every stage,
+    outputs with M columns) — with ``block`` stages per call of an inlined SX block (the same
+    operations: bit for bit the same results; fewer calls where f is small)."""
+    n_blk, rem = divmod(M, block) if block > 1 else (0, M)
+    if n_blk == 0:
+        return f.mapaccum(name, M)
+    c0 = ca.MX.sym("c0", f.sparsity_in(0))
+    ins = [ca.MX.sym(f"in{i}", f.size1_in(i), M) for i in range(1, f.n_in())]
+    main = _block(f, block, f"{name}_block{block}").mapaccum(f"{name}_blocks", n_blk)
+    _, C, *O = main(c0, *(v[:, :n_blk * block] for v in ins))
+    if rem:
+        _, Cr, *Or = _block(f, rem, f"{name}_block{rem}")(C[:, -1], *(v[:, n_blk * block:] for v in ins))
+        C, O = ca.horzcat(C, Cr), [ca.horzcat(a, b) for a, b in zip(O, Or)]
+    return ca.Function(name, [c0, *ins], [C, *O])
