@@ -10,13 +10,17 @@ replays the same RHC instances to every method (same warm start from each method
 solution, build/compile time measured apart, cost gap against the best feasible cost of the
 step). Compiled methods are compiled (the solvers' ``jit`` on; riccati-newton also uncompiled, as
 its own row), into a FRESH temporary cache unless ``--warm-cache``, so build_s is what a first
-run costs. median_s / p95_s are over the warm-started steps k ≥ 1.
+run costs. median_s / p95_s are over the warm-started steps k ≥ 1. ``--repeats R`` runs each horizon R
+times: on a machine shared with other sessions the methods' blocks of solves run seconds to
+minutes apart under different load, so a row keeps its least disturbed repeat (the smallest
+median; every repeat's median is in ``median_s_repeats``).
 
 A method whose build would exceed a few minutes is skipped with the reason (:data:`SIZE_LIMITS`,
 the largest HL each is run at); a skipped method is listed in ``"skipped"``, never hidden.
 
 JSON: {"rows": [{"problem", "horizon", "method", "formulation", "solver", "build_s", "median_s",
-"p95_s", "cost_gap_median", "cost_gap_max", "success_rate", "iterations_median", "max_violation"}],
+"p95_s", "cost_gap_median", "cost_gap_max", "success_rate", "iterations_median", "max_violation",
+"median_s_repeats"}],
 "skipped": [{"problem", "horizon", "method", "reason"}], "summary": {...}, "machine": {...}}
 and a log-log figure (``--plot``, default beside the JSON) of solve and build time against HL.
 """
@@ -124,6 +128,21 @@ def run_horizon(problem: str, HL: int, steps: int, methods: list[Method]) -> tup
     return rows, skipped
 
 
+def best_of(runs: list[tuple[list[dict], list[dict]]]) -> list[dict]:
+    """One row per method from repeated runs of a horizon: the first run's row (its build time is
+    the cold build) with median_s/p95_s the smallest over the repeats — the time of the run the
+    other sessions on a shared machine disturbed least — and every repeat's median kept."""
+    out = []
+    for row in runs[0][0]:
+        same = [next(x for x in rs if x["method"] == row["method"]) for rs, _ in runs]
+        best = min(same, key=lambda x: x["median_s"])
+        out.append({**row, "median_s": best["median_s"], "p95_s": best["p95_s"],
+                    "median_s_repeats": [x["median_s"] for x in same],
+                    "success_rate": min(x["success_rate"] for x in same),
+                    "cost_gap_max": max(x["cost_gap_max"] for x in same)})
+    return out
+
+
 def summarise(rows: list[dict], gap_tol: float = 1e-6) -> dict:
     """Per problem and HL: the fastest converged embedded method (success 100 %, gap ≤ gap_tol)
     and its ratio to constrained/fatrop; riccati-newton's growth between the horizons."""
@@ -182,6 +201,8 @@ def main(argv: list[str] | None = None) -> dict:
                                                           "at these HL (default none)")
     ap.add_argument("--scara-horizons", default="12,24,48", help="'' for none")
     ap.add_argument("--steps", type=int, default=20, help="replayed RHC steps per method and horizon (default 20)")
+    ap.add_argument("--repeats", type=int, default=1, help="run each horizon this many times; a row's times are "
+                                                          "those of its least disturbed repeat (default 1)")
     ap.add_argument("--methods", default=None, help="comma-separated method names (default: all of METHODS)")
     ap.add_argument("--no-jit", action="store_true", help="every method in CasADi's virtual machine (smoke runs)")
     ap.add_argument("--warm-cache", action="store_true", help="use the normal compile cache (build times then "
@@ -191,6 +212,8 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     if args.steps < 2:
         raise ValueError("--steps: need at least 2 (step 0 is the cold start)")
+    if args.repeats < 1:
+        raise ValueError("--repeats: need at least 1")
     methods = METHODS
     if args.methods:
         names = [s.strip() for s in args.methods.split(",") if s.strip()]
@@ -213,7 +236,8 @@ def main(argv: list[str] | None = None) -> dict:
     rows, skipped = [], []
     for problem, HL in grid:
         t0 = time.perf_counter()
-        r, s = run_horizon(problem, HL, args.steps, methods)
+        runs = [run_horizon(problem, HL, args.steps, methods) for _ in range(args.repeats)]
+        r, s = best_of(runs), runs[0][1]
         rows += r
         skipped += s
         print(f"\n{problem} HL = {HL} ({time.perf_counter() - t0:.0f} s)")

@@ -45,7 +45,7 @@ def reference_cycle(controller) -> ca.Function:
     gk, Hk = f_gH(w0, p)
     w = w0 - ca.solve(Hk, gk, "ldl")
     Q_traj, QD_traj, U = nlp.decode(w, p)
-    x1, pm = p[:nx], p[nx + nq * prob.horizon:]
+    x1 = p[:nx]
     x_next = ca.vertcat(Q_traj[:, 1], QD_traj[:, 1])
     y, ei, qdef = state[:3 * nq], state[3 * nq:4 * nq], state[4 * nq:]
     q, qd, qdd_resp, started = meas[:nq], meas[nq:2 * nq], meas[2 * nq:3 * nq], meas[3 * nq]

@@ -103,9 +103,10 @@ class NewtonCompiled(Solver):
     Newton steps per call, default 1, from the warm start — the shifted previous solution in
     a receding horizon, as acados' SQP-RTI; the status of a call no convergence test ended is
     "rti", stopped by design, not success, with its stationarity and violation reported).
-    Compile time is kept in ``extra["compile"]`` of each result and never counted in a solve; ``solver_time`` is the compiled call alone,
-    ``wall_time`` the whole run up to result assembly. The violation and trajectories of the
-    result come out of the same compiled call (no second Function call as in ``finish``).
+    Compile time is kept in ``extra["compile"]`` of each result and never counted in a solve;
+    ``solver_time`` is the compiled call alone, ``wall_time`` the whole run up to result
+    assembly. The violation and trajectories of the result come out of the same compiled call
+    (no second Function call as in ``finish``).
     """
 
     options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,

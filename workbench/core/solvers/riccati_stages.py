@@ -204,8 +204,8 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     terminal_grad = ca.Function("terminal_grad", [x, R, pm, aM], [Tx], _CSE)
     Txx = ca.hessian(T, x)[0]
     terminal_hess = ca.Function("terminal_hess", [x, R, pm, aM], [Tx, lower(Txx), ca.vec(Txx)], _CSE)
-    return StagePieces(roll, adjoint, riccati, newton_forward, feedback_roll, curvature, terminal, terminal_grad, terminal_hess,
-                       int(A_vals.numel()), int(B_vals.numel()))
+    return StagePieces(roll, adjoint, riccati, newton_forward, feedback_roll, curvature, terminal, terminal_grad,
+                       terminal_hess, int(A_vals.numel()), int(B_vals.numel()))
 
 
 def _block(f: ca.Function, B: int, name: str) -> ca.Function:
