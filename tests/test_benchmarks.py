@@ -65,3 +65,19 @@ def test_horizon_scaling_writes_rows_skips_with_reasons_and_plots(tmp_path):
     assert all(r["success_rate"] == 1.0 and r["cost_gap_median"] <= 1e-6 for r in rows)
     assert (tmp_path / "hs.png").stat().st_size > 0
     assert "14" in out["summary"]["furuta"]["per_horizon"] or 14 in out["summary"]["furuta"]["per_horizon"]
+
+
+def test_cold_start_writes_the_rows_of_the_issue(tmp_path):
+    path = tmp_path / "cs.json"
+    _run("cold_start.py", "--horizons", "8", "--seeds", "2", "--no-jit", "--json", str(path))
+    out = json.loads(path.read_text())
+    keys = {"problem", "horizon", "method", "start", "seeds", "success_rate", "iterations_median",
+            "solve_time_median_s"}
+    rows = out["rows"]
+    assert rows and all(keys <= set(r) for r in rows)
+    assert {r["problem"] for r in rows} == {"furuta", "cartpole"} and {r["start"] for r in rows} == {"zeros", "random"}
+    assert {"constrained/ipopt", "constrained/fatrop"} <= {r["method"] for r in rows}
+    assert all(r["seeds"] == 2 and r["horizon"] == 8 for r in rows)
+    riccati = [r for r in rows if r["method"].startswith("embedded/riccati-newton")]
+    assert riccati and all(0.0 <= r["success_rate"] <= 1.0 for r in rows)
+    assert len(out["summary"]) == 4  # two problems × two starts at the one horizon
