@@ -7,7 +7,9 @@ unrolled sparse Cholesky of ∇²J (the Cauchy step where ∇²J is not positive
 backtracking as nested branches (:func:`_line_search`), the gtol / xtol / decrement tests;
 ``(w0, p) -> (w, info)``. :func:`bounded_whole_solve_function`: the same for lbw ≤ w ≤ ubw by
 projected Newton (Bertsekas 1982), searching on the projected arc (:func:`_projected_line_search`,
-which riccati-newton shares). The info codes: :data:`_STATUS`, :data:`_CRITERION`.
+which riccati-newton shares). For riccati-newton also: :func:`_feedback_line_search` (its
+closed-loop trials) and :func:`_first_then` (a different first step, then nested steps). The
+info codes: :data:`_STATUS`, :data:`_CRITERION`.
 """
 from __future__ import annotations
 
@@ -94,6 +96,50 @@ def _nested_steps(step: ca.Function, n: int, K: int) -> ca.Function:
         rest = ca.Function.conditional(f"newton_more_{k}", [chain], ca.Function(f"newton_done_{k}", [z, p], [z]))
         chain = ca.Function(f"newton_steps_{k}", [z, p], [rest(zn[n], zn, p)])
     return chain
+
+
+def _first_then(first: ca.Function, step: ca.Function, n: int, K: int) -> ca.Function:
+    """K steps: ``first``, then — in the branch taken only while the solve is unfinished
+    (z[n] = done == 0) — K − 1 steps of ``step`` as :func:`_nested_steps`."""
+    z, p = ca.MX.sym("z", first.sparsity_in(0)), ca.MX.sym("p", first.sparsity_in(1))
+    z1 = first(z, p)
+    if K == 1:
+        return ca.Function("newton_steps_1", [z, p], [z1])
+    rest = ca.Function.conditional("newton_rest", [_nested_steps(step, n, K - 1)],
+                                   ca.Function("newton_done", [z, p], [z]))
+    return ca.Function(f"newton_steps_{K}", [z, p], [rest(z1[n], z1, p)])
+
+
+def _feedback_line_search(f_fb: ca.Function, n: int, nK: int, M: int, nX: int, n_p: int, armijo: float,
+                          backtracks: int) -> ca.Function:
+    """Armijo backtracking α = 1, ½, … along the closed-loop roll-outs of ``f_fb`` (w, f, K, X, α,
+    p) -> (J, Û, X̂), as nested branches like the open-loop search, with the open-loop search's
+    signature and the feedforward f and gains K last: (w, d, J0, g, p, X, f, K) -> (Û, J(Û), 1,
+    X̂) for the first accepted α, or (w, J0, 0, X). Accepted when J(Û) ≤ J0 + σ·min(α gᵀd,
+    gᵀ(Û − w)) — the Armijo test along the Newton direction d and along the chord Û − w the
+    feedback bends it into (the stricter of the two) — and J(Û) < J0: where
+    rounding makes gᵀd ≥ 0 (an unstable roll-out's ∇J), a trial that does not decrease J is
+    not a step."""
+    w, d, J0, g, p = ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p)
+    X0, f, K = ca.MX.sym("X", nX), ca.MX.sym("f", n), ca.MX.sym("K", nK, M)
+    ins, names = [w, d, J0, g, p, X0, f, K], ["w", "d", "J0", "g", "p", "X", "f", "K"]
+    slope = ca.dot(g, d)
+    chain = None
+    for i in reversed(range(backtracks)):
+        alpha = 0.5 ** i
+        Jt, Ut, Xt = f_fb(w, f, K, X0, alpha, p)
+        accept = ca.logic_and(Jt <= J0 + armijo * ca.fmin(alpha * slope, ca.dot(g, Ut - w)), Jt < J0)
+        if chain is None:
+            outs = [ca.if_else(accept, Ut, w), ca.if_else(accept, Jt, J0), accept, ca.if_else(accept, Xt, X0)]
+        else:
+            wa, Ja, Xa = ca.MX.sym("wt", n), ca.MX.sym("Jt"), ca.MX.sym("Xt", nX)
+            args = [*ins, wa, Ja, Xa]
+            later = ca.Function(f"fbacktrack_{i + 1}", args, chain.call(ins))
+            took = ca.Function(f"faccepted_{i}", args, [wa, Ja, ca.MX(1), Xa])
+            outs = ca.Function.conditional(f"ftrial_{i}_if", [later], took).call([accept, *ins, Ut, Jt, Xt])
+        chain = ca.Function(f"feedback_search_{i}", ins, list(outs), names, ["w_out", "J_out", "accepted", "X_out"])
+    return chain
+
 
 def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol: float = 1e-12,
                          armijo: float = 1e-4, backtracks: int = 20, pd_tol: float = 0.0,

@@ -71,7 +71,8 @@ from workbench.core.problem import HorizonProblem
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult
 from workbench.core.solvers.bounded import AL_OPTIONS
 from workbench.core.solvers.newton_compiled import NewtonCompiled, check_newton_options, check_rti, newton_steps
-from workbench.core.solvers.newton_whole_solve import _nested_steps, _projected_line_search, _skip_like
+from workbench.core.solvers.newton_whole_solve import (_feedback_line_search, _first_then, _projected_line_search,
+                                                      _skip_like)
 from workbench.core.solvers.riccati_stages import BLOCK, stage_pieces, sweep
 from workbench.core.stagewise import stage_functions
 
@@ -327,49 +328,6 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         outs += [Q, QD, ca.reshape(w_out, nu, M)]
         names += ["q", "qd", "u"]
     return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
-
-
-def _first_then(first: ca.Function, step: ca.Function, n: int, K: int) -> ca.Function:
-    """K steps: ``first``, then — in the branch taken only while the solve is unfinished
-    (z[n] = done == 0) — K − 1 steps of ``step`` as :func:`_nested_steps`."""
-    z, p = ca.MX.sym("z", first.sparsity_in(0)), ca.MX.sym("p", first.sparsity_in(1))
-    z1 = first(z, p)
-    if K == 1:
-        return ca.Function("newton_steps_1", [z, p], [z1])
-    rest = ca.Function.conditional("newton_rest", [_nested_steps(step, n, K - 1)],
-                                   ca.Function("newton_done", [z, p], [z]))
-    return ca.Function(f"newton_steps_{K}", [z, p], [rest(z1[n], z1, p)])
-
-
-def _feedback_line_search(f_fb: ca.Function, n: int, nK: int, M: int, nX: int, n_p: int, armijo: float,
-                          backtracks: int) -> ca.Function:
-    """Armijo backtracking α = 1, ½, … along the closed-loop roll-outs of ``f_fb`` (w, f, K, X, α,
-    p) -> (J, Û, X̂), as nested branches like the open-loop search, with the open-loop search's
-    signature and the feedforward f and gains K last: (w, d, J0, g, p, X, f, K) -> (Û, J(Û), 1,
-    X̂) for the first accepted α, or (w, J0, 0, X). Accepted when J(Û) ≤ J0 + σ·min(α gᵀd,
-    gᵀ(Û − w)) — the Armijo test along the Newton direction d and along the chord Û − w the
-    feedback bends it into (the stricter of the two) — and J(Û) < J0: where
-    rounding makes gᵀd ≥ 0 (an unstable roll-out's ∇J), a trial that does not decrease J is
-    not a step."""
-    w, d, J0, g, p = ca.MX.sym("w", n), ca.MX.sym("d", n), ca.MX.sym("J0"), ca.MX.sym("g", n), ca.MX.sym("p", n_p)
-    X0, f, K = ca.MX.sym("X", nX), ca.MX.sym("f", n), ca.MX.sym("K", nK, M)
-    ins, names = [w, d, J0, g, p, X0, f, K], ["w", "d", "J0", "g", "p", "X", "f", "K"]
-    slope = ca.dot(g, d)
-    chain = None
-    for i in reversed(range(backtracks)):
-        alpha = 0.5 ** i
-        Jt, Ut, Xt = f_fb(w, f, K, X0, alpha, p)
-        accept = ca.logic_and(Jt <= J0 + armijo * ca.fmin(alpha * slope, ca.dot(g, Ut - w)), Jt < J0)
-        if chain is None:
-            outs = [ca.if_else(accept, Ut, w), ca.if_else(accept, Jt, J0), accept, ca.if_else(accept, Xt, X0)]
-        else:
-            wa, Ja, Xa = ca.MX.sym("wt", n), ca.MX.sym("Jt"), ca.MX.sym("Xt", nX)
-            args = [*ins, wa, Ja, Xa]
-            later = ca.Function(f"fbacktrack_{i + 1}", args, chain.call(ins))
-            took = ca.Function(f"faccepted_{i}", args, [wa, Ja, ca.MX(1), Xa])
-            outs = ca.Function.conditional(f"ftrial_{i}_if", [later], took).call([accept, *ins, Ut, Jt, Xt])
-        chain = ca.Function(f"feedback_search_{i}", ins, list(outs), names, ["w_out", "J_out", "accepted", "X_out"])
-    return chain
 
 
 @SOLVERS.register("riccati-newton")
