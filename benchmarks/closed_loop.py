@@ -19,7 +19,7 @@ A second, instrumented run of each case times the parts of every cycle — RHC s
 decode, q̈^O), smoothing, the adaptive tracker (FPI + CTC), the plant step, and the loop itself
 (sensor, finiteness checks, logging) — by wrapping those methods with perf_counter timers in
 this process only (≈0.3 µs per wrapper; the uninstrumented run is the one that gives the
-real-time factor). The shares answer the issue's question whether the per-cycle work outside
+real-time factor). The shares answer whether the per-cycle work outside
 the solver dominates.
 
 Both runs go through the one closed-loop driver :func:`workbench.loop.simulate.simulate`; the
@@ -66,13 +66,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import workbench.experiments.closed_loop.runner as _closed_loop  # noqa: E402
-from workbench.experiments.experiment import RunContext  # noqa: E402
-from workbench.experiments.problems import all_experiments, find_experiment  # noqa: E402
-from workbench.experiments.compare.comparison import machine_info  # noqa: E402
-from workbench.loop.compiled import why_not_compiled  # noqa: E402
-from workbench.loop.steppers import choose  # noqa: E402
-from workbench.core.io import atomic_write_json  # noqa: E402
+import workbench as wb  # noqa: E402
+from reference_loop import errors, reference_row, summarise  # noqa: E402  (benchmarks/ is on sys.path)
 
 #: (label, experiment, extra options of the experiment).
 CASES = [
@@ -109,38 +104,34 @@ class _Clock:
 
 @contextlib.contextmanager
 def capture_simulations(instrument: bool = False):
-    """Patch :func:`workbench.experiments.closed_loop.runner.simulate` (the one driver, this process only)
-    to keep each RunLog; with ``instrument`` time the parts of every cycle (with the compiled
-    stepper only the plant step: the rest is one compiled call)."""
-    real = _closed_loop.simulate
-    captured: list[tuple] = []
+    """Every closed loop the experiment runs (:func:`workbench.observe_closed_loops`, this process
+    only) as (RunLog, clock, controller); with ``instrument`` time the parts of every cycle (with
+    the compiled stepper only the plant step: the rest is one compiled call)."""
+    clocks: list[_Clock | None] = []
 
-    def wrapper(plant, controller, steps, x0=None, **kw):
+    def before(call) -> None:
         clock = _Clock() if instrument else None
         if clock is not None:
-            stepper, _ = choose(kw.get("stepper", "python"), controller, kw.get("sensor"), kw.get("filter"))
-            if stepper.name != "compiled":
+            controller = call.controller
+            if call.stepper != "compiled":
                 rhc = getattr(controller, "rhc", None)
                 clock.wrap(rhc, "_solve", "solve")
                 clock.wrap(rhc, "step", "rhc")
                 clock.wrap(getattr(controller, "smoother", None), "step", "smoother")
                 clock.wrap(getattr(controller, "tracker", None), "step", "tracker")
                 clock.wrap(controller, "step", "controller")
-            clock.wrap(plant, "step", "plant")
-        log = real(plant, controller, steps, x0, **kw)
-        captured.append((log, clock, controller))
-        return log
+            clock.wrap(call.plant, "step", "plant")
+        clocks.append(clock)
 
-    _closed_loop.simulate = wrapper
-    try:
+    captured: list[tuple] = []
+    with wb.observe_closed_loops(before) as calls:
         yield captured
-    finally:
-        _closed_loop.simulate = real
+        captured.extend((call.log, clock, call.controller) for call, clock in zip(calls, clocks))
 
 
 def _options(experiment: str, extra: dict, solver: str, steps: int | None, solver_options: str | None):
     """The experiment and its typed options for one case (the user's solver, steps, solver options)."""
-    exp = find_experiment(experiment)
+    exp = wb.list_experiments()[experiment]
     fields = {f.name for f in exp.options.fields()}
     opts = dict(extra)
     if "solver" in fields:
@@ -162,7 +153,7 @@ def _run_experiment(experiment, extra, solver, steps, solver_options, **capture)
     exp, opts = _options(experiment, extra, solver, steps, solver_options)
     t0 = time.perf_counter()
     with capture_simulations(**capture) as logs, contextlib.redirect_stdout(io.StringIO()):
-        exp.run(opts, RunContext(progress=False, figures=False))
+        wb.run_experiment(exp.name, opts, progress=False, figures=False)
     return logs[-1], time.perf_counter() - t0
 
 
@@ -190,31 +181,28 @@ def _row(label: str, experiment: str, extra: dict, solver: str, loop: str, log, 
         "not_converged_solves": int(n - np.nansum(log.signals.get("solve_converged", np.ones(n)))),
         "solve_iterations_median": _median(log.signals.get("solve_iterations", [])),
         "build_time_s": total - wall,
-        **(_errors(log["q"], log["q_nominal"]) if n and "q_nominal" in log.signals else {}),
+        **(errors(log["q"], log["q_nominal"]) if n and "q_nominal" in log.signals else {}),
     }
-
-
-def _errors(q, q_nominal) -> dict:
-    """RMS and max |q^N − q| per joint over the run."""
-    e = np.asarray(q_nominal, float) - np.asarray(q, float)
-    return {"rms_error_nominal": np.sqrt(np.mean(e ** 2, axis=0)).tolist(),
-            "max_abs_error_nominal": np.max(np.abs(e), axis=0).tolist()}
 
 
 def run_case(label: str, experiment: str, extra: dict, solver: str, steps: int | None,
              solver_options: str | None, breakdown: bool, compiled: bool) -> list[dict]:
     """The case with the Python stepper (+ an instrumented run for the breakdown) and, where it
     applies, with ``--loop compiled``, with the largest deviation between the two."""
-    (log, _, controller), total = _run_experiment(experiment, extra, solver, steps, solver_options)
+    (log, _, _), total = _run_experiment(experiment, extra, solver, steps, solver_options)
     row = _row(label, experiment, extra, solver, "python", log, total)
     if breakdown:
         (log2, clock, _), _ = _run_experiment(experiment, extra, solver, steps, solver_options, instrument=True)
         row["breakdown_median_s"] = _breakdown(log2, clock)
     rows = [row]
-    why = why_not_compiled(controller)
+    cextra = {**extra, "loop": "compiled"}
+    why = None
+    if compiled:
+        try:  # the compiled loop says at once (before running) when it does not apply to the case
+            (lg, _, _), total = _run_experiment(experiment, cextra, solver, steps, solver_options)
+        except ValueError as exc:
+            why = str(exc)
     if compiled and why is None:
-        cextra = {**extra, "loop": "compiled"}
-        (lg, _, _), total = _run_experiment(experiment, cextra, solver, steps, solver_options)
         lrow = _row(label, experiment, cextra, solver, "compiled", lg, total)
         n = min(lg.steps, log.steps)
         lrow["max_abs_deviation_q_vs_simulate"] = float(np.max(np.abs(lg["q"][:n] - log["q"][:n]))) if n else None
@@ -307,51 +295,6 @@ def solver_variants(solvers: str, solver_options: str | None) -> list[tuple[str,
     return out
 
 
-def reference_row(label: str, experiment: str, extra: dict, steps: int | None, cache: dict, jit: bool) -> dict:
-    """The reference loop (``benchmarks/reference_loop.py``) on the experiment's own run."""
-    from reference_loop import run_reference  # benchmarks/ is on sys.path when run as a script
-
-    exp, opts = _options(experiment, extra, "newton-compiled", steps, None)
-    make_run = _make_run_of(experiment)
-    res = run_reference(make_run(opts, True), jit=jit, steps=steps, cycle=cache.get(label))
-    cache[label] = res["cycle"]
-    n, dt = res["steps"], res["dt"]
-    return {"scenario": label, "loop": "reference", "solver": "one Newton step (dense, full step)", "variant":
-            "reference", "experiment": experiment, "arguments": extra, "status": "completed" if res["finite"] else
-            "non-finite", "steps": n, "dt": dt, "wall_time_s": res["wall_time_s"], "simulated_time_s": n * dt,
-            "real_time_factor": res["real_time_factor"], "build_time_s": res["build_time_s"],
-            "cycle_median_s": res["cycle_median_s"], "real_time_factor_from_median_cycle": dt / res["cycle_median_s"],
-            **_errors(res["q"], res["q_nominal"])}
-
-
-def _make_run_of(experiment: str):
-    """The ``make_run`` of the problem module that registered ``experiment``."""
-    exp = find_experiment(experiment)
-    module = sys.modules[exp.options.__module__]
-    return module.make_run
-
-
-def summarise(runs: list[dict], key: str = "real_time_factor") -> list[dict]:
-    """Per scenario: the median ``key`` (the wall-time real-time factor, or the median cycle's,
-    which a load spike moves less) of every variant × loop over the repeats, the best project
-    row, the reference and their ratio, compiled over Python per variant."""
-    out = []
-    for scen in dict.fromkeys(r["scenario"] for r in runs):
-        here = [r for r in runs if r["scenario"] == scen]
-        med = {}
-        for vl in dict.fromkeys((r["variant"], r["loop"]) for r in here):
-            med[f"{vl[0]}/{vl[1]}"] = float(np.median([r[key] for r in here if (r["variant"], r["loop"]) == vl]))
-        ref = med.pop("reference/reference", None)
-        best = max(med, key=med.get) if med else None
-        comp = {v: med[f"{v}/compiled"] / med[f"{v}/python"] for v in dict.fromkeys(r["variant"] for r in here)
-                if f"{v}/compiled" in med and f"{v}/python" in med}
-        out.append({"scenario": scen, "measure": key, "rows": med, "best": best,
-                    "best_real_time_factor": best and med[best], "reference_real_time_factor": ref,
-                    "best_over_reference": (med[best] / ref) if (best and ref) else None,
-                    "compiled_over_python": comp})
-    return out
-
-
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--solver", default="newton-compiled", help="RHC solver of every case (default newton-compiled)")
@@ -373,7 +316,7 @@ def main(argv: list[str] | None = None) -> dict:
     if args.repeats < 1:
         raise ValueError("--repeats: must be >= 1")
     variants = solver_variants(args.solvers or args.solver, args.solver_options)
-    present = set(all_experiments())
+    present = set(wb.list_experiments())
     wanted = set(c.strip() for c in args.cases.split(",")) if args.cases else None
     load0 = os.getloadavg()
     print(f"load average at start {load0} on {os.cpu_count()} cores")
@@ -398,7 +341,10 @@ def main(argv: list[str] | None = None) -> dict:
                 runs.extend(rows)
             if args.reference and label == REFERENCE_CASE:
                 jit = json.loads(args.solver_options or "{}").get("jit", True)
-                row = reference_row(label, experiment, extra, args.steps, cycles, bool(jit))
+                exp, opts = _options(experiment, extra, "newton-compiled", args.steps, None)
+                # the controller the experiment builds from its run's declaration (one cheap cycle)
+                (_, _, built), _ = _run_experiment(experiment, extra, "riccati-newton", 1, '{"jit": false}')
+                row = reference_row(label, exp, opts, extra, cycles, bool(jit), built)
                 row.update(repeat=rep, load_average=list(os.getloadavg()))
                 print(f"\n{label} — reference loop (one full Newton step per cycle): real-time factor "
                       f"{row['real_time_factor']:.2f}, RMS q^N − q {np.round(row['rms_error_nominal'], 6).tolist()}")
@@ -414,9 +360,9 @@ def main(argv: list[str] | None = None) -> dict:
         for v, ratio in sm["compiled_over_python"].items():
             print(f"    {v}: compiled loop {ratio:.2f}× the Python loop's real-time factor")
     out = {"runs": runs, "summary": summary,
-           "machine": {**machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())}}
+           "machine": {**wb.machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())}}
     if args.json:
-        atomic_write_json(args.json, out)
+        wb.write_json(args.json, out)
         print(f"\nwrote {args.json}")
     return out
 

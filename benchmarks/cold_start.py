@@ -44,11 +44,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from workbench.core.formulations import build_nlp  # noqa: E402
-from workbench.core.io import atomic_write_json  # noqa: E402
-from workbench.core.solvers import SOLVERS, prepared  # noqa: E402
-from workbench.experiments.compare.comparison import machine_info  # noqa: E402
-from workbench.experiments.problems import Method  # noqa: E402
+import workbench as wb  # noqa: E402
+from workbench import SOLVERS, Method, build_nlp, prepared  # noqa: E402
 from workbench_problems import furuta  # noqa: E402
 from workbench_problems.examples import cartpole  # noqa: E402
 
@@ -84,7 +81,7 @@ def instances(problem: str, HL: int, seeds: int):
     out = []
     for s in range(seeds):
         rng = np.random.default_rng(s)
-        x1 = prob.initial_state(None, t0)
+        x1 = prob.start_state(t0)
         x1[:nq] += rng.normal(0.0, sq, nq)
         x1[nq:] += rng.normal(0.0, sqd, nq)
         U = rng.uniform(-us, us, (nu, M))
@@ -203,10 +200,10 @@ def main(argv: list[str] | None = None) -> dict:
               f" → {'≥' if s['embedded_at_least_ipopt'] else '<'}")
     out = {"rows": rows, "summary": summary, "perturbation": PERTURBATION, "newton_budget": NEWTON_BUDGET,
            "cartpole_dt": CARTPOLE_DT, "methods": [dataclasses.asdict(m) for m in methods],
-           "machine": {**machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
+           "machine": {**wb.machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
            "jit": not args.no_jit}
     if args.json:
-        atomic_write_json(args.json, out)
+        wb.write_json(args.json, out)
         print(f"\nwrote {args.json}")
     return out
 

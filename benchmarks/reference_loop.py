@@ -8,7 +8,9 @@ start, as acados' real-time iteration), a full step without line search, the den
 elimination of H (:func:`workbench.core.linalg.structured_solve`), then x(2), the smoother and
 the tracker of the same controller (their ``symbolic_step`` forms: the same control law, so
 the tracking errors compare); the plant — the exact model, explicit Euler — and the loop in
-plain NumPy: per cycle one buffered call, one plant step, one row of the log.
+plain NumPy: per cycle one buffered call, one plant step, one row of the log. It compiles with
+CasADi's code generator and the C compiler itself (and binds the call with ``Function.buffer``),
+so of the workbench it uses only the experiment's run objects.
 
 :func:`run_reference` takes the experiment's own ``ClosedLoopRun`` (plant, controller, x0,
 steps: ``make_run`` of the problem module) and returns the wall time, the real-time factor (and
@@ -16,16 +18,65 @@ the one of the median cycle) and the logged q, q^N.
 """
 from __future__ import annotations
 
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from workbench.core.compile import FAST_FLAGS, compile_function
-from workbench.core.fastcall import BufferedFunction
-from workbench.loop.warmstart import shift
+import workbench as wb
 
-__all__ = ["reference_cycle", "run_reference"]
+__all__ = ["reference_cycle", "run_reference", "reference_row", "summarise", "errors"]
+
+#: the flags the project's compiled solvers use by default (its FAST_FLAGS)
+FLAGS = ("-O3", "-march=native")
+
+
+def _dense(fn: ca.Function) -> ca.Function:
+    """``fn`` with dense outputs (a buffer binds nonzeros: densified once, symbolically)."""
+    if all(fn.sparsity_out(i).is_dense() for i in range(fn.n_out())):
+        return fn
+    sym = ca.SX if fn.is_a("SXFunction") else ca.MX
+    ins = [sym.sym(f"a{i}", fn.sparsity_in(i)) for i in range(fn.n_in())]
+    return ca.Function(f"{fn.name()}_dense", ins, [ca.densify(o) for o in fn.call(ins)])
+
+
+def _compiled(fn: ca.Function) -> ca.Function:
+    """``fn`` as C (CasADi's code generator, the C compiler $CC / gcc / cc / clang with
+    :data:`FLAGS`), loaded back; ``fn`` itself where there is no compiler."""
+    cc = os.environ.get("CC") or next((c for c in ("gcc", "cc", "clang") if shutil.which(c)), None)
+    if cc is None:
+        return fn
+    folder = Path(tempfile.mkdtemp(prefix="reference_loop_"))
+    cg = ca.CodeGenerator(f"{fn.name()}_gen.c", {"with_header": False})
+    cg.add(fn)
+    cg.generate(str(folder) + os.sep)
+    lib = folder / f"{fn.name()}.so"
+    subprocess.run([*shlex.split(cc), *FLAGS, "-fPIC", "-shared", str(folder / f"{fn.name()}_gen.c"), "-o", str(lib),
+                    "-lm"], check=True, capture_output=True)
+    return ca.external(fn.name(), str(lib))
+
+
+class _Call:
+    """A Function whose arguments and results are bound once to NumPy arrays (CasADi's
+    ``Function.buffer``): ``args`` filled in place, ``_eval()``, ``outputs`` read (overwritten by
+    the next call). Outputs must be dense (:func:`_dense`)."""
+
+    def __init__(self, fn: ca.Function) -> None:
+        self.fn = fn
+        self._buf, self._eval = fn.buffer()
+        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self.outputs = [np.zeros(fn.numel_out(i)) for i in range(fn.n_out())]
+        for i, a in enumerate(self.args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, o in enumerate(self.outputs):
+            self._buf.set_res(i, memoryview(o))
 
 
 def reference_cycle(controller) -> ca.Function:
@@ -53,24 +104,24 @@ def reference_cycle(controller) -> ca.Function:
     y_next = ca.vec(smoother.symbolic_step(Y, x1[:nq]))
     sig = tracker.symbolic_step(Y[0, :].T, Y[1, :].T, Y[2, :].T, q, qd, qdd_resp, ei, qdef, started, p_ctc)
     return ca.Function("reference_cycle", [w0, p, state, meas, p_ctc],
-                       [shift(w, nu), x_next, ca.vertcat(y_next, sig["error_integral"], sig["qdd_deformed"]),
-                        sig["force"]])
+                       [ca.vertcat(w[nu:], w[-nu:]),  # the next warm start: shifted, the last control repeated
+                        x_next, ca.vertcat(y_next, sig["error_integral"], sig["qdd_deformed"]), sig["force"]])
 
 
-def run_reference(run, jit: bool = True, steps: int | None = None, cycle: BufferedFunction | None = None) -> dict:
-    """The closed loop of ``run`` (a ClosedLoopRun of an RHCTracking controller in hypothetical
-    mode with a smoother and a tracker) with the reference cycle; {"wall_time_s",
-    "real_time_factor", "steps", "q", "q_nominal", "build_time_s", "cycle"}."""
-    controller, plant = run.controller, run.plant
+def run_reference(run, controller=None, jit: bool = True, steps: int | None = None,
+                  cycle: _Call | None = None) -> dict:
+    """The closed loop of ``run`` (a ClosedLoopRun: its plant, x0 and steps) with the reference
+    cycle of ``controller`` (the RHCTracking controller in hypothetical mode with a smoother and a
+    tracker that the experiment builds from ``run``'s declaration; default ``run.controller``);
+    {"wall_time_s", "real_time_factor", "steps", "q", "q_nominal", "build_time_s", "cycle"}."""
+    controller, plant = controller if controller is not None else run.controller, run.plant
     rhc, tracker, smoother = controller.rhc, controller.tracker, controller.smoother
     if rhc.mode != "hypothetical" or smoother is None or tracker is None:
         raise ValueError("run: the reference loop covers the hypothetical-mode RHC with smoother and tracker")
     t0 = time.perf_counter()
     if cycle is None:
-        fn = reference_cycle(controller)
-        if jit:
-            fn, _ = compile_function(fn, FAST_FLAGS)
-        cycle = BufferedFunction(fn)
+        fn = _dense(reference_cycle(controller))
+        cycle = _Call(_compiled(fn) if jit else fn)
     build = time.perf_counter() - t0
     prob, model = rhc.problem, rhc.problem.model
     nq, nx, nu, HL, dt = model.nq, model.nx, model.nu, prob.horizon, float(plant.dt)
@@ -88,7 +139,7 @@ def run_reference(run, jit: bool = True, steps: int | None = None, cycle: Buffer
     window = a_p[nx:nx + nq * HL].reshape(HL, nq)
     ref, last = rhc.reference, (HL - 1) * dt
     window[:] = prob.reference_window(ref, 0.0).T
-    fd = BufferedFunction(model.forward_dynamics)  # the plant: exact model, explicit Euler
+    fd = _Call(_dense(model.forward_dynamics))  # the plant: exact model, explicit Euler
     f_q, f_qd, f_u, f_p = fd.args
     f_p[:] = plant.parameters
     x = np.asarray(run.x0, float).copy()
@@ -124,3 +175,48 @@ def run_reference(run, jit: bool = True, steps: int | None = None, cycle: Buffer
             "q_nominal": qn_log,
             "build_time_s": build, "cycle": cycle, "finite": bool(np.isfinite(q_log).all()),
             "cycle_median_s": float(np.median(cycle_time[1:])) if n > 1 else float("nan")}
+
+
+def errors(q, q_nominal) -> dict:
+    """RMS and max |q^N − q| per joint over the run."""
+    e = np.asarray(q_nominal, float) - np.asarray(q, float)
+    return {"rms_error_nominal": np.sqrt(np.mean(e ** 2, axis=0)).tolist(),
+            "max_abs_error_nominal": np.max(np.abs(e), axis=0).tolist()}
+
+
+def reference_row(label: str, exp: wb.Experiment, opts, extra: dict, cache: dict, jit: bool, controller) -> dict:
+    """The reference loop on the run the experiment ``exp`` declares for its typed options
+    ``opts`` (the ``make_run`` of the problem module that registered it) with ``controller``
+    (the one the experiment built from it), as a row of ``benchmarks/closed_loop.py``; ``cache``
+    keeps the built cycle per label."""
+    make_run = sys.modules[exp.options.__module__].make_run
+    res = run_reference(make_run(opts, True), controller, jit=jit, cycle=cache.get(label))
+    cache[label] = res["cycle"]
+    n, dt = res["steps"], res["dt"]
+    return {"scenario": label, "loop": "reference", "solver": "one Newton step (dense, full step)", "variant":
+            "reference", "experiment": exp.name, "arguments": extra, "status": "completed" if res["finite"] else
+            "non-finite", "steps": n, "dt": dt, "wall_time_s": res["wall_time_s"], "simulated_time_s": n * dt,
+            "real_time_factor": res["real_time_factor"], "build_time_s": res["build_time_s"],
+            "cycle_median_s": res["cycle_median_s"], "real_time_factor_from_median_cycle": dt / res["cycle_median_s"],
+            **errors(res["q"], res["q_nominal"])}
+
+
+def summarise(runs: list[dict], key: str = "real_time_factor") -> list[dict]:
+    """Per scenario: the median ``key`` (the wall-time real-time factor, or the median cycle's,
+    which a load spike moves less) of every variant × loop over the repeats, the best project
+    row, the reference and their ratio, compiled over Python per variant."""
+    out = []
+    for scen in dict.fromkeys(r["scenario"] for r in runs):
+        here = [r for r in runs if r["scenario"] == scen]
+        med = {}
+        for vl in dict.fromkeys((r["variant"], r["loop"]) for r in here):
+            med[f"{vl[0]}/{vl[1]}"] = float(np.median([r[key] for r in here if (r["variant"], r["loop"]) == vl]))
+        ref = med.pop("reference/reference", None)
+        best = max(med, key=med.get) if med else None
+        comp = {v: med[f"{v}/compiled"] / med[f"{v}/python"] for v in dict.fromkeys(r["variant"] for r in here)
+                if f"{v}/compiled" in med and f"{v}/python" in med}
+        out.append({"scenario": scen, "measure": key, "rows": med, "best": best,
+                    "best_real_time_factor": best and med[best], "reference_real_time_factor": ref,
+                    "best_over_reference": (med[best] / ref) if (best and ref) else None,
+                    "compiled_over_python": comp})
+    return out

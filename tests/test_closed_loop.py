@@ -10,8 +10,8 @@ import pytest
 
 import workbench as wb
 from workbench.experiments.problems import find_experiment
-from workbench.experiments.closed_loop.runner import SUMMARY_KEYS
-from workbench.loop.log import error_metrics, load_log, rms, save_log
+from workbench.loop.log import load_log, save_log
+from workbench.metrics.closed_loop import SUMMARY_KEYS, error_metrics, rms
 from workbench.loop.simulate import simulate
 
 
@@ -48,10 +48,10 @@ def test_furuta_lugre_short():
 
 
 def test_scara_short_adaptive_tracks_the_smoothed_trajectory_better():
-    from workbench_problems.scara import make_run
+    scara = find_experiment("scara-heavy-rhc")
     errors = {}
     for adaptive in (True, False):
-        r = make_run(options("scara-heavy-rhc", steps=200, jit="off"), adaptive)
+        r = scara.build_run(options("scara-heavy-rhc", steps=200, jit="off"), adaptive)
         log = simulate(r.plant, r.controller, r.steps, r.x0, progress=False)
         assert log.finite and log["solve_failed"].sum() == 0
         errors[adaptive] = rms(log["q_smoothed"] - log["q"])
@@ -111,7 +111,7 @@ def test_rhc_failed_solve_is_logged_and_replaced_by_shifted_solution():
     from workbench.loop.rhc import RecedingHorizon
     prob = build()
     rhc = RecedingHorizon(prob)
-    rhc.reset(prob.initial_state(nominal, 0.0))
+    rhc.reset(prob.start_state(0.0, nominal))
     first = rhc.step(0.0)
     U_prev = rhc.U.copy()
     real_solve = rhc._solve
@@ -301,11 +301,22 @@ def test_receding_horizon_runs_every_formulation_and_they_agree(formulation, sol
     opts = {"a1": 0.5, "eps": 1e-10, "a2": 1e-6, "adaptive_step": True, "a2_min": 1e-12, "a2_max": 1e-3,
             "max_iter": 20} if solver == "reduced-gradient" else {}
     rhc = RecedingHorizon(problem, formulation, solver, opts)
-    rhc.reset(problem.initial_state())
-    xs = [np.array(rhc.step(k * problem.dt).x_next, copy=True) for k in range(5)]
+    rhc.reset(problem.start_state())
+    steps = [rhc.step(k * problem.dt) for k in range(5)]
+    xs = [np.array(s.x_next, copy=True) for s in steps]
     assert all(np.all(np.isfinite(x)) for x in xs)
+    ref = RecedingHorizon(problem, "embedded", "gradient-newton")
+    ref.reset(problem.start_state())
+    exact = [np.array(ref.step(k * problem.dt).x_next, copy=True) for k in range(5)]
     if formulation != "single-constraint":
-        ref = RecedingHorizon(problem, "embedded", "gradient-newton")
-        ref.reset(problem.initial_state())
-        for k, x in enumerate(xs):
-            np.testing.assert_allclose(x, ref.step(k * problem.dt).x_next, atol=1e-9)
+        for x, e in zip(xs, exact):
+            np.testing.assert_allclose(x, e, atol=1e-9)
+    else:
+        # the single-constraint reduced gradient does not converge in 20 iterations here: every
+        # such step is reported as not converged (never counted as a solve), and the path it
+        # follows stays near the exact one (it moves towards the optimum, 7e-5 rad after 5 steps)
+        for s, x, e in zip(steps, xs, exact):
+            if s.converged:  # a converged step is at the optimum like the others
+                np.testing.assert_allclose(x, e, atol=1e-9)
+            else:
+                assert s.status == "max_iter" and np.max(np.abs(x - e)) < 1e-3

@@ -1,4 +1,4 @@
-"""Issue 13: input matrix, bounds / path constraints / terminal cost in every formulation, honest
+"""Input matrix, bounds / path constraints / terminal cost in every formulation, honest
 success, sqp-osqp globalisation, problem files importing neighbours, StaticProblem expressions,
 the user examples and the comparison verdict."""
 from __future__ import annotations
@@ -150,7 +150,9 @@ def test_sqp_osqp_does_not_diverge_on_small_nonconvex_nlps(make, f_star):
     assert r.cost == pytest.approx(f_star if f_star is not None else ref.cost, rel=1e-8)
     if make is _quartic_on_circle:  # the former default diverged here (objective → −1e46) …
         old = wb.solve(nlp, "sqp-osqp", convexify="eigen-clip", max_iter_ls=3, max_iter=50)
-        assert not old.success and (not np.isfinite(old.cost) or old.cost < -1e6)  # … and says so
+        # … and says so: diverged, or stopped where its QP went unsolved (a QP OSQP cannot solve stops the SQP)
+        assert not old.success and (not np.isfinite(old.cost) or old.cost < -1e6
+                                    or old.status.startswith("solver_error ("))
 
 
 def test_a_missing_status_is_a_failure():
@@ -206,11 +208,11 @@ def test_example_every_method_meets_constrained_ipopt_or_reports_failure(name):
             if row["success"]:
                 assert abs(row["cost"] - j_ref) <= 1e-6 * abs(j_ref), (method, row["step"], row["cost"], j_ref)
                 assert row["max_violation"] <= 1e-8 and row["max_abs_control"] <= BOUNDS[name] + 1e-8, method
-    summary = {s["method"]: s for s in comp.rows}
+    summary = {s.method: s for s in comp.rows}
     for method in ("embedded/newton-compiled", "embedded/gradient-newton"):
-        assert summary[method]["success_rate"] == 1.0, method
+        assert summary[method].success_rate == 1.0, method
     # the bounds are active at the optimum
-    assert summary["constrained/ipopt"]["max_abs_control_median"] == pytest.approx(BOUNDS[name], rel=1e-8)
+    assert summary["constrained/ipopt"].max_abs_control_median == pytest.approx(BOUNDS[name], rel=1e-8)
 
 
 def test_examples_are_discovered_by_name():
@@ -226,7 +228,7 @@ def test_furuta_default_scenario_trades_tracking_against_effort():
     scen = definition.scenario()
     assert scen is definition.scenarios["tradeoff"] and "thesis" in definition.scenarios
     prob = scen.build()
-    p = prob.pack(prob.initial_state(None, scen.t0), prob.reference_window(None, scen.t0))
+    p = prob.pack(prob.start_state(scen.t0), prob.reference_window(None, scen.t0))
     r = wb.solve(wb.build_nlp(prob, "constrained"), "ipopt", p=p)
     free = wb.solve(wb.build_nlp(definition.scenarios["thesis"].build(), "constrained"), "ipopt", p=p)
     assert r.success and r.cost > 1e-5  # not trivially J ≈ 0 …
@@ -254,13 +256,13 @@ def test_comparison_verdict():
     with pytest.raises(ValueError, match="feasibility_tol"):
         comparison_verdict(rows, 0)
     # the printed line states no speed-up over a constrained/IPOPT that did not converge
-    from workbench.experiments.compare.comparison import Comparison
+    from workbench.experiments.compare.comparison import Comparison, MethodRow
     config = {"problem": "p", "scenario": "s", "steps": 2, "feasibility_tol": 1e-6, "problem_kind": "horizon"}
     full = [dict(r, iterations_median=1, cost_median=1.0, solve_time_p95_s=r["solve_time_median_s"],
                  solver_time_median_s=None, build_time_s=0.0) for r in rows]
-    line = Comparison.of(config, pd.DataFrame(), full, [], pd.DataFrame()).verdict_line()
+    line = Comparison.of(config, pd.DataFrame(), [MethodRow.from_dict(r) for r in full], [], pd.DataFrame()).verdict_line()
     assert "100× faster than constrained/ipopt" in line
     full[0]["success_rate"] = 0.1
-    line = Comparison.of(config, pd.DataFrame(), full, [], pd.DataFrame()).verdict_line()
+    line = Comparison.of(config, pd.DataFrame(), [MethodRow.from_dict(r) for r in full], [], pd.DataFrame()).verdict_line()
     assert "did not converge: no speed-up stated" in line and "faster" not in line
     assert "failed: constrained/ipopt" in line

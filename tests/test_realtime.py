@@ -26,7 +26,7 @@ def nlp_cost(nlp, w, p) -> float:
 def tradeoff():
     """Furuta's tradeoff scenario at HL 12, an instance off the reference and its optimum."""
     prob = furuta.build(effort=furuta.TRADEOFF["C_F"], horizon=12)
-    x1 = prob.initial_state(None, furuta.TRADEOFF["t0"])
+    x1 = prob.start_state(furuta.TRADEOFF["t0"])
     x1[:2] += 2e-3
     p = prob.pack(x1, prob.reference_window(None, furuta.TRADEOFF["t0"]))
     nlp = build_nlp(prob, "embedded")
@@ -67,7 +67,7 @@ def test_rti_refuses_the_augmented_lagrangian_and_bad_step_counts(tradeoff):
     constrained = type(prob)(prob.model, 8, prob.dt, prob.state_cost, prob.control_cost, variant="heavy",
                              reference=prob.reference, path_constraints=lambda q, qd, u, pm: [qd[0] - 1.0])
     nlp = build_nlp(constrained, "embedded")
-    p = constrained.pack(constrained.initial_state(None, 0.3), constrained.reference_window(None, 0.3))
+    p = constrained.pack(constrained.start_state(0.3), constrained.reference_window(None, 0.3))
     with pytest.raises(ValueError, match="rti"):
         solve(nlp, "riccati-newton", p=p, jit=False, rti=True)
     with pytest.raises(ValueError, match="rti_steps"):
@@ -80,7 +80,7 @@ def test_regularised_step_reaches_the_ipopt_optimum_from_a_cold_start_where_the_
     shift, closed-loop trials) converges to the optimum constrained/IPOPT finds."""
     prob = cartpole.build(None, horizon=100, dt=0.02)
     rng = np.random.default_rng(1)
-    x1 = prob.initial_state(None, 0.0)
+    x1 = prob.start_state(0.0)
     x1[:2] += rng.normal(0.0, 0.1, 2)
     x1[2:] += rng.normal(0.0, 0.3, 2)
     p = prob.pack(x1, prob.reference_window(None, 0.0))

@@ -42,7 +42,7 @@ def first_order(HL: int, control_points: str = "all") -> HorizonProblem:
 
 def instance(prob: HorizonProblem, t0: float = 0.1, offset: float = 1e-3) -> np.ndarray:
     """An instance off the reference (x(1) displaced), so the optimum is not trivial."""
-    x1 = prob.initial_state(None, t0)
+    x1 = prob.start_state(t0)
     x1[: prob.model.nq] += offset
     return prob.pack(x1, prob.reference_window(None, t0))
 
@@ -61,16 +61,19 @@ def test_stage_sum_equals_the_formulation_objective(make, HL, points):
     rng = np.random.default_rng(0)
     p = instance(prob)
     U = rng.normal(size=(prob.model.nu, prob.n_controls)) * 0.05
-    m = prob.model
-    x, J = p[: m.nx], 0.0
-    QR = p[m.nx: m.nx + m.nq * HL].reshape(m.nq, HL, order="F")
-    pm = p[m.nx + m.nq * HL:]
-    for k in range(prob.n_controls):
-        J += float(st.stage_cost(x, U[:, k], QR[:, k], pm, st.a[k], st.b[k]))
-        x = np.asarray(st.dynamics(x, U[:, k], pm)).ravel()
-    J += float(st.terminal_cost(x, QR[:, prob.n_controls:prob.n_controls + prob.order], pm, st.a_terminal))
     J_nlp = float(ca.Function("J", [nlp.w, nlp.p], [nlp.f])(U.ravel(order="F"), p))
-    assert J == pytest.approx(J_nlp, rel=1e-12, abs=1e-300)
+    assert stage_sum(st, U, p) == pytest.approx(J_nlp, rel=1e-12, abs=1e-300)
+
+
+def stage_sum(st, U, p) -> float:
+    """Σ_k L_k(s_k, u_k) + T(s_M) by the stage functions alone (U in the stages' scaled units)."""
+    M = U.shape[1]
+    s, J = np.asarray(st.initial(p)).ravel(), 0.0
+    QR, pm = np.asarray(st.references(p)), np.asarray(st.model_parameters(p)).ravel()
+    for k in range(M):
+        J += float(st.stage_cost(s, U[:, k], np.concatenate([QR[:, k], QR[:, k + 1]]), pm, st.a[k], st.b[k]))
+        s = np.asarray(st.dynamics(s, U[:, k], pm)).ravel()
+    return J + float(st.terminal_cost(s, QR[:, M:M + st.order], pm, st.a_terminal))
 
 
 @pytest.mark.parametrize("HL", [6, 15, 40])
@@ -130,6 +133,23 @@ def test_control_bounds_by_projection_reach_the_bounded_optimum():
     assert abs(r.cost - ref.cost) <= 1e-6 * abs(ref.cost)
 
 
+def test_the_line_search_carries_it_from_far_away_like_the_dense_newton():
+    """The penalised scenario (C_F = 1000, the smoothed |F| kink) from w0 = 0.1 N·m everywhere: far
+    from the optimum the full Newton step overshoots (without the Armijo search it diverges); with
+    it riccati-newton takes the same iterates as the dense Newton to IPOPT's optimum."""
+    prob = furuta.build(penalty=furuta.COST_3_3_1["C_F"])
+    nlp = build_nlp(prob, "embedded")
+    p = prob.pack(prob.start_state(0.1), prob.reference_window(None, 0.1))
+    w0 = np.full(nlp.n_w, 0.1)
+    r = solve(nlp, "riccati-newton", w0=w0, p=p, jit=False, max_iter=60)
+    d = solve(nlp, "newton-compiled", w0=w0, p=p, jit=False, max_iter=60)
+    ref = solve(build_nlp(prob, "constrained"), "ipopt", p=p)
+    assert r.success and d.success and ref.success, (r.message, d.message)
+    assert r.iterations == d.iterations > 5  # a real globalisation path, not a two-step finish
+    assert np.max(np.abs(r.w - d.w)) <= 1e-9
+    assert abs(r.cost - ref.cost) <= 1e-6 * abs(ref.cost)
+
+
 def test_not_converged_is_reported_as_failure():
     prob = furuta_with_control_cost(10)
     nlp = build_nlp(prob, "embedded")
@@ -148,7 +168,7 @@ def test_bad_options_and_formulations_raise():
 @pytest.mark.parametrize("kind", ["path", "state-bounds"])
 def test_path_constraints_and_state_bounds_by_the_staged_augmented_lagrangian(kind):
     """An active path constraint c(x(k+1), u(k)) ≤ 0, or an active state bound, of the embedded
-    NLP (issue 13's h rows): the same optimum as constrained/IPOPT, feasible to 1e-6."""
+    NLP (its inequality rows h): the same optimum as constrained/IPOPT, feasible to 1e-6."""
     free = furuta_with_control_cost(10)
     p = instance(free)
     ref_free = solve(build_nlp(free, "constrained"), "ipopt", p=p)

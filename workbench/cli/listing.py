@@ -1,12 +1,11 @@
-"""``workbench list``: the built-in problems with their scenarios, the experiments and studies."""
+"""``workbench list``: the built-in problems with their scenarios, the experiments, studies and problem collections."""
 from __future__ import annotations
 
 import argparse
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.experiments.problems import all_experiments, list_problems
-    from workbench.experiments.grid.study import all_studies
+    from workbench.api import list_collections, list_experiments, list_problems, list_studies
 
     print("Problems (workbench compare NAME [--scenario S]):")
     for prob in list_problems():
@@ -15,11 +14,14 @@ def run(args: argparse.Namespace) -> int:
             mark = " (default)" if s.name == prob.default_scenario else ""
             print(f"      scenario {s.name}{mark}: {s.description}")
     print("\nExperiments (workbench simulate NAME --help):")
-    for name, exp in sorted(all_experiments().items()):
+    for name, exp in list_experiments().items():
         print(f"  {name:26s} {exp.section:9s} {exp.description}")
     print("\nStudies (workbench study NAME --help):")
-    for name, study in sorted(all_studies().items()):
+    for name, study in list_studies().items():
         print(f"  {name:26s} {study.description.split(':')[0]}")
+    print("\nProblem collections (workbench benchmark NAME --size tiny|quick|full):")
+    for name, coll in list_collections().items():
+        print(f"  {name:26s} {len(coll.entries)} problems: {coll.description}")
     return 0
 
 

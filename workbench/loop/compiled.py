@@ -52,10 +52,11 @@ def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
     from workbench.core.solvers import SOLVERS
 
     rhc = controller.rhc
-    if rhc.formulation != "embedded" or not hasattr(SOLVERS.get(rhc.solver), "whole_solve"):
+    nlp = getattr(rhc, "nlp", None)
+    if nlp is None or not nlp.controls_only or not hasattr(SOLVERS.get(rhc.solver), "whole_solve"):
         return (f"the compiled cycle needs the embedded formulation with a whole-solve solver "
                 f"(newton-compiled, riccati-newton), not {rhc.formulation}/{rhc.solver}")
-    if getattr(rhc, "nlp", None) is not None and rhc.nlp.n_h:
+    if nlp.n_h:
         return "path constraints / state bounds need the augmented-Lagrangian outer loop, which the compiled cycle lacks"
     if sensor is not None or filter is not None:
         return "sensor and filter stages are not part of the compiled cycle"
@@ -102,7 +103,7 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     w_star, info = solve(w0, p)
     w = fall_back(info[6], w_star, w0)  # a failed (non-finite) solve → its warm start, the shifted previous controls
     x1, pm = p[:nx], p[nx + nq * prob.horizon:]
-    u1 = w[:nu]  # embedded: w = vec U
+    u1 = ca.DM(prob.control_scales) * w[:nu] if prob.is_scaled else w[:nu]  # embedded: w = vec U (scaled)
     q_opt, qd_opt = x1[:nq], x1[nq:]
     qdd_opt = m.forward_dynamics(q_opt, qd_opt, u1, pm)
     # x(2) of the roll-out, its first Euler step x(1) + Δt·[q̇; q̈^O] (the operations of

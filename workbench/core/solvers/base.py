@@ -87,6 +87,16 @@ class Solver:
 
     name: str = ""
     options: dict[str, Any] = {}
+    #: iterations per cycle of a receding-horizon loop, where every solve starts warm from the
+    #: shifted previous solution (None: the solver's own ``max_iter``); read by the closed-loop runner
+    cycle_max_iter: int | None = None
+    #: the longest horizon HL whose JIT build (``jit`` option) is made by default in a closed loop
+    #: (None: any; the build of dense whole-horizon derivatives grows steeply with HL)
+    jit_max_horizon: int | None = None
+    #: how many times faster a solve runs with ``jit`` than in CasADi's virtual machine — an estimate
+    #: the comparison's ``jit="auto"`` weighs against the compile time; nlpsol-based solvers compile
+    #: their NLP Functions only (the solver's own work stays), so the default is modest
+    jit_speedup: float = 2.0
 
     def __init__(self, **options: Any) -> None:
         unknown = set(options) - set(self.options)
@@ -100,6 +110,17 @@ class Solver:
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         return True, ""
 
+    @classmethod
+    def defaults_for(cls, nlp: NLP) -> dict[str, Any]:
+        """Option defaults this solver takes on ``nlp`` in place of ``options`` (e.g. the reduced
+        gradient's horizon settings); options the caller gives override them. None by default."""
+        return {}
+
+    @classmethod
+    def make(cls, nlp: NLP, **options: Any) -> "Solver":
+        """An instance for ``nlp``: :meth:`defaults_for` below the caller's ``options``."""
+        return cls(**{**cls.defaults_for(nlp), **options})
+
     def prepare(self, nlp: NLP) -> None:
         """Build (and cache on the NLP) whatever CasADi Functions the solver needs. Called
         outside the timed region; the default does nothing."""
@@ -108,7 +129,7 @@ class Solver:
         raise NotImplementedError
 
 
-SOLVERS: Registry[type[Solver]] = Registry("solver")
+SOLVERS: Registry[type[Solver]] = Registry("solver", home="workbench.core.solvers")
 
 
 def finish(nlp: NLP, solver: str, w: np.ndarray, p: np.ndarray, *, success: bool, status: str,
@@ -170,7 +191,7 @@ def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.n
     ok, why = cls.applies_to(nlp)
     if not ok:
         raise ValueError(f"solver {solver!r} does not apply to formulation {nlp.label()!r}: {why}")
-    inst = cls(**options)
+    inst = cls.make(nlp, **options)
     p = finite_vector("p", p if p is not None else _default_p(nlp), int(nlp.p.numel()))
     w0 = finite_vector("w0", nlp.default_guess(p) if w0 is None else w0, nlp.n_w)
     inst.prepare(nlp)
@@ -208,7 +229,7 @@ def prepared(nlp: NLP, solver: str, lazy: bool = False, **options: Any):
     ok, why = cls.applies_to(nlp)
     if not ok:
         raise ValueError(f"solver {solver!r} does not apply to formulation {nlp.label()!r}: {why}")
-    return PreparedSolver(nlp, cls(**options), lazy)
+    return PreparedSolver(nlp, cls.make(nlp, **options), lazy)
 
 
 class PreparedSolver:

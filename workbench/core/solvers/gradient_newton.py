@@ -1,5 +1,6 @@
 """Gradient descent with adaptive step that hands over to Newton's method (§3.3.2, Thesis II),
-and the thesis' plain gradient descent (§3.3.1) — both for the constraint-free "embedded" NLP.
+and the thesis' plain gradient descent (§3.3.1) — both for an NLP without equality rows (the
+embedded formulation's).
 
 Derivatives are exact (CasADi AD): one Function returns J, ∇J and ∇²J, built once per NLP.
 """
@@ -26,14 +27,14 @@ def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
 
 def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
     """Minimise J over the box lb ≤ w ≤ ub from w (:mod:`workbench.core.solvers.bounded`):
-    Newton on the free variables where H_FF is positive definite (projected Armijo arc),
-    projected gradient steps with gradient-newton's adaptive α otherwise (or always, with
-    ``newton=False``). Converged when the projected gradient ‖w − P(w − ∇J)‖∞ ≤ gtol, or the
+    Newton on the free variables where H_FF is positive definite, the Cauchy step along the free
+    gradient where it is not (both on the projected Armijo arc), projected gradient steps with
+    gradient-newton's adaptive α where neither decreases J (or always, with ``newton=False``). Converged when the projected gradient ‖w − P(w − ∇J)‖∞ ≤ gtol, or the
     free Newton step / decrement is negligible while the active part is stationary."""
     w = clip(np.asarray(w, float), lb, ub)
     alpha = float(o["alpha0"]) if "alpha0" in o else float(o["alpha_max"])
     floor = float(o.get("alpha_min", o["alpha_max"] * o.get("alpha_floor_ratio", 1e-2)))
-    newton_steps = gd_steps = 0
+    newton_steps = gd_steps = cauchy_steps = 0
     status, ok, it = "max_iter", False, 0
     J, g = (float(v[0]) if k == 0 else v.copy() for k, v in enumerate(fg(w, p)))
     while it < int(o["max_iter"]):
@@ -52,17 +53,26 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
         if newton and free.any():
             H = fgh(w, p)[2]
             HF = H[np.ix_(free, free)]
+            is_newton = True
             try:
                 np.linalg.cholesky(HF)
                 dF = -np.linalg.solve(HF, g[free])
             except np.linalg.LinAlgError:
-                dF = None
+                is_newton = False
+                # ∇²J not positive definite on the free variables: the Cauchy step, the minimiser of
+                # the quadratic model along −g (as newton-compiled), capped at ‖w‖ + 1 — a gradient
+                # step of the right length where the adaptive α would crawl (an obstacle's AL
+                # subproblem is indefinite for many steps)
+                gF = g[free]
+                curv = float(gF @ HF @ gF)
+                cap = (1.0 + np.linalg.norm(w)) / max(np.linalg.norm(gF), 1e-300)
+                dF = -(min(float(gF @ gF) / curv, cap) if curv > 0 else cap) * gF
             if dF is not None:
                 d = np.zeros_like(w)
                 d[free] = dF
                 d[act] = -pg[act]
                 act_stationary = float(np.max(np.abs(pg[act]), initial=0.0)) <= o["gtol"]
-                if act_stationary and (np.linalg.norm(dF) <= o["xtol"] * (1 + np.linalg.norm(w))
+                if is_newton and act_stationary and (np.linalg.norm(dF) <= o["xtol"] * (1 + np.linalg.norm(w))
                                        or 0.5 * float(g[free] @ -dF) <= o["decrement_tol"] * max(abs(J), 1.0)):
                     status, ok = "converged", True
                     break
@@ -72,7 +82,8 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
                     Jn, gn = fg(wt, p)
                     if float(Jn[0]) <= J + o["armijo"] * float(g @ (wt - w)):
                         w, J, g = wt, float(Jn[0]), gn.copy()
-                        newton_steps += 1
+                        newton_steps += is_newton
+                        cauchy_steps += not is_newton
                         break
                     step *= 0.5
                 else:
@@ -88,7 +99,7 @@ def projected_newton(fg, fgh, w, p, lb, ub, o, newton: bool = True) -> dict:
             alpha = max(alpha / (1.2 if newton else 2.0), floor)
         gd_steps += 1
     return {"w": w, "J": J, "converged": ok, "status": status, "iterations": it,
-            "newton_steps": newton_steps, "gradient_steps": gd_steps}
+            "newton_steps": newton_steps, "gradient_steps": gd_steps + cauchy_steps}
 
 
 def run_bounded(solver, nlp: NLP, w0, p, newton: bool) -> SolveResult:
@@ -126,13 +137,14 @@ def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction,
     """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP;
     with ``jit`` compiled to C and cached on disk (:func:`workbench.core.compile.compiled_if`), so a
     second run loads them instead of compiling again."""
-    def build():
+    def symbolic():  # built once per NLP, whatever jit says
         grad = ca.gradient(nlp.f, nlp.w)
         hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
-        f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
-        fg = ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad])
-        fgh = ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess])
-        return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in (f, fg, fgh))
+        return (ca.Function("J", [nlp.w, nlp.p], [nlp.f]), ca.Function("J_grad", [nlp.w, nlp.p], [nlp.f, grad]),
+                ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess]))
+
+    def build():
+        return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in nlp.function("derivatives:symbolic", symbolic))
     return nlp.function(f"derivatives:jit={jit}", build)
 
 
@@ -162,6 +174,15 @@ class GradientNewton(Solver):
     options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
                "xtol": 1e-12, "decrement_tol": 1e-14, "armijo": 1e-4, "backtracks": 30, "step_stop": None,
                "jit": False, **AL_OPTIONS}
+    # In a closed loop each cycle starts warm; where the optimum sits at a kink of the force
+    # penalty (|F|-type P_F = 1, or the dead zone ±Δ_u with p_u = 1.5) the Newton steps stall and
+    # the default 200 iterations cost ~50 ms (Furuta) to ~1 s (SCARA) per cycle for no measurable
+    # change of the trajectory (400 steps of furuta-lugre: RMS q^O − q equal to 3 digits with 30
+    # and 200). The thesis capped its gradient descent at 1000 steps.
+    cycle_max_iter = 30
+    # J, ∇J and the dense ∇²J of the whole horizon in C: HL = 12 (SCARA set 1) compiles in
+    # seconds, HL = 24 (set 2) is ~15 MB of C that gcc needs more than ten minutes for
+    jit_max_horizon = 12
 
     def __init__(self, **options) -> None:
         super().__init__(**options)
@@ -250,6 +271,7 @@ class GradientDescent(Solver):
 
     options = {"alpha_max": 1e-8, "alpha_floor_ratio": 1e-2, "max_iter": 1000, "gtol": 1e-9, "jit": False,
                **AL_OPTIONS}
+    jit_max_horizon = GradientNewton.jit_max_horizon  # the same whole-horizon derivative Functions
 
     def __init__(self, **options) -> None:
         super().__init__(**options)

@@ -32,9 +32,11 @@ finished steps cost nothing):
 
 Bounds and path constraints: a box lbw ≤ w ≤ ubw switches to :func:`bounded_whole_solve_function`
 (projected Newton, one compiled Function as well); inequality rows h ≤ 0 are handled by the
-augmented-Lagrangian outer loop of :mod:`workbench.core.solvers.bounded`, which calls that one
-compiled Function with [p; λ; ρ] (λ, ρ are parameters, so it is compiled once). Without bounds
-and h the Function below is built exactly as before.
+augmented-Lagrangian outer loop of :mod:`workbench.core.solvers.bounded`, written as one Function
+around the projected solve (:mod:`workbench.core.solvers.al_whole_solve`: λ, ρ enter it as
+parameters [p; λ; ρ], at most al_max_outer outer iterations), so a solve is still one compiled
+call — and one Function :mod:`workbench.export` can write as C (:meth:`NewtonCompiled.solve_function`).
+Without bounds and h the Function below is built exactly as before.
 
 ``converged`` is true only if ‖∇J(w*)‖∞ ≤ gtol or the Newton step criterion held; otherwise
 the result has success=False (status "max_iter" or "stalled") — never hidden. With the same
@@ -43,21 +45,33 @@ gtol/xtol the optimum is the one "gradient-newton" reaches by its Python loop.
 from __future__ import annotations
 
 import time
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
-from workbench.core.compile import FAST_FLAGS, compile_function
+from workbench.core.compile import FAST_FLAGS, compile_function, persistent_function
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, finish
-from workbench.core.solvers.bounded import (AL_OPTIONS, augmented_lagrangian, augmented_nlp, check_al_options,
-                                            needs_bounded_path)
+from workbench.core.solvers.al_whole_solve import RESULT_STATUS, al_solve_function
+from workbench.core.solvers.bounded import AL_OPTIONS, augmented_nlp, check_al_options, needs_bounded_path
 from workbench.core.solvers.gradient_newton import _unconstrained_only
 from workbench.core.solvers.newton_whole_solve import (_CRITERION, _STATUS, bounded_whole_solve_function,
                                                       whole_solve_function)
 
 __all__ = ["NewtonCompiled", "whole_solve_function"]
+
+
+@lru_cache(maxsize=1)
+def _builder_source() -> str:
+    """The source of the modules that build the whole-solve Function: a kept Function is stale
+    when any of them changed."""
+    import inspect
+    import sys
+    names = ("workbench.core.solvers.newton_compiled", "workbench.core.solvers.newton_whole_solve",
+             "workbench.core.solvers.al_whole_solve", "workbench.core.solvers.bounded", "workbench.core.linalg")
+    return "\n".join(inspect.getsource(sys.modules[n]) for n in names if n in sys.modules)
 
 
 def check_newton_options(o: dict, positive: tuple[str, ...]) -> None:
@@ -109,6 +123,10 @@ class NewtonCompiled(Solver):
     (no second Function call as in ``finish``).
     """
 
+    #: the whole solve is one Function, so compiling it removes the VM's interpretation of every
+    #: step (measured on the 21-state chain: riccati-newton ≈ 0.24 s per solve in the VM, ≈ 10× less compiled)
+    jit_speedup = 10.0
+
     options = {"max_iter": 20, "gtol": 1e-9, "xtol": 1e-12, "ftol": 1e-14, "armijo": 1e-4, "backtracks": 20,
                "pd_tol": 0.0, "cauchy_radius": 1.0, "hessian": "every-step", "jit": True, "flags": FAST_FLAGS,
                "rti": False, "rti_steps": 1, **AL_OPTIONS}
@@ -137,56 +155,89 @@ class NewtonCompiled(Solver):
                                     o["pd_tol"], o["cauchy_radius"], o["ftol"], with_trajectories=with_trajectories,
                                     hessian=o["hessian"], with_stationarity=with_stationarity)
 
+    @classmethod
+    def inner_solve(cls, nlp: NLP, o: dict, with_trajectories: bool = True) -> ca.Function:
+        """The Newton solve of ``nlp`` with the options ``o`` (defaults filled in): projected
+        (:func:`bounded_whole_solve_function`) on the augmented subproblem (p → [p; λ; ρ]) where
+        there is a box or h, else :meth:`whole_solve`."""
+        if not needs_bounded_path(nlp):
+            return cls.whole_solve(nlp, o, with_trajectories)
+        return bounded_whole_solve_function(augmented_nlp(nlp), newton_steps(o), o["gtol"], o["xtol"],
+                                            o["armijo"], int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"],
+                                            o["ftol"], o["eps_active"])
+
+    @classmethod
+    def solve_function(cls, nlp: NLP, options: dict) -> ca.Function:
+        """The whole solve as the ONE Function this solver compiles and calls (and
+        :mod:`workbench.export` writes as C): :meth:`inner_solve`, inside the
+        augmented-Lagrangian outer loop (:func:`al_solve_function`, at most al_max_outer
+        iterations) where the NLP has inequality rows h."""
+        o = {**cls.options, **options}
+        if not nlp.n_h:
+            return cls.inner_solve(nlp, o)
+        return al_solve_function(nlp, cls.inner_solve(nlp, o, with_trajectories=False), o)
+
+    #: keep the built solve Function in the compile cache (:func:`~workbench.core.compile.persistent_function`):
+    #: the dense Hessian's unrolled Cholesky makes its construction slow on large problems
+    persist_symbolic = True
+
+    def symbolic(self, nlp: NLP) -> tuple[ca.Function, float]:
+        """(the uncompiled solve Function, its build time [s]), built once per NLP and option set
+        whatever ``jit`` and ``flags`` say, so a compiled build after a VM one reuses it; with
+        ``persist_symbolic`` loaded from the compile cache where an earlier run built it (keyed by
+        the NLP's expressions and bounds, the options and the source of the modules that build it)."""
+        opts = sorted((k, str(v)) for k, v in self.opts.items() if k not in ("jit", "flags"))
+        key = f"{self.name}:symbolic:{opts}"
+
+        def build():
+            t0 = time.perf_counter()
+            if not self.persist_symbolic:
+                return self.solve_function(nlp, self.opts), time.perf_counter() - t0
+            expressions = ca.Function("nlp", [nlp.w, nlp.p], [nlp.f, nlp.h, nlp.g])
+            identity = "\n".join([expressions.serialize(), repr(nlp.lbw.tolist()), repr(nlp.ubw.tolist()),
+                                   repr(nlp.h_scale.tolist()), self.name, repr(opts), _builder_source()])
+            fn, _ = persistent_function(f"{self.name}_solve", identity, lambda: self.solve_function(nlp, self.opts))
+            return fn, time.perf_counter() - t0
+        return nlp.function(key, build)
+
     def prepare(self, nlp: NLP) -> None:
         check_rti(self.opts, nlp)
-        bounded = needs_bounded_path(nlp)
 
         def build():
             o = self.opts
-            t0 = time.perf_counter()
-            if bounded:  # box by projection; h by the AL outer loop around this Function (p → [p; λ; ρ])
-                fn = bounded_whole_solve_function(augmented_nlp(nlp), newton_steps(o), o["gtol"], o["xtol"],
-                                                  o["armijo"], int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"],
-                                                  o["ftol"], o["eps_active"])
-            else:
-                fn = whole_solve_function(nlp, newton_steps(o), o["gtol"], o["xtol"], o["armijo"],
-                                          int(o["backtracks"]), o["pd_tol"], o["cauchy_radius"], o["ftol"],
-                                          hessian=o["hessian"])
-            build_time = time.perf_counter() - t0
+            fn, build_time = self.symbolic(nlp)
             info = {"mode": "vm", "symbolic_time": build_time}
             if o["jit"]:
                 fn, ci = compile_function(fn, tuple(o["flags"]))
                 info.update(mode=ci.mode, key=ci.key, codegen_time=ci.codegen_time, compile_time=ci.compile_time,
-                            load_time=ci.load_time)
+                            load_time=ci.load_time, reason=ci.reason)
             return BufferedFunction(fn), info
         self._fn, self.compile_info = nlp.function(self.key(), build)
         self._label = nlp.label()
 
     def _run_bounded(self, nlp: NLP, w0, p) -> SolveResult:
-        """Box and/or h: the compiled projected solve, inside the AL outer loop when h exists."""
+        """Box and/or h: the compiled projected solve, inside the AL outer loop when h exists
+        (both one compiled call)."""
         tic = time.perf_counter()
-        fn, t_solver = self._fn, [0.0]
-
-        def inner(w, pe):
-            fn.args[0][:] = w
-            fn.args[1][:] = pe
-            t = time.perf_counter()
-            fn._eval()
-            t_solver[0] += time.perf_counter() - t
-            J, conv, steps, code, gn, _, finite = fn.outputs[1].tolist()
-            status = "non_finite" if not finite else ("converged" if conv else _STATUS.get(int(code), "max_iter"))
-            return fn.outputs[0].copy(), bool(conv) and bool(finite), int(steps), status
-
+        fn = self._fn
+        fn.args[0][:] = w0
+        fn.args[1][:] = p
+        t = time.perf_counter()
+        fn._eval()
+        solver_time = time.perf_counter() - t
         if nlp.n_h:
-            al = augmented_lagrangian(nlp, inner, w0, p, self.opts)
-            w, ok, status, its = al["w"], al["converged"], al["status"], al["inner"]
-            extra = {"outer_iterations": al["outer"], "multipliers": al["multipliers"], "rho": al["rho"],
-                     "al_measure": al["measure"]}
+            ok, its, code, outer, measure, rho = fn.outputs[1].tolist()
+            status, ok = RESULT_STATUS[int(code)], bool(ok)
+            extra = {"outer_iterations": int(outer), "multipliers": fn.outputs[2].copy(), "rho": rho,
+                     "al_measure": measure}
         else:
-            w, ok, its, status = inner(w0, p)
-            extra = {"stationarity": float(fn.outputs[1][4]), "rti": bool(self.opts["rti"])}
+            J, conv, its, code, gn, _, finite = fn.outputs[1].tolist()
+            status = "non_finite" if not finite else ("converged" if conv else _STATUS.get(int(code), "max_iter"))
+            ok = bool(conv) and bool(finite)
+            extra = {"stationarity": gn, "rti": bool(self.opts["rti"])}
             if self.opts["rti"] and status == "max_iter":
                 status = "rti"
+        w = fn.outputs[0].copy()
         msg = {"converged": "converged (projected gradient / augmented Lagrangian tests)",
                "max_iter": f"not converged within {self.opts['max_iter']} Newton steps",
                "rti": (f"real-time iteration: stopped by design after {newton_steps(self.opts)} Newton step(s); "
@@ -194,8 +245,8 @@ class NewtonCompiled(Solver):
                "max_outer": f"augmented Lagrangian not converged within {self.opts['al_max_outer']} outer iterations",
                "stalled": "stalled: no decrease along the projected Newton or Cauchy direction",
                "non_finite": "non-finite cost or controls"}.get(status, status)
-        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=its,
-                      wall_time=time.perf_counter() - tic, solver_time=t_solver[0], compile=self.compile_info, **extra)
+        return finish(nlp, self.name, w, p, success=ok, status=status, message=msg, iterations=int(its),
+                      wall_time=time.perf_counter() - tic, solver_time=solver_time, compile=self.compile_info, **extra)
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         if needs_bounded_path(nlp):

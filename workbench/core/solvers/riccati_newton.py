@@ -44,22 +44,21 @@ and compile time — grows with the number of decimal digits of M, not with M (t
 of "newton-compiled" grows with HL²).
 
 Control bounds (the only bounds the embedded NLP has today) by projection (projected Newton,
-Bertsekas 1982, the rule of the issue-13 design): ε-active set A = {i: w_i ≤ l_i + ε, ∇J_i > 0}
+Bertsekas 1982): ε-active set A = {i: w_i ≤ l_i + ε, ∇J_i > 0}
 ∪ {i: w_i ≥ u_i − ε, ∇J_i < 0} with ε = min(eps_active, ‖w − P(w − ∇J)‖∞); the Riccati
 recursion runs with the active controls fixed (their rows/columns of Q_uu replaced by the
 identity), the active ones take a gradient step, and the line search runs on the projected arc
 P(w + t·d) with Armijo on J(P(w + td)) ≤ J + σ∇Jᵀ(P(w + td) − w) (open loop: the feedback
 trials are for problems without a box). The stationarity measure is
 then ‖w − P(w − ∇J)‖∞ (= ‖∇J‖∞ without bounds). Without bounds none of this is built.
-Inequality rows h ≤ 0 (path constraints c(x_{k+1}, u_k) and the state bounds of the roll-out,
-issue 13) by the augmented Lagrangian of :mod:`workbench.core.solvers.bounded` (PHR, the same
+Inequality rows h ≤ 0 (path constraints c(x_{k+1}, u_k) and the state bounds of the roll-out)
+by the augmented Lagrangian of :mod:`workbench.core.solvers.bounded` (PHR, the same
 outer loop as newton-compiled): each stage's rows h_k(x_k, u_k) — x_{k+1} = F(x_k, u_k) — add
 (‖max(0, λ_k + ρh_k)‖² − ‖λ_k‖²)/2ρ to its stage cost, λ_k and ρ enter the Function as stage data
 (p → [p; λ; ρ]), so the Riccati recursion solves each AL subproblem exactly as the plain one.
 """
 from __future__ import annotations
 
-import time
 
 import casadi as ca
 import numpy as np
@@ -80,7 +79,7 @@ __all__ = ["RiccatiNewton", "whole_solve_function"]
 
 
 def _applies(nlp: NLP) -> tuple[bool, str]:
-    if nlp.formulation != "embedded" or not isinstance(nlp.problem, HorizonProblem):
+    if not nlp.controls_only or not nlp.is_horizon:
         return False, "needs the embedded formulation of a horizon problem (its stages)"
     if nlp.n_g:
         return False, "needs an NLP without equality constraints"
@@ -111,15 +110,14 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     st = stage_functions(prob)
     nx, nu, nq, M, order = st.nx, st.nu, st.nq, st.M, st.order
     n, n_p = nlp.n_w, int(nlp.p.numel())
-    HL = prob.horizon
     lb, ub = np.asarray(nlp.lbw, float), np.asarray(nlp.ubw, float)
     bounded = bool(np.any(np.isfinite(lb)) or np.any(np.isfinite(ub)))
     al = nlp.n_h > 0  # rows h ≤ 0: the function solves the AL subproblem, p → [p; λ; ρ]
     n_model = n_p
     if al:
-        if nlp.n_h != M * (st.n_path + st.n_state_bounds):
-            raise ValueError(f"nlp: {nlp.n_h} rows h, but the stages give {M} × "
-                             f"{st.n_path + st.n_state_bounds}: not the embedded formulation's h")
+        if nlp.n_h != M * st.n_stage_rows + st.n_terminal_rows:
+            raise ValueError(f"nlp: {nlp.n_h} rows h, but the stages give {M} × {st.n_stage_rows} + "
+                             f"{st.n_terminal_rows}: not the embedded formulation's h")
         n_p = n_p + nlp.n_h + 1
     feedback = bool(feedback) and not bounded  # a box: the projected arc of projected Newton (Bertsekas 1982)
     sp = stage_pieces(st, bounded, pd_tol, al, bool(regularize))
@@ -132,30 +130,35 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     nX = nx * (M + 1)
 
     def unpack(w, p):
-        """U, x(1), q^N window, p_model, the stage data E = [λ_k; ρ] (columns k; 0 rows without h)."""
+        """U, the stage state s_0, the stage references RS = [q^N_k; q^N_{k+1}] (2nq × M) and the
+        terminal window RT (nq × order), p_model, the stage data E = [λ_k; ρ] (columns k; 0 rows
+        without h) and the terminal data ET = [λ_T; ρ] (empty without terminal rows)."""
         U = ca.reshape(w, nu, M)
-        x1 = p[:nx]
-        QR = ca.reshape(p[nx:nx + nq * HL], nq, HL)
-        pm = p[nx + nq * HL:n_model]
+        pn = p[:n_model]
+        QR = st.references(pn)
+        RS, RT = ca.vertcat(QR[:, :M], QR[:, 1:M + 1]), QR[:, M:M + order]
+        pm = st.model_parameters(pn)
+        ET = ca.MX(0, 1)
         if al:
             lam, rho = p[n_model:n_model + nlp.n_h], p[n_p - 1]
-            npath = st.n_path * M
-            E = ca.vertcat(ca.reshape(lam[:npath], st.n_path, M), ca.reshape(lam[npath:], st.n_state_bounds, M),
-                           ca.repmat(rho, 1, M))
+            ns = st.n_stage_rows
+            E = ca.vertcat(ca.reshape(lam[:ns * M], ns, M), ca.repmat(rho, 1, M))
+            if st.n_terminal_rows:
+                ET = ca.vertcat(lam[ns * M:], rho)
         else:
             E = ca.MX(0, M)
-        return U, x1, QR, pm, E
+        return U, st.initial(pn), RS, RT, pm, E, ET
 
     def project(w):
         return ca.fmin(ca.fmax(w, lb), ub) if bounded else w
 
     w_s, p_s, X_s = ca.MX.sym("w", n), ca.MX.sym("p", n_p), ca.MX.sym("X", nX)
-    U_s, x1_s, QR_s, pm_s, E_s = unpack(w_s, p_s)
+    U_s, s0_s, RS_s, RT_s, pm_s, E_s, ET_s = unpack(w_s, p_s)
     PM_s = ca.repmat(pm_s, 1, M)
-    term = [QR_s[:, M:M + order], pm_s, st.a_terminal]
+    term = [RT_s, pm_s, st.a_terminal, ET_s]
 
     # (w, p) -> (J, vec X): one roll-out
-    carry, Xb = roll_M(ca.vertcat(x1_s, 0), U_s, QR_s[:, :M], PM_s, a_row, b_row, E_s)
+    carry, Xb = roll_M(ca.vertcat(s0_s, 0), U_s, RS_s, PM_s, a_row, b_row, E_s)
     xM = carry[:nx, M - 1]
     f_JX = ca.Function("cost_rollout", [w_s, p_s],
                        [carry[nx, M - 1] + sp.terminal(xM, *term), ca.vec(ca.horzcat(Xb, xM))])
@@ -163,7 +166,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     # (w, p, X) -> (∇J, Λ): the adjoint sweep at a known roll-out; Λ[:, k] = λ_{k+1}
     X = ca.reshape(X_s, nx, M + 1)
     TxM = sp.terminal_grad(X[:, M], *term)
-    C, G_rev = adj_M(TxM, X[:, rev], U_s[:, rev], QR_s[:, rev], PM_s, a_rev, b_rev, E_s[:, rev])
+    C, G_rev = adj_M(TxM, X[:, rev], U_s[:, rev], RS_s[:, rev], PM_s, a_rev, b_rev, E_s[:, rev])
     Lam = ca.horzcat(C[:, rev][:, 1:], TxM) if M > 1 else TxM
     f_g = ca.Function("gradient", [w_s, p_s, X_s], [ca.vec(G_rev[:, rev]), ca.vec(Lam)])
 
@@ -173,7 +176,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     Tx_M, Txx_M, Txx_full = sp.terminal_hess(X[:, M], *term)
     Mk = ca.reshape(maskd, nu, M) if bounded else ca.MX(0, M)
     regd = ca.MX.sym("reg", 1 if regularize else 0)
-    Cr, Ap, Bp, kv, Kv, pdv, exv, decv, Gr = ric_M(ca.vertcat(Tx_M, Tx_M, Txx_M), X[:, rev], U_s[:, rev], QR_s[:, rev],
+    Cr, Ap, Bp, kv, Kv, pdv, exv, decv, Gr = ric_M(ca.vertcat(Tx_M, Tx_M, Txx_M), X[:, rev], U_s[:, rev], RS_s[:, rev],
                                                    PM_s, a_rev, b_rev, Mk[:, rev], E_s[:, rev], ca.repmat(regd, 1, M))
     _, duN = fwd_M(ca.DM.zeros(nx), Ap[:, rev], Bp[:, rev], kv[:, rev], Kv[:, rev])
     active_step = -(1 - maskd) * gd if bounded else ca.MX.zeros(n)  # active controls: a gradient step
@@ -194,7 +197,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
 
     # (w, p, X, Λ, mask, g) -> d_cauchy: −(gᵀg / gᵀ∇²Jg)·g on the free controls, by the curvature sweep
     gc = maskd * gd if bounded else gd
-    fwc = curv_M(ca.DM.zeros(nx + 1), X[:, :M], U_s, Lm, QR_s[:, :M], PM_s, a_row, b_row, E_s, ca.reshape(gc, nu, M))
+    fwc = curv_M(ca.DM.zeros(nx + 1), X[:, :M], U_s, Lm, RS_s, PM_s, a_row, b_row, E_s, ca.reshape(gc, nu, M))
     dxC = fwc[:nx, M - 1]
     gHg = fwc[nx, M - 1] + ca.dot(dxC, ca.reshape(Txx_full, nx, nx) @ dxC)
     gg = ca.dot(gc, gc)
@@ -210,8 +213,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     if feedback:  # the Newton step's trials as closed-loop roll-outs (DDP's forward pass)
         fb_M = sweep(sp.feedback_roll, M, "feedback_roll_out", BLOCK)
         FFs, KKs, als = ca.MX.sym("f", n), ca.MX.sym("K", nK, M), ca.MX.sym("alpha")
-        carry_f, Uf, Xf = fb_M(ca.vertcat(x1_s, 0), U_s, X[:, :M], ca.reshape(FFs, nu, M), KKs, ca.repmat(als, 1, M),
-                               QR_s[:, :M], PM_s, a_row, b_row, E_s)
+        carry_f, Uf, Xf = fb_M(ca.vertcat(s0_s, 0), U_s, X[:, :M], ca.reshape(FFs, nu, M), KKs, ca.repmat(als, 1, M),
+                               RS_s, PM_s, a_row, b_row, E_s)
         xf = carry_f[:nx, M - 1]
         f_fb = ca.Function("feedback_rollout", [w_s, FFs, KKs, X_s, als, p_s],
                            [carry_f[nx, M - 1] + sp.terminal(xf, *term), ca.vec(Uf), ca.vec(ca.horzcat(Xf, xf))])
@@ -319,13 +322,14 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     info = ca.vertcat(J_out, converged, zk[n + 1], code_out, gnorm, violation, finite)
     outs, names = [w_out, info], ["w", "info"]
     if with_trajectories:  # q, qd, u as nlp.decode gives them, from the roll-out the solve ends with
-        Xo = ca.reshape(X_out, nx, M + 1)
+        Xo = st.states.map(M + 1)(ca.reshape(X_out, nx, M + 1))  # the user's units
         if order == 2:
             Q = ca.horzcat(Xo[:nq, :], Xo[:nq, M] + prob.dt * Xo[nq:, M])
             QD = Xo[nq:, :]
         else:
             Q, QD = Xo, ca.MX(0, 0)
-        outs += [Q, QD, ca.reshape(w_out, nu, M)]
+        Uo = ca.reshape(w_out, nu, M)
+        outs += [Q, QD, ca.diag(ca.DM(prob.control_scales)) @ Uo if prob.is_scaled else Uo]
         names += ["q", "qd", "u"]
     return ca.Function(name, [w_in, p_in], outs, ["w0", "p"], names)
 
@@ -341,6 +345,8 @@ class RiccatiNewton(NewtonCompiled):
     where it is not positive definite, :mod:`workbench.core.solvers.riccati_stages`; False: the
     Cauchy step there, as newton-compiled). Build and compile time grow with log10 HL only;
     they are kept in ``extra["compile"]`` and never counted in a solve."""
+
+    persist_symbolic = False  # its build is fast (≈ 1 s at any HL) and rests on the problem's stage functions
 
     options = {**{k: NewtonCompiled.options[k] for k in ("max_iter", "gtol", "xtol", "ftol", "armijo", "backtracks",
                                                          "pd_tol", "cauchy_radius", "jit", "flags", "rti", "rti_steps",
@@ -368,8 +374,13 @@ class RiccatiNewton(NewtonCompiled):
                                     with_trajectories=with_trajectories, regularize=bool(o["regularize"]),
                                     with_stationarity=with_stationarity)
 
+    @classmethod
+    def inner_solve(cls, nlp: NLP, o: dict, with_trajectories: bool = True) -> ca.Function:
+        """The staged solve itself: the box is projected inside it, p → [p; λ; ρ] where h exists."""
+        return cls.whole_solve(nlp, o, with_trajectories)
+
     def run(self, nlp: NLP, w0, p) -> SolveResult:
-        if nlp.n_h:  # the AL outer loop (Python, a handful of calls) around the compiled subproblem solve
+        if nlp.n_h:  # the AL outer loop (one compiled Function) around the staged subproblem solve
             return self._run_bounded(nlp, w0, p)
         return self._run_whole(nlp, w0, p)  # the box alone is projected inside the Function
 
@@ -378,13 +389,12 @@ class RiccatiNewton(NewtonCompiled):
 
         def build():
             o = self.opts
-            t0 = time.perf_counter()
-            fn = self.whole_solve(nlp, o)
-            info = {"mode": "vm", "symbolic_time": time.perf_counter() - t0}
+            fn, symbolic_time = self.symbolic(nlp)  # built once, whatever jit says
+            info = {"mode": "vm", "symbolic_time": symbolic_time}
             if o["jit"]:
                 fn, ci = compile_function(fn, tuple(o["flags"]))
                 info.update(mode=ci.mode, key=ci.key, codegen_time=ci.codegen_time, compile_time=ci.compile_time,
-                            load_time=ci.load_time)
+                            load_time=ci.load_time, reason=ci.reason)
             return BufferedFunction(fn), info
         self._fn, self.compile_info = nlp.function(self.key(), build)
         self._label = nlp.label()

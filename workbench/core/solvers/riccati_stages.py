@@ -1,7 +1,9 @@
 """The per-stage SX Functions of "riccati-newton" (:mod:`workbench.core.solvers.riccati_newton`).
 
 One stage k of the embedded objective (:mod:`workbench.core.stagewise`), x_{k+1} = F(x_k, u_k),
-J = Σ_k L_k + T(x_M), gives the pieces the sweeps of a Newton step run over (``mapaccum``):
+J = Σ_k L_k + T(x_M), gives the pieces the sweeps of a Newton step run over (``mapaccum``); x_k
+is the stage state (scaled, with the previous control where the problem has control rates), u_k
+the scaled control, r_k = [q^N_k; q^N_{k+1}]:
 
 * ``roll``: ([x_k; J], u_k, …) -> ([x_{k+1}; J + L_k], x_k) — the roll-out and its cost;
 * ``adjoint``: (λ_{k+1}, x_k, u_k, …) -> (λ_k, ∇_{u_k}J) with λ_k = ∇_x L + A_kᵀλ_{k+1};
@@ -22,7 +24,8 @@ J = Σ_k L_k + T(x_M), gives the pieces the sweeps of a Newton step run over (``
 * ``curvature``: ([δx_k; q], x_k, u_k, λ_{k+1}, …, v_k) -> ([A δx_k + B v_k; q + zᵀ∇²H_k z]),
   z = (δx_k, v_k): vᵀ∇²J v along a direction v by one linear forward sweep (the Cauchy step's
   curvature, needed only where the Newton step is not taken);
-* ``terminal`` T, ``terminal_grad`` ∇T, ``terminal_hess`` (∇T, ∇²T lower, vec ∇²T): each sweep
+* ``terminal`` T, ``terminal_grad`` ∇T, ``terminal_hess`` (∇T, ∇²T lower, vec ∇²T), of (x_M, q^N
+  window, p, a_M, e_T) with e_T = [λ^AL_T; ρ] of the terminal rows (their AL share in T): each sweep
   evaluates only the derivatives it uses. S travels as its lower triangle (:func:`lower`).
 
 A_k and B_k travel from the Riccati to the forward sweep as their *non-constant structural
@@ -124,9 +127,9 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     ``masked``: the Riccati stage takes a mask (1 free, 0 fixed control), the fixed controls
     get identity rows/columns of Q_uu and no gradient (projected Newton)."""
     nx, nu, nq, npm = st.nx, st.nu, st.nq, st.n_model_parameters
-    x, u, r, pm = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("r", nq), ca.SX.sym("pm", npm)
+    x, u, r, pm = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("r", 2 * nq), ca.SX.sym("pm", npm)
     a, b = ca.SX.sym("a"), ca.SX.sym("b")
-    nh = st.n_path + st.n_state_bounds
+    nh = st.n_stage_rows
     e = ca.SX.sym("e", nh + 1 if al else 0)
     Jc = ca.SX.sym("J")
     F = st.dynamics(x, u, pm)
@@ -198,12 +201,18 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
 
     R = ca.SX.sym("R", nq, st.order)
     aM = ca.SX.sym("aM")
+    nt = st.n_terminal_rows
+    eT = ca.SX.sym("eT", nt + 1 if al and nt else 0)  # [λ^AL_T; ρ] of the last point's rows
     T = st.terminal_cost(x, R, pm, aM)
+    if al and nt:
+        lam_T, rho = eT[:nt], eT[nt]
+        T = T + (ca.sumsqr(ca.fmax(0, lam_T + rho * st.terminal_inequalities(x, R, pm))) - ca.sumsqr(lam_T)) / (2 * rho)
     Tx = ca.gradient(T, x)
-    terminal = ca.Function("terminal", [x, R, pm, aM], [T], _CSE)
-    terminal_grad = ca.Function("terminal_grad", [x, R, pm, aM], [Tx], _CSE)
+    tin = [x, R, pm, aM, eT]
+    terminal = ca.Function("terminal", tin, [T], _CSE)
+    terminal_grad = ca.Function("terminal_grad", tin, [Tx], _CSE)
     Txx = ca.hessian(T, x)[0]
-    terminal_hess = ca.Function("terminal_hess", [x, R, pm, aM], [Tx, lower(Txx), ca.vec(Txx)], _CSE)
+    terminal_hess = ca.Function("terminal_hess", tin, [Tx, lower(Txx), ca.vec(Txx)], _CSE)
     return StagePieces(roll, adjoint, riccati, newton_forward, feedback_roll, curvature, terminal, terminal_grad,
                        terminal_hess, int(A_vals.numel()), int(B_vals.numel()))
 

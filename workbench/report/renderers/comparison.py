@@ -6,10 +6,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.report.document import (TOLERANCE_KEYS, Document, fmt, machine_table,
-                                       read_config, read_json, speed_ratio, timing_table, us)
+from workbench.report.comparison_text import C_NOTE, not_applicable, rows_of, speed_ratios, summary_table, verdict_line
+from workbench.report.document import TOLERANCE_KEYS, Document, fmt, machine_table, read_config, read_json, us
+from workbench.metrics.comparison import gap_statistics, timing_distribution
 from workbench.report.renderers.registry import register_renderer
-from workbench.report.figures.compare import cost_violation_figure, timing_figure, trajectory_figure
+from workbench.report.figures.render import folder_figures
 
 
 def _solver_options(doc: Document, methods: list[dict]) -> None:
@@ -28,13 +29,16 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     """(Re)generate report.md, report.html and the PNG figures of a saved comparison folder."""
     folder = Path(folder)
     cfg = read_config(folder)
-    summary = read_json(folder / "summary.json")["summary"]
+    saved = read_json(folder / "summary.json")
+    rows = rows_of(saved["summary"])
     records = pd.read_csv(folder / "records.csv")
-    traj = pd.read_csv(folder / "trajectories.csv") if (folder / "trajectories.csv").is_file() else None
     methods = list(dict.fromkeys(records["method"]))
     unit = "RHC step" if cfg.get("problem_kind", "horizon") == "horizon" else "solve"
 
     doc = Document(f"Head-to-head comparison: {cfg['problem']} / {cfg['scenario']}")
+    verdict = verdict_line(saved.get("verdict"), rows)
+    if verdict:  # the answer first, then what it rests on
+        doc.para(f"**{verdict[0].upper() + verdict[1:]}**")
     if cfg.get("scenario_description"):
         doc.para(cfg["scenario_description"])
     doc.bullets([
@@ -44,22 +48,20 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
         "times: end-to-end solve call (build time apart); the solver's own time where it reports one",
         f"JIT: {cfg.get('jit')!s} for every method whose solver offers it"])
 
-    tt = timing_table(records)
+    tt = timing_distribution(records)
     own = dict(zip(tt["method"], tt["solver_reports_own_time"]))
     doc.heading("Summary")
-    doc.table(["method", "success", "median [µs]", "p95 [µs]", "min [µs]", "solver's own median [µs]", "iterations",
-               "cost median", "gap median", "gap max", "max violation", "build [s]"],
-              [[s["method"], fmt(s["success_rate"], "{:.0%}"), us(s["solve_time_median_s"]),
-                us(s["solve_time_p95_s"]), us(s.get("solve_time_min_s")),
-                us(s["solver_time_median_s"]) if own.get(s["method"], True) else "= end-to-end*",
-                fmt(s["iterations_median"], "{:.0f}"), fmt(s["cost_median"], "{:.6g}"),
-                fmt(s["cost_gap_median"], "{:.2g}"), fmt(s.get("cost_gap_max"), "{:.2g}"),
-                fmt(s["max_violation"], "{:.2g}"), fmt(s["build_time_s"], "{:.2f}")] for s in summary])
-    ref = next((s for s in summary if s["method"] == "constrained/ipopt"), None)
-    if ref and ref["solve_time_median_s"] and ref["solve_time_median_s"] > 0:
+    doc.table(*summary_table(rows, own))
+    if any(r.c_timing is not None for r in rows):  # compare(..., c_timing=True)
+        doc.para(C_NOTE)
+    ratios = speed_ratios(rows)
+    if ratios:
         doc.para("Median solve time relative to constrained/ipopt (measured in this run, one process):")
-        doc.bullets([f"{s['method']}: {speed_ratio(s['solve_time_median_s'], ref['solve_time_median_s'])}"
-                     for s in summary if s["method"] != "constrained/ipopt"])
+        doc.bullets(ratios)
+    if figures:  # the figures right after the summary, the details after them
+        doc.heading("Figures")
+        for name, caption, png in folder_figures(folder, default=("comparison",)):
+            doc.figure(name, caption, png)
 
     doc.heading("Timing distributions")
     doc.para(f"Per {unit}, over all {cfg['steps']} instances. End-to-end = the whole solve call from Python "
@@ -79,35 +81,26 @@ def render_comparison(folder: str | Path, figures: bool = True) -> Path:
     doc.heading("Cost gaps and violations")
     gap_rows = []
     for m in methods:
-        d = records[records["method"] == m]
-        feas = int((d["max_violation"] <= cfg["feasibility_tol"]).sum())
-        gap_rows.append([m, f"{feas}/{len(d)}", fmt(d["max_violation"].median(), "{:.2g}"),
-                         fmt(d["max_violation"].max(), "{:.2g}"), fmt(d["cost_gap"].median(), "{:.2g}"),
-                         fmt(d["cost_gap"].quantile(0.95), "{:.2g}"), fmt(d["cost_gap"].max(), "{:.2g}")])
+        g = gap_statistics(records[records["method"] == m], cfg["feasibility_tol"])
+        gap_rows.append([m, f"{g['feasible']}/{g['solves']}"] + [fmt(g[k], "{:.2g}") for k in (
+            "violation_median", "violation_max", "gap_median", "gap_p95", "gap_max")])
     doc.table(["method", f"feasible (≤ {cfg['feasibility_tol']:g})", "violation median", "violation max",
                "gap median", "gap p95", "gap max"], gap_rows)
     failures = records[~records["success"].astype(bool)]
     if not failures.empty:
         doc.para("Failures (status counts):")
         doc.bullets([f"{m}: {st} × {n}" for (m, st), n in failures.groupby(["method", "status"]).size().items()])
-    if cfg.get("not_applicable"):
-        doc.para("Not applicable:")
-        doc.bullets([f"{x['method']}: {x['reason']}" for x in cfg["not_applicable"]])
+    title, items = not_applicable(cfg.get("not_applicable") or [])
+    if items:
+        doc.para(title[0].upper() + title[1:])
+        doc.bullets(items)
 
-    _solver_options(doc, cfg["methods"])
-    doc.heading("Setup")
-    doc.code(json.dumps(cfg["problem_setup"], indent=2), "json")
-    machine_table(doc, cfg.get("machine"), "recorded by the run")
-    if figures:
-        doc.heading("Figures")
-        doc.figure("solve_time.png", "Solve-time distribution per method (end-to-end and solver's own)",
-                   timing_figure(records, methods, unit))
-        doc.figure("cost_violation.png", "Cost gap and true constraint violation per step",
-                   cost_violation_figure(records, methods))
-        if traj is not None and not traj.empty:
-            doc.figure("trajectories.png", "What separates the methods: deviation of each method's optimised q(2) "
-                       "from constrained/IPOPT's, and the tracking error against the reference",
-                       trajectory_figure(traj))
+    with doc.collapsed("Solver options and tolerances"):
+        _solver_options(doc, cfg["methods"])
+    with doc.collapsed("Setup of the problem"):
+        doc.code(json.dumps(cfg["problem_setup"], indent=2), "json")
+    with doc.collapsed("Machine and library versions"):
+        machine_table(doc, cfg.get("machine"), "recorded by the run")
     return doc.write(folder)
 
 
