@@ -186,3 +186,19 @@ def test_path_constraints_and_state_bounds_by_the_staged_augmented_lagrangian(ki
     assert ref.cost > ref_free.cost * (1 + 1e-6)  # the constraint is active
     assert r.max_violation <= 1e-6
     assert abs(r.cost - ref.cost) <= 1e-6 * abs(ref.cost)
+
+
+def test_a_terminal_constraint_alone_binds_at_ipopts_optimum():
+    """Rows h at the last point only (no path rows): the stages carry no AL term, the terminal
+    cost its share; the constraint |q̇(M+1)|² ≤ half its free value binds, and riccati-newton
+    reaches constrained/IPOPT's optimum feasible."""
+    free = furuta_with_control_cost(12)
+    p = free.pack(free.start_state(0.3), free.reference_window(None, 0.3))
+    unconstrained = solve(build_nlp(free, "constrained"), "ipopt", p=p)
+    lim = 0.5 * float(np.sum(unconstrained.qd[:, -1] ** 2))
+    prob = furuta_with_control_cost(12, terminal_constraints=lambda q, qd, r, pm: [ca.sumsqr(qd) - lim])
+    ref = solve(build_nlp(prob, "constrained"), "ipopt", p=p)
+    r = solve(build_nlp(prob, "embedded"), "riccati-newton", p=p, jit=False)
+    assert ref.success and r.success, r.message
+    assert abs(r.cost - ref.cost) <= 1e-6 * ref.cost and ref.cost > 100 * unconstrained.cost  # it binds
+    assert r.max_violation <= 1e-8 and np.sum(r.qd[:, -1] ** 2) == pytest.approx(lim, rel=1e-6)

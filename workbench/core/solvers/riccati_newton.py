@@ -27,18 +27,16 @@ roll-out) gives ∇J and λ; if ‖∇J‖∞ ≤ gtol the solve ends, else the 
 tried first (a warm start's step: the exact Newton iterate); where Armijo rejects it, the
 trials are closed-loop roll-outs u_k + αk_k + K_k(x̂_k − x_k), α = 1, ½, … — DDP's forward pass,
 whose tangent at α = 0 is d: along an unstable roll-out the open-loop trial u + αd runs away,
-the feedback does not — accepted by Armijo with a strict decrease. Where the exact step is not positive definite or
-finds no decrease, and ``regularize`` (default) holds, the sweep runs again on DDP's model
-(the value gradient s in the second-order dynamics term) with the Levenberg–Marquardt shift of
-an indefinite Q_uu (:mod:`~workbench.core.solvers.riccati_stages`); where that fails too, the
-Cauchy step along −∇J (its curvature ∇Jᵀ∇²J∇J from one more linear forward sweep, run only
-then) with the projected Armijo search. The stopping rules are newton-compiled's
-(:mod:`workbench.core.solvers.newton_compiled`): ‖∇J‖∞ ≤ gtol, an exact step ≤ xtol·(1 + ‖w‖)
-(tested before the search), the Newton decrement ≤ ftol·max(|J|, 1) — summed from the stages as
-Σ Q_uᵀQ_uu⁻¹Q_u, of an unshifted exact or DDP model — and stalled; the same result vector and the
-same honest success flag. With ``rti`` the solve is ``rti_steps`` such steps (real-time
-iteration). Every per-stage piece is a
-small SX Function swept by ``mapaccum``, so the whole solve is one MX Function whose graph does
+the feedback does not — accepted by Armijo with a strict decrease. Where the exact step is
+not positive definite or finds no decrease: with ``regularize`` (default) the step of DDP's
+model (the value gradient s in the second-order dynamics term) with the Levenberg–Marquardt
+shift of an indefinite Q_uu (:mod:`~workbench.core.solvers.riccati_stages`); where that fails too
+(in an AL subproblem: beside it, the lower J of the two) the Cauchy step along −∇J (curvature
+∇Jᵀ∇²J∇J from one more linear forward sweep), projected Armijo search. Stopping rules as
+newton-compiled's: ‖∇J‖∞ ≤ gtol, an exact step ≤ xtol·(1 + ‖w‖) (tested before the search),
+the Newton decrement ≤ ftol·max(|J|, 1) — summed from the stages as Σ Q_uᵀQ_uu⁻¹Q_u, of an
+unshifted exact or DDP model — and stalled; the same result vector and honest success flag.
+With ``rti`` the solve is ``rti_steps`` such steps. Every per-stage piece is a small SX Function swept by ``mapaccum``, so the whole solve is one MX Function whose graph does
 not depend on HL; CasADi chains the sweeps in base-10 blocks (10, 100, … stages), so its C code —
 and compile time — grows with the number of decimal digits of M, not with M (the dense Hessian
 of "newton-compiled" grows with HL²).
@@ -58,7 +56,6 @@ outer loop as newton-compiled): each stage's rows h_k(x_k, u_k) — x_{k+1} = F(
 (p → [p; λ; ρ]), so the Riccati recursion solves each AL subproblem exactly as the plain one.
 """
 from __future__ import annotations
-
 
 import casadi as ca
 import numpy as np
@@ -271,8 +268,8 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         flat = ca.logic_and(certified, dec / 2 <= dec_tol)
         stop = ca.logic_or(conv, small)
         wN, JN, newton_ok, XN = trial(ca.fmax(1 - pd, stop), w, dN, J0, g, pz, Xz, FF, KK)
+        need = ca.fmax(newton_ok, stop)  # the exact step is taken, or the solve stops
         if regularize:  # where the exact step is not positive definite or finds no decrease: DDP / Levenberg–Marquardt
-            need = ca.fmax(newton_ok, stop)
             dL, pdL, exL, FFL, KKL, decL, _, _ = directions_if(need, w, pz, Xz, mask, g, 1)
             certL = ca.logic_and(ca.logic_and(pdL, exL), 1 - need)  # an unshifted DDP model, computed
             smallL = ca.logic_and(certL, ca.norm_2(dL) <= step_tol)
@@ -282,15 +279,18 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
             small = ca.logic_or(small, smallL)
             flat = ca.logic_or(flat, ca.logic_and(certL, decL / 2 <= dec_tol))
             stop = ca.logic_or(stop, smallL)
-        need_cauchy = ca.fmax(newton_ok, stop)  # branch 0 (computed) only where neither holds
+        # the Cauchy step where no Newton step is taken; in an AL subproblem (rows h) also beside the
+        # DDP / LM step, the lower J of the two (there the LM shift can make that step crawl)
+        need_cauchy = ca.fmax(need if al else newton_ok, stop)
         dC = cauchy_if(need_cauchy, w, pz, Xz, Lz, mask, g)
         wC, JC, cauchy_ok, XC = search(need_cauchy, w, dC, J0, g, pz, Xz)
         accepted = ca.logic_and(1 - stop, ca.fmax(newton_ok, cauchy_ok))
         stalled = ca.logic_and(1 - stop, 1 - accepted)
         code = ca.if_else(conv, 1, ca.if_else(small, 2, ca.if_else(flat, 4, ca.if_else(stalled, 3, 0))))
-        w_next = ca.if_else(accepted, ca.if_else(newton_ok, wN, wC), w)
-        J_next = ca.if_else(accepted, ca.if_else(newton_ok, JN, JC), J0)
-        X_next = ca.if_else(accepted, ca.if_else(newton_ok, XN, XC), Xz)
+        take_c = ca.logic_and(cauchy_ok, ca.logic_or(1 - newton_ok, JC < JN))
+        w_next = ca.if_else(accepted, ca.if_else(take_c, wC, wN), w)
+        J_next = ca.if_else(accepted, ca.if_else(take_c, JC, JN), J0)
+        X_next = ca.if_else(accepted, ca.if_else(take_c, XC, XN), Xz)
         z_next = ca.vertcat(w_next, code > 0, zz[n + 1] + accepted, code, J_next,
                             ca.if_else(accepted, np.nan, gn0), X_next)
         return ca.Function(name, [zz, pz], [z_next])

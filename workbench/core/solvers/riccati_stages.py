@@ -134,7 +134,7 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     Jc = ca.SX.sym("J")
     F = st.dynamics(x, u, pm)
     L = st.stage_cost(x, u, r, pm, a, b)
-    if al:
+    if al and nh:  # (with terminal rows alone e = [ρ]: the stages carry no AL term)
         lam_k, rho = e[:nh], e[nh]
         L = L + (ca.sumsqr(ca.fmax(0, lam_k + rho * st.inequalities(x, u, pm))) - ca.sumsqr(lam_k)) / (2 * rho)
     data = [r, pm, a, b]
