@@ -56,37 +56,46 @@ def test_readings_combine_into_holds_fails_or_depends():
 
 
 @pytest.mark.parametrize("judge, below, above", [
-    (lambda x: judges.toy_beta(x), 1.04, 1.06),                                       # costlier = > 5 % slower
-    (lambda x: judges.toy_cheaper(x), 1.01, 0.99),                                    # cheaper = ratio < 1
-    (lambda x: judges.ik_simple(-x, 0.0, 10), 0.51e-3, 0.49e-3),                      # within 0.5 mm
-    (lambda x: judges.ik_rhc_rates(x, -1e-3, 1e-3), 4.9, 19.9),                       # between 5 and 20 rad/s
-    (lambda x: judges.scara_sets([1.0, 1.0], [x, 1.0]), 1.21, 1.19),                  # within 20 % per joint
-    (lambda x: judges.scara_alpha(x, 1.0, 0.0), 1.99, 2.01),                          # 2× cheaper or more
-    (lambda x: judges.lugre_precise([x, x], [1.0, 1.0]), 0.11, 0.09),                 # 10× below
-    (lambda x: judges.r3_parameters({"m": x, "l": 0.0}), 0.011, 0.009),               # every parameter within 1 %
-    (lambda x: judges.pso_tracking([-x, 0.01], 1.0), 0.051, 0.049),                   # within ±0.05 m
+    (lambda x: judges.above(x, 1.05, "G_β / G"), 1.04, 1.06),                          # costlier = > 5 % slower
+    (lambda x: judges.below(x, 1.0, "single / sequential"), 1.01, 0.99),              # cheaper = ratio < 1
+    (lambda x: judges.within([-x, 0.0], -0.5e-3, 0.5e-3, "error"), 0.51e-3, 0.49e-3),  # within 0.5 mm
+    (lambda x: judges.within([x], 5.0, 20.0, "rate"), 4.9, 19.9),                     # between 5 and 20 rad/s
+    (lambda x: judges.comparable([x, 1.0], [1.0, 1.0], 0.2, "rms"), 1.21, 1.19),      # within 20 % per joint
+    (lambda x: judges.ratio_at_least(x, 1.0, 2.0, "time"), 1.99, 2.01),               # 2× cheaper or more
+    (lambda x: judges.each_at_most_fraction([x, x], [1.0, 1.0], 0.1, "rms"), 0.11, 0.09),  # 10× below
+    (lambda x: judges.below(x, 0.01, "worst", strict=False), 0.011, 0.009),           # every parameter within 1 %
+    (lambda x: judges.better_everywhere({"mae": 1.0}, {"b": {"mae": x}}), 1.04, 1.06),  # the margin rule
 ])
 def test_a_judge_is_a_function_of_numbers_on_both_sides_of_its_threshold(judge, below, above):
-    assert judge(below).outcome == FAILS and judge(above).outcome == HOLDS
-    assert judge(above).reason and judge(above).reading
+    assert isinstance(judge(above), Verdict) and judge(below).outcome == FAILS and judge(above).outcome == HOLDS
+    assert judge(above).reason and judge(below).reason
 
 
-def test_judges_over_readings_and_missing_runs():
-    precise = judges.furuta_precise({"C_F = 0": ([0.01], [1.0]), "C_F = 1000": ([0.5], [1.0])})
-    assert precise.outcome == DEPENDS and precise.reading.startswith("C_F = 0: holds; C_F = 1000: fails")
-    assert judges.pso_tracking(None, 1.0).outcome == FAILS and judges.pso_tracking(None, 1.0).reason == "stopped"
-    assert judges.filters_claim([{"ukf": "ukf-thesis", "holds": None, "reason": "missing runs"}]).outcome == MISSING
-    assert judges.r3_ranges({"identification": None, "ctc_identified": [[-1, 1]],
-                             "adaptive_ctc_identified": [[-0.5, 0.5]]}).outcome == FAILS
+def test_a_reading_whose_runs_failed_or_cannot_be_judged_is_missing_and_its_row_fails():
+    from workbench.experiments.thesis.reproduce import judge
+    reading = next(r for c in CLAIMS for r in c.readings if r.runs == ("toy",))
+    failed = judge(reading, {}, {"toy": "RuntimeError: boom"})
+    assert failed.outcome == MISSING and failed.reason == "run failed: RuntimeError: boom"
+    unreadable = judge(reading, {"toy": type("R", (), {"summary": {}})()}, {})
+    assert unreadable.outcome == MISSING and unreadable.reason.startswith("could not judge: KeyError")
+    assert ROW_VERDICT[failed.outcome] == "fails"
+    assert judges.ordering(None, 1.0, "x").outcome == NOT_TESTABLE   # a run stopped: nothing to order
+    assert judges.claim_outcome([HOLDS, NOT_TESTABLE]) == HOLDS and judges.claim_outcome([HOLDS, FAILS]) == DEPENDS
 
 
-def test_every_thesis_claim_has_a_measure_and_a_judge():
-    assert len(CLAIMS) == 26 and all(callable(c.measure) and callable(c.judge) for c in CLAIMS)
-    claim = next(c for c in CLAIMS if c.judge is judges.toy_beta)
-    toy = type("R", (), {"summary": {"variants": {"single": {"time_per_iteration_ratio_to_sequential": 0.5},
-                                                  "single-beta-1.1": {"time_per_iteration_ratio_to_sequential": 0.6}}}})
-    verdict = claim.verdict({"toy": toy})
-    assert verdict.outcome == HOLDS and verdict.numbers == {"ratio": pytest.approx(1.2)}
+def test_every_thesis_reading_judges_measured_numbers_into_a_verdict():
+    assert len(CLAIMS) == 29 and all(c.readings and all(callable(r.evaluate) for r in c.readings) for c in CLAIMS)
+    claim = next(c for c in CLAIMS if c.claim == "G_β (β = 1.1) is costlier")
+    reading = next(r for r in claim.readings if r.runs == ("toy",))
+    variants = {"single": {"correction_time_per_iteration_s": 1e-5, "corrections_per_iteration": 0.7,
+                           "time_per_iteration_ratio_to_sequential": 0.5},
+                "single-beta-1.1": {"correction_time_per_iteration_s": 1.2e-5, "corrections_per_iteration": 1.2,
+                                    "time_per_iteration_ratio_to_sequential": 0.5}}
+    toy = type("R", (), {"summary": {"variants": variants}})
+    verdict = reading.evaluate({"toy": toy})
+    assert verdict.outcome == HOLDS and "G_β / G 1.2 > 1.05" in verdict.reason and "G_β 1.2;" in verdict.reason
+    variants["single-beta-1.1"]["correction_time_per_iteration_s"] = 1.04e-5   # within the 5 % margin: a tie
+    assert reading.evaluate({"toy": toy}).outcome == FAILS
 
 
 def test_a_comparison_judges_convergence_with_the_same_verdicts():

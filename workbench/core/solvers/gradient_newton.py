@@ -6,6 +6,8 @@ Derivatives are exact (CasADi AD): one Function returns J, ∇J and ∇²J, buil
 """
 from __future__ import annotations
 
+from typing import Any
+
 import casadi as ca
 import numpy as np
 
@@ -15,6 +17,11 @@ from workbench.core.fastcall import BufferedFunction
 from workbench.core.solvers.base import SOLVERS, Solver, SolveResult, Timer, finish
 from workbench.core.solvers.bounded import (AL_OPTIONS, active_set, augmented_lagrangian, augmented_nlp,
                                             check_al_options, clip, needs_bounded_path, projected_gradient)
+from workbench.core.solvers.finite_difference import GRADIENTS, ForwardDifferenceHessian, forward_difference
+from workbench.core.solvers.minimum_seeking import minimum_seeking
+
+#: values of gradient-newton's ``seeking`` option (see :class:`GradientNewton`)
+SEEKINGS = ("armijo", "thesis")
 
 
 def _unconstrained_only(nlp: NLP) -> tuple[bool, str]:
@@ -133,10 +140,13 @@ def run_bounded(solver, nlp: NLP, w0, p, newton: bool) -> SolveResult:
                   wall_time=t.elapsed, **counts, **extra)
 
 
-def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction, BufferedFunction, BufferedFunction]:
+def derivative_functions(nlp: NLP, jit: bool = False,
+                         fd_step: float | None = None) -> tuple[BufferedFunction, BufferedFunction, Any]:
     """(J), (J, ∇J) and (J, ∇J, ∇²J) of (w, p) as buffered CasADi Functions, cached on the NLP;
     with ``jit`` compiled to C and cached on disk (:func:`workbench.core.compile.compiled_if`), so a
-    second run loads them instead of compiling again."""
+    second run loads them instead of compiling again. ``fd_step``: the thesis' estimate instead —
+    ∇J by forward differences of J (one Function, :mod:`workbench.core.solvers.finite_difference`)
+    and ∇²J by forward differences of that estimate (:class:`ForwardDifferenceHessian`)."""
     def symbolic():  # built once per NLP, whatever jit says
         grad = ca.gradient(nlp.f, nlp.w)
         hess = ca.densify(ca.hessian(nlp.f, nlp.w)[0])
@@ -144,8 +154,15 @@ def derivative_functions(nlp: NLP, jit: bool = False) -> tuple[BufferedFunction,
                 ca.Function("J_grad_hess", [nlp.w, nlp.p], [nlp.f, grad, hess]))
 
     def build():
+        if fd_step is not None:
+            f = ca.Function("J", [nlp.w, nlp.p], [nlp.f])
+            n = nlp.w.numel()
+            fd = forward_difference(f, n, fd_step)
+            fg = ca.Function("J_grad", [nlp.w, nlp.p], [fd(nlp.w, nlp.p)[0], fd(nlp.w, nlp.p)[1].T])
+            fg = BufferedFunction(compiled_if(fg, jit))
+            return BufferedFunction(compiled_if(f, jit)), fg, ForwardDifferenceHessian(fg, n, fd_step)
         return tuple(BufferedFunction(compiled_if(fn, jit)) for fn in nlp.function("derivatives:symbolic", symbolic))
-    return nlp.function(f"derivatives:jit={jit}", build)
+    return nlp.function(f"derivatives:jit={jit}" + ("" if fd_step is None else f":fd={fd_step!r}"), build)
 
 
 @SOLVERS.register("gradient-newton")
@@ -166,6 +183,13 @@ class GradientNewton(Solver):
     Before the transition a failed Newton line search falls back to gradient steps as usual.
     None (default) disables it. ``alpha_min``/``alpha_max`` bound the gradient step.
 
+    ``seeking="thesis"`` runs the thesis' own minimum seeking instead (:func:`minimum_seeking`):
+    one step factor α kept across iterations, stopping when α < ``step_stop`` (α_min; 1e-2 when
+    not given) — status "alpha_min", counted as the method's own stop (a success, as the thesis
+    uses its result) — or at ``max_iter``; no gradient test. ``gradients="finite-difference"``
+    estimates ∇J and ∇²J by forward differences of ``fd_step`` (the thesis' derivative
+    estimate) in either mode.
+
     Bounds and path constraints (control/state bounds, c(q, q̇, u) ≤ 0): projected Newton on
     the box and an augmented-Lagrangian outer loop for h (:mod:`workbench.core.solvers.bounded`;
     options ``al_*``, ``eps_active``); ``max_iter`` then counts per inner solve. Without them
@@ -173,7 +197,8 @@ class GradientNewton(Solver):
 
     options = {"alpha_max": 1e-2, "alpha_min": 1e-12, "alpha0": 1e-6, "max_iter": 200, "gtol": 1e-9,
                "xtol": 1e-12, "decrement_tol": 1e-14, "armijo": 1e-4, "backtracks": 30, "step_stop": None,
-               "jit": False, **AL_OPTIONS}
+               "jit": False, "seeking": "armijo", "alpha0_seek": 1.0, "gradients": "exact", "fd_step": 1e-3,
+               **AL_OPTIONS}
     # In a closed loop each cycle starts warm; where the optimum sits at a kink of the force
     # penalty (|F|-type P_F = 1, or the dead zone ±Δ_u with p_u = 1.5) the Newton steps stall and
     # the default 200 iterations cost ~50 ms (Furuta) to ~1 s (SCARA) per cycle for no measurable
@@ -187,21 +212,52 @@ class GradientNewton(Solver):
     def __init__(self, **options) -> None:
         super().__init__(**options)
         check_al_options(self.opts)
+        o = self.opts
+        if o["seeking"] not in SEEKINGS:
+            raise ValueError(f"solver 'gradient-newton': seeking: expected one of {', '.join(SEEKINGS)}, "
+                             f"got {o['seeking']!r}")
+        if o["gradients"] not in GRADIENTS:
+            raise ValueError(f"solver 'gradient-newton': gradients: expected one of {', '.join(GRADIENTS)}, "
+                             f"got {o['gradients']!r}")
+        if not o["fd_step"] > 0:
+            raise ValueError(f"solver 'gradient-newton': fd_step: must be > 0, got {o['fd_step']}")
+        if o["seeking"] == "thesis":
+            if o["step_stop"] is None:
+                o["step_stop"] = 1e-2  # Table 3.5's α_min
+            if not 0 < o["step_stop"] < o["alpha0_seek"] <= 1:
+                raise ValueError(f"solver 'gradient-newton': seeking 'thesis' needs 0 < step_stop < alpha0_seek ≤ 1, "
+                                 f"got step_stop = {o['step_stop']}, alpha0_seek = {o['alpha0_seek']}")
 
     @classmethod
     def applies_to(cls, nlp: NLP) -> tuple[bool, str]:
         return _unconstrained_only(nlp)
 
+    def _fd(self) -> float | None:
+        return float(self.opts["fd_step"]) if self.opts["gradients"] == "finite-difference" else None
+
     def prepare(self, nlp: NLP) -> None:
         if needs_bounded_path(nlp):
+            if self.opts["seeking"] != "armijo" or self._fd() is not None:
+                raise ValueError("solver 'gradient-newton': seeking 'thesis' and finite-difference gradients are for "
+                                 "an NLP without bounds or path constraints")
             derivative_functions(augmented_nlp(nlp), bool(self.opts["jit"]))
             return
-        self._f, self._fg, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]))
+        self._f, self._fg, self._fgh = derivative_functions(nlp, bool(self.opts["jit"]), self._fd())
 
     def run(self, nlp: NLP, w0, p) -> SolveResult:
         if needs_bounded_path(nlp):
             return run_bounded(self, nlp, w0, p, newton=True)
         o = self.opts
+        if o["seeking"] == "thesis":
+            with Timer() as t:
+                r = minimum_seeking(self._f, self._fg, self._fgh, w0.copy(), p, o)
+            msg = {"alpha_min": f"stopped: α below α_min = {o['step_stop']} (the thesis' stopping limit)",
+                   "max_iter": f"not stopped within {o['max_iter']} steps", "non_finite": "non-finite cost or gradient"}
+            return finish(nlp, self.name, r["w"], p, success=r["status"] == "alpha_min", status=r["status"],
+                          message=msg[r["status"]], iterations=r["iterations"], wall_time=t.elapsed, cost=r["J"],
+                          accepted_steps=r["accepted_steps"], rejected_steps=r["rejected_steps"],
+                          final_alpha=r["alpha"], gradient_norm=r["gradient_norm"], seeking="thesis",
+                          gradients=o["gradients"])
         fg, fgh = self._fg, self._fgh
         w = w0.copy()
         alpha = float(o["alpha0"])

@@ -1,238 +1,224 @@
-"""The judges of the thesis' claims: each a pure function of the numbers the runs measured
-(read from the metric homes and the summaries by :mod:`.claims`), returning a
-:class:`~workbench.experiments.verdicts.Verdict` whose reason says what was measured and whose
-reading states the threshold that "much", "≈", "precise" … were read as. Testable on synthetic
-numbers on both sides of each threshold.
+"""The judges of the thesis' claims: pure functions of measured numbers returning a
+:class:`~workbench.experiments.verdicts.Verdict` whose reason says what was measured.
+
+A reading's verdict (one row of ``workbench reproduce``) is one of
+
+* :data:`HOLDS` / :data:`FAILS` — the claim, read as the row states it, is / is not what the numbers show;
+* :data:`NOT_TESTABLE` ("not testable as set up") — the setup cannot show the effect (the reason
+  says why) and the thesis gives no way to make it show.
+
+:data:`DEPENDS` ("depends on reading") is only a claim's verdict over its readings, some holding
+and some not (:func:`claim_outcome`); one reading's row never carries it. A run that failed or a
+judge that could not read its numbers is :data:`MISSING` (the row reads "fails", its reason says why).
+
+Every threshold is an argument with its default stated in the docstring; the claims
+(:mod:`.claims`) fix them before the runs and quote the passage each reads. "Better" is the margin
+rule stated once (:func:`workbench.experiments.verdicts.better`: a difference under 5 % is a tie).
+Nothing here reads a result object, so every judge is tested on synthetic numbers on both sides
+of its threshold (tests/test_thesis_judges.py).
 """
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from workbench.experiments.verdicts import Verdict, better, close, over_readings, times_lower, within
-from workbench.metrics.identification import peak_error, worst_relative_error
+from workbench.experiments.verdicts import (DEPENDS, FAILS, HOLDS, MARGIN, MISSING, NOT_TESTABLE, Verdict, better,
+                                            close, within as in_band)
 
-__all__ = ["toy_projection", "toy_final", "toy_cheaper", "toy_beta", "ik_simple", "ik_complex", "furuta_precise",
-           "furuta_forces", "lugre_precise", "lugre_z", "scara_sets", "scara_alpha", "scara_du", "ik_rhc_rates",
-           "ik_rhc_relaxed", "windup", "no_windup", "small_unaffected", "affine_helps", "affine_very_slow",
-           "filters_claim", "pso_tracking", "pso_combinations", "r3_parameters", "r3_ranges"]
-
-
-def _g(x: float | None) -> str:
-    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.3g}"
+__all__ = ["HOLDS", "FAILS", "DEPENDS", "MISSING", "NOT_TESTABLE", "Verdict", "claim_outcome", "all_of", "within",
+           "below", "above", "ratio_at_least", "each_at_most_fraction", "comparable", "jump_at_lower_limit", "windup",
+           "bounded_by_limits", "distortion_by_threshold", "better_everywhere", "deformation_little", "ordering", "g"]
 
 
-def _vec(xs: Sequence[float]) -> str:
-    return "[" + ", ".join(_g(float(x)) for x in xs) + "]"
+def g(x) -> str:
+    """A number for a reason text (3 significant digits; n/a for None/NaN)."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "n/a"
+    return f"{float(x):.3g}"
 
 
-# ---------------------------------------------------------------------------------------------- §2.1.1
-def toy_projection(costs: Sequence[float]) -> Verdict:
-    """f after the Newton–Raphson projection (sequential / single / G_β) ≈ 140: within (120, 160)."""
-    return Verdict.check(all(within(c, 120, 160, closed=False) for c in costs),
-                         f"f after the projection {' / '.join(_g(c) for c in costs)} (sequential / single / G_β)",
-                         "Table 2.1 settings; start at the unconstrained minimum", costs=list(costs))
+def _vec(xs) -> str:
+    return "[" + ", ".join(g(float(x)) for x in np.ravel(xs)) + "]"
 
 
-def toy_final(final: Sequence[float], max_violation: float, f_star: float,
-              kkt: Sequence[tuple[float, float]]) -> Verdict:
-    """Final f ≈ 50 (within 5 %) under the thesis' stop |G| ≤ ε; and, with the KKT test, (cost,
-    violation) of every reduction at IPOPT's f* (1e-6 relative) and feasible (1e-6)."""
-    thesis_rule = all(abs(c - 50) / 50 < 0.05 for c in final)
-    kkt_rule = all(abs(c - f_star) <= 1e-6 * max(1, abs(f_star)) and v <= 1e-6 for c, v in kkt)
-    ours = (f"final f {' / '.join(_g(c) for c in final)} at max|g| up to {_g(max_violation)} (thesis' stop |G| ≤ ε); "
-            f"with the KKT test all three reach IPOPT's f* = {f_star:.6g} (violation ≤ 1e-6)")
-    return over_readings({"stop at |G| ≤ ε (Table 2.1)": thesis_rule, "KKT termination": kkt_rule}, ours,
-                         final=list(final), f_star=f_star)
+def claim_outcome(outcomes: Mapping[str, str] | Iterable[str]) -> str:
+    """A claim's verdict over its readings' outcomes: the common one where they agree;
+    :data:`DEPENDS` where some hold and some fail; readings that are not testable (or missing)
+    are left out, and all of them not testable gives :data:`NOT_TESTABLE`."""
+    values = list(outcomes.values()) if isinstance(outcomes, Mapping) else list(outcomes)
+    testable = [v for v in values if v not in (NOT_TESTABLE, MISSING)]
+    if not testable:
+        return NOT_TESTABLE
+    if all(v == HOLDS for v in testable):
+        return HOLDS
+    if all(v == FAILS for v in testable):
+        return FAILS
+    return DEPENDS
 
 
-def toy_cheaper(ratio: float) -> Verdict:
-    """Time per iteration single / sequential below 1."""
-    return Verdict.check(ratio < 1.0, f"time per iteration single / sequential = {ratio:.2f}",
-                         "medians over rounds, one process (ratios, not absolute µs)", ratio=ratio)
+def all_of(parts: Iterable[Verdict]) -> Verdict:
+    """Several conditions of one reading (their reasons joined): not testable if any is (missing
+    if any is missing), else holds only if all hold. Unlike
+    :func:`workbench.experiments.verdicts.all_hold`, a part that cannot show the effect keeps
+    "not testable" rather than becoming "missing"."""
+    parts = list(parts)
+    if not parts:
+        raise ValueError("all_of: no judgements")
+    reason = "; ".join(p.reason for p in parts)
+    for outcome in (NOT_TESTABLE, MISSING):
+        if any(p.outcome == outcome for p in parts):
+            return Verdict(outcome, reason)
+    return Verdict.check(all(p.outcome == HOLDS for p in parts), reason)
 
 
-def toy_beta(ratio: float) -> Verdict:
-    """G_β's time per iteration over G's: "costlier" = slower by more than the margin (5 %)."""
-    return Verdict.check(better(1.0, ratio), f"time per iteration G_β / G = {ratio:.2f}",
-                         "costlier = more than 5 % slower", ratio=ratio)
+def within(values: Sequence[float], low: float, high: float, what: str) -> Verdict:
+    """Every value in [low, high]."""
+    vals = np.atleast_1d(np.asarray(values, float))
+    ok = bool(vals.size) and all(in_band(float(v), low, high) for v in vals)
+    return Verdict.check(ok, f"{what} {_vec(vals)} {'within' if ok else 'not all within'} [{g(low)}, {g(high)}]")
 
 
-# ---------------------------------------------------------------------------------------------- §2.2, §3.4
-def ik_simple(low: float, high: float, steps: int) -> Verdict:
-    """The position error range of the simple trajectory within ±0.5 mm."""
-    return Verdict.check(max(abs(low), abs(high)) <= 0.5e-3,
-                         f"position error {low * 1e3:.3g} … {high * 1e3:.3g} mm over {steps} steps",
-                         "next-pose target (a reading); 'small' = within 0.5 mm", low=low, high=high)
+def below(value: float, limit: float, what: str, strict: bool = True) -> Verdict:
+    """value < limit (≤ with ``strict=False``)."""
+    ok = value < limit if strict else value <= limit
+    return Verdict.check(bool(ok) and math.isfinite(value),
+                         f"{what} {g(value)} {'<' if strict else '≤'} {g(limit)}: {'yes' if ok else 'no'}")
 
 
-def ik_complex(jumps: Sequence[Mapping[str, int]], steps: int) -> Verdict:
-    """At least one joint-rate jump (:func:`workbench.metrics.ik.detect_jumps`) on the complex trajectory."""
-    ours = f"{len(jumps)} joint-rate jumps over {steps} steps" + (
-        f" (first at step {jumps[0]['step']}, joint {jumps[0]['joint']})" if jumps else "")
-    return Verdict.check(bool(jumps), ours, "jump = a rate change 10× the joint's median change (our criterion)",
-                         jumps=len(jumps))
+def above(value: float, limit: float, what: str) -> Verdict:
+    """value > limit."""
+    ok = math.isfinite(value) and value > limit
+    return Verdict.check(ok, f"{what} {g(value)} > {g(limit)}: {'yes' if ok else 'no'}")
 
 
-def ik_rhc_rates(max_joint_rate: float, low: float, high: float) -> Verdict:
-    """Joint rates "≈ ±10": the largest between 5 and 20 rad/s."""
-    return Verdict.check(within(max_joint_rate, 5.0, 20.0),
-                         f"max joint rate {_g(max_joint_rate)} rad/s, position error {low * 1e3:.3g} … {high * 1e3:.3g} mm",
-                         "'≈ ±10' = between 5 and 20", max_joint_rate=max_joint_rate)
+def ratio_at_least(numerator: float, denominator: float, factor: float, what: str) -> Verdict:
+    """numerator / denominator ≥ factor (e.g. "much cheaper" = the slow one's time 2× or more)."""
+    ratio = numerator / denominator if denominator > 0 else float("nan")
+    ok = math.isfinite(ratio) and ratio >= factor
+    return Verdict.check(ok, f"{what} ratio {g(ratio)} (needs ≥ {g(factor)})")
 
 
-def ik_rhc_relaxed(basic_rate: float, basic_range: Sequence[float], relaxed_rate: float,
-                   relaxed_range: Sequence[float]) -> Verdict:
-    """The relaxed setting: smaller joint rates and a larger position error than the basic one."""
-    eb, ex = max(abs(v) for v in basic_range), max(abs(v) for v in relaxed_range)
-    return Verdict.check(relaxed_rate < basic_rate and ex > eb,
-                         f"basic: rate {_g(basic_rate)}, error {eb * 1e3:.3g} mm; relaxed: rate {_g(relaxed_rate)}, "
-                         f"error {ex * 1e3:.3g} mm", "fast motion, Table 3.6", basic_rate=basic_rate,
-                         relaxed_rate=relaxed_rate)
+def each_at_most_fraction(values: Sequence[float], references: Sequence[float], fraction: float,
+                          what: str) -> Verdict:
+    """Every values[i] ≤ fraction × references[i] (e.g. adaptive error 10× below the non-adaptive:
+    fraction 0.1)."""
+    v, r = np.asarray(values, float).ravel(), np.asarray(references, float).ravel()
+    if v.shape != r.shape or not v.size:
+        raise ValueError(f"{what}: {v.size} values against {r.size} references")
+    if not np.any(r > 0):
+        return Verdict.not_testable(f"{what} {_vec(v)} vs {_vec(r)}: the reference is zero, nothing to compare")
+    ok = bool(np.all(np.isfinite(v)) and np.all(v <= fraction * r))
+    return Verdict.check(ok, f"{what} {_vec(v)} vs {_vec(r)} ({'each' if ok else 'not each'} ≤ {g(fraction)}×)")
 
 
-# ---------------------------------------------------------------------------------------------- §3.3 closed loops
-def furuta_precise(rms: Mapping[str, tuple[Sequence[float], Sequence[float]]]) -> Verdict:
-    """Per reading (the penalty C_F): (adaptive, non-adaptive) RMS(q^O − q); "precise" = 10× below
-    the non-adaptive CTC on every joint."""
-    out, parts = {}, []
-    for label, (a, n) in rms.items():
-        a, n = np.asarray(a, float), np.asarray(n, float)
-        out[label] = bool(np.all(times_lower(a, n, 10)))
-        still = " (trivially: the penalised optimum applies no force, q^O stays at rest)" if not np.any(n) else ""
-        parts.append(f"{label}: RMS(q^O − q) adaptive {_vec(a)} vs non-adaptive {_vec(n)} rad{still}")
-    return over_readings(out, "; ".join(parts), " (precise = 10× below the non-adaptive CTC)")
+def comparable(a: Sequence[float], b: Sequence[float], rel: float, what: str) -> Verdict:
+    """|a − b| ≤ rel·b component by component (≈; b > 0 the reference, :func:`~workbench.experiments.verdicts.close`)."""
+    a, b = np.asarray(a, float).ravel(), np.asarray(b, float).ravel()
+    if a.shape != b.shape or not a.size:
+        raise ValueError(f"{what}: {a.size} values against {b.size}")
+    dev = np.abs(a - b) / np.maximum(np.abs(b), 1e-300)
+    ok = all(close(float(y), float(x), rel) for x, y in zip(a, b))
+    return Verdict.check(ok, f"{what}: largest relative difference {g(float(dev.max()))} (≈ needs ≤ {g(rel)})")
 
 
-def furuta_forces(forces: Mapping[str, tuple[Sequence[float], Sequence[float]]]) -> Verdict:
-    """Per reading: (max |F| exerted, max |F| of the optimisation); "much smaller" = ratio ≤ 0.55."""
-    out, parts = {}, []
-    for label, (exerted, optimized) in forces.items():
-        exerted, optimized = np.asarray(exerted, float), np.asarray(optimized, float)
-        ratio = exerted / np.where(optimized > 0, optimized, np.nan)
-        out[label] = bool(np.all(np.isfinite(ratio)) and np.all(ratio <= 0.55))
-        what = f"ratio {_vec(ratio)}" if np.all(np.isfinite(ratio)) else "no optimised force to compare with"
-        parts.append(f"{label}: max|F| exerted {_vec(exerted)} vs optimisation {_vec(optimized)} N·m ({what})")
-    return over_readings(out, "; ".join(parts) + " — the tracking model is ×0.5 and the optimisation's ×2 of the "
-                         "exact masses", " (much smaller = at most about half, ratio ≤ 0.55)")
+def jump_at_lower_limit(events: Sequence[Mapping], jumps: Sequence[Mapping], window: int = 3) -> Verdict:
+    """§2.2.3: a rate jump "when the realized trajectory for any joint hits the lower permitted
+    limits". events: {"step", "joint", "limit"} where a realized joint left its safe range;
+    jumps: {"step", "joint"} of the rate-jump criterion. Holds if some jump (any joint: the
+    jumps of Figs. 2.17/2.18 show in every joint's rate) lies within ``window`` steps after a
+    lower-limit event; not testable if no joint reaches a lower limit."""
+    lower = [e for e in events if e["limit"] == "lower"]
+    if not lower:
+        return Verdict.not_testable("no joint of the realized trajectory reaches its lower limit")
+    hits = [(e, j) for e in lower for j in jumps if 0 <= j["step"] - e["step"] <= window]
+    where = ", ".join(f"joint {e['joint']} at step {e['step']}" for e in lower)
+    if hits:
+        e, j = hits[0]
+        return Verdict(HOLDS, f"lower-limit events: {where}; rate jump at step {j['step']} (joint {j['joint']}) "
+                              f"within {window} steps of joint {e['joint']}'s")
+    return Verdict(FAILS, f"lower-limit events: {where}; no rate jump within {window} steps after any of them")
 
 
-def lugre_precise(adaptive: Sequence[float], non_adaptive: Sequence[float]) -> Verdict:
-    """RMS(q^O − q) adaptive 10× below the non-adaptive CTC on every joint, despite LuGre friction."""
-    a, n = np.asarray(adaptive, float), np.asarray(non_adaptive, float)
-    return Verdict.check(bool(np.all(times_lower(a, n, 10))), f"RMS(q^O − q) adaptive {_vec(a)} vs non-adaptive "
-                         f"{_vec(n)} rad", "LuGre on both joints (Table 3.3); precise = 10× below the non-adaptive CTC")
+def windup(e_int_peak: float, e_int_max: float, deformation_peak: float, qdd_max: float,
+           factor: float = 5.0) -> Verdict:
+    """§3.5 windup without the scheme: the integrated error runs beyond ``factor`` × the scheme's
+    clamp e_int,max and the deformed acceleration beyond the scheme's limit q̈_max (the limits the
+    scheme would impose are the yardstick)."""
+    ok = e_int_peak >= factor * e_int_max and deformation_peak > qdd_max
+    return Verdict.check(ok, f"max|e_Int| {g(e_int_peak)} vs {g(factor)}×e_int,max = {g(factor * e_int_max)}; "
+                             f"max|q̈^Def| {g(deformation_peak)} vs q̈_max {g(qdd_max)}")
 
 
-def lugre_z(low: float, high: float) -> Verdict:
-    """Stick-slip visible in the LuGre state z: it changes sign."""
-    return Verdict.check(low < 0 < high, f"z ranges {low:.3g} … {high:.3g} (sign changes with the sliding "
-                         "direction: hysteresis)", "'visible' = z changes sign; the friction figure shows the loop",
-                         low=low, high=high)
+def bounded_by_limits(e_int_peak: float, e_int_max: float, deformation_peak: float, qdd_max: float,
+                      force_peak: float, Q_max: float, what: str = "q̈^Def") -> Verdict:
+    """§3.5: "the integrated error term cannot diverge, the adaptive deformation cannot diverge,
+    and the controller's drive is not overloaded" — each within the scheme's limit (1e-9
+    relative slack for rounding)."""
+    tol = 1 + 1e-9
+    checks = ((e_int_peak, e_int_max, "max|e_Int|", "e_int,max"), (deformation_peak, qdd_max, f"max|{what}|", "q̈_max"),
+              (force_peak, Q_max, "max|Q exerted|", "Q_max"))
+    ok = all(v <= lim * tol for v, lim, _, _ in checks)
+    return Verdict.check(ok, "; ".join(f"{a} {g(v)} {'≤' if v <= lim * tol else '>'} {b} {g(lim)}"
+                                       for v, lim, a, b in checks))
 
 
-def scara_sets(set_1: Sequence[float], set_2: Sequence[float]) -> Verdict:
-    """RMS(q^O − q) of set 2 within 20 % of set 1's on every joint."""
-    a, b = np.asarray(set_1, float), np.asarray(set_2, float)
-    return Verdict.check(all(close(x, y, 0.2) for x, y in zip(a, b)), f"RMS(q^O − q) set 1 {_vec(a)} vs set 2 {_vec(b)}",
-                         "≈ = within 20 % per joint; set 2 runs the same simulated time")
+def distortion_by_threshold(free: Sequence[float], low: Sequence[float], high: Sequence[float],
+                            scale: Sequence[float], considerable: float = 0.01,
+                            far_less: float = 0.5) -> Verdict:
+    """§3.3.2 III per joint: Δ_u = 495 "considerably corrupted the optimized trajectory" — its
+    RMS(q^N − q^O) ``low`` at least ``considerable`` × the joint's nominal RMS ``scale`` and
+    above the unpenalised optimisation's own ``free`` — and with 500 it "suffered far fewer
+    distortions": ``high`` ≤ ``far_less`` × ``low``. Holds if every joint shows both."""
+    f, lo, hi, sc = (np.asarray(x, float).ravel() for x in (free, low, high, scale))
+    if not (f.shape == lo.shape == hi.shape == sc.shape) or not f.size:
+        raise ValueError("distortion_by_threshold: one value per joint in each of free, low, high, scale")
+    parts, ok = [], True
+    for j in range(f.size):
+        cons = lo[j] >= considerable * sc[j] and lo[j] > f[j]
+        less = hi[j] <= far_less * lo[j]
+        ok = ok and cons and less
+        parts.append(f"joint {j + 1}: 495 {g(lo[j])} ({'considerable' if cons else 'not considerable'} against "
+                     f"{g(considerable)}×{g(sc[j])} and the unpenalised {g(f[j])}), 500 {g(hi[j])} "
+                     f"({'far less' if less else 'not far less'})")
+    return Verdict.check(ok, "; ".join(parts))
 
 
-def scara_alpha(median_1e_2: float, median_1e_1: float, max_dq: float) -> Verdict:
-    """Median solve time with α_min 1e-2 over that with 1e-1: "much cheaper" = 2× or more."""
-    ratio = median_1e_2 / median_1e_1 if median_1e_1 else float("nan")
-    return Verdict.check(ratio >= 2.0, f"median solve α_min 1e-2: {median_1e_2 * 1e3:.3g} ms, α_min 1e-1: "
-                         f"{median_1e_1 * 1e3:.3g} ms (ratio {ratio:.2f}); max |Δq^O| between the two runs {max_dq:.2g} rad",
-                         "α_min read as gradient-newton's step_stop; 'much cheaper' = 2× or more", ratio=ratio)
+def better_everywhere(winner: Mapping[str, float], rivals: Mapping[str, Mapping[str, float]],
+                      margin: float = MARGIN) -> Verdict:
+    """``winner`` below every rival on every metric by more than ``margin`` (the margin rule,
+    :func:`~workbench.experiments.verdicts.better`: under 5 % is a tie, not a verdict). winner: metric → value; rivals: name → metric → value.
+    Not testable where a value is missing (a run absent or diverged)."""
+    missing = [k for k, v in winner.items() if v is None] + [f"{r}:{k}" for r, vs in rivals.items()
+                                                              for k, v in vs.items() if v is None]
+    if missing or not rivals or not winner:
+        return Verdict.not_testable(f"missing runs ({', '.join(missing) or 'no rivals'})")
+    losses = [f"{k}: {g(winner[k])} vs {r} {g(v[k])}" for r, v in rivals.items() for k in winner
+              if not better(winner[k], v[k], margin=margin)]
+    if losses:
+        return Verdict(FAILS, "not below: " + "; ".join(losses))
+    return Verdict(HOLDS, f"below {', '.join(rivals)} on {', '.join(winner)} by more than {g((margin - 1) * 100)} %")
 
 
-def scara_du(rms_495: Sequence[float], rms_500: Sequence[float]) -> Verdict:
-    """RMS(q^N − q^O) summed over the joints: Δ_u = 500 at most half of Δ_u = 495's."""
-    d495, d500 = np.asarray(rms_495, float), np.asarray(rms_500, float)
-    return Verdict.check(float(np.sum(d495)) > 2 * float(np.sum(d500)), f"RMS(q^N − q^O) Δ_u 495 {_vec(d495)} vs 500 "
-                         f"{_vec(d500)}", "α_min 0.1 (§3.3.2 II/III), (3.33) as printed; 'far less' = half or less, "
-                         "summed over joints")
+def deformation_little(with_identification: Sequence[float], initial_model: Sequence[float],
+                       fraction: float = 0.5) -> Verdict:
+    """§5.1.2: "only little extent of adaptive deformation was necessary" with the identified
+    model — per seed the relative deformation RMS(q̈^Def − q̈^Des)/RMS(q̈^Des) after the transient
+    with online identification against the same controller on the initial approximate model;
+    holds if the median over seeds of their ratio is ≤ ``fraction``."""
+    a, b = np.asarray(with_identification, float).ravel(), np.asarray(initial_model, float).ravel()
+    if a.shape != b.shape or not a.size:
+        raise ValueError("deformation_little: one value per seed in each")
+    if not (np.all(np.isfinite(a)) and np.all(b > 0)):
+        return Verdict.not_testable("a run stopped or needed no deformation at all")
+    ratio = float(np.median(a / b))
+    return Verdict.check(ratio <= fraction, f"relative deformation with identification {_vec(a)} vs initial model "
+                                            f"{_vec(b)}; median ratio {g(ratio)} (little needs ≤ {g(fraction)})")
 
 
-def windup(integral_on: float, integral_off: float, deformed_on: float, deformed_off: float) -> Verdict:
-    """Windup without the scheme: max |e_Int| over 5× its clamp 0.05 and max |q̈^Def| 10× the scheme's."""
-    return Verdict.check(integral_off > 5 * 0.05 and deformed_off > 10 * deformed_on,
-                         f"big amplitude: max|e_Int| {_g(integral_off)} without the scheme vs {_g(integral_on)} with; "
-                         f"max|q̈^Def| {_g(deformed_off)} vs {_g(deformed_on)}",
-                         "ω = 5 rad/s (a reading); windup = e_Int 5× its clamp and q̈^Def 10× the scheme's")
-
-
-def no_windup(with_scheme: float, without: float) -> Verdict:
-    """RMS(q^N − q) with the anti-windup scheme below that without it, at big amplitude."""
-    return Verdict.check(with_scheme < without, f"big amplitude: RMS(q^N − q) {with_scheme:.3g} m with the scheme vs "
-                         f"{without:.3g} m without", "ω = 5 rad/s (a reading)")
-
-
-def small_unaffected(with_scheme: float, without: float) -> Verdict:
-    """At small amplitude the RMS(q^N − q) with the scheme within 20 % of that without."""
-    return Verdict.check(abs(with_scheme - without) <= 0.2 * without,
-                         f"small amplitude: RMS(q^N − q) {with_scheme:.3g} m with the scheme vs {without:.3g} m without",
-                         "unaffected = within 20 %; σ(x) = x/(1+|x|) in the limits")
-
-
-# ---------------------------------------------------------------------------------------------- chapter 4
-def affine_helps(adaptive_better: Mapping[str, bool]) -> Verdict:
-    """Every (condition, motion fast/slow) verdict of the study: the adaptive controller better."""
-    ok = {k: bool(v) for k, v in adaptive_better.items()}
-    return Verdict.check(bool(ok) and all(ok.values()),
-                         "; ".join(f"{k}: {'adaptive better' if v else 'not better'}" for k, v in ok.items()),
-                         "MAE and MSE of the true position error, 5 % margin; motions fast/slow = ω 2 / 0.5 rad/s "
-                         "(readings)")
-
-
-def affine_very_slow(pid_better: Mapping[str, bool]) -> Verdict:
-    """Per very-slow condition (a reading each): plain PID better than the adaptive controller."""
-    out = {k: bool(v) for k, v in pid_better.items()}
-    return over_readings(out, "; ".join(f"{k}: {'PID better' if v else 'PID not better'}" for k, v in out.items()),
-                         "; very slow = ω 0.05 rad/s (a reading)")
-
-
-def filters_claim(verdicts: Sequence[Mapping]) -> Verdict:
-    """One of the study's claims over its UKF configurations (each a reading): the study's
-    verdicts on the true state ({"ukf", "holds", "reason"}); none decided: missing."""
-    out = {v["ukf"]: bool(v["holds"]) for v in verdicts if v["holds"] is not None}
-    if not out:
-        return Verdict.missing("missing runs")
-    verdict = over_readings(out, "; ".join(f"{v['ukf']}: {v['reason']}" for v in verdicts)[:400])
-    return verdict.with_reading("UKF configuration — " + verdict.reading)
-
-
-# ---------------------------------------------------------------------------------------------- chapter 5
-def pso_tracking(error_range: Sequence[float] | None, settle: float) -> Verdict:
-    """The online run's q^N − q after ``settle`` within ±0.05 m (None: the run stopped)."""
-    ours = "stopped" if error_range is None else f"q^N − q in {error_range[0]:.3g} … {error_range[1]:.3g} m after {settle:g} s"
-    peak = peak_error(None if error_range is None else [error_range])
-    return Verdict.check(peak is not None and peak <= 0.05, ours, "sinusoid, shift 0 (readings)", peak=peak)
-
-
-def pso_combinations(combinations: Mapping[str, float], parameters: Mapping[str, float]) -> Verdict:
-    """Relative errors: every combination within 10 %, some individual parameter not."""
-    worst_c, worst_p = worst_relative_error(combinations), worst_relative_error(parameters)
-    return Verdict.check(worst_c <= 0.1 and worst_p > 0.1, f"worst relative error: combinations {worst_c:.2g}, "
-                         f"individual parameters {worst_p:.2g}", "identified = within 10 %; combinations k/m, b/m, "
-                         "a²b/m, 1/m of (5.1a)", worst_combination=worst_c, worst_parameter=worst_p)
-
-
-def r3_parameters(relative_errors: Mapping[str, float]) -> Verdict:
-    """'Almost exactly' identified: every relative error within 1 %."""
-    return Verdict.check(worst_relative_error(relative_errors) <= 0.01,
-                         ", ".join(f"{k} {v:+.2%}" for k, v in relative_errors.items()),
-                         "'almost exactly' = every parameter within 1 %")
-
-
-def r3_ranges(ranges: Mapping[str, Sequence[Sequence[float]] | None]) -> Verdict:
-    """Peak |q^N − q| of the identification run, the non-adaptive and the adaptive CTC (identified
-    model): the adaptive one below the non-adaptive one."""
-    p = {k: peak_error(ranges[k]) for k in ("identification", "ctc_identified", "adaptive_ctc_identified")}
-    ok = None not in p.values() and p["adaptive_ctc_identified"] < p["ctc_identified"]
-    return Verdict.check(ok, f"max |q^N − q|: identification {_g(p['identification'])}, non-adaptive CTC "
-                         f"{_g(p['ctc_identified'])}, adaptive CTC {_g(p['adaptive_ctc_identified'])} rad",
-                         "judged on the ordering (adaptive CTC below non-adaptive); magnitudes depend on the teaching "
-                         "trajectory, which the thesis gives only in figures", **p)
+def ordering(smaller: float | None, larger: float | None, what: str) -> Verdict:
+    """smaller < larger (None: a run stopped, not testable)."""
+    if smaller is None or larger is None:
+        return Verdict.not_testable(f"{what}: a run stopped")
+    return Verdict.check(smaller < larger, f"{what}: {g(smaller)} {'<' if smaller < larger else '≥'} {g(larger)}")

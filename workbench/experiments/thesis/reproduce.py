@@ -1,10 +1,11 @@
 """Thesis against workbench, claim by claim (``workbench reproduce``).
 
 :func:`reproduce` makes each run the selected claims need once (:data:`~.runs.RUNS`), judges
-every claim (:data:`~.claims.CLAIMS`) and returns one row per claim with the command that
-reproduces it. Nothing is tabulated by hand: the numbers come from the runs made now. A row's
-verdict is its Verdict's outcome (:data:`ROW_VERDICT`: a claim whose runs failed or could not be
-judged — inconclusive — is a row that fails, its reason in "ours").
+every claim under each of its readings (:data:`~.claims.CLAIMS`) and returns one row per
+reading with the command that reproduces it. Nothing is tabulated by hand: the numbers come
+from the runs made now. A row's verdict is its reading's Verdict outcome (:data:`ROW_VERDICT`:
+a reading whose runs failed or could not be judged — missing, inconclusive — is a row that
+fails, its reason in "ours"); a claim's verdict over its rows is :func:`claim_verdicts`.
 
 Sizes: ``full`` runs the thesis' setups (steps, durations, seeds); ``quick`` shortened runs
 (≤ 10 minutes on 2 cores); ``tiny`` the smallest that still exercises every judge (the tests).
@@ -16,17 +17,27 @@ import traceback
 from typing import Any, Sequence
 
 from workbench.experiments.result import Result
-from workbench.experiments.thesis.claims import CLAIMS, Claim
-from workbench.experiments.thesis.runs import RUNS, SIZES, Run
+from workbench.experiments.thesis.claims import CLAIMS, RUNS, SIZES, Claim, Run, claim_outcome
+from workbench.experiments.thesis.readings import Reading
 from workbench.experiments.verdicts import DEPENDS, FAILS, HOLDS, MISSING, NOT_TESTABLE, Verdict
 
-__all__ = ["Claim", "RUNS", "CLAIMS", "SIZES", "VERDICTS", "ROW_VERDICT", "reproduce"]
+__all__ = ["Claim", "RUNS", "CLAIMS", "SIZES", "VERDICTS", "ROW_VERDICT", "reproduce", "claim_verdicts", "judge"]
 
-#: a Verdict's outcome → the verdict of its row (the strings of the reproduce JSON)
+#: a Verdict's outcome → the verdict of its row (the strings of the reproduce JSON); a reading's
+#: own row is never DEPENDS (that is a claim's verdict over its rows)
 ROW_VERDICT = {HOLDS: "holds", FAILS: "fails", DEPENDS: "depends on reading", MISSING: "fails",
                NOT_TESTABLE: NOT_TESTABLE}
-#: the verdicts a row can have
+#: the verdicts a row (or a claim over its rows) can have
 VERDICTS = tuple(dict.fromkeys(ROW_VERDICT.values()))
+MARKS = {HOLDS: "✓", FAILS: "✗", DEPENDS: "~", NOT_TESTABLE: "–"}
+
+
+def claim_verdicts(rows: Sequence[dict]) -> list[tuple[str, str, str]]:
+    """(experiment, claim, verdict over its readings) per claim of ``rows``, in order."""
+    groups: dict[tuple[str, str], dict[str, str]] = {}
+    for r in rows:
+        groups.setdefault((r["experiment"], r["claim"]), {})[r["reading"]] = r["verdict"]
+    return [(e, c, claim_outcome(v)) for (e, c), v in groups.items()]
 
 
 def _run(run: Run, size: str, progress: bool):
@@ -39,22 +50,27 @@ def _run(run: Run, size: str, progress: bool):
     return run_experiment(run.name, progress=False, figures=False, **run.options(size))
 
 
-def judge(claim: Claim, results: dict[str, Any], errors: dict[str, str]) -> Verdict:
-    """The claim's verdict on its runs' results; missing where a run failed or the judge could not
-    read its numbers (the reason says which)."""
-    failed = [k for k in claim.runs if k in errors]
+def judge(reading: Reading, results: dict[str, Any], errors: dict[str, str]) -> Verdict:
+    """The reading's verdict on its runs' results; missing where a run failed or the judge could
+    not read its numbers (the reason says which)."""
+    failed = [k for k in reading.runs if k in errors]
     if failed:
         return Verdict.missing(f"run failed: {errors[failed[0]]}")
     try:
-        return claim.verdict({k: results[k] for k in claim.runs})
+        verdict = reading.evaluate({k: results[k] for k in reading.runs})
     except Exception as exc:
         return Verdict.missing(f"could not judge: {type(exc).__name__}: {exc}")
+    if not isinstance(verdict, Verdict) or verdict.outcome == DEPENDS:
+        raise AssertionError(f"{reading.name}: a reading's verdict must be a Verdict that holds, fails or is not "
+                             f"testable as set up, got {verdict!r}")
+    return verdict
 
 
 def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: bool = True) -> Result:
-    """Run what the claims need (each run once) and judge every claim; see the module docstring.
-    only: experiment names (None: all eleven). Returns a Result whose summary is
-    ``{"size", "rows": [{"experiment", "claim", "thesis", "ours", "verdict", "reading", "command"}]}``."""
+    """Run what the claims need (each run once) and judge every claim under each reading; see the
+    module docstring. only: experiment names (None: all eleven). Returns a Result whose summary
+    is ``{"size", "rows": [{"experiment", "claim", "thesis", "ours", "verdict", "reading",
+    "command"}]}``, one row per reading (a claim's rows share experiment, claim and thesis)."""
     if size not in SIZES:
         raise ValueError(f"size: expected one of {', '.join(SIZES)}, got {size!r}")
     names = sorted({c.experiment for c in CLAIMS})
@@ -90,18 +106,18 @@ def reproduce(size: str = "quick", only: Sequence[str] | None = None, progress: 
         bar.close()
     rows = []
     for c in claims:
-        command = " && ".join(RUNS[k].command(size) for k in c.runs)
-        verdict = judge(c, results, errors)
-        rows.append({"experiment": c.experiment, "claim": c.claim, "thesis": c.thesis, "ours": verdict.reason,
-                     "verdict": ROW_VERDICT[verdict.outcome], "reading": verdict.reading, "command": command})
-    counts = {v: sum(r["verdict"] == v for r in rows) for v in VERDICTS}
-    untestable = f", {counts[NOT_TESTABLE]} not testable as set up" if counts[NOT_TESTABLE] else ""
-    lines = [f"reproduce ({size}): {len(rows)} claims of {len({r['experiment'] for r in rows})} experiments — "
-             f"{counts['holds']} hold, {counts['fails']} fail, {counts['depends on reading']} depend on the reading"
-             + untestable]
+        for reading in c.readings:
+            command = " && ".join(RUNS[k].command(size) for k in reading.runs)
+            verdict = judge(reading, results, errors)
+            rows.append({"experiment": c.experiment, "claim": c.claim, "thesis": c.thesis, "ours": verdict.reason,
+                         "verdict": ROW_VERDICT[verdict.outcome], "reading": reading.text(), "command": command})
+    per_claim = claim_verdicts(rows)
+    counts = {v: sum(pc[2] == v for pc in per_claim) for v in VERDICTS}
+    lines = [f"reproduce ({size}): {len(per_claim)} claims ({len(rows)} readings) of "
+             f"{len({r['experiment'] for r in rows})} experiments — {counts['holds']} hold, {counts['fails']} fail, "
+             f"{counts[DEPENDS]} depend on the reading, {counts[NOT_TESTABLE]} not testable as set up"]
     for name in dict.fromkeys(r["experiment"] for r in rows):
-        marks = " ".join({"holds": "✓", "fails": "✗", "depends on reading": "~", NOT_TESTABLE: "?"}[r["verdict"]]
-                         for r in rows if r["experiment"] == name)
+        marks = " ".join(MARKS[v] for e, _, v in per_claim if e == name)
         lines.append(f"  {name:26s} {marks}")
     summary = {"size": size, "rows": rows}
     config = {"size": size, "only": only, "run_times_s": times,
