@@ -6,6 +6,9 @@ without a minute of gcc in the test suite.
 """
 from __future__ import annotations
 
+import dataclasses
+
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -97,6 +100,10 @@ def test_compiled_loop_refuses_what_it_does_not_cover():
     run.controller.tracker.deformation = ContinuousFPI(A=1.0, w=1.0, tau=1e-4)
     assert "ContinuousFPI has no symbolic form" in why_not_compiled(run.controller)
     run.controller.tracker.deformation = kept
+    problem = run.controller.rhc.problem
+    run.controller.rhc.problem = dataclasses.replace(problem, control_rate_cost=lambda du: ca.sumsqr(du))
+    assert "control rates need the previous control" in why_not_compiled(run.controller)
+    run.controller.rhc.problem = problem
     with pytest.raises(ValueError, match="steps"):
         compiled(run, 0)
     with pytest.raises(ValueError, match="stepper: expected 'auto' or one of"):

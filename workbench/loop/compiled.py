@@ -58,6 +58,8 @@ def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
                 f"(newton-compiled, riccati-newton), not {rhc.formulation}/{rhc.solver}")
     if nlp.n_h:
         return "path constraints / state bounds need the augmented-Lagrangian outer loop, which the compiled cycle lacks"
+    if getattr(rhc.problem, "has_control_rates", False):
+        return "control rates need the previous control as an NLP parameter, which the compiled cycle does not carry"
     if sensor is not None or filter is not None:
         return "sensor and filter stages are not part of the compiled cycle"
     if controller.smoother is not None and not isinstance(controller.smoother, ThirdOrderLowPass):
