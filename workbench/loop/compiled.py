@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from workbench.core.compile import FAST_FLAGS, CompileInfo, compile_function
 from workbench.core.fastcall import BufferedFunction
@@ -57,6 +58,8 @@ def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
                 f"(newton-compiled, riccati-newton), not {rhc.formulation}/{rhc.solver}")
     if nlp.n_h:
         return "path constraints / state bounds need the augmented-Lagrangian outer loop, which the compiled cycle lacks"
+    if getattr(rhc.problem, "has_control_rates", False):
+        return "control rates need the previous control as an NLP parameter, which the compiled cycle does not carry"
     if sensor is not None or filter is not None:
         return "sensor and filter stages are not part of the compiled cycle"
     if controller.smoother is not None and not isinstance(controller.smoother, ThirdOrderLowPass):
@@ -78,7 +81,9 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     previous cycle; started]) and p_ctc (approximate parameters). Outputs: w_next (the next
     warm start: w* — or w0 where the solve failed — shifted by one control, the last repeated),
     info (the whole solve's [J, converged, steps, code, ‖∇J‖∞, violation, finite]), x_next
-    (x(2)), state (the next controller state) and row (the logged signals, :data:`ROW_SIGNALS`)."""
+    (x(2)), state (the next controller state) and row (the logged signals, :data:`ROW_SIGNALS`,
+    then the solve signals of :data:`workbench.loop.signals.SOLVE` with NaN for the solve time,
+    which the stepper measures)."""
     from workbench.core.solvers import SOLVERS
 
     reason = why_not_compiled(controller)
@@ -88,9 +93,10 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     nlp, prob = rhc.nlp, rhc.problem
     m = prob.model
     nq, nx, nu = m.nq, m.nx, m.nu
-    # the solver's whole solve (newton-compiled: dense Newton; riccati-newton: O(HL) Riccati steps)
+    # the solver's whole solve (newton-compiled: dense Newton; riccati-newton: O(HL) Riccati steps),
+    # without the stationarity of a result its last step did not test: the cycle does not log it
     solve = SOLVERS.get(rhc.solver).whole_solve(nlp, {**rhc.solver_options, **(solver_options or {})},
-                                                with_trajectories=False)
+                                                with_trajectories=False, with_stationarity=False)
     sym = ca.MX.sym
     w0, p = sym("w0", nlp.n_w), sym("p", int(nlp.p.numel()))
     state, meas, p_ctc = sym("state", 5 * nq), sym("meas", 3 * nq + 1), sym("p_ctc", m.n_parameters)
@@ -98,12 +104,13 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     q, qd, qdd_resp, started = meas[:nq], meas[nq:2 * nq], meas[2 * nq:3 * nq], meas[3 * nq]
     w_star, info = solve(w0, p)
     w = fall_back(info[6], w_star, w0)  # a failed (non-finite) solve → its warm start, the shifted previous controls
-    Q_traj, QD_traj, U = nlp.decode(w, p)
     x1, pm = p[:nx], p[nx + nq * prob.horizon:]
-    x_next = ca.vertcat(Q_traj[:, 1], QD_traj[:, 1])
-    u1 = U[:, 0]
+    u1 = ca.DM(prob.control_scales) * w[:nu] if prob.is_scaled else w[:nu]  # embedded: w = vec U (scaled)
     q_opt, qd_opt = x1[:nq], x1[nq:]
     qdd_opt = m.forward_dynamics(q_opt, qd_opt, u1, pm)
+    # x(2) of the roll-out, its first Euler step x(1) + Δt·[q̇; q̈^O] (the operations of
+    # nlp.decode's roll-out, without rolling the rest of the horizon out)
+    x_next = ca.vertcat(q_opt + prob.dt * qd_opt, qd_opt + prob.dt * qdd_opt)
     if smoother is not None:
         Y = ca.reshape(y, 3, nq)  # rows y, ẏ, ÿ: the smoother's output before this cycle's input
         target = (Y[0, :].T, Y[1, :].T, Y[2, :].T)
@@ -118,7 +125,13 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
         force, des, dfm, err = sig["force"], sig["qdd_desired"], sig["qdd_deformed"], sig["error"]
         ei_next, qdef_next, adapt = sig["error_integral"], sig["qdd_deformed"], sig["adaptation"]
     w_next = shift(w, nu)  # embedded: w = vec U
-    row = ca.vertcat(q, qd, p[nx:nx + nq], q_opt, qd_opt, qdd_opt, u1, *target, force, des, dfm, err, ei, adapt)
+    # the solve signals (workbench.loop.signals.solve_row, in C): the stepper writes only the time
+    J, finite = info[0], info[6]
+    ok = finite != 0
+    solve = ca.vertcat(np.nan, 1 - ok, ca.logic_and(info[1] != 0, ok), info[2],
+                       ca.if_else(ca.logic_and(ok, J >= 0), ca.log10(1 + J), 0))
+    row = ca.vertcat(q, qd, p[nx:nx + nq], q_opt, qd_opt, qdd_opt, u1, *target, force, des, dfm, err, ei, adapt,
+                     solve)
     return ca.Function("control_cycle", [w0, p, state, meas, p_ctc],
                        [w_next, info, x_next, ca.vertcat(y_next, ei_next, qdef_next), row],
                        ["w0", "p", "state", "meas", "p_ctc"], ["w_next", "info", "x_next", "state_next", "row"])
