@@ -31,7 +31,7 @@ PLUGIN_FOLDERS = {"workbench/core/solvers", "workbench/core/formulations", "work
 SOURCES = ("workbench", "problems", "tests", "benchmarks", "notebooks")
 #: modules over the limit that another change is splitting right now; shrink-only (an entry back
 #: under the limit fails test_the_over_long_list_is_current)
-OVER_LONG: dict[str, str] = {"workbench/core/problem.py": "StaticProblem moves to its own module with the general OCP"}
+OVER_LONG: dict[str, str] = {}
 # the word is assembled so that this file does not match itself
 TICKET = re.compile(r"\b" + "iss" + r"ues?\b", re.I)
 

@@ -6,35 +6,34 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from workbench.cli.common import check_json_path
+from workbench.cli.common import add_json_argument, check_paths, emit_json, human
 
 
 def run(args: argparse.Namespace) -> int:
-    from workbench.api import benchmark, check_output_folder, write_json
+    from workbench.api import benchmark
 
-    check_json_path(args.json)
-    if args.out is not None:
-        check_output_folder(args.out, "--out")
+    if args.out is None:
+        args.out = Path("results") / f"benchmark-{args.collection}-{args.size}"
+    out = check_paths(args, owner=("benchmark", args.collection))  # the benchmark's own folder resumes
     if args.serial and (args.workers not in (None, 1) or args.scheduler):
         raise ValueError("--serial: runs in this process; give no --workers above 1 and no --scheduler with it")
     workers = 1 if args.serial else args.workers
     if workers is None and not (args.scheduler or args.executor):
         workers = 1  # the default: one problem at a time, in this process
-    result = benchmark(args.collection, args.problems or (), args.methods, args.size, out=args.out, jit=args.jit,
+    result = benchmark(args.collection, args.problems or (), args.methods, args.size, out=out, jit=args.jit,
                        workers=workers,
                        scheduler=args.scheduler, executor=args.executor, progress=not args.quiet,
-                       report=not args.no_report)
-    print(result.text())
+                       report=not args.no_render, overwrite=args.overwrite)
+    where = human(args)
+    print(result.text(), file=where)
     folder = result.folder
     for file in ("report.html", "report.md"):
         if (folder / file).is_file():
-            print(f"{file.split('.')[1]:4s} report: {folder / file}")
-    print(f"data:        {folder}/ (benchmark.json, records.csv, runs/)")
-    if args.json is not None:
-        write_json(args.json, result.summary)
-        print(f"json:        {args.json}")
+            print(f"{file.split('.')[1]:4s} report: {folder / file}", file=where)
+    print(f"data:        {folder}/ (benchmark.json, records.csv, runs/)", file=where)
+    emit_json(args, result)
     for e in result.summary.get("errors", []):
-        print(f"error: {e['problem']}: {e['error']} (runs/ holds its traceback; it reruns next time)")
+        print(f"error: {e['problem']}: {e['error']} (runs/ holds its traceback; it reruns next time)", file=where)
     return 1 if result.summary.get("errors") else 0
 
 
@@ -69,9 +68,12 @@ def register(subparsers) -> None:
                         "--scheduler)")
     g.add_argument("--serial", action="store_true", help="in this process (the default)")
     o = p.add_argument_group("output")
-    o.add_argument("--json", type=Path, default=None, metavar="PATH", help="also write benchmark.json here")
+    add_json_argument(o, "also write benchmark.json here (- : standard output, the human lines then go to stderr)")
     o.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="the benchmark's folder (default: results/benchmark-COLLECTION-SIZE; a rerun resumes there)")
-    o.add_argument("--no-report", action="store_true", help="write the data only, no report.md/report.html")
+    o.add_argument("--no-report", dest="no_render", action="store_true",
+                   help="write the data only, no report.md/report.html (the folder is written all the same)")
+    o.add_argument("--overwrite", action="store_true", help="replace a results folder of another run whole (a "
+                   "folder of the same collection's benchmark is resumed, not replaced)")
     o.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

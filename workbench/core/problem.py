@@ -34,9 +34,10 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
+from workbench.core.boundary.problem_checks import bounds_pair, check_at_start, nominal_scale
 from workbench.core.model import Model
 from workbench.core.static_problem import StaticProblem
-from workbench.core.validation import ParameterSymbols, call_user, finite_vector, tolerance
+from workbench.core.validation import COST, ParameterSymbols, Returns, call_user, finite_vector, tolerance
 
 __all__ = ["StaticProblem", "HorizonProblem"]
 
@@ -44,40 +45,8 @@ StateCost = Callable[[ca.SX, ca.SX], ca.SX]  # (q, q_ref) -> scalar
 ControlCost = Callable[[ca.SX], ca.SX]  # (u) -> scalar
 
 
-def _scalar(expr, what: str) -> ca.SX:
-    if not isinstance(expr, (ca.SX, ca.MX, ca.DM)):
-        try:
-            expr = ca.SX(expr)
-        except Exception:
-            raise ValueError(f"{what}: must return a scalar CasADi expression, got {type(expr).__name__}") from None
-    if expr.numel() != 1:
-        raise ValueError(f"{what}: must return a scalar, got shape {expr.shape}")
-    return expr
-
-
-def _column(expr, what: str) -> ca.SX:
-    """A user's constraint expression(s) as one column."""
-    c = ca.vertcat(*expr) if isinstance(expr, (list, tuple)) else expr
-    if not isinstance(c, (ca.SX, ca.MX, ca.DM)):
-        try:
-            c = ca.SX(c)
-        except Exception:
-            raise ValueError(f"{what}: must return CasADi expression(s), got {type(expr).__name__}") from None
-    return ca.vec(c)
-
-
-def _scale(value, size: int, what: str) -> np.ndarray:
-    """Nominal magnitudes: a positive finite scalar or ``size`` of them (None: ones)."""
-    if value is None:
-        return np.ones(size)
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.size == 1:
-        arr = np.full(size, float(arr[0]))
-    if arr.size != size:
-        raise ValueError(f"{what}: expected a scalar or {size} nominal magnitudes, got {arr.size}")
-    if not np.all(np.isfinite(arr) & (arr > 0)):
-        raise ValueError(f"{what}: nominal magnitudes must be finite and > 0, got {arr}")
-    return arr
+#: what path and terminal constraints return: a column read as h ≤ 0
+INEQUALITIES = Returns("column", meaning="inequality", what="constraints h ≤ 0")
 
 
 @dataclass
@@ -172,12 +141,12 @@ class HorizonProblem:
         if self.control_points not in ("all", "paired"):
             raise ValueError(f"control_points: expected 'all' or 'paired', got {self.control_points!r}")
         self.default_parameters = m.parameter_values(self.variant)
-        self.lbu, self.ubu = self._bounds(self.control_bounds, "control_bounds", m.nu)
-        self.lbx, self.ubx = self._bounds(self.state_bounds, "state_bounds", m.nx)
-        self.lbdu, self.ubdu = self._bounds(self.control_rate_bounds, "control_rate_bounds", m.nu)
+        self.lbu, self.ubu = bounds_pair(self.control_bounds, "control_bounds", m.nu)
+        self.lbx, self.ubx = bounds_pair(self.state_bounds, "state_bounds", m.nx)
+        self.lbdu, self.ubdu = bounds_pair(self.control_rate_bounds, "control_rate_bounds", m.nu)
         self.feasibility_tol = tolerance(self.feasibility_tol)
-        self.state_scales = _scale(self.state_scale, m.nx, "state_scale")
-        self.control_scales = _scale(self.control_scale, m.nu, "control_scale")
+        self.state_scales = nominal_scale(self.state_scale, m.nx, "state_scale")
+        self.control_scales = nominal_scale(self.control_scale, m.nu, "control_scale")
         self.u_previous = (np.zeros(m.nu) if self.previous_control is None
                            else finite_vector("previous_control", self.previous_control, m.nu))
         self.name = self.name or f"{m.name}-HL{self.horizon}"
@@ -185,35 +154,26 @@ class HorizonProblem:
         self._check_terms()
 
     # ------------------------------------------------------------------ checks at the boundary
-    def _bounds(self, bounds, what: str, size: int) -> tuple[np.ndarray, np.ndarray]:
-        if bounds is None:
-            return np.full(size, -np.inf), np.full(size, np.inf)
-        if len(bounds) != 2:
-            raise ValueError(f"{what}: expected (lower, upper)")
-        lo, hi = (np.full(size, float(b)) if np.ndim(b) == 0 else np.asarray(b, float).reshape(-1) for b in bounds)
-        if lo.shape != (size,) or hi.shape != (size,):
-            raise ValueError(f"{what}: expected scalars or {size} values each, got shapes {lo.shape}, {hi.shape}")
-        if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
-            raise ValueError(f"{what}: need lower <= upper and no NaN, got {lo}, {hi}")
-        return lo, hi
-
     def _check_initial_state(self) -> None:
         x0 = self.initial_state
         if x0 is None:
             return
         if callable(x0):
-            self.model.check_state(call_user("initial_state", x0, 0.0), "initial_state(t0)")
+            self.model.check_state(call_user("initial_state", x0, 0.0, returns=Returns("numbers", self.model.nx)),
+                                   "initial_state(t0)")
         else:
             self.initial_state = self.model.check_state(x0, "initial_state").copy()
 
     def _check_terms(self) -> None:
-        """Every cost term and constraint evaluated once on symbols: shapes, callables and the
-        dependence on the decision variables fail here, at the API boundary."""
+        """Every cost term and constraint evaluated once on symbols through :func:`call_user`
+        (costs: scalars; constraints: columns read as h ≤ 0, a comparison refused): shapes,
+        callables and the dependence on the decision variables fail here, at the API boundary,
+        then the model and the terms at the initial state (:func:`check_at_start`)."""
         m = self.model
-        x, u, qr = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("qr", m.nq)
-        q, qd = x[:m.nq], x[m.nq:]
+        q, qd = ca.SX.sym("q", m.nq), ca.SX.sym("qd", m.nx - m.nq)  # named: a message shows qd<=5, not x_1<=5
+        x, u, qr = ca.vertcat(q, qd), ca.SX.sym("u", m.nu), ca.SX.sym("qr", m.nq)
         pm = ca.SX.sym("p", m.n_parameters)
-        terms = []
+        terms: list[tuple[str, ca.SX]] = []
         for what, fn, args in (("state_cost", self.state_cost, (q, qr)), ("control_cost", self.control_cost, (u,)),
                                ("stage_cost", self.stage_cost, (x, u, qr, self.parameter_symbols(pm))),
                                ("control_rate_cost", self.control_rate_cost, (u,)),
@@ -221,8 +181,8 @@ class HorizonProblem:
             if fn is not None:
                 if not callable(fn):
                     raise ValueError(f"{what}: expected a function, got {type(fn).__name__}")
-                terms.append(_scalar(call_user(what, fn, *args), what))
-        cost = sum(terms, ca.SX(0))
+                terms.append((what, call_user(what, fn, *args, returns=COST)))
+        cost = sum((t for _, t in terms), ca.SX(0))
         if not ca.depends_on(cost, ca.vertcat(x, u)):
             raise ValueError("state_cost/control_cost/stage_cost/control_rate_cost/terminal_cost: the cost does "
                              "not depend on the decision variables")
@@ -236,6 +196,7 @@ class HorizonProblem:
             if not ca.depends_on(c, ca.vertcat(x, u)):
                 raise ValueError("path_constraints: the constraints depend on neither the state nor the controls")
             self._q_rows = [j for j in range(c.numel()) if ca.depends_on(c[j], q)] if self.order == 2 else []
+            terms.append(("path_constraints", c))
         if self.terminal_constraints is not None:
             if not callable(self.terminal_constraints):
                 raise ValueError("terminal_constraints: expected a callable (q, qd, q_ref, p) -> expression(s) <= 0")
@@ -244,6 +205,8 @@ class HorizonProblem:
                 raise ValueError("terminal_constraints: returned no expression")
             if not ca.depends_on(c, x):
                 raise ValueError("terminal_constraints: the constraints do not depend on the last state")
+            terms.append(("terminal_constraints", c))
+        check_at_start(self, [x, u, qr, pm], terms)
 
     # ------------------------------------------------------------------ sizes and features
     @property
@@ -334,11 +297,15 @@ class HorizonProblem:
         reference = reference or self.reference
         if reference is None:
             return np.zeros((self.model.nq, self.horizon))
-        cols = [np.asarray(reference(t0 + k * self.dt), dtype=float).reshape(-1) for k in range(self.horizon)]
-        out = np.stack(cols, axis=1)
-        if out.shape[0] != self.model.nq:
-            raise ValueError(f"reference: must return {self.model.nq} values, got {out.shape[0]}")
-        return out
+        spec = Returns("numbers", self.model.nq, what=f"q^N(t): {', '.join(self.model.coordinates)}")
+        cols = []
+        for k in range(self.horizon):
+            t = t0 + k * self.dt
+            try:
+                cols.append(call_user("reference", reference, t, returns=spec))
+            except ValueError as exc:
+                raise ValueError(f"{exc} (at t = {t:g} s)") from exc.__cause__
+        return np.stack(cols, axis=1)
 
     def start_state(self, t0: float = 0.0, reference: Callable[[float], Sequence[float]] | None = None) -> np.ndarray:
         """Where a replay (or a closed loop) starts at t0: ``initial_state`` where given (its value at
@@ -346,7 +313,9 @@ class HorizonProblem:
         difference, as in 3.27)."""
         if self.initial_state is not None and reference is None:
             x0 = self.initial_state
-            return self.model.check_state(x0(t0) if callable(x0) else x0, "initial_state").copy()
+            if callable(x0):
+                x0 = call_user("initial_state", x0, t0, returns=Returns("numbers", self.model.nx))
+            return self.model.check_state(x0, "initial_state").copy()
         if (reference or self.reference) is None:
             raise ValueError("initial_state: the problem has neither an initial_state nor a reference to start from")
         r = self.reference_window(reference, t0)
@@ -375,8 +344,8 @@ class HorizonProblem:
         """c(q, q̇, u; p) ≤ 0 of one point as a column (empty without path constraints)."""
         if self.path_constraints is None:
             return ca.SX(0, 1)
-        c = call_user("path_constraints", self.path_constraints, q, qd, u, self.parameter_symbols(pm))
-        return _column(c, "path_constraints")
+        return call_user("path_constraints", self.path_constraints, q, qd, u, self.parameter_symbols(pm),
+                         returns=INEQUALITIES)
 
     @property
     def last_point_path_rows(self) -> list[int]:
@@ -388,8 +357,8 @@ class HorizonProblem:
         """c_T(q, q̇, q^N; p) ≤ 0 at the last point, as a column (empty without terminal constraints)."""
         if self.terminal_constraints is None:
             return ca.SX(0, 1)
-        c = call_user("terminal_constraints", self.terminal_constraints, q, qd, q_ref, self.parameter_symbols(pm))
-        return _column(c, "terminal_constraints")
+        return call_user("terminal_constraints", self.terminal_constraints, q, qd, q_ref, self.parameter_symbols(pm),
+                         returns=INEQUALITIES)
 
     def rollout(self, x1, us: list, pm) -> list:
         """x(1..M+1) by explicit Euler with the controls u(1..M) (eq. 3.27)."""

@@ -9,7 +9,7 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.core.validation import finite_vector, tolerance
+from workbench.core.validation import COST, Returns, call_user, finite_vector, tolerance
 
 __all__ = ["StaticProblem"]
 
@@ -39,27 +39,39 @@ class StaticProblem:
     feasibility_tol: float = 1e-6
 
     def __post_init__(self) -> None:
+        if isinstance(self.variables, str) or not isinstance(self.variables, (list, tuple)):
+            raise ValueError(f"variables: expected a list of names, got {self.variables!r}")
         self.variables = tuple(self.variables)
+        if not all(isinstance(v, str) and v.strip() for v in self.variables):
+            raise ValueError(f"variables: every name must be a non-empty string, got {list(self.variables)!r}")
+        if len(set(self.variables)) != len(self.variables):
+            twice = sorted({v for v in self.variables if self.variables.count(v) > 1})
+            raise ValueError(f"variables: names must be unique; given twice: {', '.join(twice)}")
         self.feasibility_tol = tolerance(self.feasibility_tol)
         if not self.variables:
             raise ValueError("variables: at least one decision variable is required")
         self.x0 = finite_vector("x0", self.x0, len(self.variables))
+        if not isinstance(self.parameters, Mapping):
+            raise ValueError(f"parameters: expected a mapping name → value, got {type(self.parameters).__name__}")
+        for k, v in dict(self.parameters).items():
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+                raise ValueError(f"parameters: {k!r} must be a finite number, got {v!r}")
         self.parameters = {k: float(v) for k, v in dict(self.parameters).items()}
-        for k, v in self.parameters.items():
-            if not math.isfinite(v):
-                raise ValueError(f"parameters: {k!r} must be finite, got {v}")
         x = ca.SX.sym("x", len(self.variables))
         theta = ca.SX.sym("theta", len(self.parameters))
         objective, constraints = self._callable("objective", self.objective), self._callable("constraints", self.constraints)
-        f = objective(x, theta)
-        if not isinstance(f, (ca.SX, ca.MX, ca.DM)):
-            f = ca.SX(f)
-        if f.numel() != 1:
-            raise ValueError(f"objective: must be scalar, got shape {f.shape}")
+        f = call_user("objective", objective, x, theta, returns=COST)
         if not ca.depends_on(f, x):
             raise ValueError("objective: the cost does not depend on the decision variables")
-        g = constraints(x, theta)
-        g = ca.vertcat(*g) if isinstance(g, (list, tuple)) else ca.vec(g)
+        g = call_user("constraints", constraints, x, theta,
+                      returns=Returns("column", meaning="equality", what="equality constraints g(x) = 0"))
+        # a constant row (neither x nor θ in it) holds always or never; one in θ alone is a row of a
+        # generic build whose Jacobian row vanishes (a planar chain's out-of-plane rows) and holds at θ = 0
+        free = [i for i in range(g.numel()) if not ca.depends_on(g[i], ca.vertcat(x, theta))]
+        if free:
+            raise ValueError(f"constraints: entry {free[0]} ({g[free[0]]}) is a constant, it depends on neither the "
+                             "variables nor the parameters; a constant constraint g = 0 either always holds or never "
+                             "does — leave it out")
         self._x, self._theta, self._f, self._g = x, theta, f, g
 
     def _callable(self, what: str, spec):
@@ -67,6 +79,8 @@ class StaticProblem:
         turned into (x, θ) -> expression, shapes checked."""
         if callable(spec):
             return spec
+        if spec is None and what == "constraints":
+            return lambda x, th: ca.SX(0, 1)
         if isinstance(spec, (list, tuple)):
             spec = ca.vertcat(*spec) if spec else ca.SX(0, 1)
         if not isinstance(spec, (ca.SX, ca.MX, ca.DM)):

@@ -3,8 +3,9 @@
 A :class:`Result` is data in memory — the summary dict (exactly the JSON that ``--json``
 writes), the labelled logs and further artifacts, and the names of its figure sets — plus
 :meth:`Result.save`, which writes the data to a folder that appears whole or not at all
-(written under a hidden temporary name beside it, then renamed), together with its full
-configuration, and renders the folder's report (``report.md``, a self-contained
+(written under a hidden temporary name beside it, then renamed; a folder holding another run's
+files is refused unless ``overwrite``: :mod:`workbench.experiments.folders`), together with its
+full configuration, and renders the folder's report (``report.md``, a self-contained
 ``report.html`` and the figures as PNG files).
 
 Figures are made one way: a registered figure set (:mod:`workbench.report.figures.registry`)
@@ -17,61 +18,14 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from workbench.core.io import atomic_write_bytes, atomic_write_json, atomic_write_text, to_jsonable
+from workbench.experiments.folders import OWNER_FILE, check_output_folder, write_folder
 
 __all__ = ["Result", "ExperimentResult", "check_output_folder", "write_folder"]
-
-
-def check_output_folder(folder: str | os.PathLike, what: str = "out") -> Path:
-    """``folder`` as a Path usable for results, or ValueError before any computation: not an
-    existing file, and its nearest existing parent is a writable folder. what: the argument's
-    name in the message (``out``, ``--out``)."""
-    path = Path(folder)
-    if str(folder) == "":
-        raise ValueError(f"{what}: empty path")
-    if path.exists() and not path.is_dir():
-        raise ValueError(f"{what}: {str(path)!r} is a file, not a folder")
-    parent = path if path.exists() else next((p for p in path.absolute().parents if p.exists()), None)
-    if parent is None or not parent.is_dir():
-        raise ValueError(f"{what}: {str(path)!r}: no existing parent folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"{what}: {str(parent)!r} is not writable")
-    return path
-
-
-def write_folder(folder: str | os.PathLike, write: Any) -> Path:
-    """Run ``write(tmp)`` into a hidden temporary folder beside ``folder`` and move the result
-    into place: a new (or empty) folder appears at once, whole; into an existing folder every
-    file is moved by an atomic rename, the report last. ``folder`` is returned."""
-    folder = check_output_folder(folder)
-    parent = folder.absolute().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.partial-", dir=parent))
-    try:
-        write(tmp)
-        if not folder.exists() or (folder.is_dir() and not any(folder.iterdir())):
-            if folder.exists():
-                folder.rmdir()
-            os.replace(tmp, folder)
-            return folder
-        last = ("report.md", "report.html", "summary.json")
-        entries = sorted(tmp.rglob("*"), key=lambda p: (p.name in last, last.index(p.name) if p.name in last else 0))
-        for src in entries:
-            if src.is_dir():
-                continue
-            dst = folder / src.relative_to(tmp)
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(src, dst)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-    return folder
 
 
 @dataclass
@@ -104,9 +58,13 @@ class Result:
         from workbench.report.figures.data import ResultData
         return ResultData(self.summary, {"kind": self.kind, **self.config}, {}, self.artifacts)
 
-    def save(self, folder: str | os.PathLike, report: bool = True) -> Path:
+    def save(self, folder: str | os.PathLike, report: bool = True, *, overwrite: bool = False,
+             owner: tuple[str, str] | None = None) -> Path:
         """Write the result into ``folder`` (whole or not at all) and render its report (its
-        figures drawn from the written files); ``report=False``: the data and the figures only."""
+        figures drawn from the written files); ``report=False``: the data and the figures only.
+        A folder that already holds files is refused (ValueError naming it) unless ``overwrite``,
+        which replaces it whole (:mod:`workbench.experiments.folders`); owner: the (kind, name) of
+        a resumable run that worked in ``folder`` itself (replaced whole, its ``runs/`` kept)."""
         def write(tmp: Path) -> None:
             self._write(tmp)
             if report:
@@ -116,7 +74,8 @@ class Result:
                 from workbench.report.figures.render import folder_figures
                 for name, _, png in folder_figures(tmp):
                     atomic_write_bytes(tmp / name, png)
-        return write_folder(folder, write)
+        keep = ("runs", OWNER_FILE) if owner is not None else ()
+        return write_folder(folder, write, overwrite=overwrite, owner=owner, keep=keep)
 
     def _write(self, folder: Path) -> None:
         atomic_write_json(folder / "config.json", {"kind": self.kind, **self.config, "figures": list(self.draw)})

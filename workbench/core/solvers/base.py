@@ -9,6 +9,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from workbench.core.boundary import interrupt
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP, violation_expression
 from workbench.core.validation import finite_vector
@@ -187,6 +188,9 @@ def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.n
     ``w0`` defaults to the formulation's default guess; ``p`` is required when the NLP has
     parameters. Bad shapes raise ValueError; a solver that fails returns success=False.
     """
+    _check_nlp(nlp)
+    if not isinstance(solver, str):
+        raise ValueError(f"solver: expected a name such as 'ipopt', got {solver!r}")
     cls = SOLVERS.get(solver)
     ok, why = cls.applies_to(nlp)
     if not ok:
@@ -194,8 +198,22 @@ def solve(nlp: NLP, solver: str = "ipopt", w0: np.ndarray | None = None, p: np.n
     inst = cls.make(nlp, **options)
     p = finite_vector("p", p if p is not None else _default_p(nlp), int(nlp.p.numel()))
     w0 = finite_vector("w0", nlp.default_guess(p) if w0 is None else w0, nlp.n_w)
-    inst.prepare(nlp)
-    return inst.run(nlp, w0, p)
+    n0 = interrupt.since()
+    try:
+        inst.prepare(nlp)
+        res = inst.run(nlp, w0, p)
+    except Exception:
+        interrupt.check(n0)  # CasADi's RuntimeError stands for the Ctrl-C it caught
+        raise
+    interrupt.check(n0)  # a solve that saw Ctrl-C returned a status, not a result
+    return res
+
+
+def _check_nlp(nlp: Any) -> None:
+    if not isinstance(nlp, NLP):
+        hint = (" — build it first: build_nlp(problem, FORMULATION)"
+                if type(nlp).__name__ in ("HorizonProblem", "StaticProblem") else "")
+        raise ValueError(f"nlp: expected an NLP (from build_nlp), got {type(nlp).__name__}{hint}")
 
 
 def _default_p(nlp: NLP) -> np.ndarray:
@@ -225,6 +243,7 @@ def prepared(nlp: NLP, solver: str, lazy: bool = False, **options: Any):
     ``lazy``: check the options now but build on the first call (a closed loop that may never
     call it — :mod:`workbench.loop.compiled` compiles its own cycle — pays nothing).
     """
+    _check_nlp(nlp)
     cls = SOLVERS.get(solver)
     ok, why = cls.applies_to(nlp)
     if not ok:
@@ -247,6 +266,13 @@ class PreparedSolver:
             self.ready = True
 
     def __call__(self, w0, p) -> SolveResult:
-        if not self.ready:
-            self.prepare()
-        return self.solver.run(self.nlp, np.asarray(w0, float).reshape(-1), np.asarray(p, float).reshape(-1))
+        n0 = interrupt.since()
+        try:
+            if not self.ready:
+                self.prepare()
+            res = self.solver.run(self.nlp, np.asarray(w0, float).reshape(-1), np.asarray(p, float).reshape(-1))
+        except Exception:
+            interrupt.check(n0)  # CasADi's RuntimeError stands for the Ctrl-C it caught
+            raise
+        interrupt.check(n0)  # a solve that saw Ctrl-C returned a status (NonIpopt_Exception_Thrown …), not a result
+        return res

@@ -11,6 +11,7 @@ exactly the JSON of ``--json``), ``records.csv`` (every solve) and the report.
 """
 from __future__ import annotations
 
+import json
 import os
 import time
 from dataclasses import dataclass, field
@@ -26,6 +27,7 @@ from workbench.experiments.compare.collection import (COLLECTIONS, NO_COLLECTION
                                                       entry_key)
 from workbench.experiments.compare.comparison import machine_info, select_methods
 from workbench.experiments.compare.protocol import NOISE_METHOD, all_pairs, resolve_problem, time_problem
+from workbench.experiments.folders import OWNER_FILE, claim_folder, folder_owner
 from workbench.experiments.grid.results import FolderResult
 from workbench.experiments.grid.runner import GridInterrupted, Task, make_executor, run_grid
 from workbench.experiments.problems import load_builtins
@@ -164,13 +166,38 @@ def _command(collection: str, files: Sequence[str], methods: Sequence[str] | Non
 def run_benchmark(collection: str = "standard", problems: Sequence[str] = (), methods: Sequence[str] | None = None,
                   size: str = "quick", *, out: str | os.PathLike | None = None, jit: bool | None = None,
                   workers: int | None = 1, scheduler: str | None = None, executor: str | None = None,
-                  progress: bool = True, report: bool = True, stop_after: int | None = None) -> BenchmarkResult:
-    """Run (or resume) a benchmark; see :func:`workbench.benchmark` for the arguments."""
+                  progress: bool = True, report: bool = True, stop_after: int | None = None,
+                  overwrite: bool = False) -> BenchmarkResult:
+    """Run (or resume) a benchmark; see :func:`workbench.benchmark` for the arguments. The folder
+    is the benchmark's own (:mod:`workbench.experiments.folders`, owner ("benchmark",
+    collection)): rerun on it, the benchmark resumes; a folder of another run is refused unless
+    ``overwrite`` (replaced whole)."""
     sz = SIZES[size]
     jit_used = sz.jit if jit is None else bool(jit)
     plan = plan_problems(collection, problems, sz, methods, jit_used)
-    folder = benchmark_folder(collection, size, out)
     runner = make_executor(executor, workers=workers, scheduler=scheduler)
+    folder = benchmark_folder(collection, size, out)
+    _adopt(folder, collection)
+    with claim_folder(folder, "out", overwrite=overwrite, owner=("benchmark", collection)) as folder:
+        return _run_claimed(folder, collection, problems, methods, size, sz, jit, jit_used, plan, runner, out,
+                            progress, report, stop_after)
+
+
+def _adopt(folder: Path, collection: str) -> None:
+    """A benchmark folder written before folders had owners (its config.json names this
+    collection) is the benchmark's own."""
+    if folder_owner(folder) is None and (folder / "config.json").is_file():
+        try:
+            cfg = json.loads((folder / "config.json").read_text())
+        except (OSError, ValueError):
+            return
+        if isinstance(cfg, dict) and cfg.get("kind") == "benchmark" and cfg.get("collection") == collection:
+            atomic_write_json(folder / OWNER_FILE, {"kind": "benchmark", "name": collection})
+
+
+def _run_claimed(folder: Path, collection: str, problems: Sequence[str], methods: Sequence[str] | None, size: str,
+                 sz: Size, jit: bool | None, jit_used: bool, plan: list[dict], runner: Any, out: Any, progress: bool,
+                 report: bool, stop_after: int | None) -> BenchmarkResult:
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     execution = runner.execution()
     command = _command(collection, problems, methods, size, sz.jit, jit)

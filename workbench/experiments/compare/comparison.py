@@ -47,6 +47,7 @@ from workbench.experiments.compare.builds import Runner, build_runners, check_ji
 from workbench.experiments.compare.records import (add_cost_gaps, json_records, solutions_dataset, step_record,
                                                    summarise)
 from workbench.export import c_timing as time_in_c, exportable
+from workbench.experiments.budget import check_resources, estimate_compare
 from workbench.experiments.result import Result
 from workbench.experiments.compare.verdict import comparison_verdict
 from workbench.report.comparison_text import (C_KEYS, MethodRow, comparison_text, not_applicable_lines,
@@ -200,7 +201,7 @@ def replay_instances(problem: HorizonProblem, scenario: Scenario, steps: int) ->
 def compare(definition: ProblemDefinition, scenario: str | None = None, methods: Sequence[str] | None = None,
             steps: int | None = None, repeats: int = 20, feasibility_tol: float = FEASIBILITY_TOL,
             progress: bool = True, jit: "bool | str | None" = None, c_timing: bool = False,
-            cache_dir: "str | Path | None" = None) -> Comparison:
+            cache_dir: "str | Path | None" = None, force: bool = False) -> Comparison:
     """Run every applicable method of ``definition`` on one scenario, each over the replayed steps.
 
     ``jit``: True/False compiles *every* method whose solver offers it, or none, so no method is
@@ -212,7 +213,8 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
     (:mod:`workbench.export`), run it on the same instances and warm starts and add its time per
     solve measured in C (``c_time_median_s``, ``c_time_p95_s``, ``c_max_control_difference``; None
     for the other methods) to the rows — without it the rows are unchanged; under ``jit="auto"`` it
-    compiles every method, since the exported C is checked against the compiled solves.
+    compiles every method, since the exported C is checked against the compiled solves. ``force``:
+    run even where the sizes exceed what the machine holds (:mod:`workbench.experiments.budget`).
     """
     jit = check_jit(jit)
     if c_timing and jit == "auto":  # the solves checked against the exported C are the compiled ones
@@ -224,6 +226,10 @@ def compare(definition: ProblemDefinition, scenario: str | None = None, methods:
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
     horizon = isinstance(problem, HorizonProblem)
     n_steps = int(steps or (scen.steps if horizon else repeats))
+    check_resources(estimate_compare(f"compare {definition.name}", n_steps, len(candidates),
+                                     problem.horizon if horizon else None,
+                                     problem.model.nu if horizon else 1,
+                                     problem.n_parameters if horizon else 0), force)
 
     with cache_location(cache_dir) as cache:
         t_gen = time.perf_counter()

@@ -9,9 +9,13 @@ import signal
 import threading
 from typing import Any, Iterator
 
+from workbench.core.boundary import interrupt
 from workbench.experiments.grid.executor_base import Executor, Work, default_start_method
 
-__all__ = ["DaskExecutor"]
+__all__ = ["DaskExecutor", "connect", "SCHEDULER_TIMEOUT_S"]
+
+#: how long to wait for a Dask scheduler to answer before saying it is unreachable [s]
+SCHEDULER_TIMEOUT_S = 5.0
 
 
 @contextlib.contextmanager
@@ -24,13 +28,33 @@ def _sigint_held() -> Iterator[None]:
         yield
         return
     hits: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: hits.append(signum))
+
+    def held(signum, frame):  # noqa: ARG001
+        interrupt.note()  # a solve's check sees it too
+        hits.append(signum)
+
+    previous = signal.signal(signal.SIGINT, held)
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
     if hits:
         raise KeyboardInterrupt
+
+
+def connect(address: str, timeout: float = SCHEDULER_TIMEOUT_S) -> Any:
+    """A ``dask.distributed`` Client of the scheduler at ``address``, or a ValueError within
+    ``timeout`` seconds saying it cannot be reached (one line, not a traceback)."""
+    import logging
+
+    from dask.distributed import Client
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the connection errors: said below, once
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"scheduler: cannot reach a dask scheduler at {address} within {timeout:g} s "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'no answer'})") from None
 
 
 class DaskExecutor(Executor):
@@ -61,7 +85,7 @@ class DaskExecutor(Executor):
         self.work = work
         with dask.config.set({"distributed.worker.multiprocessing-method": self.start_method}):
             if self.scheduler:
-                self._client = Client(self.scheduler)
+                self._client = connect(self.scheduler)
                 return
             import multiprocessing
             before = set(multiprocessing.active_children())

@@ -17,6 +17,7 @@ from __future__ import annotations
 import _thread
 import contextlib
 import os
+import re
 import signal
 import sys
 import threading
@@ -25,12 +26,15 @@ import traceback
 from collections import deque
 from typing import Any, Callable, Iterator
 
+from workbench.core.boundary import interrupt
 from workbench.core.registry import Registry
 from workbench.experiments.grid.dask_cluster import DaskExecutor
 from workbench.experiments.grid.executor_base import Executor, Task, Work, default_start_method
 
 __all__ = ["Task", "Work", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "EXECUTORS",
            "make_executor", "default_start_method"]
+
+_ADDRESS = re.compile(r"^(?:[a-z][a-z0-9+.-]*://[^\s/:][^\s]*|[^\s:/]+(?::\d{1,5})?)$")
 
 
 @contextlib.contextmanager
@@ -53,6 +57,7 @@ def _interrupt_guard() -> Iterator[Callable[[], bool]]:
     def handler(signum, frame):  # noqa: ARG001
         if not state["armed"]:
             return
+        interrupt.note()  # a solve's check sees it too
         if not state["hit"]:
             state["hit"] = True
             state["nag"] = threading.Thread(target=nag, name="grid-interrupt", daemon=True)
@@ -262,7 +267,7 @@ def make_executor(name: str | None = None, *, workers: int | None = None, schedu
     else ``processes`` on ``workers`` local processes, default the CPU count)."""
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers: must be a positive integer, got {workers!r}")
-    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+    if scheduler is not None and (not isinstance(scheduler, str) or not _ADDRESS.match(scheduler.strip())):
         raise ValueError(f"scheduler: expected an address such as tcp://HOST:8786, got {scheduler!r}")
     if start_method is not None and start_method not in ("fork", "spawn", "forkserver"):
         raise ValueError(f"start_method: expected fork, spawn or forkserver, got {start_method!r}")

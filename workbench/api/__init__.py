@@ -8,23 +8,35 @@
     res.summary, res.log, res.figures                            # -> ExperimentResult
     res.save("results/far")                                      # log, config, figures, report
 
-Every function checks its arguments before computing (a ``ValueError`` naming the argument);
+Every function checks its arguments before computing (a ``ValueError`` naming the argument),
+and the sizes of the run against what the machine holds (refused past a limit unless
+``force=True``: :mod:`workbench.experiments.budget`); a results folder ``out`` is new or empty,
+or replaced whole with ``overwrite=True``, and held by one run at a time
+(:mod:`workbench.experiments.folders`); Ctrl-C ends any of them as a KeyboardInterrupt, with
+nothing of the interrupted step stored (:mod:`workbench.core.boundary.interrupt`);
 options of an experiment are the fields of its options dataclass
 (``wb.experiment_options("furuta-adaptive-rhc")`` lists them with their documentation), given
 as keywords or as one typed instance (``options=``). The command line (:mod:`workbench.cli`) and
-the benchmarks call only the functions here and the names of :mod:`workbench`.
+the benchmarks call only the functions here and the names of :mod:`workbench`. The grid-runner
+entry points (studies, sweeps, the benchmark) are written in :mod:`workbench.api.grids`, the
+argument checks every function shares in :mod:`workbench.api.arguments`; every public name is
+exported here.
 """
 from __future__ import annotations
 
 import math
 import os
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Sequence
 
+from workbench.api.arguments import flag, method_names, no_folder, results_folder, path_argument, typed_options
+from workbench.api.grids import benchmark, list_collections, load_sweep, plan_sweep, run_study, run_sweep
+from workbench.core.boundary.interrupt import interruptible
+from workbench.experiments.folders import check_output_folder, claim_folder
 from workbench.experiments.identification.from_log import IdentificationResult, IdentifyOptions
 from workbench.experiments.options import Options
 from workbench.experiments.problems import ProblemDefinition, find_experiment, load_problem
-from workbench.experiments.result import ExperimentResult, Result, check_output_folder
+from workbench.experiments.result import ExperimentResult, Result
 
 __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options",
            "list_problems", "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report",
@@ -32,39 +44,12 @@ __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "
            "write_json", "check_output_folder", "export", "benchmark", "list_collections"]
 
 
-def _methods(methods: "Sequence[str] | str | None") -> list[str] | None:
-    if methods is None:
-        return None
-    if isinstance(methods, str):
-        methods = [m.strip() for m in methods.split(",")]
-    names = list(methods)
-    if not names or any(not isinstance(m, str) or not m.strip() for m in names):
-        raise ValueError(f"methods: expected method names such as 'constrained/ipopt', got {methods!r}")
-    return [m.strip() for m in names]
-
-
-def _typed(cls: type[Options], options: Any, values: Mapping[str, Any], what: str) -> Options | None:
-    """A typed options instance given as ``options=`` (checked: its class, no keywords beside it), or None."""
-    if options is None:
-        return None
-    if values:
-        raise ValueError(f"options: give the options of {what} either as one {cls.__name__} or as keywords, "
-                         f"not both (got options= and {', '.join(sorted(values))})")
-    if not isinstance(options, cls):
-        raise ValueError(f"options: expected a {cls.__name__} (the options of {what}), got {type(options).__name__}")
-    return options
-
-
-def _path(value: Any, what: str) -> Path:
-    if not isinstance(value, (str, os.PathLike)) or not os.fspath(value):
-        raise ValueError(f"{what}: expected a path, got {value!r}")
-    return Path(value)
-
-
+@interruptible
 def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | None = None,
             methods: "Sequence[str] | str | None" = None, steps: int | None = None, jit: "bool | str | None" = "auto",
             *, feasibility_tol: float = 1e-6, progress: bool = True, out: "str | os.PathLike | None" = None,
-            c_timing: bool = False, cache_dir: "str | os.PathLike | None" = None) -> Result:
+            c_timing: bool = False, cache_dir: "str | os.PathLike | None" = None, overwrite: bool = False,
+            force: bool = False) -> Result:
     """Run every applicable formulation × solver of ``problem`` head to head on one scenario.
 
     problem: a built-in name (``"furuta"``), a path to a problem file, or a ProblemDefinition;
@@ -79,7 +64,8 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     headline name it); feasibility_tol: the violation below which a step counts as
     feasible; progress: a progress bar; out: also save the report folder there; c_timing: also
     export every exportable method as standalone C and report its time per solve measured in C
-    (``c_time_median_s``; needs a C compiler).
+    (``c_time_median_s``; needs a C compiler); overwrite: replace a folder ``out`` that holds
+    files (else refused); force: run sizes past what the machine holds.
     Returns a :class:`~workbench.experiments.compare.comparison.Comparison` (``.summary`` is the
     ``--json`` dict, ``.rows`` one :class:`~workbench.report.comparison_text.MethodRow` per
     method, ``.records`` every solve), or, for a problem with a head-to-head of its own
@@ -88,46 +74,56 @@ def compare(problem: "str | os.PathLike | ProblemDefinition", scenario: str | No
     from workbench.core.fastcall import compiler_available
     from workbench.experiments.compare.comparison import compare as run_compare
 
-    definition = load_problem(problem)
-    if scenario is not None and not isinstance(scenario, str):
+    out = results_folder(out, overwrite)  # before the problem file is loaded: it cannot move the folder
+    flag(force, "force")
+    if scenario is not None and (not isinstance(scenario, str) or not scenario.strip()):
         raise ValueError(f"scenario: expected a name, got {scenario!r}")
-    names = _methods(methods)
+    names = method_names(methods)
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
     if jit is not None and not isinstance(jit, bool) and jit != "auto":
         raise ValueError(f"jit: expected 'auto', True, False or None, got {jit!r}")
     if cache_dir is not None:
-        cache_dir = _path(cache_dir, "cache_dir")
+        cache_dir = path_argument(cache_dir, "cache_dir")
         if cache_dir.exists() and not cache_dir.is_dir():
             raise ValueError(f"cache_dir: {str(cache_dir)!r} exists and is not a folder")
-    if not (isinstance(feasibility_tol, (int, float)) and math.isfinite(feasibility_tol) and feasibility_tol > 0):
+    if isinstance(feasibility_tol, bool) or not (isinstance(feasibility_tol, (int, float))
+                                                 and math.isfinite(feasibility_tol) and feasibility_tol > 0):
         raise ValueError(f"feasibility_tol: must be a finite number > 0, got {feasibility_tol!r}")
-    if out is not None:
-        check_output_folder(out)
-    if not isinstance(c_timing, bool):
-        raise ValueError(f"c_timing: expected True or False, got {c_timing!r}")
+    flag(c_timing, "c_timing")
+    definition = load_problem(problem)
     if c_timing:
         from workbench.export.build import why_not_buildable
         if why_not_buildable():
             raise ValueError(f"c_timing: cannot build C here: {why_not_buildable()}")
         if definition.compare is not None:
             raise ValueError(f"c_timing: problem {definition.name!r} runs a head-to-head of its own, without exportable methods")
+    if definition.compare is not None and feasibility_tol != 1e-6:
+        raise ValueError(f"feasibility_tol: problem {definition.name!r} runs a head-to-head of its own, which has no "
+                         "feasibility tolerance to set")
     jit_on = jit if jit is None or jit is False else ("auto" if jit == "auto" else True)
     if jit_on is not None and jit_on is not False and not compiler_available():
         jit_on = False  # nothing can be compiled here: every method in the virtual machine (the headline says so)
-    if definition.compare is not None:  # a head-to-head of its own (not formulation × solver): on or off
-        result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on is True,
-                                    progress=progress)
-    else:
-        result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress, jit=jit_on,
-                             feasibility_tol=feasibility_tol, c_timing=c_timing, cache_dir=cache_dir)
-    if out is not None:
-        result.save(out)
+    with claim_folder(out, overwrite=overwrite) if out is not None else no_folder():
+        if definition.compare is not None:  # a head-to-head of its own (not formulation × solver): on or off
+            from workbench.experiments.budget import check_resources, estimate_compare
+            check_resources(estimate_compare(f"compare {definition.name}", int(steps or 1), len(names or [1, 2, 3])),
+                            force)
+            result = definition.compare(scenario=scenario, methods=names, steps=steps, jit=jit_on is True,
+                                        progress=progress)
+        else:
+            result = run_compare(definition, scenario=scenario, methods=names, steps=steps, progress=progress,
+                                 jit=jit_on, feasibility_tol=feasibility_tol, c_timing=c_timing, cache_dir=cache_dir,
+                                 force=force)
+        if out is not None:
+            result.save(out, overwrite=overwrite)
     return result
 
 
+@interruptible
 def run_experiment(name: str, options: Options | None = None, *, out: "str | os.PathLike | None" = None,
-                   progress: bool = True, figures: bool = True, **values: Any) -> ExperimentResult:
+                   progress: bool = True, figures: bool = True, overwrite: bool = False, force: bool = False,
+                   **values: Any) -> ExperimentResult:
     """Run the experiment ``name`` (``workbench list`` shows them).
 
     options: its options as one instance of its options dataclass
@@ -136,14 +132,21 @@ def run_experiment(name: str, options: Options | None = None, *, out: "str | os.
     before anything runs); out: save the result folder there (log, configuration, figures,
     report; also the work folder of a resumable run inside); progress: progress bars; figures:
     False draws none (the result's ``figures`` is empty, its folder has no PNGs; otherwise they
-    are drawn from the result's data when first used or saved). Returns an :class:`~workbench.experiments.result.ExperimentResult`
-    whose ``summary`` is exactly the JSON of ``workbench simulate NAME --json``.
+    are drawn from the result's data when first used or saved); overwrite: replace a folder
+    ``out`` that holds another run's files (else refused; an experiment that resumes in its folder
+    — one running a study — resumes in a folder of its own); force: run sizes past what the
+    machine holds. Returns an :class:`~workbench.experiments.result.ExperimentResult` whose
+    ``summary`` is exactly the JSON of ``workbench simulate NAME --json``.
     """
     from workbench.experiments.run import run_named_experiment
 
     experiment = find_experiment(name)
-    typed = _typed(experiment.options, options, values, f"experiment {experiment.name!r}")
-    return run_named_experiment(name, out=out, progress=progress, figures=figures, typed=typed, **values)
+    owner = ("experiment", experiment.name) if experiment.resumes else None
+    out = results_folder(out, overwrite, owner)
+    flag(force, "force")
+    typed = typed_options(experiment.options, options, values, f"experiment {experiment.name!r}")
+    return run_named_experiment(name, out=out, progress=flag(progress, "progress"), figures=flag(figures, "figures"),
+                                typed=typed, overwrite=overwrite, force=force, **values)
 
 
 def experiment_options(name: str) -> str:
@@ -172,84 +175,28 @@ def list_studies() -> dict[str, Any]:
     return dict(sorted(all_studies().items()))
 
 
-def run_study(name: str, options: Options | None = None, *, out: "str | os.PathLike | None" = None,
-              progress: bool = True, **values: Any) -> Result:
-    """Run (or resume) the grid study ``name`` (``workbench list`` shows them) in ``out``
-    (default results/study-NAME): every finished case is stored at once, so a second call
-    recomputes nothing that finished. options: one instance of the study's options dataclass
-    (``wb.list_studies()[name].options``), or values: its fields as keywords (methods,
-    conditions, seeds, workers, fresh and its case options); progress: a progress bar. Returns a
-    :class:`~workbench.experiments.grid.results.StudyResult` whose summary is the study.json
-    dict. Ctrl-C stops it at once: a :class:`~workbench.experiments.grid.runner.GridInterrupted`
-    (a KeyboardInterrupt) says how to resume."""
-    from workbench.experiments.grid.study import find_study
-    from workbench.experiments.run import run_named_study
-
-    study = find_study(name)
-    typed = _typed(study.options, options, values, f"study {study.name!r}")
-    return run_named_study(name, out=out, progress=progress, typed=typed, **values)
-
-
+@interruptible
 def identify(model: str, log: "str | os.PathLike", options: IdentifyOptions | None = None, *, progress: bool = True,
-             **values: Any) -> IdentificationResult:
+             force: bool = False, **values: Any) -> IdentificationResult:
     """Identify ``model``'s parameters (an identifiable model: robot3, vdp) from the visited
     points of a saved run's ``log`` (a run folder or a .nc/.npz log) by the thesis' PSO (5.2)
     and, optionally, the library baselines (``workbench identify``). options: an
     :class:`IdentifyOptions`, or values: its fields as keywords (parameters, method, samples,
-    iterations, particles, c4, seed, bounds); progress: a progress bar. Returns an
+    iterations, particles, c4, seed, bounds); progress: a progress bar; force: run sizes past
+    what the machine holds (swarm × iterations × samples). Returns an
     :class:`~workbench.experiments.identification.from_log.IdentificationResult` whose summary
     is exactly the JSON of ``workbench identify --json``."""
     from workbench.experiments.identification.from_log import identify_from_log
 
-    if not isinstance(model, str) or not model:
+    from workbench.experiments.budget import check_resources, estimate_options
+
+    if not isinstance(model, str) or not model.strip():
         raise ValueError(f"model: expected the name of an identifiable model, got {model!r}")
-    path = _path(log, "log")
-    typed = _typed(IdentifyOptions, options, values, "identify")
-    return identify_from_log(model, path, progress=progress, **(typed.to_dict() if typed is not None else values))
-
-
-def run_sweep(spec: Any, *, out: "str | os.PathLike | None" = None, scheduler: str | None = None,
-              workers: int | None = None, serial: bool = False, progress: bool = True,
-              retry_failed: bool = False, executor: str | None = None, report: bool = True) -> Result:
-    """Run (or resume) a sweep: ``spec`` is a path to a sweep file (TOML), its text, a mapping
-    or a loaded spec (:func:`plan_sweep` ``.spec``). Every finished run is stored at once under
-    OUT/runs, so a second call recomputes nothing that finished. out: its folder (None: the
-    file's ``[sweep] out``, else results/sweep-NAME); scheduler: address of a Dask scheduler
-    (more than one machine); workers: local worker processes (1: in this process);
-    serial: in this process; executor: "serial" | "processes" | "dask" (None: dask on a
-    scheduler, else processes; dask without a scheduler starts a LocalCluster); progress: a
-    progress bar; retry_failed: rerun the runs stored with status "error"; report: render the
-    sweep's report once every run finished. Ctrl-C returns at once with ``interrupted`` set.
-    Returns a :class:`~workbench.experiments.grid.results.SweepResult` (folder, runs done,
-    computed, errors); :func:`load_sweep` reads the results as one table."""
-    from workbench.experiments.grid.sweep import run_sweep as run_grid
-
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers: must be a positive integer, got {workers!r}")
-    if out is not None:
-        check_output_folder(out)
-    return run_grid(spec, out=out, scheduler=scheduler, workers=workers, serial=serial, progress=progress,
-                    retry_failed=retry_failed, executor=executor, report=bool(report))
-
-
-def plan_sweep(spec: Any, out: "str | os.PathLike | None" = None) -> Any:
-    """A sweep before it runs (``workbench sweep --dry-run``): ``spec`` as for :func:`run_sweep`
-    (parsed and checked here, nothing runs); out: its folder (None: the file's ``[sweep] out``,
-    else results/sweep-NAME). Returns a :class:`~workbench.experiments.grid.sweep.SweepPlan`:
-    ``.spec`` (name, kind, runs), ``.folder``, and ``.runs()`` → (id, run, already stored) per run."""
-    from workbench.experiments.grid.sweep import plan_sweep as plan
-
-    if out is not None:
-        check_output_folder(out)
-    return plan(spec, out)
-
-
-def load_sweep(folder: "str | os.PathLike", level: str = "run") -> Any:
-    """The finished runs of a sweep folder as one pandas DataFrame: one row per run (``level="run"``,
-    the cost gaps recomputed across the methods of each grid point) or per step (``"step"``)."""
-    from workbench.report.readers import load_sweep as load
-
-    return load(_path(folder, "folder"), level)  # checks that it is a sweep folder and the level
+    path = path_argument(log, "log")
+    typed = typed_options(IdentifyOptions, options, values, "identify")
+    opts = typed if typed is not None else IdentifyOptions.create(values)
+    check_resources(estimate_options(opts, f"identify {model}"), flag(force, "force"))
+    return identify_from_log(model, path, progress=flag(progress, "progress"), **opts.to_dict())
 
 
 def render_report(folder: "str | os.PathLike") -> Path:
@@ -257,23 +204,25 @@ def render_report(folder: "str | os.PathLike") -> Path:
     compare, simulate, study, sweep or reproduce — from its files alone, never recomputing a run.
     Returns the Markdown path."""
     from workbench.report.renderers import render
-    return render(_path(folder, "folder"))
+    return render(path_argument(folder, "folder"))
 
 
+@interruptible
 def reproduce(size: str = "quick", only: "Sequence[str] | str | None" = None, *, progress: bool = True,
-              out: "str | os.PathLike | None" = None) -> Result:
+              out: "str | os.PathLike | None" = None, overwrite: bool = False) -> Result:
     """Every claim the thesis makes about its experiments against what the workbench measures: ``summary["rows"]``
     = [{"experiment", "claim", "thesis", "ours", "verdict", "reading", "command"}], one per reading of a claim,
     verdict ∈ {"holds", "fails", "not testable as set up"} (a claim whose readings disagree "depends on reading").
     size: "tiny" | "quick" (≤ 10 min on 2 cores) | "full" (the thesis' setups); only: experiment names (None:
-    all); progress: a progress bar; out: also save the result folder (with its report) there."""
+    all); progress: a progress bar; out: also save the result folder (with its report) there; overwrite:
+    replace a folder ``out`` that holds files (else refused)."""
     from workbench.experiments.thesis.reproduce import reproduce as run_claims
 
-    if out is not None:
-        check_output_folder(out)
-    result = run_claims(size, only, progress=progress)
-    if out is not None:
-        result.save(out)
+    out = results_folder(out, overwrite)
+    with claim_folder(out, overwrite=overwrite) if out is not None else no_folder():
+        result = run_claims(size, only, progress=flag(progress, "progress"))
+        if out is not None:
+            result.save(out, overwrite=overwrite)
     return result
 
 
@@ -320,7 +269,7 @@ def write_json(path: "str | os.PathLike", data: Any) -> Path:
     existing, writable folder. Returns the path."""
     from workbench.core.io import atomic_write_json
 
-    target = _path(path, "path")
+    target = path_argument(path, "path")
     if target.is_dir():
         raise ValueError(f"path: {str(target)!r} is a folder; give a file name such as out.json")
     parent = target.absolute().parent
@@ -331,9 +280,10 @@ def write_json(path: "str | os.PathLike", data: Any) -> Path:
     return atomic_write_json(target, data)
 
 
+@interruptible
 def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "str | os.PathLike",
            scenario: str | None = None, *, steps: int | None = None, name: str | None = None, build: bool = True,
-           repeats: int = 1) -> Any:
+           repeats: int = 1, overwrite: bool = False) -> Any:
     """Export ``method`` of ``problem`` as standalone C into the folder ``out``: ``<name>.h`` (one
     entry point ``<name>_solve``, sizes, work-space and status macros, the documented input
     layout), the generated solver with a static work space, ``main.c``, a ``Makefile``,
@@ -346,12 +296,17 @@ def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "
     methods ("embedded/riccati-newton", or a name matching exactly one) whose solve is one CasADi
     Function (newton-compiled, riccati-newton; others raise ValueError with the reason); scenario:
     its name (None: the default); steps: instances to record (None: the scenario's); name: the C
-    prefix (None: problem_solver); repeats: timed solves per instance in C. Returns an
+    prefix (None: problem_solver); repeats: timed solves per instance in C; overwrite: replace a
+    folder ``out`` that holds files (else refused). Returns an
     :class:`~workbench.export.ExportResult` (C and Python-side time per solve, the check).
     """
     from workbench.experiments.compare.deploy import export_method
+    from workbench.experiments.folders import replace_contents
     from workbench.export import check_name
 
+    if out is None:
+        raise ValueError("out: expected a folder path, got None")
+    out = results_folder(out, overwrite)
     definition = load_problem(problem)
     if not isinstance(method, str) or not method.strip():
         raise ValueError(f"method: expected a method name such as 'embedded/riccati-newton', got {method!r}")
@@ -365,65 +320,7 @@ def export(problem: "str | os.PathLike | ProblemDefinition", method: str, out: "
         raise ValueError(f"build: expected True or False, got {build!r}")
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
         raise ValueError(f"repeats: must be a positive integer, got {repeats!r}")
-    check_output_folder(out)
-    return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
-                         repeats=repeats)
-
-
-def list_collections() -> dict[str, Any]:
-    """name → :class:`~workbench.experiments.compare.collection.ProblemCollection` (its
-    ``entries``: problem, scenario, horizon, steps, source) for every problem collection the
-    built-in problems declare (``workbench benchmark COLLECTION``), sorted by name."""
-    from workbench.experiments.compare.benchmark import list_collections as collections
-    return collections()
-
-
-def benchmark(collection: str = "standard", problems: "Sequence[str | os.PathLike] | str | os.PathLike" = (),
-              methods: "Sequence[str] | str | None" = None, size: str = "quick", *,
-              out: "str | os.PathLike | None" = None, jit: bool | None = None, workers: int | None = 1,
-              scheduler: str | None = None, executor: str | None = None, progress: bool = True,
-              report: bool = True) -> Any:
-    """Every applicable method on every problem of a collection (``workbench benchmark``), judged
-    as solver benchmarks are: performance profiles of solve time, iterations and build time
-    (over all problems and per kind), solved counts, shifted geometric means, and the speed ratio
-    of the best embedded method over constrained/fatrop and constrained/ipopt per problem with a
-    bootstrap 95 % interval — under the timing protocol the report states (same instances,
-    warm-ups excluded, methods interleaved round by round, load recorded, a noise estimate).
-
-    collection: a collection name (:func:`list_collections`; "none": only ``problems``);
-    problems: paths of problem files that join the run (each at its default scenario);
-    methods: names as for :func:`compare` (None: every non-peer formulation × solver pair, each
-    tried on every problem); size: "tiny" (the tests'), "quick" (≤ 10 min on 2 cores) or "full";
-    out: the folder (None: results/benchmark-COLLECTION-SIZE) — a rerun resumes there, stored
-    problems are not recomputed; jit: JIT for every method (None: the size's, off for tiny);
-    workers: local worker processes (1: in this process, the default, so no two problems are
-    timed at once); scheduler: a Dask scheduler address; executor: "serial" | "processes" |
-    "dask"; progress: a progress bar; report: render report.md/report.html.
-    Returns a :class:`~workbench.experiments.compare.benchmark.BenchmarkResult` whose summary is
-    ``benchmark.json`` (rows, "profiles": {metric: {method: [[τ, ρ], …]}}, "solved_rule", …).
-    Ctrl-C stops it at once: a :class:`~workbench.experiments.grid.runner.GridInterrupted` says
-    how to resume.
-    """
-    from workbench.core.fastcall import compiler_available
-    from workbench.experiments.compare.benchmark import run_benchmark
-    from workbench.experiments.compare.collection import check_size
-
-    if not isinstance(collection, str) or not collection:
-        raise ValueError(f"collection: expected a collection name, got {collection!r}")
-    files = [problems] if isinstance(problems, (str, os.PathLike)) else list(problems or ())
-    for f in files:
-        if not isinstance(f, (str, os.PathLike)):
-            raise ValueError(f"problems: expected paths of problem files, got {f!r}")
-    check_size(size)
-    if jit is not None and not isinstance(jit, bool):
-        raise ValueError(f"jit: expected True, False or None, got {jit!r}")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers: must be a positive integer, got {workers!r}")
-    if out is not None:
-        check_output_folder(out)
-    if jit is None:
-        from workbench.experiments.compare.collection import SIZES
-        jit = SIZES[size].jit
-    return run_benchmark(collection, [os.fspath(f) for f in files], _methods(methods), size, out=out,
-                         jit=bool(jit) and compiler_available(), workers=workers, scheduler=scheduler,
-                         executor=executor, progress=progress, report=report)
+    with claim_folder(out, overwrite=overwrite):
+        replace_contents(out)  # an export writes (and builds) in its folder: it starts empty
+        return export_method(definition, method.strip(), out, scenario=scenario, steps=steps, name=name, build=build,
+                             repeats=repeats)
