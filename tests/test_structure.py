@@ -27,7 +27,7 @@ MODULE_MAX_LINES = 400
 FOLDER_MAX_MODULES = 12
 #: folders of one plug-in per file (a new solver is a new file there, never an edit elsewhere)
 PLUGIN_FOLDERS = {"workbench/core/solvers", "workbench/core/formulations", "workbench/report/renderers",
-                  "workbench/report/figures"}
+                  "workbench/report/figures", "workbench/cli"}  # cli: one module per sub-command
 SOURCES = ("workbench", "problems", "tests", "benchmarks", "notebooks")
 #: modules over the limit that another change is splitting right now; shrink-only (an entry back
 #: under the limit fails test_the_over_long_list_is_current)

@@ -34,7 +34,7 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.core.validation import finite_vector
+from workbench.core.boundary.validation import finite_vector
 
 __all__ = ["skew", "rodrigues", "homogeneous", "SerialChain", "orientation_error", "twist_to_goal",
            "twist_vector", "skew_part_components"]

@@ -24,7 +24,7 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.core.validation import ParameterSymbols, Returns, call_user, check_names, finite_vector
+from workbench.core.boundary.validation import ParameterSymbols, Returns, call_user, check_names, finite_vector
 from workbench.core.linalg import structured_solve
 
 __all__ = ["Parameter", "Model"]

@@ -37,7 +37,7 @@ import numpy as np
 from workbench.core.boundary.problem_checks import bounds_pair, check_at_start, nominal_scale
 from workbench.core.model import Model
 from workbench.core.static_problem import StaticProblem
-from workbench.core.validation import COST, ParameterSymbols, Returns, call_user, finite_vector, tolerance
+from workbench.core.boundary.validation import COST, ParameterSymbols, Returns, call_user, finite_vector, tolerance
 
 __all__ = ["StaticProblem", "HorizonProblem"]
 

@@ -9,7 +9,7 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from workbench.core.validation import COST, Returns, call_user, finite_vector, tolerance
+from workbench.core.boundary.validation import COST, Returns, call_user, finite_vector, tolerance
 
 __all__ = ["StaticProblem"]
 

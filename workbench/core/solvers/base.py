@@ -12,7 +12,7 @@ import numpy as np
 from workbench.core.boundary import interrupt
 from workbench.core.fastcall import BufferedFunction
 from workbench.core.formulations.base import NLP, violation_expression
-from workbench.core.validation import finite_vector
+from workbench.core.boundary.validation import finite_vector
 from workbench.core.registry import Registry
 
 __all__ = ["SolveResult", "Solver", "SOLVERS", "solve", "finish"]
