@@ -1,6 +1,7 @@
 """The metrics layer on hand-made numbers: cost gaps per instance against the best *feasible* cost
 (a cheaper infeasible solve never serves), the per-method statistics, the tracking-error measures
-and the relative errors of an identification."""
+the peaks and means of logged signals, the IK rate peaks, and the relative errors of an
+identification."""
 from __future__ import annotations
 
 import math
@@ -9,9 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.metrics.closed_loop import error_metrics, rms
+from workbench.loop.log import RunLog
+from workbench.metrics.closed_loop import error_metrics, max_abs_signal, rms, signal_mean, signal_range
 from workbench.metrics.comparison import cost_gaps, method_statistics
 from workbench.metrics.identification import relative_errors, worst_relative_error
+from workbench.metrics.ik import max_joint_rates, peak_position_error
 
 
 def _records(rows):
@@ -55,3 +58,21 @@ def test_relative_errors_of_an_identification():
     errors = relative_errors(["m", "l"], [1.1, 0.45], [1.0, 0.5])
     assert errors == {"m": pytest.approx(0.1), "l": pytest.approx(-0.1)}  # signed: (estimate − truth)/truth
     assert worst_relative_error({"m": 0.1, "l": -0.3}) == pytest.approx(0.3)
+
+
+def test_signal_peaks_and_means_of_a_log_per_coordinate_and_past_the_start():
+    force = np.array([[900.0, -1.0], [-10.0, 2.0], [3.0, -40.0], [5.0, 4.0]])  # a start-up spike on joint 1
+    log = RunLog(time=np.arange(4) * 0.1, signals={"force_optimized": force, "weight": np.array([0.5, 1.0, 0.9, 0.6])},
+                 coordinates=("a", "b"), dt=0.1)
+    assert max_abs_signal(log, "force_optimized").tolist() == [900.0, 40.0]
+    assert max_abs_signal(log, "force_optimized", skip_fraction=0.5).tolist() == [5.0, 40.0]  # rows 2 and 3 only
+    with pytest.raises(ValueError, match="skip_fraction"):
+        max_abs_signal(log, "force_optimized", skip_fraction=1.0)
+    assert signal_mean(log, "weight") == pytest.approx(0.75) and signal_range(log, "weight") == (0.5, 1.0)
+
+
+def test_ik_rate_peaks_per_joint_and_the_largest_position_error():
+    qdot = np.array([[0.1, -3.0, 0.0], [-0.4, 2.0, 0.2]])
+    assert max_joint_rates(qdot).tolist() == [0.4, 3.0, 0.2]
+    assert peak_position_error([-4.5e-4, 1e-5]) == pytest.approx(4.5e-4)
+    assert peak_position_error([-1e-5, 2e-4]) == pytest.approx(2e-4)

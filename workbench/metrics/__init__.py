@@ -3,8 +3,9 @@ run's data (logs, records, summaries) — no run, no figure, no verdict.
 
 * :mod:`.closed_loop` — tracking errors of a closed-loop log (RMS, MAE, MSE, ranges, after a
   transient), the closed-loop summary and its further metrics, a noisy run's metrics on the
-  true state and on the estimate, signal ranges and differences between two runs;
-* :mod:`.ik` — inverse kinematics: the jumps of the joint rates, a run's summary and diagnostics;
+  true state and on the estimate, signal ranges, means and peaks, differences between two runs;
+* :mod:`.ik` — inverse kinematics: the jumps of the joint rates, limit crossings, per-joint rate peaks,
+  a run's summary and diagnostics;
 * :mod:`.identification` — identified against true parameters, tracking-error ranges and peaks;
 * :mod:`.comparison` — a head-to-head comparison: per-step cost gaps against the best feasible
   cost, the per-method medians and distributions;

@@ -7,8 +7,9 @@ by name, ``coordinates``, ``status``): tracking errors and what the closed-loop 
   :func:`extra_metrics` — error ranges, MAE/MSE, the optimisation's forces, solve-time
   percentiles and peaks (``metrics.json``);
 * :func:`tracking_metrics` — a noisy run's errors on the true state and on the estimate (§4.5.2);
-* :func:`signal_range`, :func:`max_abs_difference` — a signal's range, the largest difference
-  of one signal between two runs.
+* :func:`signal_range`, :func:`signal_mean`, :func:`max_abs_signal` — a signal's range, its mean,
+  its peak |·| per coordinate (optionally after the start of the run);
+* :func:`max_abs_difference` — the largest difference of one signal between two runs.
 
 Errors are target − actual: e = q^N − q (nominal), q^O − q (optimised trajectory).
 """
@@ -19,7 +20,8 @@ from typing import Any, Mapping
 import numpy as np
 
 __all__ = ["rms", "mae", "mse", "value_range", "error_metrics", "tracking_error", "SUMMARY_KEYS", "summarize",
-           "extra_metrics", "ERROR_MEASURES", "tracking_metrics", "signal_range", "max_abs_difference"]
+           "extra_metrics", "ERROR_MEASURES", "tracking_metrics", "signal_range", "signal_mean", "max_abs_signal",
+           "max_abs_difference"]
 
 #: the keys of a closed-loop summary (``workbench simulate NAME --json``), in order
 SUMMARY_KEYS = ("scenario", "steps", "dt", "wall_time_s", "failed_solves", "solve_time_median_s",
@@ -154,6 +156,20 @@ def signal_range(log, name: str) -> tuple[float, float]:
     """(min, max) of a logged signal over the whole run and every coordinate."""
     values = np.asarray(log[name], float)
     return float(np.min(values)), float(np.max(values))
+
+
+def signal_mean(log, name: str) -> float:
+    """The mean of a logged signal over the whole run and every coordinate (e.g. λ(t) of §3.5 step 5)."""
+    return float(np.mean(np.asarray(log[name], float)))
+
+
+def max_abs_signal(log, name: str, skip_fraction: float = 0.0) -> np.ndarray:
+    """max |signal| per coordinate over the samples from ⌊n·``skip_fraction``⌋ on (n samples; 0.5:
+    the second half, past a start from rest) — e.g. the peak optimised force F^O of each joint."""
+    if not 0.0 <= skip_fraction < 1.0:
+        raise ValueError(f"skip_fraction: must be in [0, 1), got {skip_fraction}")
+    values = np.abs(np.asarray(log[name], float))
+    return values[int(values.shape[0] * skip_fraction):].max(axis=0)
 
 
 def max_abs_difference(a, b) -> float:

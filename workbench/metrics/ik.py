@@ -2,6 +2,10 @@
 one run and its diagnostics, read from the IK log (the dict of :func:`workbench.loop.ik.run.run_ik`,
 or the arrays of its saved ``log-IKMETHOD.npz``).
 
+* :func:`detect_jumps`, :func:`limit_events` — the rate jumps and the limit crossings of §2.2.3;
+* :func:`max_joint_rates`, :func:`peak_position_error` — per-joint rate peaks, the largest position error;
+* :func:`summarize`, :func:`diagnostics` — a run's ``--json`` summary and what lies beyond it.
+
 §2.2.3 names the jumps of the joint rates ξ̇ (Figs. 2.17, 2.18) but gives no criterion:
 :func:`detect_jumps` states the one used here.
 """
@@ -9,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SUMMARY_KEYS", "detect_jumps", "limit_events", "summarize", "diagnostics"]
+__all__ = ["SUMMARY_KEYS", "detect_jumps", "limit_events", "max_joint_rates", "peak_position_error", "summarize",
+           "diagnostics"]
 
 
 def detect_jumps(qdot: np.ndarray, factor: float = 10.0, floor: float = 1e-3, merge: int = 5,
@@ -104,3 +109,15 @@ def limit_events(q, qdot, bound: float) -> list[dict]:
                 events.append({"step": int(k) + 2, "joint": j + 1, "limit": name})
     events.sort(key=lambda e: (e["step"], e["joint"]))
     return events
+
+
+def max_joint_rates(qdot) -> np.ndarray:
+    """Per joint the largest |ξ̇_j| of a run (Fig. 3.39's per-joint comparison of two settings)."""
+    return np.abs(np.asarray(qdot, float)).max(axis=0)
+
+
+def peak_position_error(position_error_range_m) -> float:
+    """The largest |Cartesian position error| of a run from its [min, max] range (the summary's
+    ``position_error_range_m``) [m]."""
+    lo, hi = position_error_range_m
+    return max(abs(lo), abs(hi))
