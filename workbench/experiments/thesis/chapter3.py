@@ -2,13 +2,12 @@
 of §3.4 and the anti-windup scheme of §3.5."""
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
 from workbench.experiments.thesis import judges as J
-from workbench.experiments.thesis.readings import Claim, Reading, log_signal, metrics, vector
-from workbench.metrics.closed_loop import max_abs_difference
+from workbench.experiments.thesis.readings import Claim, Reading, log_signal, metrics, npz_array, run_log, vector
+from workbench.metrics.closed_loop import max_abs_difference, max_abs_signal, rms, signal_mean, signal_range
+from workbench.metrics.ik import max_joint_rates, peak_position_error
 
 __all__ = ["CLAIMS"]
 
@@ -35,8 +34,7 @@ def _forces(key, label):
 
 
 def _lugre_z(r):
-    z = log_signal(r["lugre"], "friction_z", "adaptive")
-    lo, hi = float(np.min(z)), float(np.max(z))
+    lo, hi = signal_range(run_log(r["lugre"], "adaptive"), "friction_z")
     return J.Verdict.check(lo < 0 < hi, f"z ranges {J.g(lo)} … {J.g(hi)} ({'changes' if lo < 0 < hi else 'keeps'} sign)",
                            low=lo, high=hi)
 
@@ -80,7 +78,7 @@ def _sets(r):
 def _seek(r):
     slow, fast = r["scara-seek-0.01"], r["scara-seek-0.1"]
     t1, t2 = slow.summary["solve_time_median_s"], fast.summary["solve_time_median_s"]
-    n1, n2 = (float(np.mean(log_signal(x, "solve_iterations", "adaptive"))) for x in (slow, fast))
+    n1, n2 = (metrics(x)["solve_iterations_mean"] for x in (slow, fast))
     qo = [log_signal(x, "q_optimized", "adaptive") for x in (slow, fast)]
     dq = max_abs_difference(*qo)
     verdict = J.ratio_at_least(t1, t2, 2.0, "median solve time α_min 1e-2 / 1e-1")
@@ -90,8 +88,7 @@ def _seek(r):
 
 def _du_sinusoid(r):
     res = r["scara-du-495"]
-    F = np.abs(log_signal(res, "force_optimized", "adaptive"))
-    peaks = F[F.shape[0] // 2:].max(axis=0)   # after the start from rest
+    peaks = max_abs_signal(run_log(res, "adaptive"), "force_optimized", skip_fraction=0.5)  # past the start from rest
     near = [j + 1 for j, p in enumerate(peaks) if 445.5 <= p <= 550.0]
     text = f"optimised forces peak at {_list(peaks)} N (N·m) in the second half of the run"
     if near:
@@ -105,9 +102,9 @@ def _du_sinusoid(r):
 def _du_threshold(r):
     free, low, high = (np.asarray(metrics(r[k])["error_nominal_vs_optimized"]["rms"], float)
                        for k in ("scara-th-free", "scara-th-495", "scara-th-500"))
-    scale = np.sqrt(np.mean(log_signal(r["scara-th-free"], "q_nominal", "adaptive") ** 2, axis=0))
+    scale = rms(log_signal(r["scara-th-free"], "q_nominal", "adaptive"))
     conv = [metrics(r[k])["solve_converged_fraction"] for k in ("scara-th-free", "scara-th-495", "scara-th-500")]
-    peaks = [np.abs(log_signal(r[k], "force_optimized", "adaptive")).max(axis=0) for k in ("scara-th-495", "scara-th-500")]
+    peaks = [metrics(r[k])["max_abs_force_optimized"] for k in ("scara-th-495", "scara-th-500")]
     verdict = J.distortion_by_threshold(free, low, high, scale)
     return verdict.with_reason(f"{verdict.reason}; converged solves {[J.g(c) for c in conv]} (free, 495, 500); "
                                f"max|F_o| with 495 {_list(peaks[0])}, with 500 {_list(peaks[1])}")
@@ -154,13 +151,12 @@ def _ik_rates(r):
 
 
 def _rates_per_joint(result) -> np.ndarray:
-    with np.load(io.BytesIO(result.artifacts["log-receding-horizon.npz"])) as data:
-        return np.abs(data["qdot"]).max(axis=0)
+    return max_joint_rates(npz_array(result, "log-receding-horizon.npz", "qdot"))
 
 
 def _relaxed(r):
     b, x = r["ik-rhc"].summary, r["ik-rhc-relaxed"].summary
-    eb, ex = (max(abs(v) for v in s["position_error_range_m"]) for s in (b, x))
+    eb, ex = (peak_position_error(s["position_error_range_m"]) for s in (b, x))
     return J.all_of((J.below(x["max_joint_rate"], b["max_joint_rate"], "max joint rate relaxed vs basic [rad/s]"),
                      J.above(ex, eb, "largest position error relaxed vs basic [m]")))
 
@@ -224,9 +220,9 @@ def _no_windup(key, measured):
 
 
 def _weight(r):
-    lam = log_signal(r["vdp-big"], "weight")
-    verdict = J.above(float(np.mean(lam)), 0.5, "mean λ(t)")
-    return verdict.with_reason(f"{verdict.reason}; λ in [{J.g(float(lam.min()))}, {J.g(float(lam.max()))}] "
+    lam_min, lam_max = metrics(r["vdp-big"])["weight_range"]
+    verdict = J.above(signal_mean(run_log(r["vdp-big"]), "weight"), 0.5, "mean λ(t)")
+    return verdict.with_reason(f"{verdict.reason}; λ in [{J.g(lam_min)}, {J.g(lam_max)}] "
                                "(λ = 1 − σ(|Q_lim|/Q_max) > 1/2 whenever |Q_lim| < Q_max: by construction)")
 
 

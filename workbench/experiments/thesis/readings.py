@@ -7,6 +7,7 @@ an ``evaluate`` that measures the numbers and hands them to a pure judge of :mod
 """
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
@@ -14,7 +15,7 @@ import numpy as np
 
 from workbench.experiments.verdicts import Verdict
 
-__all__ = ["Reading", "Claim", "metrics", "summary_of", "vector", "log_signal"]
+__all__ = ["Reading", "Claim", "metrics", "summary_of", "vector", "log_signal", "run_log", "npz_array"]
 
 
 @dataclass(frozen=True)
@@ -73,8 +74,18 @@ def vector(result, key: str, variant: str | None = None) -> np.ndarray:
 
 def log_signal(result, name: str, log: str | None = None) -> np.ndarray:
     """One signal of a run's log (``log``: a named log of ``result.logs``; None: the main log)."""
-    lg = result.log if log is None else result.logs[log]
-    return np.asarray(lg[name], float)
+    return np.asarray(run_log(result, log)[name], float)
+
+
+def run_log(result, log: str | None = None):
+    """A run's log (``log``: a named log of ``result.logs``; None: the main log), for the metrics."""
+    return result.log if log is None else result.logs[log]
+
+
+def npz_array(result, artifact: str, name: str) -> np.ndarray:
+    """One array of a run's ``.npz`` artifact (e.g. ``qdot`` of ``log-receding-horizon.npz``)."""
+    with np.load(io.BytesIO(result.artifacts[artifact])) as data:
+        return np.asarray(data[name])
 
 
 def first(seq: Sequence, default=None):
