@@ -87,16 +87,19 @@ def _seek(r):
 
 
 def _du_sinusoid(r):
-    res = r["scara-du-495"]
-    peaks = max_abs_signal(run_log(res, "adaptive"), "force_optimized", skip_fraction=0.5)  # past the start from rest
+    # what the trajectory needs: the unpenalised optimisation's forces (with Δ_u = 495 they sit at the cap)
+    free, res = r["scara-du-free"], r["scara-du-495"]
+    peaks = max_abs_signal(run_log(free, "adaptive"), "force_optimized", skip_fraction=0.5)  # past the start from rest
+    capped = max_abs_signal(run_log(res, "adaptive"), "force_optimized", skip_fraction=0.5)
     near = [j + 1 for j, p in enumerate(peaks) if 445.5 <= p <= 550.0]
-    text = f"optimised forces peak at {_list(peaks)} N (N·m) in the second half of the run"
+    text = (f"the unpenalised optimisation's forces peak at {_list(peaks)} N (N·m) in the second half of the run "
+            f"(with Δ_u = 495: {_list(capped)})")
     if near:
         return J.Verdict(J.FAILS, text + f"; joints {near} near the thresholds (use the threshold nominal)")
     return J.Verdict.not_testable(
-        text + ": no joint within 10 % of 495–500, so both thresholds cut the same forces and a 5 N change of Δ_u "
-        "cannot matter (the ordering measured there came from the 30-iteration budget, "
-        f"{J.g(metrics(res)['solve_converged_fraction'])} of the solves converged)")
+        text + ": no joint needs a force within 10 % of 495–500, so both thresholds cut the same forces and a 5 N "
+        "change of Δ_u cannot matter (the ordering measured there came from the 30-iteration budget, "
+        f"{J.g(metrics(res)['solve_converged_fraction'])} of the solves with Δ_u = 495 converged)")
 
 
 def _du_threshold(r):
@@ -132,7 +135,8 @@ SCARA = (
                    ("scara-seek-0.01", "scara-seek-0.1"), _seek, timing=True),)),
     Claim("scara-heavy-rhc", "Δ_u = 495 distorts the optimised trajectory, 500 far less", "Figs. 3.25–3.28",
           (Reading("the sinusoidal nominal (a reading of “some sinusoidal motion”), (3.33) as printed", _P_DU,
-                   "testable only where the forces the trajectory needs sit near 495–500", ("scara-du-495",),
+                   "testable only where the forces the trajectory needs (the unpenalised optimisation's) sit near "
+                   "495–500", ("scara-du-free", "scara-du-495"),
                    _du_sinusoid),
            Reading("the threshold nominal (heavy-model forces peaking at 497.5 on every joint), solves run to "
                    "convergence (≤ 200 Newton steps a cycle; more do not help at the dead zone's kink), judged per joint", _P_DU,

@@ -42,6 +42,7 @@ _TOY = _sz({"rounds": 1}, {"rounds": 3})
 _IK_LIMITS = _sz({"steps": 40}, {"steps": 300})
 _VDP = _sz({"steps": 2000}, {"steps": 5000})
 _SCARA_SEEK = _sz({"steps": 40, "jit": "off"}, {"steps": 1000})
+_SCARA_SIN = _sz({"steps": 60, "jit": "off", "max_iter": 5}, {"steps": 1000}, {"steps": 1000})
 _SCARA_DU = _sz({"steps": 60, "jit": "off", "max_iter": 50}, {"steps": 4000})
 _PSO = _sz({"duration": 2.5, "settle": 1.0}, {"duration": 6.0})
 
@@ -72,9 +73,9 @@ RUNS: dict[str, Run] = {
                            {"set": 1, "alpha_min": 0.01, "seeking": "thesis", "max_iter": 1000}),
     "scara-seek-0.1": Run("experiment", "scara-heavy-rhc", _SCARA_SEEK,
                           {"set": 1, "alpha_min": 0.1, "seeking": "thesis", "max_iter": 1000}),
-    "scara-du-495": Run("experiment", "scara-heavy-rhc", _sz({"steps": 60, "jit": "off", "max_iter": 5},
-                                                             {"steps": 1000}, {"steps": 1000}),
-                        {"set": 1, "alpha_min": 0.1, "delta_u": 495.0}),
+    # the sinusoid without the penalty: the forces it needs (with Δ_u = 495 they are capped near 495)
+    "scara-du-free": Run("experiment", "scara-heavy-rhc", _SCARA_SIN, {"set": 1, "alpha_min": 0.1}),
+    "scara-du-495": Run("experiment", "scara-heavy-rhc", _SCARA_SIN, {"set": 1, "alpha_min": 0.1, "delta_u": 495.0}),
     "scara-th-free": Run("experiment", "scara-heavy-rhc", _SCARA_DU,
                          {"set": 1, "alpha_min": 0.1, "nominal": "threshold", "max_iter": 200}),
     "scara-th-495": Run("experiment", "scara-heavy-rhc", _SCARA_DU,
