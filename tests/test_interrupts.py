@@ -2,7 +2,7 @@
 whole process group, as a terminal does) while IPOPT is inside a solve — CasADi catches it there
 and returns a status — ends the run with exit code 130 and one line, stores nothing of the
 interrupted step, and never becomes a failed solve in a verdict; for compare (while the replayed
-instances are built and while a method solves them), simulate, study and sweep. Then the
+instances are built and while a method solves them), simulate, study, sweep and reproduce. Then the
 mechanism itself (workbench.core.boundary.interrupt) on solvers that swallow the interrupt, in process."""
 from __future__ import annotations
 
@@ -83,8 +83,8 @@ HARNESS = textwrap.dedent('''
         if count[0] != CALL:
             return orig(self, nlp, w0, p)
         timer = threading.Timer(DELAY, os.killpg, (os.getpgrp(), signal.SIGINT))
-        timer.start()
         try:
+            timer.start()  # inside: with DELAY 0 the interrupt may land before the solve starts
             res = orig(self, nlp, w0, p)
         except BaseException as exc:
             print(f"harness: the interrupted solve raised {type(exc).__name__}", file=sys.__stderr__, flush=True)
@@ -151,6 +151,15 @@ def test_ctrl_c_inside_ipopt_stops_a_comparison(files, tmp_path, call, where):
     _inside_ipopt(line)
     assert not out.exists() and not report.exists(), where  # nothing stored
     assert [p.name for p in tmp_path.iterdir()] == [], list(tmp_path.iterdir())  # no lock, no temporary folder
+
+
+def test_ctrl_c_stops_the_thesis_audit_and_stores_no_verdict(files, tmp_path):
+    """reproduce runs the thesis' experiments: Ctrl-C inside the Furuta loop's third solve
+    (gradient-newton, the experiment's solver) ends it with 130, nothing judged or stored."""
+    out = tmp_path / "reproduce"
+    _interrupted(files, ["reproduce", "--size", "tiny", "--only", "furuta-adaptive-rhc", "--quiet", "--out", str(out)],
+                 3, tmp_path, HARNESS_SOLVER="gradient-newton", HARNESS_DELAY="0.0")
+    assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
 def test_ctrl_c_inside_ipopt_stops_a_closed_loop(files, tmp_path):
