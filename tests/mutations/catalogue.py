@@ -28,8 +28,8 @@ MUTATIONS: list[Mutation] = [
              ("tests/test_noise.py",),
              "the standard UKF's process noise takes σ_a as the variance instead of σ_a²"),
     Mutation("riccati-full-step", "workbench/core/solvers/riccati_newton.py",
-             "    wN, JN, newton_ok = search(ca.fmax(1 - pd, conv), w, dN, J0, g, pz)\n",
-             "    wN = project(w + dN); JN = f_Jg(wN, pz)[0]; newton_ok = ca.MX(1)\n",
+             "        wN, JN, newton_ok, XN = trial(ca.fmax(1 - pd, stop), w, dN, J0, g, pz, Xz, FF, KK)\n",
+             "        wN = project(w + dN); JN, XN = f_JX(wN, pz); newton_ok = ca.MX(1)\n",
              ("tests/test_riccati_newton.py",),
              "riccati-newton without its line search (always the full Newton step)"),
     # ---- the lead's own list: core, loop, blocks, experiments, metrics
