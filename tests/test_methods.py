@@ -91,6 +91,15 @@ def _pendulum_ocp() -> wb.HorizonProblem:
                              name="pendulum-ocp")
 
 
+def _first_order_regulation() -> wb.HorizonProblem:
+    """A first-order model (ẋ = v, v̇ = −0.3 v + u) regulated from x0 = (1, 0) by a stage cost
+    alone, ‖x‖² + 0.1 u², |u| ≤ 0.5 (active), HL = 8 — no reference, no terminal cost."""
+    m = wb.Model.from_state_space("double-integrator", ["x", "v"], ["u"], {"c": 0.3},
+                                  lambda x, u, p: [x[1], -p["c"] * x[1] + u[0]])
+    return wb.HorizonProblem(m, 8, 0.1, initial_state=[1.0, 0.0], control_bounds=(-0.5, 0.5),
+                             stage_cost=lambda x, u, qr, p: ca.sumsqr(x) + 0.1 * ca.sumsqr(u), name="first-order")
+
+
 def _own_options(problem: str) -> dict:
     """The solver options a problem's methods list gives each pair (its first entry per pair)."""
     out: dict = {}
@@ -126,6 +135,8 @@ CASES = {
                                 fails={_OSQP: _OSQP_WHY, _GD: _GD_WHY, _RG1: _RG1_WHY}),
     "pendulum-path-mixed": Case(lambda: _pendulum_constraints(mixed=True), t0=0.4, options=_PENDULUM_OPTIONS,
                                 fails={_GD: _GD_WHY, _RG1: _RG1_WHY}),
+    "first-order": Case(_first_order_regulation, options=_PENDULUM_OPTIONS,
+                        fails={_RG1: "60 steps stop 1e-5 short of the optimum"}),
     "pendulum-ocp": Case(_pendulum_ocp, t0=0.4, options=_PENDULUM_OPTIONS,
                          fails={_OSQP: _OSQP_WHY, _GD: _GD_WHY, _RG1: "60 steps from a start off the rate box"}),
 }
@@ -275,7 +286,8 @@ def test_every_options_field_has_a_doc():
 #: pairs also run compiled (the solver's ``jit`` on): the constraint data through generated C
 COMPILED = [("pendulum-path-state", "embedded", "newton-compiled"), ("pendulum-path-state", "embedded", "riccati-newton"),
             ("pendulum-path-state", "constrained", "fatrop"), ("pendulum-ocp", "embedded", "newton-compiled"),
-            ("pendulum-ocp", "embedded", "riccati-newton"), ("pendulum-ocp", "constrained", "ipopt")]
+            ("pendulum-ocp", "embedded", "riccati-newton"), ("pendulum-ocp", "constrained", "ipopt"),
+            ("first-order", "embedded", "newton-compiled"), ("first-order", "embedded", "riccati-newton")]
 
 
 @pytest.mark.parametrize("case, formulation, solver", COMPILED, ids=lambda v: v)

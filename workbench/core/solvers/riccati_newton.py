@@ -161,8 +161,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
                        [carry[nx, M - 1] + sp.terminal(xM, *term), ca.vec(ca.horzcat(Xb, xM))])
 
     # (w, p, X) -> (∇J, Λ): the adjoint sweep at a known roll-out; Λ[:, k] = λ_{k+1}
-    X = ca.reshape(X_s, nx, M + 1)
-    TxM = sp.terminal_grad(X[:, M], *term)
+    X = ca.reshape(X_s, nx, M + 1); TxM = sp.terminal_grad(X[:, M], *term)
     C, G_rev = adj_M(TxM, X[:, rev], U_s[:, rev], RS_s[:, rev], PM_s, a_rev, b_rev, E_s[:, rev])
     Lam = ca.horzcat(C[:, rev][:, 1:], TxM) if M > 1 else TxM
     f_g = ca.Function("gradient", [w_s, p_s, X_s], [ca.vec(G_rev[:, rev]), ca.vec(Lam)])
@@ -179,11 +178,12 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     active_step = -(1 - maskd) * gd if bounded else ca.MX.zeros(n)  # active controls: a gradient step
     dN = ca.vec(duN) + active_step
     Lam_r = ca.horzcat(Cr[:nx, rev][:, 1:], Tx_M) if M > 1 else Tx_M  # Λ[:, k] = λ_{k+1}
-    args_d = [w_s, p_s, X_s, maskd, gd, regd]
-    nK = nu * nx
-    directions = ca.Function("riccati_directions", args_d,
-                             [dN, ca.mmin(pdv), ca.mmin(exv), ca.vec(kv[:, rev]) + active_step, Kv[:, rev],
-                              ca.sum2(decv), ca.vec(Gr[:, rev]), ca.vec(Lam_r)])
+    args_d, nK = [w_s, p_s, X_s, maskd, gd, regd], nu * nx
+    # dense outputs: CasADi 3.8.2's C for a conditional whose branch output is sparser than the other's
+    # (Λ without a terminal cost) projects it into an output the caller left NULL — a segfault
+    directions = ca.Function("riccati_directions", args_d, [ca.densify(o) for o in (
+        dN, ca.mmin(pdv), ca.mmin(exv), ca.vec(kv[:, rev]) + active_step, Kv[:, rev], ca.sum2(decv), ca.vec(Gr[:, rev]),
+        ca.vec(Lam_r))])
     directions_if = ca.Function.conditional(
         "directions_if", [directions],
         ca.Function("directions_skip", args_d, [ca.MX.zeros(n), ca.MX(0), ca.MX(0), ca.MX.zeros(n), ca.MX.zeros(nK, M),
