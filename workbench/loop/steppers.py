@@ -209,7 +209,25 @@ class CompiledStepper:
         self.n_row = off
         applied = "force_optimized" if controller.apply == "optimized-force" else "force"
         self.f_apply = self.row_slices[CYCLE_ROW.index(applied)]
+        self.eval_odd = self._odd_buffer()
         self.control = self._cycle()
+
+    def _odd_buffer(self):
+        """A second buffer of the same Function for the odd steps, with the carry (warm start w,
+        controller state) swapped: it reads the even step's ``w_next``/``state_next`` arrays and
+        writes into the even step's ``w0``/``state`` arrays, so the carry is never copied."""
+        bf = self.fn
+        buf, ev = bf.fn.buffer()
+        ins = list(bf.args)
+        ins[0], ins[2] = self.o_wnext, self.o_state
+        outs = list(bf._flat)
+        outs[0], outs[3] = self.a_w, self.a_state
+        for i, a in enumerate(ins):
+            buf.set_arg(i, memoryview(a))
+        for i, o in enumerate(outs):
+            buf.set_res(i, memoryview(o))
+        self._odd = buf  # the buffer holds pointers into these arrays: keep it with them
+        return ev
 
     def bind(self, names, views, block, span) -> None:
         self.bound = tuple(names) == CYCLE_ROW + SOLVE and span.start == 0
@@ -222,15 +240,16 @@ class CompiledStepper:
 
     def _cycle(self):
         plant, nq, nx, times, ref, last = self.plant, self.nq, self.nx, self.times, self.ref, self.last
-        fn_eval, a_w, a_state, a_p, a_meas = self.fn._eval, self.a_w, self.a_state, self.a_p, self.a_meas
-        o_wnext, o_xnext, o_state, o_row = self.o_wnext, self.o_xnext, self.o_state, self.o_row
+        eval_even, eval_odd, a_p, a_meas = self.fn._eval, self.eval_odd, self.a_p, self.a_meas
+        o_xnext, o_row = self.o_xnext, self.o_row
         hypothetical, window, n, f_apply = self.hypothetical, self.window, self.n_row, self.f_apply
         slices, perf, width = self.row_slices, time.perf_counter, self.n_row + len(SOLVE)
 
         def control(k: int, line):
-            if k > 0:  # the previous cycle's outputs: shifted controls, controller state, x(2)
-                a_w[:] = o_wnext
-                a_state[:] = o_state
+            fn_eval = eval_even
+            if k > 0:  # the previous cycle's outputs: x(2); the carry (controls, state) is the other buffer's
+                if k & 1:
+                    fn_eval = eval_odd
                 a_p[:nx] = o_xnext if hypothetical else plant.x
                 window[:-1] = window[1:]  # slide: one new q^N point per cycle
                 window[-1] = ref(times[k] + last)
@@ -244,7 +263,7 @@ class CompiledStepper:
             if line is not None and self.bound:  # the row (solve signals included) in place, then the time
                 line[:width] = o_row
                 line[n] = seconds
-                return line[f_apply].copy(), None
+                return line[f_apply], None  # a view of row k of the log, which nothing overwrites
             row = {name: (o_row[sl].copy() if isinstance(sl, slice) else float(o_row[sl]))
                    for name, sl in zip(CYCLE_ROW, slices)}
             row.update(zip(SOLVE, [seconds, *o_row[n + 1:width].tolist()]))
