@@ -8,7 +8,7 @@ approximate-model CTC 5.4a) each cost a few NumPy calls per cycle — at dt = 1e
 equations are one Function
 
     (w0, p, [smoother state; e_Int; q̈^Def], [q; q̇; q̈^Real; started], p̂) ->
-        (next warm start, solve info, x(2), next controller state, the cycle's signals)
+        (next warm start, solve info, x(2), next controller state, the cycle's signals, Σ signals²)
 
 built by :func:`cycle_function` from the solver's whole-solve Function (``whole_solve`` of
 :mod:`~workbench.core.solvers.newton_compiled` or :mod:`~workbench.core.solvers.riccati_newton`)
@@ -81,9 +81,10 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     previous cycle; started]) and p_ctc (approximate parameters). Outputs: w_next (the next
     warm start: w* — or w0 where the solve failed — shifted by one control, the last repeated),
     info (the whole solve's [J, converged, steps, code, ‖∇J‖∞, violation, finite]), x_next
-    (x(2)), state (the next controller state) and row (the logged signals, :data:`ROW_SIGNALS`,
+    (x(2)), state (the next controller state), row (the logged signals, :data:`ROW_SIGNALS`,
     then the solve signals of :data:`workbench.loop.signals.SOLVE` with NaN for the solve time,
-    which the stepper measures)."""
+    which the stepper measures) and row_norm2 (Σ row_i² over the row less the time: NaN or ∞ when
+    a value is, so the stepper tests the whole row against the divergence limit with one number)."""
     from workbench.core.solvers import SOLVERS
 
     reason = why_not_compiled(controller)
@@ -130,11 +131,14 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     ok = finite != 0
     solve = ca.vertcat(np.nan, 1 - ok, ca.logic_and(info[1] != 0, ok), info[2],
                        ca.if_else(ca.logic_and(ok, J >= 0), ca.log10(1 + J), 0))
-    row = ca.vertcat(q, qd, p[nx:nx + nq], q_opt, qd_opt, qdd_opt, u1, *target, force, des, dfm, err, ei, adapt,
-                     solve)
+    signals = ca.vertcat(q, qd, p[nx:nx + nq], q_opt, qd_opt, qdd_opt, u1, *target, force, des, dfm, err, ei, adapt)
+    row = ca.vertcat(signals, solve)
+    # Σ row² less the time (NaN here): the driver's cheap divergence test of the row, one number
+    norm2 = ca.sumsqr(signals) + ca.sumsqr(solve[1:])
     return ca.Function("control_cycle", [w0, p, state, meas, p_ctc],
-                       [w_next, info, x_next, ca.vertcat(y_next, ei_next, qdef_next), row],
-                       ["w0", "p", "state", "meas", "p_ctc"], ["w_next", "info", "x_next", "state_next", "row"])
+                       [w_next, info, x_next, ca.vertcat(y_next, ei_next, qdef_next), row, norm2],
+                       ["w0", "p", "state", "meas", "p_ctc"],
+                       ["w_next", "info", "x_next", "state_next", "row", "row_norm2"])
 
 
 @dataclass

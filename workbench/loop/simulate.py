@@ -29,7 +29,8 @@ before it. Text signals (str values) are logged, never checked.
 
 Speed: once the first row is known, every signal of its layout is a view into one preallocated
 (steps × width) block; a stepper writes its part of a row in place and each check is one
-max|·| over a contiguous slice (the per-signal search only runs when something is wrong). A step
+Σv² over a contiguous slice (the per-signal search only runs when something is wrong; the
+compiled stepper's part comes tested, its Σv² computed in the compiled cycle). A step
 whose signal names differ from the first row's takes the general path (same results).
 """
 from __future__ import annotations
@@ -45,7 +46,7 @@ import numpy as np
 
 from workbench.loop.log import RunLog
 from workbench.loop.signals import PLANT
-from workbench.loop.steppers import STEPPERS, Measurement, NotApplicable, choose
+from workbench.loop.steppers import STEPPERS, WITHIN, Measurement, NotApplicable, choose, fast_bound
 
 __all__ = ["Measurement", "RunLog", "NotApplicable", "STEPPERS", "simulate", "LoopCall", "watch"]
 
@@ -169,7 +170,7 @@ def _checker(limit: float) -> Callable[[np.ndarray], bool]:
     """within(v) ⇔ every |v_i| ≤ limit (False for NaN). First the cheap v·v ≤ limit²(1 − 1e-9)
     — Σ v_i² bounds every v_i², with a margin far above the rounding of the sum — and only
     where that fails the exact max|v_i| (one dot product instead of abs + max per check)."""
-    bound = limit * limit * (1.0 - 1e-9) if limit < 1e150 else 0.0  # 0: always the exact test
+    bound = fast_bound(limit)  # 0 where limit² overflows: always the exact test
 
     def within(v: np.ndarray) -> bool:
         return float(v.dot(v)) <= bound or float(np.abs(v).max()) <= limit
@@ -243,6 +244,8 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
     dt = float(plant.dt)
     plant.reset(x0 if x0 is not None else plant.x)
     times = t0 + dt * np.arange(steps)
+    if hasattr(stepper, "divergence_limit"):  # the stepper may test its part itself (WITHIN)
+        stepper.divergence_limit = divergence_limit
     stepper.start(plant, controller, sensor, filter, times)  # builds and compiles before the clock
     rows = _Rows(steps, divergence_limit)
     limit = divergence_limit
@@ -273,11 +276,13 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
         except Exception as exc:  # a controller failure stops the run but keeps the log
             stop = stopped(k, "controller", f"{type(exc).__name__}: {exc}")
             break
-        in_place = row is None
-        if in_place:
+        if row is None:  # in place: the stepper's part of row k, tested here
+            in_place = True
             problem = None if within(line[ctrl_cols]) else rows.bad(rows.row(k, CONTROL))
+        elif row is WITHIN:  # in place and tested by the stepper
+            in_place, problem = True, None
         else:
-            problem = rows.bad(row)
+            in_place, problem = False, rows.bad(row)
         if problem is None:
             try:
                 plant.step(u)

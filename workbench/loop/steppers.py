@@ -21,7 +21,10 @@ controller and hands back the control and the controller's signals. Two are regi
 ``control(k, line) -> (u, row)``   the control of step k (at ``times[k]``) and the controller's
         signals: ``row`` a dict (name → value, a str for a text signal), or None where they were
         written in place — into the layout given by ``bind``, whose row k is ``line`` (None
-        before the layout is fixed)
+        before the layout is fixed) —, or :data:`WITHIN`: written in place, and the stepper
+        itself found every value of its part finite and within ``divergence_limit`` (an
+        attribute the driver sets before ``start`` where the stepper has it; the test must be
+        sufficient: where unsure, return None and the driver tests)
 ``bind(names, views, block, span) -> None``   the log layout fixed after the first step
 ``finish(signals) -> dict``     the signals of the finished run (renamed, pruned)
 ``info() -> dict``              entries for the run's configuration (e.g. the compile record)
@@ -36,10 +39,27 @@ import numpy as np
 from workbench.core.registry import Registry
 from workbench.loop.signals import CYCLE_ROW, MEASURED, SOLVE
 
-__all__ = ["Measurement", "NotApplicable", "STEPPERS", "PythonStepper", "CompiledStepper", "choose"]
+__all__ = ["Measurement", "NotApplicable", "STEPPERS", "PythonStepper", "CompiledStepper", "choose", "WITHIN",
+           "fast_bound"]
 
 #: name → stepper class (``simulate(..., stepper=NAME)``).
 STEPPERS: Registry = Registry("stepper", home=__name__)
+
+
+class _Within:
+    def __repr__(self) -> str:
+        return "WITHIN"
+
+
+#: ``control``'s second value for a part written in place and tested by the stepper (see above).
+WITHIN = _Within()
+
+
+def fast_bound(limit: float) -> float:
+    """limit²(1 − 1e-9): Σ v_i² ≤ it implies every |v_i| ≤ limit (false for NaN), with a margin far
+    above the rounding of the sum; 0 where limit² would overflow (then only the exact test of
+    max|v_i| decides)."""
+    return limit * limit * (1.0 - 1e-9) if limit < 1e150 else 0.0
 
 
 @dataclass(slots=True)
@@ -168,6 +188,7 @@ class CompiledStepper:
     def __init__(self, jit: bool = True, cycle=None) -> None:
         self.jit, self.cycle = bool(jit), cycle
         self.bound = False
+        self.divergence_limit: float | None = None  # set by the driver: rows within it are WITHIN
 
     @classmethod
     def why_not(cls, controller, sensor=None, filter=None) -> str | None:
@@ -182,7 +203,7 @@ class CompiledStepper:
             self.cycle = CompiledCycle.build(controller, self.jit)
         fn = self.fn = self.cycle.function
         self.a_w, self.a_p, self.a_state, self.a_meas, a_pctc = fn.args
-        self.o_wnext, self.o_info, self.o_xnext, self.o_state, self.o_row = fn.outputs
+        self.o_wnext, self.o_info, self.o_xnext, self.o_state, self.o_row, self.o_norm2 = fn.outputs
         rhc, tracker, smoother = controller.rhc, controller.tracker, controller.smoother
         prob, model = rhc.problem, rhc.problem.model
         nq, nx, nu, HL = model.nq, model.nx, model.nu, prob.horizon
@@ -241,7 +262,9 @@ class CompiledStepper:
     def _cycle(self):
         plant, nq, nx, times, ref, last = self.plant, self.nq, self.nx, self.times, self.ref, self.last
         eval_even, eval_odd, a_p, a_meas = self.fn._eval, self.eval_odd, self.a_p, self.a_meas
-        o_xnext, o_row = self.o_xnext, self.o_row
+        o_xnext, o_row, o_norm2 = self.o_xnext, self.o_row, self.o_norm2
+        limit = self.divergence_limit
+        fast = fast_bound(limit) if limit is not None else -1.0  # -1: never WITHIN, the driver tests
         hypothetical, window, n, f_apply = self.hypothetical, self.window, self.n_row, self.f_apply
         slices, perf, width = self.row_slices, time.perf_counter, self.n_row + len(SOLVE)
 
@@ -263,7 +286,9 @@ class CompiledStepper:
             if line is not None and self.bound:  # the row (solve signals included) in place, then the time
                 line[:width] = o_row
                 line[n] = seconds
-                return line[f_apply], None  # a view of row k of the log, which nothing overwrites
+                # u: a view of row k of the log, which nothing overwrites; Σ row² (the time's too)
+                # within the bound: every value finite and within the limit, the driver's test done
+                return line[f_apply], (WITHIN if o_norm2[0] + seconds * seconds <= fast else None)
             row = {name: (o_row[sl].copy() if isinstance(sl, slice) else float(o_row[sl]))
                    for name, sl in zip(CYCLE_ROW, slices)}
             row.update(zip(SOLVE, [seconds, *o_row[n + 1:width].tolist()]))
