@@ -13,7 +13,8 @@ deformations feed back.
 
 Interface (used by :mod:`workbench.loop.simulate` and by the noise / identification helpers):
 ``Plant.reset(x0)``, ``Plant.step(Q) -> x``, attributes ``x, q, qd, qdd_real, applied_force,
-disturbance_force``, ``Plant.parameters`` (swap with :meth:`Plant.set_parameters`),
+disturbance_force`` (and ``step_norm2``: Σ of the squares of applied_force, qdd_real and x after
+an undisturbed step, NaN after any other), ``Plant.parameters`` (swap with :meth:`Plant.set_parameters`),
 ``Plant.hidden_state()`` (e.g. the LuGre z, for logs only), ``Plant.signals()`` (what the loop
 logs after a step).
 
@@ -157,12 +158,14 @@ class ActuatorLimit:
 def _euler_step(model: Model, dt: float):
     """(x, u, p) -> (x + dt·[q̇; q̈], q̈) with q̈ the model's forward dynamics: one Function for
     the undisturbed step, evaluated in CasADi's virtual machine (the same IEEE operations as
-    q + dt·q̇ and q̇ + dt·q̈ in NumPy, bit for bit)."""
+    q + dt·q̇ and q̇ + dt·q̈ in NumPy, bit for bit), and Σ u² + Σ q̈² + Σ x_new²: the closed
+    loop's cheap divergence test of the step's logged values (NaN or ∞ when one is)."""
     import casadi as ca
     nq = model.nq
     x, u, p = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu), ca.SX.sym("p", model.n_parameters)
     qdd = model.forward_dynamics(x[:nq], x[nq:], u, p)
-    return ca.Function("plant_step", [x, u, p], [ca.vertcat(x[:nq] + dt * x[nq:], x[nq:] + dt * qdd), qdd])
+    x_new = ca.vertcat(x[:nq] + dt * x[nq:], x[nq:] + dt * qdd)
+    return ca.Function("plant_step", [x, u, p], [x_new, qdd, ca.sumsqr(u) + ca.sumsqr(qdd) + ca.sumsqr(x_new)])
 
 
 class Plant:
@@ -214,6 +217,9 @@ class Plant:
         self.qdd_real = np.zeros(nq)
         self.applied_force = np.zeros(nq)
         self.disturbance_force = np.zeros(nq)
+        self._no_force = np.zeros(nq)  # the undisturbed step's disturbance force, shared: read-only
+        self._no_force.flags.writeable = False
+        self.step_norm2 = math.nan  # Σ of the squares of the last step's logged values, NaN: not known
         return self.x
 
     @property
@@ -235,9 +241,10 @@ class Plant:
             a = f.args
             a[0][:], a[1][:], a[2][:] = self.x, Q, self.parameters
             f._eval()
-            x_new, qdd = f.outputs[0].copy(), f.outputs[1].copy()
-            self.applied_force, self.qdd_real = Q.copy(), qdd
-            self.disturbance_force = np.zeros(nq)
+            out = f.outputs
+            x_new, qdd = out[0].copy(), out[1].copy()
+            self.applied_force, self.qdd_real, self.step_norm2 = Q.copy(), qdd, float(out[2][0])
+            self.disturbance_force = self._no_force
             self.x = x_new
             return x_new
         Q = np.asarray(Q, dtype=float).reshape(-1)
@@ -259,6 +266,7 @@ class Plant:
         for d in self.disturbances:
             d.advance(qd, self.dt)
         self.applied_force, self.disturbance_force, self.qdd_real = Q, F, qdd
+        self.step_norm2 = math.nan  # not summed on this path: the closed loop tests the values
         self.x = np.concatenate([q + self.dt * qd, qd + self.dt * qdd])
         return self.x
 

@@ -140,29 +140,41 @@ class _Rows:
         return out
 
 
-def _plant_writer(plant, rows: _Rows, nx: int) -> Callable[[int], bool]:
-    """write(k) → whether the plant's signals of the step fit the layout (then written into row k
-    in place, the new state into the scratch columns). A plant without disturbances has a fixed
-    disturbance force 0: only the applied force and q̈^Real change."""
+NO_FIT, WRITTEN, TESTED = 0, 1, 2  # what a plant writer did with the step's signals
+
+
+def _plant_writer(plant, rows: _Rows, nx: int) -> Callable[[int], int]:
+    """write(k) → NO_FIT where the plant's signals of the step do not fit the layout, else they
+    are written into row k in place (the new state into the scratch columns): WRITTEN, or TESTED
+    where the plant's Σ of the squares of those values (``step_norm2``) is below the fast bound of
+    the divergence limit (every value finite and within it: the driver's test done). A plant
+    without disturbances has a fixed disturbance force 0: only the applied force and q̈^Real
+    change."""
     names, views, cols = rows.parts[PLANT_PART]
     x_view = rows.block[:, cols.stop - nx:cols.stop]
     if names == PLANT and not getattr(plant, "disturbances", True):
         fa, qr, df = views
         df[:] = 0.0
+        fast = fast_bound(rows.limit)
+        if hasattr(plant, "step_norm2"):
+            def write_tested(k: int) -> int:
+                fa[k], qr[k], x_view[k] = plant.applied_force, plant.qdd_real, plant.x
+                return TESTED if plant.step_norm2 <= fast else WRITTEN  # NaN: WRITTEN
+            return write_tested
 
-        def write(k: int) -> bool:
+        def write(k: int) -> int:
             fa[k], qr[k], x_view[k] = plant.applied_force, plant.qdd_real, plant.x
-            return True
+            return WRITTEN
         return write
 
-    def write_any(k: int) -> bool:
+    def write_any(k: int) -> int:
         sig = plant.signals()
         if tuple(sig) != names:
-            return False
+            return NO_FIT
         for view, value in zip(views, sig.values()):
             view[k] = value
         x_view[k] = plant.x
-        return True
+        return WRITTEN
     return write_any
 
 
@@ -289,8 +301,8 @@ def simulate(plant, controller, steps: int, x0: Sequence[float] | None = None, *
             except Exception as exc:
                 stop = stopped(k, "plant", f"{type(exc).__name__}: {exc}")
                 break
-            if in_place and write_plant(k):
-                if not within(line[plant_cols]):  # NaN too: the named search
+            if in_place and (fit := write_plant(k)):
+                if fit != TESTED and not within(line[plant_cols]):  # NaN too: the named search
                     problem = rows.bad({**rows.row(k, PLANT_PART), "x_next": plant.x})
             else:
                 if in_place:  # the plant's signals changed names: this step goes the general way
