@@ -222,6 +222,9 @@ class CompiledStepper:
         a_p[:nx] = rhc.x
         self.window = a_p[nx:nx + nq * HL].reshape(HL, nq)  # a view: row ℓ is q^N(t + ℓΔt)
         self.window[:] = prob.reference_window(self.ref, times[0]).T
+        self.t_new = (times + self.last).tolist()  # the time of step k's new q^N point (Python floats)
+        self.p_odd = a_p.copy()  # the odd steps' p: the model parameters, the rest written per step
+        self.window_odd = self.p_odd[nx:nx + nq * HL].reshape(HL, nq)
         widths = [1 if n == "adaptation" else nq for n in CYCLE_ROW]
         self.row_slices, off = [], 0
         for w in widths:
@@ -230,25 +233,30 @@ class CompiledStepper:
         self.n_row = off
         applied = "force_optimized" if controller.apply == "optimized-force" else "force"
         self.f_apply = self.row_slices[CYCLE_ROW.index(applied)]
-        self.eval_odd = self._odd_buffer()
+        self.eval_even, self.eval_odd = self._buffers()
         self.control = self._cycle()
 
-    def _odd_buffer(self):
-        """A second buffer of the same Function for the odd steps, with the carry (warm start w,
-        controller state) swapped: it reads the even step's ``w_next``/``state_next`` arrays and
-        writes into the even step's ``w0``/``state`` arrays, so the carry is never copied."""
-        bf = self.fn
-        buf, ev = bf.fn.buffer()
-        ins = list(bf.args)
-        ins[0], ins[2] = self.o_wnext, self.o_state
-        outs = list(bf._flat)
-        outs[0], outs[3] = self.a_w, self.a_state
-        for i, a in enumerate(ins):
-            buf.set_arg(i, memoryview(a))
-        for i, o in enumerate(outs):
-            buf.set_res(i, memoryview(o))
-        self._odd = buf  # the buffer holds pointers into these arrays: keep it with them
-        return ev
+    def _buffers(self):
+        """Two buffers of the same Function: the even steps read the carry (warm start w,
+        controller state) and p of one set and write the next carry and x(2) (into p[:nx]) into
+        the other; the odd steps the other way round. Between cycles nothing of the carry is
+        copied, only the q^N window's slide into the other p and the measurements."""
+        bf, nx = self.fn, self.nx
+        ins_even, outs_even = list(bf.args), list(bf._flat)
+        outs_even[2] = self.p_odd[:nx]
+        ins_odd, outs_odd = list(bf.args), list(bf._flat)
+        ins_odd[0], ins_odd[1], ins_odd[2] = self.o_wnext, self.p_odd, self.o_state
+        outs_odd[0], outs_odd[2], outs_odd[3] = self.a_w, self.a_p[:nx], self.a_state
+        evals, self._buffer_objects = [], []  # a buffer holds pointers into its arrays: kept with them
+        for ins, outs in ((ins_even, outs_even), (ins_odd, outs_odd)):
+            buf, ev = bf.fn.buffer()
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a))
+            for i, o in enumerate(outs):
+                buf.set_res(i, memoryview(o))
+            self._buffer_objects.append((buf, ins, outs))
+            evals.append(ev)
+        return evals
 
     def bind(self, names, views, block, span) -> None:
         self.bound = tuple(names) == CYCLE_ROW + SOLVE and span.start == 0
@@ -260,22 +268,22 @@ class CompiledStepper:
         raise RuntimeError("CompiledStepper: start() first")
 
     def _cycle(self):
-        plant, nq, nx, times, ref, last = self.plant, self.nq, self.nx, self.times, self.ref, self.last
-        eval_even, eval_odd, a_p, a_meas = self.fn._eval, self.eval_odd, self.a_p, self.a_meas
-        o_xnext, o_row, o_norm2 = self.o_xnext, self.o_row, self.o_norm2
+        plant, nq, nx, ref, t_new, a_meas = self.plant, self.nq, self.nx, self.ref, self.t_new, self.a_meas
+        sides = ((self.eval_even, self.a_p, self.window, self.window_odd),  # (eval, p, its window, the other's)
+                 (self.eval_odd, self.p_odd, self.window_odd, self.window))
+        o_row, o_norm2 = self.o_row, self.o_norm2
         limit = self.divergence_limit
         fast = fast_bound(limit) if limit is not None else -1.0  # -1: never WITHIN, the driver tests
-        hypothetical, window, n, f_apply = self.hypothetical, self.window, self.n_row, self.f_apply
+        hypothetical, n, f_apply = self.hypothetical, self.n_row, self.f_apply
         slices, perf, width = self.row_slices, time.perf_counter, self.n_row + len(SOLVE)
 
         def control(k: int, line):
-            fn_eval = eval_even
-            if k > 0:  # the previous cycle's outputs: x(2); the carry (controls, state) is the other buffer's
-                if k & 1:
-                    fn_eval = eval_odd
-                a_p[:nx] = o_xnext if hypothetical else plant.x
-                window[:-1] = window[1:]  # slide: one new q^N point per cycle
-                window[-1] = ref(times[k] + last)
+            fn_eval, p, window, before = sides[k & 1]
+            if k > 0:  # the previous cycle wrote the carry (controls, state) and x(2) into this side
+                if not hypothetical:
+                    p[:nx] = plant.x
+                window[:-1] = before[1:]  # slide: one new q^N point per cycle
+                window[-1] = ref(t_new[k])
                 a_meas[2 * nq:3 * nq] = plant.qdd_real
                 if k == 1:
                     a_meas[3 * nq] = 1.0  # started: a previous q̈^Real exists
