@@ -21,7 +21,10 @@ controller and hands back the control and the controller's signals. Two are regi
 ``control(k, line) -> (u, row)``   the control of step k (at ``times[k]``) and the controller's
         signals: ``row`` a dict (name → value, a str for a text signal), or None where they were
         written in place — into the layout given by ``bind``, whose row k is ``line`` (None
-        before the layout is fixed)
+        before the layout is fixed) —, or :data:`WITHIN`: written in place, and the stepper
+        itself found every value of its part finite and within ``divergence_limit`` (an
+        attribute the driver sets before ``start`` where the stepper has it; the test must be
+        sufficient: where unsure, return None and the driver tests)
 ``bind(names, views, block, span) -> None``   the log layout fixed after the first step
 ``finish(signals) -> dict``     the signals of the finished run (renamed, pruned)
 ``info() -> dict``              entries for the run's configuration (e.g. the compile record)
@@ -36,10 +39,27 @@ import numpy as np
 from workbench.core.registry import Registry
 from workbench.loop.signals import CYCLE_ROW, MEASURED, SOLVE
 
-__all__ = ["Measurement", "NotApplicable", "STEPPERS", "PythonStepper", "CompiledStepper", "choose"]
+__all__ = ["Measurement", "NotApplicable", "STEPPERS", "PythonStepper", "CompiledStepper", "choose", "WITHIN",
+           "fast_bound"]
 
 #: name → stepper class (``simulate(..., stepper=NAME)``).
 STEPPERS: Registry = Registry("stepper", home=__name__)
+
+
+class _Within:
+    def __repr__(self) -> str:
+        return "WITHIN"
+
+
+#: ``control``'s second value for a part written in place and tested by the stepper (see above).
+WITHIN = _Within()
+
+
+def fast_bound(limit: float) -> float:
+    """limit²(1 − 1e-9): Σ v_i² ≤ it implies every |v_i| ≤ limit (false for NaN), with a margin far
+    above the rounding of the sum; 0 where limit² would overflow (then only the exact test of
+    max|v_i| decides)."""
+    return limit * limit * (1.0 - 1e-9) if limit < 1e150 else 0.0
 
 
 @dataclass(slots=True)
@@ -168,6 +188,7 @@ class CompiledStepper:
     def __init__(self, jit: bool = True, cycle=None) -> None:
         self.jit, self.cycle = bool(jit), cycle
         self.bound = False
+        self.divergence_limit: float | None = None  # set by the driver: rows within it are WITHIN
 
     @classmethod
     def why_not(cls, controller, sensor=None, filter=None) -> str | None:
@@ -182,7 +203,7 @@ class CompiledStepper:
             self.cycle = CompiledCycle.build(controller, self.jit)
         fn = self.fn = self.cycle.function
         self.a_w, self.a_p, self.a_state, self.a_meas, a_pctc = fn.args
-        self.o_wnext, self.o_info, self.o_xnext, self.o_state, self.o_row = fn.outputs
+        self.o_wnext, self.o_info, self.o_xnext, self.o_state, self.o_row, self.o_norm2 = fn.outputs
         rhc, tracker, smoother = controller.rhc, controller.tracker, controller.smoother
         prob, model = rhc.problem, rhc.problem.model
         nq, nx, nu, HL = model.nq, model.nx, model.nu, prob.horizon
@@ -201,6 +222,9 @@ class CompiledStepper:
         a_p[:nx] = rhc.x
         self.window = a_p[nx:nx + nq * HL].reshape(HL, nq)  # a view: row ℓ is q^N(t + ℓΔt)
         self.window[:] = prob.reference_window(self.ref, times[0]).T
+        self.t_new = (times + self.last).tolist()  # the time of step k's new q^N point (Python floats)
+        self.p_odd = a_p.copy()  # the odd steps' p: the model parameters, the rest written per step
+        self.window_odd = self.p_odd[nx:nx + nq * HL].reshape(HL, nq)
         widths = [1 if n == "adaptation" else nq for n in CYCLE_ROW]
         self.row_slices, off = [], 0
         for w in widths:
@@ -209,7 +233,30 @@ class CompiledStepper:
         self.n_row = off
         applied = "force_optimized" if controller.apply == "optimized-force" else "force"
         self.f_apply = self.row_slices[CYCLE_ROW.index(applied)]
+        self.eval_even, self.eval_odd = self._buffers()
         self.control = self._cycle()
+
+    def _buffers(self):
+        """Two buffers of the same Function: the even steps read the carry (warm start w,
+        controller state) and p of one set and write the next carry and x(2) (into p[:nx]) into
+        the other; the odd steps the other way round. Between cycles nothing of the carry is
+        copied, only the q^N window's slide into the other p and the measurements."""
+        bf, nx = self.fn, self.nx
+        ins_even, outs_even = list(bf.args), list(bf._flat)
+        outs_even[2] = self.p_odd[:nx]
+        ins_odd, outs_odd = list(bf.args), list(bf._flat)
+        ins_odd[0], ins_odd[1], ins_odd[2] = self.o_wnext, self.p_odd, self.o_state
+        outs_odd[0], outs_odd[2], outs_odd[3] = self.a_w, self.a_p[:nx], self.a_state
+        evals, self._buffer_objects = [], []  # a buffer holds pointers into its arrays: kept with them
+        for ins, outs in ((ins_even, outs_even), (ins_odd, outs_odd)):
+            buf, ev = bf.fn.buffer()
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a))
+            for i, o in enumerate(outs):
+                buf.set_res(i, memoryview(o))
+            self._buffer_objects.append((buf, ins, outs))
+            evals.append(ev)
+        return evals
 
     def bind(self, names, views, block, span) -> None:
         self.bound = tuple(names) == CYCLE_ROW + SOLVE and span.start == 0
@@ -221,19 +268,22 @@ class CompiledStepper:
         raise RuntimeError("CompiledStepper: start() first")
 
     def _cycle(self):
-        plant, nq, nx, times, ref, last = self.plant, self.nq, self.nx, self.times, self.ref, self.last
-        fn_eval, a_w, a_state, a_p, a_meas = self.fn._eval, self.a_w, self.a_state, self.a_p, self.a_meas
-        o_wnext, o_xnext, o_state, o_row = self.o_wnext, self.o_xnext, self.o_state, self.o_row
-        hypothetical, window, n, f_apply = self.hypothetical, self.window, self.n_row, self.f_apply
+        plant, nq, nx, ref, t_new, a_meas = self.plant, self.nq, self.nx, self.ref, self.t_new, self.a_meas
+        sides = ((self.eval_even, self.a_p, self.window, self.window_odd),  # (eval, p, its window, the other's)
+                 (self.eval_odd, self.p_odd, self.window_odd, self.window))
+        o_row, o_norm2 = self.o_row, self.o_norm2
+        limit = self.divergence_limit
+        fast = fast_bound(limit) if limit is not None else -1.0  # -1: never WITHIN, the driver tests
+        hypothetical, n, f_apply = self.hypothetical, self.n_row, self.f_apply
         slices, perf, width = self.row_slices, time.perf_counter, self.n_row + len(SOLVE)
 
         def control(k: int, line):
-            if k > 0:  # the previous cycle's outputs: shifted controls, controller state, x(2)
-                a_w[:] = o_wnext
-                a_state[:] = o_state
-                a_p[:nx] = o_xnext if hypothetical else plant.x
-                window[:-1] = window[1:]  # slide: one new q^N point per cycle
-                window[-1] = ref(times[k] + last)
+            fn_eval, p, window, before = sides[k & 1]
+            if k > 0:  # the previous cycle wrote the carry (controls, state) and x(2) into this side
+                if not hypothetical:
+                    p[:nx] = plant.x
+                window[:-1] = before[1:]  # slide: one new q^N point per cycle
+                window[-1] = ref(t_new[k])
                 a_meas[2 * nq:3 * nq] = plant.qdd_real
                 if k == 1:
                     a_meas[3 * nq] = 1.0  # started: a previous q̈^Real exists
@@ -244,7 +294,9 @@ class CompiledStepper:
             if line is not None and self.bound:  # the row (solve signals included) in place, then the time
                 line[:width] = o_row
                 line[n] = seconds
-                return line[f_apply].copy(), None
+                # u: a view of row k of the log, which nothing overwrites; Σ row² (the time's too)
+                # within the bound: every value finite and within the limit, the driver's test done
+                return line[f_apply], (WITHIN if o_norm2[0] + seconds * seconds <= fast else None)
             row = {name: (o_row[sl].copy() if isinstance(sl, slice) else float(o_row[sl]))
                    for name, sl in zip(CYCLE_ROW, slices)}
             row.update(zip(SOLVE, [seconds, *o_row[n + 1:width].tolist()]))
