@@ -178,6 +178,9 @@ def test_methods_whose_solve_is_not_one_function_are_refused_with_the_reason(tmp
     with pytest.raises(ValueError, match="is a file"):
         wb.export("furuta", "riccati-newton", tmp_path / "file")
     assert main(["export", "furuta", "--method", "constrained/ipopt", "--out", str(tmp_path)]) == 2
+    with pytest.raises(ValueError, match="control rates make the previous control u\\(0\\) an input"):
+        wb.export("cstr", "embedded/riccati-newton", tmp_path / "cstr")  # a problem with control rates
+    assert not (tmp_path / "cstr").exists()
 
 
 def test_the_comparison_json_is_unchanged_unless_c_timing_is_asked():

@@ -51,6 +51,9 @@ class InputLayout:
         if not isinstance(prob, HorizonProblem):
             raise ValueError("problem: export needs a horizon problem (its inputs are x0, the reference window "
                              "and the model parameters); a static problem has none of them")
+        if prob.has_control_rates:  # the entry point's inputs are x0, the reference and the parameters
+            raise ValueError("problem: control rates make the previous control u(0) an input of every solve, which "
+                             "the exported entry point (x0, reference, params, warm start) does not take yet")
         m = prob.model
         variant = prob.variant if isinstance(prob.variant, str) else "custom"
         return cls(m.nx, m.nq, m.nu, prob.order, prob.horizon, prob.n_controls, float(prob.dt),
