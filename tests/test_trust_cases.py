@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.cli.main import main
+
+from cli_checks import one_error_line as _one_error_line, run_cli as _cli
 
 ROOT = Path(__file__).resolve().parents[1]
 NAN, INF = float("nan"), float("inf")
@@ -190,17 +191,6 @@ def test_a_correct_constraint_written_as_the_hint_says_solves():
 
 
 # ------------------------------------------------------------- the command line: one line, exit 2, nothing ran
-def _cli(argv, capsys, monkeypatch, cwd) -> tuple[int, str, str]:
-    monkeypatch.chdir(cwd)
-    rc = main(list(argv))
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def _one_error_line(rc: int, err: str, word: str) -> None:
-    lines = [line for line in err.splitlines() if line.strip() and "%|" not in line]
-    assert rc == 2 and len(lines) == 1 and lines[0].startswith("error:"), (rc, err)
-    assert word in lines[0] and "Traceback" not in err, err
 
 
 EVIL = "from pathlib import Path\nPath({marker!r}).write_text('ran')\n"
