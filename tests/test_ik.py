@@ -101,6 +101,24 @@ def test_rhc_relaxed_has_smaller_rates_and_larger_error(arm):
     assert out["relaxed"][1] > out["basic"][1]
 
 
+def test_rhc_at_a_coarse_step_stays_finite_and_tracks_or_says_it_did_not(arm):
+    """The thesis' α2 ≥ 1e-6 is too large for Φ^X's curvature at Δt = 0.05 / 0.2 s (it grows as
+    (Δt/Δx)²): the plain descent blew up to |q̇| > 1e12 at step 0. Its steps are kept at or below
+    Φ(warm start), so the rates stay finite; the complex trajectory is tracked like the §2.2
+    methods do, the coarser complex-limits step ends max_iter, never 'converged'."""
+    for name, tol in (("complex", 1e-4), ("complex-limits", None)):
+        traj, dt, _ = TRAJECTORIES[name]
+        m = RecedingHorizonIK(arm, traj, dt, RHCSettings(jit=False))
+        log = run_ik(m, arm, traj, 3, dt, progress=False)
+        assert not log["stopped"] and len(log["t"]) == 3, (name, log["stopped"])
+        assert np.all(np.isfinite(log["qdot"])) and np.abs(log["qdot"]).max() < 1.0, name
+        assert set(log["status"]) <= {"converged", "max_iter", "line_search_failed"}, log["status"]
+        if tol is not None:
+            assert np.abs(log["position_error"]).max() < tol, name  # 0.1 mm; pseudoinverse: 0.02 mm
+        elif np.abs(log["position_error"]).max() > 1e-3:
+            assert "converged" not in log["status"], log["status"]
+
+
 def test_ik_runs_go_through_the_closed_loop_driver(arm):
     """An IK run is the method as controller of a kinematic plant (ξ ← ξ + Δt ξ̇) with the
     task-space observer: the log rows after each step are those of a hand-written Euler loop."""

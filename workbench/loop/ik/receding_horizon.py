@@ -25,6 +25,9 @@ from workbench.core.solvers.gradient_newton import derivative_functions
 from workbench.loop.ik.base import RELAXED, TABLE_3_6_RHC, IKMethod, StepResult
 from workbench.loop.warmstart import fall_back, shift
 
+#: halvings of a step that would raise Φ above Φ(warm start) (see RecedingHorizonIK._descend)
+BACKTRACKS = 60
+
 __all__ = ["RHCSettings", "power_in_out", "kinematic_model", "rhc_horizon_problem", "RecedingHorizonIK"]
 
 
@@ -137,23 +140,41 @@ class RecedingHorizonIK(IKMethod):
                 "settings": asdict(self.settings), "dt": self.dt}
 
     def _descend(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, int, str]:
-        """q̇ ← q̇ − α2∇Φ; α2 ×1.2 if ‖∇Φ‖ fell, ÷1.2 if it grew, within [a2_min, a2_max]."""
+        """q̇ ← q̇ − α2∇Φ; α2 ×1.2 if ‖∇Φ‖ fell, ÷1.2 if it grew, within [a2_min, a2_max].
+
+        Safeguard (not in the thesis): a step is taken only if Φ stays finite and at most Φ of
+        the warm start, else it is halved (up to :data:`BACKTRACKS` times; α2 itself is not
+        changed). The iterates then stay in the bounded level set {Φ ≤ Φ(warm start)} (Φ^U
+        grows without bound in q̇), so a descent whose fixed α2 is too large for the problem's
+        curvature — Δt ≫ 1e-3, where Φ^X's curvature grows as (Δt/Δx)² — cannot blow up: it
+        ends ``converged``, ``max_iter`` or ``line_search_failed`` at a finite point no worse
+        than its start. Where every step of α2 keeps Φ ≤ Φ(warm start) the iterates are the
+        thesis' unchanged."""
         s = self.settings
-        _, g = self._fg(w, p)
-        g = np.asarray(g).reshape(-1)
+        f, g = self._fg(w, p)
+        # copies: the buffered Function reuses its output arrays, and a trial step evaluates it again
+        f_start, g = float(np.asarray(f).reshape(-1)[0]), np.array(g, dtype=float).reshape(-1)
         gn = float(np.linalg.norm(g))
+        if not (np.isfinite(f_start) and np.isfinite(gn)):
+            return w, 0, "non_finite"
         for it in range(int(s.max_steps)):
-            if not np.isfinite(gn):
-                return w, it, "non_finite"
             if gn <= s.mu:
                 return w, it, "converged"
-            w = w - self.a2 * g
-            _, g = self._fg(w, p)
-            g = np.asarray(g).reshape(-1)
-            gn_new = float(np.linalg.norm(g))
+            step = self.a2
+            for _ in range(BACKTRACKS + 1):
+                trial = w - step * g
+                f, g_trial = self._fg(trial, p)
+                f, g_trial = float(np.asarray(f).reshape(-1)[0]), np.array(g_trial, dtype=float).reshape(-1)
+                gn_new = float(np.linalg.norm(g_trial))
+                if np.isfinite(gn_new) and f <= f_start:  # NaN fails the comparison
+                    break
+                step *= 0.5
+            else:
+                return w, it, "line_search_failed"
+            w, g = trial, g_trial
             self.a2 = min(self.a2 * s.a2_factor, s.a2_max) if gn_new < gn else max(self.a2 / s.a2_factor, s.a2_min)
             gn = gn_new
-        return w, int(s.max_steps), "max_iter" if np.isfinite(gn) else "non_finite"
+        return w, int(s.max_steps), "max_iter"
 
     def solve(self, q: np.ndarray, t: float) -> StepResult:
         window = self.problem.reference_window(self.trajectory, t)
