@@ -23,6 +23,7 @@ from workbench.experiments.compare.deploy import record_solves
 from workbench.export import CHECK_TOLERANCE, export_function
 from workbench.export.build import build, compare_solutions, read_solutions, run_example, why_not_buildable
 from workbench.export.function import RESULT_STATUS
+from workbench.export.layout import InputLayout
 
 NO_BUILD = why_not_buildable()
 needs_c = pytest.mark.skipif(NO_BUILD is not None, reason=f"cannot build C here: {NO_BUILD}")
@@ -134,6 +135,27 @@ def test_a_user_problem_with_control_bounds_and_a_path_constraint_exports(tmp_pa
     assert compare_solutions(read_solutions(tmp_path / "solutions.csv"), py, 6) == (0.0, 0, 0)
 
 
+@needs_c
+def test_a_problem_with_control_rates_takes_the_previous_control(tmp_path):
+    """The reactor (control-rate cost, state bounds: the AL outer loop is in the Function): the
+    entry point takes u_prev between params and warm_start, instances.csv carries it (the
+    control the replay applied, so it differs between instances) and C reproduces Python."""
+    res = wb.export("cstr", "embedded/riccati-newton", tmp_path, steps=3)
+    c, py = _check_folder(res, tmp_path)
+    name, P = res.name, res.name.upper()
+    h = (tmp_path / f"{name}.h").read_text()
+    assert re.search(rf"const double \*params,\s+const double \*u_prev,\s+const double \*warm_start,", h)
+    assert f"#define {P}_N_U_PREV 2" in h and f"#define {P}_DEFAULT_U_PREV {{18.0, -4500.0}}" in h
+    assert "control j (0 = F, 1 = Q_dot) applied last" in h
+    assert "scaled: u/control_scale with control_scale = [10.0, 10000.0]" in h  # warm start and controls are ũ
+    inst = pd.read_csv(tmp_path / "instances.csv")
+    cols = list(inst.columns)
+    assert cols[cols.index("u_prev[0]") - 1] == "p[cA0]" and cols[cols.index("u_prev[1]") + 1] == "warm[0]"
+    assert inst.loc[0, "u_prev[0]"] == 18.0 and inst["u_prev[0]"].nunique() == 3  # the applied control
+    assert "`u_prev[j]`" in (tmp_path / "README.md").read_text() and res.layout["previous_control"] == [18.0, -4500.0]
+    assert (py["status"] == "converged").all() and py["success"].all() and (c["outer_iterations"] >= 1).all()
+
+
 def test_the_exported_function_reads_the_result_as_the_python_solver(pendulum_file):
     """Without a compiler: the exported Function (solve + result reading) in CasADi's VM gives
     the Python solve's controls, status and iterations (both jit=False)."""
@@ -152,6 +174,28 @@ def test_the_exported_function_reads_the_result_as_the_python_solver(pendulum_fi
             assert np.array_equal(np.asarray(u).ravel(), r.w)
             assert int(info[2]) == r.iterations and int(info[3]) == r.extra.get("outer_iterations", 0)
             assert RESULT_STATUS[int(info[0])] == r.status and bool(info[1]) == r.success
+
+
+def test_the_exported_function_takes_u_prev_where_the_problem_has_control_rates():
+    """Without a compiler: the reactor's exported Function has the input u_prev (after params)
+    and, given the u(0) of each recorded instance, gives the Python solve's controls; the same
+    instance with another u(0) gives other controls (the input is used)."""
+    scen = wb.load_problem("cstr").scenario()
+    prob = scen.build()
+    nlp = build_nlp(prob, "embedded")
+    instances, results = record_solves(nlp, prepared(nlp, "riccati-newton", jit=False), replay_instances(prob, scen, 2))
+    fn = export_function(nlp, "riccati-newton", {"jit": False})
+    assert fn.name_in() == ["x0", "reference", "params", "u_prev", "warm_start"]
+    lay = InputLayout.of(nlp)
+    for (p, w0), r in zip(instances, results):
+        x0, ref, params, u_prev = lay.split(p)
+        assert np.array_equal(u_prev, p[prob.parameter_slices["previous_control"]])
+        u, info = fn(x0, ref, params, u_prev, w0)
+        assert np.array_equal(np.asarray(u).ravel(), r.w) and int(np.asarray(info).ravel()[2]) == r.iterations
+    other = np.asarray(fn(x0, ref, params, u_prev + [20.0, 2000.0], w0)[0]).ravel()
+    assert np.max(np.abs(other - r.w)) > 1e-3
+    with pytest.raises(ValueError, match=r"expected \d+ entries \[x0; reference; params; u_prev\]"):
+        lay.split(p[:-1])
 
 
 def test_the_cli_writes_the_folder_and_prints_the_times(tmp_path, capsys):
@@ -178,9 +222,6 @@ def test_methods_whose_solve_is_not_one_function_are_refused_with_the_reason(tmp
     with pytest.raises(ValueError, match="is a file"):
         wb.export("furuta", "riccati-newton", tmp_path / "file")
     assert main(["export", "furuta", "--method", "constrained/ipopt", "--out", str(tmp_path)]) == 2
-    with pytest.raises(ValueError, match="control rates make the previous control u\\(0\\) an input"):
-        wb.export("cstr", "embedded/riccati-newton", tmp_path / "cstr")  # a problem with control rates
-    assert not (tmp_path / "cstr").exists()
 
 
 def test_the_comparison_json_is_unchanged_unless_c_timing_is_asked():

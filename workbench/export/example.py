@@ -5,10 +5,16 @@ from __future__ import annotations
 __all__ = ["main_c", "makefile", "build_steps"]
 
 
-def main_c(name: str) -> str:
+def main_c(name: str, previous_control: bool = False) -> str:
+    """``main.c``; with ``previous_control`` (control rates) the rows carry u_prev[j] after the
+    parameters and the solve takes them."""
     P = name.upper()
+    prev_col, n_prev = (" u_prev[j],", f" + {P}_N_U_PREV") if previous_control else ("", "")
+    prev_ptr = (f"\n        const double *u_prev = params + {P}_N_PARAMS;\n        const double *warm = u_prev + {P}_N_U_PREV;"
+                if previous_control else f"\n        const double *warm = params + {P}_N_PARAMS;")
+    prev_arg = " u_prev," if previous_control else ""
     return f"""/* main.c: example use of {name}_solve. Reads instances.csv (one row per instance, columns
- * x0[i], q_ref[l][j], p[name], warm[i] as documented in {name}.h), solves each, writes
+ * x0[i], q_ref[l][j], p[name],{prev_col} warm[i] as documented in {name}.h), solves each, writes
  * solutions.csv (u[i], status, iterations, ...) and prints the time per solve measured here.
  *
  *   ./{name}_example instances.csv solutions.csv [repeats]
@@ -23,7 +29,7 @@ def main_c(name: str) -> str:
 
 #include "{name}.h"
 
-#define N_IN ({P}_N_X0 + {P}_N_REFERENCE + {P}_N_PARAMS + {P}_N_WARM)
+#define N_IN ({P}_N_X0 + {P}_N_REFERENCE + {P}_N_PARAMS{n_prev} + {P}_N_WARM)
 
 static double now_us(void) {{
     struct timespec t;
@@ -85,7 +91,7 @@ int main(int argc, char **argv) {{
     }}
     for (k = 0; line[k]; ++k) columns += line[k] == ',';
     if (columns != N_IN) {{
-        fprintf(stderr, "error: %s has %d columns, expected %d (x0, q_ref, p, warm)\\n", argv[1], columns, N_IN);
+        fprintf(stderr, "error: %s has %d columns, expected %d (x0, q_ref, p,{prev_col.replace('[j],', ',')} warm)\\n", argv[1], columns, N_IN);
         return 2;
     }}
     while (getline(&line, &cap, in) > 0) {{
@@ -119,11 +125,10 @@ int main(int argc, char **argv) {{
     for (i = 0; i < n; ++i) {{
         const double *x0 = rows + i * N_IN;
         const double *reference = x0 + {P}_N_X0;
-        const double *params = reference + {P}_N_REFERENCE;
-        const double *warm = params + {P}_N_PARAMS;
+        const double *params = reference + {P}_N_REFERENCE;{prev_ptr}
         for (r = 0; r < repeats; ++r) {{
             double t0 = now_us();
-            int rc = {name}_solve(x0, reference, params, warm, controls, &info);
+            int rc = {name}_solve(x0, reference, params,{prev_arg} warm, controls, &info);
             times[i * repeats + r] = now_us() - t0;
             if (rc < 0) {{
                 fprintf(stderr, "error: the generated solver failed on instance %ld\\n", i);

@@ -18,7 +18,8 @@ Two CasADi Functions make one exported solve:
   result (not L_ρ).
 
 :func:`export_function` composes both into ``(x0, reference, params, warm_start) -> (controls,
-info)``, the C entry point's signature, for use from Python (and tests without a compiler).
+info)`` — ``(x0, reference, params, u_prev, warm_start)`` with control rates —, the C entry
+point's signature, for use from Python (and tests without a compiler).
 """
 from __future__ import annotations
 
@@ -89,13 +90,17 @@ def result_function(nlp: NLP, solve: ca.Function, name: str = "result") -> ca.Fu
 
 
 def export_function(nlp: NLP, solver: str, options: dict, name: str = "exported_solve") -> ca.Function:
-    """``(x0, reference, params, warm_start) -> (controls, info)``: ``solve`` then ``result``."""
+    """``(x0, reference, params[, u_prev], warm_start) -> (controls, info)``: ``solve`` then
+    ``result`` (``u_prev`` only with control rates)."""
     lay = InputLayout.of(nlp)
     solve = solve_function(nlp, solver, options)
     result = result_function(nlp, solve)
-    x0, ref = ca.MX.sym("x0", lay.nx), ca.MX.sym("reference", lay.n_reference)
-    params, warm = ca.MX.sym("params", lay.n_params), ca.MX.sym("warm_start", lay.n_controls)
-    p = ca.vertcat(x0, ref, params)
+    inputs = {"x0": ca.MX.sym("x0", lay.nx), "reference": ca.MX.sym("reference", lay.n_reference),
+              "params": ca.MX.sym("params", lay.n_params)}
+    if lay.has_previous_control:
+        inputs["u_prev"] = ca.MX.sym("u_prev", lay.n_previous)
+    p = ca.vertcat(*inputs.values())  # the order of HorizonProblem.pack
+    inputs["warm_start"] = warm = ca.MX.sym("warm_start", lay.n_controls)
     out = solve(warm, p)
-    return ca.Function(name, [x0, ref, params, warm], [out[0], result(out[0], p, out[1])],
-                       ["x0", "reference", "params", "warm_start"], ["controls", "info"])
+    return ca.Function(name, list(inputs.values()), [out[0], result(out[0], p, out[1])], list(inputs),
+                       ["controls", "info"])

@@ -107,7 +107,7 @@ def export_solve(nlp: NLP, solver: str, solver_options: dict, instances: Sequenc
              "instances": len(instances)}
     texts = {f"{name}_casadi.c": solve_source, f"{name}_result.c": result_source, f"{name}.h": header(name, lay, sizes, about),
              f"{name}.c": wrapper(name, lay, solve.n_out(), solve.nnz_out(1)),
-             "main.c": main_c(name), "Makefile": makefile(name, flags), "README.md": readme(name, lay, sizes, about),
+             "main.c": main_c(name, lay.has_previous_control), "Makefile": makefile(name, flags), "README.md": readme(name, lay, sizes, about),
              "instances.csv": _csv(lay.input_columns(), [lay.input_row(p, w0) for p, w0 in instances]),
              "python_solutions.csv": _csv(lay.control_columns() + ["status", "success", "iterations", "outer_iterations",
                                                                     "cost", "max_violation", "time_us"],

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from workbench.export.function import INFO_FIELDS, RESULT_STATUS
 from workbench.export.layout import InputLayout
 
-__all__ = ["WorkSizes", "work_sizes", "header", "wrapper", "readme", "c_identifier"]
+__all__ = ["WorkSizes", "work_sizes", "header", "wrapper", "readme", "c_identifier", "signature"]
 
 
 def c_identifier(text: str) -> str:
@@ -67,9 +67,21 @@ def _layout_rows(lay: InputLayout) -> dict[str, list[str]]:
            f"of the reference at grid point l = 0..{lay.horizon - 1}, time t0 + l*{lay.dt:g} s"]
     params = [f"params[{i}] = {n}: {d or 'model parameter'} (value of the '{lay.variant}' variant: {v!r})"
               for i, (n, d, v) in enumerate(zip(lay.parameter_names, lay.parameter_descriptions, lay.default_parameters))]
+    names = ', '.join(f'{j} = {c}' for j, c in enumerate(lay.controls))
+    prev = ([f"u_prev[j] = u(0), control j ({names}) applied last, before t0, in the user's units "
+             f"(the problem's value: {list(lay.default_previous_control)!r}); it enters the control-rate term "
+             f"Δu(1) = u(1) − u(0)"] if lay.has_previous_control else [])
     u = [f"[k*{lay.nu} + j] = control j ({', '.join(f'{j} = {c}' for j, c in enumerate(lay.controls))}) at stage "
-         f"k = 0..{lay.stages - 1}, applied over [t0 + k*dt, t0 + (k+1)*dt)"]
-    return {"x0": x0, "reference": ref, "params": params, "controls": u}
+         f"k = 0..{lay.stages - 1}, applied over [t0 + k*dt, t0 + (k+1)*dt)"
+         + (f", scaled: u/control_scale with control_scale = {list(lay.control_scales)!r}" if lay.control_scales else "")]
+    return {"x0": x0, "reference": ref, "params": params, "u_prev": prev, "controls": u}
+
+
+def signature(name: str, lay: InputLayout) -> str:
+    """The parameter list of ``<name>_solve`` (``u_prev`` only with control rates)."""
+    prev = "const double *u_prev,\n                 " if lay.has_previous_control else ""
+    return (f"const double *x0, const double *reference, const double *params,\n                 {prev}"
+            f"const double *warm_start, double *controls, {name}_info *info")
 
 
 def header(name: str, lay: InputLayout, sizes: WorkSizes, about: dict) -> str:
@@ -77,6 +89,11 @@ def header(name: str, lay: InputLayout, sizes: WorkSizes, about: dict) -> str:
     rows = _layout_rows(lay)
     statuses = "\n".join(f"#define {P}_{s.upper()} {k}" for k, s in enumerate(RESULT_STATUS))
     defaults = ", ".join(repr(v) for v in lay.default_parameters) or "0"
+    prev_doc = (f""" * u_prev ({P}_N_U_PREV = {lay.nu} doubles; {P}_DEFAULT_U_PREV is the problem's u(0)):
+{_comment_rows(rows['u_prev'])}
+""" if lay.has_previous_control else "")
+    prev_macros = (f"#define {P}_N_U_PREV {lay.nu}\n#define {P}_DEFAULT_U_PREV "
+                   f"{{{', '.join(repr(v) for v in lay.default_previous_control)}}}\n" if lay.has_previous_control else "")
     units = ("q in the model's coordinates (rad for a revolute joint, m for a prismatic one), q-dot in those per "
              "second" if lay.order == 2 else "the model's state")
     return f"""/* {name}.h: standalone C of the workbench method {about['method']} on problem {about['problem']}
@@ -95,7 +112,7 @@ def header(name: str, lay: InputLayout, sizes: WorkSizes, about: dict) -> str:
 {_comment_rows(rows['reference'])}
  * params ({P}_N_PARAMS = {lay.n_params} doubles; {P}_DEFAULT_PARAMS are the problem's values):
 {_comment_rows(rows['params'])}
- * warm_start ({P}_N_WARM = {lay.n_controls} doubles) and controls ({P}_N_CONTROLS = {lay.n_controls} doubles):
+{prev_doc} * warm_start ({P}_N_WARM = {lay.n_controls} doubles) and controls ({P}_N_CONTROLS = {lay.n_controls} doubles):
 {_comment_rows(['warm_start' + rows['controls'][0], 'controls, the same layout: the optimised sequence; apply controls[0..' + str(lay.nu - 1) + '] now',
                 'warm start of the next step: the previous controls shifted by one stage (last stage repeated)'])}
  */
@@ -119,7 +136,7 @@ extern "C" {{
 #define {P}_N_WARM {lay.n_controls}
 #define {P}_N_CONTROLS {lay.n_controls}
 #define {P}_DEFAULT_PARAMS {{{defaults}}}
-
+{prev_macros}
 /* static work space of the generated solver ({name}.c allocates it once) */
 #define {P}_SZ_ARG {sizes.arg}
 #define {P}_SZ_RES {sizes.res}
@@ -142,8 +159,7 @@ typedef struct {{
 
 /* Solve one instance. Returns 0 on success, 1 when the solve ran but did not succeed (see
  * info->status), -1 when the generated code reported an error. */
-int {name}_solve(const double *x0, const double *reference, const double *params,
-                 const double *warm_start, double *controls, {name}_info *info);
+int {name}_solve({signature(name, lay)});
 
 /* The name of a status code ("converged", "max_iter", ...), "unknown" for others. */
 const char *{name}_status_name(int status);
@@ -163,7 +179,10 @@ def wrapper(name: str, lay: InputLayout, n_solve_out: int, n_solve_info: int) ->
                      for i, f in enumerate(INFO_FIELDS))
     unused = "\n".join(f"    {name}_res[{i}] = 0;  /* an output the entry point does not use */"
                        for i in range(2, n_solve_out))
-    n_p = lay.nx + lay.n_reference + lay.n_params
+    n_p = lay.n_p
+    copy_prev = (f"\n    memcpy({name}_p + {P}_N_X0 + {P}_N_REFERENCE + {P}_N_PARAMS, u_prev, {P}_N_U_PREV * sizeof(double));"
+                 if lay.has_previous_control else "")
+    p_doc = "[x0; reference; params; u_prev]" if lay.has_previous_control else "[x0; reference; params]"
     return f"""/* {name}.c: the entry point {name}_solve around the CasADi-generated solve ({name}_casadi.c, the
  * source the workbench compiles for its Python side) and its result reading ({name}_result.c), with
  * one work space for both, allocated statically (once, here). Generated by the workbench export. */
@@ -171,7 +190,7 @@ def wrapper(name: str, lay: InputLayout, n_solve_out: int, n_solve_info: int) ->
 
 #include "{name}.h"
 
-/* (w0, p) -> (w, info, ...): the solver's whole solve, p = [x0; reference; params] */
+/* (w0, p) -> (w, info, ...): the solver's whole solve, p = {p_doc} */
 int {name}_casadi(const double **arg, double **res, long long int *iw, double *w, int mem);
 /* (w, p, info) -> [status, success, iterations, outer_iterations, cost, max_violation] */
 int {name}_result(const double **arg, double **res, long long int *iw, double *w, int mem);
@@ -191,11 +210,10 @@ const char *{name}_status_name(int status) {{
     return {name}_status_names[status];
 }}
 
-int {name}_solve(const double *x0, const double *reference, const double *params,
-                 const double *warm_start, double *controls, {name}_info *info) {{
+int {name}_solve({signature(name, lay)}) {{
     memcpy({name}_p, x0, {P}_N_X0 * sizeof(double));
     memcpy({name}_p + {P}_N_X0, reference, {P}_N_REFERENCE * sizeof(double));
-    memcpy({name}_p + {P}_N_X0 + {P}_N_REFERENCE, params, {P}_N_PARAMS * sizeof(double));
+    memcpy({name}_p + {P}_N_X0 + {P}_N_REFERENCE, params, {P}_N_PARAMS * sizeof(double));{copy_prev}
     {name}_arg[0] = warm_start;
     {name}_arg[1] = {name}_p;
     {name}_res[0] = controls;
@@ -220,9 +238,22 @@ def readme(name: str, lay: InputLayout, sizes: WorkSizes, about: dict) -> str:
     table += [f"| x0 | `x0` | {lay.nx} | " + "; ".join(rows["x0"]) + " |",
               f"| reference | `reference` | {lay.n_reference} | " + rows["reference"][0] + " |",
               f"| parameters | `params` | {lay.n_params} | the model parameters, listed below |",
+              *([f"| previous control | `u_prev` | {lay.nu} | " + rows["u_prev"][0] + " |"]
+                if lay.has_previous_control else []),
               f"| warm start | `warm_start` | {lay.n_controls} | warm_start{rows['controls'][0]} |",
               f"| solution | `controls` | {lay.n_controls} | the same layout; apply `controls[0..{lay.nu - 1}]` now |"]
     statuses = ", ".join(f"{k} `{s}`" for k, s in enumerate(RESULT_STATUS))
+    if lay.has_previous_control:
+        decl = f"double u_prev[{P}_N_U_PREV] = {P}_DEFAULT_U_PREV;\n"
+        call, fill = "params, u_prev, warm", "x0, reference and u_prev (the control applied last)"
+        columns = (f"`p[name]`, `u_prev[j]` (the previous control u(0), "
+                   f"{', '.join(f'j = {j}: {c}' for j, c in enumerate(lay.controls))}), `warm[i]`. The previous "
+                   "control is an input because the cost or the bounds have a control-rate term; the previous solution "
+                   "enters through the warm start.")
+    else:
+        decl, call, fill = "", "params, warm", "x0 and reference"
+        columns = ("`p[name]`, `warm[i]`. There is no previous-control input: the cost has no rate term; the previous "
+                   "solution\nenters through the warm start.")
     return f"""# {name}: {about['method']} on {about['problem']} as standalone C
 
 Exported by `{about['command']}` (CasADi {about['casadi']}). {about['solver_doc']}
@@ -249,10 +280,10 @@ the binary links the C library and libm only.
 ```c
 #include "{name}.h"
 double x0[{P}_N_X0], reference[{P}_N_REFERENCE], params[{P}_N_PARAMS] = {P}_DEFAULT_PARAMS;
-double warm[{P}_N_WARM] = {{0}}, controls[{P}_N_CONTROLS];
+{decl}double warm[{P}_N_WARM] = {{0}}, controls[{P}_N_CONTROLS];
 {name}_info info;
-/* fill x0 and reference, then: */
-int rc = {name}_solve(x0, reference, params, warm, controls, &info);  /* 0: success */
+/* fill {fill}, then: */
+int rc = {name}_solve(x0, reference, {call}, controls, &info);  /* 0: success */
 ```
 
 Units are the model's own (time in s; dt = {lay.dt:g} s, HL = {lay.horizon} grid points, M = {lay.stages} stages).
@@ -264,8 +295,7 @@ Parameters (`{P}_DEFAULT_PARAMS` holds the values the problem uses):
 {chr(10).join("- " + r for r in rows["params"])}
 
 In `instances.csv` the columns are named after this layout: `x0[i]`, `q_ref[l][j]` (= `reference[l*{lay.nq} + j]`),
-`p[name]`, `warm[i]`. There is no previous-control input: the cost has no rate term; the previous solution
-enters through the warm start.
+{columns}
 
 Status codes (`info.status`, macros `{P}_<NAME>`): {statuses}. `info.success` is 1 when the solve converged, is
 finite and its violation is at most {about['feasibility_tol']:g}.
