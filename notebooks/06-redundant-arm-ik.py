@@ -88,18 +88,19 @@ assert all(not j for j in jumps.values()), "measured here: no jumps of the joint
 assert all(np.isfinite(s["max_joint_rate"]) for s in complex_.summary["methods"].values())
 
 # %% [markdown]
-# The receding-horizon IK is §3.4's method for motions sampled at Δt = 1 ms; at this trajectory's
-# Δt = 50 ms its gradient steps diverge at the first step, and the closed loop stops the run there and
-# says why (|q̇| beyond 1e12) rather than logging overflowing numbers. The RHC IK's own motions (fast,
-# slow, stopping) run with `workbench.run_experiment("arm-ik-rhc", motion="fast")`.
+# The receding-horizon IK is §3.4's method for motions sampled at Δt = 1 ms; its gradient steps
+# (α2 ≤ 1e-4, tuned for that Δt) overshoot at this trajectory's Δt = 50 ms, where the cost is ≈ 2500×
+# stiffer, so a step is taken only where the cost does not rise (halved until it does). It then
+# tracks, though its 300 descent iterations per step do not certify the optimum (status `max_iter`).
+# The RHC IK's own motions (fast, slow, stopping) run with
+# `workbench.run_experiment("arm-ik-rhc", motion="fast")`.
 
 # %%
-with np.errstate(over="ignore", invalid="ignore"):  # the divergence overflows, as it should
-    rhc = wb.compare("arm7-ik", scenario="complex", methods=["receding-horizon"], steps=10, jit=False, progress=False)
-stopped = [line for line in rhc.lines if "stopped" in line]
-print("receding-horizon at Δt = 50 ms:", stopped[-1])
-assert rhc.summary["methods"]["receding-horizon"]["steps"] < 10 and "diverged" in stopped[-1], \
-    "the RHC IK diverges at Δt = 50 ms and the run stops"
+rhc = wb.compare("arm7-ik", scenario="complex", methods=["receding-horizon"], steps=10, jit=False, progress=False)
+row = rhc.summary["methods"]["receding-horizon"]
+print("receding-horizon at Δt = 50 ms:", rhc.lines[-1].splitlines()[-1])
+assert row["steps"] == 10 and np.isfinite(row["max_joint_rate"]) and row["max_joint_rate"] < 1.0
+assert max(abs(e) for e in row["position_error_range_m"]) < 1e-4, "it tracks the complex trajectory to < 0.1 mm"
 
 # %% [markdown]
 # `result.save(folder)` writes the logs, the diagnostics (condition of the Jacobian, manipulability,
