@@ -49,7 +49,7 @@ from workbench.experiments.grid.results import StudyResult, SweepResult
 from workbench.experiments.identification.from_log import IdentificationResult
 from workbench.blocks.identification import IdentificationCost, IdentificationData
 from workbench.export import ExportResult
-from workbench.api import (IdentifyOptions, benchmark, check_output_folder, compare, compile_log, experiment_options, export,
+from workbench.api import (IdentifyOptions, benchmark, check_json_file, check_output_folder, compare, compile_log, experiment_options, export,
                            identify, jit_available, list_collections, list_experiments, list_problems, list_studies,
                            load_sweep, machine_info,
                            observe_closed_loops, plan_sweep, render_report, reproduce, run_experiment, run_study,
@@ -88,7 +88,7 @@ __all__ = ["Model", "Parameter", "HorizonProblem", "StaticProblem", "costs", "FO
            "compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options", "list_problems",
            "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report", "plan_sweep",
            "load_sweep", "observe_closed_loops", "machine_info", "jit_available", "compile_log", "write_json",
-           "check_output_folder", "export", "ExportResult", "benchmark", "list_collections",
+           "check_output_folder", "check_json_file", "export", "ExportResult", "benchmark", "list_collections",
            *_DECLARATIONS, *_MODULES]
 __version__ = "0.1.0"
 

@@ -29,7 +29,8 @@ import os
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from workbench.api.arguments import flag, method_names, no_folder, results_folder, path_argument, typed_options
+from workbench.api.arguments import (flag, check_json_file, method_names, no_folder, path_argument, results_folder,
+                                    typed_options)
 from workbench.api.grids import benchmark, list_collections, load_sweep, plan_sweep, run_study, run_sweep
 from workbench.core.boundary.interrupt import interruptible
 from workbench.experiments.folders import check_output_folder, claim_folder
@@ -41,7 +42,7 @@ from workbench.experiments.result import ExperimentResult, Result
 __all__ = ["compare", "run_experiment", "run_study", "run_sweep", "reproduce", "experiment_options",
            "list_problems", "list_experiments", "list_studies", "identify", "IdentifyOptions", "render_report",
            "plan_sweep", "load_sweep", "observe_closed_loops", "machine_info", "jit_available", "compile_log",
-           "write_json", "check_output_folder", "export", "benchmark", "list_collections"]
+           "write_json", "check_output_folder", "check_json_file", "export", "benchmark", "list_collections"]
 
 
 @interruptible
@@ -269,15 +270,7 @@ def write_json(path: "str | os.PathLike", data: Any) -> Path:
     existing, writable folder. Returns the path."""
     from workbench.core.io import atomic_write_json
 
-    target = path_argument(path, "path")
-    if target.is_dir():
-        raise ValueError(f"path: {str(target)!r} is a folder; give a file name such as out.json")
-    parent = target.absolute().parent
-    if not parent.is_dir():
-        raise ValueError(f"path: the folder {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise ValueError(f"path: the folder {str(parent)!r} is not writable")
-    return atomic_write_json(target, data)
+    return atomic_write_json(check_json_file(path_argument(path, "path"), "path"), data)
 
 
 @interruptible

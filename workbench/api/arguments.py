@@ -37,6 +37,20 @@ def typed_options(cls: type[Options], options: Any, values: Mapping[str, Any], w
     return options
 
 
+def check_json_file(path: Path, what: str) -> Path:
+    """``path`` as a file a JSON result can be written to (before a run that will write it): not a
+    folder, its folder existing and writable; ValueError naming ``what`` (the argument) otherwise.
+    path: a Path; what: the argument's name in the message (``path``, ``--json``)."""
+    if str(path) == "" or path.is_dir():
+        raise ValueError(f"{what}: {str(path)!r} is a folder; give a file name such as out.json")
+    parent = path.absolute().parent
+    if not parent.is_dir():
+        raise ValueError(f"{what}: the folder {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise ValueError(f"{what}: the folder {str(parent)!r} is not writable")
+    return path
+
+
 def path_argument(value: Any, what: str) -> Path:
     if not isinstance(value, (str, os.PathLike)) or not os.fspath(value).strip():
         raise ValueError(f"{what}: expected a path, got {value!r}")

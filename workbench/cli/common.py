@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench import Result
-from workbench.api import check_output_folder, write_json
+from workbench.api import check_output_folder, check_json_file, write_json
 
 __all__ = ["add_output_arguments", "add_run_arguments", "check_paths", "check_json_path", "json_target", "default_out",
            "finish", "emit_json", "human"]
@@ -72,14 +72,7 @@ def check_json_path(path: "Path | str | None") -> "Path | str | None":
     """``--json``'s file made absolute and checked (its folder exists and is writable), or ``-``."""
     if path is None or path == STDOUT:
         return path
-    path = Path(path)
-    if str(path) == "" or path.is_dir():
-        raise ValueError(f"--json: {str(path)!r} is a folder; give a file name such as out.json")
-    parent = path.absolute().parent
-    if not parent.is_dir():
-        raise ValueError(f"--json: the folder {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise ValueError(f"--json: the folder {str(parent)!r} is not writable")
+    path = check_json_file(Path(path), "--json")
     if path.exists() and not os.access(path, os.W_OK):
         raise ValueError(f"--json: {str(path)!r} is not writable")
     return path.absolute()
