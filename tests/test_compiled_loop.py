@@ -104,6 +104,10 @@ def test_compiled_loop_refuses_what_it_does_not_cover():
     run.controller.rhc.problem = dataclasses.replace(problem, control_rate_cost=lambda du: ca.sumsqr(du))
     assert "control rates need the previous control" in why_not_compiled(run.controller)
     run.controller.rhc.problem = problem
+    kept = run.controller.rhc.solver_options
+    run.controller.rhc.solver_options = {**kept, "shooting": "multiple"}
+    assert "the compiled cycle runs the single-shooting solve" in why_not_compiled(run.controller)
+    run.controller.rhc.solver_options = kept
     with pytest.raises(ValueError, match="steps"):
         compiled(run, 0)
     with pytest.raises(ValueError, match="stepper: expected 'auto' or one of"):

@@ -77,7 +77,8 @@ def test_rti_refuses_the_augmented_lagrangian_and_bad_step_counts(tradeoff):
 def test_regularised_step_reaches_the_ipopt_optimum_from_a_cold_start_where_the_plain_one_does_not():
     """The upright cart-pole (unstable) over 2 s, from zero force: the exact Newton model is
     indefinite along the falling roll-out; the regularised one (DDP model, Levenberg–Marquardt
-    shift, closed-loop trials) converges to the optimum constrained/IPOPT finds."""
+    shift, closed-loop trials) converges to the optimum constrained/IPOPT finds. Single shooting
+    alone: the default's gap-tolerant restart would rescue the plain one too."""
     prob = cartpole.build(None, horizon=100, dt=0.02)
     rng = np.random.default_rng(1)
     x1 = prob.start_state(0.0)
@@ -86,8 +87,8 @@ def test_regularised_step_reaches_the_ipopt_optimum_from_a_cold_start_where_the_
     p = prob.pack(x1, prob.reference_window(None, 0.0))
     emb, ms = build_nlp(prob, "embedded"), build_nlp(prob, "constrained")
     w0 = np.zeros(emb.n_w)
-    reg = solve(emb, "riccati-newton", w0=w0, p=p, jit=False, max_iter=100)
-    plain = solve(emb, "riccati-newton", w0=w0, p=p, jit=False, max_iter=100, regularize=False)
+    reg = solve(emb, "riccati-newton", w0=w0, p=p, jit=False, max_iter=100, shooting="single")
+    plain = solve(emb, "riccati-newton", w0=w0, p=p, jit=False, max_iter=100, regularize=False, shooting="single")
     ref = solve(ms, "ipopt", w0=ms.guess_from_controls(w0.reshape(1, -1), p), p=p)
     assert ref.success and reg.success, reg.message
     assert not plain.success

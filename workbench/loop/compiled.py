@@ -58,6 +58,9 @@ def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
                 f"(newton-compiled, riccati-newton), not {rhc.formulation}/{rhc.solver}")
     if nlp.n_h:
         return "path constraints / state bounds need the augmented-Lagrangian outer loop, which the compiled cycle lacks"
+    if (rhc.solver_options or {}).get("shooting") == "multiple":
+        return ("shooting='multiple' (the gap-tolerant phase) is a Python loop over small Functions; the compiled "
+                "cycle runs the single-shooting solve")
     if getattr(rhc.problem, "has_control_rates", False):
         return "control rates need the previous control as an NLP parameter, which the compiled cycle does not carry"
     if sensor is not None or filter is not None:

@@ -53,7 +53,7 @@ import casadi as ca
 from workbench.core.linalg import cholesky_solve, sparse_cholesky
 from workbench.core.stagewise import StageFunctions
 
-__all__ = ["StagePieces", "stage_pieces", "packed", "lower", "symmetric", "n_lower", "sweep", "LM_FLOOR", "BLOCK"]
+__all__ = ["StagePieces", "stage_pieces", "dominance_shift", "packed", "lower", "symmetric", "n_lower", "sweep", "LM_FLOOR", "BLOCK"]
 
 _CSE = {"cse": True}
 #: Stages per SX block in the sweeps of the small stage Functions (roll-out, adjoint, forward):
@@ -84,6 +84,19 @@ def symmetric(v, n: int):
             idx[(i, j)] = idx[(j, i)] = k
             k += 1
     return ca.vertcat(*[ca.horzcat(*[v[idx[(i, j)]] for j in range(n)]) for i in range(n)])
+
+
+def dominance_shift(Quu: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(max_i(Σ_{j≠i}|Q_ij| − Q_ii), max_i|Q_ii|): a shift of Q_uu by more than the first makes it
+    strictly diagonally dominant, hence positive definite (Gershgorin); the second is its scale."""
+    nu = Quu.shape[0]
+    scale, excess = ca.SX(0), ca.SX(0)
+    for i in range(nu):
+        scale = ca.fmax(scale, ca.fabs(Quu[i, i]))
+    for i in range(nu):
+        row = sum(ca.fabs(Quu[i, j]) for j in range(nu) if j != i)
+        excess = ca.fmax(excess, row - Quu[i, i])
+    return excess, scale
 
 
 def packed(expr: ca.SX, name: str) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -162,16 +175,10 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
         Quu = (mask @ mask.T) * Quu + ca.diag(1 - mask)
         Qu = mask * Qu
         Qux = ca.diag(mask) @ Qux
-    scale = ca.SX(0)
-    for i in range(nu):
-        scale = ca.fmax(scale, ca.fabs(Quu[i, i]))
+    excess, scale = dominance_shift(Quu)
     order, Lc, pd = sparse_cholesky(Quu, pd_tol * scale)
     exact = pd
     if regularize:  # reg = 1: the Gershgorin shift where Q_uu is not positive definite
-        excess = ca.SX(0)
-        for i in range(nu):
-            row = sum(ca.fabs(Quu[i, j]) for j in range(nu) if j != i)
-            excess = ca.fmax(excess, row - Quu[i, i])
         shift = ca.if_else(ca.logic_or(pd, reg[0] == 0), 0, ca.fmax(excess, 0) + LM_FLOOR * ca.fmax(scale, 1e-300))
         order, Lc, pd = sparse_cholesky(Quu + shift * ca.SX.eye(nu), 0.0)
     k = cholesky_solve(order, Lc, -Qu)

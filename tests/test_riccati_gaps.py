@@ -1,0 +1,111 @@
+"""The gap-tolerant (multiple-shooting) phase of riccati-newton: cold starts of an unstable
+system converge where single shooting does not, to the optimum constrained/IPOPT finds; the
+default "auto" changes nothing where single shooting succeeds; what it does not cover is refused.
+
+In CasADi's virtual machine (jit=False): the same Functions the solver compiles.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench import build_nlp, solve
+from workbench.core.solvers import riccati_gaps
+from workbench_problems import furuta
+from workbench_problems.examples import cartpole
+
+VM = {"jit": False, "max_iter": 100}
+
+
+def _fallen_cartpole(seed: int, horizon: int = 100):
+    """The upright cart-pole over 1 s (Δt = 10 ms) from a perturbed upright state, as
+    benchmarks/cold_start.py draws it: zero force lets the pole fall."""
+    prob = cartpole.build(None, horizon=horizon, dt=0.01)
+    rng = np.random.default_rng(seed)
+    x1 = prob.start_state(0.0)
+    x1[:2] += rng.normal(0.0, 0.1, 2)
+    x1[2:] += rng.normal(0.0, 0.3, 2)
+    return prob, prob.pack(x1, prob.reference_window(None, 0.0))
+
+
+@pytest.fixture(scope="module")
+def cold():
+    prob, p = _fallen_cartpole(0)
+    emb, ms = build_nlp(prob, "embedded"), build_nlp(prob, "constrained")
+    w0 = np.zeros(emb.n_w)
+    ref = solve(ms, "ipopt", w0=ms.guess_from_controls(w0.reshape(1, -1), p), p=p)
+    assert ref.success
+    return emb, p, w0, ref
+
+
+def test_the_gap_tolerant_phase_converges_where_single_shooting_does_not(cold):
+    emb, p, w0, ref = cold
+    single = solve(emb, "riccati-newton", w0=w0, p=p, shooting="single", **VM)
+    multiple = solve(emb, "riccati-newton", w0=w0, p=p, shooting="multiple", **VM)
+    assert not single.success and single.status == "max_iter"
+    assert multiple.success, multiple.message
+    assert abs(multiple.cost - ref.cost) <= 1e-8 * abs(ref.cost)
+    assert np.max(np.abs(multiple.u - ref.u)) <= 1e-5 * max(1.0, np.max(np.abs(ref.u)))
+    info = multiple.extra["shooting"]
+    assert info["mode"] == "multiple" and not info["restarted"] and info["gap_phase_status"] == "closed"
+    assert info["gap_phase_gap"] <= 1e-9 and 0 < info["gap_phase_iterations"] < multiple.iterations <= 30
+
+
+def test_auto_restarts_with_gaps_and_counts_both_attempts(cold):
+    emb, p, w0, ref = cold
+    auto = solve(emb, "riccati-newton", w0=w0, p=p, **VM)  # the default: shooting="auto"
+    assert auto.success and abs(auto.cost - ref.cost) <= 1e-8 * abs(ref.cost)
+    info = auto.extra["shooting"]
+    assert info["restarted"] and auto.iterations >= VM["max_iter"] + info["gap_phase_iterations"]
+
+
+def test_auto_is_single_shooting_where_that_succeeds():
+    prob = furuta.build(effort=furuta.TRADEOFF["C_F"], horizon=12)
+    nlp = build_nlp(prob, "embedded")
+    p = prob.pack(prob.start_state(0.3), prob.reference_window(None, 0.3))
+    auto = solve(nlp, "riccati-newton", p=p, jit=False)
+    single = solve(nlp, "riccati-newton", p=p, jit=False, shooting="single")
+    assert auto.success and auto.extra["shooting"] == {"mode": "single", "restarted": False}
+    np.testing.assert_array_equal(auto.w, single.w)
+    assert auto.iterations == single.iterations
+
+
+def test_an_unfinished_phase_is_not_a_success(cold):
+    emb, p, w0, _ = cold
+    r = solve(emb, "riccati-newton", w0=w0, p=p, jit=False, max_iter=2, shooting="multiple")
+    assert not r.success and r.status == "max_iter"
+    assert "gap-tolerant multiple-shooting phase: max_iter" in r.message
+    # the reported point is the roll-out of the returned controls: cost and violation of U itself
+    assert r.max_violation == 0.0 and np.isfinite(r.cost)
+
+
+def test_what_the_phase_does_not_cover_is_refused(cold):
+    emb, p, w0, _ = cold
+    with pytest.raises(ValueError, match="option shooting: expected one of"):
+        solve(emb, "riccati-newton", p=p, jit=False, shooting="double")
+    with pytest.raises(ValueError, match="real-time iteration"):
+        solve(emb, "riccati-newton", p=p, jit=False, shooting="multiple", rti=True)
+    bounded = cartpole.build(horizon=20, dt=0.01)  # |F| ≤ F_MAX: a control box
+    nlp = build_nlp(bounded, "embedded")
+    pb = bounded.pack(bounded.start_state(0.0), bounded.reference_window(None, 0.0))
+    with pytest.raises(ValueError, match="without control bounds"):
+        solve(nlp, "riccati-newton", p=pb, jit=False, shooting="multiple")
+    auto = solve(nlp, "riccati-newton", p=pb, jit=False)  # "auto" is single shooting there
+    assert auto.success and "shooting" not in auto.extra
+    assert not riccati_gaps.applies(nlp)[0]
+
+
+def test_the_filter_refuses_a_dominated_trial_and_asks_for_decrease_when_nearly_feasible():
+    """The line search's rule (riccati_gaps module docstring): a trial must improve J or θ on
+    every filter entry; once θ ≤ THETA_SWITCH, J must also fall by Armijo along the step."""
+    accept = riccati_gaps._acceptable
+    filt = [(10.0, 1.0), (12.0, 0.5)]
+    assert accept(9.0, 2.0, filt, 9.5, 0.7, -1.0)  # lower cost than every entry
+    assert accept(20.0, 0.1, filt, 9.5, 0.7, -1.0)  # smaller gap than every entry
+    assert accept(11.0, 0.8, filt, 9.5, 0.7, -1.0)  # better than (10, 1.0) in θ, than (12, 0.5) in J
+    assert not accept(10.5, 1.2, filt, 9.5, 0.7, -1.0)  # worse than (10, 1.0) in both
+    assert not accept(13.0, 0.6, filt, 9.5, 0.7, -1.0)  # worse than (12, 0.5) in both
+    feasible = [(5.0, 0.0)]
+    assert not accept(4.99995, 0.0, feasible, 5.0, 0.0, -1.0)  # lower, but not by Armijo's 1e-4 of the slope
+    assert accept(4.9, 0.0, feasible, 5.0, 0.0, -1.0)
+    assert not accept(5.1, 0.0, feasible, 5.0, 0.0, -1.0)

@@ -1,0 +1,237 @@
+"""The gap-tolerant (multiple-shooting) phase of "riccati-newton" for cold starts.
+
+Single shooting of an unstable system is badly conditioned far from the solution: a roll-out
+from wrong controls runs away exponentially (the cart-pole falls), the open-loop sensitivities
+∂x_k/∂U blow up with k, and the Newton step of J(U) computed along that roll-out is poor. The
+constrained formulation avoids this by making the states variables: a step may leave gaps
+d_k = F(x_k, u_k) − x_{k+1} in the dynamics that the next steps close (Bock & Plitt 1984). This
+module is that lifting for the embedded problem, solved by a Riccati recursion over the stages
+in O(HL) (the same stage structure as :mod:`workbench.core.solvers.riccati_newton`):
+
+* **The step** (a Newton/SQP step of min J(X, U) s.t. x_{k+1} = F(x_k, u_k), x_0 = s_0): the LQ
+  problem with the gaps as the affine term, δx_{k+1} = A_k δx_k + B_k δu_k + d_k, δx_0 = 0. The
+  recursion is the Riccati one of the embedded Newton step with the value gradient taken at the
+  gap, v_{k+1} = s_{k+1} + S_{k+1} d_k (Crocoddyl's FDDP; Mastalli et al., ICRA 2020):
+
+      Q_x = ∇_x L + Aᵀv,  Q_u = ∇_u L + Bᵀv,  Q_zz = ∇²_zz (L + v̄ᵀF) + [A B]ᵀS[A B],
+
+  with v̄ the value gradient as a constant (DDP's second-order dynamics term, exact at a
+  feasible stationary point). Where any Q_uu of that "exact" model is not positive definite
+  the sweep is run again with the Gauss–Newton model (v̄ = 0: only ∇²L, which is positive
+  semi-definite for the usual quadratic costs); a Q_uu still not positive definite gets the
+  diagonal-dominance shift of :mod:`workbench.core.solvers.riccati_stages`, and after a failed
+  search a growing Levenberg–Marquardt shift μ·max(1, max|diag Q_uu|)·I.
+* **The update is linear** (x_k ← x_k + α δx_k, u_k ← u_k + α δu_k), not a roll-out: the
+  iterate may stay infeasible while it converges; after a full step the gaps are those of the
+  linearisation, second order in the step.
+* **The line search is a filter** (Fletcher & Leyffer 2002; as IPOPT and mim_solvers' SQP):
+  a trial (J_t, θ_t), θ = Σ‖d_k‖₁, is accepted when no earlier iterate dominates it — J_t <
+  J_i − γθ_i or θ_t < (1 − γ)θ_i for every (J_i, θ_i) in the filter — and, once the iterate
+  is nearly feasible (θ ≤ :data:`THETA_SWITCH`), when J decreases by Armijo along the step.
+  An ℓ1 merit with a penalty above the multipliers was tried first: on the cart-pole at HL 200
+  from a fallen roll-out it cut every step to 1/16 and did not converge in 100 steps; with the
+  filter the phase closes the gaps in 5–14 steps, nearly all of them full steps.
+
+The phase ends when the gaps are closed (‖d‖∞ ≤ ``gap_tol``) and the step is small
+(‖δ‖∞ ≤ ``step_tol``·(1 + ‖U‖∞)), after ``max_iter`` steps, or when no shift finds an acceptable
+trial. Its controls U then start the ordinary single-shooting solve of riccati-newton, which
+converges there in a few Newton steps and alone decides success (its stopping tests, at the
+roll-out of U: no gap is ever reported as a solution).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from workbench.core.formulations.base import NLP
+from workbench.core.linalg import cholesky_solve, sparse_cholesky
+from workbench.core.solvers.riccati_stages import LM_FLOOR, dominance_shift, lower, n_lower, symmetric
+from workbench.core.stagewise import stage_functions
+
+__all__ = ["GapFunctions", "gap_functions", "gap_tolerant_phase", "PhaseResult", "THETA_SWITCH"]
+
+#: θ = Σ‖d_k‖₁ below which the filter also asks J to decrease by Armijo (the iterate is then
+#: nearly feasible, and a step that only trades cost for a smaller gap is no progress).
+THETA_SWITCH = 1e-6
+#: the filter's margin γ and the Armijo constant of the nearly feasible iterate
+GAMMA, ARMIJO = 1e-5, 1e-4
+BACKTRACKS, MU_MAX = 30, 1e6
+_CSE = {"cse": True}
+
+
+@dataclass(frozen=True)
+class GapFunctions:
+    """``rollout`` (w, p) -> X (nx × M+1); ``merit`` (X, w, p) -> (J, θ, gaps nx × M, ‖d‖∞);
+    ``direction`` (X, w, gaps, p, μ, exact) -> (δX, δw, ∇Jᵀδ, all Q_uu positive definite
+    unshifted)."""
+
+    rollout: ca.Function
+    merit: ca.Function
+    direction: ca.Function
+    n_x: int
+    M: int
+
+
+def applies(nlp: NLP) -> tuple[bool, str]:
+    """The phase covers the plain embedded problem: no control box, no rows h."""
+    lb, ub = np.asarray(nlp.lbw, float), np.asarray(nlp.ubw, float)
+    if np.any(np.isfinite(lb)) or np.any(np.isfinite(ub)) or nlp.n_h:
+        return False, ("the gap-tolerant phase covers problems without control bounds, path constraints or "
+                       "state bounds")
+    return True, ""
+
+
+def _stage_pieces(st):
+    """The per-stage SX Functions: evaluation (L_k, d_k), the Riccati stage with gaps, the
+    forward stage δx_{k+1} = Aδx + Bδu + d, the terminal cost with its derivatives."""
+    nx, nu, nq, npm = st.nx, st.nu, st.nq, st.n_model_parameters
+    x, u, xn = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("x_next", nx)
+    r, pm, a, b = ca.SX.sym("r", 2 * nq), ca.SX.sym("pm", npm), ca.SX.sym("a"), ca.SX.sym("b")
+    data = [r, pm, a, b]
+    F, L = st.dynamics(x, u, pm), st.stage_cost(x, u, r, pm, a, b)
+    d = F - xn
+    evaluate = ca.Function("gap_stage", [x, u, xn, *data], [L, d, ca.sum1(ca.fabs(d))], _CSE)
+
+    A, B = ca.jacobian(F, x), ca.jacobian(F, u)
+    lx, lu = ca.gradient(L, x), ca.gradient(L, u)
+    s, Sv, mu, exact = ca.SX.sym("s", nx), ca.SX.sym("S", n_lower(nx)), ca.SX.sym("mu"), ca.SX.sym("exact")
+    S = symmetric(Sv, nx)
+    v = s + S @ d  # the value gradient at the gap
+    vbar = ca.SX.sym("vbar", nx)  # v as a constant in the second-order term
+    z = ca.vertcat(x, u)
+    H = ca.substitute(ca.hessian(L + exact * ca.dot(vbar, F), z)[0], vbar, v)
+    Qx, Qu = lx + A.T @ v, lu + B.T @ v
+    Qxx, Quu, Qux = H[:nx, :nx] + A.T @ S @ A, H[nx:, nx:] + B.T @ S @ B, H[nx:, :nx] + B.T @ S @ A
+    _, _, pd0 = sparse_cholesky(Quu, 0.0)
+    excess, scale = dominance_shift(Quu)
+    shift = ca.if_else(pd0, 0, ca.fmax(excess, 0) + LM_FLOOR * ca.fmax(scale, 1e-300)) + mu * ca.fmax(scale, 1)
+    order, Lc, _ = sparse_cholesky(Quu + shift * ca.SX.eye(nu), 0.0)
+    k = cholesky_solve(order, Lc, -Qu)
+    K = ca.horzcat(*[cholesky_solve(order, Lc, -Qux[:, j]) for j in range(nx)])
+    riccati = ca.Function("gap_riccati", [ca.vertcat(s, Sv), x, u, xn, *data, mu, exact],
+                          [ca.vertcat(Qx + K.T @ Qu, lower(Qxx + K.T @ Qux)), ca.vec(A), ca.vec(B), k, ca.vec(K),
+                           pd0, lx, lu], _CSE)
+
+    dx, Av, Bv = ca.SX.sym("dx", nx), ca.SX.sym("A", nx * nx), ca.SX.sym("B", nx * nu)
+    kv, Kv, dk = ca.SX.sym("k", nu), ca.SX.sym("K", nu * nx), ca.SX.sym("d", nx)
+    du = kv + ca.reshape(Kv, nu, nx) @ dx
+    forward = ca.Function("gap_forward", [dx, Av, Bv, kv, Kv, dk],
+                          [ca.reshape(Av, nx, nx) @ dx + ca.reshape(Bv, nx, nu) @ du + dk, du], _CSE)
+    R, aM = ca.SX.sym("R", nq, st.order), ca.SX.sym("aM")
+    T = st.terminal_cost(x, R, pm, aM)
+    terminal = ca.Function("gap_terminal", [x, R, pm, aM], [T, ca.gradient(T, x), lower(ca.hessian(T, x)[0])], _CSE)
+    step = ca.Function("gap_step", [x, u, pm], [F])
+    return evaluate, riccati, forward, terminal, step
+
+
+def gap_functions(nlp: NLP) -> GapFunctions:
+    """The three MX Functions of the phase (see :class:`GapFunctions`), each a sweep over the
+    stages (``map`` where they are independent, ``mapaccum`` where they chain)."""
+    ok, why = applies(nlp)
+    if not ok:
+        raise ValueError(f"nlp: {why}")
+    st = stage_functions(nlp.problem)
+    nx, nu, M, order = st.nx, st.nu, st.M, st.order
+    evaluate, riccati, forward, terminal, step = _stage_pieces(st)
+    n, n_p = nlp.n_w, int(nlp.p.numel())
+    w, p, X = ca.MX.sym("w", n), ca.MX.sym("p", n_p), ca.MX.sym("X", nx, M + 1)
+    U = ca.reshape(w, nu, M)
+    QR = st.references(p)
+    RS, RT = ca.vertcat(QR[:, :M], QR[:, 1:M + 1]), QR[:, M:M + order]
+    pm = st.model_parameters(p)
+    PM = ca.repmat(pm, 1, M)
+    a_row, b_row, aM = ca.DM(st.a).T, ca.DM(st.b).T, st.a_terminal
+
+    s0 = st.initial(p)
+    Xr = step.mapaccum("gap_rollout", M)(s0, U, PM)
+    rollout = ca.Function("gap_rollout", [w, p], [ca.horzcat(s0, Xr)])
+
+    Lk, D, d1 = evaluate.map(M)(X[:, :M], U, X[:, 1:], RS, PM, a_row, b_row)
+    TT = terminal(X[:, M], RT, pm, aM)
+    merit = ca.Function("gap_merit", [X, w, p], [ca.sum2(Lk) + TT[0], ca.sum2(d1), D, ca.mmax(ca.fabs(D))])
+
+    Dg, mu, exact = ca.MX.sym("gaps", nx, M), ca.MX.sym("mu"), ca.MX.sym("exact")
+    rev = list(range(M - 1, -1, -1))
+    C, Av, Bv, kv, Kv, pd0, lx, lu = riccati.mapaccum("gap_riccati_sweep", M)(
+        ca.vertcat(TT[1], TT[2]), X[:, :M][:, rev], U[:, rev], X[:, 1:][:, rev], RS[:, rev], PM, a_row[:, rev],
+        b_row[:, rev], mu, exact)
+    DX, DU = forward.mapaccum("gap_forward_sweep", M)(ca.DM.zeros(nx), Av[:, rev], Bv[:, rev], kv[:, rev],
+                                                        Kv[:, rev], Dg)
+    DXf = ca.horzcat(ca.DM.zeros(nx), DX)
+    slope = ca.sum1(ca.sum2(lx[:, rev] * DXf[:, :M])) + ca.sum1(ca.sum2(lu[:, rev] * DU)) + ca.dot(TT[1], DX[:, M - 1])
+    direction = ca.Function("gap_direction", [X, w, Dg, p, mu, exact],
+                            [DXf, ca.vec(DU), slope, ca.mmin(pd0)])
+    return GapFunctions(rollout, merit, direction, nx, M)
+
+
+@dataclass
+class PhaseResult:
+    """The phase's controls and how it ended: ``status`` "closed" (gaps closed, step small),
+    "max_iter" or "stalled"; ``gap`` the last ‖d‖∞, ``cost`` the lifted J."""
+
+    w: np.ndarray
+    iterations: int
+    status: str
+    gap: float
+    cost: float
+
+
+def gap_tolerant_phase(fns: GapFunctions, w0: np.ndarray, p: np.ndarray, max_iter: int, gap_tol: float = 1e-9,
+                       step_tol: float = 1e-4) -> PhaseResult:
+    """At most ``max_iter`` lifted Riccati steps from the roll-out of ``w0`` (module docstring)."""
+    w = np.asarray(w0, float).copy()
+    X = np.array(fns.rollout(w, p)[0]).reshape(fns.n_x, fns.M + 1, order="F")
+    J, th, D, dinf = _merit(fns, X, w, p)
+    filt: list[tuple[float, float]] = []
+    mu, it = 0.0, 0
+    while it < max_iter:
+        if not (np.isfinite(J) and np.isfinite(th)):
+            return PhaseResult(w, it, "stalled", dinf, J)
+        exact = 1.0
+        DX, DW, slope, pd = fns.direction(X, w, D, p, mu, exact)
+        if _scalar(pd) < 1 or not np.all(np.isfinite(np.array(DW))):  # the exact model is not convex: Gauss–Newton
+            exact = 0.0
+            DX, DW, slope, pd = fns.direction(X, w, D, p, mu, exact)
+        DX, DW, slope = np.array(DX).reshape(X.shape, order="F"), np.array(DW).ravel(), _scalar(slope)
+        step = max(np.max(np.abs(DW)), np.max(np.abs(DX))) if DW.size else 0.0
+        if not np.isfinite(step):
+            return PhaseResult(w, it, "stalled", dinf, J)
+        if dinf <= gap_tol and step <= step_tol * (1 + np.max(np.abs(w), initial=0.0)):
+            return PhaseResult(w, it, "closed", dinf, J)
+        filt.append((J, th))
+        alpha, accepted = 1.0, False
+        for _ in range(BACKTRACKS):
+            Xt, wt = X + alpha * DX, w + alpha * DW
+            Jt, tht, Dt, dt = _merit(fns, Xt, wt, p)
+            if np.isfinite(Jt) and np.isfinite(tht) and _acceptable(Jt, tht, filt, J, th, alpha * slope):
+                accepted = True
+                break
+            alpha *= 0.5
+        it += 1
+        if not accepted:  # no trial along this step: a stronger Levenberg–Marquardt shift, a shorter step
+            mu = max(10 * mu, 1e-6)
+            if mu > MU_MAX:
+                return PhaseResult(w, it, "stalled", dinf, J)
+            continue
+        mu = mu / 10 if mu > 1e-8 else 0.0
+        X, w, J, th, D, dinf = Xt, wt, Jt, tht, Dt, dt
+    return PhaseResult(w, it, "max_iter", dinf, J)
+
+
+def _scalar(v) -> float:
+    return float(np.asarray(v).reshape(-1)[0])
+
+
+def _merit(fns: GapFunctions, X: np.ndarray, w: np.ndarray, p: np.ndarray) -> tuple[float, float, np.ndarray, float]:
+    """(J, θ, gaps, ‖d‖∞) at (X, w), copied out of the Function's buffers."""
+    J, th, D, dinf = fns.merit(X, w, p)
+    return _scalar(J), _scalar(th), np.array(D).reshape(fns.n_x, fns.M, order="F"), _scalar(dinf)
+
+
+def _acceptable(Jt: float, tht: float, filt: list[tuple[float, float]], J: float, th: float, slope: float) -> bool:
+    """The filter's test of a trial (J_t, θ_t); Armijo on J too where the iterate is nearly feasible."""
+    if not all(Jt < Ji - GAMMA * thi or tht < (1 - GAMMA) * thi for Ji, thi in filt):
+        return False
+    return th > THETA_SWITCH or Jt <= J + ARMIJO * min(slope, 0.0)
