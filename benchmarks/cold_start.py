@@ -19,10 +19,13 @@ start (the constrained one rolls the states out from them), so every method star
 same trajectory.
 
 Methods: constrained/ipopt (multiple shooting, IPOPT's defaults as the workbench sets them,
-max_iter 3000), constrained/fatrop, embedded/riccati-newton with its default
-Levenberg–Marquardt shift of an indefinite Q_uu and without it (``regularize=False``: the
-Cauchy step there), both with max_iter = :data:`NEWTON_BUDGET` (a cold start needs more than
-the RHC's 20 steps; the budget is part of the row's method). A solve succeeds when its own
+max_iter 3000), constrained/fatrop, and embedded/riccati-newton with max_iter =
+:data:`NEWTON_BUDGET` (a cold start needs more than the RHC's 20 steps; the budget is part of
+the row's method) in four settings: its defaults (``shooting="auto"``: single shooting, and
+where that fails the gap-tolerant multiple-shooting phase from the same start — both attempts
+counted), ``shooting="single"`` (single shooting alone, with the Levenberg–Marquardt shift of
+an indefinite Q_uu), ``shooting="multiple"`` (the gap-tolerant phase first) and single shooting
+without the shift (``regularize=False``: the Cauchy step there). A solve succeeds when its own
 test held and it is feasible (the project's rule). The cost gap is against the best feasible
 cost any method found for the instance (a non-convex problem: a converged method may sit in
 another local minimum, which the gap shows).
@@ -66,8 +69,13 @@ METHODS = [
     Method("constrained", "fatrop"),
     Method("embedded", "riccati-newton", solver_options={"max_iter": NEWTON_BUDGET},
            label=f"embedded/riccati-newton (max_iter {NEWTON_BUDGET})"),
-    Method("embedded", "riccati-newton", solver_options={"max_iter": NEWTON_BUDGET, "regularize": False},
-           label=f"embedded/riccati-newton unregularised (max_iter {NEWTON_BUDGET})"),
+    Method("embedded", "riccati-newton", solver_options={"max_iter": NEWTON_BUDGET, "shooting": "single"},
+           label=f"embedded/riccati-newton single shooting (max_iter {NEWTON_BUDGET})"),
+    Method("embedded", "riccati-newton", solver_options={"max_iter": NEWTON_BUDGET, "shooting": "multiple"},
+           label=f"embedded/riccati-newton multiple shooting (max_iter {NEWTON_BUDGET})"),
+    Method("embedded", "riccati-newton",
+           solver_options={"max_iter": NEWTON_BUDGET, "regularize": False, "shooting": "single"},
+           label=f"embedded/riccati-newton unregularised single shooting (max_iter {NEWTON_BUDGET})"),
 ]
 STARTS = ("zeros", "random")
 
