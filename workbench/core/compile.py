@@ -36,6 +36,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import warnings
 from contextlib import contextmanager
@@ -53,6 +54,9 @@ from workbench.core.io import atomic_write_text
 __all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
            "generate_source", "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol", "cache_location",
            "compile_budget", "estimate_compile_time", "persistent_function"]
+
+#: held while the working directory is changed (CasADi's generate_dependencies writes there)
+_CWD_LOCK = threading.Lock()
 
 #: Flags for Functions the workbench compiles by default: fast to build, well optimised.
 DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
@@ -294,9 +298,11 @@ def compiled_nlpsol(name: str, plugin: str, problem: dict, options: dict, jit: b
     key_time = time.perf_counter() - t0
 
     def deps_source() -> str:
-        with tempfile.TemporaryDirectory() as tmp:
+        # generate_dependencies writes into the working directory (a path is not a valid name):
+        # the directory is the process's, and builds run in parallel threads, so one at a time
+        with _CWD_LOCK, tempfile.TemporaryDirectory() as tmp:
             here = os.getcwd()
-            os.chdir(tmp)  # generate_dependencies writes into the working directory
+            os.chdir(tmp)
             try:
                 solver.generate_dependencies(f"{name}_deps.c")
                 return Path(tmp, f"{name}_deps.c").read_text()
