@@ -6,9 +6,12 @@ In CasADi's virtual machine (jit=False): the same Functions the solver compiles.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import pytest
 
+import workbench as wb
 from workbench import build_nlp, solve
 from workbench.core.solvers import riccati_gaps
 from workbench_problems import furuta
@@ -97,7 +100,7 @@ def test_what_the_phase_does_not_cover_is_refused(cold):
 
 def test_the_filter_refuses_a_dominated_trial_and_asks_for_decrease_when_nearly_feasible():
     """The line search's rule (riccati_gaps module docstring): a trial must improve J or θ on
-    every filter entry; once θ ≤ THETA_SWITCH, J must also fall by Armijo along the step."""
+    every filter entry; once θ ≤ THETA_SWITCH and the step descends J, J must also fall by Armijo."""
     accept = riccati_gaps._acceptable
     filt = [(10.0, 1.0), (12.0, 0.5)]
     assert accept(9.0, 2.0, filt, 9.5, 0.7, -1.0)  # lower cost than every entry
@@ -109,3 +112,45 @@ def test_the_filter_refuses_a_dominated_trial_and_asks_for_decrease_when_nearly_
     assert not accept(4.99995, 0.0, feasible, 5.0, 0.0, -1.0)  # lower, but not by Armijo's 1e-4 of the slope
     assert accept(4.9, 0.0, feasible, 5.0, 0.0, -1.0)
     assert not accept(5.1, 0.0, feasible, 5.0, 0.0, -1.0)
+    # nearly feasible, a step that raises J to close the gaps (∇Jᵀδ > 0): the filter alone judges it
+    assert accept(5.001, 1e-12, [(5.0, 5e-8)], 5.0, 5e-8, 1e-6)
+    assert not accept(5.001, 6e-8, [(5.0, 5e-8)], 5.0, 5e-8, 1e-6)
+
+
+@lru_cache(maxsize=None)
+def _covered(problem: str, scenario: str):
+    """(problem, its embedded NLP, the instance at t0) where the phase covers the scenario, else None."""
+    scen = wb.load_problem(problem).scenario(scenario)
+    prob = scen.build()
+    if not isinstance(prob, wb.HorizonProblem) or not wb.FORMULATIONS.get("embedded").applies_to(prob)[0]:
+        return None  # a static NLP: no stages
+    nlp = build_nlp(prob, "embedded")
+    if not riccati_gaps.applies(nlp)[0]:
+        return None  # a box or rows h: "auto" is single shooting there (test_what_the_phase_does_not_cover_is_refused)
+    return prob, nlp, prob.pack(prob.start_state(scen.t0), prob.reference_window(None, scen.t0))
+
+
+COVERED = [(p.name, s) for p in wb.list_problems() for s in p.scenarios if _covered(p.name, s) is not None]
+
+
+def test_the_phase_covers_built_in_problems_of_every_kind():
+    names = {p for p, _ in COVERED}
+    assert {"cartpole", "furuta", "scara", "two-tanks", "quadrotor", "arm7-ik"} <= names and len(COVERED) >= 15
+
+
+@pytest.mark.parametrize("problem, scenario", COVERED, ids=[f"{p}-{s}" for p, s in COVERED])
+def test_every_built_in_problem_the_phase_covers_reaches_the_single_shooting_optimum(problem, scenario):
+    """Every built-in horizon problem without a control box or rows h, from its default guess:
+    where single shooting converges, the gap-tolerant phase then the single-shooting solve
+    converge to the same cost; a reported success is a roll-out (no violation)."""
+    prob, nlp, p = _covered(problem, scenario)
+    w0 = nlp.default_guess(p)
+    single = solve(nlp, "riccati-newton", w0=w0, p=p, shooting="single", **VM)
+    multiple = solve(nlp, "riccati-newton", w0=w0, p=p, shooting="multiple", **VM)
+    if multiple.success:
+        assert multiple.max_violation == 0.0 and multiple.extra["shooting"]["gap_phase_status"] == "closed"
+    else:  # a failure says where it ended (SCARA's Δu-limit scenarios: both fail within 100 steps)
+        assert multiple.status in ("max_iter", "stalled") and "gap-tolerant multiple-shooting phase" in multiple.message
+    if single.success:
+        assert multiple.success, multiple.message
+        assert abs(multiple.cost - single.cost) <= 1e-8 * max(1.0, abs(single.cost))

@@ -27,7 +27,8 @@ in O(HL) (the same stage structure as :mod:`workbench.core.solvers.riccati_newto
 * **The line search is a filter** (Fletcher & Leyffer 2002; as IPOPT and mim_solvers' SQP):
   a trial (J_t, θ_t), θ = Σ‖d_k‖₁, is accepted when no earlier iterate dominates it — J_t <
   J_i − γθ_i or θ_t < (1 − γ)θ_i for every (J_i, θ_i) in the filter — and, once the iterate
-  is nearly feasible (θ ≤ :data:`THETA_SWITCH`), when J decreases by Armijo along the step.
+  is nearly feasible (θ ≤ :data:`THETA_SWITCH`) and the step descends J, when J decreases by
+  Armijo along it (a step that raises J there is closing the gaps: the filter judges it).
   An ℓ1 merit with a penalty above the multipliers was tried first: on the cart-pole at HL 200
   from a fallen roll-out it cut every step to 1/16 and did not converge in 100 steps; with the
   filter the phase closes the gaps in 5–14 steps, nearly all of them full steps.
@@ -231,7 +232,9 @@ def _merit(fns: GapFunctions, X: np.ndarray, w: np.ndarray, p: np.ndarray) -> tu
 
 
 def _acceptable(Jt: float, tht: float, filt: list[tuple[float, float]], J: float, th: float, slope: float) -> bool:
-    """The filter's test of a trial (J_t, θ_t); Armijo on J too where the iterate is nearly feasible."""
+    """The filter's test of a trial (J_t, θ_t), ``slope`` = α∇Jᵀδ; where the iterate is nearly
+    feasible and the step descends J, Armijo on J too (IPOPT's switching condition: there the
+    step is to lower J; a step that raises J is one that closes the gaps, judged by the filter)."""
     if not all(Jt < Ji - GAMMA * thi or tht < (1 - GAMMA) * thi for Ji, thi in filt):
         return False
-    return th > THETA_SWITCH or Jt <= J + ARMIJO * min(slope, 0.0)
+    return th > THETA_SWITCH or slope >= 0.0 or Jt <= J + ARMIJO * slope
