@@ -6,6 +6,7 @@ In CasADi's virtual machine (jit=False): the same Functions the solver compiles.
 """
 from __future__ import annotations
 
+import dataclasses
 from functools import lru_cache
 
 import numpy as np
@@ -20,10 +21,10 @@ from workbench_problems.examples import cartpole
 VM = {"jit": False, "max_iter": 100}
 
 
-def _fallen_cartpole(seed: int, horizon: int = 100):
+def _fallen_cartpole(seed: int, horizon: int = 100, bounded: bool = False):
     """The upright cart-pole over 1 s (Δt = 10 ms) from a perturbed upright state, as
-    benchmarks/cold_start.py draws it: zero force lets the pole fall."""
-    prob = cartpole.build(None, horizon=horizon, dt=0.01)
+    benchmarks/cold_start.py draws it: zero force lets the pole fall. ``bounded``: |F| ≤ F_MAX."""
+    prob = cartpole.build(horizon=horizon, dt=0.01) if bounded else cartpole.build(None, horizon=horizon, dt=0.01)
     rng = np.random.default_rng(seed)
     x1 = prob.start_state(0.0)
     x1[:2] += rng.normal(0.0, 0.1, 2)
@@ -88,14 +89,32 @@ def test_what_the_phase_does_not_cover_is_refused(cold):
         solve(emb, "riccati-newton", p=p, jit=False, shooting="double")
     with pytest.raises(ValueError, match="real-time iteration"):
         solve(emb, "riccati-newton", p=p, jit=False, shooting="multiple", rti=True)
-    bounded = cartpole.build(horizon=20, dt=0.01)  # |F| ≤ F_MAX: a control box
-    nlp = build_nlp(bounded, "embedded")
-    pb = bounded.pack(bounded.start_state(0.0), bounded.reference_window(None, 0.0))
-    with pytest.raises(ValueError, match="without control bounds"):
-        solve(nlp, "riccati-newton", p=pb, jit=False, shooting="multiple")
-    auto = solve(nlp, "riccati-newton", p=pb, jit=False)  # "auto" is single shooting there
-    assert auto.success and "shooting" not in auto.extra
+    base = cartpole.build(None, horizon=20, dt=0.01)
+    rows = dataclasses.replace(base, path_constraints=lambda q, qd, u, pm: [qd[0] - 1.0])  # rows h
+    nlp = build_nlp(rows, "embedded")
+    pr = rows.pack(rows.start_state(0.0), rows.reference_window(None, 0.0))
+    with pytest.raises(ValueError, match="without path constraints or state bounds"):
+        solve(nlp, "riccati-newton", p=pr, jit=False, shooting="multiple")
     assert not riccati_gaps.applies(nlp)[0]
+    auto = solve(nlp, "riccati-newton", p=pr, jit=False)  # "auto" is single shooting there
+    assert "shooting" not in auto.extra
+
+
+def test_with_a_control_box_the_barrier_phase_is_opt_in_and_converges_where_single_shooting_does_not():
+    """The cart-pole with |F| ≤ 2 N at HL 100 from zero force (seed 0: single shooting fails):
+    shooting="multiple" runs the barrier problems and ends at IPOPT's optimum with the bound
+    active; "auto" stays single shooting on a boxed problem."""
+    prob, p = _fallen_cartpole(0, bounded=True)
+    emb, ms = build_nlp(prob, "embedded"), build_nlp(prob, "constrained")
+    w0 = np.zeros(emb.n_w)
+    ref = solve(ms, "ipopt", w0=ms.guess_from_controls(w0.reshape(1, -1), p), p=p)
+    single = solve(emb, "riccati-newton", w0=w0, p=p, shooting="single", **VM)
+    auto = solve(emb, "riccati-newton", w0=w0, p=p, **VM)
+    multiple = solve(emb, "riccati-newton", w0=w0, p=p, shooting="multiple", **VM)
+    assert ref.success and not single.success and "shooting" not in auto.extra
+    assert multiple.success, multiple.message
+    assert abs(multiple.cost - ref.cost) <= 1e-8 * abs(ref.cost)
+    assert np.max(np.abs(multiple.u)) == pytest.approx(cartpole.F_MAX, abs=1e-9)  # the bound is active
 
 
 def test_the_filter_refuses_a_dominated_trial_and_asks_for_decrease_when_nearly_feasible():
@@ -126,7 +145,7 @@ def _covered(problem: str, scenario: str):
         return None  # a static NLP: no stages
     nlp = build_nlp(prob, "embedded")
     if not riccati_gaps.applies(nlp)[0]:
-        return None  # a box or rows h: "auto" is single shooting there (test_what_the_phase_does_not_cover_is_refused)
+        return None  # rows h: "auto" is single shooting there (test_what_the_phase_does_not_cover_is_refused)
     return prob, nlp, prob.pack(prob.start_state(scen.t0), prob.reference_window(None, scen.t0))
 
 
@@ -140,7 +159,7 @@ def test_the_phase_covers_built_in_problems_of_every_kind():
 
 @pytest.mark.parametrize("problem, scenario", COVERED, ids=[f"{p}-{s}" for p, s in COVERED])
 def test_every_built_in_problem_the_phase_covers_reaches_the_single_shooting_optimum(problem, scenario):
-    """Every built-in horizon problem without a control box or rows h, from its default guess:
+    """Every built-in horizon problem without rows h (a control box included), from its default guess:
     where single shooting converges, the gap-tolerant phase then the single-shooting solve
     converge to the same cost; a reported success is a roll-out (no violation)."""
     prob, nlp, p = _covered(problem, scenario)

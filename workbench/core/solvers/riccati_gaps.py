@@ -33,6 +33,16 @@ in O(HL) (the same stage structure as :mod:`workbench.core.solvers.riccati_newto
   from a fallen roll-out it cut every step to 1/16 and did not converge in 100 steps; with the
   filter the phase closes the gaps in 5–14 steps, nearly all of them full steps.
 
+* **A control box** l ≤ u ≤ u^max (opt-in: riccati-newton's ``shooting="multiple"``): the
+  phase solves the log-barrier problems J − τ Σ log(u − l) + log(u^max − u) for a falling τ
+  (from 0.1, τ ← min(τ/5, τ^1.5) each time the current one is solved to within 10τ, down to
+  :data:`TAU_MIN`), from w0 pushed inside the box, with the primal-dual curvature Σ = z/s of
+  bound multipliers z (started at 1, stepped by the linearised z·s = τ) in Q_uu and the
+  fraction-to-the-boundary rule on every step (IPOPT's, Wächter & Biegler 2006). The projected
+  single-shooting Newton then starts next to the active set. Measured (benchmarks/cold_start.py
+  --problems cartpole-bounded, |F| ≤ 2 N): 10/10 cold starts at HL 100 where single shooting
+  converges from 5, but 3–4/10 at HL 200 where IPOPT converges from 10 — hence opt-in.
+
 The phase ends when the gaps are closed (‖d‖∞ ≤ ``gap_tol``) and the step is small
 (‖δ‖∞ ≤ ``step_tol``·(1 + ‖U‖∞)), after ``max_iter`` steps, or when no shift finds an acceptable
 trial. Its controls U then start the ordinary single-shooting solve of riccati-newton, which
@@ -59,39 +69,55 @@ THETA_SWITCH = 1e-6
 #: the filter's margin γ and the Armijo constant of the nearly feasible iterate
 GAMMA, ARMIJO = 1e-5, 1e-4
 BACKTRACKS, MU_MAX = 30, 1e6
+#: the barrier weight of the first problem, its floor, and the fraction-to-the-boundary factor
+#: (IPOPT's mu_init, a τ below which the single-shooting projected Newton takes over, τ_frac)
+TAU0, TAU_MIN, FRACTION = 0.1, 1e-9, 0.995
 _CSE = {"cse": True}
 
 
 @dataclass(frozen=True)
 class GapFunctions:
-    """``rollout`` (w, p) -> X (nx × M+1); ``merit`` (X, w, p) -> (J, θ, gaps nx × M, ‖d‖∞);
-    ``direction`` (X, w, gaps, p, μ, exact) -> (δX, δw, ∇Jᵀδ, all Q_uu positive definite
-    unshifted)."""
+    """``rollout`` (w, p) -> X (nx × M+1); ``merit`` (X, w, p, τ) -> (J_τ, θ, gaps nx × M, ‖d‖∞)
+    with J_τ = J + τ·(the log barrier of the box); ``direction`` (X, w, gaps, p, τ, Σ, μ, exact) ->
+    (δX, δw, ∇J_τᵀδ, all Q_uu positive definite unshifted), Σ (nu × M) the barrier's curvature."""
 
     rollout: ca.Function
     merit: ca.Function
     direction: ca.Function
     n_x: int
     M: int
+    lb: np.ndarray  # the box of w (±inf where there is none)
+    ub: np.ndarray
 
 
 def applies(nlp: NLP) -> tuple[bool, str]:
-    """The phase covers the plain embedded problem: no control box, no rows h."""
-    lb, ub = np.asarray(nlp.lbw, float), np.asarray(nlp.ubw, float)
-    if np.any(np.isfinite(lb)) or np.any(np.isfinite(ub)) or nlp.n_h:
-        return False, ("the gap-tolerant phase covers problems without control bounds, path constraints or "
-                       "state bounds")
+    """The phase covers the embedded problem with a control box at most: no rows h."""
+    if nlp.n_h:
+        return False, "the gap-tolerant phase covers problems without path constraints or state bounds (rows h)"
     return True, ""
+
+
+def _box(nlp: NLP) -> tuple[np.ndarray, np.ndarray]:
+    lb, ub = np.asarray(nlp.lbw, float).reshape(-1), np.asarray(nlp.ubw, float).reshape(-1)
+    return lb, ub
 
 
 def _stage_pieces(st):
     """The per-stage SX Functions: evaluation (L_k, d_k), the Riccati stage with gaps, the
-    forward stage δx_{k+1} = Aδx + Bδu + d, the terminal cost with its derivatives."""
+    forward stage δx_{k+1} = Aδx + Bδu + d, the terminal cost with its derivatives. The stage
+    data end with the box (l_k, u_k with 0 where infinite, their finiteness masks) and the
+    barrier weight τ: L_k − τ Σ_j log(u_kj − l_kj) + log(u^max_kj − u_kj) over the finite bounds."""
     nx, nu, nq, npm = st.nx, st.nu, st.nq, st.n_model_parameters
     x, u, xn = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("x_next", nx)
     r, pm, a, b = ca.SX.sym("r", 2 * nq), ca.SX.sym("pm", npm), ca.SX.sym("a"), ca.SX.sym("b")
-    data = [r, pm, a, b]
-    F, L = st.dynamics(x, u, pm), st.stage_cost(x, u, r, pm, a, b)
+    lo, hi, mlo, mhi = (ca.SX.sym(n, nu) for n in ("lo", "hi", "mlo", "mhi"))
+    tau = ca.SX.sym("tau")
+    data = [r, pm, a, b, lo, hi, mlo, mhi, tau]
+    F = st.dynamics(x, u, pm)
+    # a masked bound's log is log(1) = 0: no term where the bound is infinite
+    barrier = -ca.sum1(mlo * ca.log(mlo * (u - lo) + 1 - mlo)) - ca.sum1(mhi * ca.log(mhi * (hi - u) + 1 - mhi))
+    L_plain = st.stage_cost(x, u, r, pm, a, b)
+    L = L_plain + tau * barrier
     d = F - xn
     evaluate = ca.Function("gap_stage", [x, u, xn, *data], [L, d, ca.sum1(ca.fabs(d))], _CSE)
 
@@ -102,7 +128,12 @@ def _stage_pieces(st):
     v = s + S @ d  # the value gradient at the gap
     vbar = ca.SX.sym("vbar", nx)  # v as a constant in the second-order term
     z = ca.vertcat(x, u)
-    H = ca.substitute(ca.hessian(L + exact * ca.dot(vbar, F), z)[0], vbar, v)
+    # the barrier's curvature is the primal-dual Σ_k = z_l/(u − l) + z_u/(u^max − u) (an input), not τ/s²:
+    # after τ falls, τ/s² at the old iterate sends the step into the bound (and the fraction-to-the-
+    # boundary rule then cuts it to a sliver); Σ carries the bound multipliers' estimate instead
+    sig = ca.SX.sym("sigma", nu)
+    H = ca.substitute(ca.hessian(L_plain + exact * ca.dot(vbar, F), z)[0], vbar, v)
+    H = H + ca.diagcat(ca.SX.zeros(nx, nx), ca.diag(sig))
     Qx, Qu = lx + A.T @ v, lu + B.T @ v
     Qxx, Quu, Qux = H[:nx, :nx] + A.T @ S @ A, H[nx:, nx:] + B.T @ S @ B, H[nx:, :nx] + B.T @ S @ A
     _, _, pd0 = sparse_cholesky(Quu, 0.0)
@@ -111,7 +142,7 @@ def _stage_pieces(st):
     order, Lc, _ = sparse_cholesky(Quu + shift * ca.SX.eye(nu), 0.0)
     k = cholesky_solve(order, Lc, -Qu)
     K = ca.horzcat(*[cholesky_solve(order, Lc, -Qux[:, j]) for j in range(nx)])
-    riccati = ca.Function("gap_riccati", [ca.vertcat(s, Sv), x, u, xn, *data, mu, exact],
+    riccati = ca.Function("gap_riccati", [ca.vertcat(s, Sv), x, u, xn, *data, sig, mu, exact],
                           [ca.vertcat(Qx + K.T @ Qu, lower(Qxx + K.T @ Qux)), ca.vec(A), ca.vec(B), k, ca.vec(K),
                            pd0, lx, lu], _CSE)
 
@@ -144,27 +175,31 @@ def gap_functions(nlp: NLP) -> GapFunctions:
     pm = st.model_parameters(p)
     PM = ca.repmat(pm, 1, M)
     a_row, b_row, aM = ca.DM(st.a).T, ca.DM(st.b).T, st.a_terminal
+    lb, ub = _box(nlp)
+    box = [ca.DM(np.where(np.isfinite(v), v, 0.0).reshape(nu, M, order="F")) for v in (lb, ub)]
+    box += [ca.DM(np.isfinite(v).astype(float).reshape(nu, M, order="F")) for v in (lb, ub)]
+    tau = ca.MX.sym("tau")
 
     s0 = st.initial(p)
     Xr = step.mapaccum("gap_rollout", M)(s0, U, PM)
     rollout = ca.Function("gap_rollout", [w, p], [ca.horzcat(s0, Xr)])
 
-    Lk, D, d1 = evaluate.map(M)(X[:, :M], U, X[:, 1:], RS, PM, a_row, b_row)
+    Lk, D, d1 = evaluate.map(M)(X[:, :M], U, X[:, 1:], RS, PM, a_row, b_row, *box, tau)
     TT = terminal(X[:, M], RT, pm, aM)
-    merit = ca.Function("gap_merit", [X, w, p], [ca.sum2(Lk) + TT[0], ca.sum2(d1), D, ca.mmax(ca.fabs(D))])
+    merit = ca.Function("gap_merit", [X, w, p, tau], [ca.sum2(Lk) + TT[0], ca.sum2(d1), D, ca.mmax(ca.fabs(D))])
 
-    Dg, mu, exact = ca.MX.sym("gaps", nx, M), ca.MX.sym("mu"), ca.MX.sym("exact")
+    Dg, mu, exact, SIG = ca.MX.sym("gaps", nx, M), ca.MX.sym("mu"), ca.MX.sym("exact"), ca.MX.sym("sigma", nu, M)
     rev = list(range(M - 1, -1, -1))
     C, Av, Bv, kv, Kv, pd0, lx, lu = riccati.mapaccum("gap_riccati_sweep", M)(
         ca.vertcat(TT[1], TT[2]), X[:, :M][:, rev], U[:, rev], X[:, 1:][:, rev], RS[:, rev], PM, a_row[:, rev],
-        b_row[:, rev], mu, exact)
+        b_row[:, rev], *(v[:, rev] for v in box), tau, SIG[:, rev], mu, exact)
     DX, DU = forward.mapaccum("gap_forward_sweep", M)(ca.DM.zeros(nx), Av[:, rev], Bv[:, rev], kv[:, rev],
                                                         Kv[:, rev], Dg)
     DXf = ca.horzcat(ca.DM.zeros(nx), DX)
     slope = ca.sum1(ca.sum2(lx[:, rev] * DXf[:, :M])) + ca.sum1(ca.sum2(lu[:, rev] * DU)) + ca.dot(TT[1], DX[:, M - 1])
-    direction = ca.Function("gap_direction", [X, w, Dg, p, mu, exact],
+    direction = ca.Function("gap_direction", [X, w, Dg, p, tau, SIG, mu, exact],
                             [DXf, ca.vec(DU), slope, ca.mmin(pd0)])
-    return GapFunctions(rollout, merit, direction, nx, M)
+    return GapFunctions(rollout, merit, direction, nx, M, lb, ub)
 
 
 @dataclass
@@ -181,31 +216,43 @@ class PhaseResult:
 
 def gap_tolerant_phase(fns: GapFunctions, w0: np.ndarray, p: np.ndarray, max_iter: int, gap_tol: float = 1e-9,
                        step_tol: float = 1e-4) -> PhaseResult:
-    """At most ``max_iter`` lifted Riccati steps from the roll-out of ``w0`` (module docstring)."""
-    w = np.asarray(w0, float).copy()
+    """At most ``max_iter`` lifted Riccati steps from the roll-out of ``w0`` (module docstring);
+    with a control box, from w0 pushed into its interior, on the barrier problems of a falling τ."""
+    lb, ub = fns.lb, fns.ub
+    boxed = bool(np.isfinite(lb).any() or np.isfinite(ub).any())
+    w = _interior(np.asarray(w0, float), lb, ub) if boxed else np.asarray(w0, float).copy()
+    tau = TAU0 if boxed else 0.0
+    duals = _BoundDuals(lb, ub, w, tau)
     X = np.array(fns.rollout(w, p)[0]).reshape(fns.n_x, fns.M + 1, order="F")
-    J, th, D, dinf = _merit(fns, X, w, p)
+    J, th, D, dinf = _merit(fns, X, w, p, tau)
     filt: list[tuple[float, float]] = []
     mu, it = 0.0, 0
     while it < max_iter:
         if not (np.isfinite(J) and np.isfinite(th)):
             return PhaseResult(w, it, "stalled", dinf, J)
         exact = 1.0
-        DX, DW, slope, pd = fns.direction(X, w, D, p, mu, exact)
+        sigma = duals.sigma(w)
+        DX, DW, slope, pd = fns.direction(X, w, D, p, tau, sigma, mu, exact)
         if _scalar(pd) < 1 or not np.all(np.isfinite(np.array(DW))):  # the exact model is not convex: Gauss–Newton
             exact = 0.0
-            DX, DW, slope, pd = fns.direction(X, w, D, p, mu, exact)
+            DX, DW, slope, pd = fns.direction(X, w, D, p, tau, sigma, mu, exact)
         DX, DW, slope = np.array(DX).reshape(X.shape, order="F"), np.array(DW).ravel(), _scalar(slope)
         step = max(np.max(np.abs(DW)), np.max(np.abs(DX))) if DW.size else 0.0
         if not np.isfinite(step):
             return PhaseResult(w, it, "stalled", dinf, J)
-        if dinf <= gap_tol and step <= step_tol * (1 + np.max(np.abs(w), initial=0.0)):
-            return PhaseResult(w, it, "closed", dinf, J)
+        if dinf <= max(gap_tol, tau) and step <= max(step_tol * (1 + np.max(np.abs(w), initial=0.0)), 10 * tau):
+            if tau <= TAU_MIN:
+                return PhaseResult(w, it, "closed", dinf, J)
+            # this barrier problem is solved well enough: the next, smaller τ (IPOPT's superlinear rule)
+            tau = max(TAU_MIN, min(0.2 * tau, tau ** 1.5))
+            J, th, D, dinf = _merit(fns, X, w, p, tau)
+            filt, mu = [], 0.0
+            continue
         filt.append((J, th))
-        alpha, accepted = 1.0, False
+        alpha, accepted = _to_boundary(w, DW, lb, ub) if boxed else 1.0, False
         for _ in range(BACKTRACKS):
             Xt, wt = X + alpha * DX, w + alpha * DW
-            Jt, tht, Dt, dt = _merit(fns, Xt, wt, p)
+            Jt, tht, Dt, dt = _merit(fns, Xt, wt, p, tau)
             if np.isfinite(Jt) and np.isfinite(tht) and _acceptable(Jt, tht, filt, J, th, alpha * slope):
                 accepted = True
                 break
@@ -217,17 +264,74 @@ def gap_tolerant_phase(fns: GapFunctions, w0: np.ndarray, p: np.ndarray, max_ite
                 return PhaseResult(w, it, "stalled", dinf, J)
             continue
         mu = mu / 10 if mu > 1e-8 else 0.0
+        if boxed:
+            duals.step(w, DW, tau, wt)
         X, w, J, th, D, dinf = Xt, wt, Jt, tht, Dt, dt
     return PhaseResult(w, it, "max_iter", dinf, J)
+
+
+class _BoundDuals:
+    """The bound multipliers z_l, z_u ≥ 0 of the barrier problems (0 where a bound is infinite):
+    started at 1 (IPOPT's default), stepped by the linearised complementarity z·s = τ along each primal step
+    (their own fraction-to-the-boundary step), and kept within κ of τ/s as IPOPT does, so that
+    Σ = z_l/s_l + z_u/s_u stays a sound curvature for the barrier."""
+
+    KAPPA = 1e10
+
+    def __init__(self, lb: np.ndarray, ub: np.ndarray, w: np.ndarray, tau: float) -> None:
+        self.fl, self.fu = np.isfinite(lb), np.isfinite(ub)
+        self.lb, self.ub = np.where(self.fl, lb, 0.0), np.where(self.fu, ub, 0.0)
+        self.zl, self.zu = self.fl.astype(float), self.fu.astype(float)  # IPOPT's bound_mult_init_val = 1
+
+    def _slacks(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return np.where(self.fl, w - self.lb, 1.0), np.where(self.fu, self.ub - w, 1.0)
+
+    def sigma(self, w: np.ndarray) -> np.ndarray:
+        sl, su = self._slacks(w)
+        return self.zl / sl + self.zu / su
+
+    def step(self, w: np.ndarray, dw: np.ndarray, tau: float, w_new: np.ndarray) -> None:
+        sl, su = self._slacks(w)
+        dzl = np.where(self.fl, tau / sl - self.zl - self.zl / sl * dw, 0.0)
+        dzu = np.where(self.fu, tau / su - self.zu + self.zu / su * dw, 0.0)
+        alpha = 1.0
+        for z, dz in ((self.zl, dzl), (self.zu, dzu)):
+            neg = dz < 0
+            if neg.any():
+                alpha = min(alpha, float(np.min(FRACTION * z[neg] / -dz[neg])))
+        sl, su = self._slacks(w_new)
+        self.zl = np.where(self.fl, np.clip(self.zl + alpha * dzl, tau / (self.KAPPA * sl), self.KAPPA * tau / sl), 0.0)
+        self.zu = np.where(self.fu, np.clip(self.zu + alpha * dzu, tau / (self.KAPPA * su), self.KAPPA * tau / su), 0.0)
+
+
+def _interior(w: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+    """w moved strictly inside the box by IPOPT's bound push: min(κ·max(1, |b|), κ·(u − l)), κ = 1e-2."""
+    width = np.where(np.isfinite(lb) & np.isfinite(ub), ub - lb, np.inf)
+    push_l = np.minimum(1e-2 * np.maximum(1.0, np.abs(np.where(np.isfinite(lb), lb, 0.0))), 1e-2 * width)
+    push_u = np.minimum(1e-2 * np.maximum(1.0, np.abs(np.where(np.isfinite(ub), ub, 0.0))), 1e-2 * width)
+    return np.minimum(np.maximum(w, lb + push_l), ub - push_u)
+
+
+def _to_boundary(w: np.ndarray, dw: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
+    """The largest α ≤ 1 that keeps w + α·dw at least 0.5 % of its distance inside each bound
+    (the fraction-to-the-boundary rule of interior-point methods, τ_frac = 0.995)."""
+    alpha = 1.0
+    down, up = (dw < 0) & np.isfinite(lb), (dw > 0) & np.isfinite(ub)
+    if down.any():
+        alpha = min(alpha, float(np.min(FRACTION * (w[down] - lb[down]) / -dw[down])))
+    if up.any():
+        alpha = min(alpha, float(np.min(FRACTION * (ub[up] - w[up]) / dw[up])))
+    return alpha
 
 
 def _scalar(v) -> float:
     return float(np.asarray(v).reshape(-1)[0])
 
 
-def _merit(fns: GapFunctions, X: np.ndarray, w: np.ndarray, p: np.ndarray) -> tuple[float, float, np.ndarray, float]:
-    """(J, θ, gaps, ‖d‖∞) at (X, w), copied out of the Function's buffers."""
-    J, th, D, dinf = fns.merit(X, w, p)
+def _merit(fns: GapFunctions, X: np.ndarray, w: np.ndarray, p: np.ndarray,
+           tau: float) -> tuple[float, float, np.ndarray, float]:
+    """(J_τ, θ, gaps, ‖d‖∞) at (X, w), copied out of the Function's buffers."""
+    J, th, D, dinf = fns.merit(X, w, p, tau)
     return _scalar(J), _scalar(th), np.array(D).reshape(fns.n_x, fns.M, order="F"), _scalar(dinf)
 
 
