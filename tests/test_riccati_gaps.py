@@ -100,10 +100,10 @@ def test_what_the_phase_does_not_cover_is_refused(cold):
     assert "shooting" not in auto.extra
 
 
-def test_with_a_control_box_the_barrier_phase_is_opt_in_and_converges_where_single_shooting_does_not():
+def test_with_a_control_box_the_barrier_phase_converges_where_single_shooting_does_not():
     """The cart-pole with |F| ≤ 2 N at HL 100 from zero force (seed 0: single shooting fails):
-    shooting="multiple" runs the barrier problems and ends at IPOPT's optimum with the bound
-    active; "auto" stays single shooting on a boxed problem."""
+    the phase's barrier problems end at IPOPT's optimum with the bound active, run first
+    ("multiple") or after the failed single-shooting solve ("auto")."""
     prob, p = _fallen_cartpole(0, bounded=True)
     emb, ms = build_nlp(prob, "embedded"), build_nlp(prob, "constrained")
     w0 = np.zeros(emb.n_w)
@@ -111,9 +111,9 @@ def test_with_a_control_box_the_barrier_phase_is_opt_in_and_converges_where_sing
     single = solve(emb, "riccati-newton", w0=w0, p=p, shooting="single", **VM)
     auto = solve(emb, "riccati-newton", w0=w0, p=p, **VM)
     multiple = solve(emb, "riccati-newton", w0=w0, p=p, shooting="multiple", **VM)
-    assert ref.success and not single.success and "shooting" not in auto.extra
-    assert multiple.success, multiple.message
-    assert abs(multiple.cost - ref.cost) <= 1e-8 * abs(ref.cost)
+    assert ref.success and not single.success
+    assert multiple.success and auto.success and auto.extra["shooting"]["restarted"], multiple.message
+    assert abs(multiple.cost - ref.cost) <= 1e-8 * abs(ref.cost) and abs(auto.cost - ref.cost) <= 1e-8 * abs(ref.cost)
     assert np.max(np.abs(multiple.u)) == pytest.approx(cartpole.F_MAX, abs=1e-9)  # the bound is active
 
 

@@ -33,15 +33,15 @@ in O(HL) (the same stage structure as :mod:`workbench.core.solvers.riccati_newto
   from a fallen roll-out it cut every step to 1/16 and did not converge in 100 steps; with the
   filter the phase closes the gaps in 5–14 steps, nearly all of them full steps.
 
-* **A control box** l ≤ u ≤ u^max (opt-in: riccati-newton's ``shooting="multiple"``): the
-  phase solves the log-barrier problems J − τ Σ log(u − l) + log(u^max − u) for a falling τ
+* **A control box** l ≤ u ≤ u^max: the phase solves the log-barrier problems J − τ Σ log(u − l) + log(u^max − u) for a falling τ
   (from 0.1, τ ← min(τ/5, τ^1.5) each time the current one is solved to within 10τ, down to
   :data:`TAU_MIN`), from w0 pushed inside the box, with the primal-dual curvature Σ = z/s of
   bound multipliers z (started at 1, stepped by the linearised z·s = τ) in Q_uu and the
-  fraction-to-the-boundary rule on every step (IPOPT's, Wächter & Biegler 2006). The projected
-  single-shooting Newton then starts next to the active set. Measured (benchmarks/cold_start.py
-  --problems cartpole-bounded, |F| ≤ 2 N): 10/10 cold starts at HL 100 where single shooting
-  converges from 5, but 3–4/10 at HL 200 where IPOPT converges from 10 — hence opt-in.
+  fraction-to-the-boundary rule on every step (IPOPT's, Wächter & Biegler 2006); τ is weighted
+  by IPOPT's gradient-based objective scaling (max |∂J| at the start → 100), and the
+  multipliers start at that scale. At the end the bounds whose multiplier outweighs its slack
+  (z > s) are put on the bound: the projected single-shooting Newton starts from that active
+  set (without it, it zig-zagged for 100 steps on two of ten cart-pole starts at HL 200).
 
 The phase ends when the gaps are closed (‖d‖∞ ≤ ``gap_tol``) and the step is small
 (‖δ‖∞ ≤ ``step_tol``·(1 + ‖U‖∞)), after ``max_iter`` steps, or when no shift finds an acceptable
@@ -79,7 +79,8 @@ _CSE = {"cse": True}
 class GapFunctions:
     """``rollout`` (w, p) -> X (nx × M+1); ``merit`` (X, w, p, τ) -> (J_τ, θ, gaps nx × M, ‖d‖∞)
     with J_τ = J + τ·(the log barrier of the box); ``direction`` (X, w, gaps, p, τ, Σ, μ, exact) ->
-    (δX, δw, ∇J_τᵀδ, all Q_uu positive definite unshifted), Σ (nu × M) the barrier's curvature."""
+    (δX, δw, ∇J_τᵀδ, all Q_uu positive definite unshifted, the largest |∂J_τ/∂(x, u)|), Σ (nu × M)
+    the barrier's curvature."""
 
     rollout: ca.Function
     merit: ca.Function
@@ -198,7 +199,8 @@ def gap_functions(nlp: NLP) -> GapFunctions:
     DXf = ca.horzcat(ca.DM.zeros(nx), DX)
     slope = ca.sum1(ca.sum2(lx[:, rev] * DXf[:, :M])) + ca.sum1(ca.sum2(lu[:, rev] * DU)) + ca.dot(TT[1], DX[:, M - 1])
     direction = ca.Function("gap_direction", [X, w, Dg, p, tau, SIG, mu, exact],
-                            [DXf, ca.vec(DU), slope, ca.mmin(pd0)])
+                            [DXf, ca.vec(DU), slope, ca.mmin(pd0),
+                             ca.fmax(ca.fmax(ca.mmax(ca.fabs(lx)), ca.mmax(ca.fabs(lu))), ca.mmax(ca.fabs(TT[1])))])
     return GapFunctions(rollout, merit, direction, nx, M, lb, ub)
 
 
@@ -225,6 +227,11 @@ def gap_tolerant_phase(fns: GapFunctions, w0: np.ndarray, p: np.ndarray, max_ite
     duals = _BoundDuals(lb, ub, w, tau)
     X = np.array(fns.rollout(w, p)[0]).reshape(fns.n_x, fns.M + 1, order="F")
     J, th, D, dinf = _merit(fns, X, w, p, tau)
+    scale = 1.0  # the barrier weight is τ·scale: IPOPT's gradient-based objective scaling, max |∂J| → 100
+    if boxed:
+        scale = max(1.0, _scalar(fns.direction(X, w, D, p, tau, duals.sigma(w), 0.0, 0.0)[4]) / 100)
+        J, th, D, dinf = _merit(fns, X, w, p, tau * scale)
+        duals.zl, duals.zu = duals.zl * scale, duals.zu * scale  # 1 in the scaled problem's units
     filt: list[tuple[float, float]] = []
     mu, it = 0.0, 0
     while it < max_iter:
@@ -232,27 +239,27 @@ def gap_tolerant_phase(fns: GapFunctions, w0: np.ndarray, p: np.ndarray, max_ite
             return PhaseResult(w, it, "stalled", dinf, J)
         exact = 1.0
         sigma = duals.sigma(w)
-        DX, DW, slope, pd = fns.direction(X, w, D, p, tau, sigma, mu, exact)
+        DX, DW, slope, pd, _ = fns.direction(X, w, D, p, tau * scale, sigma, mu, exact)
         if _scalar(pd) < 1 or not np.all(np.isfinite(np.array(DW))):  # the exact model is not convex: Gauss–Newton
             exact = 0.0
-            DX, DW, slope, pd = fns.direction(X, w, D, p, tau, sigma, mu, exact)
+            DX, DW, slope, pd, _ = fns.direction(X, w, D, p, tau * scale, sigma, mu, exact)
         DX, DW, slope = np.array(DX).reshape(X.shape, order="F"), np.array(DW).ravel(), _scalar(slope)
         step = max(np.max(np.abs(DW)), np.max(np.abs(DX))) if DW.size else 0.0
         if not np.isfinite(step):
             return PhaseResult(w, it, "stalled", dinf, J)
         if dinf <= max(gap_tol, tau) and step <= max(step_tol * (1 + np.max(np.abs(w), initial=0.0)), 10 * tau):
-            if tau <= TAU_MIN:
-                return PhaseResult(w, it, "closed", dinf, J)
+            if tau * scale <= TAU_MIN:
+                return PhaseResult(duals.snap(w) if boxed else w, it, "closed", dinf, J)
             # this barrier problem is solved well enough: the next, smaller τ (IPOPT's superlinear rule)
-            tau = max(TAU_MIN, min(0.2 * tau, tau ** 1.5))
-            J, th, D, dinf = _merit(fns, X, w, p, tau)
+            tau = max(TAU_MIN / scale, min(0.2 * tau, tau ** 1.5))
+            J, th, D, dinf = _merit(fns, X, w, p, tau * scale)
             filt, mu = [], 0.0
             continue
         filt.append((J, th))
         alpha, accepted = _to_boundary(w, DW, lb, ub) if boxed else 1.0, False
         for _ in range(BACKTRACKS):
             Xt, wt = X + alpha * DX, w + alpha * DW
-            Jt, tht, Dt, dt = _merit(fns, Xt, wt, p, tau)
+            Jt, tht, Dt, dt = _merit(fns, Xt, wt, p, tau * scale)
             if np.isfinite(Jt) and np.isfinite(tht) and _acceptable(Jt, tht, filt, J, th, alpha * slope):
                 accepted = True
                 break
@@ -265,7 +272,7 @@ def gap_tolerant_phase(fns: GapFunctions, w0: np.ndarray, p: np.ndarray, max_ite
             continue
         mu = mu / 10 if mu > 1e-8 else 0.0
         if boxed:
-            duals.step(w, DW, tau, wt)
+            duals.step(w, DW, tau * scale, wt)
         X, w, J, th, D, dinf = Xt, wt, Jt, tht, Dt, dt
     return PhaseResult(w, it, "max_iter", dinf, J)
 
@@ -289,6 +296,13 @@ class _BoundDuals:
     def sigma(self, w: np.ndarray) -> np.ndarray:
         sl, su = self._slacks(w)
         return self.zl / sl + self.zu / su
+
+    def snap(self, w: np.ndarray) -> np.ndarray:
+        """w with the bounds the multipliers call active (z > s: the multiplier outweighs the
+        slack) put on the bound — the active set the projected Newton that follows starts from."""
+        sl, su = self._slacks(w)
+        out = np.where(self.fl & (self.zl > sl), self.lb, w)
+        return np.where(self.fu & (self.zu > su), self.ub, out)
 
     def step(self, w: np.ndarray, dw: np.ndarray, tau: float, w_new: np.ndarray) -> None:
         sl, su = self._slacks(w)

@@ -10,7 +10,6 @@ import dataclasses
 import time
 
 import casadi as ca
-import numpy as np
 
 from workbench.core.compile import compile_function
 from workbench.core.fastcall import BufferedFunction
@@ -41,8 +40,8 @@ class RiccatiNewton(NewtonCompiled):
     :mod:`~workbench.core.solvers.riccati_gaps` from w0, then the single-shooting solve from its
     controls; "auto", the default: the single-shooting solve, and where it does not succeed the
     same restart from w0 — the iterations and time of both attempts are counted; the phase
-    covers problems without rows h, and "auto" takes it only where there is no control box
-    either: with a box the phase solves log-barrier problems, opt-in by "multiple"). Build and
+    covers problems without rows h (a control box by log-barrier problems), elsewhere "auto" is
+    "single"). Build and
     compile time grow with log10 HL only; they are kept in ``extra["compile"]`` and never
     counted in a solve."""
 
@@ -118,9 +117,8 @@ class RiccatiNewton(NewtonCompiled):
                                  "Newton steps; use shooting='single' (or 'auto') with rti=True")
             if not ok:
                 raise ValueError(f"shooting='multiple': {why}; use shooting='single' or 'auto'")
-        boxed = bool(np.isfinite(np.asarray(nlp.lbw, float)).any() or np.isfinite(np.asarray(nlp.ubw, float)).any())
-        if o["shooting"] == "single" or o["rti"] or not ok or (boxed and o["shooting"] == "auto"):
-            return None  # with a box the phase's barrier problems are opt-in ("multiple"): see riccati_gaps
+        if o["shooting"] == "single" or o["rti"] or not ok:
+            return None
 
         def build():
             fns = riccati_gaps.gap_functions(nlp)
