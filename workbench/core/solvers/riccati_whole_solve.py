@@ -303,7 +303,12 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     w_in, p_in = ca.MX.sym("w0", n), ca.MX.sym("p", n_p)
     w_start = project(w_in)
     J_start, X_start = f_JX(w_start, p_in)
-    zk = _first_then(first_eval, step_eval, n, int(max_iter))(ca.vertcat(w_start, 0, 0, 0, J_start, np.nan, X_start),
+    K = int(max_iter)
+    # without a box the second step is fused too: from a warm start the first step is rarely the
+    # last, so the second one's gradient sweep before its Riccati sweep is a sweep too many
+    steps = (_first_then(first_eval, _first_then(first_eval, step_eval, n, K - 1), n, 2) if K > 2 and not bounded
+             else _first_then(first_eval, step_eval, n, K))
+    zk = steps(ca.vertcat(w_start, 0, 0, 0, J_start, np.nan, X_start),
                                                                p_in)
     w_out, code_out, J_out, X_out = zk[:n], zk[n + 2], zk[n + 3], zk[n + 5:]
     if with_stationarity:
