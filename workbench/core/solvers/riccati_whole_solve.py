@@ -23,7 +23,10 @@ positive-definiteness test "newton-compiled" makes on the whole n × n Hessian.
 One step, in the order the work is done (:func:`whole_solve_function`): the adjoint sweep at
 the roll-out X the previous step left (the accepted line-search trial returns it: no second
 roll-out) gives ∇J and λ; if ‖∇J‖∞ ≤ gtol the solve ends, else the Riccati sweep (pieces in
-:mod:`workbench.core.solvers.riccati_stages`) and the forward sweep give d. The full step w + d is
+:mod:`workbench.core.solvers.riccati_stages`) and the forward sweep give d — except in the first
+two steps of a solve without a box, which take ∇J from the Riccati sweep itself (it carries the
+adjoint): from a warm start they are rarely the last, so a gradient sweep before them is one
+sweep too many. The full step w + d is
 tried first (a warm start's step: the exact Newton iterate); where Armijo rejects it, the
 trials are closed-loop roll-outs u_k + αk_k + K_k(x̂_k − x_k), α = 1, ½, … — DDP's forward pass,
 whose tangent at α = 0 is d: along an unstable roll-out the open-loop trial u + αd runs away,
@@ -231,7 +234,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
 
     def step(fused: bool, name: str) -> ca.Function:
         """One step on z = [w; done; steps; code; J(w); stationarity or NaN; vec X(w)]. ``fused``
-        (the first step of a solve without a box): ∇J from the Riccati sweep itself, which a
+        (the first two steps of a solve without a box): ∇J from the Riccati sweep itself, which a
         warm start needs anyway — no gradient sweep; otherwise the gradient sweep first, so a
         converged iterate costs no Riccati sweep."""
         zz, pz = ca.MX.sym("z", n + 5 + nX), ca.MX.sym("p", n_p)
