@@ -32,9 +32,8 @@ in O(HL) (the same stage structure as :mod:`workbench.core.solvers.riccati_newto
   An ℓ1 merit with a penalty above the multipliers was tried first: on the cart-pole at HL 200
   from a fallen roll-out it cut every step to 1/16 and did not converge in 100 steps; with the
   filter the phase closes the gaps in 5–14 steps, nearly all of them full steps.
-
-* **A control box** l ≤ u ≤ u^max: the phase solves the log-barrier problems J − τ Σ log(u − l) + log(u^max − u) for a falling τ
-  (from 0.1, τ ← min(τ/5, τ^1.5) each time the current one is solved to within 10τ, down to
+* **A control box** l ≤ u ≤ u^max: the phase solves the log-barrier problems
+  J − τ Σ [log(u − l) + log(u^max − u)] for a falling τ (from 0.1, τ ← min(τ/5, τ^1.5) each time the current one is solved to within 10τ, down to
   :data:`TAU_MIN`), from w0 pushed inside the box, with the primal-dual curvature Σ = z/s of
   bound multipliers z (started at 1, stepped by the linearised z·s = τ) in Q_uu and the
   fraction-to-the-boundary rule on every step (IPOPT's, Wächter & Biegler 2006); τ is weighted
@@ -44,7 +43,7 @@ in O(HL) (the same stage structure as :mod:`workbench.core.solvers.riccati_newto
   set (without it, it zig-zagged for 100 steps on two of ten cart-pole starts at HL 200).
 
 The phase ends when the gaps are closed (‖d‖∞ ≤ ``gap_tol``) and the step is small
-(‖δ‖∞ ≤ ``step_tol``·(1 + ‖U‖∞)), after ``max_iter`` steps, or when no shift finds an acceptable
+(‖δ‖∞ ≤ ``step_tol``·(1 + ‖U‖∞)) on the last barrier problem (the only one without a box), after ``max_iter`` steps, or when no shift finds an acceptable
 trial. Its controls U then start the ordinary single-shooting solve of riccati-newton, which
 converges there in a few Newton steps and alone decides success (its stopping tests, at the
 roll-out of U: no gap is ever reported as a solution).
@@ -224,7 +223,7 @@ def gap_tolerant_phase(fns: GapFunctions, w0: np.ndarray, p: np.ndarray, max_ite
     boxed = bool(np.isfinite(lb).any() or np.isfinite(ub).any())
     w = _interior(np.asarray(w0, float), lb, ub) if boxed else np.asarray(w0, float).copy()
     tau = TAU0 if boxed else 0.0
-    duals = _BoundDuals(lb, ub, w, tau)
+    duals = _BoundDuals(lb, ub)
     X = np.array(fns.rollout(w, p)[0]).reshape(fns.n_x, fns.M + 1, order="F")
     J, th, D, dinf = _merit(fns, X, w, p, tau)
     scale = 1.0  # the barrier weight is τ·scale: IPOPT's gradient-based objective scaling, max |∂J| → 100
@@ -285,7 +284,7 @@ class _BoundDuals:
 
     KAPPA = 1e10
 
-    def __init__(self, lb: np.ndarray, ub: np.ndarray, w: np.ndarray, tau: float) -> None:
+    def __init__(self, lb: np.ndarray, ub: np.ndarray) -> None:
         self.fl, self.fu = np.isfinite(lb), np.isfinite(ub)
         self.lb, self.ub = np.where(self.fl, lb, 0.0), np.where(self.fu, ub, 0.0)
         self.zl, self.zu = self.fl.astype(float), self.fu.astype(float)  # IPOPT's bound_mult_init_val = 1
