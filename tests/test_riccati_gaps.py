@@ -173,3 +173,16 @@ def test_every_built_in_problem_the_phase_covers_reaches_the_single_shooting_opt
     if single.success:
         assert multiple.success, multiple.message
         assert abs(multiple.cost - single.cost) <= 1e-8 * max(1.0, abs(single.cost))
+
+
+def test_the_compiled_phase_gives_the_virtual_machines_point(cold):
+    """jit=True: the phase's Functions compiled (the compile log says so) and the same optimum."""
+    emb, p, w0, ref = cold
+    before = len(wb.compile_log())
+    vm = solve(emb, "riccati-newton", w0=w0, p=p, shooting="multiple", **VM)
+    cc = solve(emb, "riccati-newton", w0=w0, p=p, shooting="multiple", jit=True, max_iter=100)
+    made = wb.compile_log()[before:]
+    names = [e["name"] for e in made if e["mode"] in ("compiled", "cached", "memory")]
+    assert {"gap_rollout", "gap_merit", "gap_direction"} <= set(names), names
+    assert cc.success and cc.extra["shooting"]["gap_phase_status"] == "closed"
+    assert abs(cc.cost - vm.cost) <= 1e-10 * abs(vm.cost) and abs(cc.cost - ref.cost) <= 1e-8 * abs(ref.cost)
