@@ -219,3 +219,34 @@ def test_nlpsol_jit_goes_through_the_disk_cache(furuta_penalized, cache, monkeyp
     r = prepared(nlp, solver)(nlp.default_guess(p), p)
     assert a.max_violation < 1e-8 and a.cost == b.cost
     np.testing.assert_allclose(a.w, r.w, rtol=1e-6, atol=1e-9)
+
+
+def test_the_symbolic_lock_admits_one_builder_at_a_time_except_while_it_compiles():
+    """The comparison's parallel builds run under SYMBOLIC_LOCK (CasADi's symbolics are not
+    thread-safe); only the compiler's time (``released``) overlaps; ``held`` is re-entrant."""
+    import time
+
+    from workbench.core.compile import SYMBOLIC_LOCK
+    from workbench.experiments.compare.builds import _parallel
+
+    active, most, events = [0], [0], []
+
+    def build(name: str, compile_s: float = 0.0):  # the lock comes from _parallel's task wrapper
+        active[0] += 1
+        most[0] = max(most[0], active[0])
+        time.sleep(0.02)
+        active[0] -= 1
+        if compile_s:
+            with SYMBOLIC_LOCK.released():
+                events.append((name, time.perf_counter()))
+                time.sleep(compile_s)
+                events.append((name, time.perf_counter()))
+        return name
+
+    assert _parallel([lambda i=i: build(f"m{i}") for i in range(4)], "t", str, False) == ["m0", "m1", "m2", "m3"]
+    assert most[0] == 1  # never two builders in the symbolics at once
+    _parallel([lambda: build("a", 0.3), lambda: build("b", 0.3)], "t", str, False)
+    (sa, ea), (sb, eb) = ([t for n, t in events if n == x] for x in ("a", "b"))
+    assert max(sa, sb) < min(ea, eb)  # the two compilations overlapped
+    with SYMBOLIC_LOCK.held(), SYMBOLIC_LOCK.held():  # re-entrant: no deadlock
+        pass

@@ -47,13 +47,13 @@ from typing import Callable, Sequence
 
 import casadi as ca
 
-from workbench.core.compile_budget import (C_PER_SERIALIZED, compile_budget, estimate_seconds, note_compile,
-                                           over_budget, record_rate)
+from workbench.core.compile_budget import (C_PER_SERIALIZED, SYMBOLIC_LOCK, compile_budget, estimate_seconds,
+                                           note_compile, over_budget, record_rate)
 from workbench.core.io import atomic_write_text
 
 __all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
            "generate_source", "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol", "cache_location",
-           "compile_budget", "estimate_compile_time", "persistent_function"]
+           "compile_budget", "estimate_compile_time", "persistent_function", "SYMBOLIC_LOCK"]
 
 #: held while the working directory is changed (CasADi's generate_dependencies writes there)
 _CWD_LOCK = threading.Lock()
@@ -219,7 +219,8 @@ def _library(name: str, identity: str, est_bytes: float, make_source: Callable[[
               file=sys.stderr, flush=True)
     t1 = time.perf_counter()
     try:
-        out = subprocess.run(cmd, capture_output=True, text=True)
+        with SYMBOLIC_LOCK.released():  # gcc touches no CasADi object: other builds may go on meanwhile
+            out = subprocess.run(cmd, capture_output=True, text=True)
         if out.returncode != 0:
             raise RuntimeError(f"compiling CasADi Function {name!r} failed ({' '.join(cmd)}):\n{out.stderr[-4000:]}")
         os.replace(tmp, lib)  # atomic: readers see no library or a complete one

@@ -6,7 +6,8 @@ not). The estimate is the size of its C source over the compiler's throughput fo
 (:func:`estimate_seconds`), measured on every compile of this machine (:func:`record_rate`) and
 kept in the cache folder as ``compile_rates.json``; before the first measurement,
 :data:`DEFAULT_RATES`. The C size itself is estimated before any code is generated from the
-Function's serialization (:data:`C_PER_SERIALIZED`).
+Function's serialization (:data:`C_PER_SERIALIZED`). Builds that run in parallel threads hold
+:data:`SYMBOLIC_LOCK`, which they let go only while the compiler runs.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from typing import Any, Sequence
 from workbench.core.io import atomic_write_text
 
 __all__ = ["DEFAULT_RATES", "C_PER_SERIALIZED", "compile_budget", "note_compile", "estimate_seconds", "record_rate",
-           "over_budget"]
+           "over_budget", "SYMBOLIC_LOCK"]
 
 _BUDGET = threading.local()  # .remaining [s] of the current thread's compile budget, if any; .log its compiles
 
@@ -95,3 +96,37 @@ def over_budget(est_bytes: float, flags: tuple[str, ...], folder: Path) -> str:
                 f"more than the {remaining:.1f} s its solves would save")
     _BUDGET.remaining = remaining - estimate
     return ""
+
+
+class _SymbolicLock:
+    """One thread at a time in CasADi's symbolics, which are not thread-safe while its calls
+    release the GIL (two parallel builds corrupted memory: ``malloc_consolidate(): unaligned
+    fastbin chunk``). ``held()`` is re-entrant; ``released()`` lets go around the compiler
+    subprocess, which touches no CasADi object, so that compilations still overlap."""
+
+    def __init__(self) -> None:
+        self._lock, self._local = threading.Lock(), threading.local()
+
+    @contextmanager
+    def held(self):
+        depth = getattr(self._local, "depth", 0)
+        self._lock.acquire() if depth == 0 else None
+        self._local.depth = depth + 1
+        try:
+            yield
+        finally:
+            self._local.depth = depth
+            self._lock.release() if depth == 0 else None
+
+    @contextmanager
+    def released(self):
+        depth = getattr(self._local, "depth", 0)
+        self._lock.release() if depth else None
+        try:
+            yield
+        finally:
+            self._lock.acquire() if depth else None
+
+
+#: held by every build that may run beside another (the comparison's parallel builds)
+SYMBOLIC_LOCK = _SymbolicLock()

@@ -10,8 +10,9 @@ solver class), and each Function of its compiled build is compiled only while it
 compile time (:func:`workbench.core.compile.estimate_compile_time`, from the Function's size
 before any C is generated) fits in that saving; a library already in the persistent compile
 cache is always loaded. A method whose options set ``jit`` itself keeps it. The builds run in
-parallel threads, as many as the machine has cores (the compiler runs as a separate process, so
-compilations overlap), each phase with one progress line; the comparison's timed solves run
+parallel threads, as many as the machine has cores, but build their CasADi expressions one at a
+time (CasADi's symbolics are not thread-safe): what overlaps is the compiler, a separate
+process, each phase with one progress line; the comparison's timed solves run
 afterwards, one method at a time.
 """
 from __future__ import annotations
@@ -26,7 +27,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from tqdm.auto import tqdm
 
-from workbench.core.compile import compile_budget
+from workbench.core.compile import SYMBOLIC_LOCK, compile_budget
 from workbench.core.formulations import FORMULATIONS, build_nlp
 from workbench.core.solvers import SOLVERS, prepared
 from workbench.experiments.problems import Method
@@ -129,13 +130,20 @@ def _compile_if_it_pays(r: Runner, saving: float) -> None:
         r.jit = f"auto: {how}" if "(" in how else f"{how} (auto: {why})"
 
 
+def _one_at_a_time(task: Callable[[], Any]) -> Any:
+    """``task`` holding the symbolic lock: CasADi's symbolics are not thread-safe; only the compiler
+    subprocesses of the builds overlap (:data:`workbench.core.compile.SYMBOLIC_LOCK`)."""
+    with SYMBOLIC_LOCK.held():
+        return task()
+
+
 def _parallel(tasks: Sequence[Callable[[], Any]], desc: str, label: Callable[[Any], str], progress: bool) -> list:
     """Run ``tasks`` in threads (as many as there are cores), with one progress line; results in order."""
     out: list[Any] = [None] * len(tasks)
     workers = max(1, min(len(tasks), os.cpu_count() or 1))
     bar = tqdm(total=len(tasks), desc=desc, unit="method", disable=not progress or not tasks)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(task): i for i, task in enumerate(tasks)}
+        futures = {pool.submit(_one_at_a_time, task): i for i, task in enumerate(tasks)}
         for fut in as_completed(futures):
             out[futures[fut]] = fut.result()
             bar.set_postfix_str(label(out[futures[fut]]), refresh=False)
