@@ -360,7 +360,7 @@ def main(argv: list[str] | None = None) -> dict:
         for v, ratio in sm["compiled_over_python"].items():
             print(f"    {v}: compiled loop {ratio:.2f}× the Python loop's real-time factor")
     out = {"runs": runs, "summary": summary,
-           "machine": {**wb.machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())}}
+           "machine": wb.machine_info(load0)}
     if args.json:
         wb.write_json(args.json, out)
         print(f"\nwrote {args.json}")

@@ -208,7 +208,7 @@ def main(argv: list[str] | None = None) -> dict:
               f" → {'≥' if s['embedded_at_least_ipopt'] else '<'}")
     out = {"rows": rows, "summary": summary, "perturbation": PERTURBATION, "newton_budget": NEWTON_BUDGET,
            "cartpole_dt": CARTPOLE_DT, "methods": [dataclasses.asdict(m) for m in methods],
-           "machine": {**wb.machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
+           "machine": wb.machine_info(load0),
            "jit": not args.no_jit}
     if args.json:
         wb.write_json(args.json, out)

@@ -255,7 +255,7 @@ def main(argv: list[str] | None = None) -> dict:
                   f"{(v['fatrop_median_s'] or float('nan')) * 1e6:.1f} µs → {ratio and round(ratio, 1)}×")
         print(f"  {problem} riccati-newton growth: " + ", ".join(f"{k} {v:.2f}×" for k, v in sm["riccati_newton_growth"].items()))
     out = {"rows": rows, "skipped": skipped, "summary": summary, "size_limits": {k: {**v[0], "reason": v[1]} for k, v in SIZE_LIMITS.items()},
-           "machine": {**wb.machine_info(), "load_average_start": list(load0), "load_average_end": list(os.getloadavg())},
+           "machine": wb.machine_info(load0),
            "cache": "warm" if args.warm_cache else "fresh temporary", "jit": not args.no_jit}
     if args.json:
         wb.write_json(args.json, out)

@@ -139,8 +139,7 @@ def main(argv: list[str] | None = None) -> dict:
             case_rows = bench_case(problem, scen, args.steps, not args.no_jit, methods, compiled_options)
             print_rows(case_rows)
             rows.extend(case_rows)
-    out = {"rows": rows, "machine": {**wb.machine_info(), "load_average_start": list(load0),
-                                     "load_average_end": list(os.getloadavg())},
+    out = {"rows": rows, "machine": wb.machine_info(load0),
            "compile": wb.compile_log()}
     if args.json:
         wb.write_json(args.json, out)

@@ -241,11 +241,18 @@ def observe_closed_loops(before: "Callable[[Any], None] | None" = None) -> Any:
     return watch(before)
 
 
-def machine_info() -> dict[str, Any]:
+def machine_info(load_at_start: "Sequence[float] | None" = None) -> dict[str, Any]:
     """This machine and the library versions a timing depends on (Python, platform, processor,
-    CPU count, casadi, numpy, scipy, osqp, pandas, the load average now)."""
+    CPU count, casadi, numpy, scipy, osqp, pandas, the load average now); with
+    ``load_at_start`` (``os.getloadavg()`` when a run began) also ``load_average_start`` and
+    ``load_average_end`` (now): the load a benchmark's numbers were measured under."""
+    import os
+
     from workbench.experiments.compare.comparison import machine_info as info
-    return info()
+    out = info()
+    if load_at_start is not None:
+        out.update(load_average_start=list(load_at_start), load_average_end=list(os.getloadavg()))
+    return out
 
 
 def jit_available() -> bool:
