@@ -362,3 +362,17 @@ def test_ctrl_c_stops_within_two_seconds_and_resumes(tmp_path, cart):
     assert res.skipped == len(before) and res.computed == 6 - len(before)
     after = _files(out)
     assert len(after) == 6 and all(after[k] == v for k, v in before.items())
+
+
+def test_a_folder_from_before_owners_is_adopted_only_by_its_own_kind_and_name(tmp_path):
+    """adopt_folder (shared by sweeps and benchmarks): config.json must name the kind and the name."""
+    import json as _json
+
+    from workbench.experiments.folders import adopt_folder, folder_owner
+
+    (tmp_path / "config.json").write_text(_json.dumps({"kind": "benchmark", "collection": "standard"}))
+    adopt_folder(tmp_path, "sweep", "standard")
+    adopt_folder(tmp_path, "benchmark", "other", name_key="collection")
+    assert folder_owner(tmp_path) is None
+    adopt_folder(tmp_path, "benchmark", "standard", name_key="collection")
+    assert folder_owner(tmp_path) == ("benchmark", "standard")

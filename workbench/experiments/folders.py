@@ -31,7 +31,7 @@ from typing import Any, Callable, Iterator
 from workbench.core.boundary import interrupt
 from workbench.core.io import atomic_write_json
 
-__all__ = ["check_output_folder", "claim_folder", "write_folder", "folder_owner", "replace_contents", "OWNER_FILE",
+__all__ = ["check_output_folder", "claim_folder", "write_folder", "folder_owner", "adopt_folder", "replace_contents", "OWNER_FILE",
            "exchange"]
 
 #: the file naming the run that owns a resumable folder: {"kind", "name"}
@@ -55,6 +55,19 @@ def folder_owner(folder: str | os.PathLike) -> tuple[str, str] | None:
     if isinstance(data, dict) and isinstance(data.get("kind"), str) and isinstance(data.get("name"), str):
         return data["kind"], data["name"]
     return None
+
+
+def adopt_folder(folder: str | os.PathLike, kind: str, name: str, name_key: str = "name") -> None:
+    """Make a folder written before folders had owners this run's own: where it has no owner file
+    and its config.json says ``kind`` and ``name`` (under ``name_key``), write the owner file."""
+    folder = Path(folder)
+    if folder_owner(folder) is None and (folder / "config.json").is_file():
+        try:
+            cfg = json.loads((folder / "config.json").read_text())
+        except (OSError, ValueError):
+            return
+        if isinstance(cfg, dict) and cfg.get("kind") == kind and cfg.get(name_key) == name:
+            atomic_write_json(folder / OWNER_FILE, {"kind": kind, "name": name})
 
 
 def _lock_path(folder: Path) -> Path:

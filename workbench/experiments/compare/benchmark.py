@@ -11,7 +11,6 @@ exactly the JSON of ``--json``), ``records.csv`` (every solve) and the report.
 """
 from __future__ import annotations
 
-import json
 import os
 import time
 from dataclasses import dataclass, field
@@ -27,7 +26,7 @@ from workbench.experiments.compare.collection import (COLLECTIONS, NO_COLLECTION
                                                       entry_key)
 from workbench.experiments.compare.comparison import machine_info, select_methods
 from workbench.experiments.compare.protocol import NOISE_METHOD, all_pairs, resolve_problem, time_problem
-from workbench.experiments.folders import OWNER_FILE, claim_folder, folder_owner
+from workbench.experiments.folders import adopt_folder, claim_folder
 from workbench.experiments.grid.results import FolderResult
 from workbench.experiments.grid.runner import GridInterrupted, Task, make_executor, run_grid
 from workbench.experiments.problems import load_builtins
@@ -177,22 +176,10 @@ def run_benchmark(collection: str = "standard", problems: Sequence[str] = (), me
     plan = plan_problems(collection, problems, sz, methods, jit_used)
     runner = make_executor(executor, workers=workers, scheduler=scheduler)
     folder = benchmark_folder(collection, size, out)
-    _adopt(folder, collection)
+    adopt_folder(folder, "benchmark", collection, name_key="collection")  # a folder from before owners
     with claim_folder(folder, "out", overwrite=overwrite, owner=("benchmark", collection)) as folder:
         return _run_claimed(folder, collection, problems, methods, size, sz, jit, jit_used, plan, runner, out,
                             progress, report, stop_after)
-
-
-def _adopt(folder: Path, collection: str) -> None:
-    """A benchmark folder written before folders had owners (its config.json names this
-    collection) is the benchmark's own."""
-    if folder_owner(folder) is None and (folder / "config.json").is_file():
-        try:
-            cfg = json.loads((folder / "config.json").read_text())
-        except (OSError, ValueError):
-            return
-        if isinstance(cfg, dict) and cfg.get("kind") == "benchmark" and cfg.get("collection") == collection:
-            atomic_write_json(folder / OWNER_FILE, {"kind": "benchmark", "name": collection})
 
 
 def _run_claimed(folder: Path, collection: str, problems: Sequence[str], methods: Sequence[str] | None, size: str,

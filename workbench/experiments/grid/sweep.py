@@ -40,7 +40,6 @@ connection) is not stored and is rerun next time.
 """
 from __future__ import annotations
 
-import json
 import os
 import platform
 import socket
@@ -57,7 +56,7 @@ import pandas as pd
 
 from workbench.core.io import atomic_write_json, atomic_write_text, to_jsonable
 from workbench.experiments.budget import check_resources
-from workbench.experiments.folders import claim_folder
+from workbench.experiments.folders import adopt_folder, claim_folder
 from workbench.experiments.grid.results import SweepResult
 from workbench.experiments.grid.runner import Task, default_start_method, make_executor, run_grid
 from workbench.experiments.grid.sweep_spec import COMPARE_AXES, SweepSpec, _split_context, expand_runs, load_spec, run_id
@@ -202,22 +201,9 @@ def run_sweep(source, out: str | os.PathLike | None = None, scheduler: str | Non
     runner = make_executor("serial" if serial else executor, workers=workers, scheduler=scheduler,
                            start_method=start_method)
     check_resources(estimate_sweep(spec), force)
-    _adopt(folder, spec.name)
+    adopt_folder(folder, "sweep", spec.name)  # a folder from before owners
     with claim_folder(folder, "out", overwrite=overwrite, owner=("sweep", spec.name)) as folder:
         return _run_claimed(spec, folder, runner, retry_failed, stop_after, on_result, progress, report)
-
-
-def _adopt(folder: Path, name: str) -> None:
-    """A sweep folder written before folders had owners (its config.json names this sweep) is its own."""
-    from workbench.experiments.folders import OWNER_FILE, folder_owner
-
-    if folder_owner(folder) is None and (folder / "config.json").is_file():
-        try:
-            cfg = json.loads((folder / "config.json").read_text())
-        except (OSError, ValueError):
-            return
-        if isinstance(cfg, dict) and cfg.get("kind") == "sweep" and cfg.get("name") == name:
-            atomic_write_json(folder / OWNER_FILE, {"kind": "sweep", "name": name})
 
 
 def estimate_sweep(spec: SweepSpec) -> Any:
