@@ -34,8 +34,9 @@ import workbench as wb
 
 __all__ = ["reference_cycle", "run_reference", "reference_row", "summarise", "errors"]
 
-#: the flags the project's compiled solvers use by default (its FAST_FLAGS)
-FLAGS = ("-O3", "-march=native")
+#: the command the project's compiled solvers are built with (its FAST_FLAGS and CODE_FLAGS): the
+#: comparison is of the two designs, not of compiler options
+FLAGS = ("-O3", "-march=native", "-fPIC", "-fno-semantic-interposition", "-fno-math-errno")
 
 
 def _dense(fn: ca.Function) -> ca.Function:
@@ -58,7 +59,7 @@ def _compiled(fn: ca.Function) -> ca.Function:
     cg.add(fn)
     cg.generate(str(folder) + os.sep)
     lib = folder / f"{fn.name()}.so"
-    subprocess.run([*shlex.split(cc), *FLAGS, "-fPIC", "-shared", str(folder / f"{fn.name()}_gen.c"), "-o", str(lib),
+    subprocess.run([*shlex.split(cc), *FLAGS, "-shared", str(folder / f"{fn.name()}_gen.c"), "-o", str(lib),
                     "-lm"], check=True, capture_output=True)
     return ca.external(fn.name(), str(lib))
 

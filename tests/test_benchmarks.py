@@ -81,3 +81,15 @@ def test_cold_start_writes_the_rows_of_the_issue(tmp_path):
     riccati = [r for r in rows if r["method"].startswith("embedded/riccati-newton")]
     assert riccati and all(0.0 <= r["success_rate"] <= 1.0 for r in rows)
     assert len(out["summary"]) == 4  # two problems × two starts at the one horizon
+
+
+def test_the_reference_loop_is_compiled_with_the_projects_command():
+    """benchmarks/reference_loop.py stands apart from the workbench, but the real-time ratio is
+    of the two designs: it must not lose or gain by compiler options."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import reference_loop
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    from workbench.core.compile import CODE_FLAGS, FAST_FLAGS
+    assert tuple(reference_loop.FLAGS) == FAST_FLAGS + CODE_FLAGS

@@ -250,3 +250,21 @@ def test_the_symbolic_lock_admits_one_builder_at_a_time_except_while_it_compiles
     assert max(sa, sb) < min(ea, eb)  # the two compilations overlapped
     with SYMBOLIC_LOCK.held(), SYMBOLIC_LOCK.held():  # re-entrant: no deadlock
         pass
+
+
+@needs_cc
+@pytest.mark.skipif(__import__("shutil").which("objdump") is None, reason="no objdump (binutils) on this machine")
+def test_generated_helpers_are_called_directly_not_through_the_plt(cache):
+    """CODE_FLAGS: in -fPIC code CasADi's global helpers (casadi_sq, casadi_copy, …) may be
+    interposed, so gcc calls each x² through the PLT unless -fno-semantic-interposition says they
+    may not — the compiled library must call none of its own functions that way."""
+    import subprocess
+    x = ca.SX.sym("x", 6)
+    fn = ca.Function("plt_probe", [x], [ca.sumsqr(x) + ca.sqrt(x[0] ** 2 + 1)])
+    compiled, info = wc.compile_function(fn, ("-O2",))
+    assert info.mode == "compiled"
+    np.testing.assert_allclose(float(compiled(np.arange(6.0))), 55 + 1.0, rtol=1e-15)
+    dis = subprocess.run(["objdump", "-d", info.path], capture_output=True, text=True, check=True).stdout
+    own = [ln for ln in dis.splitlines() if "@plt>" in ln and "call" in ln and "plt_probe" in ln]
+    assert not own, f"calls of its own helpers through the PLT: {own[:3]}"
+    assert "sqrt@plt" not in dis  # -fno-math-errno: the instruction, not libm's errno-setting call

@@ -51,7 +51,7 @@ from workbench.core.compile_budget import (C_PER_SERIALIZED, SYMBOLIC_LOCK, comp
                                            note_compile, over_budget, record_rate)
 from workbench.core.io import atomic_write_text
 
-__all__ = ["CompileInfo", "COMPILE_LOG", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
+__all__ = ["CompileInfo", "COMPILE_LOG", "CODE_FLAGS", "DEFAULT_FLAGS", "FAST_FLAGS", "JIT_FLAGS", "cache_dir", "find_compiler",
            "generate_source", "compile_function", "compile_cached", "compiled_if", "compiled_nlpsol", "cache_location",
            "compile_budget", "estimate_compile_time", "persistent_function", "SYMBOLIC_LOCK"]
 
@@ -64,6 +64,14 @@ DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
 FAST_FLAGS: tuple[str, ...] = ("-O3", "-march=native")
 #: Flags of the solvers' ``jit`` option (J, ∇J, ∇²J, Jacobians; IPOPT's and sqpmethod's NLP Functions).
 JIT_FLAGS: tuple[str, ...] = ("-O1",)
+#: Added to every compilation of generated C, whatever the flags: position-independent code for a
+#: shared library, without what -fPIC costs CasADi's C by default. Its helpers (casadi_sq,
+#: casadi_copy, …) are global functions, which in -fPIC code may be interposed by another
+#: library, so gcc neither inlines them nor calls them directly: every x² was a call through the
+#: PLT (306 sites, 1208 for casadi_copy in riccati-newton's Furuta solve). -fno-semantic-interposition
+#: lets it inline them, -fno-math-errno turns sqrt() into the instruction (the generated C never
+#: reads errno): 1.3× on that solve, results equal to rounding.
+CODE_FLAGS: tuple[str, ...] = ("-fPIC", "-fno-semantic-interposition", "-fno-math-errno")
 
 
 @dataclass
@@ -184,7 +192,7 @@ def _key(name: str, identity: str, cc: str, flags: tuple[str, ...]) -> str:
     sparsity and its name), the compiler and its version, the flags, the CasADi version and the
     machine — so any change of the Function changes the key, and no code is generated to find it."""
     machine = platform.machine() + (f"|{platform.node()}" if any("native" in f for f in flags) else "")
-    ident = "\n".join([identity, cc, _compiler_version(cc), " ".join(flags), ca.__version__, machine])
+    ident = "\n".join([identity, cc, _compiler_version(cc), " ".join((*flags, *CODE_FLAGS)), ca.__version__, machine])
     return f"{name}-{hashlib.sha256(ident.encode()).hexdigest()[:24]}"
 
 
@@ -212,7 +220,7 @@ def _library(name: str, identity: str, est_bytes: float, make_source: Callable[[
     atomic_write_text(c_file, source)
     fd, tmp = tempfile.mkstemp(prefix=f".{key}.", suffix=".so.tmp", dir=folder)
     os.close(fd)
-    cmd = [*shlex.split(cc), *flags, "-fPIC", "-shared", str(c_file), "-o", tmp, "-lm"]
+    cmd = [*shlex.split(cc), *flags, *CODE_FLAGS, "-shared", str(c_file), "-o", tmp, "-lm"]
     if len(source) > 1_000_000:  # say why nothing happens for a while (once: then it is cached)
         print(f"compiling {name} ({len(source) / 1e6:.1f} MB of C, {' '.join(flags)}, an estimated "
               f"{estimate_compile_time(len(source), flags, folder):.0f} s); cached afterwards in {folder}",

@@ -2,6 +2,8 @@
 solutions.csv, the time per solve measured in C) and the ``Makefile`` (texts only)."""
 from __future__ import annotations
 
+from workbench.core.compile import CODE_FLAGS
+
 __all__ = ["main_c", "makefile", "build_steps"]
 
 
@@ -173,12 +175,13 @@ main.o: main.c {name}.h
 \t$(CC) $(CFLAGS) -c {name}.c -o $@
 
 # The solve: the C the workbench compiles for its Python side, with the same command
-# (cc OPTFLAGS -fPIC), so both run the same machine code.
+# (cc OPTFLAGS CODEFLAGS), so both run the same machine code.
+CODEFLAGS = {' '.join(CODE_FLAGS)}
 {name}_casadi.o: {name}_casadi.c
-\t$(CC) $(OPTFLAGS) -fPIC -c {name}_casadi.c -o $@
+\t$(CC) $(OPTFLAGS) $(CODEFLAGS) -c {name}_casadi.c -o $@
 
 {name}_result.o: {name}_result.c
-\t$(CC) $(OPTFLAGS) -fPIC -c {name}_result.c -o $@
+\t$(CC) $(OPTFLAGS) $(CODEFLAGS) -c {name}_result.c -o $@
 
 clean:
 \trm -f {name}_example $(OBJECTS) solutions.csv
@@ -194,6 +197,6 @@ def build_steps(name: str, flags: tuple[str, ...]) -> list[list[str]]:
     objects = ["main.o", f"{name}.o", f"{name}_casadi.o", f"{name}_result.o"]
     return [[*opt, "-std=c99", "-c", "main.c", "-o", "main.o"],
             [*opt, "-std=c99", "-c", f"{name}.c", "-o", f"{name}.o"],
-            [*opt, "-fPIC", "-c", f"{name}_casadi.c", "-o", f"{name}_casadi.o"],
-            [*opt, "-fPIC", "-c", f"{name}_result.c", "-o", f"{name}_result.o"],
+            [*opt, *CODE_FLAGS, "-c", f"{name}_casadi.c", "-o", f"{name}_casadi.o"],
+            [*opt, *CODE_FLAGS, "-c", f"{name}_result.c", "-o", f"{name}_result.o"],
             [*opt, "-o", f"{name}_example", *objects, "-lm"]]
