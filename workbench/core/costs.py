@@ -47,8 +47,18 @@ def abs_power(z, exponent: float, smoothing: float = SMOOTHING):
     """Smoothed |z|^P = (z² + ε²)^(P/2) − ε^P, element-wise (see the module docstring)."""
     exponent = _positive("exponent", exponent)
     if smoothing == 0:
-        return (z * z) ** (exponent / 2)
-    return (z * z + smoothing**2) ** (exponent / 2) - smoothing**exponent
+        return _power(z * z, exponent / 2)
+    return _power(z * z + smoothing**2, exponent / 2) - smoothing**exponent
+
+
+def _power(y, h: float):
+    """y^h for y ≥ 0. A half-integer h = k + ½ (P = 3 of eq. 3.29) as y^k·√y: CasADi emits C's
+    pow() for a non-integer constant exponent — tens of cycles where √ is one instruction — and
+    differentiates √ into √ and divisions (integer h it already writes as products)."""
+    k, half = divmod(2 * h, 2)
+    if half == 1 and k == int(k):
+        return y ** int(k) * ca.sqrt(y) if k else ca.sqrt(y)
+    return y ** h
 
 
 def quadratic(x, scale: float = 1.0, weight: float = 1.0):
