@@ -173,3 +173,36 @@ def test_warm_start_shift_and_fallback_are_the_same_numerically_and_symbolically
     np.testing.assert_array_equal(b.ravel(), shift(w, 2))
     np.testing.assert_array_equal(c.ravel(), fall_back(False, w, shift(w, 2)))
     np.testing.assert_array_equal(np.asarray(f(U, w, 1.0)[2]).ravel(), w)
+
+
+def test_the_reference_is_traced_into_the_cycle_where_numpy_allows():
+    """q^N(t) of NumPy ufuncs becomes part of the compiled call (no Python per cycle for the
+    sliding window); a branch on t, a float() of it or a wrong shape keeps the Python point."""
+    from workbench.loop.compiled import symbolic_reference
+    from workbench_problems import scara
+
+    traced = symbolic_reference(scara.nominal, 4)
+    assert traced is not None
+    for t in (0.0, 0.0123, 0.4, 7.0):
+        np.testing.assert_allclose(np.asarray(traced(t)).ravel(), scara.nominal(t), rtol=1e-14, atol=1e-16)
+    assert symbolic_reference(lambda t: [np.sin(t), 0.5], 2) is not None
+    assert symbolic_reference(scara.threshold_nominal, 4) is None  # min/max on t: a Python branch
+    assert symbolic_reference(lambda t: scara.nominal(float(t)), 4) is None
+    assert symbolic_reference(scara.nominal, 3) is None  # not nq points
+    assert symbolic_reference(lambda t: np.sin(t) + ca.SX.sym("other"), 1) is None
+
+    def two_faced(t):  # symbolically one function, numerically another
+        return np.array([np.sin(t) if isinstance(t, ca.SX) else np.cos(t)])
+    assert symbolic_reference(two_faced, 1) is None  # the trace is checked against the Python values
+
+
+def test_a_reference_that_cannot_be_traced_runs_from_python_with_the_same_result():
+    run = _run("scara-heavy-rhc", solver="newton-compiled", solver_options=VM, steps=30)
+    a = compiled(run)
+    from workbench_problems import scara
+    run.controller.rhc.reference = lambda t: scara.nominal(float(t))  # the same q^N, not traceable
+    stepper = CompiledStepper(jit=False)
+    b = simulate(run.plant, run.controller, run.steps, run.x0, stepper=stepper, progress=False)
+    assert stepper.info()["reference_inside"] is False
+    assert a.config["loop"] == b.config["loop"] == "compiled"
+    _assert_same_run(a, b, rtol=1e-9)  # q_nominal included: the point from C and from Python

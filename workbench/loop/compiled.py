@@ -17,6 +17,9 @@ fallback of :mod:`workbench.loop.warmstart` (the same rules the Python blocks ap
 compiled by :class:`CompiledCycle` with ``-O3 -march=native`` (cached on disk,
 :mod:`workbench.core.compile`; the CasADi virtual machine where there is no compiler or with
 ``jit=False``). :class:`workbench.loop.steppers.CompiledStepper` calls it once per control step.
+Where the reference q^N(t) traces into a CasADi expression (:func:`symbolic_reference`: NumPy
+ufuncs of t, checked against the Python values) the cycle also computes the window's new point
+and slides the window itself; otherwise Python does, one point per cycle.
 What it does not cover — sensors, filters, anti-windup, continuous FPI, solvers without a
 whole-solve Function (only "newton-compiled" and "riccati-newton" have one), other formulations,
 path constraints / state bounds — :func:`why_not_compiled` names.
@@ -24,6 +27,7 @@ path constraints / state bounds — :func:`why_not_compiled` names.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import casadi as ca
@@ -34,7 +38,10 @@ from workbench.core.fastcall import BufferedFunction
 from workbench.loop.signals import CYCLE_ROW
 from workbench.loop.warmstart import fall_back, shift
 
-__all__ = ["why_not_compiled", "cycle_function", "CompiledCycle", "ROW_SIGNALS"]
+__all__ = ["why_not_compiled", "cycle_function", "symbolic_reference", "CompiledCycle", "ROW_SIGNALS"]
+
+#: times at which a traced q^N(t) must equal the Python one (:func:`symbolic_reference`)
+PROBE_TIMES = (0.0, 1e-4, 0.0371, 0.25, 1.0, 3.7, 12.5)
 
 #: The cycle's logged signals in ``row`` order (:data:`workbench.loop.signals.CYCLE_ROW`).
 ROW_SIGNALS = CYCLE_ROW
@@ -76,7 +83,35 @@ def why_not_compiled(controller, sensor=None, filter=None) -> str | None:
     return None
 
 
-def cycle_function(controller, solver_options: dict | None = None) -> ca.Function:
+def symbolic_reference(reference, nq: int, probe_times=PROBE_TIMES) -> ca.Function | None:
+    """q^N(t) as a CasADi Function ``t -> q^N`` (nq), traced from the Python callable with a
+    symbolic t — where that works: NumPy's ufuncs on a CasADi value give CasADi expressions — and
+    equal to the Python values at ``probe_times`` (to 1e-12 relative); None otherwise (a branch
+    on t, ``math.sin``, an interpolation table, … raise on a symbol: the cycle then takes the
+    point from Python). Inside the cycle the new point of the sliding window costs no Python."""
+    t = ca.SX.sym("t")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # CasADi's notice on NumPy functions of its values
+            out = reference(t)
+            if isinstance(out, (np.ndarray, list, tuple)):
+                out = ca.vertcat(*[ca.SX(v) for v in (out.ravel() if isinstance(out, np.ndarray) else out)])
+            expr = ca.vec(ca.SX(out))
+        if expr.numel() != nq or any(not ca.is_equal(v, t) for v in ca.symvar(expr)):
+            return None
+        fn = ca.Function("reference_point", [t], [expr])
+        for tp in probe_times:
+            want = np.asarray(reference(float(tp)), float).ravel()
+            got = np.asarray(fn(tp), float).ravel()
+            if want.shape != got.shape or not np.all(np.abs(got - want) <= 1e-12 * np.maximum(1.0, np.abs(want))):
+                return None
+        return fn
+    except Exception:  # noqa: BLE001 — any failure to trace means: keep the Python reference
+        return None
+
+
+def cycle_function(controller, solver_options: dict | None = None,
+                   reference: ca.Function | None = None) -> ca.Function:
     """One control cycle of ``controller`` (an RHCTracking) as a CasADi Function.
 
     Inputs: w0 (warm start), p (= [x(1); vec q^N window; p_model]), state (the controller's:
@@ -87,7 +122,12 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     (x(2)), state (the next controller state), row (the logged signals, :data:`ROW_SIGNALS`,
     then the solve signals of :data:`workbench.loop.signals.SOLVE` with NaN for the solve time,
     which the stepper measures) and row_norm2 (Σ row_i² over the row less the time: NaN or ∞ when
-    a value is, so the stepper tests the whole row against the divergence limit with one number)."""
+    a value is, so the stepper tests the whole row against the divergence limit with one number).
+
+    ``reference`` (q^N(t) as a Function, :func:`symbolic_reference`): the window's last point is
+    computed inside — one more input t_new (its time) — and the slid window comes out
+    (``window_next``: the window's points 1…HL−1, the stepper lands them in the next cycle's p),
+    so the sliding costs no Python."""
     from workbench.core.solvers import SOLVERS
 
     reason = why_not_compiled(controller)
@@ -102,7 +142,14 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     solve = SOLVERS.get(rhc.solver).whole_solve(nlp, {**rhc.solver_options, **(solver_options or {})},
                                                 with_trajectories=False, with_stationarity=False)
     sym = ca.MX.sym
-    w0, p = sym("w0", nlp.n_w), sym("p", int(nlp.p.numel()))
+    w0, p_in = sym("w0", nlp.n_w), sym("p", int(nlp.p.numel()))
+    nw = nq * prob.horizon  # the q^N window in p: point-major, after x(1)
+    t_new = sym("t_new", 1 if reference is not None else 0)
+    if reference is not None:
+        window = ca.vertcat(p_in[nx:nx + nw - nq], reference(t_new))
+        p = ca.vertcat(p_in[:nx], window, p_in[nx + nw:])
+    else:
+        p = p_in
     state, meas, p_ctc = sym("state", 5 * nq), sym("meas", 3 * nq + 1), sym("p_ctc", m.n_parameters)
     y, ei, qdef = state[:3 * nq], state[3 * nq:4 * nq], state[4 * nq:]
     q, qd, qdd_resp, started = meas[:nq], meas[nq:2 * nq], meas[2 * nq:3 * nq], meas[3 * nq]
@@ -138,10 +185,12 @@ def cycle_function(controller, solver_options: dict | None = None) -> ca.Functio
     row = ca.vertcat(signals, solve)
     # Σ row² less the time (NaN here): the driver's cheap divergence test of the row, one number
     norm2 = ca.sumsqr(signals) + ca.sumsqr(solve[1:])
-    return ca.Function("control_cycle", [w0, p, state, meas, p_ctc],
-                       [w_next, info, x_next, ca.vertcat(y_next, ei_next, qdef_next), row, norm2],
-                       ["w0", "p", "state", "meas", "p_ctc"],
-                       ["w_next", "info", "x_next", "state_next", "row", "row_norm2"])
+    ins, outs = [w0, p_in, state, meas, p_ctc], [w_next, info, x_next, ca.vertcat(y_next, ei_next, qdef_next), row, norm2]
+    names_in, names_out = ["w0", "p", "state", "meas", "p_ctc"], ["w_next", "info", "x_next", "state_next", "row", "row_norm2"]
+    if reference is not None:
+        ins, names_in = ins + [t_new], names_in + ["t_new"]
+        outs, names_out = outs + [p[nx + nq:nx + nw]], names_out + ["window_next"]
+    return ca.Function("control_cycle", ins, outs, names_in, names_out)
 
 
 @dataclass
@@ -151,6 +200,8 @@ class CompiledCycle:
     function: BufferedFunction
     info: CompileInfo | None
     build_time: float
+    #: q^N(t) computed inside the cycle (:func:`symbolic_reference`), else taken from Python
+    reference_inside: bool = False
 
     @classmethod
     def build(cls, controller, jit: bool = True, flags: tuple[str, ...] = FAST_FLAGS) -> "CompiledCycle":
@@ -158,8 +209,9 @@ class CompiledCycle:
         opts = dict(controller.rhc.solver_options)
         flags = tuple(opts.pop("flags", flags))
         jit = bool(opts.pop("jit", jit)) and jit
-        fn = cycle_function(controller, opts)
+        reference = symbolic_reference(controller.rhc.reference, controller.rhc.problem.model.nq)
+        fn = cycle_function(controller, opts, reference)
         info = None
         if jit:
             fn, info = compile_function(fn, flags)
-        return cls(BufferedFunction(fn), info, time.perf_counter() - t0)
+        return cls(BufferedFunction(fn), info, time.perf_counter() - t0, reference is not None)

@@ -202,8 +202,10 @@ class CompiledStepper:
         if self.cycle is None:
             self.cycle = CompiledCycle.build(controller, self.jit)
         fn = self.fn = self.cycle.function
-        self.a_w, self.a_p, self.a_state, self.a_meas, a_pctc = fn.args
-        self.o_wnext, self.o_info, self.o_xnext, self.o_state, self.o_row, self.o_norm2 = fn.outputs
+        self.inside = self.cycle.reference_inside  # q^N(t) in the compiled call: no window slide in Python
+        self.a_w, self.a_p, self.a_state, self.a_meas, a_pctc = fn.args[:5]
+        self.a_t = fn.args[5] if self.inside else None
+        self.o_wnext, self.o_info, self.o_xnext, self.o_state, self.o_row, self.o_norm2 = fn.outputs[:6]
         rhc, tracker, smoother = controller.rhc, controller.tracker, controller.smoother
         prob, model = rhc.problem, rhc.problem.model
         nq, nx, nu, HL = model.nq, model.nx, model.nu, prob.horizon
@@ -247,6 +249,9 @@ class CompiledStepper:
         ins_odd, outs_odd = list(bf.args), list(bf._flat)
         ins_odd[0], ins_odd[1], ins_odd[2] = self.o_wnext, self.p_odd, self.o_state
         outs_odd[0], outs_odd[2], outs_odd[3] = self.a_w, self.a_p[:nx], self.a_state
+        if self.inside:  # the slid window (points 1…HL−1) lands in the other side's p
+            n_slid = bf._flat[6].size
+            outs_even[6], outs_odd[6] = self.p_odd[nx:nx + n_slid], self.a_p[nx:nx + n_slid]
         evals, self._buffer_objects = [], []  # a buffer holds pointers into its arrays: kept with them
         for ins, outs in ((ins_even, outs_even), (ins_odd, outs_odd)):
             buf, ev = bf.fn.buffer()
@@ -276,14 +281,18 @@ class CompiledStepper:
         fast = fast_bound(limit) if limit is not None else -1.0  # -1: never WITHIN, the driver tests
         hypothetical, n, f_apply = self.hypothetical, self.n_row, self.f_apply
         slices, perf, width = self.row_slices, time.perf_counter, self.n_row + len(SOLVE)
+        inside, a_t = self.inside, self.a_t
 
         def control(k: int, line):
             fn_eval, p, window, before = sides[k & 1]
+            if inside:  # the compiled call computes the new q^N point and slides the window
+                a_t[0] = t_new[k]
             if k > 0:  # the previous cycle wrote the carry (controls, state) and x(2) into this side
                 if not hypothetical:
                     p[:nx] = plant.x
-                window[:-1] = before[1:]  # slide: one new q^N point per cycle
-                window[-1] = ref(t_new[k])
+                if not inside:
+                    window[:-1] = before[1:]  # slide: one new q^N point per cycle
+                    window[-1] = ref(t_new[k])
                 a_meas[2 * nq:3 * nq] = plant.qdd_real
                 if k == 1:
                     a_meas[3 * nq] = 1.0  # started: a previous q̈^Real exists
@@ -324,4 +333,5 @@ class CompiledStepper:
 
     def info(self) -> dict:
         ci = self.cycle.info if self.cycle is not None else None
-        return {"compile": None if ci is None else {"mode": ci.mode, "key": ci.key, "compile_time": ci.compile_time}}
+        return {"compile": None if ci is None else {"mode": ci.mode, "key": ci.key, "compile_time": ci.compile_time},
+                "reference_inside": bool(self.cycle is not None and self.cycle.reference_inside)}
