@@ -20,7 +20,7 @@ same trajectory.
 
 Methods: constrained/ipopt (multiple shooting, IPOPT's defaults as the workbench sets them,
 max_iter 3000), constrained/fatrop, and embedded/riccati-newton with max_iter =
-:data:`NEWTON_BUDGET` (a cold start needs more than the RHC's 20 steps; the budget is part of
+:data:`NEWTON_BUDGET` (``--budget``; a cold start needs more than the RHC's 20 steps; the budget is part of
 the row's method) in four settings: its defaults (``shooting="auto"``: single shooting, and
 where that fails the gap-tolerant multiple-shooting phase from the same start — both attempts
 counted), ``shooting="single"`` (single shooting alone, with the Levenberg–Marquardt shift of
@@ -64,19 +64,24 @@ PROBLEMS = {
 }
 PERTURBATION = {k: {"sigma_q": v[2], "sigma_qd": v[3], "u_scale": v[4]} for k, v in PROBLEMS.items()}
 
-METHODS = [
-    Method("constrained", "ipopt"),
-    Method("constrained", "fatrop"),
-    Method("embedded", "riccati-newton", solver_options={"max_iter": NEWTON_BUDGET},
-           label=f"embedded/riccati-newton (max_iter {NEWTON_BUDGET})"),
-    Method("embedded", "riccati-newton", solver_options={"max_iter": NEWTON_BUDGET, "shooting": "single"},
-           label=f"embedded/riccati-newton single shooting (max_iter {NEWTON_BUDGET})"),
-    Method("embedded", "riccati-newton", solver_options={"max_iter": NEWTON_BUDGET, "shooting": "multiple"},
-           label=f"embedded/riccati-newton multiple shooting (max_iter {NEWTON_BUDGET})"),
-    Method("embedded", "riccati-newton",
-           solver_options={"max_iter": NEWTON_BUDGET, "regularize": False, "shooting": "single"},
-           label=f"embedded/riccati-newton unregularised single shooting (max_iter {NEWTON_BUDGET})"),
-]
+def methods_with_budget(budget: int) -> list[Method]:
+    """The benchmark's methods with riccati-newton's iteration budget ``budget`` (its max_iter)."""
+    return [
+        Method("constrained", "ipopt"),
+        Method("constrained", "fatrop"),
+        Method("embedded", "riccati-newton", solver_options={"max_iter": budget},
+               label=f"embedded/riccati-newton (max_iter {budget})"),
+        Method("embedded", "riccati-newton", solver_options={"max_iter": budget, "shooting": "single"},
+               label=f"embedded/riccati-newton single shooting (max_iter {budget})"),
+        Method("embedded", "riccati-newton", solver_options={"max_iter": budget, "shooting": "multiple"},
+               label=f"embedded/riccati-newton multiple shooting (max_iter {budget})"),
+        Method("embedded", "riccati-newton",
+               solver_options={"max_iter": budget, "regularize": False, "shooting": "single"},
+               label=f"embedded/riccati-newton unregularised single shooting (max_iter {budget})"),
+    ]
+
+
+METHODS = methods_with_budget(NEWTON_BUDGET)
 STARTS = ("zeros", "random")
 
 
@@ -170,6 +175,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--methods", default=None, help="comma-separated method names (default: all of METHODS)")
     ap.add_argument("--no-jit", action="store_true", help="riccati-newton in CasADi's virtual machine")
+    ap.add_argument("--budget", type=int, default=NEWTON_BUDGET,
+                    help=f"riccati-newton's max_iter (default {NEWTON_BUDGET}; constrained/ipopt has 3000)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     if args.seeds < 1:
@@ -178,12 +185,14 @@ def main(argv: list[str] | None = None) -> dict:
     unknown = [p for p in problems if p not in PROBLEMS]
     if unknown:
         raise ValueError(f"--problems: unknown {unknown}; known: {sorted(PROBLEMS)}")
-    methods = METHODS
+    if args.budget < 1:
+        raise ValueError("--budget: need at least 1 iteration")
+    methods = all_methods = methods_with_budget(args.budget)
     if args.methods:
         names = [s.strip() for s in args.methods.split(",") if s.strip()]
-        methods = [m for m in METHODS if m.name in names]
+        methods = [m for m in all_methods if m.name in names]
         if len(methods) != len(names):
-            raise ValueError(f"--methods: known are {[m.name for m in METHODS]}")
+            raise ValueError(f"--methods: known are {[m.name for m in all_methods]}")
     load0 = os.getloadavg()
     print(f"load average at start {load0} on {os.cpu_count()} cores", flush=True)
     rows = []
@@ -206,7 +215,7 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"  {s['problem']} HL {s['horizon']} {s['start']}: {s['best_embedded']} {s['best_embedded_success_rate']:.0%}"
               f" vs ipopt {s['ipopt_success_rate'] if s['ipopt_success_rate'] is None else format(s['ipopt_success_rate'], '.0%')}"
               f" → {'≥' if s['embedded_at_least_ipopt'] else '<'}")
-    out = {"rows": rows, "summary": summary, "perturbation": PERTURBATION, "newton_budget": NEWTON_BUDGET,
+    out = {"rows": rows, "summary": summary, "perturbation": PERTURBATION, "newton_budget": args.budget,
            "cartpole_dt": CARTPOLE_DT, "methods": [dataclasses.asdict(m) for m in methods],
            "machine": wb.machine_info(load0),
            "jit": not args.no_jit}

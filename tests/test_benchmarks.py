@@ -69,7 +69,7 @@ def test_horizon_scaling_writes_rows_skips_with_reasons_and_plots(tmp_path):
 
 def test_cold_start_writes_the_rows_of_the_issue(tmp_path):
     path = tmp_path / "cs.json"
-    _run("cold_start.py", "--horizons", "8", "--seeds", "2", "--no-jit", "--json", str(path))
+    _run("cold_start.py", "--horizons", "8", "--seeds", "2", "--no-jit", "--budget", "30", "--json", str(path))
     out = json.loads(path.read_text())
     keys = {"problem", "horizon", "method", "start", "seeds", "success_rate", "iterations_median",
             "solve_time_median_s"}
@@ -80,6 +80,8 @@ def test_cold_start_writes_the_rows_of_the_issue(tmp_path):
     assert all(r["seeds"] == 2 and r["horizon"] == 8 for r in rows)
     riccati = [r for r in rows if r["method"].startswith("embedded/riccati-newton")]
     assert riccati and all(0.0 <= r["success_rate"] <= 1.0 for r in rows)
+    assert out["newton_budget"] == 30 and all("(max_iter 30)" in r["method"] for r in riccati)
+    assert all(m["solver_options"]["max_iter"] == 30 for m in out["methods"] if m["solver"] == "riccati-newton")
     assert len(out["summary"]) == 4  # two problems × two starts at the one horizon
 
 
