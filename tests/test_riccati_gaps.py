@@ -186,3 +186,18 @@ def test_the_compiled_phase_gives_the_virtual_machines_point(cold):
     assert {"gap_rollout", "gap_merit", "gap_direction"} <= set(names), names
     assert cc.success and cc.extra["shooting"]["gap_phase_status"] == "closed"
     assert abs(cc.cost - vm.cost) <= 1e-10 * abs(vm.cost) and abs(cc.cost - ref.cost) <= 1e-8 * abs(ref.cost)
+
+
+def test_boxed_single_shooting_takes_clamped_closed_loop_trials_where_the_projected_arc_runs_away():
+    """The cart-pole with |F| ≤ 2 N at HL 200 from zero force (seed 7): along the open-loop
+    projected arc the roll-out runs away and single shooting stalled; the trials that feed the
+    new roll-out's deviation back through the Riccati gains, clamped to the box (box-DDP's
+    forward pass), reach IPOPT's optimum by single shooting alone."""
+    prob, p = _fallen_cartpole(7, horizon=200, bounded=True)
+    emb, ms = build_nlp(prob, "embedded"), build_nlp(prob, "constrained")
+    w0 = np.zeros(emb.n_w)
+    ref = solve(ms, "ipopt", w0=ms.guess_from_controls(w0.reshape(1, -1), p), p=p)
+    single = solve(emb, "riccati-newton", w0=w0, p=p, shooting="single", **VM)
+    assert ref.success and single.success, single.message
+    assert abs(single.cost - ref.cost) <= 1e-8 * abs(ref.cost)
+    assert np.all(np.abs(single.u) <= cartpole.F_MAX + 1e-12)

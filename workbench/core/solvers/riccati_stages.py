@@ -19,8 +19,9 @@ the scaled control, r_k = [q^N_k; q^N_{k+1}]:
   with û_k = u_k + α f_k + K_k(x̂_k − x_k): the trial point of the closed-loop line search (the
   forward pass of DDP): the Riccati gains feed back the deviation of the new roll-out from the
   old one, so a trial does not run away along an unstable roll-out the way the open-loop trial
-  u + α d does; its tangent at α = 0 is the Newton direction (x̂ − x = α δx + O(α²)) — without
-  control bounds (with a box the search stays on projected Newton's projected arc);
+  u + α d does; its tangent at α = 0 is the Newton direction (x̂ − x = α δx + O(α²)); with a box
+  (``masked``) û_k is clamped to the stage's bounds (lo_k, hi_k), the last two inputs — the
+  forward pass of box-DDP (Tassa, Mansard & Todorov 2014);
 * ``curvature``: ([δx_k; q], x_k, u_k, λ_{k+1}, …, v_k) -> ([A δx_k + B v_k; q + zᵀ∇²H_k z]),
   z = (δx_k, v_k): vᵀ∇²J v along a direction v by one linear forward sweep (the Cauchy step's
   curvature, needed only where the Newton step is not taken);
@@ -196,9 +197,12 @@ def stage_pieces(st: StageFunctions, masked: bool, pd_tol: float, al: bool, regu
     newton_forward = ca.Function("stage_forward", [dx, A_sym, B_sym, kv, Kv], [A_m @ dx + B_m @ du, du], _CSE)
 
     xo, ff, alpha = ca.SX.sym("x_old", nx), ca.SX.sym("f", nu), ca.SX.sym("alpha")
+    lo, hi = ca.SX.sym("lo", nu if masked else 0), ca.SX.sym("hi", nu if masked else 0)
     u_hat = u + alpha * ff + ca.reshape(Kv, nu, nx) @ (x - xo)
+    if masked:  # a box: the trial control clamped to it (the forward pass of box-DDP, Tassa et al. 2014)
+        u_hat = ca.fmin(ca.fmax(u_hat, lo), hi)
     F_hat, L_hat = ca.substitute([F, L], [u], [u_hat])
-    feedback_roll = ca.Function("stage_feedback_roll", [ca.vertcat(x, Jc), u, xo, ff, Kv, alpha, *data, e],
+    feedback_roll = ca.Function("stage_feedback_roll", [ca.vertcat(x, Jc), u, xo, ff, Kv, alpha, *data, e, lo, hi],
                                 [ca.vertcat(F_hat, Jc + L_hat), u_hat, x], _CSE)
 
     quad, v = ca.SX.sym("quad"), ca.SX.sym("v", nu)

@@ -48,9 +48,12 @@ Control bounds (the only bounds the embedded NLP has today) by projection (proje
 Bertsekas 1982): ε-active set A = {i: w_i ≤ l_i + ε, ∇J_i > 0}
 ∪ {i: w_i ≥ u_i − ε, ∇J_i < 0} with ε = min(eps_active, ‖w − P(w − ∇J)‖∞); the Riccati
 recursion runs with the active controls fixed (their rows/columns of Q_uu replaced by the
-identity), the active ones take a gradient step, and the line search runs on the projected arc
-P(w + t·d) with Armijo on J(P(w + td)) ≤ J + σ∇Jᵀ(P(w + td) − w) (open loop: the feedback
-trials are for problems without a box). The stationarity measure is
+identity), the active ones take a gradient step; after the full step the line search runs on
+the projected arc P(w + t·d) with Armijo on J(P(w + td)) ≤ J + σ∇Jᵀ(P(w + td) − w), and where
+that finds no decrease — open loop, along an unstable roll-out the arc runs away: it left single
+shooting of the boxed cart-pole at HL 200 stalled — on the closed-loop roll-outs clamped to the
+box, û_k = clip(u_k + αf_k + K_k(x̂_k − x_k)) (box-DDP's forward pass, Tassa, Mansard & Todorov
+2014; the active controls' rows of K are zero). The stationarity measure is
 then ‖w − P(w − ∇J)‖∞ (= ‖∇J‖∞ without bounds). Without bounds none of this is built.
 Inequality rows h ≤ 0 (path constraints c(x_{k+1}, u_k) and the state bounds of the roll-out)
 by the augmented Lagrangian of :mod:`workbench.core.solvers.bounded` (PHR, the same
@@ -94,7 +97,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
 
     One step (the module docstring has the order): the adjoint sweep at the roll-out the
     previous step left, the gtol test, the Riccati and forward sweeps, the full step, the
-    closed-loop trials (``feedback``, problems without a box), the DDP / Levenberg–Marquardt
+    closed-loop trials (``feedback``; with a box after the projected arc, clamped to it), the DDP / Levenberg–Marquardt
     model where the exact one fails (``regularize``), the Cauchy step where both do.
     ``with_stationarity`` False: the stationarity of a result the last step did not test is not
     evaluated (NaN; one adjoint sweep less — the compiled cycle does not log it)."""
@@ -114,7 +117,7 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
             raise ValueError(f"nlp: {nlp.n_h} rows h, but the stages give {M} × {st.n_stage_rows} + "
                              f"{st.n_terminal_rows}: not the embedded formulation's h")
         n_p = n_p + nlp.n_h + 1
-    feedback = bool(feedback) and not bounded  # a box: the projected arc of projected Newton (Bertsekas 1982)
+    feedback = bool(feedback)
     sp = stage_pieces(st, bounded, pd_tol, al, bool(regularize))
     roll_M, adj_M = sweep(sp.roll, M, "roll_out", BLOCK), sweep(sp.adjoint, M, "adjoint_sweep", BLOCK)
     ric_M, fwd_M = sp.riccati.mapaccum("riccati_sweep", M), sweep(sp.newton_forward, M, "forward_sweep", BLOCK)
@@ -208,8 +211,10 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
     if feedback:  # the Newton step's trials as closed-loop roll-outs (DDP's forward pass)
         fb_M = sweep(sp.feedback_roll, M, "feedback_roll_out", BLOCK)
         FFs, KKs, als = ca.MX.sym("f", n), ca.MX.sym("K", nK, M), ca.MX.sym("alpha")
+        box = [ca.DM(np.reshape(lb, (nu, M), order="F")), ca.DM(np.reshape(ub, (nu, M), order="F"))] if bounded \
+            else [ca.MX(0, M), ca.MX(0, M)]
         carry_f, Uf, Xf = fb_M(ca.vertcat(s0_s, 0), U_s, X[:, :M], ca.reshape(FFs, nu, M), KKs, ca.repmat(als, 1, M),
-                               RS_s, PM_s, a_row, b_row, E_s)
+                               RS_s, PM_s, a_row, b_row, E_s, *box)
         xf = carry_f[:nx, M - 1]
         f_fb = ca.Function("feedback_rollout", [w_s, FFs, KKs, X_s, als, p_s],
                            [carry_f[nx, M - 1] + sp.terminal(xf, *term), ca.vec(Uf), ca.vec(ca.horzcat(Xf, xf))])
@@ -229,6 +234,10 @@ def whole_solve_function(nlp: NLP, max_iter: int = 20, gtol: float = 1e-9, xtol:
         # the full step open loop first (a warm start's Newton step: one roll-out, the exact
         # iterate); where it is rejected, the closed-loop trials α = 1, ½, …
         w1, J1, ok1, X1 = full_step(skip, w, d, J0, g, pz, Xz)
+        if bounded:  # a box: projected Newton's projected arc (Bertsekas 1982) before the clamped closed-loop trials
+            wp, Jp, okp, Xp = search(ca.fmax(skip, ok1), w, d, J0, g, pz, Xz)
+            w1, J1, X1 = ca.if_else(ok1, w1, wp), ca.if_else(ok1, J1, Jp), ca.if_else(ok1, X1, Xp)
+            ok1 = ca.fmax(ok1, okp)
         wf, Jf, okf, Xf = newton_search(ca.fmax(skip, ok1), w, d, J0, g, pz, Xz, f, K)
         return (ca.if_else(ok1, w1, wf), ca.if_else(ok1, J1, Jf), ca.fmax(ok1, okf), ca.if_else(ok1, X1, Xf))
 
