@@ -38,7 +38,7 @@ MUTATIONS: list[Mutation] = [
              ("tests/test_compile.py",),
              "generated C compiled without -fno-semantic-interposition: every casadi_sq a call through the PLT"),
     Mutation("half-power-as-pow", "workbench/core/costs.py",
-             "    if half == 1 and k == int(k):\n", "    if False:\n",
+             "    if half == 1:\n", "    if False:\n",
              ("tests/test_costs.py",),
              "a half-integer power of the cost shapes through C's pow()"),
     Mutation("cycle-window-not-slid", "workbench/loop/compiled.py",

@@ -55,8 +55,8 @@ def _power(y, h: float):
     """y^h for y ≥ 0. A half-integer h = k + ½ (P = 3 of eq. 3.29) as y^k·√y: CasADi emits C's
     pow() for a non-integer constant exponent — tens of cycles where √ is one instruction — and
     differentiates √ into √ and divisions (integer h it already writes as products)."""
-    k, half = divmod(2 * h, 2)
-    if half == 1 and k == int(k):
+    k, half = divmod(2 * h, 2)  # 2h = 2k + half
+    if half == 1:
         return y ** int(k) * ca.sqrt(y) if k else ca.sqrt(y)
     return y ** h
 
